@@ -1,0 +1,99 @@
+//! Status codes, their static descriptions and the thread-local last error.
+
+use std::cell::RefCell;
+
+/// The result of every fallible call (`int32_t`). See the `FHGPC_STATUS_*`
+/// constants; `fhgpc_status_str` describes any value.
+pub type FhgpcStatus = i32;
+
+/// Success.
+pub const FHGPC_STATUS_OK: FhgpcStatus = 0;
+/// A required pointer was NULL.
+pub const FHGPC_STATUS_NULL_POINTER: FhgpcStatus = 1;
+/// A configuration value is out of range or inconsistent.
+pub const FHGPC_STATUS_INVALID_CONFIG: FhgpcStatus = 2;
+/// A per-call input is NaN, infinite or out of range; the controller kept its
+/// state and returned its last safe output.
+pub const FHGPC_STATUS_INVALID_INPUT: FhgpcStatus = 3;
+/// A numerical failure was detected and handled by the fallback (the output
+/// is still safe and within limits).
+pub const FHGPC_STATUS_NUMERICAL: FhgpcStatus = 4;
+/// Hard constraints could not all be met; the returned output is the safest
+/// admissible one.
+pub const FHGPC_STATUS_INFEASIBLE: FhgpcStatus = 5;
+/// An output buffer is shorter than needed; nothing was written.
+pub const FHGPC_STATUS_BUFFER_TOO_SMALL: FhgpcStatus = 6;
+/// The optimiser hit its iteration/node limit; the best feasible output found
+/// is returned.
+pub const FHGPC_STATUS_TIME_LIMIT: FhgpcStatus = 7;
+/// An internal error (caught panic); the object must be freed.
+pub const FHGPC_STATUS_INTERNAL: FhgpcStatus = 8;
+
+static STATUS_STR: [&[u8]; 9] = [
+    b"FHGPC_STATUS_OK: success\0",
+    b"FHGPC_STATUS_NULL_POINTER: a required pointer was NULL\0",
+    b"FHGPC_STATUS_INVALID_CONFIG: a configuration value is out of range or inconsistent\0",
+    b"FHGPC_STATUS_INVALID_INPUT: a per-call input is NaN, infinite or out of range\0",
+    b"FHGPC_STATUS_NUMERICAL: a numerical failure was handled by the fallback\0",
+    b"FHGPC_STATUS_INFEASIBLE: hard constraints could not all be met\0",
+    b"FHGPC_STATUS_BUFFER_TOO_SMALL: an output buffer is too short; nothing was written\0",
+    b"FHGPC_STATUS_TIME_LIMIT: the optimiser hit its iteration or node limit\0",
+    b"FHGPC_STATUS_INTERNAL: internal error; the object must be freed\0",
+];
+static UNKNOWN_STATUS: &[u8] = b"FHGPC_STATUS_UNKNOWN: not a status of this library\0";
+
+/// A static, NUL-terminated description of `status`, never NULL, for every
+/// value including unknown ones. The caller must not free it.
+///
+/// Real-time safe: no allocation, constant time.
+#[no_mangle]
+pub extern "C" fn fhgpc_status_str(status: FhgpcStatus) -> *const libc::c_char {
+    let s = usize::try_from(status)
+        .ok()
+        .and_then(|i| STATUS_STR.get(i))
+        .copied()
+        .unwrap_or(UNKNOWN_STATUS);
+    s.as_ptr().cast()
+}
+
+thread_local! {
+    static LAST_ERROR: RefCell<String> = const { RefCell::new(String::new()) };
+}
+
+/// Records the calling thread's last error message (construction-time
+/// failures only: per-sample calls report static strings and never allocate).
+#[allow(dead_code)] // used by the constructors of the controller group
+pub(crate) fn set_last_error(msg: &str) {
+    LAST_ERROR.with(|e| {
+        let mut e = e.borrow_mut();
+        e.clear();
+        e.push_str(msg);
+    });
+}
+
+/// Copies the calling thread's last error message into `buf` (at most `len`
+/// bytes including the terminating NUL; truncated to fit) and returns the
+/// full message length in bytes, without the NUL. With `buf == NULL` or
+/// `len == 0` nothing is written and the length is still returned, so a caller
+/// can size its buffer. An empty message means no error has been recorded on
+/// this thread.
+///
+/// Real-time safe: no allocation.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_last_error_message(buf: *mut libc::c_char, len: usize) -> usize {
+    crate::panic::guard_value(0, || {
+        LAST_ERROR.with(|e| {
+            let e = e.borrow();
+            let bytes = e.as_bytes();
+            if !buf.is_null() && len > 0 {
+                let n = bytes.len().min(len - 1);
+                // SAFETY: the caller promises `buf` holds `len` bytes.
+                unsafe {
+                    std::ptr::copy_nonoverlapping(bytes.as_ptr(), buf.cast::<u8>(), n);
+                    *buf.add(n) = 0;
+                }
+            }
+            bytes.len()
+        })
+    })
+}
