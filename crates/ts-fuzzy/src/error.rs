@@ -1,7 +1,18 @@
 use core::fmt;
 
-/// Why a fuzzy model or partition could not be built.
+/// Why a fuzzy model, partition or call was rejected.
+///
+/// Every variant that concerns one element names its index, so the caller
+/// can point at the offending core, consequent, weight or input.
+///
+/// ```
+/// use ts_fuzzy::{Error, Partition};
+/// let e = Partition::new(vec![0.0, 1.0, 1.0]).unwrap_err();
+/// assert_eq!(e, Error::NotIncreasing { index: 2 });
+/// assert_eq!(e.to_string(), "cores must be strictly increasing (index 2)");
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Error {
     /// A partition needs at least two fuzzy sets.
     TooFewSets { found: usize },
@@ -9,8 +20,25 @@ pub enum Error {
     NonFinite { index: usize },
     /// `cores[index]` is not strictly greater than `cores[index - 1]`.
     NotIncreasing { index: usize },
+    /// `cores[index] - cores[index - 1]` overflows to infinity.
+    SpanOverflow { index: usize },
     /// A slice had the wrong length.
     LengthMismatch { expected: usize, found: usize },
+    /// `weights[index]` is not a finite positive number.
+    BadWeight { index: usize },
+    /// Input `index` of an evaluation is NaN (checked API only).
+    NanInput { index: usize },
+    /// Input `index` does not exist (the model has `inputs` of that kind) or
+    /// is named twice.
+    BadInputIndex { index: usize, inputs: usize },
+    /// A grid model over more than [`crate::MAX_ANTECEDENTS`] antecedent
+    /// inputs (it would have `2^found` active rules per point).
+    TooManyInputs { found: usize },
+    /// The grid has more rules than `usize` can count.
+    TooManyRules,
+    /// A conversion needed a model of a different shape (for example a
+    /// single-input 0th-order model for [`crate::SingletonModel`]).
+    WrongShape,
 }
 
 impl fmt::Display for Error {
@@ -23,9 +51,30 @@ impl fmt::Display for Error {
             Error::NotIncreasing { index } => {
                 write!(f, "cores must be strictly increasing (index {index})")
             }
+            Error::SpanOverflow { index } => {
+                write!(
+                    f,
+                    "distance between cores {} and {index} overflows",
+                    index - 1
+                )
+            }
             Error::LengthMismatch { expected, found } => {
                 write!(f, "expected {expected} values, got {found}")
             }
+            Error::BadWeight { index } => {
+                write!(f, "weight at index {index} is not finite and positive")
+            }
+            Error::NanInput { index } => write!(f, "input {index} is NaN"),
+            Error::BadInputIndex { index, inputs } => {
+                write!(f, "input index {index} is repeated or not below {inputs}")
+            }
+            Error::TooManyInputs { found } => write!(
+                f,
+                "{found} antecedent inputs, at most {} supported",
+                crate::MAX_ANTECEDENTS
+            ),
+            Error::TooManyRules => write!(f, "the rule grid is too large to index"),
+            Error::WrongShape => write!(f, "the model does not have the required shape"),
         }
     }
 }

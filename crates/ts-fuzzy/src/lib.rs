@@ -10,9 +10,18 @@
 //! memberships, returned as a [`Membership`] (index plus two weights).
 
 mod error;
+mod monotone;
 mod partition;
 mod singleton;
 
 pub use error::Error;
+pub use monotone::{
+    monotone_projection, monotone_projection_into, monotone_projection_mut, monotonicity,
+    Direction, MonotoneWorkspace, Monotonicity,
+};
 pub use partition::{Membership, Partition};
 pub use singleton::SingletonModel;
+
+/// The most antecedent inputs a grid model may have: a point activates
+/// `2^n` rules, and the evaluation keeps their memberships on the stack.
+pub const MAX_ANTECEDENTS: usize = 16;

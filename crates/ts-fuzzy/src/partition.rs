@@ -32,6 +32,10 @@ pub struct Partition {
 
 impl Partition {
     /// Builds a partition from strictly increasing, finite cores (at least 2).
+    ///
+    /// The cores count as uniform (O(1) segment lookup) when every core is
+    /// within `1e-9 h` of `c_1 + i h`; the lookup is corrected against the
+    /// stored cores, so the flag only decides speed, never the result.
     pub fn new(cores: Vec<f64>) -> Result<Self, Error> {
         if cores.len() < 2 {
             return Err(Error::TooFewSets { found: cores.len() });
@@ -42,6 +46,9 @@ impl Partition {
         if let Some(i) = cores.windows(2).position(|w| w[1] <= w[0]) {
             return Err(Error::NotIncreasing { index: i + 1 });
         }
+        if let Some(i) = cores.windows(2).position(|w| !(w[1] - w[0]).is_finite()) {
+            return Err(Error::SpanOverflow { index: i + 1 });
+        }
         let n = cores.len();
         let h = (cores[n - 1] - cores[0]) / (n - 1) as f64;
         let is_uniform = h > 0.0
@@ -49,7 +56,7 @@ impl Partition {
             && cores
                 .iter()
                 .enumerate()
-                .all(|(i, &c)| (c - (cores[0] + i as f64 * h)).abs() <= 1e-12 * h.max(c.abs()));
+                .all(|(i, &c)| (c - (cores[0] + i as f64 * h)).abs() <= 1e-9 * h);
         let uniform = is_uniform.then(|| (cores[0], 1.0 / h));
         Ok(Partition { cores, uniform })
     }
@@ -88,22 +95,47 @@ impl Partition {
         self.uniform.is_some()
     }
 
-    /// Index `i` of the segment `[c_i, c_{i+1}]` holding `x` (clamped to the
-    /// outer segments); `x` must not be NaN.
+    /// Index `i` of the segment `[c_i, c_{i+1})` holding `x`, clamped to the
+    /// outer segments: `0` left of `c_2`, `n - 2` from `c_{n-1}` on.
+    ///
+    /// A point exactly at an inner core belongs to the segment on its right,
+    /// for uniform and non-uniform partitions alike. NaN gives 0 (no panic);
+    /// use [`Partition::try_membership`] to reject it.
+    ///
+    /// ```
+    /// use ts_fuzzy::Partition;
+    /// let p = Partition::uniform(0.0, 1.0, 11).unwrap();
+    /// // 0.3 / 0.1 rounds to 2.9999999999999996: the lookup still says 3.
+    /// assert_eq!(p.segment(p.cores()[3]), 3);
+    /// assert_eq!(p.segment(1.0), 9);
+    /// assert_eq!(p.segment(-5.0), 0);
+    /// ```
     #[inline]
     pub fn segment(&self, x: f64) -> usize {
-        let last = self.cores.len() - 2;
+        let c = &self.cores;
+        let last = c.len() - 2;
         match self.uniform {
             Some((lo, inv_h)) => {
-                let t = (x - lo) * inv_h;
                 // `as usize` saturates: negative and NaN give 0, huge gives max.
-                (t as usize).min(last)
+                let mut i = (((x - lo) * inv_h) as usize).min(last);
+                // The scaled guess can be one segment off next to a core
+                // (rounding); the comparisons with the stored cores decide.
+                while i < last && x >= c[i + 1] {
+                    i += 1;
+                }
+                while i > 0 && x < c[i] {
+                    i -= 1;
+                }
+                i
             }
-            None => self.cores[1..=last].partition_point(|&c| c <= x),
+            None => c[1..=last].partition_point(|&ci| ci <= x),
         }
     }
 
-    /// The sparse memberships of `x` (3.10). NaN gives NaN weights.
+    /// The sparse memberships of `x` (3.10): `μ_i = 1 - t`, `μ_{i+1} = t`
+    /// with `t = (x - c_i) / (c_{i+1} - c_i)` clamped to `[0, 1]` and
+    /// `i = segment(x)`. Exact at the cores (`weights == [1, 0]` at an inner
+    /// core, `[0, 1]` at the last). NaN gives index 0 and NaN weights.
     #[inline]
     pub fn membership(&self, x: f64) -> Membership {
         if x.is_nan() {
@@ -121,7 +153,33 @@ impl Partition {
         }
     }
 
-    /// The dense membership vector of `x` into `out` (length `n_sets`).
+    /// [`Partition::membership`] that rejects NaN with
+    /// [`Error::NanInput`] (index 0). Infinite `x` is fine (shoulders).
+    ///
+    /// ```
+    /// use ts_fuzzy::{Error, Partition};
+    /// let p = Partition::new(vec![0.0, 1.0, 3.0]).unwrap();
+    /// assert_eq!(p.try_membership(2.0).unwrap().weights, [0.5, 0.5]);
+    /// assert_eq!(p.try_membership(f64::NAN), Err(Error::NanInput { index: 0 }));
+    /// ```
+    #[inline]
+    pub fn try_membership(&self, x: f64) -> Result<Membership, Error> {
+        if x.is_nan() {
+            return Err(Error::NanInput { index: 0 });
+        }
+        Ok(self.membership(x))
+    }
+
+    /// The dense membership vector `[μ_1(x), …, μ_n(x)]` into `out` (length
+    /// `n_sets`); no allocation. NaN `x` fills `out` with NaN.
+    ///
+    /// ```
+    /// use ts_fuzzy::Partition;
+    /// let p = Partition::uniform(0.0, 3.0, 4).unwrap();
+    /// let mut mu = [0.0; 4];
+    /// p.memberships_into(2.25, &mut mu).unwrap();
+    /// assert_eq!(mu, [0.0, 0.0, 0.75, 0.25]);
+    /// ```
     pub fn memberships_into(&self, x: f64, out: &mut [f64]) -> Result<(), Error> {
         if out.len() != self.len() {
             return Err(Error::LengthMismatch {
@@ -134,5 +192,86 @@ impl Partition {
         out[m.index] = m.weights[0];
         out[m.index + 1] = m.weights[1];
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn constructor_errors_name_the_index() {
+        assert_eq!(
+            Partition::new(vec![1.0]),
+            Err(Error::TooFewSets { found: 1 })
+        );
+        assert_eq!(
+            Partition::new(vec![0.0, f64::NAN, 2.0]),
+            Err(Error::NonFinite { index: 1 })
+        );
+        assert_eq!(
+            Partition::new(vec![0.0, 2.0, 1.0]),
+            Err(Error::NotIncreasing { index: 2 })
+        );
+        assert_eq!(
+            Partition::new(vec![-f64::MAX, f64::MAX]),
+            Err(Error::SpanOverflow { index: 1 })
+        );
+        assert_eq!(
+            Partition::uniform(0.0, 1.0, 1),
+            Err(Error::TooFewSets { found: 1 })
+        );
+        assert_eq!(
+            Partition::uniform(1.0, 0.0, 3),
+            Err(Error::NotIncreasing { index: 1 })
+        );
+        assert_eq!(
+            Partition::uniform(0.0, f64::INFINITY, 3),
+            Err(Error::NonFinite { index: 2 })
+        );
+    }
+
+    #[test]
+    fn hand_computed_memberships() {
+        let p = Partition::new(vec![0.0, 1.0, 3.0]).unwrap();
+        assert!(!p.is_uniform());
+        let cases = [
+            (-1.0, 0, [1.0, 0.0]),
+            (0.0, 0, [1.0, 0.0]),
+            (0.25, 0, [0.75, 0.25]),
+            (1.0, 1, [1.0, 0.0]),
+            (2.5, 1, [0.25, 0.75]),
+            (3.0, 1, [0.0, 1.0]),
+            (8.0, 1, [0.0, 1.0]),
+        ];
+        for (x, index, weights) in cases {
+            assert_eq!(p.membership(x), Membership { index, weights }, "x = {x}");
+        }
+        let mut mu = [9.0; 3];
+        p.memberships_into(2.5, &mut mu).unwrap();
+        assert_eq!(mu, [0.0, 0.25, 0.75]);
+        p.memberships_into(f64::NAN, &mut mu).unwrap();
+        assert!(mu.iter().all(|m| m.is_nan()));
+        assert_eq!(
+            p.memberships_into(0.0, &mut [0.0; 2]),
+            Err(Error::LengthMismatch {
+                expected: 3,
+                found: 2
+            })
+        );
+    }
+
+    #[test]
+    fn uniform_and_general_lookup_agree() {
+        let u = Partition::uniform(-2.0, 5.0, 8).unwrap();
+        let g = Partition {
+            uniform: None,
+            ..u.clone()
+        };
+        for k in -40..=90 {
+            let x = k as f64 * 0.1 - 1.0;
+            assert_eq!(u.segment(x), g.segment(x), "x = {x}");
+            assert_eq!(u.membership(x), g.membership(x), "x = {x}");
+        }
     }
 }

@@ -1,4 +1,5 @@
-use crate::{Error, Partition};
+use crate::monotone::{monotone_projection_mut, monotonicity};
+use crate::{Direction, Error, MonotoneWorkspace, Monotonicity, Partition};
 
 /// The 0th-order (singleton) SISO Takagi-Sugeno model (3.12):
 /// `f(u) = Σ_j μ_j(u) d_j`, piecewise linear through the points `(c_j, d_j)`
@@ -27,6 +28,7 @@ impl SingletonModel {
         })
     }
 
+    /// The antecedent partition.
     pub fn partition(&self) -> &Partition {
         &self.partition
     }
@@ -44,17 +46,23 @@ impl SingletonModel {
         Ok(())
     }
 
-    /// `f(u)` (3.12). NaN gives NaN.
+    /// `f(u) = Σ_j μ_j(u) d_j` (3.12), using the two active sets only.
+    /// Exactly `d_j` at the core `c_j`, `d_1` / `d_n` beyond the outer cores.
+    /// NaN gives NaN (documented, no panic); [`SingletonModel::try_eval`]
+    /// rejects it instead. No allocation.
     #[inline]
     pub fn eval(&self, u: f64) -> f64 {
         let m = self.partition.membership(u);
         m.weights[0] * self.consequents[m.index] + m.weights[1] * self.consequents[m.index + 1]
     }
 
-    /// The local slope `f'(u)`: piecewise constant, the slope of the segment
-    /// to the right of `u` at a core (the right derivative), and the slope of
-    /// the outer segment beyond the outer cores — not 0 — so that a linearisation
-    /// there still points the right way. NaN gives NaN.
+    /// The local slope `f'(u)`: piecewise constant,
+    /// `(d_{i+1} − d_i) / (c_{i+1} − c_i)` on `[c_i, c_{i+1})`. At an inner
+    /// core it is the slope of the segment on the right (the right
+    /// derivative); at and beyond the last core, and before the first, it is
+    /// the slope of the outer segment — not the 0 of the flat shoulders — so
+    /// that a linearisation there still points the right way. NaN gives NaN.
+    /// No allocation.
     #[inline]
     pub fn slope(&self, u: f64) -> f64 {
         if u.is_nan() {
@@ -65,7 +73,88 @@ impl SingletonModel {
         (self.consequents[i + 1] - self.consequents[i]) / (c[i + 1] - c[i])
     }
 
-    /// The reachable range `[min_j d_j, max_j d_j]`.
+    /// [`SingletonModel::eval`] that rejects NaN with [`Error::NanInput`].
+    ///
+    /// ```
+    /// use ts_fuzzy::{Error, Partition, SingletonModel};
+    /// let m = SingletonModel::new(Partition::uniform(0.0, 1.0, 2).unwrap(), vec![1.0, 3.0]).unwrap();
+    /// assert_eq!(m.try_eval(0.5), Ok(2.0));
+    /// assert_eq!(m.try_eval(f64::NAN), Err(Error::NanInput { index: 0 }));
+    /// assert!(m.eval(f64::NAN).is_nan());
+    /// ```
+    #[inline]
+    pub fn try_eval(&self, u: f64) -> Result<f64, Error> {
+        if u.is_nan() {
+            return Err(Error::NanInput { index: 0 });
+        }
+        Ok(self.eval(u))
+    }
+
+    /// [`SingletonModel::slope`] that rejects NaN with [`Error::NanInput`].
+    #[inline]
+    pub fn try_slope(&self, u: f64) -> Result<f64, Error> {
+        if u.is_nan() {
+            return Err(Error::NanInput { index: 0 });
+        }
+        Ok(self.slope(u))
+    }
+
+    /// Whether `f` is increasing, decreasing or neither: the model is
+    /// monotone exactly when its consequents are, as it interpolates them
+    /// linearly. No allocation.
+    ///
+    /// ```
+    /// use ts_fuzzy::{Direction, Monotonicity, Partition, SingletonModel};
+    /// let p = Partition::uniform(0.0, 1.0, 3).unwrap();
+    /// let m = SingletonModel::new(p, vec![0.0, 2.0, 1.0]).unwrap();
+    /// assert_eq!(m.monotonicity(), Monotonicity::NotMonotone);
+    /// assert!(!m.is_monotone(Direction::Increasing, false));
+    /// ```
+    pub fn monotonicity(&self) -> Monotonicity {
+        monotonicity(&self.consequents)
+    }
+
+    /// Whether the consequents are monotone in `direction` (`strict`: no ties).
+    pub fn is_monotone(&self, direction: Direction, strict: bool) -> bool {
+        self.monotonicity().is_monotone(direction, strict)
+    }
+
+    /// The model with the weighted least-squares closest monotone
+    /// consequents (see [`crate::monotone_projection_into`]); `weights`
+    /// default to 1. Allocates the new model.
+    ///
+    /// ```
+    /// use ts_fuzzy::{Direction, Partition, SingletonModel};
+    /// let p = Partition::uniform(0.0, 1.0, 4).unwrap();
+    /// let m = SingletonModel::new(p, vec![0.0, 2.0, 1.0, 3.0]).unwrap();
+    /// let z = m.monotone_projection(None, Direction::Increasing).unwrap();
+    /// assert_eq!(z.consequents(), &[0.0, 1.5, 1.5, 3.0]);
+    /// ```
+    pub fn monotone_projection(
+        &self,
+        weights: Option<&[f64]>,
+        direction: Direction,
+    ) -> Result<SingletonModel, Error> {
+        let mut projected = self.clone();
+        let mut work = MonotoneWorkspace::new(self.consequents.len());
+        projected.project_monotone_mut(weights, direction, &mut work)?;
+        Ok(projected)
+    }
+
+    /// Replaces the consequents by their monotone projection, in place with
+    /// the caller's workspace: no allocation (the per-sample form). On error
+    /// the model is unchanged.
+    pub fn project_monotone_mut(
+        &mut self,
+        weights: Option<&[f64]>,
+        direction: Direction,
+        work: &mut MonotoneWorkspace,
+    ) -> Result<(), Error> {
+        monotone_projection_mut(&mut self.consequents, weights, direction, work)
+    }
+
+    /// The reachable range `[min_j d_j, max_j d_j]`: the image of `f` over the
+    /// whole real line (piecewise linear with flat shoulders). No allocation.
     pub fn range(&self) -> (f64, f64) {
         self.consequents
             .iter()
@@ -86,4 +175,110 @@ fn check_consequents(partition: &Partition, d: &[f64]) -> Result<(), Error> {
         return Err(Error::NonFinite { index });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(cores: &[f64], d: &[f64]) -> SingletonModel {
+        SingletonModel::new(Partition::new(cores.to_vec()).unwrap(), d.to_vec()).unwrap()
+    }
+
+    #[test]
+    fn hand_computed_values_and_slopes() {
+        // Cores 0, 1, 3; consequents 2, 4, 0: slopes 2 on [0,1), -2 on [1,3).
+        let m = model(&[0.0, 1.0, 3.0], &[2.0, 4.0, 0.0]);
+        assert_eq!(m.eval(0.25), 2.5);
+        assert_eq!(m.eval(2.0), 2.0);
+        assert_eq!(m.eval(-7.0), 2.0);
+        assert_eq!(m.eval(9.0), 0.0);
+        assert_eq!(m.slope(0.5), 2.0);
+        assert_eq!(m.slope(1.0), -2.0); // right side at an inner core
+        assert_eq!(m.slope(0.0), 2.0);
+        assert_eq!(m.slope(-1.0), 2.0); // outer segment beyond the first core
+        assert_eq!(m.slope(3.0), -2.0);
+        assert_eq!(m.slope(10.0), -2.0);
+        assert_eq!(m.range(), (0.0, 4.0));
+    }
+
+    #[test]
+    fn uniform_cores_are_exact_despite_rounding() {
+        // With h = 0.1, (c_j - c_1) / h rounds below j for several j; every
+        // core must still evaluate to its own consequent and take the slope
+        // on its right.
+        let p = Partition::uniform(0.0, 1.0, 11).unwrap();
+        assert!(p.is_uniform());
+        let d: Vec<f64> = (0..11).map(|j| (j * j) as f64).collect();
+        let m = SingletonModel::new(p.clone(), d.clone()).unwrap();
+        for (j, &c) in p.cores().iter().enumerate() {
+            assert_eq!(m.eval(c), d[j], "core {j}");
+            let right = if j < 10 { j } else { 9 };
+            assert_eq!(p.segment(c), right, "core {j}");
+            let expected = (d[right + 1] - d[right]) / (p.cores()[right + 1] - p.cores()[right]);
+            assert_eq!(m.slope(c), expected, "core {j}");
+        }
+        // Just left of a core the left segment holds.
+        let below = f64::from_bits(p.cores()[3].to_bits() - 1);
+        assert_eq!(p.segment(below), 2);
+        // Hand-written cores that are uniform only up to rounding.
+        let q = Partition::new(vec![0.0, 0.1, 0.2, 0.3, 0.4]).unwrap();
+        assert!(q.is_uniform());
+        for (j, &c) in q.cores().iter().enumerate() {
+            assert_eq!(q.segment(c), j.min(3));
+        }
+    }
+
+    #[test]
+    fn nan_is_nan_and_checked_api_errs() {
+        let m = model(&[0.0, 1.0], &[0.0, 1.0]);
+        assert!(m.eval(f64::NAN).is_nan());
+        assert!(m.slope(f64::NAN).is_nan());
+        assert_eq!(m.try_eval(f64::NAN), Err(Error::NanInput { index: 0 }));
+        assert_eq!(m.try_slope(f64::NAN), Err(Error::NanInput { index: 0 }));
+        assert_eq!(m.try_eval(f64::INFINITY), Ok(1.0));
+        assert_eq!(m.try_eval(f64::NEG_INFINITY), Ok(0.0));
+    }
+
+    #[test]
+    fn bad_consequents_are_rejected_and_leave_the_model() {
+        let p = Partition::uniform(0.0, 1.0, 3).unwrap();
+        assert_eq!(
+            SingletonModel::new(p.clone(), vec![0.0, 1.0]),
+            Err(Error::LengthMismatch {
+                expected: 3,
+                found: 2
+            })
+        );
+        assert_eq!(
+            SingletonModel::new(p.clone(), vec![0.0, 1.0, f64::INFINITY]),
+            Err(Error::NonFinite { index: 2 })
+        );
+        let mut m = SingletonModel::new(p, vec![0.0, 1.0, 2.0]).unwrap();
+        assert_eq!(
+            m.set_consequents(&[0.0, f64::NAN, 1.0]),
+            Err(Error::NonFinite { index: 1 })
+        );
+        assert_eq!(m.consequents(), &[0.0, 1.0, 2.0]);
+    }
+
+    #[test]
+    fn projection_in_place_matches_projected_model() {
+        let mut m = model(&[0.0, 1.0, 2.0, 4.0], &[3.0, 1.0, 2.0, 0.0]);
+        assert_eq!(m.monotonicity(), Monotonicity::NotMonotone);
+        let w = [1.0, 2.0, 1.0, 1.0];
+        let z = m
+            .monotone_projection(Some(&w), Direction::Decreasing)
+            .unwrap();
+        // 3 | 1 (w2), 2 pool to 4/3, then 0: 3, 4/3, 4/3, 0.
+        assert_eq!(z.consequents()[0], 3.0);
+        assert!((z.consequents()[1] - 4.0 / 3.0).abs() < 1e-15);
+        assert_eq!(z.consequents()[1], z.consequents()[2]);
+        assert_eq!(z.consequents()[3], 0.0);
+        assert!(z.is_monotone(Direction::Decreasing, false));
+        let mut work = MonotoneWorkspace::new(4);
+        m.project_monotone_mut(Some(&w), Direction::Decreasing, &mut work)
+            .unwrap();
+        assert_eq!(m, z);
+    }
 }
