@@ -1,0 +1,313 @@
+//! The controller's configuration: the fields of the C ABI's `FhgpcConfig`
+//! (fixed within ABI version 1) and the [`Tuning`] beyond them.
+
+use core::fmt;
+
+/// Largest magnitude any finite configuration value may have (ABI.md).
+pub const MAX_MAGNITUDE: f64 = 1e12;
+
+/// Configuration of the adaptive controller, one field per `FhgpcConfig`
+/// field of the C ABI, with the same meaning and ranges.
+///
+/// ```
+/// use fhgpc::Config;
+/// let cfg = Config { hp: 15, hc: 2, lambda: 0.4, dv_max: 0.1, nd: 10, ..Config::default() };
+/// assert!(cfg.validate().is_ok());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    /// Sample time in seconds, `> 0`. Default 1.
+    pub sample_time: f64,
+    /// Fuzzy sets of the static nonlinearity, `2 ..= 64`; cores evenly spaced
+    /// over `[u_min, u_max]`. Default 6.
+    pub n_sets: usize,
+    /// Actuator lower limit (saturation). Default 0.
+    pub u_min: f64,
+    /// Actuator upper limit, `> u_min`. Default 1.
+    pub u_max: f64,
+    /// Actuator rate limit per sample, `> 0` or `INFINITY` (none). Default `INFINITY`.
+    pub du_max: f64,
+    /// Output lags, `1 ..= 8`. Default 1.
+    pub na: usize,
+    /// Input lags, `1 ..= 8`. Default 2.
+    pub nb: usize,
+    /// Known dead time in samples (the minimum when estimating), `<= 255`. Default 0.
+    pub nd: usize,
+    /// `> nd`: estimate the dead time in `[nd, nd_max]`; `<= nd`: fixed. Default 0.
+    pub nd_max: usize,
+    /// RLS forgetting factor, in `[0.9, 1]`. Default 0.995.
+    pub forgetting: f64,
+    /// Initial covariance `P(0) = p0 I`, `> 0`. Default 100.
+    pub p0: f64,
+    /// Prediction horizon beyond the dead time, `ŷ(k+nd+1) … ŷ(k+nd+hp)`,
+    /// `1 ..= 1000`. Default 15.
+    pub hp: usize,
+    /// Control horizon, `1 <= hc <= min(hp, 100)`. Default 2.
+    pub hc: usize,
+    /// Weight λ' on `Δv²` (4.81–4.83), `>= 0`. Default 0.1.
+    pub lambda: f64,
+    /// Bound on `|Δv|` per sample, `> 0` or `INFINITY`. Default `INFINITY`.
+    pub dv_max: f64,
+    /// Soft output lower limit, `-INFINITY` = none. Default `-INFINITY`.
+    pub y_min: f64,
+    /// Soft output upper limit, `INFINITY` = none, `>= y_min`. Default `INFINITY`.
+    pub y_max: f64,
+    /// Feedback error gain ξ of the adaptive inverse, `>= 0`. Default 0.
+    pub xi: f64,
+    /// Reference filter pole `p` in `[0, 1)`: `w(k) = p w(k-1) + (1-p) r(k)`
+    /// (section 4.4.1); 0 = none. Default 0.
+    pub ref_filter_pole: f64,
+    /// Actuator backlash (dead-band width), `>= 0`; `> 0` enables the MIQP
+    /// compensation. Default 0.
+    pub backlash: f64,
+    /// Input applied before the first step, in `[u_min, u_max]`. Default 0.
+    pub u_init: f64,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            sample_time: 1.0,
+            n_sets: 6,
+            u_min: 0.0,
+            u_max: 1.0,
+            du_max: f64::INFINITY,
+            na: 1,
+            nb: 2,
+            nd: 0,
+            nd_max: 0,
+            forgetting: 0.995,
+            p0: 100.0,
+            hp: 15,
+            hc: 2,
+            lambda: 0.1,
+            dv_max: f64::INFINITY,
+            y_min: f64::NEG_INFINITY,
+            y_max: f64::INFINITY,
+            xi: 0.0,
+            ref_filter_pole: 0.0,
+            backlash: 0.0,
+            u_init: 0.0,
+        }
+    }
+}
+
+/// A configuration value out of range; names the field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ConfigError {
+    /// The field, as named in `FhgpcConfig`/`FhgpcTuning`.
+    pub field: &'static str,
+    /// What the field must satisfy.
+    pub requirement: &'static str,
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "invalid config: {} must be {}",
+            self.field, self.requirement
+        )
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+fn err(field: &'static str, requirement: &'static str) -> Result<(), ConfigError> {
+    Err(ConfigError { field, requirement })
+}
+
+/// `x` is finite and within ±1e12, or is the infinity `inf_ok` allows.
+fn check_f64(field: &'static str, x: f64, inf_ok: Option<f64>) -> Result<(), ConfigError> {
+    if x.is_nan() {
+        return err(field, "a number (not NaN)");
+    }
+    if x.is_infinite() {
+        return if inf_ok == Some(x) {
+            Ok(())
+        } else {
+            err(field, "finite here")
+        };
+    }
+    if x.abs() > MAX_MAGNITUDE {
+        return err(field, "within +-1e12");
+    }
+    Ok(())
+}
+
+impl Config {
+    /// Checks every range of ABI.md ("Ranges and semantics"), naming the first
+    /// offending field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let inf = Some(f64::INFINITY);
+        check_f64("sample_time", self.sample_time, None)?;
+        if self.sample_time <= 0.0 {
+            return err("sample_time", "> 0");
+        }
+        if !(2..=64).contains(&self.n_sets) {
+            return err("n_sets", "in 2..=64");
+        }
+        check_f64("u_min", self.u_min, None)?;
+        check_f64("u_max", self.u_max, None)?;
+        if self.u_max <= self.u_min {
+            return err("u_max", "> u_min");
+        }
+        check_f64("du_max", self.du_max, inf)?;
+        if self.du_max <= 0.0 {
+            return err("du_max", "> 0 or INFINITY");
+        }
+        if !(1..=8).contains(&self.na) {
+            return err("na", "in 1..=8");
+        }
+        if !(1..=8).contains(&self.nb) {
+            return err("nb", "in 1..=8");
+        }
+        if self.nd > 255 {
+            return err("nd", "<= 255");
+        }
+        if self.nd_max > 255 {
+            return err("nd_max", "<= 255");
+        }
+        check_f64("forgetting", self.forgetting, None)?;
+        if !(0.9..=1.0).contains(&self.forgetting) {
+            return err("forgetting", "in [0.9, 1]");
+        }
+        check_f64("p0", self.p0, None)?;
+        if self.p0 <= 0.0 {
+            return err("p0", "> 0");
+        }
+        if !(1..=1000).contains(&self.hp) {
+            return err("hp", "in 1..=1000");
+        }
+        if self.hc < 1 || self.hc > self.hp || self.hc > 100 {
+            return err("hc", "in 1..=min(hp, 100)");
+        }
+        check_f64("lambda", self.lambda, None)?;
+        if self.lambda < 0.0 {
+            return err("lambda", ">= 0");
+        }
+        check_f64("dv_max", self.dv_max, inf)?;
+        if self.dv_max <= 0.0 {
+            return err("dv_max", "> 0 or INFINITY");
+        }
+        check_f64("y_min", self.y_min, Some(f64::NEG_INFINITY))?;
+        check_f64("y_max", self.y_max, inf)?;
+        if self.y_min > self.y_max {
+            return err("y_max", ">= y_min");
+        }
+        check_f64("xi", self.xi, None)?;
+        if self.xi < 0.0 {
+            return err("xi", ">= 0");
+        }
+        check_f64("ref_filter_pole", self.ref_filter_pole, None)?;
+        if !(0.0..1.0).contains(&self.ref_filter_pole) {
+            return err("ref_filter_pole", "in [0, 1)");
+        }
+        check_f64("backlash", self.backlash, None)?;
+        if self.backlash < 0.0 || self.backlash >= self.u_max - self.u_min {
+            return err("backlash", "in [0, u_max - u_min)");
+        }
+        check_f64("u_init", self.u_init, None)?;
+        if !(self.u_min..=self.u_max).contains(&self.u_init) {
+            return err("u_init", "in [u_min, u_max]");
+        }
+        Ok(())
+    }
+
+    /// Whether the dead time is estimated (`nd_max > nd`).
+    pub fn estimates_dead_time(&self) -> bool {
+        self.nd_max > self.nd
+    }
+}
+
+/// Settings beyond `FhgpcConfig` v1 (the C ABI's `FhgpcTuning`): the
+/// adaptation supervisor, the start-up prior and the optimiser limits. Every
+/// default suits a plant normalised to its actuator range; none is tuned to a
+/// particular scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tuning {
+    /// Penalty on the slack of the soft output limits. Default 1e4.
+    pub output_penalty: f64,
+    /// Iteration limit of each QP solve. Default 100.
+    pub qp_max_iter: usize,
+    /// Node limit of the backlash MIQP. Default 64.
+    pub mip_max_nodes: usize,
+    /// Time constant (seconds) of the start-up prior for the linear part:
+    /// `a = exp(-sample_time / τ)` on the first lag. Default 30.
+    pub prior_time_constant: f64,
+    /// Upper bound on each diagonal element of the RLS covariance (bounds the
+    /// covariance per direction, so unvisited sets cannot starve visited
+    /// ones). Default 1e3.
+    pub covariance_max: f64,
+    /// Upper limit of the variable forgetting factor, which rises from
+    /// `forgetting` towards it while the prediction error is at the noise
+    /// level. Equal to `forgetting` disables the variation. Default 0.9995.
+    pub forgetting_max: f64,
+    /// Learning is frozen while the range of `y` over the last
+    /// `accept_window` samples is below this many noise standard deviations
+    /// (the data carry too little information). Default 4.
+    pub excitation_threshold: f64,
+    /// Samples over which a new model must predict no worse than the current
+    /// one to be accepted. Default 50.
+    pub accept_window: usize,
+    /// Amplitude of an exciting dither added to `v` while the loop is
+    /// settled and the model is unconfirmed; 0 = off. Default 0.
+    pub dither_amplitude: f64,
+}
+
+impl Default for Tuning {
+    fn default() -> Self {
+        Tuning {
+            output_penalty: 1e4,
+            qp_max_iter: 100,
+            mip_max_nodes: 64,
+            prior_time_constant: 30.0,
+            covariance_max: 1e3,
+            forgetting_max: 0.9995,
+            excitation_threshold: 4.0,
+            accept_window: 50,
+            dither_amplitude: 0.0,
+        }
+    }
+}
+
+impl Tuning {
+    /// Checks every range, naming the first offending field; `config` gives
+    /// the forgetting factor the variable one starts from.
+    pub fn validate(&self, config: &Config) -> Result<(), ConfigError> {
+        check_f64("output_penalty", self.output_penalty, None)?;
+        if self.output_penalty <= 0.0 {
+            return err("output_penalty", "> 0");
+        }
+        if !(1..=10_000).contains(&self.qp_max_iter) {
+            return err("qp_max_iter", "in 1..=10000");
+        }
+        if !(1..=4096).contains(&self.mip_max_nodes) {
+            return err("mip_max_nodes", "in 1..=4096");
+        }
+        check_f64("prior_time_constant", self.prior_time_constant, None)?;
+        if self.prior_time_constant <= 0.0 {
+            return err("prior_time_constant", "> 0");
+        }
+        check_f64("covariance_max", self.covariance_max, None)?;
+        if self.covariance_max <= 0.0 {
+            return err("covariance_max", "> 0");
+        }
+        check_f64("forgetting_max", self.forgetting_max, None)?;
+        if self.forgetting_max < config.forgetting || self.forgetting_max > 1.0 {
+            return err("forgetting_max", "in [forgetting, 1]");
+        }
+        check_f64("excitation_threshold", self.excitation_threshold, None)?;
+        if self.excitation_threshold < 0.0 {
+            return err("excitation_threshold", ">= 0");
+        }
+        if !(1..=10_000).contains(&self.accept_window) {
+            return err("accept_window", "in 1..=10000");
+        }
+        check_f64("dither_amplitude", self.dither_amplitude, None)?;
+        if self.dither_amplitude < 0.0 {
+            return err("dither_amplitude", ">= 0");
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,168 @@
+//! What goes into and comes out of one sample.
+
+use core::fmt;
+
+/// Quality of the measurement (`FHGPC_QUALITY_*`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quality {
+    Good = 0,
+    /// Treated as [`Quality::Bad`].
+    Uncertain = 1,
+    Bad = 2,
+}
+
+impl TryFrom<u32> for Quality {
+    type Error = ();
+    fn try_from(v: u32) -> Result<Self, ()> {
+        match v {
+            0 => Ok(Quality::Good),
+            1 => Ok(Quality::Uncertain),
+            2 => Ok(Quality::Bad),
+            _ => Err(()),
+        }
+    }
+}
+
+/// Operating mode (`FHGPC_MODE_*`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// The controller computes `u`.
+    Auto = 0,
+    /// The operator sets `u`; the controller tracks it.
+    Manual = 1,
+    /// `u` is forced from outside (cascade, interlock); tracked.
+    Track = 2,
+}
+
+impl TryFrom<u32> for Mode {
+    type Error = ();
+    fn try_from(v: u32) -> Result<Self, ()> {
+        match v {
+            0 => Ok(Mode::Auto),
+            1 => Ok(Mode::Manual),
+            2 => Ok(Mode::Track),
+            _ => Err(()),
+        }
+    }
+}
+
+/// One sample's input (`FhgpcStepInput`).
+///
+/// ```
+/// use fhgpc::{Mode, Quality, StepInput};
+/// let input = StepInput { setpoint: 0.5, y: 0.1, ..StepInput::default() };
+/// assert_eq!(input.quality, Quality::Good);
+/// assert_eq!(input.mode, Mode::Auto);
+/// assert!(input.u_applied.is_nan());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInput {
+    /// Set point `r(k)`.
+    pub setpoint: f64,
+    /// Measurement `y(k)`.
+    pub y: f64,
+    pub quality: Quality,
+    pub mode: Mode,
+    /// Input actually applied during the last sample; NaN = as commanded.
+    pub u_applied: f64,
+}
+
+impl Default for StepInput {
+    fn default() -> Self {
+        StepInput {
+            setpoint: 0.0,
+            y: 0.0,
+            quality: Quality::Good,
+            mode: Mode::Auto,
+            u_applied: f64::NAN,
+        }
+    }
+}
+
+/// The `FHGPC_FLAG_*` bits of [`StepOutput::flags`] and the diagnostics.
+pub mod flags {
+    /// `u` at `u_min` or `u_max`.
+    pub const SATURATED: u32 = 1;
+    /// `|u - u_prev|` at `du_max` or `|Δv|` at `dv_max`.
+    pub const RATE_LIMITED: u32 = 2;
+    /// `y` rejected (NaN, inf, > 1e12, BAD/UNCERTAIN); last output held.
+    pub const MEASUREMENT_REJECT: u32 = 4;
+    /// The optimiser failed; a fallback move was used.
+    pub const FALLBACK: u32 = 8;
+    /// An output limit was relaxed (slack > 0).
+    pub const OUTPUT_SOFTENED: u32 = 16;
+    /// `v` outside the model's reachable range.
+    pub const INVERSE_CLIPPED: u32 = 32;
+    /// Learning was frozen at this sample (bad data, unknown input, too
+    /// little excitation, or a new model rejected by the supervisor).
+    pub const ADAPTATION_FROZEN: u32 = 64;
+}
+
+/// How the optimiser's outcome turned into the output (ABI.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepStatus {
+    /// Solved (or not in AUTO: nothing to solve).
+    Ok,
+    /// Iteration or node limit; the best feasible point found was used.
+    TimeLimit,
+    /// No feasible point in time or a numerical failure; fallback used.
+    Numerical,
+    /// Hard limits could not all be met; the admissible input nearest the plan.
+    Infeasible,
+}
+
+/// One sample's output (`FhgpcStepOutput` plus the status).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutput {
+    /// Input to apply now (the tracked input outside AUTO).
+    pub u: f64,
+    /// 0 none, 1 shifted previous plan, 2 hold last u, 3 request manual.
+    pub fallback_level: u32,
+    /// [`flags`] bits.
+    pub flags: u32,
+    pub status: StepStatus,
+}
+
+/// A per-call input was rejected (NaN, infinite or out of range): the
+/// controller kept its learned state and histories and holds its last output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputError {
+    /// Static description, safe to report from a real-time context.
+    pub reason: &'static str,
+    /// The output held (the last one).
+    pub held: StepOutput,
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.reason)
+    }
+}
+
+impl std::error::Error for InputError {}
+
+/// The controller's view of its last sample (`FhgpcDiagnostics`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Diagnostics {
+    /// Samples that produced a computed or fallback `u`.
+    pub steps: u64,
+    /// Filtered set point used at the last step.
+    pub w: f64,
+    /// Virtual control action (GPC output).
+    pub v: f64,
+    /// Its increment.
+    pub dv: f64,
+    /// Input returned at the last step.
+    pub u: f64,
+    /// One-step-ahead prediction made at the last step.
+    pub y_pred: f64,
+    /// `y(k) − ŷ(k|k−1)`.
+    pub prediction_error: f64,
+    /// Dead time in use.
+    pub nd_estimate: usize,
+    pub qp_iterations: u32,
+    /// Branch-and-bound nodes; 0 without backlash.
+    pub mip_nodes: u32,
+    /// [`flags`] bits.
+    pub flags: u32,
+}
