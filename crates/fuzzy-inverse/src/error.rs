@@ -1,0 +1,62 @@
+use core::fmt;
+
+/// Why an inverse could not be built, refreshed or evaluated.
+///
+/// Every `Err` leaves the object exactly as it was before the call.
+///
+/// ```
+/// use fuzzy_inverse::{Error, ExactInverse, InverseSettings};
+/// use ts_fuzzy::Partition;
+/// let p = Partition::uniform(0.0, 1.0, 3).unwrap();
+/// let e = ExactInverse::new(p, &[0.0, 1.0], InverseSettings::default()).unwrap_err();
+/// assert_eq!(e, Error::LengthMismatch { expected: 3, found: 2 });
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Error {
+    /// A slice had the wrong length (one value per fuzzy set is expected).
+    LengthMismatch { expected: usize, found: usize },
+    /// Consequent `index` is NaN or infinite.
+    NonFiniteConsequent { index: usize },
+    /// Weight `index` of a weighted refresh is not finite and positive.
+    BadWeight { index: usize },
+    /// An input of a per-sample call (`v`, `u`, the previous input or the
+    /// forward model's value) is NaN or infinite.
+    NonFiniteInput,
+    /// A setting is out of its documented range.
+    InvalidSetting { name: &'static str },
+    /// The partition or forward model was rejected by `ts-fuzzy`.
+    Model(ts_fuzzy::Error),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::LengthMismatch { expected, found } => {
+                write!(f, "expected {expected} values, got {found}")
+            }
+            Error::NonFiniteConsequent { index } => {
+                write!(f, "consequent {index} is not finite")
+            }
+            Error::BadWeight { index } => write!(f, "weight {index} is not finite and positive"),
+            Error::NonFiniteInput => write!(f, "input is NaN or infinite"),
+            Error::InvalidSetting { name } => write!(f, "setting `{name}` is out of range"),
+            Error::Model(e) => write!(f, "fuzzy model: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Error::Model(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<ts_fuzzy::Error> for Error {
+    fn from(e: ts_fuzzy::Error) -> Self {
+        Error::Model(e)
+    }
+}
