@@ -4,3 +4,37 @@
 //! over it, a Clarabel backend as reference and fallback, and the actuator
 //! models (saturation, rate limit, backlash) with their constraints over a
 //! horizon.
+//!
+//! # The QP (seed 4.7.3.2, (4.67)–(4.80))
+//!
+//! ```text
+//! min ½xᵀHx + fᵀx   s.t.  A_eq x = b_eq,  A x <= b,  lb <= x <= ub
+//! ```
+//!
+//! - [`QpProblem`]: borrowed column-major view (`h` n×n, `f`, `a` m×n, `b`,
+//!   optional `a_eq`/`b_eq`, optional `lb`/`ub` with `±INFINITY` allowed).
+//! - [`QpSolver::new`]`(n_max, m_max, QpSettings)`: the dual active-set solver,
+//!   all workspace preallocated; `m_max` counts general plus equality rows.
+//! - [`QpBackend::solve`]`(&problem, WarmStart) -> Result<QpStatus, QpError>`:
+//!   `Err` is invalid use (dimensions, capacity, NaN, asymmetric `H`, bad
+//!   warm-start index), detected before any work; [`QpStatus`] is the
+//!   numerical outcome. The solution, multipliers and objective are returned
+//!   only after [`QpStatus::Optimal`]; a Farkas certificate after
+//!   [`QpStatus::PrimalInfeasible`].
+//! - The Cholesky factor of `H` and the transformed rows are kept while `H`,
+//!   `A`, `A_eq` stay bitwise equal: a GPC with a fixed model just calls
+//!   `solve` each sample with new `f`, `b`, bounds.
+//! - Constraint numbering (multipliers, active set, warm start):
+//!   [`ConstraintIndex`].
+#![allow(non_snake_case)]
+// Index loops mirror the subscripts of the factorisation formulas.
+#![allow(clippy::needless_range_loop)]
+
+mod clarabel_backend;
+mod dual_active_set;
+mod gram_ldl;
+mod qp;
+
+pub use clarabel_backend::{ClarabelQp, ClarabelSettings};
+pub use dual_active_set::{QpSettings, QpSolver};
+pub use qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, WarmStart};

@@ -1,0 +1,224 @@
+//! Clarabel (interior point) behind [`QpBackend`]: the reference in tests and
+//! a robust fallback. It builds a fresh Clarabel problem per solve and so
+//! allocates; it is not for the per-sample path of a PLC.
+
+use crate::dual_active_set::cholesky_upper_to;
+use crate::qp::{QpBackend, QpError, QpProblem, QpStatus, WarmStart};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
+};
+
+/// Settings of [`ClarabelQp`]; each default is given beside its field.
+///
+/// ```
+/// use miqp_actuator::ClarabelSettings;
+/// assert_eq!(ClarabelSettings::default().tol, 1e-10);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClarabelSettings {
+    /// Clarabel's `tol_gap_abs`, `tol_gap_rel`, `tol_feas` and the infeasibility
+    /// tolerances. Default `1e-10` (tighter than Clarabel's 1e-8, so that it can
+    /// serve as a 1e-8 reference).
+    pub tol: f64,
+    /// Interior-point iteration limit. Default 200.
+    pub max_iter: u32,
+    /// Convexity tolerance (as [`crate::QpSettings::pd_tol`]). Default `1e-13`.
+    pub pd_tol: f64,
+    /// Symmetry tolerance (as [`crate::QpSettings::sym_tol`]). Default `1e-10`.
+    pub sym_tol: f64,
+}
+
+impl Default for ClarabelSettings {
+    fn default() -> Self {
+        Self {
+            tol: 1e-10,
+            max_iter: 200,
+            pd_tol: 1e-13,
+            sym_tol: 1e-10,
+        }
+    }
+}
+
+/// The Clarabel backend. Warm starts are ignored (interior point).
+///
+/// ```
+/// use miqp_actuator::{ClarabelQp, ClarabelSettings, QpBackend, QpProblem, QpStatus, WarmStart};
+/// let h = [2.0, 0.0, 0.0, 2.0];
+/// let f = [-2.0, -5.0];
+/// let (a, b) = ([1.0, 1.0], [1.0]);
+/// let p = QpProblem::new(&h, &f).with_inequalities(&a, &b);
+/// let mut s = ClarabelQp::new(ClarabelSettings::default());
+/// assert_eq!(s.solve(&p, WarmStart::Cold).unwrap(), QpStatus::Optimal);
+/// let x = s.solution().unwrap();
+/// assert!((x[0] + 0.25).abs() < 1e-7 && (x[1] - 1.25).abs() < 1e-7); // projection of (1, 2.5)
+/// ```
+#[derive(Debug, Clone)]
+pub struct ClarabelQp {
+    settings: ClarabelSettings,
+    status: Option<QpStatus>,
+    x: Vec<f64>,
+    mult: Vec<f64>,
+    obj: f64,
+    iterations: usize,
+    clarabel_status: Option<SolverStatus>,
+}
+
+impl ClarabelQp {
+    /// A backend with the given settings.
+    pub fn new(settings: ClarabelSettings) -> Self {
+        Self {
+            settings,
+            status: None,
+            x: Vec::new(),
+            mult: Vec::new(),
+            obj: f64::NAN,
+            iterations: 0,
+            clarabel_status: None,
+        }
+    }
+
+    /// Clarabel's own status of the last solve.
+    pub fn clarabel_status(&self) -> Option<SolverStatus> {
+        self.clarabel_status
+    }
+}
+
+impl QpBackend for ClarabelQp {
+    fn solve(&mut self, p: &QpProblem<'_>, _warm: WarmStart<'_>) -> Result<QpStatus, QpError> {
+        p.validate_vectors()?;
+        p.validate_hessian(self.settings.sym_tol)?;
+        p.validate_matrices()?;
+        let n = p.n();
+        let (m, me) = (p.m(), p.m_eq());
+        let idx = p.index();
+        self.status = None;
+        let mut r = vec![0.0; n * n];
+        if !cholesky_upper_to(p.h, n, self.settings.pd_tol, &mut r) {
+            self.status = Some(QpStatus::NotConvex);
+            self.iterations = 0;
+            return Ok(QpStatus::NotConvex);
+        }
+        // rows: equalities, then finite inequalities and bounds, remembering
+        // which constraint index each row stands for
+        let mut ti = Vec::new();
+        let mut tj = Vec::new();
+        let mut tv = Vec::new();
+        let mut rhs = Vec::new();
+        let mut origin = Vec::new();
+        let mut push_dense = |a: &[f64], rows: usize, r: usize, b: f64, id: usize| {
+            let row = rhs.len();
+            for j in 0..n {
+                let v = a[r + j * rows];
+                if v != 0.0 {
+                    ti.push(row);
+                    tj.push(j);
+                    tv.push(v);
+                }
+            }
+            rhs.push(b);
+            origin.push(id);
+        };
+        for r in 0..me {
+            push_dense(p.a_eq, me, r, p.b_eq[r], idx.equality(r));
+        }
+        for r in 0..m {
+            if p.b[r].is_finite() {
+                push_dense(p.a, m, r, p.b[r], idx.row(r));
+            }
+        }
+        let mut add_bound = |i: usize, sign: f64, b: f64, id: usize| {
+            ti.push(rhs.len());
+            tj.push(i);
+            tv.push(sign);
+            rhs.push(b);
+            origin.push(id);
+        };
+        for i in 0..n {
+            if let Some(lb) = p.lb {
+                if lb[i].is_finite() {
+                    add_bound(i, -1.0, -lb[i], idx.lower(i));
+                }
+            }
+            if let Some(ub) = p.ub {
+                if ub[i].is_finite() {
+                    add_bound(i, 1.0, ub[i], idx.upper(i));
+                }
+            }
+        }
+        let rows = rhs.len();
+        let a = CscMatrix::new_from_triplets(rows, n, ti, tj, tv);
+        let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+        for j in 0..n {
+            for i in 0..=j {
+                let v = p.h[i + j * n];
+                if v != 0.0 {
+                    pi.push(i);
+                    pj.push(j);
+                    pv.push(v);
+                }
+            }
+        }
+        let pm = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+        let cones = [ZeroConeT(me), NonnegativeConeT(rows - me)];
+        let tol = self.settings.tol;
+        let settings = DefaultSettings {
+            verbose: false,
+            max_iter: self.settings.max_iter,
+            tol_gap_abs: tol,
+            tol_gap_rel: tol,
+            tol_feas: tol,
+            tol_infeas_abs: tol,
+            tol_infeas_rel: tol,
+            ..DefaultSettings::default()
+        };
+        let mut solver = match DefaultSolver::new(&pm, p.f, &a, &rhs, &cones, settings) {
+            Ok(s) => s,
+            // the data were validated above, so Clarabel's own checks pass
+            Err(_) => {
+                return Err(QpError::InvalidSettings {
+                    what: "clarabel setup",
+                })
+            }
+        };
+        solver.solve();
+        let sol = &solver.solution;
+        self.iterations = sol.iterations as usize;
+        self.clarabel_status = Some(sol.status);
+        let status = match sol.status {
+            SolverStatus::Solved => QpStatus::Optimal,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                QpStatus::PrimalInfeasible
+            }
+            _ => QpStatus::IterationLimit,
+        };
+        if status == QpStatus::Optimal {
+            self.x.clear();
+            self.x.extend_from_slice(&sol.x);
+            self.mult.clear();
+            self.mult.resize(idx.total(), 0.0);
+            for (k, &id) in origin.iter().enumerate() {
+                self.mult[id] = sol.z[k];
+            }
+            self.obj = p.objective(&self.x);
+        }
+        self.status = Some(status);
+        Ok(status)
+    }
+
+    fn solution(&self) -> Option<&[f64]> {
+        (self.status == Some(QpStatus::Optimal)).then_some(&self.x[..])
+    }
+
+    fn multipliers(&self) -> Option<&[f64]> {
+        (self.status == Some(QpStatus::Optimal)).then_some(&self.mult[..])
+    }
+
+    fn objective(&self) -> Option<f64> {
+        (self.status == Some(QpStatus::Optimal)).then_some(self.obj)
+    }
+
+    fn iterations(&self) -> usize {
+        self.iterations
+    }
+}

@@ -1,0 +1,797 @@
+//! Dual active-set QP solver (Goldfarb–Idnani family, in the form of
+//! Arnström's DAQP): a primal active-set method on the dual of the QP, with a
+//! recursively updated `L D Lᵀ` factor of the working set's Gram matrix.
+//!
+//! # Method
+//!
+//! With `H = RᵀR` (Cholesky) and `z = R x + R⁻ᵀ f` the QP becomes a
+//! least-distance problem
+//!
+//! ```text
+//! min ½‖z‖²  s.t.  m_jᵀ z <= d_j,   M = A R⁻¹ (rows normalised),  d = b + M R⁻ᵀ f,
+//! ```
+//!
+//! whose dual is `min ½ λᵀ M Mᵀ λ + dᵀλ, λ >= 0` (λ free on equalities). For a
+//! working set `W` the stationary point of the dual is the seed's (4.79),
+//! `λ_W = −(M_W M_Wᵀ)⁻¹ d_W`, and the primal point is (4.80), `z = −M_Wᵀ λ_W`.
+//! Starting from `λ = 0` (the unconstrained minimiser, always dual feasible),
+//! each iteration either
+//! - moves `λ` toward `λ_W` and drops the first multiplier that would turn
+//!   negative (4.77), or
+//! - accepts `λ_W`, and adds the most violated constraint (4.76) to `W`, or
+//!   returns optimal when none is violated beyond `primal_tol`;
+//! - when an added row is dependent on `W` (zero pivot), moves along the null
+//!   vector `p` of the Gram matrix; if no multiplier blocks, `p` is a Farkas
+//!   certificate `Aᵀy = 0, bᵀy < 0, y >= 0` and the problem is infeasible.
+//!
+//! # Why this method
+//! GPC QPs are small and dense (`n = Hc`), `H` changes rarely, and most
+//! constraints are inactive: the dual method starts from the unconstrained
+//! optimum, touches only the few active rows (`O(k²)` per update), needs no
+//! feasible starting point, detects infeasibility from the dual step instead
+//! of looping, and warm-starts naturally from a previous active set. This is
+//! why DAQP and qpOASES-style solvers dominate embedded MPC; interior-point
+//! methods (Clarabel) pay a full factorisation per iteration.
+//!
+//! # Caching
+//! `R⁻¹` and the normalised rows `M` are recomputed only when `H`, `A` or
+//! `A_eq` differ (bitwise) from the previous solve; a GPC with a fixed model
+//! thus pays per sample only `O(n·(m+n))` for `d` plus the active-set
+//! iterations.
+
+use crate::gram_ldl::GramLdl;
+use crate::qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, WarmStart};
+
+/// Settings of [`QpSolver`]; each default is given beside its field.
+///
+/// ```
+/// use miqp_actuator::QpSettings;
+/// let s = QpSettings { max_iter: 50, ..QpSettings::default() };
+/// assert_eq!(s.primal_tol, 1e-9);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QpSettings {
+    /// Iteration limit (each add or drop of a constraint is one). Default 1000.
+    pub max_iter: usize,
+    /// Primal feasibility tolerance on the normalised rows (distance in the
+    /// `z = Rx + R⁻ᵀf` metric). Default `1e-9`.
+    pub primal_tol: f64,
+    /// A multiplier counts as negative below `−dual_tol` (normalised rows).
+    /// Default `1e-12`.
+    pub dual_tol: f64,
+    /// A new row is dependent on the working set when its pivot (the squared
+    /// distance of the unit row from their span) is below this. Default `1e-12`.
+    pub singular_tol: f64,
+    /// `H` is not convex when a Cholesky pivot falls below
+    /// `pd_tol · max_i H_ii`. Default `1e-13`.
+    pub pd_tol: f64,
+    /// `H` is rejected as not symmetric when `|H_ij − H_ji| > sym_tol · max|H|`.
+    /// Default `1e-10`.
+    pub sym_tol: f64,
+}
+
+impl Default for QpSettings {
+    fn default() -> Self {
+        Self {
+            max_iter: 1000,
+            primal_tol: 1e-9,
+            dual_tol: 1e-12,
+            singular_tol: 1e-12,
+            pd_tol: 1e-13,
+            sym_tol: 1e-10,
+        }
+    }
+}
+
+impl QpSettings {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), QpError> {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if self.max_iter == 0 {
+            return Err(QpError::InvalidSettings { what: "max_iter" });
+        }
+        if !pos(self.primal_tol) {
+            return Err(QpError::InvalidSettings { what: "primal_tol" });
+        }
+        if !pos(self.dual_tol) {
+            return Err(QpError::InvalidSettings { what: "dual_tol" });
+        }
+        if !pos(self.singular_tol) || self.singular_tol >= 1.0 {
+            return Err(QpError::InvalidSettings {
+                what: "singular_tol",
+            });
+        }
+        if !pos(self.pd_tol) || self.pd_tol >= 1.0 {
+            return Err(QpError::InvalidSettings { what: "pd_tol" });
+        }
+        if !pos(self.sym_tol) {
+            return Err(QpError::InvalidSettings { what: "sym_tol" });
+        }
+        Ok(())
+    }
+}
+
+/// The real-time dense QP solver (dual active set). All workspace is
+/// allocated in [`QpSolver::new`] for up to `n_max` variables and `m_max`
+/// general plus equality rows; [`QpBackend::solve`] allocates nothing.
+///
+/// ```
+/// use miqp_actuator::{QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart};
+/// // min (x0-1)² + (x1-2.5)²  s.t.  x0 + x1 <= 1, x >= 0
+/// let h = [2.0, 0.0, 0.0, 2.0];
+/// let f = [-2.0, -5.0];
+/// let (a, b) = ([1.0, 1.0], [1.0]);
+/// let (lb, ub) = ([0.0, 0.0], [f64::INFINITY; 2]);
+/// let p = QpProblem::new(&h, &f).with_inequalities(&a, &b).with_bounds(&lb, &ub);
+/// let mut s = QpSolver::new(2, 1, QpSettings::default()).unwrap();
+/// assert_eq!(s.solve(&p, WarmStart::Cold).unwrap(), QpStatus::Optimal);
+/// let x = s.solution().unwrap();
+/// assert!((x[0] - 0.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12);
+/// assert_eq!(s.active_set(), &[0, 1]); // the row, then the lower bound of x0
+/// ```
+#[derive(Debug, Clone)]
+pub struct QpSolver {
+    settings: QpSettings,
+    n_max: usize,
+    m_max: usize,
+    // cache key and validity
+    n: usize,
+    m: usize,
+    m_eq: usize,
+    h_ok: bool,
+    rows_ok: bool,
+    convex: bool,
+    h_key: Vec<f64>,
+    a_key: Vec<f64>,
+    // factorisation: R⁻¹ row-major upper (stride n), normalised rows M (stride n)
+    r: Vec<f64>,
+    rinv: Vec<f64>,
+    mrow: Vec<f64>,
+    inv_norm: Vec<f64>,
+    // per solve
+    f_copy: Vec<f64>,
+    v: Vec<f64>,
+    d: Vec<f64>,
+    z: Vec<f64>,
+    x: Vec<f64>,
+    ldl: GramLdl,
+    work: Vec<usize>,
+    lam: Vec<f64>,
+    lam_star: Vec<f64>,
+    g: Vec<f64>,
+    in_w: Vec<bool>,
+    mult: Vec<f64>,
+    cert: Vec<f64>,
+    active: Vec<usize>,
+    n_active: usize,
+    status: Option<QpStatus>,
+    iterations: usize,
+}
+
+impl QpSolver {
+    /// A solver for up to `n_max` variables and `m_max` rows (general
+    /// inequalities plus equalities; bounds come on top).
+    pub fn new(n_max: usize, m_max: usize, settings: QpSettings) -> Result<Self, QpError> {
+        settings.validate()?;
+        if n_max == 0 {
+            return Err(QpError::Empty);
+        }
+        let nc = m_max + 2 * n_max;
+        Ok(Self {
+            settings,
+            n_max,
+            m_max,
+            n: 0,
+            m: 0,
+            m_eq: 0,
+            h_ok: false,
+            rows_ok: false,
+            convex: false,
+            h_key: vec![0.0; n_max * n_max],
+            a_key: vec![0.0; m_max * n_max],
+            r: vec![0.0; n_max * n_max],
+            rinv: vec![0.0; n_max * n_max],
+            mrow: vec![0.0; nc * n_max],
+            inv_norm: vec![0.0; nc],
+            f_copy: vec![0.0; n_max],
+            v: vec![0.0; n_max],
+            d: vec![0.0; nc],
+            z: vec![0.0; n_max],
+            x: vec![0.0; n_max],
+            ldl: GramLdl::new(n_max + 1),
+            work: vec![0; n_max + 1],
+            lam: vec![0.0; n_max + 1],
+            lam_star: vec![0.0; n_max + 1],
+            g: vec![0.0; n_max + 1],
+            in_w: vec![false; nc],
+            mult: vec![0.0; nc],
+            cert: vec![0.0; nc],
+            active: vec![0; n_max + 1],
+            n_active: 0,
+            status: None,
+            iterations: 0,
+        })
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &QpSettings {
+        &self.settings
+    }
+
+    /// Capacity `(n_max, m_max)` given at construction.
+    pub fn capacity(&self) -> (usize, usize) {
+        (self.n_max, self.m_max)
+    }
+
+    /// Status of the last solve (`None` before the first).
+    pub fn status(&self) -> Option<QpStatus> {
+        self.status
+    }
+
+    /// The active set of the last optimal solve (constraint indices in
+    /// [`ConstraintIndex`] numbering, in the order they entered); empty
+    /// otherwise.
+    pub fn active_set(&self) -> &[usize] {
+        &self.active[..self.n_active]
+    }
+
+    /// After [`QpStatus::PrimalInfeasible`]: a Farkas certificate `y` in
+    /// [`ConstraintIndex`] numbering with `y >= 0` on the inequalities and
+    /// bounds, `A_eqᵀy_eq + Aᵀy_A − y_lb + y_ub = 0` and
+    /// `b_eqᵀy_eq + bᵀy_A − lbᵀy_lb + ubᵀy_ub = −1` (up to rounding).
+    pub fn farkas_certificate(&self) -> Option<&[f64]> {
+        match self.status {
+            Some(QpStatus::PrimalInfeasible) => Some(&self.cert[..self.nc()]),
+            _ => None,
+        }
+    }
+
+    /// Forgets the cached factorisation, so that the next solve refactors.
+    pub fn invalidate(&mut self) {
+        self.h_ok = false;
+        self.rows_ok = false;
+    }
+
+    fn nc(&self) -> usize {
+        self.m_eq + self.m + 2 * self.n
+    }
+
+    fn index(&self) -> ConstraintIndex {
+        ConstraintIndex {
+            n: self.n,
+            m: self.m,
+            m_eq: self.m_eq,
+        }
+    }
+
+    /// Validates `problem` and refreshes the cache; nothing changes on `Err`.
+    fn prepare(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> Result<(), QpError> {
+        let n = p.n();
+        if n > self.n_max {
+            return Err(QpError::Capacity {
+                what: "n",
+                max: self.n_max,
+                got: n,
+            });
+        }
+        if p.m() + p.m_eq() > self.m_max {
+            return Err(QpError::Capacity {
+                what: "m",
+                max: self.m_max,
+                got: p.m() + p.m_eq(),
+            });
+        }
+        p.validate_vectors()?;
+        let same_dims = n == self.n && p.m() == self.m && p.m_eq() == self.m_eq;
+        let h_same = same_dims && self.h_ok && self.h_key[..n * n] == *p.h;
+        let (me, m) = (p.m_eq() * n, p.m() * n);
+        let rows_same =
+            h_same && self.rows_ok && self.a_key[..me] == *p.a_eq && self.a_key[me..me + m] == *p.a;
+        if !h_same {
+            p.validate_hessian(self.settings.sym_tol)?;
+        }
+        if !rows_same {
+            p.validate_matrices()?;
+        }
+        if let WarmStart::ActiveSet(ws) = warm {
+            let total = p.index().total();
+            if let Some(&index) = ws.iter().find(|&&j| j >= total) {
+                return Err(QpError::WarmStartIndex { index, total });
+            }
+        }
+        // From here on nothing can fail.
+        if !same_dims {
+            self.n = n;
+            self.m = p.m();
+            self.m_eq = p.m_eq();
+            self.n_active = 0;
+        }
+        if !h_same {
+            self.h_key[..n * n].copy_from_slice(p.h);
+            self.h_ok = true;
+            self.convex = self.factor_hessian();
+        }
+        if !rows_same {
+            self.a_key[..me].copy_from_slice(p.a_eq);
+            self.a_key[me..me + m].copy_from_slice(p.a);
+            self.rows_ok = true;
+            if self.convex {
+                self.build_rows();
+            }
+        }
+        Ok(())
+    }
+
+    /// `H = RᵀR`, then `R⁻¹`; `false` when a pivot is not positive enough.
+    fn factor_hessian(&mut self) -> bool {
+        let n = self.n;
+        let r = &mut self.r;
+        if !cholesky_upper_to(&self.h_key[..n * n], n, self.settings.pd_tol, r) {
+            return false;
+        }
+        // R⁻¹ by back substitution, column by column.
+        let ri = &mut self.rinv;
+        for c in 0..n {
+            for i in (0..n).rev() {
+                if i > c {
+                    ri[i * n + c] = 0.0;
+                    continue;
+                }
+                let mut s = if i == c { 1.0 } else { 0.0 };
+                for k in i + 1..=c {
+                    s -= r[i * n + k] * ri[k * n + c];
+                }
+                ri[i * n + c] = s / r[i * n + i];
+            }
+        }
+        true
+    }
+
+    /// Normalised rows `m_j = R⁻ᵀ a_j / ‖R⁻ᵀ a_j‖` of every constraint.
+    fn build_rows(&mut self) {
+        let n = self.n;
+        let (me, m) = (self.m_eq, self.m);
+        let ri = &self.rinv;
+        for j in 0..me + m {
+            // a_eq rows first, then a rows, both column-major in a_key
+            let (base, stride, r) = if j < me {
+                (0, me, j)
+            } else {
+                (me * n, m, j - me)
+            };
+            let row = &mut self.mrow[j * n..(j + 1) * n];
+            let mut nrm = 0.0;
+            for k in 0..n {
+                let mut s = 0.0;
+                for i in 0..=k {
+                    s += ri[i * n + k] * self.a_key[base + r + i * stride];
+                }
+                row[k] = s;
+                nrm += s * s;
+            }
+            let nrm = nrm.sqrt();
+            if nrm > 0.0 {
+                let inv = 1.0 / nrm;
+                row.iter_mut().for_each(|v| *v *= inv);
+                self.inv_norm[j] = inv;
+            } else {
+                self.inv_norm[j] = 0.0;
+            }
+        }
+        for i in 0..n {
+            let src = &ri[i * n..(i + 1) * n];
+            let nrm = src.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let inv = 1.0 / nrm;
+            let lo = me + m + i;
+            let up = me + m + n + i;
+            for k in 0..n {
+                self.mrow[lo * n + k] = -src[k] * inv;
+                self.mrow[up * n + k] = src[k] * inv;
+            }
+            self.inv_norm[lo] = inv;
+            self.inv_norm[up] = inv;
+        }
+    }
+
+    fn dot_row(&self, j: usize, y: &[f64]) -> f64 {
+        let n = self.n;
+        self.mrow[j * n..(j + 1) * n]
+            .iter()
+            .zip(y)
+            .map(|(a, b)| a * b)
+            .sum()
+    }
+
+    /// Appends constraint `j` to the factor; returns the pivot.
+    fn push_row(&mut self, j: usize) -> f64 {
+        let n = self.n;
+        let k = self.ldl.len();
+        let mj = &self.mrow[j * n..(j + 1) * n];
+        for (t, &w) in self.work[..k].iter().enumerate() {
+            let mw = &self.mrow[w * n..(w + 1) * n];
+            self.g[t] = mw.iter().zip(mj).map(|(a, b)| a * b).sum();
+        }
+        let gamma = mj.iter().map(|a| a * a).sum();
+        let piv = self.ldl.push(&self.g[..k], gamma);
+        self.work[k] = j;
+        self.lam[k] = 0.0;
+        piv
+    }
+
+    fn remove_at(&mut self, pos: usize) {
+        let k = self.ldl.len();
+        self.in_w[self.work[pos]] = false;
+        self.ldl.remove(pos);
+        for t in pos..k - 1 {
+            self.work[t] = self.work[t + 1];
+            self.lam[t] = self.lam[t + 1];
+        }
+    }
+
+    /// Writes the Farkas certificate from the dual direction in `lam_star`
+    /// (over the `k` working rows), scaled to `rhs = −1`.
+    fn finish_infeasible(&mut self, k: usize) -> QpStatus {
+        let nc = self.nc();
+        self.cert[..nc].iter_mut().for_each(|c| *c = 0.0);
+        let mut rhs = 0.0;
+        for t in 0..k {
+            let j = self.work[t];
+            let y = self.lam_star[t] * self.inv_norm[j];
+            self.cert[j] = y;
+            rhs += self.lam_star[t] * self.d[j];
+        }
+        // dᵀp equals the certificate's bᵀy (the R⁻ᵀf parts cancel since Aᵀy = 0)
+        if rhs < 0.0 {
+            let s = -1.0 / rhs;
+            self.cert[..nc].iter_mut().for_each(|c| *c *= s);
+        }
+        self.n_active = 0;
+        QpStatus::PrimalInfeasible
+    }
+
+    fn run(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> QpStatus {
+        let n = self.n;
+        let (me, m) = (self.m_eq, self.m);
+        let nc = self.nc();
+        let st = self.settings;
+        self.iterations = 0;
+        if !self.convex {
+            self.n_active = 0;
+            return QpStatus::NotConvex;
+        }
+        self.f_copy[..n].copy_from_slice(p.f);
+        // v = R⁻ᵀ f
+        for k in 0..n {
+            let mut s = 0.0;
+            for i in 0..=k {
+                s += self.rinv[i * n + k] * p.f[i];
+            }
+            self.v[k] = s;
+        }
+        // d = b/‖m̂‖ + m·v
+        for j in 0..nc {
+            let rhs = if j < me {
+                p.b_eq[j]
+            } else if j < me + m {
+                p.b[j - me]
+            } else if j < me + m + n {
+                p.lb.map_or(f64::INFINITY, |lb| -lb[j - me - m])
+            } else {
+                p.ub.map_or(f64::INFINITY, |ub| ub[j - me - m - n])
+            };
+            let inv = self.inv_norm[j];
+            self.d[j] = if inv == 0.0 {
+                // zero row: 0 <= rhs (or 0 = rhs) holds or is infeasible alone
+                let bad = if j < me {
+                    rhs.abs() > st.primal_tol
+                } else {
+                    rhs < -st.primal_tol
+                };
+                if bad {
+                    self.cert[..nc].iter_mut().for_each(|c| *c = 0.0);
+                    self.cert[j] = -1.0 / rhs;
+                    self.n_active = 0;
+                    return QpStatus::PrimalInfeasible;
+                }
+                f64::INFINITY
+            } else if rhs == f64::INFINITY {
+                f64::INFINITY
+            } else {
+                rhs * inv + self.dot_row(j, &self.v[..n])
+            };
+        }
+        self.in_w[..nc].iter_mut().for_each(|b| *b = false);
+        self.ldl.clear();
+        // equalities first: they never leave the working set
+        for j in 0..me {
+            if self.d[j] == f64::INFINITY {
+                continue;
+            }
+            let piv = self.push_row(j);
+            if piv <= st.singular_tol {
+                let k = self.ldl.len();
+                self.ldl.null_vector_to(&mut self.lam_star[..k]);
+                let dp: f64 = (0..k)
+                    .map(|t| self.lam_star[t] * self.d[self.work[t]])
+                    .sum();
+                let scale: f64 = (0..k)
+                    .map(|t| (self.lam_star[t] * self.d[self.work[t]]).abs())
+                    .sum();
+                if dp.abs() <= st.primal_tol * (1.0 + scale) {
+                    self.ldl.pop();
+                    continue;
+                }
+                if dp > 0.0 {
+                    self.lam_star[..k].iter_mut().for_each(|v| *v = -*v);
+                }
+                return self.finish_infeasible(k);
+            }
+            self.in_w[j] = true;
+        }
+        let warm_set: &[usize] = match warm {
+            WarmStart::Cold => &[],
+            WarmStart::Previous => &[],
+            WarmStart::ActiveSet(s) => s,
+        };
+        let n_prev = if matches!(warm, WarmStart::Previous) {
+            self.n_active
+        } else {
+            warm_set.len()
+        };
+        for t in 0..n_prev {
+            let j = if matches!(warm, WarmStart::Previous) {
+                self.active[t]
+            } else {
+                warm_set[t]
+            };
+            if j < me || self.in_w[j] || self.d[j] == f64::INFINITY || self.ldl.len() >= n {
+                continue;
+            }
+            if self.push_row(j) <= st.singular_tol {
+                self.ldl.pop();
+            } else {
+                self.in_w[j] = true;
+            }
+        }
+        let mut singular = false;
+        loop {
+            if self.iterations >= st.max_iter {
+                self.n_active = 0;
+                return QpStatus::IterationLimit;
+            }
+            self.iterations += 1;
+            let k = self.ldl.len();
+            if singular {
+                self.ldl.null_vector_to(&mut self.lam_star[..k]);
+                let mut block = usize::MAX;
+                let mut tmin = f64::INFINITY;
+                for t in 0..k - 1 {
+                    let pt = self.lam_star[t];
+                    if self.work[t] >= me && pt < 0.0 {
+                        let tt = -self.lam[t] / pt;
+                        if tt < tmin {
+                            tmin = tt;
+                            block = t;
+                        }
+                    }
+                }
+                if block == usize::MAX {
+                    return self.finish_infeasible(k);
+                }
+                for t in 0..k {
+                    self.lam[t] += tmin * self.lam_star[t];
+                }
+                self.lam[block] = 0.0;
+                self.remove_at(block);
+                singular = false;
+                continue;
+            }
+            for t in 0..k {
+                self.lam_star[t] = -self.d[self.work[t]];
+            }
+            self.ldl.solve_mut(&mut self.lam_star[..k]);
+            let mut block = usize::MAX;
+            let mut tmin = f64::INFINITY;
+            for t in 0..k {
+                let ls = self.lam_star[t];
+                if self.work[t] >= me && ls < -st.dual_tol {
+                    let l = self.lam[t];
+                    let tt = l / (l - ls);
+                    if tt < tmin {
+                        tmin = tt;
+                        block = t;
+                    }
+                }
+            }
+            if block != usize::MAX {
+                for t in 0..k {
+                    self.lam[t] += tmin * (self.lam_star[t] - self.lam[t]);
+                }
+                self.remove_at(block);
+                continue;
+            }
+            self.lam[..k].copy_from_slice(&self.lam_star[..k]);
+            // z = −M_Wᵀ λ
+            self.z[..n].iter_mut().for_each(|v| *v = 0.0);
+            for t in 0..k {
+                let w = self.work[t];
+                let l = self.lam[t];
+                for (zi, mi) in self.z[..n].iter_mut().zip(&self.mrow[w * n..(w + 1) * n]) {
+                    *zi -= l * mi;
+                }
+            }
+            let mut jmin = usize::MAX;
+            let mut smin = -st.primal_tol;
+            for j in me..nc {
+                let dj = self.d[j];
+                if dj == f64::INFINITY || self.in_w[j] {
+                    continue;
+                }
+                let s = dj - self.dot_row(j, &self.z[..n]);
+                if s < smin {
+                    smin = s;
+                    jmin = j;
+                }
+            }
+            if jmin == usize::MAX {
+                self.finish_optimal(k);
+                return QpStatus::Optimal;
+            }
+            if k > n {
+                // cannot happen with exact arithmetic: more than n independent rows
+                self.n_active = 0;
+                return QpStatus::IterationLimit;
+            }
+            let piv = self.push_row(jmin);
+            self.in_w[jmin] = true;
+            singular = piv <= st.singular_tol;
+        }
+    }
+
+    fn finish_optimal(&mut self, k: usize) {
+        let n = self.n;
+        let nc = self.nc();
+        for i in 0..n {
+            self.z[i] -= self.v[i];
+        }
+        for i in 0..n {
+            let mut s = 0.0;
+            for c in i..n {
+                s += self.rinv[i * n + c] * self.z[c];
+            }
+            self.x[i] = s;
+        }
+        self.mult[..nc].iter_mut().for_each(|v| *v = 0.0);
+        for t in 0..k {
+            let j = self.work[t];
+            self.mult[j] = self.lam[t] * self.inv_norm[j];
+            self.active[t] = j;
+        }
+        self.n_active = k;
+    }
+}
+
+/// Cholesky factor `H = RᵀR` of the column-major `n×n` `h` into `r`
+/// (row-major upper, stride `n`); `false` when a pivot falls below
+/// `pd_tol · max_i H_ii`, i.e. `H` is not positive definite beyond the tolerance.
+pub(crate) fn cholesky_upper_to(h: &[f64], n: usize, pd_tol: f64, r: &mut [f64]) -> bool {
+    let dmax = (0..n).fold(0.0f64, |s, i| s.max(h[i + i * n]));
+    if dmax.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return false;
+    }
+    for j in 0..n {
+        let mut s = h[j + j * n];
+        for k in 0..j {
+            s -= r[k * n + j] * r[k * n + j];
+        }
+        if s <= pd_tol * dmax {
+            return false;
+        }
+        let rjj = s.sqrt();
+        r[j * n + j] = rjj;
+        for i in j + 1..n {
+            let mut s = h[j + i * n];
+            for k in 0..j {
+                s -= r[k * n + j] * r[k * n + i];
+            }
+            r[j * n + i] = s / rjj;
+        }
+    }
+    true
+}
+
+impl QpBackend for QpSolver {
+    /// Solves without allocating; `R⁻¹` and the normalised rows are reused
+    /// when `H`, `A`, `A_eq` are bitwise unchanged since the last solve.
+    fn solve(&mut self, problem: &QpProblem<'_>, warm: WarmStart<'_>) -> Result<QpStatus, QpError> {
+        self.prepare(problem, warm)?;
+        let status = self.run(problem, warm);
+        self.status = Some(status);
+        Ok(status)
+    }
+
+    fn solution(&self) -> Option<&[f64]> {
+        match self.status {
+            Some(QpStatus::Optimal) => Some(&self.x[..self.n]),
+            _ => None,
+        }
+    }
+
+    fn multipliers(&self) -> Option<&[f64]> {
+        match self.status {
+            Some(QpStatus::Optimal) => Some(&self.mult[..self.nc()]),
+            _ => None,
+        }
+    }
+
+    fn objective(&self) -> Option<f64> {
+        let x = self.solution()?;
+        let n = self.n;
+        let p = QpProblem::new(&self.h_key[..n * n], &self.f_copy[..n]);
+        Some(p.objective(x))
+    }
+
+    fn iterations(&self) -> usize {
+        self.iterations
+    }
+}
+
+impl QpSolver {
+    /// The constraint numbering of the last solved problem.
+    pub fn constraint_index(&self) -> ConstraintIndex {
+        self.index()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equality_and_bound_problem_by_hand() {
+        // min x0² + x1² s.t. x0 + x1 = 2, x1 <= 0.5  ->  x = (1.5, 0.5)
+        let h = [2.0, 0.0, 0.0, 2.0];
+        let f = [0.0, 0.0];
+        let (aeq, beq) = ([1.0, 1.0], [2.0]);
+        let lb = [f64::NEG_INFINITY; 2];
+        let ub = [f64::INFINITY, 0.5];
+        let p = QpProblem::new(&h, &f)
+            .with_equalities(&aeq, &beq)
+            .with_bounds(&lb, &ub);
+        let mut s = QpSolver::new(2, 1, QpSettings::default()).unwrap();
+        assert_eq!(s.solve(&p, WarmStart::Cold).unwrap(), QpStatus::Optimal);
+        let x = s.solution().unwrap();
+        assert!((x[0] - 1.5).abs() < 1e-12 && (x[1] - 0.5).abs() < 1e-12);
+        // stationarity: 2x + λ_eq [1,1] + μ_ub1 e1 = 0  ->  λ_eq = −3, μ = 2
+        let y = s.multipliers().unwrap();
+        assert!((y[0] + 3.0).abs() < 1e-12 && (y[4] - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn crossed_bounds_are_infeasible_with_certificate() {
+        let h = [1.0];
+        let f = [0.0];
+        let (lb, ub) = ([1.0], [0.0]);
+        let p = QpProblem::new(&h, &f).with_bounds(&lb, &ub);
+        let mut s = QpSolver::new(1, 0, QpSettings::default()).unwrap();
+        assert_eq!(
+            s.solve(&p, WarmStart::Cold).unwrap(),
+            QpStatus::PrimalInfeasible
+        );
+        let y = s.farkas_certificate().unwrap();
+        // −y_lb + y_ub = 0, −lb y_lb + ub y_ub = −1
+        assert!((y[1] - y[0]).abs() < 1e-12 && (-y[0] + 0.0 * y[1] + 1.0).abs() < 1e-12);
+        assert!(s.solution().is_none());
+    }
+
+    #[test]
+    fn indefinite_hessian_is_not_convex() {
+        let h = [1.0, 2.0, 2.0, 1.0];
+        let f = [0.0, 0.0];
+        let mut s = QpSolver::new(2, 0, QpSettings::default()).unwrap();
+        assert_eq!(
+            s.solve(&QpProblem::new(&h, &f), WarmStart::Cold).unwrap(),
+            QpStatus::NotConvex
+        );
+    }
+}

@@ -1,0 +1,238 @@
+//! `L D Lᵀ` factor of the Gram matrix `G = M_W M_Wᵀ` of the working set,
+//! updated by one row at a time (append, delete) in `O(k²)`.
+//!
+//! Storage is fixed at construction: `L` row-major with stride `cap`, unit
+//! diagonal implied.
+
+#[derive(Debug, Clone)]
+pub(crate) struct GramLdl {
+    cap: usize,
+    k: usize,
+    l: Vec<f64>,
+    d: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+impl GramLdl {
+    pub(crate) fn new(cap: usize) -> Self {
+        Self {
+            cap,
+            k: 0,
+            l: vec![0.0; cap * cap],
+            d: vec![0.0; cap],
+            tmp: vec![0.0; cap],
+        }
+    }
+
+    pub(crate) fn clear(&mut self) {
+        self.k = 0;
+    }
+
+    pub(crate) fn len(&self) -> usize {
+        self.k
+    }
+
+    /// Appends the row/column `[g; gamma]` and returns the new pivot
+    /// `D_k = gamma − ℓᵀ D ℓ` (zero when the new row is dependent). The caller
+    /// undoes it with [`GramLdl::pop`] if it rejects the pivot.
+    pub(crate) fn push(&mut self, g: &[f64], gamma: f64) -> f64 {
+        let k = self.k;
+        debug_assert!(k < self.cap && g.len() == k);
+        let c = self.cap;
+        let mut dk = gamma;
+        for i in 0..k {
+            let row = &self.l[i * c..i * c + i];
+            let mut y = g[i];
+            for (lij, tj) in row.iter().zip(&self.tmp[..i]) {
+                y -= lij * tj;
+            }
+            self.tmp[i] = y;
+            let li = y / self.d[i];
+            self.l[k * c + i] = li;
+            dk -= y * li;
+        }
+        self.d[k] = dk;
+        self.k = k + 1;
+        dk
+    }
+
+    /// Drops the last row (undo of a rejected [`GramLdl::push`]).
+    pub(crate) fn pop(&mut self) {
+        self.k -= 1;
+    }
+
+    /// Deletes row and column `r`: the trailing block gets the rank-one
+    /// update `L₂₂D₂L₂₂ᵀ + d_r ℓ ℓᵀ` (Gill, Golub, Murray & Saunders, method
+    /// C1), then rows and columns shift up.
+    pub(crate) fn remove(&mut self, r: usize) {
+        let k = self.k;
+        let c = self.cap;
+        let mut alpha = self.d[r];
+        for i in r + 1..k {
+            self.tmp[i] = self.l[i * c + r];
+        }
+        for j in r + 1..k {
+            let p = self.tmp[j];
+            let dj = self.d[j];
+            let dbar = dj + alpha * p * p;
+            let beta = p * alpha / dbar;
+            alpha *= dj / dbar;
+            self.d[j] = dbar;
+            for i in j + 1..k {
+                self.tmp[i] -= p * self.l[i * c + j];
+                self.l[i * c + j] += beta * self.tmp[i];
+            }
+        }
+        for i in r + 1..k {
+            for j in 0..r {
+                self.l[(i - 1) * c + j] = self.l[i * c + j];
+            }
+            for j in r + 1..i {
+                self.l[(i - 1) * c + j - 1] = self.l[i * c + j];
+            }
+            self.d[i - 1] = self.d[i];
+        }
+        self.k = k - 1;
+    }
+
+    /// Solves `G y = rhs` in place.
+    pub(crate) fn solve_mut(&self, y: &mut [f64]) {
+        let k = self.k;
+        let c = self.cap;
+        for i in 0..k {
+            let mut s = y[i];
+            for j in 0..i {
+                s -= self.l[i * c + j] * y[j];
+            }
+            y[i] = s;
+        }
+        for i in 0..k {
+            y[i] /= self.d[i];
+        }
+        for i in (0..k).rev() {
+            let mut s = y[i];
+            for j in i + 1..k {
+                s -= self.l[j * c + i] * y[j];
+            }
+            y[i] = s;
+        }
+    }
+
+    /// With the last pivot zero, the null vector `p` of `G` with `p_last = 1`
+    /// (solves `Lᵀ p = e_last`).
+    pub(crate) fn null_vector_to(&self, p: &mut [f64]) {
+        let k = self.k;
+        let c = self.cap;
+        p[k - 1] = 1.0;
+        for i in (0..k - 1).rev() {
+            let mut s = 0.0;
+            for j in i + 1..k {
+                s -= self.l[j * c + i] * p[j];
+            }
+            p[i] = s;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic pseudo-random numbers in [-1, 1).
+    fn lcg(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    fn gram(rows: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        rows.iter()
+            .map(|a| {
+                rows.iter()
+                    .map(|b| a.iter().zip(b).map(|(x, y)| x * y).sum())
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn reconstruct(f: &GramLdl) -> Vec<Vec<f64>> {
+        let k = f.k;
+        let l = |i: usize, j: usize| -> f64 {
+            if i == j {
+                1.0
+            } else if j < i {
+                f.l[i * f.cap + j]
+            } else {
+                0.0
+            }
+        };
+        (0..k)
+            .map(|i| {
+                (0..k)
+                    .map(|j| (0..k).map(|t| l(i, t) * f.d[t] * l(j, t)).sum())
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn push_remove_matches_gram_of_remaining_rows() {
+        let mut s = 7u64;
+        for trial in 0..50 {
+            let n = 6;
+            let mut rows: Vec<Vec<f64>> = (0..n)
+                .map(|_| (0..n).map(|_| lcg(&mut s)).collect())
+                .collect();
+            let mut f = GramLdl::new(n + 1);
+            for i in 0..n {
+                let g: Vec<f64> = (0..i)
+                    .map(|j| rows[j].iter().zip(&rows[i]).map(|(a, b)| a * b).sum())
+                    .collect();
+                let gamma: f64 = rows[i].iter().map(|a| a * a).sum();
+                assert!(f.push(&g, gamma) > 0.0);
+            }
+            let r = trial % n;
+            f.remove(r);
+            rows.remove(r);
+            let g = gram(&rows);
+            let gr = reconstruct(&f);
+            for i in 0..n - 1 {
+                for j in 0..n - 1 {
+                    assert!((g[i][j] - gr[i][j]).abs() < 1e-12, "{i} {j}");
+                }
+            }
+            let mut y: Vec<f64> = (0..n - 1).map(|_| lcg(&mut s)).collect();
+            let rhs = y.clone();
+            f.solve_mut(&mut y);
+            for i in 0..n - 1 {
+                let gy: f64 = (0..n - 1).map(|j| g[i][j] * y[j]).sum();
+                assert!((gy - rhs[i]).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn dependent_row_gives_zero_pivot_and_null_vector() {
+        let rows = [
+            vec![1.0, 0.0, 0.0],
+            vec![0.0, 1.0, 0.0],
+            vec![2.0, -3.0, 0.0],
+        ];
+        let mut f = GramLdl::new(4);
+        for i in 0..3 {
+            let g: Vec<f64> = (0..i)
+                .map(|j| rows[j].iter().zip(&rows[i]).map(|(a, b)| a * b).sum())
+                .collect();
+            let gamma: f64 = rows[i].iter().map(|a| a * a).sum();
+            let piv = f.push(&g, gamma);
+            if i == 2 {
+                assert!(piv.abs() < 1e-12);
+            }
+        }
+        let mut p = [0.0; 3];
+        f.null_vector_to(&mut p);
+        // p0 r0 + p1 r1 + r2 = 0  =>  p = [-2, 3, 1]
+        assert!((p[0] + 2.0).abs() < 1e-12 && (p[1] - 3.0).abs() < 1e-12 && p[2] == 1.0);
+    }
+}
