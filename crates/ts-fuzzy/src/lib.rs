@@ -10,11 +10,13 @@
 //! memberships, returned as a [`Membership`] (index plus two weights).
 
 mod error;
+mod grid;
 mod monotone;
 mod partition;
 mod singleton;
 
 pub use error::Error;
+pub use grid::GridModel;
 pub use monotone::{
     monotone_projection, monotone_projection_into, monotone_projection_mut, monotonicity,
     Direction, MonotoneWorkspace, Monotonicity,

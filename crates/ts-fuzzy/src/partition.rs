@@ -104,10 +104,10 @@ impl Partition {
     ///
     /// ```
     /// use ts_fuzzy::Partition;
-    /// let p = Partition::uniform(0.0, 1.0, 11).unwrap();
-    /// // 0.3 / 0.1 rounds to 2.9999999999999996: the lookup still says 3.
-    /// assert_eq!(p.segment(p.cores()[3]), 3);
-    /// assert_eq!(p.segment(1.0), 9);
+    /// let p = Partition::uniform(-1.0, 1.0, 21).unwrap();
+    /// // (c_2 - c_0) / h rounds to 1.9999999999999996: the lookup still says 2.
+    /// assert_eq!(p.segment(p.cores()[2]), 2);
+    /// assert_eq!(p.segment(1.0), 19);
     /// assert_eq!(p.segment(-5.0), 0);
     /// ```
     #[inline]

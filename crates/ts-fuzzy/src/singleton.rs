@@ -33,6 +33,11 @@ impl SingletonModel {
         &self.partition
     }
 
+    /// The partition and the consequents, giving up the model.
+    pub fn into_parts(self) -> (Partition, Vec<f64>) {
+        (self.partition, self.consequents)
+    }
+
     /// The consequents `d_1 … d_n`.
     pub fn consequents(&self) -> &[f64] {
         &self.consequents
@@ -204,28 +209,28 @@ mod tests {
 
     #[test]
     fn uniform_cores_are_exact_despite_rounding() {
-        // With h = 0.1, (c_j - c_1) / h rounds below j for several j; every
-        // core must still evaluate to its own consequent and take the slope
-        // on its right.
-        let p = Partition::uniform(0.0, 1.0, 11).unwrap();
+        // With h = 0.1 on [-1, 1], (c_j - c_1) / h rounds below j for j = 1
+        // and 2; every core must still evaluate to its own consequent and
+        // take the slope on its right.
+        let p = Partition::uniform(-1.0, 1.0, 21).unwrap();
         assert!(p.is_uniform());
-        let d: Vec<f64> = (0..11).map(|j| (j * j) as f64).collect();
+        let d: Vec<f64> = (0..21).map(|j| (j * j) as f64).collect();
         let m = SingletonModel::new(p.clone(), d.clone()).unwrap();
         for (j, &c) in p.cores().iter().enumerate() {
             assert_eq!(m.eval(c), d[j], "core {j}");
-            let right = if j < 10 { j } else { 9 };
+            let right = j.min(19);
             assert_eq!(p.segment(c), right, "core {j}");
             let expected = (d[right + 1] - d[right]) / (p.cores()[right + 1] - p.cores()[right]);
             assert_eq!(m.slope(c), expected, "core {j}");
         }
         // Just left of a core the left segment holds.
-        let below = f64::from_bits(p.cores()[3].to_bits() - 1);
-        assert_eq!(p.segment(below), 2);
+        let below = f64::from_bits(p.cores()[15].to_bits() - 1);
+        assert_eq!(p.segment(below), 14);
         // Hand-written cores that are uniform only up to rounding.
-        let q = Partition::new(vec![0.0, 0.1, 0.2, 0.3, 0.4]).unwrap();
+        let q = Partition::new(vec![0.0, 0.1, 0.2, 0.3]).unwrap();
         assert!(q.is_uniform());
         for (j, &c) in q.cores().iter().enumerate() {
-            assert_eq!(q.segment(c), j.min(3));
+            assert_eq!(q.segment(c), j.min(2));
         }
     }
 
