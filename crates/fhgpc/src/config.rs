@@ -52,7 +52,9 @@ pub struct Config {
     pub y_min: f64,
     /// Soft output upper limit, `INFINITY` = none, `>= y_min`. Default `INFINITY`.
     pub y_max: f64,
-    /// Feedback error gain ξ of the adaptive inverse, `>= 0`. Default 0.
+    /// Feedback error gain ξ of the adaptive inverse, in `[0, 2)`: the
+    /// feedback-error loop contracts the inverse's error by `1 − ξ` per
+    /// sample, so `ξ >= 2` would diverge. Default 0.
     pub xi: f64,
     /// Reference filter pole `p` in `[0, 1)`: `w(k) = p w(k-1) + (1-p) r(k)`
     /// (section 4.4.1); 0 = none. Default 0.
@@ -196,8 +198,8 @@ impl Config {
             return err("y_max", ">= y_min");
         }
         check_f64("xi", self.xi, None)?;
-        if self.xi < 0.0 {
-            return err("xi", ">= 0");
+        if !(0.0..2.0).contains(&self.xi) {
+            return err("xi", "in [0, 2)");
         }
         check_f64("ref_filter_pole", self.ref_filter_pole, None)?;
         if !(0.0..1.0).contains(&self.ref_filter_pole) {
@@ -243,9 +245,13 @@ pub struct Tuning {
     /// `forgetting` towards it while the prediction error is at the noise
     /// level. Equal to `forgetting` disables the variation. Default 0.9995.
     pub forgetting_max: f64,
+    /// Expected standard deviation of the measurement noise, in output
+    /// units: the level below which prediction errors count as noise for
+    /// the variable forgetting factor. Default 0.002.
+    pub noise_std: f64,
     /// Learning is frozen while the range of `y` over the last
     /// `accept_window` samples is below this many noise standard deviations
-    /// (the data carry too little information). Default 4.
+    /// (the data carry too little information). Default 6.
     pub excitation_threshold: f64,
     /// Samples over which a new model must predict no worse than the current
     /// one to be accepted. Default 50.
@@ -264,7 +270,8 @@ impl Default for Tuning {
             prior_time_constant: 30.0,
             covariance_max: 1e3,
             forgetting_max: 0.9995,
-            excitation_threshold: 4.0,
+            noise_std: 0.002,
+            excitation_threshold: 6.0,
             accept_window: 50,
             dither_amplitude: 0.0,
         }
@@ -296,6 +303,10 @@ impl Tuning {
         check_f64("forgetting_max", self.forgetting_max, None)?;
         if self.forgetting_max < config.forgetting || self.forgetting_max > 1.0 {
             return err("forgetting_max", "in [forgetting, 1]");
+        }
+        check_f64("noise_std", self.noise_std, None)?;
+        if self.noise_std <= 0.0 {
+            return err("noise_std", "> 0");
         }
         check_f64("excitation_threshold", self.excitation_threshold, None)?;
         if self.excitation_threshold < 0.0 {
