@@ -144,7 +144,7 @@ pub struct Inversion {
 /// inv.update(&[4.0, 1.0, 0.0]).unwrap(); // decreasing, rebuilt in place
 /// assert!((inv.invert(2.5).unwrap().u - 0.25).abs() < 1e-12);
 /// ```
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ExactInverse {
     settings: InverseSettings,
     partition: Partition,
@@ -344,6 +344,28 @@ impl ExactInverse {
             u: uk[k] + self.du_dv[k] * (v - vk[k]),
             clipped: false,
         })
+    }
+
+    /// The antecedent memberships of `v` in the inverse's sets `Ã_j`
+    /// (Fig 4.10): two core indices `j` and their weights (summing to 1).
+    /// Outside the range the extreme set has membership 1. `v` must be finite.
+    #[inline]
+    pub(crate) fn antecedent(&self, v: f64) -> ([usize; 2], [f64; 2]) {
+        let vk = &self.v_knots[..];
+        let last = vk.len() - 1;
+        let k_to_j = |k: usize| match self.direction {
+            Direction::Increasing => k,
+            Direction::Decreasing => last - k,
+        };
+        if v < vk[0] {
+            return ([k_to_j(0); 2], [1.0, 0.0]);
+        }
+        if v >= vk[last] {
+            return ([k_to_j(last); 2], [1.0, 0.0]);
+        }
+        let k = vk[1..last].partition_point(|&x| x <= v);
+        let t = (v - vk[k]) / (vk[k + 1] - vk[k]);
+        ([k_to_j(k), k_to_j(k + 1)], [1.0 - t, t])
     }
 
     /// The inverted (monotone) forward model `f(u) = Σ_j μ_j(u) p_j`, the

@@ -1,0 +1,406 @@
+//! The adaptive inverse of section 4.6.1.3 (Fig 4.12–4.13).
+
+use ts_fuzzy::Partition;
+
+use crate::{Error, ExactInverse, InverseSettings, Inversion, Shape};
+
+/// Settings of [`AdaptiveInverse`]; every default is given beside its field.
+///
+/// ```
+/// use fuzzy_inverse::AdaptiveSettings;
+/// let s = AdaptiveSettings { xi: 0.8, ..AdaptiveSettings::default() };
+/// assert_eq!(s.forgetting, 0.98);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveSettings {
+    /// Feedback error gain `ξ` (Fig 4.12). Dimensionless: the v-domain
+    /// error is divided by the local gain before it is integrated, so the
+    /// correction's error decays as `(1 − ξ)^k` near an exact inverse; it
+    /// must be finite and in `[0, 2)` (at `ξ ≥ 2` the correction is
+    /// unstable, see the crate docs). Default `0.6` (the seed's system A).
+    pub xi: f64,
+    /// RLS forgetting factor `λ ∈ (0, 1]`. The pairs come from a model, not
+    /// from noisy measurements, so short memory costs no variance; it
+    /// bounds how long data from before a model change is remembered.
+    /// Default `0.98`.
+    pub forgetting: f64,
+    /// Initial covariance `P(0) = p0 · I`, finite and positive. Default `100`.
+    pub p0: f64,
+    /// Covariance bound: forgetting is suspended for a sample whenever a
+    /// diagonal entry of `P/λ` would exceed it (no wind-up without
+    /// excitation). Finite, `≥ p0`. Default `1e4`.
+    pub p_max: f64,
+    /// Settings of the antecedent sets and the local gain.
+    pub inverse: InverseSettings,
+}
+
+impl Default for AdaptiveSettings {
+    fn default() -> Self {
+        AdaptiveSettings {
+            xi: 0.6,
+            forgetting: 0.98,
+            p0: 100.0,
+            p_max: 1e4,
+            inverse: InverseSettings::default(),
+        }
+    }
+}
+
+impl AdaptiveSettings {
+    fn validate(&self) -> Result<(), Error> {
+        if !(self.xi >= 0.0 && self.xi < 2.0) {
+            return Err(Error::InvalidSetting { name: "xi" });
+        }
+        if !(self.forgetting > 0.0 && self.forgetting <= 1.0) {
+            return Err(Error::InvalidSetting { name: "forgetting" });
+        }
+        if !(self.p0.is_finite() && self.p0 > 0.0) {
+            return Err(Error::InvalidSetting { name: "p0" });
+        }
+        if !(self.p_max.is_finite() && self.p_max >= self.p0) {
+            return Err(Error::InvalidSetting { name: "p_max" });
+        }
+        Ok(())
+    }
+}
+
+/// What one [`AdaptiveInverse::adapt`] did.
+///
+/// ```
+/// use fuzzy_inverse::Adaptation;
+/// let a = Adaptation { rls_error: 0.0, feedback_error: 0.0, integrated: true };
+/// assert!(a.integrated);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Adaptation {
+    /// `e = u_a − g_θ(v_m)`, the RLS prediction error before the update.
+    pub rls_error: f64,
+    /// `ε = v − v_m`, the v-domain error fed back.
+    pub feedback_error: f64,
+    /// Whether `ε` was integrated (false while anti-windup holds `z`).
+    pub integrated: bool,
+}
+
+/// The adaptive fuzzy inverse with feedback-error correction (seed section
+/// 4.6.1.3, Fig 4.12; after Tan & Lo's feedback-error learning).
+///
+/// `u = sat( g_θ(v) + z )`, `g_θ(v) = Σ_j μ̃_j(v) θ_j`, a 0th-order TS model
+/// whose sets `μ̃_j` are those of [`ExactInverse`] (cores at the forward
+/// consequents, refreshed by [`set_forward`](Self::set_forward)), whose
+/// consequents `θ` are estimated by RLS and whose correction `z` integrates
+/// the fed-back error with gain `ξ`. The update law is in the crate docs.
+///
+/// ```
+/// use fuzzy_inverse::{AdaptiveInverse, AdaptiveSettings};
+/// use ts_fuzzy::{Partition, SingletonModel};
+/// let p = Partition::uniform(0.0, 1.0, 3).unwrap();
+/// let f = SingletonModel::new(p.clone(), vec![0.0, 1.0, 4.0]).unwrap();
+/// let mut inv = AdaptiveInverse::new(p, f.consequents(), AdaptiveSettings::default()).unwrap();
+/// let v = 2.5;
+/// let u = inv.invert(v).unwrap().u;
+/// assert!((f.eval(u) - v).abs() < 1e-12); // starts at the exact inverse
+/// let a = inv.adapt(v, u, f.eval(u)).unwrap();
+/// assert!(a.rls_error.abs() < 1e-12);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdaptiveInverse {
+    settings: AdaptiveSettings,
+    antecedents: ExactInverse,
+    /// `θ_j`, the consequent of the set cored at forward consequent `j`.
+    theta: Vec<f64>,
+    /// The RLS covariance, `n × n` row-major.
+    cov: Vec<f64>,
+    /// Workspace `P φ`.
+    p_phi: Vec<f64>,
+    /// The feedback correction `z` (u-units).
+    z: f64,
+}
+
+impl AdaptiveInverse {
+    /// Starts at the exact inverse of the forward model (`θ_j = c_j`,
+    /// `P = p0 I`, `z = 0`); fails on a length mismatch, non-finite
+    /// consequents or invalid settings.
+    pub fn new(
+        partition: Partition,
+        forward_consequents: &[f64],
+        settings: AdaptiveSettings,
+    ) -> Result<Self, Error> {
+        settings.validate()?;
+        let antecedents = ExactInverse::new(partition, forward_consequents, settings.inverse)?;
+        let n = antecedents.partition().len();
+        let theta = antecedents.partition().cores().to_vec();
+        let mut cov = vec![0.0; n * n];
+        for i in 0..n {
+            cov[i * n + i] = settings.p0;
+        }
+        Ok(AdaptiveInverse {
+            settings,
+            antecedents,
+            theta,
+            cov,
+            p_phi: vec![0.0; n],
+            z: 0.0,
+        })
+    }
+
+    /// Moves the antecedent cores to new forward consequents (every sample,
+    /// from the identifier); `θ`, `P` and `z` are kept. No allocation; on
+    /// error nothing changes.
+    pub fn set_forward(&mut self, consequents: &[f64]) -> Result<Shape, Error> {
+        self.antecedents.update(consequents)
+    }
+
+    /// Replaces `θ` (a prior or a cold start); resets neither `P` nor `z`.
+    /// No allocation; on error nothing changes.
+    pub fn set_consequents(&mut self, theta: &[f64]) -> Result<(), Error> {
+        let n = self.theta.len();
+        if theta.len() != n {
+            return Err(Error::LengthMismatch {
+                expected: n,
+                found: theta.len(),
+            });
+        }
+        if let Some(index) = theta.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFiniteConsequent { index });
+        }
+        self.theta.copy_from_slice(theta);
+        Ok(())
+    }
+
+    /// The feed-forward part `g_θ(v) = Σ_j μ̃_j(v) θ_j`.
+    #[inline]
+    pub fn feedforward(&self, v: f64) -> Result<f64, Error> {
+        if !v.is_finite() {
+            return Err(Error::NonFiniteInput);
+        }
+        let (j, w) = self.antecedents.antecedent(v);
+        Ok(w[0] * self.theta[j[0]] + w[1] * self.theta[j[1]])
+    }
+
+    /// The plant input `u = sat(g_θ(v) + z)`, saturated to `[c_1, c_n]`;
+    /// `clipped` when `v` is outside the reachable range or `u` saturated.
+    /// Pure (the state changes only in [`adapt`](Self::adapt)).
+    #[inline]
+    pub fn invert(&self, v: f64) -> Result<Inversion, Error> {
+        let raw = self.feedforward(v)? + self.z;
+        let (lo, hi) = self.u_bounds();
+        let (rlo, rhi) = self.antecedents.range();
+        let u = raw.clamp(lo, hi);
+        Ok(Inversion {
+            u,
+            clipped: u != raw || v < rlo || v > rhi,
+        })
+    }
+
+    /// One adaptation step after `u_applied` (what the actuator really
+    /// did) was applied for the demand `v`, with `v_model = f̂(u_applied)`
+    /// from the forward model. RLS on `(φ(v_model), u_applied)`, then the
+    /// feedback correction on `ε = v − v_model` (crate docs). No allocation,
+    /// `O(n²)`.
+    ///
+    /// Errors: [`Error::NonFiniteInput`] if any argument is NaN or infinite;
+    /// the state is then unchanged.
+    pub fn adapt(&mut self, v: f64, u_applied: f64, v_model: f64) -> Result<Adaptation, Error> {
+        if !(v.is_finite() && u_applied.is_finite() && v_model.is_finite()) {
+            return Err(Error::NonFiniteInput);
+        }
+        let rls_error = self.rls_step(v_model, u_applied);
+        let feedback_error = v - v_model;
+        let integrated = self.feedback_step(v, u_applied, feedback_error);
+        Ok(Adaptation {
+            rls_error,
+            feedback_error,
+            integrated,
+        })
+    }
+
+    /// Sparse RLS: `φ` has (at most) two non-zero entries.
+    fn rls_step(&mut self, v_model: f64, u_applied: f64) -> f64 {
+        let n = self.theta.len();
+        let lambda = self.settings.forgetting;
+        let (j, w) = self.antecedents.antecedent(v_model);
+        let e = u_applied - (w[0] * self.theta[j[0]] + w[1] * self.theta[j[1]]);
+        let p = &mut self.cov;
+        for i in 0..n {
+            self.p_phi[i] = w[0] * p[i * n + j[0]] + w[1] * p[i * n + j[1]];
+        }
+        let s = lambda + w[0] * self.p_phi[j[0]] + w[1] * self.p_phi[j[1]];
+        for i in 0..n {
+            self.theta[i] += self.p_phi[i] * e / s;
+        }
+        let mut max_diag = 0.0_f64;
+        for i in 0..n {
+            for k in 0..n {
+                p[i * n + k] -= self.p_phi[i] * self.p_phi[k] / s;
+            }
+            max_diag = max_diag.max(p[i * n + i]);
+        }
+        if lambda < 1.0 && max_diag / lambda <= self.settings.p_max {
+            p.iter_mut().for_each(|x| *x /= lambda);
+        }
+        e
+    }
+
+    /// `z ← clamp(z + ξ ε / K(u_a), ±(c_n − c_1))`, held (anti-windup) when
+    /// `v` is unreachable or `u_a` sits at a bound the step pushes past.
+    fn feedback_step(&mut self, v: f64, u_applied: f64, eps: f64) -> bool {
+        let (rlo, rhi) = self.antecedents.range();
+        if v < rlo || v > rhi {
+            return false;
+        }
+        let k = self
+            .antecedents
+            .gain_of_segment(self.antecedents.partition().segment(u_applied));
+        let dz = self.settings.xi * eps / k;
+        let (lo, hi) = self.u_bounds();
+        if (u_applied >= hi && dz > 0.0) || (u_applied <= lo && dz < 0.0) {
+            return false;
+        }
+        let span = hi - lo;
+        self.z = (self.z + dz).clamp(-span, span);
+        true
+    }
+
+    fn u_bounds(&self) -> (f64, f64) {
+        let c = self.antecedents.partition().cores();
+        (c[0], c[c.len() - 1])
+    }
+
+    /// The inverse consequents `θ_j` (core order of the forward model).
+    pub fn consequents(&self) -> &[f64] {
+        &self.theta
+    }
+
+    /// The feedback correction `z`.
+    pub fn correction(&self) -> f64 {
+        self.z
+    }
+
+    /// The antecedent sets (an exact inverse of the forward consequents).
+    pub fn antecedents(&self) -> &ExactInverse {
+        &self.antecedents
+    }
+
+    pub fn settings(&self) -> &AdaptiveSettings {
+        &self.settings
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup() -> (Partition, Vec<f64>) {
+        (
+            Partition::uniform(0.0, 1.0, 4).unwrap(),
+            vec![0.0, 0.5, 0.7, 1.0],
+        )
+    }
+
+    #[test]
+    fn bad_input_leaves_the_state_unchanged() {
+        let (p, d) = setup();
+        let mut inv = AdaptiveInverse::new(p, &d, AdaptiveSettings::default()).unwrap();
+        inv.adapt(0.6, 0.3, 0.55).unwrap();
+        let before = inv.clone();
+        for args in [
+            (f64::NAN, 0.3, 0.5),
+            (0.5, f64::NAN, 0.5),
+            (0.5, 0.3, f64::INFINITY),
+        ] {
+            assert_eq!(
+                inv.adapt(args.0, args.1, args.2),
+                Err(Error::NonFiniteInput)
+            );
+        }
+        assert_eq!(inv.invert(f64::NAN), Err(Error::NonFiniteInput));
+        assert_eq!(
+            inv.set_forward(&[0.0, f64::NAN, 1.0, 2.0]),
+            Err(Error::NonFiniteConsequent { index: 1 })
+        );
+        assert_eq!(
+            inv.set_consequents(&[0.0; 3]),
+            Err(Error::LengthMismatch {
+                expected: 4,
+                found: 3
+            })
+        );
+        assert_eq!(inv, before);
+    }
+
+    #[test]
+    fn settings_are_validated() {
+        for (s, name) in [
+            (
+                AdaptiveSettings {
+                    xi: 2.0,
+                    ..Default::default()
+                },
+                "xi",
+            ),
+            (
+                AdaptiveSettings {
+                    xi: f64::NAN,
+                    ..Default::default()
+                },
+                "xi",
+            ),
+            (
+                AdaptiveSettings {
+                    forgetting: 0.0,
+                    ..Default::default()
+                },
+                "forgetting",
+            ),
+            (
+                AdaptiveSettings {
+                    p0: -1.0,
+                    ..Default::default()
+                },
+                "p0",
+            ),
+            (
+                AdaptiveSettings {
+                    p_max: 1.0,
+                    ..Default::default()
+                },
+                "p_max",
+            ),
+        ] {
+            let (p, d) = setup();
+            assert_eq!(
+                AdaptiveInverse::new(p, &d, s).unwrap_err(),
+                Error::InvalidSetting { name }
+            );
+        }
+    }
+
+    /// One RLS step against the dense textbook formulas.
+    #[test]
+    fn rls_step_matches_the_dense_update() {
+        let (p, d) = setup();
+        let mut inv = AdaptiveInverse::new(p, &d, AdaptiveSettings::default()).unwrap();
+        inv.adapt(0.6, 0.3, 0.55).unwrap();
+        inv.adapt(0.2, 0.9, 0.95).unwrap();
+        let (n, lam) = (4, 0.98);
+        let (p0, th0) = (inv.cov.clone(), inv.theta.clone());
+        let (u_a, v_m) = (0.45, 0.62);
+        let mut phi = [0.0; 4];
+        let (j, w) = inv.antecedents.antecedent(v_m);
+        phi[j[0]] += w[0];
+        phi[j[1]] += w[1];
+        let pphi: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|k| p0[i * n + k] * phi[k]).sum())
+            .collect();
+        let s = lam + (0..n).map(|i| phi[i] * pphi[i]).sum::<f64>();
+        let e = u_a - (0..n).map(|i| phi[i] * th0[i]).sum::<f64>();
+        inv.adapt(0.6, u_a, v_m).unwrap();
+        for i in 0..n {
+            assert!((inv.theta[i] - (th0[i] + pphi[i] / s * e)).abs() < 1e-12);
+            for k in 0..n {
+                let want = (p0[i * n + k] - pphi[i] * pphi[k] / s) / lam;
+                assert!((inv.cov[i * n + k] - want).abs() < 1e-9 * want.abs().max(1.0));
+            }
+        }
+    }
+}
