@@ -1,6 +1,35 @@
 //! Online identification of the fuzzy Hammerstein model (seed chapter 3).
 //!
-//! Owns recursive least squares with forgetting and covariance safeguards, the
-//! generalised fuzzy Hammerstein regressor (3.19), the projection onto the
-//! linear constraints (3.24–3.29), extraction of `a`, `b`, `d` at unity static
-//! gain (3.15, 3.27), prediction, dead-time estimation and batch least squares.
+//! Model (binding for the whole project and the C ABI):
+//!
+//! `y(k) = Σ_{i=1..na} a_i y(k−i) + Σ_{j=1..nb} b_j v(k−nd−j)`,
+//! `v = f(u) = Σ_s d_s μ_s(u)`, with unity static gain `Σb = 1 − Σa` (3.15).
+//!
+//! - [`Rls`]: recursive least squares with forgetting (3.21–3.22) in UD
+//!   form, a per-parameter covariance bound and an optional variable
+//!   forgetting factor.
+//! - [`FhIdentifier`]: the gFH regressor (3.19) from sparse memberships, the
+//!   RLS step, optional bias compensation ([`BiasCompensation`]), the
+//!   projection onto the FH structure (3.24–3.29, [`Rank1Projection`]),
+//!   extraction of `a`, `b`, `d` (3.15, 3.27) and prediction.
+//! - [`DeadTimeBank`]: dead-time estimation by a bank of identifiers.
+//! - [`batch_fit`]: batch least squares (QR) from a record, to start warm.
+
+// The kernels index like the equations they implement (θ_{j,s}, U_ij).
+#![allow(clippy::needless_range_loop)]
+
+mod batch;
+mod bias;
+mod deadtime;
+mod error;
+mod identifier;
+mod projection;
+mod rls;
+
+pub use batch::{batch_fit, BatchFit, BatchSettings};
+pub use bias::{BiasCompensation, BiasStatus};
+pub use deadtime::{BankReport, DeadTimeBank, DeadTimeSettings};
+pub use error::Error;
+pub use identifier::{FhIdentifier, GainStatus, Settings, Structure, UpdateReport};
+pub use projection::{ProjectionSettings, ProjectionStatus, Rank1Projection};
+pub use rls::{CovarianceBound, Rls, RlsSettings, RlsStep, VariableForgetting};

@@ -1,0 +1,217 @@
+//! Dead-time estimation by a bank of identifiers (the seed assumes `nd`
+//! known; this estimates it).
+//!
+//! One [`FhIdentifier`] per candidate `nd ∈ [nd_min, nd_max]` runs on the same
+//! data. Each is scored by the exponentially weighted mean square of its
+//! a-priori prediction error, `J_nd(k) = ρ J_nd(k−1) + (1 − ρ) e_nd(k)²`,
+//! `ρ = 1 − 1/window`. The chosen candidate changes only when another one is
+//! better by the factor `hysteresis` and the current choice has been held for
+//! `min_dwell` samples, so the choice does not chatter between candidates of
+//! nearly equal error.
+
+use ts_fuzzy::Partition;
+
+use crate::identifier::{FhIdentifier, Settings, Structure, UpdateReport};
+use crate::Error;
+
+/// Settings of [`DeadTimeBank`].
+///
+/// ```
+/// use hammerstein_rls::DeadTimeSettings;
+/// let s = DeadTimeSettings { nd_min: 0, nd_max: 30, ..DeadTimeSettings::default() };
+/// assert!(s.validate().is_ok());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeadTimeSettings {
+    /// Smallest candidate dead time (samples). Default 0.
+    pub nd_min: usize,
+    /// Largest candidate dead time (samples, ≥ `nd_min`). Default 15.
+    pub nd_max: usize,
+    /// Length (samples, ≥ 1) of the error average. Default 200.
+    pub window: f64,
+    /// Switch only if `J_new < hysteresis · J_current`, in (0, 1]. Default 0.7.
+    pub hysteresis: f64,
+    /// Samples a choice is held at least. Default 50.
+    pub min_dwell: usize,
+    /// Samples (after every candidate regresses) before the first choice. Default 100.
+    pub warmup: usize,
+}
+
+impl Default for DeadTimeSettings {
+    fn default() -> Self {
+        DeadTimeSettings {
+            nd_min: 0,
+            nd_max: 15,
+            window: 200.0,
+            hysteresis: 0.7,
+            min_dwell: 50,
+            warmup: 100,
+        }
+    }
+}
+
+impl DeadTimeSettings {
+    pub fn validate(&self) -> Result<(), Error> {
+        if self.nd_min > self.nd_max {
+            return Err(Error::EmptyDeadTimeRange {
+                nd_min: self.nd_min,
+                nd_max: self.nd_max,
+            });
+        }
+        if !(self.window >= 1.0 && self.window.is_finite()) {
+            return Err(Error::InvalidSetting { name: "window" });
+        }
+        if !(self.hysteresis > 0.0 && self.hysteresis <= 1.0) {
+            return Err(Error::InvalidSetting { name: "hysteresis" });
+        }
+        Ok(())
+    }
+}
+
+/// What one [`DeadTimeBank::update`] did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BankReport {
+    /// The chosen dead time after this update.
+    pub nd: usize,
+    /// Whether the choice changed in this update.
+    pub switched: bool,
+    /// The report of the chosen identifier.
+    pub chosen: UpdateReport,
+}
+
+/// A bank of identifiers over a range of dead times with a hysteretic choice.
+/// Allocates only in [`DeadTimeBank::new`].
+///
+/// ```
+/// use hammerstein_rls::{DeadTimeBank, DeadTimeSettings, Settings};
+/// use ts_fuzzy::Partition;
+/// let p = Partition::uniform(0.0, 1.0, 3).unwrap();
+/// let dt = DeadTimeSettings { nd_min: 0, nd_max: 4, ..Default::default() };
+/// let mut bank = DeadTimeBank::new(p, 1, 1, Settings::default(), dt).unwrap();
+/// // y(k+1) = 0.7 y(k) + 0.3 u(k−3)², i.e. y(k) depends on u(k−nd−1) with nd = 3.
+/// let mut u_hist = [0.0f64; 3];
+/// let mut y = 0.0;
+/// for k in 0..1500 {
+///     bank.update(u_hist[0], y).unwrap();
+///     let u = ((k * 7919) % 13) as f64 / 12.0;
+///     y = 0.7 * y + 0.3 * u_hist[2] * u_hist[2];
+///     u_hist = [u, u_hist[0], u_hist[1]];
+/// }
+/// assert_eq!(bank.nd(), 3);
+/// ```
+#[derive(Debug, Clone)]
+pub struct DeadTimeBank {
+    settings: DeadTimeSettings,
+    ids: Vec<FhIdentifier>,
+    cost: Vec<f64>,
+    reports: Vec<UpdateReport>,
+    chosen: usize,
+    held: usize,
+    scored: usize,
+}
+
+impl DeadTimeBank {
+    /// One identifier of orders `na`, `nb` per candidate dead time.
+    pub fn new(
+        partition: Partition,
+        na: usize,
+        nb: usize,
+        settings: Settings,
+        dead_time: DeadTimeSettings,
+    ) -> Result<Self, Error> {
+        dead_time.validate()?;
+        let ids = (dead_time.nd_min..=dead_time.nd_max)
+            .map(|nd| FhIdentifier::new(partition.clone(), Structure { na, nb, nd }, settings))
+            .collect::<Result<Vec<_>, _>>()?;
+        let count = ids.len();
+        Ok(DeadTimeBank {
+            settings: dead_time,
+            ids,
+            cost: vec![0.0; count],
+            reports: vec![UpdateReport::WAITING; count],
+            chosen: 0,
+            held: 0,
+            scored: 0,
+        })
+    }
+
+    /// Updates every candidate with `u = u(k−1)`, `y = y(k)` and revises the
+    /// choice. NaN/inf is rejected before any candidate is touched.
+    pub fn update(&mut self, u: f64, y: f64) -> Result<BankReport, Error> {
+        if !u.is_finite() {
+            return Err(Error::NonFinite {
+                name: "u",
+                index: 0,
+            });
+        }
+        if !y.is_finite() {
+            return Err(Error::NonFinite {
+                name: "y",
+                index: 0,
+            });
+        }
+        let rho = 1.0 - 1.0 / self.settings.window;
+        let mut all_scored = true;
+        for (i, id) in self.ids.iter_mut().enumerate() {
+            let report = id.update(u, y)?;
+            match report.prior_error {
+                Some(e) => self.cost[i] = rho * self.cost[i] + (1.0 - rho) * e * e,
+                None => all_scored = false,
+            }
+            self.reports[i] = report;
+        }
+        let mut switched = false;
+        if all_scored {
+            self.scored = self.scored.saturating_add(1);
+            self.held = self.held.saturating_add(1);
+            if self.scored >= self.settings.warmup {
+                let best = argmin(&self.cost);
+                let first = self.scored == self.settings.warmup;
+                if best != self.chosen
+                    && (first
+                        || (self.held >= self.settings.min_dwell
+                            && self.cost[best] < self.settings.hysteresis * self.cost[self.chosen]))
+                {
+                    self.chosen = best;
+                    self.held = 0;
+                    switched = true;
+                }
+            }
+        }
+        Ok(BankReport {
+            nd: self.nd(),
+            switched,
+            chosen: self.reports[self.chosen],
+        })
+    }
+
+    /// The chosen dead time.
+    pub fn nd(&self) -> usize {
+        self.settings.nd_min + self.chosen
+    }
+
+    /// The identifier of the chosen dead time.
+    pub fn chosen(&self) -> &FhIdentifier {
+        &self.ids[self.chosen]
+    }
+
+    /// All candidates, in order of `nd` from `nd_min`.
+    pub fn identifiers(&self) -> &[FhIdentifier] {
+        &self.ids
+    }
+
+    /// The scores `J_nd`, in order of `nd` from `nd_min`.
+    pub fn costs(&self) -> &[f64] {
+        &self.cost
+    }
+}
+
+fn argmin(v: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, x) in v.iter().enumerate() {
+        if *x < v[best] {
+            best = i;
+        }
+    }
+    best
+}

@@ -1,0 +1,79 @@
+use core::fmt;
+
+/// Invalid use of the identifier: bad settings, bad dimensions or bad samples.
+///
+/// Numerical outcomes (projection not converged, gain undefined) are not
+/// errors; they are reported in [`crate::UpdateReport`].
+///
+/// ```
+/// use hammerstein_rls::{Error, RlsSettings, Rls};
+/// let bad = RlsSettings { lambda: 0.5, ..RlsSettings::default() };
+/// assert!(matches!(Rls::new(3, bad), Err(Error::ForgettingOutOfRange { .. })));
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub enum Error {
+    /// The forgetting factor (or a bound of the variable one) is outside [0.9, 1].
+    ForgettingOutOfRange { lambda: f64 },
+    /// The initial covariance `p0` is not a finite positive number.
+    NonPositiveP0 { p0: f64 },
+    /// A setting is out of its documented range.
+    InvalidSetting { name: &'static str },
+    /// `na`, `nb` (or the parameter count) is zero.
+    ZeroOrder { name: &'static str },
+    /// The fuzzy partition could not be built from the given cores.
+    InvalidCores(ts_fuzzy::Error),
+    /// Two objects that must share the same cores do not.
+    InconsistentCores,
+    /// A sample (`u` or `y`) is NaN or infinite; the estimator is unchanged.
+    NonFinite { name: &'static str, index: usize },
+    /// A slice had the wrong length.
+    LengthMismatch {
+        name: &'static str,
+        expected: usize,
+        found: usize,
+    },
+    /// The dead-time range is empty (`nd_min > nd_max`).
+    EmptyDeadTimeRange { nd_min: usize, nd_max: usize },
+    /// The record is too short for the model structure.
+    NotEnoughData { needed: usize, found: usize },
+    /// The update overflowed (samples of absurd magnitude); the estimator is unchanged.
+    Overflow,
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::ForgettingOutOfRange { lambda } => {
+                write!(f, "forgetting factor {lambda} is outside [0.9, 1]")
+            }
+            Error::NonPositiveP0 { p0 } => write!(f, "initial covariance p0 = {p0} must be > 0"),
+            Error::InvalidSetting { name } => write!(f, "setting `{name}` is out of range"),
+            Error::ZeroOrder { name } => write!(f, "`{name}` must be at least 1"),
+            Error::InvalidCores(e) => write!(f, "invalid fuzzy partition: {e}"),
+            Error::InconsistentCores => write!(f, "the fuzzy partitions differ"),
+            Error::NonFinite { name, index } => {
+                write!(f, "`{name}` at index {index} is NaN or infinite")
+            }
+            Error::LengthMismatch {
+                name,
+                expected,
+                found,
+            } => write!(f, "`{name}`: expected length {expected}, got {found}"),
+            Error::EmptyDeadTimeRange { nd_min, nd_max } => {
+                write!(f, "empty dead-time range {nd_min}..={nd_max}")
+            }
+            Error::NotEnoughData { needed, found } => {
+                write!(f, "need at least {needed} samples, got {found}")
+            }
+            Error::Overflow => write!(f, "the update overflowed; estimator unchanged"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+impl From<ts_fuzzy::Error> for Error {
+    fn from(e: ts_fuzzy::Error) -> Self {
+        Error::InvalidCores(e)
+    }
+}

@@ -1,0 +1,501 @@
+//! The online fuzzy Hammerstein identifier (Algorithm 3.1).
+//!
+//! Model (the project's convention, also that of the C ABI):
+//!
+//! `y(k) = Σ_{i=1..na} a_i y(k−i) + Σ_{j=1..nb} b_j v(k−nd−j)`,
+//! `v = f(u) = Σ_s d_s μ_s(u)`, unity gain `Σ b = 1 − Σ a` (3.15).
+//!
+//! Each update: build the gFH regressor (3.19) from the sparse memberships,
+//! one RLS step (3.21–3.22), optional bias compensation, the projection onto
+//! the FH structure (3.24–3.29), and the extraction of `a`, `b` at unity gain
+//! and `d` by (3.27).
+
+use ts_fuzzy::Partition;
+
+use crate::bias::{compensate, BiasCompensation, BiasStatus};
+use crate::projection::{ProjectionSettings, ProjectionStatus, Rank1Projection};
+use crate::rls::{Rls, RlsSettings};
+use crate::Error;
+
+/// Model orders and dead time.
+///
+/// ```
+/// use hammerstein_rls::Structure;
+/// let s = Structure { na: 1, nb: 2, nd: 10 };
+/// assert_eq!(s.n_params(6), 13);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Structure {
+    /// Output lags (≥ 1).
+    pub na: usize,
+    /// Input lags (≥ 1).
+    pub nb: usize,
+    /// Dead time in samples: `u(k−nd−1)` is the most recent input in `y(k)`.
+    pub nd: usize,
+}
+
+impl Structure {
+    /// Length `na + nb · n_sets` of the gFH parameter vector (3.20).
+    pub fn n_params(&self, n_sets: usize) -> usize {
+        self.na + self.nb * n_sets
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), Error> {
+        if self.na == 0 {
+            return Err(Error::ZeroOrder { name: "na" });
+        }
+        if self.nb == 0 {
+            return Err(Error::ZeroOrder { name: "nb" });
+        }
+        Ok(())
+    }
+}
+
+/// Settings of [`FhIdentifier`].
+///
+/// ```
+/// use hammerstein_rls::{BiasCompensation, Settings};
+/// let s = Settings { bias_compensation: BiasCompensation::EstimatedNoise, ..Settings::default() };
+/// assert!(s.validate().is_ok());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// The RLS step. Default [`RlsSettings::default`].
+    pub rls: RlsSettings,
+    /// The projection. Default [`ProjectionSettings::default`].
+    pub projection: ProjectionSettings,
+    /// Compensation of output-noise bias. Default `Off`.
+    pub bias_compensation: BiasCompensation,
+    /// Unity gain (3.15) is imposed only when `|1 − Σa|` and `|Σb|` (relative to
+    /// `Σ|b|`) exceed this; otherwise the previous `a, b, d` are kept. Default 1e-6.
+    pub gain_tolerance: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            rls: RlsSettings::default(),
+            projection: ProjectionSettings::default(),
+            bias_compensation: BiasCompensation::Off,
+            gain_tolerance: 1e-6,
+        }
+    }
+}
+
+impl Settings {
+    pub fn validate(&self) -> Result<(), Error> {
+        self.rls.validate()?;
+        self.projection.validate()?;
+        if let BiasCompensation::KnownNoise { std } = self.bias_compensation {
+            if !(std >= 0.0 && std.is_finite()) {
+                return Err(Error::InvalidSetting {
+                    name: "bias_compensation.std",
+                });
+            }
+        }
+        if !(self.gain_tolerance > 0.0 && self.gain_tolerance.is_finite()) {
+            return Err(Error::InvalidSetting {
+                name: "gain_tolerance",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Whether the last update could impose unity gain (3.15).
+///
+/// ```
+/// use hammerstein_rls::GainStatus;
+/// assert_ne!(GainStatus::Normalised, GainStatus::Held);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GainStatus {
+    /// `a, b, d` were extracted at unity gain from this update.
+    Normalised,
+    /// `1 − Σa ≈ 0` (integrating or not yet identified) or `Σb ≈ 0`: the
+    /// previous `a, b, d` are kept (initially `a = 0`, `b = e₁`, `d = 0`).
+    Held,
+}
+
+/// What one [`FhIdentifier::update`] did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UpdateReport {
+    /// False while the history is still filling (no regression yet).
+    pub regressed: bool,
+    /// A-priori error `y(k) − ŷ(k)` of the projected FH model of the previous
+    /// update (the model the controller used); `None` before the first regression.
+    pub prior_error: Option<f64>,
+    /// The forgetting factor used.
+    pub lambda: f64,
+    pub projection: Option<ProjectionStatus>,
+    pub bias: BiasStatus,
+    pub gain: GainStatus,
+}
+
+impl UpdateReport {
+    /// The report of an update that did not regress (history still filling).
+    pub const WAITING: UpdateReport = UpdateReport {
+        regressed: false,
+        prior_error: None,
+        lambda: f64::NAN,
+        projection: None,
+        bias: BiasStatus::Waiting,
+        gain: GainStatus::Held,
+    };
+}
+
+/// The online fuzzy Hammerstein identifier: gFH RLS, projection, extraction,
+/// prediction. All workspace is allocated by [`FhIdentifier::new`];
+/// [`FhIdentifier::update`] and the predictions allocate nothing.
+///
+/// Timing: call `update(u, y)` once per sample `k` with `y = y(k)` and
+/// `u = u(k−1)`, the input applied over the interval that ended at `k`.
+///
+/// ```
+/// use hammerstein_rls::{CovarianceBound, FhIdentifier, RlsSettings, Settings, Structure};
+/// use ts_fuzzy::Partition;
+/// let p = Partition::uniform(0.0, 1.0, 3).unwrap();
+/// let s = Structure { na: 1, nb: 1, nd: 0 };
+/// // A vague prior, so that its bias is below the 1e-6 checked here.
+/// let bound = CovarianceBound::Diagonal { p_max: 1e6 };
+/// let rls = RlsSettings { p0: 1e6, covariance_bound: bound, ..RlsSettings::default() };
+/// let mut id = FhIdentifier::new(p, s, Settings { rls, ..Settings::default() }).unwrap();
+/// // Plant y(k) = 0.8 y(k−1) + 0.2 f(u(k−1)), f piecewise linear through
+/// // (0, 0), (0.5, 0.25), (1, 1): exactly representable by the model.
+/// let f = |u: f64| if u < 0.5 { 0.5 * u } else { 1.5 * u - 0.5 };
+/// let (mut y, mut u_prev) = (0.0f64, 0.0f64);
+/// for k in 0..400 {
+///     id.update(u_prev, y).unwrap();
+///     let u = ((k / 7) % 5) as f64 / 4.0;
+///     y = 0.8 * y + 0.2 * f(u);
+///     u_prev = u;
+/// }
+/// assert!((id.a()[0] - 0.8).abs() < 1e-6, "a = {:?}", id.a());
+/// assert!((id.b()[0] - 0.2).abs() < 1e-6);
+/// for (d, want) in id.d().iter().zip([0.0, 0.25, 1.0]) {
+///     assert!((d - want).abs() < 1e-5, "d = {:?}", id.d());
+/// }
+/// // The last update saw y(399); u_prev = u(399) and y = y(400) now.
+/// let y_next = id.predict_next(u_prev).unwrap();
+/// assert!((y_next - y).abs() < 1e-5);
+/// ```
+#[derive(Debug, Clone)]
+pub struct FhIdentifier {
+    partition: Partition,
+    structure: Structure,
+    settings: Settings,
+    rls: Rls,
+    projection: Rank1Projection,
+    phi: Vec<f64>,
+    w: Vec<f64>,
+    scratch: Vec<f64>,
+    theta_bc: Vec<f64>,
+    pa: Vec<f64>,
+    a_bc: Vec<f64>,
+    /// `y(k−1) … y(k−na)` before the update, `y(k) …` after.
+    y_hist: Vec<f64>,
+    /// `u(k−1) … u(k−nd−nb)` after the update.
+    u_hist: Vec<f64>,
+    filled: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    d: Vec<f64>,
+    projected: bool,
+}
+
+impl FhIdentifier {
+    /// Builds the identifier for the fuzzy sets of `partition`.
+    pub fn new(
+        partition: Partition,
+        structure: Structure,
+        settings: Settings,
+    ) -> Result<Self, Error> {
+        structure.validate()?;
+        settings.validate()?;
+        let ns = partition.len();
+        let Structure { na, nb, nd } = structure;
+        let n = structure.n_params(ns);
+        let mut b = vec![0.0; nb];
+        b[0] = 1.0;
+        Ok(FhIdentifier {
+            rls: Rls::new(n, settings.rls)?,
+            projection: Rank1Projection::new(na, nb, ns)?,
+            phi: vec![0.0; n],
+            w: vec![0.0; n * n],
+            scratch: vec![0.0; n * n],
+            theta_bc: vec![0.0; n],
+            pa: vec![0.0; n * na],
+            a_bc: vec![0.0; na],
+            y_hist: vec![0.0; na],
+            u_hist: vec![0.0; nd + nb],
+            filled: 0,
+            a: vec![0.0; na],
+            b,
+            d: vec![0.0; ns],
+            projected: false,
+            partition,
+            structure,
+            settings,
+        })
+    }
+
+    /// Builds the identifier from the cores of the fuzzy sets (strictly increasing).
+    pub fn with_cores(
+        cores: &[f64],
+        structure: Structure,
+        settings: Settings,
+    ) -> Result<Self, Error> {
+        let partition = Partition::new(cores.to_vec())?;
+        FhIdentifier::new(partition, structure, settings)
+    }
+
+    pub fn partition(&self) -> &Partition {
+        &self.partition
+    }
+
+    pub fn structure(&self) -> Structure {
+        self.structure
+    }
+
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// Output coefficients `a_1 … a_na`.
+    pub fn a(&self) -> &[f64] {
+        &self.a
+    }
+
+    /// Input coefficients `b_1 … b_nb`, `Σb = 1 − Σa` (3.15).
+    pub fn b(&self) -> &[f64] {
+        &self.b
+    }
+
+    /// Consequents `d_1 … d_N` at the cores (3.27).
+    pub fn d(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// The unconstrained gFH estimate θ (3.20) of the RLS.
+    pub fn theta_gfh(&self) -> &[f64] {
+        self.rls.theta()
+    }
+
+    /// The estimate handed to the projection: θ_BC with bias compensation, else θ.
+    pub fn theta_compensated(&self) -> &[f64] {
+        &self.theta_bc
+    }
+
+    /// The projected estimate `θ^c = [a; b ⊗ d]` (rank one, 3.28–3.29).
+    pub fn theta_constrained(&self) -> &[f64] {
+        self.projection.theta()
+    }
+
+    /// The RLS state (covariance, loss).
+    pub fn rls(&self) -> &Rls {
+        &self.rls
+    }
+
+    /// Whether at least one regression step has been taken.
+    pub fn is_identified(&self) -> bool {
+        self.projected
+    }
+
+    /// The identified static map `f(u) = Σ_s d_s μ_s(u)` (3.12).
+    pub fn f(&self, u: f64) -> f64 {
+        let m = self.partition.membership(u);
+        m.weights[0] * self.d[m.index] + m.weights[1] * self.d[m.index + 1]
+    }
+
+    /// One sample: `u = u(k−1)`, `y = y(k)`. NaN/inf is rejected with an error
+    /// and leaves the identifier unchanged. Allocates nothing.
+    pub fn update(&mut self, u: f64, y: f64) -> Result<UpdateReport, Error> {
+        if !u.is_finite() {
+            return Err(Error::NonFinite {
+                name: "u",
+                index: 0,
+            });
+        }
+        if !y.is_finite() {
+            return Err(Error::NonFinite {
+                name: "y",
+                index: 0,
+            });
+        }
+        let Structure { na, nb, nd } = self.structure;
+        let ns = self.partition.len();
+        let mut report = UpdateReport {
+            lambda: self.rls.lambda(),
+            ..UpdateReport::WAITING
+        };
+        // History including u(k−1) = u: u(k−1−i) is u for i = 0, else u_hist[i−1].
+        if self.filled >= na && self.filled + 1 >= nd + nb {
+            self.phi.fill(0.0);
+            self.phi[..na].copy_from_slice(&self.y_hist);
+            for j in 1..=nb {
+                let lag = nd + j - 1;
+                let uj = if lag == 0 { u } else { self.u_hist[lag - 1] };
+                let m = self.partition.membership(uj);
+                let base = na + (j - 1) * ns + m.index;
+                self.phi[base] = m.weights[0];
+                self.phi[base + 1] = m.weights[1];
+            }
+            let prior = self.projected.then(|| {
+                y - self
+                    .phi
+                    .iter()
+                    .zip(self.projection.theta())
+                    .map(|(p, t)| p * t)
+                    .sum::<f64>()
+            });
+            // The only fallible step; it leaves the RLS unchanged on error.
+            let step = self.rls.update(&self.phi, y)?;
+            report.regressed = true;
+            report.prior_error = prior;
+            report.lambda = step.lambda;
+            report.bias = compensate(
+                self.settings.bias_compensation,
+                &self.rls,
+                na,
+                &mut self.pa,
+                &mut self.a_bc,
+                &mut self.theta_bc,
+            );
+            report.projection = Some(self.project());
+            report.gain = self.extract();
+        }
+        self.push_history(u, y);
+        Ok(report)
+    }
+
+    fn project(&mut self) -> ProjectionStatus {
+        // Cannot fail: the buffers are sized at construction.
+        let _ = self.rls.information_into(&mut self.w, &mut self.scratch);
+        let status = self
+            .projection
+            .project(&self.theta_bc, &self.w, &self.settings.projection);
+        self.projected = true;
+        status
+    }
+
+    fn extract(&mut self) -> GainStatus {
+        let (a, b, d) = self.projection.factors();
+        unity_gain(
+            (a, b, d),
+            self.settings.gain_tolerance,
+            (&mut self.a, &mut self.b, &mut self.d),
+        )
+    }
+
+    fn push_history(&mut self, u: f64, y: f64) {
+        let lu = self.u_hist.len();
+        self.u_hist.copy_within(0..lu - 1, 1);
+        self.u_hist[0] = u;
+        let ly = self.y_hist.len();
+        self.y_hist.copy_within(0..ly - 1, 1);
+        self.y_hist[0] = y;
+        self.filled = self.filled.saturating_add(1);
+    }
+
+    /// One-step prediction `ŷ(k+1)` after the update at sample `k`, given the
+    /// input `u_now = u(k)` (used only when `nd = 0`).
+    pub fn predict_next(&self, u_now: f64) -> Result<f64, Error> {
+        let mut out = [0.0];
+        self.predict_into(&[u_now], &mut out)?;
+        Ok(out[0])
+    }
+
+    /// Multi-step prediction `y_out[h] = ŷ(k+1+h)` from the identified FH
+    /// model, the measured history and the future inputs `u_future[h] = u(k+h)`.
+    /// Needs `u_future.len() ≥ y_out.len() − nd` (the inputs beyond the dead
+    /// time do not reach the window). Allocates nothing.
+    pub fn predict_into(&self, u_future: &[f64], y_out: &mut [f64]) -> Result<(), Error> {
+        let Structure { na, nb, nd } = self.structure;
+        let horizon = y_out.len();
+        let needed = horizon.saturating_sub(nd);
+        if u_future.len() < needed {
+            return Err(Error::LengthMismatch {
+                name: "u_future",
+                expected: needed,
+                found: u_future.len(),
+            });
+        }
+        if let Some(index) = u_future.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite {
+                name: "u_future",
+                index,
+            });
+        }
+        for h in 0..horizon {
+            let mut s = 0.0;
+            for i in 1..=na {
+                s += self.a[i - 1]
+                    * if h >= i {
+                        y_out[h - i]
+                    } else {
+                        self.y_hist[i - h - 1]
+                    };
+            }
+            for j in 1..=nb {
+                // t = k + 1 + h − nd − j relative to k.
+                let rel = h as isize + 1 - nd as isize - j as isize;
+                let u = if rel >= 0 {
+                    u_future[rel as usize]
+                } else {
+                    self.u_hist[(-rel - 1) as usize]
+                };
+                s += self.b[j - 1] * self.f(u);
+            }
+            y_out[h] = s;
+        }
+        Ok(())
+    }
+
+    /// Starts warm from a batch fit of the same structure and fuzzy sets: θ,
+    /// `P` and the projected model are taken over; the history is not.
+    pub fn warm_start(&mut self, fit: &crate::BatchFit) -> Result<(), Error> {
+        if fit.structure != self.structure {
+            return Err(Error::InvalidSetting {
+                name: "structure (differs from the batch fit)",
+            });
+        }
+        if fit.cores.as_slice() != self.partition.cores() {
+            return Err(Error::InconsistentCores);
+        }
+        self.rls.set_state(&fit.theta, &fit.covariance)?;
+        self.rls.set_loss(fit.loss, fit.samples as f64);
+        self.theta_bc.copy_from_slice(&fit.theta);
+        self.projection.reset();
+        self.project();
+        // Keep the fit's unity-gain extraction (identical up to the projection tolerance).
+        self.a.copy_from_slice(&fit.a);
+        self.b.copy_from_slice(&fit.b);
+        self.d.copy_from_slice(&fit.d);
+        Ok(())
+    }
+}
+
+/// (3.15) and (3.27): rescales the factors `(a, b, d)` of a rank-one θ so
+/// that `Σb = 1 − Σa`; then `d_s = Σ_j θ_{j,s} / (1 − Σa)` exactly. Writes
+/// the outputs only when the gain is defined (see [`GainStatus::Held`]).
+pub(crate) fn unity_gain(
+    (a, b, d): (&[f64], &[f64], &[f64]),
+    tol: f64,
+    (a_out, b_out, d_out): (&mut [f64], &mut [f64], &mut [f64]),
+) -> GainStatus {
+    let gain = 1.0 - a.iter().sum::<f64>();
+    let sb: f64 = b.iter().sum();
+    let sb_abs: f64 = b.iter().map(|v| v.abs()).sum();
+    if !(gain.abs() > tol && sb.abs() > tol * sb_abs && sb_abs > 0.0 && gain.is_finite()) {
+        return GainStatus::Held;
+    }
+    let t = gain / sb;
+    a_out.copy_from_slice(a);
+    for (o, v) in b_out.iter_mut().zip(b) {
+        *o = v * t;
+    }
+    for (o, v) in d_out.iter_mut().zip(d) {
+        *o = v / t;
+    }
+    GainStatus::Normalised
+}

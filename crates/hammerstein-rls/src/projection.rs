@@ -1,0 +1,479 @@
+//! Projection of the gFH estimate onto the fuzzy Hammerstein structure
+//! (3.24–3.29, Algorithm 3.1).
+//!
+//! The gFH parameters are `θ = [a_1 … a_na, θ_{1,1} … θ_{1,N}, …, θ_{nb,N}]`
+//! (3.20), with `θ_{j,s}` multiplying `μ_s(u(k−nd−j))`. The FH structure
+//! requires `θ_{j,s} = b_j d_s` (3.17), i.e. the `nb × N` block is of rank
+//! one, which is what (3.28) and (3.29) say once `d` is given by (3.27).
+//! Those constraints are bilinear; the projection (3.25) in the metric
+//! `W = P⁻¹`,
+//!
+//! `min_{a, b, d} (θ(a, b, d) − θ̂)ᵀ W (θ(a, b, d) − θ̂)`,
+//!
+//! is solved by Gauss–Newton: each iteration linearises the constraints at
+//! the current `(b, d)` (the tangent space of the rank-one set) and projects
+//! onto it as in (3.25), with a backtracking step so the cost never
+//! increases. The scale gauge `b → t b, d → d / t` is fixed by keeping the
+//! step orthogonal to it and balancing `|b| = |d|` between iterations. The
+//! iteration is capped and its convergence reported.
+
+use crate::Error;
+
+/// Settings of the projection.
+///
+/// ```
+/// use hammerstein_rls::ProjectionSettings;
+/// assert_eq!(ProjectionSettings::default().max_iterations, 50);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProjectionSettings {
+    /// Cap on Gauss–Newton iterations per projection (≥ 1). Default 50.
+    pub max_iterations: usize,
+    /// Converged when the step is below `tolerance · (1 + |x|∞)` (> 0). Default 1e-11.
+    pub tolerance: f64,
+}
+
+impl Default for ProjectionSettings {
+    fn default() -> Self {
+        ProjectionSettings {
+            max_iterations: 50,
+            tolerance: 1e-11,
+        }
+    }
+}
+
+impl ProjectionSettings {
+    pub fn validate(&self) -> Result<(), Error> {
+        if self.max_iterations == 0 {
+            return Err(Error::InvalidSetting {
+                name: "max_iterations",
+            });
+        }
+        if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
+            return Err(Error::InvalidSetting { name: "tolerance" });
+        }
+        Ok(())
+    }
+}
+
+/// Numerical outcome of one projection.
+///
+/// ```
+/// use hammerstein_rls::ProjectionStatus;
+/// assert!(ProjectionStatus::Converged { iterations: 2 }.is_converged());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ProjectionStatus {
+    /// The Gauss–Newton step fell below the tolerance.
+    Converged { iterations: usize },
+    /// The cap was reached; the iterate is the best found (never worse than the start).
+    MaxIterations { iterations: usize, last_step: f64 },
+    /// The linearised problem was singular (e.g. `b = 0` or `d = 0`); the
+    /// iterate is the starting point.
+    Degenerate,
+}
+
+impl ProjectionStatus {
+    pub fn is_converged(&self) -> bool {
+        matches!(self, ProjectionStatus::Converged { .. })
+    }
+}
+
+/// Workspace and iterate of the rank-one projection. All buffers are sized
+/// at construction; [`Rank1Projection::project`] allocates nothing.
+///
+/// ```
+/// use hammerstein_rls::{ProjectionSettings, Rank1Projection};
+/// // na = 1, nb = 2, N = 2: θ = [a, θ11, θ12, θ21, θ22], exact rank one.
+/// let theta = [0.9, 0.05, 0.1, 0.025, 0.05];
+/// let w = { let mut w = [0.0; 25]; for i in 0..5 { w[i * 6] = 1.0; } w };
+/// let mut p = Rank1Projection::new(1, 2, 2).unwrap();
+/// let status = p.project(&theta, &w, &ProjectionSettings::default());
+/// assert!(status.is_converged());
+/// for (x, y) in p.theta().iter().zip(&theta) { assert!((x - y).abs() < 1e-12); }
+/// ```
+#[derive(Debug, Clone)]
+pub struct Rank1Projection {
+    na: usize,
+    nb: usize,
+    ns: usize,
+    /// The iterate `x = [a; b; d]`.
+    x: Vec<f64>,
+    /// Whether `x` holds a usable warm start.
+    warm: bool,
+    theta: Vec<f64>,
+    r: Vec<f64>,
+    wr: Vec<f64>,
+    wj: Vec<f64>,
+    jwj: Vec<f64>,
+    grad: Vec<f64>,
+    delta: Vec<f64>,
+    trial: Vec<f64>,
+}
+
+impl Rank1Projection {
+    /// Workspace for `na` output lags, `nb` input lags and `n_sets` fuzzy sets.
+    pub fn new(na: usize, nb: usize, n_sets: usize) -> Result<Self, Error> {
+        if na == 0 {
+            return Err(Error::ZeroOrder { name: "na" });
+        }
+        if nb == 0 {
+            return Err(Error::ZeroOrder { name: "nb" });
+        }
+        if n_sets < 2 {
+            return Err(Error::ZeroOrder { name: "n_sets" });
+        }
+        let n = na + nb * n_sets;
+        let m = na + nb + n_sets;
+        Ok(Rank1Projection {
+            na,
+            nb,
+            ns: n_sets,
+            x: vec![0.0; m],
+            warm: false,
+            theta: vec![0.0; n],
+            r: vec![0.0; n],
+            wr: vec![0.0; n],
+            wj: vec![0.0; n * m],
+            jwj: vec![0.0; m * m],
+            grad: vec![0.0; m],
+            delta: vec![0.0; m],
+            trial: vec![0.0; m],
+        })
+    }
+
+    fn n(&self) -> usize {
+        self.na + self.nb * self.ns
+    }
+
+    fn m(&self) -> usize {
+        self.na + self.nb + self.ns
+    }
+
+    /// The projected parameters `θ^c = [a; b ⊗ d]` of the last projection.
+    pub fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+
+    /// `a`, `b`, `d` of the last projection in the balanced gauge `|b| = |d|`
+    /// (not yet at unity gain; see [`crate::FhIdentifier`] for that).
+    pub fn factors(&self) -> (&[f64], &[f64], &[f64]) {
+        let (a, rest) = self.x.split_at(self.na);
+        let (b, d) = rest.split_at(self.nb);
+        (a, b, d)
+    }
+
+    /// Forgets the warm start: the next projection starts from the rank-one
+    /// approximation of θ̂.
+    pub fn reset(&mut self) {
+        self.warm = false;
+    }
+
+    /// Projects `θ̂` onto the rank-one set in the metric `W` (row-major,
+    /// symmetric positive definite, `n × n`). Starts from the previous
+    /// result when there is one. Allocates nothing.
+    ///
+    /// Panics only on wrong slice lengths (an internal contract; the public
+    /// identifier sizes them itself).
+    pub fn project(
+        &mut self,
+        theta_hat: &[f64],
+        w: &[f64],
+        settings: &ProjectionSettings,
+    ) -> ProjectionStatus {
+        let n = self.n();
+        let m = self.m();
+        assert_eq!(theta_hat.len(), n);
+        assert_eq!(w.len(), n * n);
+        if !self.warm || self.x.iter().any(|v| !v.is_finite()) {
+            self.initialise(theta_hat);
+        } else {
+            // The linear part has no gauge: restart it from θ̂.
+            self.x[..self.na].copy_from_slice(&theta_hat[..self.na]);
+        }
+        balance(&mut self.x, self.na, self.nb);
+        self.theta_from(false);
+        let mut cost = self.residual_cost(theta_hat, w);
+        let mut last_step = f64::INFINITY;
+        for it in 1..=settings.max_iterations {
+            // Residual r and W r at the current iterate are in place (cost_at_x).
+            self.normal_equations(w);
+            if !self.solve_normal_equations() {
+                self.theta_from(false);
+                self.warm = false;
+                return ProjectionStatus::Degenerate;
+            }
+            // Backtracking: never accept a step that increases the cost.
+            let mut t = 1.0;
+            let mut accepted = false;
+            for _ in 0..40 {
+                for i in 0..m {
+                    self.trial[i] = self.x[i] + t * self.delta[i];
+                }
+                let c = self.cost_of_trial(theta_hat, w);
+                if c <= cost {
+                    cost = c;
+                    accepted = true;
+                    break;
+                }
+                t *= 0.5;
+            }
+            let xmax = self.x.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            let step = t * self.delta.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            last_step = step;
+            if accepted {
+                // r, W r and θ are those of the accepted trial; balancing
+                // leaves θ unchanged.
+                self.x.copy_from_slice(&self.trial);
+                balance(&mut self.x, self.na, self.nb);
+            } else {
+                // No decrease along δ at any step length: stationary to rounding.
+                self.theta_from(false);
+            }
+            if !accepted || step <= settings.tolerance * (1.0 + xmax) {
+                self.warm = true;
+                return ProjectionStatus::Converged { iterations: it };
+            }
+        }
+        self.warm = true;
+        ProjectionStatus::MaxIterations {
+            iterations: settings.max_iterations,
+            last_step,
+        }
+    }
+
+    /// Start: `a` from θ̂, `(b, d)` the dominant singular pair of the `nb × N`
+    /// block of θ̂ (power iteration from `b = 1`).
+    fn initialise(&mut self, theta_hat: &[f64]) {
+        let (na, nb, ns) = (self.na, self.nb, self.ns);
+        let blk = &theta_hat[na..];
+        self.x[..na].copy_from_slice(&theta_hat[..na]);
+        let (b, d) = self.x[na..].split_at_mut(nb);
+        b.fill(1.0);
+        for _ in 0..30 {
+            for (s, ds) in d.iter_mut().enumerate() {
+                *ds = (0..nb).map(|j| blk[j * ns + s] * b[j]).sum();
+            }
+            let dn = d.iter().map(|v| v * v).sum::<f64>();
+            if dn.is_nan() || dn <= 0.0 {
+                break;
+            }
+            for (j, bj) in b.iter_mut().enumerate() {
+                *bj = (0..ns).map(|s| blk[j * ns + s] * d[s]).sum::<f64>() / dn;
+            }
+        }
+        if d.iter().all(|v| *v == 0.0) || b.iter().all(|v| *v == 0.0) {
+            // θ̂'s block is zero: any tiny rank-one start will do.
+            b.fill(1e-8);
+            d.fill(1e-8);
+        }
+    }
+
+    /// θ(x) into `self.theta`; with `trial`, from `self.trial`.
+    fn theta_from(&mut self, trial: bool) {
+        let (na, nb, ns) = (self.na, self.nb, self.ns);
+        let x = if trial { &self.trial } else { &self.x };
+        self.theta[..na].copy_from_slice(&x[..na]);
+        for j in 0..nb {
+            for s in 0..ns {
+                self.theta[na + j * ns + s] = x[na + j] * x[na + nb + s];
+            }
+        }
+    }
+
+    fn residual_cost(&mut self, theta_hat: &[f64], w: &[f64]) -> f64 {
+        let n = self.n();
+        for i in 0..n {
+            self.r[i] = theta_hat[i] - self.theta[i];
+        }
+        let mut c = 0.0;
+        for i in 0..n {
+            let row = &w[i * n..i * n + n];
+            let s: f64 = row.iter().zip(&self.r).map(|(a, b)| a * b).sum();
+            self.wr[i] = s;
+            c += self.r[i] * s;
+        }
+        c
+    }
+
+    fn cost_of_trial(&mut self, theta_hat: &[f64], w: &[f64]) -> f64 {
+        self.theta_from(true);
+        let c = self.residual_cost(theta_hat, w);
+        if c.is_finite() {
+            c
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// `JᵀWJ` and `JᵀW r`, with `J = ∂θ/∂x` sparse: `∂a = I`,
+    /// `∂θ_{j,s}/∂b_j = d_s`, `∂θ_{j,s}/∂d_s = b_j`.
+    fn normal_equations(&mut self, w: &[f64]) {
+        let (na, nb, ns) = (self.na, self.nb, self.ns);
+        let n = self.n();
+        let m = self.m();
+        let (b, d) = self.x[na..].split_at(nb);
+        // WJ, column-major n × m.
+        for row in 0..n {
+            let wrow = &w[row * n..row * n + n];
+            for i in 0..na {
+                self.wj[i * n + row] = wrow[i];
+            }
+            for j in 0..nb {
+                let blk = &wrow[na + j * ns..na + (j + 1) * ns];
+                self.wj[(na + j) * n + row] = blk.iter().zip(d).map(|(a, c)| a * c).sum();
+            }
+            for s in 0..ns {
+                self.wj[(na + nb + s) * n + row] =
+                    (0..nb).map(|j| wrow[na + j * ns + s] * b[j]).sum();
+            }
+        }
+        // Jᵀ v for a vector v of length n, written as a closure over the sparsity.
+        let jt = |v: &[f64], out: &mut [f64]| {
+            out[..na].copy_from_slice(&v[..na]);
+            for j in 0..nb {
+                out[na + j] = (0..ns).map(|s| v[na + j * ns + s] * d[s]).sum();
+            }
+            for s in 0..ns {
+                out[na + nb + s] = (0..nb).map(|j| v[na + j * ns + s] * b[j]).sum();
+            }
+        };
+        for c in 0..m {
+            let col = &self.wj[c * n..c * n + n];
+            jt(col, &mut self.jwj[c * m..c * m + m]);
+        }
+        jt(&self.wr, &mut self.grad);
+        // Gauge: J n₀ = 0 for n₀ = [0; b; −d]. Adding γ n₀n₀ᵀ makes the
+        // matrix regular and selects the step orthogonal to n₀ (Jᵀ W r ⊥ n₀).
+        let mut nn = 0.0;
+        for j in 0..nb {
+            nn += b[j] * b[j];
+        }
+        for s in 0..ns {
+            nn += d[s] * d[s];
+        }
+        let gamma = (0..m).fold(0.0f64, |g, i| g.max(self.jwj[i * m + i]));
+        if nn > 0.0 {
+            let scale = gamma / nn;
+            for p in 0..nb + ns {
+                let vp = if p < nb { b[p] } else { -d[p - nb] };
+                for q in 0..nb + ns {
+                    let vq = if q < nb { b[q] } else { -d[q - nb] };
+                    self.jwj[(na + p) * m + na + q] += scale * vp * vq;
+                }
+            }
+        }
+        // A whisper of damping against exact singularity (b or d ≈ 0).
+        for i in 0..m {
+            self.jwj[i * m + i] += 1e-14 * gamma;
+        }
+    }
+
+    /// Cholesky solve of `jwj δ = grad` in place; false if not positive definite.
+    fn solve_normal_equations(&mut self) -> bool {
+        let m = self.m();
+        let a = &mut self.jwj;
+        for j in 0..m {
+            let mut s = a[j * m + j];
+            for k in 0..j {
+                s -= a[j * m + k] * a[j * m + k];
+            }
+            if !(s > 0.0 && s.is_finite()) {
+                return false;
+            }
+            let l = s.sqrt();
+            a[j * m + j] = l;
+            for i in j + 1..m {
+                let mut t = a[i * m + j];
+                for k in 0..j {
+                    t -= a[i * m + k] * a[j * m + k];
+                }
+                a[i * m + j] = t / l;
+            }
+        }
+        let y = &mut self.delta;
+        y.copy_from_slice(&self.grad);
+        for i in 0..m {
+            let mut t = y[i];
+            for k in 0..i {
+                t -= a[i * m + k] * y[k];
+            }
+            y[i] = t / a[i * m + i];
+        }
+        for i in (0..m).rev() {
+            let mut t = y[i];
+            for k in i + 1..m {
+                t -= a[k * m + i] * y[k];
+            }
+            y[i] = t / a[i * m + i];
+        }
+        y.iter().all(|v| v.is_finite())
+    }
+}
+
+/// Rescales `b → t b`, `d → d / t` so that `|b| = |d|` (θ unchanged).
+fn balance(x: &mut [f64], na: usize, nb: usize) {
+    let (b, d) = x[na..].split_at_mut(nb);
+    let nbn = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let ndn = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if nbn > 0.0 && ndn > 0.0 && nbn.is_finite() && ndn.is_finite() {
+        let t = (ndn / nbn).sqrt();
+        b.iter_mut().for_each(|v| *v *= t);
+        d.iter_mut().for_each(|v| *v /= t);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Against a brute-force check: at the solution the gradient of the
+    /// cost along every tangent direction vanishes, and small random
+    /// perturbations on the rank-one set never lower the cost.
+    #[test]
+    fn projection_is_a_local_minimum() {
+        let (na, nb, ns) = (1, 2, 3);
+        let n = na + nb * ns;
+        let theta_hat = [0.9, 0.02, 0.05, 0.09, 0.03, 0.04, 0.07];
+        // An SPD, non-diagonal metric.
+        let mut w = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                w[i * n + j] = if i == j {
+                    2.0 + i as f64
+                } else {
+                    0.3 / (1.0 + (i as f64 - j as f64).abs())
+                };
+            }
+        }
+        let mut p = Rank1Projection::new(na, nb, ns).unwrap();
+        let st = p.project(&theta_hat, &w, &ProjectionSettings::default());
+        assert!(st.is_converged(), "{st:?}");
+        let cost = |th: &[f64]| -> f64 {
+            let r: Vec<f64> = th.iter().zip(&theta_hat).map(|(a, b)| a - b).collect();
+            (0..n)
+                .map(|i| r[i] * (0..n).map(|j| w[i * n + j] * r[j]).sum::<f64>())
+                .sum()
+        };
+        let (a, b, d) = p.factors();
+        let (a, b, d) = (a.to_vec(), b.to_vec(), d.to_vec());
+        let c0 = cost(p.theta());
+        let mut seed = 1u64;
+        for _ in 0..200 {
+            let mut rnd = || {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+                ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e-3
+            };
+            let a2: Vec<f64> = a.iter().map(|v| v + rnd()).collect();
+            let b2: Vec<f64> = b.iter().map(|v| v + rnd()).collect();
+            let d2: Vec<f64> = d.iter().map(|v| v + rnd()).collect();
+            let mut th = a2.clone();
+            for bj in &b2 {
+                for ds in &d2 {
+                    th.push(bj * ds);
+                }
+            }
+            assert!(cost(&th) >= c0 - 1e-15);
+        }
+    }
+}

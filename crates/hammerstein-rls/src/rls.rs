@@ -1,0 +1,680 @@
+//! Recursive least squares with forgetting (3.21–3.22) in Bierman's UD form.
+//!
+//! The covariance is kept as `P = U D Uᵀ` (`U` unit upper triangular, `D`
+//! diagonal and positive). Bierman's update propagates the factors, so `P`
+//! stays symmetric by construction and positive definite as long as every
+//! `D_j` stays positive, which the update guarantees (each `D_j` is multiplied
+//! by a ratio of positive numbers). The plain form (3.22) loses symmetry and
+//! definiteness after long runs with `λ < 1` on poorly exciting data; the
+//! test `rls_ud_million_updates` shows the UD form does not.
+
+use crate::Error;
+
+/// How the covariance is kept from winding up under poor excitation.
+///
+/// ```
+/// use hammerstein_rls::CovarianceBound;
+/// let b = CovarianceBound::Diagonal { p_max: 100.0 };
+/// assert_ne!(b, CovarianceBound::None);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CovarianceBound {
+    /// No safeguard: with `λ < 1` the unexcited directions grow as `λ^-k`.
+    None,
+    /// Caps every diagonal entry `P_ii` at `p_max` by the congruence
+    /// `P ← S P S`, `S = diag(min(1, sqrt(p_max / P_ii)))`. Each parameter is
+    /// bounded on its own: the entries of a fuzzy set that is never visited
+    /// are capped without shrinking those of the visited sets (a trace bound
+    /// would scale all of them down together). Since `λ_max(P) ≤ tr P`, all
+    /// eigenvalues are bounded by `n · p_max`, and the congruence keeps `P`
+    /// positive definite.
+    Diagonal { p_max: f64 },
+}
+
+/// A forgetting factor that rises toward `lambda_max` while the prediction
+/// error is at the noise level and falls to [`RlsSettings::lambda`] when the
+/// error grows (the plant changed).
+///
+/// With `r = ē² / noise_std²`, where `ē²` is the exponentially weighted mean
+/// square of the a-priori error over `window` samples,
+/// `λ(k) = λ_max − (λ_max − λ_min) (1 − exp(−max(r − 2, 0)))`: up to twice
+/// the noise variance counts as the noise level (the average of 50 squared
+/// samples scatters by ±20 %, and the estimation error adds to it).
+///
+/// ```
+/// use hammerstein_rls::{RlsSettings, VariableForgetting};
+/// let s = RlsSettings {
+///     lambda: 0.95,
+///     variable_forgetting: Some(VariableForgetting { noise_std: 0.01, ..Default::default() }),
+///     ..RlsSettings::default()
+/// };
+/// assert!(s.validate().is_ok());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VariableForgetting {
+    /// Upper bound of `λ(k)`, in `[lambda, 1]`. Default 0.9995.
+    pub lambda_max: f64,
+    /// Standard deviation of the measurement noise (> 0). Default 0.01.
+    pub noise_std: f64,
+    /// Length (samples, ≥ 1) of the error average. Default 50.
+    pub window: f64,
+}
+
+impl Default for VariableForgetting {
+    fn default() -> Self {
+        VariableForgetting {
+            lambda_max: 0.9995,
+            noise_std: 0.01,
+            window: 50.0,
+        }
+    }
+}
+
+/// Settings of [`Rls`].
+///
+/// ```
+/// use hammerstein_rls::RlsSettings;
+/// let s = RlsSettings::default();
+/// assert_eq!(s.lambda, 0.998);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RlsSettings {
+    /// Forgetting factor λ of (3.21–3.22), in [0.9, 1] (the seed's range);
+    /// the lower bound when `variable_forgetting` is set. Default 0.998.
+    pub lambda: f64,
+    /// Initial covariance `P(0) = p0 · I` (> 0). Default 1000.
+    pub p0: f64,
+    /// Covariance safeguard. Default `Diagonal { p_max: 1000 }`.
+    pub covariance_bound: CovarianceBound,
+    /// Optional variable forgetting factor. Default `None`.
+    pub variable_forgetting: Option<VariableForgetting>,
+}
+
+impl Default for RlsSettings {
+    fn default() -> Self {
+        RlsSettings {
+            lambda: 0.998,
+            p0: 1000.0,
+            covariance_bound: CovarianceBound::Diagonal { p_max: 1000.0 },
+            variable_forgetting: None,
+        }
+    }
+}
+
+fn check_lambda(lambda: f64) -> Result<(), Error> {
+    if (0.9..=1.0).contains(&lambda) {
+        Ok(())
+    } else {
+        Err(Error::ForgettingOutOfRange { lambda })
+    }
+}
+
+impl RlsSettings {
+    /// Checks every field against its documented range.
+    pub fn validate(&self) -> Result<(), Error> {
+        check_lambda(self.lambda)?;
+        if !(self.p0 > 0.0 && self.p0.is_finite()) {
+            return Err(Error::NonPositiveP0 { p0: self.p0 });
+        }
+        if let CovarianceBound::Diagonal { p_max } = self.covariance_bound {
+            if !(p_max > 0.0 && p_max.is_finite()) {
+                return Err(Error::InvalidSetting { name: "p_max" });
+            }
+        }
+        if let Some(v) = self.variable_forgetting {
+            check_lambda(v.lambda_max)?;
+            if v.lambda_max < self.lambda {
+                return Err(Error::InvalidSetting { name: "lambda_max" });
+            }
+            if !(v.noise_std > 0.0 && v.noise_std.is_finite()) {
+                return Err(Error::InvalidSetting { name: "noise_std" });
+            }
+            if !(v.window >= 1.0 && v.window.is_finite()) {
+                return Err(Error::InvalidSetting { name: "window" });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What one RLS step did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RlsStep {
+    /// A-priori error `y − φᵀθ(k−1)`.
+    pub prior_error: f64,
+    /// The forgetting factor used in this step.
+    pub lambda: f64,
+    /// Whether the covariance bound was active.
+    pub capped: bool,
+}
+
+/// Recursive least squares (3.21–3.22) in UD form with forgetting and a
+/// covariance safeguard. Owns all its workspace: [`Rls::update`] allocates nothing.
+///
+/// ```
+/// use hammerstein_rls::{CovarianceBound, Rls, RlsSettings};
+/// // A vague prior (p0 = 1e8, not capped) so that 50 samples pin θ down to 1e-6.
+/// let bound = CovarianceBound::Diagonal { p_max: 1e8 };
+/// let s = RlsSettings { lambda: 1.0, p0: 1e8, covariance_bound: bound, ..Default::default() };
+/// let mut rls = Rls::new(2, s).unwrap();
+/// for k in 0..50 {
+///     let x = (k as f64 * 0.7).sin();
+///     rls.update(&[x, 1.0], 2.0 * x - 0.5).unwrap();
+/// }
+/// assert!((rls.theta()[0] - 2.0).abs() < 1e-6 && (rls.theta()[1] + 0.5).abs() < 1e-6);
+/// ```
+#[derive(Debug, Clone)]
+pub struct Rls {
+    n: usize,
+    settings: RlsSettings,
+    theta: Vec<f64>,
+    /// `U`, row-major `n × n`; only the strict upper triangle is used.
+    u: Vec<f64>,
+    d: Vec<f64>,
+    f: Vec<f64>,
+    g: Vec<f64>,
+    k: Vec<f64>,
+    diag: Vec<f64>,
+    /// Exponentially weighted mean square a-priori error (variable forgetting).
+    err_ms: f64,
+    /// Weighted least-squares loss `V(k) = λ V(k−1) + λ ε² / (λ + φᵀPφ)`.
+    loss: f64,
+    /// Weighted sample count `N(k) = λ N(k−1) + 1`.
+    n_eff: f64,
+    lambda: f64,
+}
+
+impl Rls {
+    /// `n` parameters, `θ(0) = 0`, `P(0) = p0 I`.
+    pub fn new(n: usize, settings: RlsSettings) -> Result<Self, Error> {
+        settings.validate()?;
+        if n == 0 {
+            return Err(Error::ZeroOrder { name: "n" });
+        }
+        let mut rls = Rls {
+            n,
+            settings,
+            theta: vec![0.0; n],
+            u: vec![0.0; n * n],
+            d: vec![settings.p0; n],
+            f: vec![0.0; n],
+            g: vec![0.0; n],
+            k: vec![0.0; n],
+            diag: vec![0.0; n],
+            err_ms: 0.0,
+            loss: 0.0,
+            n_eff: 0.0,
+            lambda: settings.lambda,
+        };
+        if let Some(v) = settings.variable_forgetting {
+            rls.lambda = v.lambda_max;
+            rls.err_ms = v.noise_std * v.noise_std;
+        }
+        Ok(rls)
+    }
+
+    /// Number of parameters.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Always false (a zero-parameter estimator cannot be built).
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    pub fn settings(&self) -> &RlsSettings {
+        &self.settings
+    }
+
+    /// The estimate θ.
+    pub fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+
+    /// The forgetting factor of the last step.
+    pub fn lambda(&self) -> f64 {
+        self.lambda
+    }
+
+    /// Weighted least-squares loss and weighted sample count `(V, N)`; `V / N`
+    /// estimates the mean square residual (used by bias compensation).
+    pub fn loss(&self) -> (f64, f64) {
+        (self.loss, self.n_eff)
+    }
+
+    /// The UD factors: `U` row-major `n × n` (unit diagonal implied, strict
+    /// upper triangle used) and `D`.
+    pub fn ud(&self) -> (&[f64], &[f64]) {
+        (&self.u, &self.d)
+    }
+
+    /// One step of (3.21–3.22) with the regressor `φ` and the measurement `y`.
+    ///
+    /// Bierman's UD update (Åström & Wittenmark, *Adaptive Control*, 2nd ed.,
+    /// §11.4); then the covariance bound. Allocates nothing. Non-finite input
+    /// is rejected and the estimator is unchanged; if the step overflows the
+    /// previous state is restored and [`Error::Overflow`] is returned.
+    pub fn update(&mut self, phi: &[f64], y: f64) -> Result<RlsStep, Error> {
+        if phi.len() != self.n {
+            return Err(Error::LengthMismatch {
+                name: "phi",
+                expected: self.n,
+                found: phi.len(),
+            });
+        }
+        if let Some(index) = phi.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite { name: "phi", index });
+        }
+        if !y.is_finite() {
+            return Err(Error::NonFinite {
+                name: "y",
+                index: 0,
+            });
+        }
+        let eps = y - dot(phi, &self.theta);
+        // Variable forgetting reacts to the a-priori error of this sample.
+        let lambda = match self.settings.variable_forgetting {
+            Some(v) => {
+                let rho = 1.0 - 1.0 / v.window;
+                let err_ms = rho * self.err_ms + (1.0 - rho) * eps * eps;
+                let r = err_ms / (v.noise_std * v.noise_std);
+                let lam = v.lambda_max
+                    - (v.lambda_max - self.settings.lambda) * (1.0 - (-(r - 2.0).max(0.0)).exp());
+                if !(err_ms.is_finite() && lam.is_finite()) {
+                    return Err(Error::Overflow);
+                }
+                self.err_ms = err_ms;
+                lam
+            }
+            None => self.settings.lambda,
+        };
+        let n = self.n;
+        // f = Uᵀ φ, g = D f.
+        for j in 0..n {
+            let mut s = phi[j];
+            for i in 0..j {
+                s += self.u[i * n + j] * phi[i];
+            }
+            self.f[j] = s;
+            self.g[j] = self.d[j] * s;
+        }
+        // Overflow check before touching the factors: α = λ + φᵀPφ.
+        let alpha_n = lambda + dot(&self.f, &self.g);
+        if !alpha_n.is_finite() || !(eps * eps).is_finite() {
+            return Err(Error::Overflow);
+        }
+        let mut alpha = lambda;
+        for j in 0..n {
+            let alpha_prev = alpha;
+            alpha += self.f[j] * self.g[j];
+            self.d[j] *= alpha_prev / (alpha * lambda);
+            let p = -self.f[j] / alpha_prev;
+            for i in 0..j {
+                let uij = self.u[i * n + j];
+                self.u[i * n + j] = uij + p * self.k[i];
+                self.k[i] += uij * self.g[j];
+            }
+            self.k[j] = self.g[j];
+        }
+        let scale = eps / alpha;
+        for (t, k) in self.theta.iter_mut().zip(&self.k) {
+            *t += k * scale;
+        }
+        self.loss = lambda * self.loss + lambda * eps * eps / alpha;
+        self.n_eff = lambda * self.n_eff + 1.0;
+        self.lambda = lambda;
+        let capped = self.apply_bound();
+        Ok(RlsStep {
+            prior_error: eps,
+            lambda,
+            capped,
+        })
+    }
+
+    fn apply_bound(&mut self) -> bool {
+        let p_max = match self.settings.covariance_bound {
+            CovarianceBound::None => return false,
+            CovarianceBound::Diagonal { p_max } => p_max,
+        };
+        let n = self.n;
+        self.diagonal_to_internal();
+        let mut any = false;
+        for s in self.diag.iter_mut() {
+            // diag now holds the scale factors s_i.
+            *s = if *s > p_max {
+                any = true;
+                (p_max / *s).sqrt()
+            } else {
+                1.0
+            };
+        }
+        if any {
+            for i in 0..n {
+                let si = self.diag[i];
+                self.d[i] *= si * si;
+                for j in i + 1..n {
+                    self.u[i * n + j] *= si / self.diag[j];
+                }
+            }
+        }
+        any
+    }
+
+    fn diagonal_to_internal(&mut self) {
+        let n = self.n;
+        for i in 0..n {
+            let mut s = self.d[i];
+            for j in i + 1..n {
+                let uij = self.u[i * n + j];
+                s += uij * uij * self.d[j];
+            }
+            self.diag[i] = s;
+        }
+    }
+
+    /// The dense covariance `P = U D Uᵀ` into `out` (row-major `n × n`).
+    pub fn covariance_into(&self, out: &mut [f64]) -> Result<(), Error> {
+        let n = self.n;
+        check_len("out", out, n * n)?;
+        for r in 0..n {
+            for c in r..n {
+                // P_rc = Σ_{k ≥ max(r,c)} U_rk D_k U_ck.
+                let mut s = 0.0;
+                for k in c..n {
+                    let urk = if k == r { 1.0 } else { self.u[r * n + k] };
+                    let uck = if k == c { 1.0 } else { self.u[c * n + k] };
+                    s += urk * self.d[k] * uck;
+                }
+                out[r * n + c] = s;
+                out[c * n + r] = s;
+            }
+        }
+        Ok(())
+    }
+
+    /// Column `col` of `P` into `out` (length `n`). Allocates nothing.
+    pub fn covariance_column_into(&self, col: usize, out: &mut [f64]) -> Result<(), Error> {
+        let n = self.n;
+        check_len("out", out, n)?;
+        if col >= n {
+            return Err(Error::LengthMismatch {
+                name: "col",
+                expected: n,
+                found: col,
+            });
+        }
+        // P e_c = U D (Uᵀ e_c), and (Uᵀ e_c)_k = U_ck is nonzero for k ≥ c only.
+        for (r, o) in out.iter_mut().enumerate() {
+            let mut s = 0.0;
+            for k in r.max(col)..n {
+                let urk = if k == r { 1.0 } else { self.u[r * n + k] };
+                let uck = if k == col { 1.0 } else { self.u[col * n + k] };
+                s += urk * self.d[k] * uck;
+            }
+            *o = s;
+        }
+        Ok(())
+    }
+
+    /// The information matrix `W = P⁻¹ = U⁻ᵀ D⁻¹ U⁻¹` into `out` (row-major
+    /// `n × n`), using `scratch` (length `n²`) for `U⁻¹`. Allocates nothing.
+    pub fn information_into(&self, out: &mut [f64], scratch: &mut [f64]) -> Result<(), Error> {
+        let n = self.n;
+        check_len("out", out, n * n)?;
+        check_len("scratch", scratch, n * n)?;
+        let v = scratch;
+        // V = U⁻¹ by back substitution, column by column (unit upper triangular).
+        for j in 0..n {
+            v[j * n + j] = 1.0;
+            for i in (0..j).rev() {
+                let mut s = self.u[i * n + j];
+                for k in i + 1..j {
+                    s += self.u[i * n + k] * v[k * n + j];
+                }
+                v[i * n + j] = -s;
+            }
+        }
+        for k in 0..n {
+            for l in k..n {
+                let mut s = 0.0;
+                for i in 0..=k {
+                    s += v[i * n + k] * v[i * n + l] / self.d[i];
+                }
+                out[k * n + l] = s;
+                out[l * n + k] = s;
+            }
+        }
+        Ok(())
+    }
+
+    /// Replaces θ and `P` (row-major, symmetric positive definite), e.g. to
+    /// start warm from a batch fit. On error the estimator is unchanged.
+    pub fn set_state(&mut self, theta: &[f64], p: &[f64]) -> Result<(), Error> {
+        let n = self.n;
+        check_len("theta", theta, n)?;
+        check_len("p", p, n * n)?;
+        if let Some(index) = theta.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite {
+                name: "theta",
+                index,
+            });
+        }
+        if let Some(index) = p.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite { name: "p", index });
+        }
+        // UD factorisation P = U D Uᵀ, from the last column backwards.
+        let mut u = vec![0.0; n * n];
+        let mut d = vec![0.0; n];
+        for j in (0..n).rev() {
+            let mut s = p[j * n + j];
+            for k in j + 1..n {
+                s -= d[k] * u[j * n + k] * u[j * n + k];
+            }
+            if !(s > 0.0 && s.is_finite()) {
+                return Err(Error::InvalidSetting {
+                    name: "p (not positive definite)",
+                });
+            }
+            d[j] = s;
+            for i in 0..j {
+                let mut t = p[i * n + j];
+                for k in j + 1..n {
+                    t -= d[k] * u[i * n + k] * u[j * n + k];
+                }
+                u[i * n + j] = t / s;
+            }
+        }
+        self.u = u;
+        self.d = d;
+        self.theta.copy_from_slice(theta);
+        Ok(())
+    }
+
+    /// Sets the weighted loss and sample count (warm start from a batch fit).
+    pub(crate) fn set_loss(&mut self, loss: f64, n_eff: f64) {
+        self.loss = loss;
+        self.n_eff = n_eff;
+    }
+}
+
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+pub(crate) fn check_len(name: &'static str, s: &[f64], expected: usize) -> Result<(), Error> {
+    if s.len() == expected {
+        Ok(())
+    } else {
+        Err(Error::LengthMismatch {
+            name,
+            expected,
+            found: s.len(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+
+    /// The UD update against the printed recursion (3.21–3.22) in dense form.
+    #[test]
+    fn ud_matches_dense_recursion() {
+        let n = 5;
+        let lambda = 0.95;
+        let settings = RlsSettings {
+            lambda,
+            p0: 10.0,
+            covariance_bound: CovarianceBound::None,
+            variable_forgetting: None,
+        };
+        let mut rls = Rls::new(n, settings).unwrap();
+        let mut p = vec![0.0; n * n];
+        for i in 0..n {
+            p[i * n + i] = 10.0;
+        }
+        let mut theta = vec![0.0; n];
+        let mut rng = Lcg(7);
+        for _ in 0..40 {
+            let phi: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+            let y = rng.next();
+            rls.update(&phi, y).unwrap();
+            let pphi: Vec<f64> = (0..n).map(|r| dot(&p[r * n..r * n + n], &phi)).collect();
+            let den = lambda + dot(&phi, &pphi);
+            let eps = y - dot(&phi, &theta);
+            for r in 0..n {
+                theta[r] += pphi[r] * eps / den;
+            }
+            for r in 0..n {
+                for c in 0..n {
+                    p[r * n + c] = (p[r * n + c] - pphi[r] * pphi[c] / den) / lambda;
+                }
+            }
+        }
+        let mut pud = vec![0.0; n * n];
+        rls.covariance_into(&mut pud).unwrap();
+        for i in 0..n * n {
+            assert!((pud[i] - p[i]).abs() < 1e-9 * (1.0 + p[i].abs()), "P[{i}]");
+        }
+        for i in 0..n {
+            assert!((rls.theta()[i] - theta[i]).abs() < 1e-9);
+        }
+        let mut col = vec![0.0; n];
+        rls.covariance_column_into(3, &mut col).unwrap();
+        for r in 0..n {
+            assert!((col[r] - pud[r * n + 3]).abs() < 1e-12 * (1.0 + col[r].abs()));
+        }
+    }
+
+    #[test]
+    fn information_is_inverse_and_set_state_round_trips() {
+        let n = 4;
+        let mut rls = Rls::new(n, RlsSettings::default()).unwrap();
+        let mut rng = Lcg(3);
+        for _ in 0..30 {
+            let phi: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+            rls.update(&phi, rng.next()).unwrap();
+        }
+        let mut p = vec![0.0; n * n];
+        let mut w = vec![0.0; n * n];
+        let mut s = vec![0.0; n * n];
+        rls.covariance_into(&mut p).unwrap();
+        rls.information_into(&mut w, &mut s).unwrap();
+        for r in 0..n {
+            for c in 0..n {
+                let pw: f64 = (0..n).map(|k| p[r * n + k] * w[k * n + c]).sum();
+                let id = if r == c { 1.0 } else { 0.0 };
+                assert!((pw - id).abs() < 1e-9, "PW[{r},{c}] = {pw}");
+            }
+        }
+        let mut other = Rls::new(n, RlsSettings::default()).unwrap();
+        other.set_state(rls.theta(), &p).unwrap();
+        let mut p2 = vec![0.0; n * n];
+        other.covariance_into(&mut p2).unwrap();
+        for i in 0..n * n {
+            assert!((p2[i] - p[i]).abs() < 1e-12 * (1.0 + p[i].abs()));
+        }
+    }
+
+    #[test]
+    fn diagonal_bound_caps_unexcited_directions_only() {
+        let settings = RlsSettings {
+            lambda: 0.9,
+            p0: 1.0,
+            covariance_bound: CovarianceBound::Diagonal { p_max: 5.0 },
+            variable_forgetting: None,
+        };
+        let mut rls = Rls::new(3, settings).unwrap();
+        // Only parameter 0 is excited: 1 and 2 would grow as 0.9^-k.
+        for _ in 0..200 {
+            rls.update(&[1.0, 0.0, 0.0], 1.0).unwrap();
+        }
+        let mut p = vec![0.0; 9];
+        rls.covariance_into(&mut p).unwrap();
+        assert!((p[4] - 5.0).abs() < 1e-12 && (p[8] - 5.0).abs() < 1e-12);
+        // The excited direction keeps the steady state of λ-forgetting:
+        // P00 = (1 − λ) / 1, untouched by the caps of the others.
+        assert!((p[0] - 0.1).abs() < 1e-9, "P00 = {}", p[0]);
+    }
+
+    #[test]
+    fn rejects_bad_settings_and_samples() {
+        let ok = RlsSettings::default();
+        assert!(matches!(
+            Rls::new(2, RlsSettings { lambda: 1.01, ..ok }),
+            Err(Error::ForgettingOutOfRange { .. })
+        ));
+        assert!(matches!(
+            Rls::new(2, RlsSettings { p0: 0.0, ..ok }),
+            Err(Error::NonPositiveP0 { .. })
+        ));
+        assert!(matches!(Rls::new(0, ok), Err(Error::ZeroOrder { .. })));
+        let mut rls = Rls::new(2, ok).unwrap();
+        rls.update(&[1.0, 0.5], 1.0).unwrap();
+        let before = rls.clone();
+        assert!(rls.update(&[f64::NAN, 0.5], 1.0).is_err());
+        assert!(rls.update(&[1.0, 0.5], f64::INFINITY).is_err());
+        assert!(rls.update(&[1e300, 1e300], 1.0).is_err());
+        assert_eq!(rls.theta(), before.theta());
+        assert_eq!(rls.ud(), before.ud());
+    }
+
+    #[test]
+    fn variable_forgetting_rises_at_noise_level_and_falls_after_a_change() {
+        let settings = RlsSettings {
+            lambda: 0.95,
+            variable_forgetting: Some(VariableForgetting {
+                noise_std: 0.01,
+                ..Default::default()
+            }),
+            ..RlsSettings::default()
+        };
+        let mut rls = Rls::new(2, settings).unwrap();
+        let mut rng = Lcg(11);
+        let mut run = |rls: &mut Rls, gain: f64, k: usize| {
+            let mut lam = 0.0;
+            for _ in 0..k {
+                let x = rng.next();
+                let e = 0.02 * rng.next() * 3f64.sqrt(); // std 0.01
+                lam = rls.update(&[x, 1.0], gain * x + e).unwrap().lambda;
+            }
+            lam
+        };
+        let settled = run(&mut rls, 1.0, 2000);
+        assert!(settled > 0.998, "λ at the noise level: {settled}");
+        let after_change = run(&mut rls, 3.0, 5);
+        assert!(after_change < 0.96, "λ after the change: {after_change}");
+    }
+}
