@@ -1,0 +1,79 @@
+//! Dense Cholesky factorisation in caller storage (the hc × hc Hessian).
+
+use nalgebra::DMatrix;
+
+/// Overwrites the lower triangle of the symmetric `s` with `L`, `s = L Lᵀ`.
+/// Returns `false` (leaving `s` partly overwritten) if `s` is not positive
+/// definite to working precision: a pivot `≤ n·ε·max diag`.
+pub(crate) fn factor_mut(s: &mut DMatrix<f64>) -> bool {
+    let n = s.nrows();
+    let scale = (0..n).map(|i| s[(i, i)].abs()).fold(0.0, f64::max);
+    let tol = (n as f64) * f64::EPSILON * scale;
+    for j in 0..n {
+        let mut d = s[(j, j)];
+        for k in 0..j {
+            d -= s[(j, k)] * s[(j, k)];
+        }
+        // NaN pivots fail too.
+        if d.is_nan() || d <= tol {
+            return false;
+        }
+        let d = d.sqrt();
+        s[(j, j)] = d;
+        for i in j + 1..n {
+            let mut v = s[(i, j)];
+            for k in 0..j {
+                v -= s[(i, k)] * s[(j, k)];
+            }
+            s[(i, j)] = v / d;
+        }
+    }
+    true
+}
+
+/// Solves `L Lᵀ x = x` in place with the factor from [`factor_mut`].
+pub(crate) fn solve_mut(l: &DMatrix<f64>, x: &mut [f64]) {
+    let n = l.nrows();
+    for i in 0..n {
+        let mut v = x[i];
+        for k in 0..i {
+            v -= l[(i, k)] * x[k];
+        }
+        x[i] = v / l[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut v = x[i];
+        for k in i + 1..n {
+            v -= l[(k, i)] * x[k];
+        }
+        x[i] = v / l[(i, i)];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn factor_and_solve_match_nalgebra() {
+        let m = DMatrix::from_fn(5, 5, |i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
+        let s = &m * m.transpose() + DMatrix::identity(5, 5) * 0.5;
+        let mut l = s.clone();
+        assert!(factor_mut(&mut l));
+        let mut x = [1.0, -2.0, 0.5, 3.0, 0.0];
+        let rhs = nalgebra::DVector::from_column_slice(&x);
+        solve_mut(&l, &mut x);
+        let want = s.lu().solve(&rhs).unwrap();
+        for (a, b) in x.iter().zip(want.iter()) {
+            assert!((a - b).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn singular_matrix_is_reported() {
+        let mut s = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
+        assert!(!factor_mut(&mut s));
+        let mut z = DMatrix::zeros(3, 3);
+        assert!(!factor_mut(&mut z));
+    }
+}

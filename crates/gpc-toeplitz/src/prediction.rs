@@ -1,0 +1,231 @@
+//! CARIMA prediction matrices from Toeplitz/Hankel algebra (4.42–4.49, 4.57–4.58).
+
+use nalgebra::DMatrix;
+
+use crate::model::{a_tilde_to, q_b_to, validate_model};
+use crate::toeplitz::{hankel_to, series_div_to, toeplitz_solve_mut};
+use crate::{Error, Horizons, ModelDims};
+
+/// The predictor `ŷ = H Δv_f + P Δv_p + Q y_p` over `ŷ(k+N1) … ŷ(k+N2)`
+/// for the CARIMA model `Ã y = q·B̄ Δv`, `Ã = (1 − Σ aᵢ q⁻ⁱ) Δ` (4.42–4.44).
+///
+/// Stacking (4.44) for `k+1 … k+N2` gives (4.47)
+/// `C_Ã y_f + H_Ã y_p = C_{qB̄} Δv_f + H_{qB̄} Δv_p`, hence (4.48–4.49)
+/// `H = C_Ã⁻¹ C_{qB̄} = C_{qB̄/Ã}` (a Toeplitz matrix of the step response,
+/// one series division by (4.41)), `P = C_Ã⁻¹ H_{qB̄}`, `Q = −C_Ã⁻¹ H_Ã`
+/// (forward substitution along the band of `Ã`), keeping rows `N1 … N2` and
+/// the first `hc` columns of `H` (4.58). The dead time enters only as leading
+/// zeros of `B̄`, so the predictions are exact for any `nd`. Past vectors are
+/// newest first: `Δv_p = (Δv(k−1), …)`, `y_p = (y(k), …, y(k−na))`.
+///
+/// All storage is allocated in [`Prediction::new`]; [`Prediction::update_model`]
+/// rebuilds in place without allocating.
+///
+/// ```
+/// use gpc_toeplitz::{Horizons, ModelDims, Prediction};
+/// // y(k) = 0.9 y(k−1) + 0.1 v(k−1): one step after a unit move, ŷ rises by 0.1.
+/// let dims = ModelDims { na: 1, nb: 1, nd_max: 0 };
+/// let mut p = Prediction::new(dims, Horizons::after_dead_time(3, 1)).unwrap();
+/// p.update_model(&[0.9], &[0.1], 0).unwrap();
+/// assert!((p.h()[(0, 0)] - 0.1).abs() < 1e-15);
+/// assert!((p.h()[(1, 0)] - 0.19).abs() < 1e-15);
+/// ```
+#[derive(Debug, Clone)]
+pub struct Prediction {
+    dims: ModelDims,
+    horizons: Horizons,
+    nd: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    a_tilde: Vec<f64>,
+    q_b: Vec<f64>,
+    step: Vec<f64>,
+    h: DMatrix<f64>,
+    p: DMatrix<f64>,
+    q: DMatrix<f64>,
+    work_p: DMatrix<f64>,
+    work_q: DMatrix<f64>,
+}
+
+impl Prediction {
+    /// Allocates for `dims` and `horizons`; the model is zero (`a = 0`,
+    /// `b = 0`, `nd = 0`) until [`Prediction::update_model`].
+    pub fn new(dims: ModelDims, horizons: Horizons) -> Result<Self, Error> {
+        dims.validate()?;
+        horizons.validate()?;
+        let hp = horizons.hp();
+        let n2_max = horizons.n2_max(dims.nd_max);
+        let mut pred = Prediction {
+            dims,
+            horizons,
+            nd: 0,
+            a: vec![0.0; dims.na],
+            b: vec![0.0; dims.nb],
+            a_tilde: vec![0.0; dims.na + 2],
+            q_b: vec![0.0; dims.nd_max + dims.nb],
+            step: vec![0.0; n2_max],
+            h: DMatrix::zeros(hp, horizons.hc),
+            p: DMatrix::zeros(hp, dims.n_dv_past()),
+            q: DMatrix::zeros(hp, dims.n_y_past()),
+            work_p: DMatrix::zeros(n2_max, dims.n_dv_past()),
+            work_q: DMatrix::zeros(n2_max, dims.n_y_past()),
+        };
+        pred.rebuild();
+        Ok(pred)
+    }
+
+    /// Replaces the model by `a`, `b` (lengths `na`, `nb`, finite) and dead
+    /// time `nd ≤ nd_max` and rebuilds `H`, `P`, `Q` in place. Unstable
+    /// models are accepted. On error nothing changes. Does not allocate.
+    pub fn update_model(&mut self, a: &[f64], b: &[f64], nd: usize) -> Result<(), Error> {
+        validate_model(&self.dims, a, b, nd)?;
+        self.a.copy_from_slice(a);
+        self.b.copy_from_slice(b);
+        self.nd = nd;
+        self.rebuild();
+        Ok(())
+    }
+
+    fn rebuild(&mut self) {
+        let (n1, n2) = self.horizons.window.range(self.nd);
+        let hp = self.horizons.hp();
+        a_tilde_to(&self.a, &mut self.a_tilde);
+        q_b_to(&self.b, self.nd, &mut self.q_b);
+        let np = self.nd + self.dims.nb - 1;
+
+        let step = &mut self.step[..n2];
+        series_div_to(&self.q_b, &self.a_tilde, step).expect("Ã is monic");
+        for c in 0..self.horizons.hc {
+            for r in 0..hp {
+                // Δv(k+c) reaches y(k+j) through g_{j−c−1} (0-based series).
+                let j = n1 + r;
+                self.h[(r, c)] = if j > c { step[j - c - 1] } else { 0.0 };
+            }
+        }
+
+        let mut wp = self.work_p.view_mut((0, 0), (n2, np));
+        hankel_to(&self.q_b[..np + 1], &mut wp);
+        toeplitz_solve_mut(&self.a_tilde, &mut wp).expect("Ã is monic");
+        let mut wq = self.work_q.view_mut((0, 0), (n2, self.dims.na + 1));
+        hankel_to(&self.a_tilde, &mut wq);
+        toeplitz_solve_mut(&self.a_tilde, &mut wq).expect("Ã is monic");
+
+        self.p.fill(0.0);
+        for c in 0..np {
+            for r in 0..hp {
+                self.p[(r, c)] = self.work_p[(n1 - 1 + r, c)];
+            }
+        }
+        for c in 0..self.dims.na + 1 {
+            for r in 0..hp {
+                self.q[(r, c)] = -self.work_q[(n1 - 1 + r, c)];
+            }
+        }
+    }
+
+    /// `H` (hp × hc): the response of the window to the free moves.
+    pub fn h(&self) -> &DMatrix<f64> {
+        &self.h
+    }
+
+    /// `P` (hp × (nd_max + nb − 1)): the response to the past moves `Δv_p`.
+    pub fn p(&self) -> &DMatrix<f64> {
+        &self.p
+    }
+
+    /// `Q` (hp × (na + 1)): the response to the past outputs `y_p`.
+    pub fn q(&self) -> &DMatrix<f64> {
+        &self.q
+    }
+
+    /// The step response `g₁, g₂, …, g_{N2}` of `q⁻ⁿᵈ B̄ / A`: `g_j` is the
+    /// rise of `y(k+j)` after a unit step of `v` at `k`.
+    pub fn step_response(&self) -> &[f64] {
+        &self.step[..self.horizons.window.range(self.nd).1]
+    }
+
+    /// Current dead time.
+    pub fn dead_time(&self) -> usize {
+        self.nd
+    }
+
+    /// Current window `(N1, N2)`.
+    pub fn window(&self) -> (usize, usize) {
+        self.horizons.window.range(self.nd)
+    }
+
+    /// Structure given at construction.
+    pub fn dims(&self) -> ModelDims {
+        self.dims
+    }
+
+    /// Horizons given at construction.
+    pub fn horizons(&self) -> Horizons {
+        self.horizons
+    }
+
+    /// Current `a`.
+    pub fn a(&self) -> &[f64] {
+        &self.a
+    }
+
+    /// Current `b`.
+    pub fn b(&self) -> &[f64] {
+        &self.b
+    }
+
+    /// The free response `f = P Δv_p + Q y_p` into `out` (length hp): the
+    /// predictions if every future move is zero. Does not allocate.
+    pub fn free_response_to(
+        &self,
+        dv_past: &[f64],
+        y_past: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        check_len("dv_past", self.dims.n_dv_past(), dv_past.len())?;
+        check_len("y_past", self.dims.n_y_past(), y_past.len())?;
+        check_len("out", self.horizons.hp(), out.len())?;
+        out.fill(0.0);
+        axpy_columns(&self.p, dv_past, out);
+        axpy_columns(&self.q, y_past, out);
+        Ok(())
+    }
+
+    /// The predictions `ŷ = H Δv_f + P Δv_p + Q y_p` into `out` (length hp).
+    /// Does not allocate.
+    pub fn predict_to(
+        &self,
+        dv_future: &[f64],
+        dv_past: &[f64],
+        y_past: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        check_len("dv_future", self.horizons.hc, dv_future.len())?;
+        self.free_response_to(dv_past, y_past, out)?;
+        axpy_columns(&self.h, dv_future, out);
+        Ok(())
+    }
+}
+
+pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), Error> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(Error::DimensionMismatch {
+            what,
+            expected,
+            got,
+        })
+    }
+}
+
+/// `out += M x`, column by column (column-major storage).
+pub(crate) fn axpy_columns(m: &DMatrix<f64>, x: &[f64], out: &mut [f64]) {
+    for (col, &xc) in m.column_iter().zip(x) {
+        if xc != 0.0 {
+            for (o, &mc) in out.iter_mut().zip(col.iter()) {
+                *o += mc * xc;
+            }
+        }
+    }
+}
