@@ -6,6 +6,7 @@
 //! bumpless transfer and state persistence; `sim` runs it against plants.
 
 mod config;
+pub mod sim;
 mod step;
 
 pub use config::{Config, ConfigError, Tuning, MAX_MAGNITUDE};

@@ -1,0 +1,138 @@
+//! The figures of merit of a run (chapter5.toml's header).
+
+use super::{Scenario, Trace};
+
+/// Samples at the end of each set-point level over which
+/// [`LevelError::mean_abs_error`] averages (issue 8).
+pub const LEVEL_TAIL: usize = 100;
+
+/// Tolerance on `|Δv| ≤ dv_max` when counting violations (issue 8).
+pub const DV_TOLERANCE: f64 = 1e-12;
+
+/// The tracking error at the end of one set-point level.
+///
+/// ```
+/// let l = fhgpc::sim::LevelError { start: 0, end: 600, setpoint: 0.1, mean_abs_error: 0.0 };
+/// assert_eq!(l.end - l.start, 600);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LevelError {
+    /// First sample of the level.
+    pub start: usize,
+    /// One past its last sample.
+    pub end: usize,
+    /// The set point.
+    pub setpoint: f64,
+    /// Mean `|e|` over the level's last [`LEVEL_TAIL`] samples (all of it if shorter).
+    pub mean_abs_error: f64,
+}
+
+/// The metrics of one run. Over samples `k = 0 … N−1`, `e = r − y`:
+///
+/// ```text
+/// iae         = Σ |e(k)| Ts
+/// iae_late    = Σ_{k ≥ N/2} |e(k)| Ts
+/// max_abs_dv  = max |Δv(k)|          (NaN for a controller without v)
+/// max_abs_du  = max |u(k) − u(k−1)|, u(−1) = u_init
+/// u_violation = max max(u − u_max, u_min − u, 0)
+/// dv_violations = #{k : |Δv(k)| > dv_max + 1e-12}
+/// d_error     = max_j |d_j − f(c_j)| at the end, f the final true nonlinearity
+/// ```
+///
+/// ```
+/// use fhgpc::sim::{chapter5, run, Metrics, Pi};
+/// let set = chapter5().unwrap();
+/// let s = set.get("system_c").unwrap();
+/// let m = Metrics::of(&run(s, &mut Pi::new(s)).unwrap(), s);
+/// assert_eq!(m.u_violation, 0.0);
+/// assert!(m.iae_late < m.iae);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct Metrics {
+    /// Integral of the absolute error.
+    pub iae: f64,
+    /// The same over the second half.
+    pub iae_late: f64,
+    /// Largest `|Δv|`.
+    pub max_abs_dv: f64,
+    /// Largest `|Δu|`.
+    pub max_abs_du: f64,
+    /// Largest excursion of `u` outside `[u_min, u_max]`.
+    pub u_violation: f64,
+    /// Samples with `|Δv| > dv_max + 1e-12`.
+    pub dv_violations: usize,
+    /// Consequent error at the end (NaN without a fuzzy model).
+    pub d_error: f64,
+    /// Per set-point level, the error at its end.
+    pub levels: Vec<LevelError>,
+}
+
+/// Maximum over the non-NaN values, NaN if there are none.
+fn max_finite(values: impl Iterator<Item = f64>) -> f64 {
+    values.filter(|x| !x.is_nan()).fold(f64::NAN, f64::max)
+}
+
+impl Metrics {
+    /// The metrics of `trace`, a run of `scenario`.
+    pub fn of(trace: &Trace, scenario: &Scenario) -> Self {
+        let n = trace.samples();
+        let ts = scenario.plant.sample_time;
+        let c = &scenario.control;
+        let abs_e = |k: usize| (trace.r[k] - trace.y[k]).abs();
+        let iae = (0..n).map(abs_e).sum::<f64>() * ts;
+        let iae_late = (n / 2..n).map(abs_e).sum::<f64>() * ts;
+        let max_abs_dv = max_finite(trace.dv.iter().map(|d| d.abs()));
+        let max_abs_du = max_finite((0..n).map(|k| {
+            let prev = if k == 0 { c.u_init } else { trace.u[k - 1] };
+            (trace.u[k] - prev).abs()
+        }));
+        let u_violation = trace
+            .u
+            .iter()
+            .map(|&u| (u - c.u_max).max(c.u_min - u).max(0.0))
+            .fold(0.0, f64::max);
+        let dv_violations = trace
+            .dv
+            .iter()
+            .filter(|d| d.abs() > c.dv_max + DV_TOLERANCE)
+            .count();
+        let f_end = scenario.plant.nonlinearity_at(n.saturating_sub(1));
+        let d_error = trace.model.as_ref().map_or(f64::NAN, |log| {
+            if log.samples() == 0 || log.cores.len() != log.shape.2 {
+                return f64::NAN;
+            }
+            let d = log.d_at(log.samples() - 1);
+            // A NaN consequent is a finding, not a value to skip.
+            log.cores
+                .iter()
+                .zip(d)
+                .map(|(&c, &d)| (d - f_end.eval(c)).abs())
+                .fold(0.0, |m, e| if e.is_nan() { e } else { m.max(e) })
+        });
+        let mut levels = Vec::new();
+        let mut start = 0;
+        for k in 1..=n {
+            if k == n || trace.r[k] != trace.r[start] {
+                let from = k.saturating_sub(LEVEL_TAIL).max(start);
+                let mean_abs_error = (from..k).map(abs_e).sum::<f64>() / (k - from) as f64;
+                levels.push(LevelError {
+                    start,
+                    end: k,
+                    setpoint: trace.r[start],
+                    mean_abs_error,
+                });
+                start = k;
+            }
+        }
+        Self {
+            iae,
+            iae_late,
+            max_abs_dv,
+            max_abs_du,
+            u_violation,
+            dv_violations,
+            d_error,
+            levels,
+        }
+    }
+}

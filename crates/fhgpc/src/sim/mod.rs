@@ -1,0 +1,34 @@
+//! Simulation of the chapter 5 plants of the seed, and reference controllers.
+//!
+//! - [`scenario`]: the scenario file format ([`chapter5`] embeds the
+//!   project's `scenarios/chapter5.toml`), resolved into [`Scenario`]s.
+//! - [`HammersteinPlant`]: actuator (saturation, rate limit, backlash) →
+//!   nonlinearity `f` → first-order lag with dead time → noise.
+//! - [`run`] drives any [`LoopController`] against a scenario and records a
+//!   [`Trace`]; [`Metrics`] are the figures of merit chapter5.toml defines.
+//! - Reference controllers for honest comparison: [`Pi`] (SIMC-tuned).
+
+mod actuator;
+mod error;
+mod metrics;
+mod noise;
+mod nonlinearity;
+mod pi;
+mod plant;
+mod runner;
+pub mod scenario;
+
+pub use actuator::Actuator;
+pub use error::SimError;
+pub use metrics::{LevelError, Metrics, DV_TOLERANCE, LEVEL_TAIL};
+pub use noise::GaussianNoise;
+pub use nonlinearity::Nonlinearity;
+pub use pi::{Pi, PiGains};
+pub use plant::{Applied, HammersteinPlant};
+pub use runner::{
+    run, Build, ControllerEntry, Identified, LoopController, ModelLog, Sample, Trace,
+};
+pub use scenario::{
+    chapter5, Change, ControlSpec, PlantSpec, Reference, Scenario, ScenarioSet, SeedIdentified,
+    Tuning, CHAPTER5_TOML,
+};
