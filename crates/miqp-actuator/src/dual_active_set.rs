@@ -40,6 +40,19 @@
 //! iterations.
 
 use crate::gram_ldl::GramLdl;
+/// Refactorisations allowed per solve when the accepted point fails the
+/// check of its active rows (a drifted factor), before giving up.
+const MAX_REFACTOR: usize = 2;
+
+/// Multipliers are refined when some pivot of the working set's factor (the
+/// squared sine between a row and the span of the rows before it) is below
+/// this, i.e. the Gram matrix has a condition number above ~10⁴.
+const REFINE_BELOW: f64 = 1e-4;
+
+/// Below this differenced pivot, dependence is decided by the directly
+/// formed projection residual instead.
+const AMBIGUOUS_PIVOT: f64 = 1e-6;
+
 use crate::qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, WarmStart};
 
 /// Settings of [`QpSolver`]; each default is given beside its field.
@@ -60,8 +73,12 @@ pub struct QpSettings {
     /// Default `1e-12`.
     pub dual_tol: f64,
     /// A new row is dependent on the working set when its pivot (the squared
-    /// distance of the unit row from their span) is below this. Default `1e-12`.
+    /// distance of the unit row from their span) is below this. Default `1e-10`.
     pub singular_tol: f64,
+    /// Components of the null direction of a dependent working set smaller
+    /// than `null_tol · max|p|` are rounding noise, not blocking multipliers.
+    /// Default `1e-10`.
+    pub null_tol: f64,
     /// `H` is not convex when a Cholesky pivot falls below
     /// `pd_tol · max_i H_ii`. Default `1e-13`.
     pub pd_tol: f64,
@@ -76,7 +93,8 @@ impl Default for QpSettings {
             max_iter: 1000,
             primal_tol: 1e-9,
             dual_tol: 1e-12,
-            singular_tol: 1e-12,
+            singular_tol: 1e-10,
+            null_tol: 1e-10,
             pd_tol: 1e-13,
             sym_tol: 1e-10,
         }
@@ -100,6 +118,9 @@ impl QpSettings {
             return Err(QpError::InvalidSettings {
                 what: "singular_tol",
             });
+        }
+        if !pos(self.null_tol) || self.null_tol >= 1.0 {
+            return Err(QpError::InvalidSettings { what: "null_tol" });
         }
         if !pos(self.pd_tol) || self.pd_tol >= 1.0 {
             return Err(QpError::InvalidSettings { what: "pd_tol" });
@@ -159,6 +180,9 @@ pub struct QpSolver {
     lam: Vec<f64>,
     lam_star: Vec<f64>,
     g: Vec<f64>,
+    null: Vec<f64>,
+    tmpk: Vec<f64>,
+    resid: Vec<f64>,
     in_w: Vec<bool>,
     mult: Vec<f64>,
     cert: Vec<f64>,
@@ -203,6 +227,9 @@ impl QpSolver {
             lam: vec![0.0; n_max + 1],
             lam_star: vec![0.0; n_max + 1],
             g: vec![0.0; n_max + 1],
+            null: vec![0.0; n_max + 1],
+            tmpk: vec![0.0; n_max + 1],
+            resid: vec![0.0; n_max],
             in_w: vec![false; nc],
             mult: vec![0.0; nc],
             cert: vec![0.0; nc],
@@ -418,6 +445,63 @@ impl QpSolver {
         piv
     }
 
+    /// Appends constraint `j` and decides whether it is dependent on the
+    /// working set. The differenced pivot `γ − ℓᵀDℓ` loses accuracy with the
+    /// conditioning of the set, so when it is small (or the set already has
+    /// `n` rows) the projection residual `r = m_j − M_Wᵀ q`, `G q = M_W m_j`,
+    /// is formed from the rows with one refinement step and `‖r‖²` decides.
+    /// When dependent, `null` holds `q` (the null vector of the new Gram
+    /// matrix is `[−q; 1]`). Returns `true` when dependent.
+    fn push_checked(&mut self, j: usize) -> bool {
+        let n = self.n;
+        let k = self.ldl.len();
+        let piv = self.push_row(j);
+        if piv >= AMBIGUOUS_PIVOT && k < n {
+            return false;
+        }
+        self.null[..k].copy_from_slice(&self.g[..k]);
+        self.ldl.solve_leading_mut(k, &mut self.null[..k]);
+        let mut r2 = 0.0;
+        for pass in 0..2 {
+            self.resid[..n].copy_from_slice(&self.mrow[j * n..(j + 1) * n]);
+            for t in 0..k {
+                let w = self.work[t];
+                let q = self.null[t];
+                for (ri, mi) in self.resid[..n]
+                    .iter_mut()
+                    .zip(&self.mrow[w * n..(w + 1) * n])
+                {
+                    *ri -= q * mi;
+                }
+            }
+            r2 = self.resid[..n].iter().map(|v| v * v).sum();
+            if pass == 1 {
+                break;
+            }
+            for t in 0..k {
+                self.tmpk[t] = self.dot_row(self.work[t], &self.resid[..n]);
+            }
+            self.ldl.solve_leading_mut(k, &mut self.tmpk[..k]);
+            for t in 0..k {
+                self.null[t] += self.tmpk[t];
+            }
+        }
+        if r2 <= self.settings.singular_tol || k == n {
+            true
+        } else {
+            self.ldl.set_last_pivot(r2);
+            false
+        }
+    }
+
+    /// The null vector `[−q; 1]` of the dependent working set into `lam_star`.
+    fn null_direction(&mut self, k: usize) {
+        for t in 0..k - 1 {
+            self.lam_star[t] = -self.null[t];
+        }
+        self.lam_star[k - 1] = 1.0;
+    }
+
     fn remove_at(&mut self, pos: usize) {
         let k = self.ldl.len();
         self.in_w[self.work[pos]] = false;
@@ -437,7 +521,8 @@ impl QpSolver {
         for t in 0..k {
             let j = self.work[t];
             let y = self.lam_star[t] * self.inv_norm[j];
-            self.cert[j] = y;
+            // negative inequality components here are below the noise level
+            self.cert[j] = if j < self.m_eq { y } else { y.max(0.0) };
             rhs += self.lam_star[t] * self.d[j];
         }
         // dᵀp equals the certificate's bᵀy (the R⁻ᵀf parts cancel since Aᵀy = 0)
@@ -500,6 +585,46 @@ impl QpSolver {
                 rhs * inv + self.dot_row(j, &self.v[..n])
             };
         }
+        let mut restarts = 0;
+        let mut from_active = matches!(warm, WarmStart::Previous);
+        let warm_set: &[usize] = match warm {
+            WarmStart::ActiveSet(s) => s,
+            _ => &[],
+        };
+        loop {
+            if let Some(status) =
+                self.load_working_set(if from_active { None } else { Some(warm_set) })
+            {
+                return status;
+            }
+            match self.iterate() {
+                Some(status) => return status,
+                None => {
+                    // The factor drifted: an active row is violated at the
+                    // accepted point, or a dependent set gave no clear
+                    // certificate. Refactor from the current working set
+                    // (dependent rows are skipped) and continue from λ = 0.
+                    restarts += 1;
+                    if restarts > MAX_REFACTOR {
+                        self.n_active = 0;
+                        return QpStatus::IterationLimit;
+                    }
+                    let k = self.ldl.len();
+                    self.active[..k].copy_from_slice(&self.work[..k]);
+                    self.n_active = k;
+                    from_active = true;
+                }
+            }
+        }
+    }
+
+    /// Clears the working set and loads the equalities, then the warm-start
+    /// rows (`None`: the previous active set). Returns a status only when the
+    /// equalities alone are infeasible.
+    fn load_working_set(&mut self, warm: Option<&[usize]>) -> Option<QpStatus> {
+        let me = self.m_eq;
+        let nc = self.nc();
+        let st = self.settings;
         self.in_w[..nc].iter_mut().for_each(|b| *b = false);
         self.ldl.clear();
         // equalities first: they never leave the working set
@@ -507,10 +632,9 @@ impl QpSolver {
             if self.d[j] == f64::INFINITY {
                 continue;
             }
-            let piv = self.push_row(j);
-            if piv <= st.singular_tol {
+            if self.push_checked(j) {
                 let k = self.ldl.len();
-                self.ldl.null_vector_to(&mut self.lam_star[..k]);
+                self.null_direction(k);
                 let dp: f64 = (0..k)
                     .map(|t| self.lam_star[t] * self.d[self.work[t]])
                     .sum();
@@ -524,50 +648,54 @@ impl QpSolver {
                 if dp > 0.0 {
                     self.lam_star[..k].iter_mut().for_each(|v| *v = -*v);
                 }
-                return self.finish_infeasible(k);
+                return Some(self.finish_infeasible(k));
             }
             self.in_w[j] = true;
         }
-        let warm_set: &[usize] = match warm {
-            WarmStart::Cold => &[],
-            WarmStart::Previous => &[],
-            WarmStart::ActiveSet(s) => s,
-        };
-        let n_prev = if matches!(warm, WarmStart::Previous) {
-            self.n_active
-        } else {
-            warm_set.len()
-        };
-        for t in 0..n_prev {
-            let j = if matches!(warm, WarmStart::Previous) {
-                self.active[t]
-            } else {
-                warm_set[t]
-            };
-            if j < me || self.in_w[j] || self.d[j] == f64::INFINITY || self.ldl.len() >= n {
+        let count = warm.map_or(self.n_active, |w| w.len());
+        for t in 0..count {
+            let j = warm.map_or(self.active[t], |w| w[t]);
+            if j < me || self.in_w[j] || self.d[j] == f64::INFINITY || self.ldl.len() >= self.n {
                 continue;
             }
-            if self.push_row(j) <= st.singular_tol {
+            if self.push_checked(j) {
                 self.ldl.pop();
             } else {
                 self.in_w[j] = true;
             }
         }
+        None
+    }
+
+    /// The active-set iterations from `λ = 0` on the loaded working set.
+    /// `None` when the accepted point violates an active row or an
+    /// infeasibility direction is not clear of rounding (refactor).
+    fn iterate(&mut self) -> Option<QpStatus> {
+        let n = self.n;
+        let me = self.m_eq;
+        let nc = self.nc();
+        let st = self.settings;
+        let k0 = self.ldl.len();
+        self.lam[..k0].iter_mut().for_each(|l| *l = 0.0);
         let mut singular = false;
         loop {
             if self.iterations >= st.max_iter {
                 self.n_active = 0;
-                return QpStatus::IterationLimit;
+                return Some(QpStatus::IterationLimit);
             }
             self.iterations += 1;
             let k = self.ldl.len();
             if singular {
-                self.ldl.null_vector_to(&mut self.lam_star[..k]);
+                self.null_direction(k);
+                let pmax = self.lam_star[..k]
+                    .iter()
+                    .fold(0.0f64, |s, v| s.max(v.abs()));
+                let noise = st.null_tol * pmax;
                 let mut block = usize::MAX;
                 let mut tmin = f64::INFINITY;
                 for t in 0..k - 1 {
                     let pt = self.lam_star[t];
-                    if self.work[t] >= me && pt < 0.0 {
+                    if self.work[t] >= me && pt < -noise {
                         let tt = -self.lam[t] / pt;
                         if tt < tmin {
                             tmin = tt;
@@ -576,7 +704,18 @@ impl QpSolver {
                     }
                 }
                 if block == usize::MAX {
-                    return self.finish_infeasible(k);
+                    // dᵀp is the violation the certificate proves; trust it
+                    // only when it exceeds the tolerance at the certificate's
+                    // own scale, else the direction is rounding noise
+                    let (mut dp, mut p1) = (0.0, 0.0);
+                    for t in 0..k {
+                        dp += self.lam_star[t] * self.d[self.work[t]];
+                        p1 += self.lam_star[t].abs();
+                    }
+                    if dp < -st.primal_tol * p1 {
+                        return Some(self.finish_infeasible(k));
+                    }
+                    return None;
                 }
                 for t in 0..k {
                     self.lam[t] += tmin * self.lam_star[t];
@@ -590,6 +729,9 @@ impl QpSolver {
                 self.lam_star[t] = -self.d[self.work[t]];
             }
             self.ldl.solve_mut(&mut self.lam_star[..k]);
+            if k >= 2 && self.ldl.min_pivot() < REFINE_BELOW {
+                self.refine_multipliers(k);
+            }
             let mut block = usize::MAX;
             let mut tmin = f64::INFINITY;
             for t in 0..k {
@@ -634,17 +776,41 @@ impl QpSolver {
                 }
             }
             if jmin == usize::MAX {
+                // verify the active rows too: they hold only as well as the factor
+                for t in 0..k {
+                    let j = self.work[t];
+                    if (self.d[j] - self.dot_row(j, &self.z[..n])).abs() > st.primal_tol {
+                        return None;
+                    }
+                }
                 self.finish_optimal(k);
-                return QpStatus::Optimal;
+                return Some(QpStatus::Optimal);
             }
-            if k > n {
-                // cannot happen with exact arithmetic: more than n independent rows
-                self.n_active = 0;
-                return QpStatus::IterationLimit;
-            }
-            let piv = self.push_row(jmin);
+            singular = self.push_checked(jmin);
             self.in_w[jmin] = true;
-            singular = piv <= st.singular_tol;
+        }
+    }
+
+    /// One step of iterative refinement of `λ* = −G⁻¹ d_W`, with the residual
+    /// formed from the rows themselves (`G λ = M_W (M_Wᵀ λ)`), since the Gram
+    /// matrix squares the conditioning of the working rows.
+    fn refine_multipliers(&mut self, k: usize) {
+        let n = self.n;
+        self.x[..n].iter_mut().for_each(|v| *v = 0.0);
+        for t in 0..k {
+            let w = self.work[t];
+            let l = self.lam_star[t];
+            for (ui, mi) in self.x[..n].iter_mut().zip(&self.mrow[w * n..(w + 1) * n]) {
+                *ui += l * mi;
+            }
+        }
+        for t in 0..k {
+            let w = self.work[t];
+            self.g[t] = -self.d[w] - self.dot_row(w, &self.x[..n]);
+        }
+        self.ldl.solve_mut(&mut self.g[..k]);
+        for t in 0..k {
+            self.lam_star[t] += self.g[t];
         }
     }
 

@@ -95,9 +95,18 @@ impl GramLdl {
         self.k = k - 1;
     }
 
+    /// Smallest pivot of `D` (1 for an empty factor).
+    pub(crate) fn min_pivot(&self) -> f64 {
+        self.d[..self.k].iter().fold(1.0f64, |s, &v| s.min(v))
+    }
+
     /// Solves `G y = rhs` in place.
     pub(crate) fn solve_mut(&self, y: &mut [f64]) {
-        let k = self.k;
+        self.solve_leading_mut(self.k, y);
+    }
+
+    /// Solves `G₁₁ y = rhs` with the leading `k×k` block of `G`, in place.
+    pub(crate) fn solve_leading_mut(&self, k: usize, y: &mut [f64]) {
         let c = self.cap;
         for i in 0..k {
             let mut s = y[i];
@@ -118,19 +127,9 @@ impl GramLdl {
         }
     }
 
-    /// With the last pivot zero, the null vector `p` of `G` with `p_last = 1`
-    /// (solves `Lᵀ p = e_last`).
-    pub(crate) fn null_vector_to(&self, p: &mut [f64]) {
-        let k = self.k;
-        let c = self.cap;
-        p[k - 1] = 1.0;
-        for i in (0..k - 1).rev() {
-            let mut s = 0.0;
-            for j in i + 1..k {
-                s -= self.l[j * c + i] * p[j];
-            }
-            p[i] = s;
-        }
+    /// Replaces the last pivot by a more accurately computed value.
+    pub(crate) fn set_last_pivot(&mut self, d: f64) {
+        self.d[self.k - 1] = d;
     }
 }
 
@@ -213,7 +212,7 @@ mod tests {
     }
 
     #[test]
-    fn dependent_row_gives_zero_pivot_and_null_vector() {
+    fn dependent_row_gives_zero_pivot() {
         let rows = [
             vec![1.0, 0.0, 0.0],
             vec![0.0, 1.0, 0.0],
@@ -230,9 +229,5 @@ mod tests {
                 assert!(piv.abs() < 1e-12);
             }
         }
-        let mut p = [0.0; 3];
-        f.null_vector_to(&mut p);
-        // p0 r0 + p1 r1 + r2 = 0  =>  p = [-2, 3, 1]
-        assert!((p[0] + 2.0).abs() < 1e-12 && (p[1] - 3.0).abs() < 1e-12 && p[2] == 1.0);
     }
 }
