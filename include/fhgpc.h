@@ -14,10 +14,319 @@
 #define FHGPC_ABI_VERSION 1
 
 /**
+ * `u` at `u_min` or `u_max`.
+ */
+#define FHGPC_FLAG_SATURATED 1
+
+/**
+ * `|u - u_prev|` at `du_max` or `|dv|` at `dv_max`.
+ */
+#define FHGPC_FLAG_RATE_LIMITED 2
+
+/**
+ * `y` rejected (NaN, inf, `|y| > 1e12`, BAD/UNCERTAIN); last output held.
+ */
+#define FHGPC_FLAG_MEASUREMENT_REJECT 4
+
+/**
+ * The optimiser failed; a fallback move was used.
+ */
+#define FHGPC_FLAG_FALLBACK 8
+
+/**
+ * An output limit was relaxed (slack > 0).
+ */
+#define FHGPC_FLAG_OUTPUT_SOFTENED 16
+
+/**
+ * `v` outside the model's reachable range.
+ */
+#define FHGPC_FLAG_INVERSE_CLIPPED 32
+
+/**
+ * Learning was frozen at this sample (bad data, unknown input, too little
+ * excitation, or a new model rejected by the supervisor).
+ */
+#define FHGPC_FLAG_ADAPTATION_FROZEN 64
+
+/**
+ * Measurement quality: good.
+ */
+#define FHGPC_QUALITY_GOOD 0
+
+/**
+ * Measurement quality: uncertain, treated as BAD.
+ */
+#define FHGPC_QUALITY_UNCERTAIN 1
+
+/**
+ * Measurement quality: bad; the sample is not used.
+ */
+#define FHGPC_QUALITY_BAD 2
+
+/**
+ * The controller computes `u`.
+ */
+#define FHGPC_MODE_AUTO 0
+
+/**
+ * The operator sets `u`; the controller tracks it.
+ */
+#define FHGPC_MODE_MANUAL 1
+
+/**
+ * `u` is forced from outside (cascade, interlock); tracked.
+ */
+#define FHGPC_MODE_TRACK 2
+
+/**
+ * Consecutive fallback samples after which `fallback_level` becomes 3 (the
+ * host should move the loop to MANUAL).
+ */
+#define FHGPC_FALLBACK_MANUAL_AFTER 10
+
+/**
+ * Largest magnitude of `y`, the set point and every finite config value.
+ */
+#define FHGPC_MAX_MAGNITUDE 1e12
+
+/**
+ * A singleton fuzzy model (opaque).
+ */
+typedef struct FhgpcFuzzy FhgpcFuzzy;
+
+/**
  * The result of every fallible call (`int32_t`). See the `FHGPC_STATUS_*`
  * constants; `fhgpc_status_str` describes any value.
  */
 typedef int32_t FhgpcStatus;
+
+/**
+ * Configuration of the adaptive controller (ABI.md, fixed within ABI
+ * version 1). Set `struct_size = sizeof(FhgpcConfig)` and call
+ * `fhgpc_config_default` before changing single fields.
+ */
+typedef struct FhgpcConfig {
+  /**
+   * `sizeof(FhgpcConfig)`.
+   */
+  uint32_t struct_size;
+  /**
+   * Sample time in seconds, `> 0`. Default 1.
+   */
+  double sample_time;
+  /**
+   * Fuzzy sets of the static nonlinearity (0th-order TS model, triangular
+   * Ruspini partition), `2..=64`; cores evenly spaced over
+   * `[u_min, u_max]`. Default 6.
+   */
+  uint32_t n_sets;
+  /**
+   * Actuator lower limit (saturation). Default 0.
+   */
+  double u_min;
+  /**
+   * Actuator upper limit (saturation), `> u_min`. Default 1.
+   */
+  double u_max;
+  /**
+   * Actuator rate limit per sample, `> 0`; `INFINITY` = none. Default
+   * `INFINITY`.
+   */
+  double du_max;
+  /**
+   * Output lags, `1..=8`. Default 1.
+   */
+  uint32_t na;
+  /**
+   * Input lags, `1..=8`. Default 2.
+   */
+  uint32_t nb;
+  /**
+   * Known dead time in samples (the minimum when estimating), `<= 255`.
+   * Default 0.
+   */
+  uint32_t nd;
+  /**
+   * `> nd`: estimate the dead time in `[nd, nd_max]`; `<= nd`: fixed;
+   * `<= 255`. Default 0.
+   */
+  uint32_t nd_max;
+  /**
+   * RLS forgetting factor, in `[0.9, 1]`. Default 0.995.
+   */
+  double forgetting;
+  /**
+   * Initial covariance `P(0) = p0 I`, `> 0`. Default 100.
+   */
+  double p0;
+  /**
+   * Prediction horizon beyond the dead time, `y(k+nd+1) .. y(k+nd+hp)`,
+   * `1..=1000`. Default 15.
+   */
+  uint32_t hp;
+  /**
+   * Control horizon, `1 <= hc <= min(hp, 100)`. Default 2.
+   */
+  uint32_t hc;
+  /**
+   * Weight on `(delta v)^2`, `>= 0`. Default 0.1.
+   */
+  double lambda;
+  /**
+   * Bound on `|delta v|` per sample, `> 0`; `INFINITY` = none. Default
+   * `INFINITY`.
+   */
+  double dv_max;
+  /**
+   * Soft output lower limit; `-INFINITY` = none. Default `-INFINITY`.
+   */
+  double y_min;
+  /**
+   * Soft output upper limit, `>= y_min`; `INFINITY` = none. Default
+   * `INFINITY`.
+   */
+  double y_max;
+  /**
+   * Feedback error gain of the adaptive inverse, in `[0, 2)` (the
+   * feedback-error loop contracts the inverse's error by `1 - xi` per
+   * sample). Default 0.
+   */
+  double xi;
+  /**
+   * Reference filter pole `p` in `[0, 1)`: `w(k) = p w(k-1) + (1-p) r(k)`;
+   * 0 = none. Default 0.
+   */
+  double ref_filter_pole;
+  /**
+   * Actuator backlash (dead-band width), in `[0, u_max - u_min)`; 0 =
+   * none, `> 0` = MIQP compensation. Default 0.
+   */
+  double backlash;
+  /**
+   * Input applied before the first step, in `[u_min, u_max]`. Default 0.
+   */
+  double u_init;
+} FhgpcConfig;
+
+/**
+ * Settings beyond `FhgpcConfig` v1 (adaptation supervisor, start-up prior,
+ * optimiser limits), for `fhgpc_controller_new_ex`. Set
+ * `struct_size = sizeof(FhgpcTuning)` and call `fhgpc_tuning_default` first.
+ * This struct may grow in later library versions (with a new
+ * `struct_size`); a caller built against this layout stays accepted.
+ */
+typedef struct FhgpcTuning {
+  /**
+   * `sizeof(FhgpcTuning)`.
+   */
+  uint32_t struct_size;
+  /**
+   * Penalty on the slack of the soft output limits, `> 0`. Default 1e4.
+   */
+  double output_penalty;
+  /**
+   * Iteration limit of each QP solve, `1..=10000`. Default 100.
+   */
+  uint32_t qp_max_iter;
+  /**
+   * Node limit of the backlash MIQP, `1..=4096`. Default 64.
+   */
+  uint32_t mip_max_nodes;
+  /**
+   * Time constant (seconds) of the start-up prior for the linear part,
+   * `a = exp(-sample_time / tau)` on the first lag, `> 0`. Default 30.
+   */
+  double prior_time_constant;
+  /**
+   * Upper bound on each diagonal element of the RLS covariance, `> 0`.
+   * Default 1e3.
+   */
+  double covariance_max;
+  /**
+   * Upper limit of the variable forgetting factor, in `[forgetting, 1]`;
+   * equal to `forgetting` disables the variation. Default 0.9995.
+   */
+  double forgetting_max;
+  /**
+   * Expected standard deviation of the measurement noise, in output units,
+   * `> 0`: prediction errors below it count as noise for the variable
+   * forgetting factor. Default 0.002.
+   */
+  double noise_std;
+  /**
+   * Learning is frozen while the range of `y` over the last
+   * `accept_window` samples is below this many noise standard deviations,
+   * `>= 0`. Default 6.
+   */
+  double excitation_threshold;
+  /**
+   * Samples over which a new model must predict no worse than the current
+   * one to be accepted, `1..=10000`. Default 50.
+   */
+  uint32_t accept_window;
+  /**
+   * Amplitude of an exciting dither added to `v` while the loop is settled
+   * and the model unconfirmed, `>= 0`; 0 = off. Default 0.
+   */
+  double dither_amplitude;
+} FhgpcTuning;
+
+/**
+ * One sample's input for `fhgpc_controller_step_ex`. Set
+ * `struct_size = sizeof(FhgpcStepInput)` and call `fhgpc_step_input_default`
+ * first.
+ */
+typedef struct FhgpcStepInput {
+  /**
+   * `sizeof(FhgpcStepInput)`.
+   */
+  uint32_t struct_size;
+  /**
+   * Set point `r(k)`, `|r| <= 1e12`. Default 0.
+   */
+  double setpoint;
+  /**
+   * Measurement `y(k)`, `|y| <= 1e12`. Default 0.
+   */
+  double y;
+  /**
+   * `FHGPC_QUALITY_*`. Default GOOD.
+   */
+  uint32_t y_quality;
+  /**
+   * `FHGPC_MODE_*`. Default AUTO.
+   */
+  uint32_t mode;
+  /**
+   * Input actually applied during the last sample, in `[u_min, u_max]`;
+   * NaN = as commanded. Default NaN.
+   */
+  double u_applied;
+} FhgpcStepInput;
+
+/**
+ * One sample's result of `fhgpc_controller_step_ex`. Set
+ * `struct_size = sizeof(FhgpcStepOutput)` before the call.
+ */
+typedef struct FhgpcStepOutput {
+  /**
+   * `sizeof(FhgpcStepOutput)`.
+   */
+  uint32_t struct_size;
+  /**
+   * Input to apply now (equals the tracked input outside AUTO).
+   */
+  double u;
+  /**
+   * 0 none, 1 shifted previous plan, 2 hold last u, 3 request manual.
+   */
+  uint32_t fallback_level;
+  /**
+   * `FHGPC_FLAG_*` bits.
+   */
+  uint32_t flags;
+} FhgpcStepOutput;
 
 /**
  * Success.
@@ -89,6 +398,127 @@ uint32_t fhgpc_abi_version(void);
 const char *fhgpc_version(void);
 
 /**
+ * Fills `*cfg` with the documented defaults. The caller sets
+ * `cfg->struct_size = sizeof(FhgpcConfig)` first.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` if `cfg` is NULL;
+ * `INVALID_CONFIG` if `cfg->struct_size` is not a size this library knows
+ * (nothing written).
+ *
+ * Real-time safe: no allocation, constant time.
+ */
+FhgpcStatus fhgpc_config_default(struct FhgpcConfig *cfg);
+
+/**
+ * Fills `*tuning` with the documented defaults. The caller sets
+ * `tuning->struct_size = sizeof(FhgpcTuning)` first.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` if `tuning` is NULL;
+ * `INVALID_INPUT` if `tuning->struct_size` is not a size this library knows
+ * (nothing written).
+ *
+ * Real-time safe: no allocation, constant time.
+ */
+FhgpcStatus fhgpc_tuning_default(struct FhgpcTuning *tuning);
+
+/**
+ * Creates a model from `n_sets` strictly increasing `cores` and one
+ * consequent per core (both arrays of length `n_sets`, copied); on success
+ * `*out` is a new handle (free it with `fhgpc_fuzzy_free`), on failure NULL.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out`, `cores` or
+ * `consequents` NULL); `INVALID_CONFIG` (`n_sets < 2`, a value NaN,
+ * infinite or beyond `1e12`, cores not increasing by at least `1e-12`: the
+ * last-error message names the index); `INTERNAL`.
+ *
+ * Not real-time safe: allocates.
+ */
+FhgpcStatus fhgpc_fuzzy_new(const double *cores,
+                            const double *consequents,
+                            size_t n_sets,
+                            struct FhgpcFuzzy **out);
+
+/**
+ * Frees a model; NULL is a no-op.
+ *
+ * Not real-time safe: frees memory.
+ */
+void fhgpc_fuzzy_free(struct FhgpcFuzzy *fuzzy);
+
+/**
+ * Writes the number of fuzzy sets into `*n_sets_out`.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation, constant time.
+ */
+FhgpcStatus fhgpc_fuzzy_n_sets(const struct FhgpcFuzzy *fuzzy, size_t *n_sets_out);
+
+/**
+ * Writes the dense membership vector `mu_1(u) .. mu_n(u)` (3.10) into
+ * `mu[0 .. n_sets]`; `mu_len` is the buffer's length. At most two entries are
+ * non-zero and they sum to 1; beyond the outer cores the outer set has
+ * membership 1.
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`u` NaN; nothing written);
+ * `BUFFER_TOO_SMALL` (`mu_len < n_sets`; nothing written); `NULL_POINTER`;
+ * `INTERNAL`.
+ *
+ * Real-time safe: no allocation, time linear in `n_sets`.
+ */
+FhgpcStatus fhgpc_fuzzy_memberships(const struct FhgpcFuzzy *fuzzy,
+                                    double u,
+                                    double *mu,
+                                    size_t mu_len);
+
+/**
+ * Writes `f(u) = sum_j mu_j(u) d_j` (3.12) into `*value_out`: exactly
+ * `d_j` at core `c_j`, `d_1` / `d_n` beyond the outer cores.
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`u` NaN; nothing written);
+ * `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation, constant time for evenly spaced cores
+ * (logarithmic in `n_sets` otherwise).
+ */
+FhgpcStatus fhgpc_fuzzy_eval(const struct FhgpcFuzzy *fuzzy, double u, double *value_out);
+
+/**
+ * Writes the local slope `f'(u)` into `*slope_out`: on `[c_j, c_{j+1})`
+ * it is `(d_{j+1} - d_j) / (c_{j+1} - c_j)` (the right derivative at an
+ * inner core); before the first core and from the last core on, the slope
+ * of the outer segment (not the 0 of the flat shoulder).
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`u` NaN; nothing written);
+ * `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation, constant time for evenly spaced cores.
+ */
+FhgpcStatus fhgpc_fuzzy_slope(const struct FhgpcFuzzy *fuzzy, double u, double *slope_out);
+
+/**
+ * Replaces the consequents by `d[0 .. d_len]` (`d_len == n_sets`) in place.
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`d_len != n_sets`, or a value
+ * NaN, infinite or beyond `1e12`; the model is unchanged); `NULL_POINTER`;
+ * `INTERNAL`.
+ *
+ * Real-time safe: no allocation, time linear in `n_sets`.
+ */
+FhgpcStatus fhgpc_fuzzy_set_consequents(struct FhgpcFuzzy *fuzzy, const double *d, size_t d_len);
+
+/**
+ * Copies the consequents into `d[0 .. n_sets]` (`d_len` is the buffer's
+ * length).
+ *
+ * Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL` (`d_len < n_sets`, nothing
+ * written); `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation, time linear in `n_sets`.
+ */
+FhgpcStatus fhgpc_fuzzy_consequents(const struct FhgpcFuzzy *fuzzy, double *d, size_t d_len);
+
+/**
  * A static, NUL-terminated description of `status`, never NULL, for every
  * value including unknown ones. The caller must not free it.
  *
@@ -101,12 +531,37 @@ const char *fhgpc_status_str(FhgpcStatus status);
  * bytes including the terminating NUL; truncated to fit) and returns the
  * full message length in bytes, without the NUL. With `buf == NULL` or
  * `len == 0` nothing is written and the length is still returned, so a caller
- * can size its buffer. An empty message means no error has been recorded on
- * this thread.
+ * can size its buffer. The message is that of the latest failed call on this
+ * thread (successful calls leave it alone); an empty message means no error
+ * has been recorded on this thread.
  *
  * Real-time safe: no allocation.
  */
 size_t fhgpc_last_error_message(char *buf, size_t len);
+
+/**
+ * Fills `*input` with the defaults: set point 0, `y` 0, GOOD, AUTO,
+ * `u_applied` NaN. The caller sets `input->struct_size` first.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` if `input` is NULL;
+ * `INVALID_INPUT` if `input->struct_size` is not
+ * `sizeof(FhgpcStepInput)` (nothing written).
+ *
+ * Real-time safe: no allocation, constant time.
+ */
+FhgpcStatus fhgpc_step_input_default(struct FhgpcStepInput *input);
+
+/**
+ * Fills `*output` with zeros (`u` 0, `fallback_level` 0, no flags) and
+ * the right `struct_size`. The caller sets `output->struct_size` first.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` if `output` is NULL;
+ * `INVALID_INPUT` if `output->struct_size` is not
+ * `sizeof(FhgpcStepOutput)` (nothing written).
+ *
+ * Real-time safe: no allocation, constant time.
+ */
+FhgpcStatus fhgpc_step_output_default(struct FhgpcStepOutput *output);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -7,10 +7,17 @@
 //! generated from this crate by cbindgen.
 #![allow(clippy::missing_safety_doc)] // the safety contract is in each function's C doc
 
+mod config;
+mod ffi;
+mod fuzzy;
 mod panic;
 mod status;
+mod step;
 
+pub use config::*;
+pub use fuzzy::*;
 pub use status::*;
+pub use step::*;
 
 /// The ABI version of this header and library.
 pub const FHGPC_ABI_VERSION: u32 = 1;

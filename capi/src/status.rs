@@ -1,6 +1,6 @@
 //! Status codes, their static descriptions and the thread-local last error.
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 
 /// The result of every fallible call (`int32_t`). See the `FHGPC_STATUS_*`
 /// constants; `fhgpc_status_str` describes any value.
@@ -57,43 +57,71 @@ pub extern "C" fn fhgpc_status_str(status: FhgpcStatus) -> *const libc::c_char {
 }
 
 thread_local! {
+    /// The last message set by a construction-time failure (may allocate).
     static LAST_ERROR: RefCell<String> = const { RefCell::new(String::new()) };
+    /// The last message set by a call that must not allocate. No destructor,
+    /// so touching it never registers a thread-exit hook (which allocates).
+    static LAST_STATIC: Cell<&'static str> = const { Cell::new("") };
+    /// Which of the two holds the latest message.
+    static LATEST_IS_STATIC: Cell<bool> = const { Cell::new(true) };
 }
 
 /// Records the calling thread's last error message (construction-time
-/// failures only: per-sample calls report static strings and never allocate).
-#[allow(dead_code)] // used by the constructors of the controller group
+/// failures: it may allocate).
 pub(crate) fn set_last_error(msg: &str) {
     LAST_ERROR.with(|e| {
-        let mut e = e.borrow_mut();
-        e.clear();
-        e.push_str(msg);
+        // A panic inside this very function must not double-panic in the hook.
+        if let Ok(mut e) = e.try_borrow_mut() {
+            e.clear();
+            e.push_str(msg);
+            LATEST_IS_STATIC.with(|l| l.set(false));
+        }
     });
+}
+
+/// Records a static message without allocating or freeing anything (the
+/// per-sample paths).
+pub(crate) fn set_static_error(msg: &'static str) {
+    LAST_STATIC.with(|s| s.set(msg));
+    LATEST_IS_STATIC.with(|l| l.set(true));
+}
+
+/// Copies `bytes` into the caller's buffer as described for
+/// `fhgpc_last_error_message`.
+unsafe fn copy_message(bytes: &[u8], buf: *mut libc::c_char, len: usize) -> usize {
+    if !buf.is_null() && len > 0 {
+        let n = bytes.len().min(len - 1);
+        // SAFETY: the caller promises `buf` holds `len` bytes.
+        unsafe {
+            std::ptr::copy_nonoverlapping(bytes.as_ptr(), buf.cast::<u8>(), n);
+            *buf.add(n) = 0;
+        }
+    }
+    bytes.len()
 }
 
 /// Copies the calling thread's last error message into `buf` (at most `len`
 /// bytes including the terminating NUL; truncated to fit) and returns the
 /// full message length in bytes, without the NUL. With `buf == NULL` or
 /// `len == 0` nothing is written and the length is still returned, so a caller
-/// can size its buffer. An empty message means no error has been recorded on
-/// this thread.
+/// can size its buffer. The message is that of the latest failed call on this
+/// thread (successful calls leave it alone); an empty message means no error
+/// has been recorded on this thread.
 ///
 /// Real-time safe: no allocation.
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_last_error_message(buf: *mut libc::c_char, len: usize) -> usize {
     crate::panic::guard_value(0, || {
-        LAST_ERROR.with(|e| {
-            let e = e.borrow();
-            let bytes = e.as_bytes();
-            if !buf.is_null() && len > 0 {
-                let n = bytes.len().min(len - 1);
-                // SAFETY: the caller promises `buf` holds `len` bytes.
-                unsafe {
-                    std::ptr::copy_nonoverlapping(bytes.as_ptr(), buf.cast::<u8>(), n);
-                    *buf.add(n) = 0;
-                }
-            }
-            bytes.len()
-        })
+        if LATEST_IS_STATIC.with(Cell::get) {
+            let s = LAST_STATIC.with(Cell::get);
+            // SAFETY: forwarded caller contract.
+            unsafe { copy_message(s.as_bytes(), buf, len) }
+        } else {
+            LAST_ERROR.with(|e| match e.try_borrow() {
+                // SAFETY: forwarded caller contract.
+                Ok(e) => unsafe { copy_message(e.as_bytes(), buf, len) },
+                Err(_) => 0,
+            })
+        }
     })
 }

@@ -1,0 +1,361 @@
+//! `FhgpcConfig` and `FhgpcTuning`: the controller's settings as C sees them,
+//! and their conversion to `fhgpc::Config` and `fhgpc::Tuning`.
+
+use fhgpc::{Config, ConfigError, Tuning};
+
+use crate::ffi::{has_known_size, is_nan_bits, size_u32, to_u32, to_usize};
+use crate::panic::guard;
+use crate::status::{
+    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_INVALID_CONFIG,
+    FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_OK,
+};
+
+/// Configuration of the adaptive controller (ABI.md, fixed within ABI
+/// version 1). Set `struct_size = sizeof(FhgpcConfig)` and call
+/// `fhgpc_config_default` before changing single fields.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct FhgpcConfig {
+    /// `sizeof(FhgpcConfig)`.
+    pub struct_size: u32,
+    /// Sample time in seconds, `> 0`. Default 1.
+    pub sample_time: f64,
+    /// Fuzzy sets of the static nonlinearity (0th-order TS model, triangular
+    /// Ruspini partition), `2..=64`; cores evenly spaced over
+    /// `[u_min, u_max]`. Default 6.
+    pub n_sets: u32,
+    /// Actuator lower limit (saturation). Default 0.
+    pub u_min: f64,
+    /// Actuator upper limit (saturation), `> u_min`. Default 1.
+    pub u_max: f64,
+    /// Actuator rate limit per sample, `> 0`; `INFINITY` = none. Default
+    /// `INFINITY`.
+    pub du_max: f64,
+    /// Output lags, `1..=8`. Default 1.
+    pub na: u32,
+    /// Input lags, `1..=8`. Default 2.
+    pub nb: u32,
+    /// Known dead time in samples (the minimum when estimating), `<= 255`.
+    /// Default 0.
+    pub nd: u32,
+    /// `> nd`: estimate the dead time in `[nd, nd_max]`; `<= nd`: fixed;
+    /// `<= 255`. Default 0.
+    pub nd_max: u32,
+    /// RLS forgetting factor, in `[0.9, 1]`. Default 0.995.
+    pub forgetting: f64,
+    /// Initial covariance `P(0) = p0 I`, `> 0`. Default 100.
+    pub p0: f64,
+    /// Prediction horizon beyond the dead time, `y(k+nd+1) .. y(k+nd+hp)`,
+    /// `1..=1000`. Default 15.
+    pub hp: u32,
+    /// Control horizon, `1 <= hc <= min(hp, 100)`. Default 2.
+    pub hc: u32,
+    /// Weight on `(delta v)^2`, `>= 0`. Default 0.1.
+    pub lambda: f64,
+    /// Bound on `|delta v|` per sample, `> 0`; `INFINITY` = none. Default
+    /// `INFINITY`.
+    pub dv_max: f64,
+    /// Soft output lower limit; `-INFINITY` = none. Default `-INFINITY`.
+    pub y_min: f64,
+    /// Soft output upper limit, `>= y_min`; `INFINITY` = none. Default
+    /// `INFINITY`.
+    pub y_max: f64,
+    /// Feedback error gain of the adaptive inverse, in `[0, 2)` (the
+    /// feedback-error loop contracts the inverse's error by `1 - xi` per
+    /// sample). Default 0.
+    pub xi: f64,
+    /// Reference filter pole `p` in `[0, 1)`: `w(k) = p w(k-1) + (1-p) r(k)`;
+    /// 0 = none. Default 0.
+    pub ref_filter_pole: f64,
+    /// Actuator backlash (dead-band width), in `[0, u_max - u_min)`; 0 =
+    /// none, `> 0` = MIQP compensation. Default 0.
+    pub backlash: f64,
+    /// Input applied before the first step, in `[u_min, u_max]`. Default 0.
+    pub u_init: f64,
+}
+
+/// Settings beyond `FhgpcConfig` v1 (adaptation supervisor, start-up prior,
+/// optimiser limits), for `fhgpc_controller_new_ex`. Set
+/// `struct_size = sizeof(FhgpcTuning)` and call `fhgpc_tuning_default` first.
+/// This struct may grow in later library versions (with a new
+/// `struct_size`); a caller built against this layout stays accepted.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct FhgpcTuning {
+    /// `sizeof(FhgpcTuning)`.
+    pub struct_size: u32,
+    /// Penalty on the slack of the soft output limits, `> 0`. Default 1e4.
+    pub output_penalty: f64,
+    /// Iteration limit of each QP solve, `1..=10000`. Default 100.
+    pub qp_max_iter: u32,
+    /// Node limit of the backlash MIQP, `1..=4096`. Default 64.
+    pub mip_max_nodes: u32,
+    /// Time constant (seconds) of the start-up prior for the linear part,
+    /// `a = exp(-sample_time / tau)` on the first lag, `> 0`. Default 30.
+    pub prior_time_constant: f64,
+    /// Upper bound on each diagonal element of the RLS covariance, `> 0`.
+    /// Default 1e3.
+    pub covariance_max: f64,
+    /// Upper limit of the variable forgetting factor, in `[forgetting, 1]`;
+    /// equal to `forgetting` disables the variation. Default 0.9995.
+    pub forgetting_max: f64,
+    /// Expected standard deviation of the measurement noise, in output units,
+    /// `> 0`: prediction errors below it count as noise for the variable
+    /// forgetting factor. Default 0.002.
+    pub noise_std: f64,
+    /// Learning is frozen while the range of `y` over the last
+    /// `accept_window` samples is below this many noise standard deviations,
+    /// `>= 0`. Default 6.
+    pub excitation_threshold: f64,
+    /// Samples over which a new model must predict no worse than the current
+    /// one to be accepted, `1..=10000`. Default 50.
+    pub accept_window: u32,
+    /// Amplitude of an exciting dither added to `v` while the loop is settled
+    /// and the model unconfirmed, `>= 0`; 0 = off. Default 0.
+    pub dither_amplitude: f64,
+}
+
+impl From<&Config> for FhgpcConfig {
+    fn from(c: &Config) -> Self {
+        FhgpcConfig {
+            struct_size: size_u32::<FhgpcConfig>(),
+            sample_time: c.sample_time,
+            n_sets: to_u32(c.n_sets),
+            u_min: c.u_min,
+            u_max: c.u_max,
+            du_max: c.du_max,
+            na: to_u32(c.na),
+            nb: to_u32(c.nb),
+            nd: to_u32(c.nd),
+            nd_max: to_u32(c.nd_max),
+            forgetting: c.forgetting,
+            p0: c.p0,
+            hp: to_u32(c.hp),
+            hc: to_u32(c.hc),
+            lambda: c.lambda,
+            dv_max: c.dv_max,
+            y_min: c.y_min,
+            y_max: c.y_max,
+            xi: c.xi,
+            ref_filter_pole: c.ref_filter_pole,
+            backlash: c.backlash,
+            u_init: c.u_init,
+        }
+    }
+}
+
+impl From<&Tuning> for FhgpcTuning {
+    fn from(t: &Tuning) -> Self {
+        FhgpcTuning {
+            struct_size: size_u32::<FhgpcTuning>(),
+            output_penalty: t.output_penalty,
+            qp_max_iter: to_u32(t.qp_max_iter),
+            mip_max_nodes: to_u32(t.mip_max_nodes),
+            prior_time_constant: t.prior_time_constant,
+            covariance_max: t.covariance_max,
+            forgetting_max: t.forgetting_max,
+            noise_std: t.noise_std,
+            excitation_threshold: t.excitation_threshold,
+            accept_window: to_u32(t.accept_window),
+            dither_amplitude: t.dither_amplitude,
+        }
+    }
+}
+
+/// A NaN field, found from the bits before `validate` compares anything (a
+/// signalling NaN must not reach a comparison, which would raise FE_INVALID).
+#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
+fn first_nan(fields: &[(&'static str, f64)]) -> Result<(), ConfigError> {
+    match fields.iter().find(|(_, x)| is_nan_bits(*x)) {
+        Some(&(field, _)) => Err(ConfigError {
+            field,
+            requirement: "a number (not NaN)",
+        }),
+        None => Ok(()),
+    }
+}
+
+#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
+fn size_field(field: &'static str, x: u32) -> Result<usize, ConfigError> {
+    to_usize(x).ok_or(ConfigError {
+        field,
+        requirement: "representable as a size on this platform",
+    })
+}
+
+#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
+impl FhgpcConfig {
+    /// The validated `fhgpc::Config`, or the first offending field.
+    pub(crate) fn validated(&self) -> Result<Config, ConfigError> {
+        first_nan(&[
+            ("sample_time", self.sample_time),
+            ("u_min", self.u_min),
+            ("u_max", self.u_max),
+            ("du_max", self.du_max),
+            ("forgetting", self.forgetting),
+            ("p0", self.p0),
+            ("lambda", self.lambda),
+            ("dv_max", self.dv_max),
+            ("y_min", self.y_min),
+            ("y_max", self.y_max),
+            ("xi", self.xi),
+            ("ref_filter_pole", self.ref_filter_pole),
+            ("backlash", self.backlash),
+            ("u_init", self.u_init),
+        ])?;
+        let c = Config {
+            sample_time: self.sample_time,
+            n_sets: size_field("n_sets", self.n_sets)?,
+            u_min: self.u_min,
+            u_max: self.u_max,
+            du_max: self.du_max,
+            na: size_field("na", self.na)?,
+            nb: size_field("nb", self.nb)?,
+            nd: size_field("nd", self.nd)?,
+            nd_max: size_field("nd_max", self.nd_max)?,
+            forgetting: self.forgetting,
+            p0: self.p0,
+            hp: size_field("hp", self.hp)?,
+            hc: size_field("hc", self.hc)?,
+            lambda: self.lambda,
+            dv_max: self.dv_max,
+            y_min: self.y_min,
+            y_max: self.y_max,
+            xi: self.xi,
+            ref_filter_pole: self.ref_filter_pole,
+            backlash: self.backlash,
+            u_init: self.u_init,
+        };
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
+impl FhgpcTuning {
+    /// The validated `fhgpc::Tuning` for `config`, or the first offending
+    /// field.
+    pub(crate) fn validated(&self, config: &Config) -> Result<Tuning, ConfigError> {
+        first_nan(&[
+            ("output_penalty", self.output_penalty),
+            ("prior_time_constant", self.prior_time_constant),
+            ("covariance_max", self.covariance_max),
+            ("forgetting_max", self.forgetting_max),
+            ("noise_std", self.noise_std),
+            ("excitation_threshold", self.excitation_threshold),
+            ("dither_amplitude", self.dither_amplitude),
+        ])?;
+        let t = Tuning {
+            output_penalty: self.output_penalty,
+            qp_max_iter: size_field("qp_max_iter", self.qp_max_iter)?,
+            mip_max_nodes: size_field("mip_max_nodes", self.mip_max_nodes)?,
+            prior_time_constant: self.prior_time_constant,
+            covariance_max: self.covariance_max,
+            forgetting_max: self.forgetting_max,
+            noise_std: self.noise_std,
+            excitation_threshold: self.excitation_threshold,
+            accept_window: size_field("accept_window", self.accept_window)?,
+            dither_amplitude: self.dither_amplitude,
+        };
+        t.validate(config)?;
+        Ok(t)
+    }
+}
+
+/// Records `e` as the thread's last error (construction time: allocates).
+#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
+pub(crate) fn report_config_error(e: &ConfigError) -> FhgpcStatus {
+    set_last_error(&e.to_string());
+    FHGPC_STATUS_INVALID_CONFIG
+}
+
+/// Fills `*cfg` with the documented defaults. The caller sets
+/// `cfg->struct_size = sizeof(FhgpcConfig)` first.
+///
+/// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` if `cfg` is NULL;
+/// `INVALID_CONFIG` if `cfg->struct_size` is not a size this library knows
+/// (nothing written).
+///
+/// Real-time safe: no allocation, constant time.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_config_default(cfg: *mut FhgpcConfig) -> FhgpcStatus {
+    guard(|| {
+        if cfg.is_null() {
+            set_static_error("fhgpc_config_default: cfg is NULL");
+            return FHGPC_STATUS_NULL_POINTER;
+        }
+        // SAFETY: non-NULL; the caller's struct starts with struct_size.
+        if !unsafe { has_known_size(cfg) } {
+            set_static_error("fhgpc_config_default: cfg->struct_size is not sizeof(FhgpcConfig)");
+            return FHGPC_STATUS_INVALID_CONFIG;
+        }
+        // SAFETY: non-NULL and of the size this library knows.
+        unsafe { cfg.write(FhgpcConfig::from(&Config::default())) };
+        FHGPC_STATUS_OK
+    })
+}
+
+/// Fills `*tuning` with the documented defaults. The caller sets
+/// `tuning->struct_size = sizeof(FhgpcTuning)` first.
+///
+/// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` if `tuning` is NULL;
+/// `INVALID_INPUT` if `tuning->struct_size` is not a size this library knows
+/// (nothing written).
+///
+/// Real-time safe: no allocation, constant time.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_tuning_default(tuning: *mut FhgpcTuning) -> FhgpcStatus {
+    guard(|| {
+        if tuning.is_null() {
+            set_static_error("fhgpc_tuning_default: tuning is NULL");
+            return FHGPC_STATUS_NULL_POINTER;
+        }
+        // SAFETY: non-NULL; the caller's struct starts with struct_size.
+        if !unsafe { has_known_size(tuning) } {
+            set_static_error(
+                "fhgpc_tuning_default: tuning->struct_size is not sizeof(FhgpcTuning)",
+            );
+            return FHGPC_STATUS_INVALID_INPUT;
+        }
+        // SAFETY: non-NULL and of the size this library knows.
+        unsafe { tuning.write(FhgpcTuning::from(&Tuning::default())) };
+        FHGPC_STATUS_OK
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn default_config() -> FhgpcConfig {
+        FhgpcConfig::from(&Config::default())
+    }
+
+    #[test]
+    fn default_round_trips_through_the_c_struct() {
+        let c = default_config().validated().expect("defaults are valid");
+        assert_eq!(c, Config::default());
+        let t = FhgpcTuning::from(&Tuning::default())
+            .validated(&c)
+            .expect("defaults are valid");
+        assert_eq!(t, Tuning::default());
+    }
+
+    #[test]
+    fn signalling_nan_is_rejected_by_bits_naming_the_field() {
+        let mut c = default_config();
+        c.lambda = f64::from_bits(0x7ff0_0000_0000_0001);
+        let e = c.validated().unwrap_err();
+        assert_eq!(e.field, "lambda");
+    }
+
+    #[test]
+    fn out_of_range_size_names_the_field() {
+        let mut c = default_config();
+        c.hc = 0;
+        assert_eq!(c.validated().unwrap_err().field, "hc");
+        let mut c = default_config();
+        c.n_sets = u32::MAX;
+        assert_eq!(c.validated().unwrap_err().field, "n_sets");
+    }
+}

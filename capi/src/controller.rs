@@ -1,0 +1,442 @@
+//! The adaptive controller (Fig 4.1 of the seed, whole): `fhgpc_controller_*`.
+//!
+//! Ownership: `fhgpc_controller_new`, `_new_ex` and `_load` return a handle
+//! the caller owns and releases with `fhgpc_controller_free`.
+//!
+//! Threads: a handle is not shared between threads without external locking
+//! (one call at a time per handle); different handles may be used from
+//! different threads at the same time.
+
+use fhgpc::{Controller, StepInput, StepOutput, StepStatus, Tuning};
+
+use crate::config::{report_config_error, FhgpcConfig, FhgpcTuning};
+use crate::ffi::{has_known_size, quiet, slice, slice_mut};
+use crate::panic::{free, guard, into_raw, with_mut, with_ref, Opaque};
+use crate::status::{
+    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
+    FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INTERNAL, FHGPC_STATUS_INVALID_CONFIG,
+    FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL,
+    FHGPC_STATUS_OK, FHGPC_STATUS_TIME_LIMIT,
+};
+use crate::step::{to_step_input, FhgpcDiagnostics, FhgpcStepInput, FhgpcStepOutput};
+
+/// The adaptive controller (opaque).
+pub struct FhgpcController {
+    _private: [u8; 0],
+}
+
+impl Opaque for FhgpcController {
+    type Inner = Controller;
+}
+
+fn null(msg: &'static str) -> FhgpcStatus {
+    set_static_error(msg);
+    FHGPC_STATUS_NULL_POINTER
+}
+
+fn status_of(s: StepStatus) -> FhgpcStatus {
+    match s {
+        StepStatus::Ok => FHGPC_STATUS_OK,
+        StepStatus::TimeLimit => FHGPC_STATUS_TIME_LIMIT,
+        StepStatus::Numerical => {
+            set_static_error("the optimiser failed; a fallback move was used");
+            FHGPC_STATUS_NUMERICAL
+        }
+        StepStatus::Infeasible => {
+            set_static_error("hard limits could not all be met; nearest admissible input");
+            FHGPC_STATUS_INFEASIBLE
+        }
+    }
+}
+
+/// Runs one sample and reports it through `write` (also on a rejected input,
+/// with the held output).
+fn run_step(
+    c: &mut Controller,
+    input: &StepInput,
+    write: impl FnOnce(&StepOutput),
+) -> FhgpcStatus {
+    match c.step_ex(input) {
+        Ok(o) => {
+            write(&o);
+            status_of(o.status)
+        }
+        Err(e) => {
+            write(&e.held);
+            set_static_error(e.reason);
+            FHGPC_STATUS_INVALID_INPUT
+        }
+    }
+}
+
+/// Builds a controller from `*cfg` (and `tuning`, NULL = defaults) into
+/// `*out`; the common body of `_new` and `_new_ex`.
+unsafe fn new_into(
+    cfg: *const FhgpcConfig,
+    tuning: *const FhgpcTuning,
+    out: *mut *mut FhgpcController,
+) -> FhgpcStatus {
+    if out.is_null() {
+        return null("controller_new: out is NULL");
+    }
+    // SAFETY: non-NULL out-pointer from the caller.
+    unsafe { out.write(core::ptr::null_mut()) };
+    if cfg.is_null() {
+        return null("controller_new: cfg is NULL");
+    }
+    // SAFETY: non-NULL; the caller's struct starts with struct_size.
+    if !unsafe { has_known_size(cfg) } {
+        set_static_error("controller_new: cfg->struct_size is not sizeof(FhgpcConfig)");
+        return FHGPC_STATUS_INVALID_CONFIG;
+    }
+    // SAFETY: non-NULL and of the size this library knows.
+    let config = match unsafe { &*cfg }.validated() {
+        Ok(c) => c,
+        Err(e) => return report_config_error(&e),
+    };
+    let tuning = if tuning.is_null() {
+        Tuning::default()
+    } else {
+        // SAFETY: non-NULL; the caller's struct starts with struct_size.
+        if !unsafe { has_known_size(tuning) } {
+            set_static_error("controller_new_ex: tuning->struct_size is not sizeof(FhgpcTuning)");
+            return FHGPC_STATUS_INVALID_INPUT;
+        }
+        // SAFETY: non-NULL and of the size this library knows.
+        match unsafe { &*tuning }.validated(&config) {
+            Ok(t) => t,
+            Err(e) => return report_config_error(&e),
+        }
+    };
+    match Controller::with_tuning(config, tuning) {
+        Ok(c) => {
+            // SAFETY: non-NULL out-pointer from the caller.
+            unsafe { out.write(into_raw(c)) };
+            FHGPC_STATUS_OK
+        }
+        Err(e) => report_config_error(&e),
+    }
+}
+
+/// Creates a controller from `*cfg` with the default `FhgpcTuning`; on
+/// success `*out` is a new handle (free it with `fhgpc_controller_free`), on
+/// failure `*out` is NULL.
+///
+/// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`cfg` or `out` NULL);
+/// `INVALID_CONFIG` (unknown `cfg->struct_size`, or a field out of the
+/// ranges of `FhgpcConfig`: the thread's last-error message names the field);
+/// `INTERNAL`.
+///
+/// Not real-time safe: allocates every workspace the per-sample calls use.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_controller_new(
+    cfg: *const FhgpcConfig,
+    out: *mut *mut FhgpcController,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    guard(|| unsafe { new_into(cfg, core::ptr::null(), out) })
+}
+
+/// Creates a controller from `*cfg` and `*tuning` (NULL = the defaults of
+/// `fhgpc_tuning_default`); on success `*out` is a new handle, on failure
+/// `*out` is NULL.
+///
+/// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`cfg` or `out` NULL);
+/// `INVALID_CONFIG` (unknown `cfg->struct_size`, or a field of `*cfg` or
+/// `*tuning` out of range: the last-error message names the field);
+/// `INVALID_INPUT` (unknown `tuning->struct_size`); `INTERNAL`.
+///
+/// Not real-time safe: allocates.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_controller_new_ex(
+    cfg: *const FhgpcConfig,
+    tuning: *const FhgpcTuning,
+    out: *mut *mut FhgpcController,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    guard(|| unsafe { new_into(cfg, tuning, out) })
+}
+
+/// Frees a controller. NULL is a no-op; a poisoned handle is freed too. The
+/// handle must not be used afterwards.
+///
+/// Not real-time safe: frees memory.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_controller_free(ctrl: *mut FhgpcController) {
+    // SAFETY: forwarded caller contract.
+    unsafe { free(ctrl) }
+}
+
+/// One sample in AUTO with a good measurement: `y` is `y(k)`, `setpoint`
+/// is `r(k)`; `*u_out` is `u(k)`, to hold until the next call. The same as
+/// `fhgpc_controller_step_ex` with GOOD quality, AUTO mode and
+/// `u_applied = NaN`.
+///
+/// Returns `FHGPC_STATUS_OK`; `TIME_LIMIT`, `NUMERICAL`, `INFEASIBLE` (the
+/// optimiser's outcome, see ABI.md; `*u_out` is still a limit-respecting
+/// input); `INVALID_INPUT` (`y` or `setpoint` NaN, infinite or beyond
+/// `1e12`: the state is kept and `*u_out` is the last output, held);
+/// `NULL_POINTER` (`ctrl` or `u_out` NULL, nothing changed); `INTERNAL`
+/// (caught panic: the handle is poisoned, `*u_out` untouched).
+///
+/// Real-time safe: no allocation (even on failure; messages are static),
+/// bounded time (iteration and node limits of `FhgpcTuning`).
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_controller_step(
+    ctrl: *mut FhgpcController,
+    setpoint: f64,
+    y: f64,
+    u_out: *mut f64,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_mut(ctrl, |c| {
+            if u_out.is_null() {
+                return null("controller_step: u_out is NULL");
+            }
+            let input = StepInput {
+                setpoint: quiet(setpoint),
+                y: quiet(y),
+                ..StepInput::default()
+            };
+            // SAFETY: non-NULL out-pointer from the caller.
+            run_step(c, &input, |o| unsafe { u_out.write(o.u) })
+        })
+    }
+}
+
+/// One sample with signal quality, operating mode and the input actually
+/// applied (ABI.md, "DCS-grade step"). `in->struct_size` and
+/// `out->struct_size` must be set.
+///
+/// A BAD or UNCERTAIN measurement holds the last output, sets
+/// `FHGPC_FLAG_MEASUREMENT_REJECT`, learns nothing and returns OK. Outside
+/// AUTO `out->u` is the tracked input; the return to AUTO is bumpless.
+///
+/// Returns `FHGPC_STATUS_OK`; `TIME_LIMIT`, `NUMERICAL`, `INFEASIBLE` (the
+/// optimiser's outcome; `*out` is still limit-respecting); `INVALID_INPUT`
+/// (NaN, infinite or out-of-range `y`, set point or `u_applied`: the state is
+/// kept and `*out` holds the last output; or an unknown struct size, quality
+/// or mode: nothing is written); `NULL_POINTER` (`ctrl`, `in` or `out` NULL,
+/// nothing changed); `INTERNAL` (caught panic: the handle is poisoned).
+///
+/// Real-time safe: no allocation (even on failure), bounded time.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_controller_step_ex(
+    ctrl: *mut FhgpcController,
+    input: *const FhgpcStepInput,
+    out: *mut FhgpcStepOutput,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_mut(ctrl, |c| {
+            if input.is_null() {
+                return null("controller_step_ex: in is NULL");
+            }
+            if out.is_null() {
+                return null("controller_step_ex: out is NULL");
+            }
+            // SAFETY: non-NULL; the caller's structs start with struct_size.
+            if !has_known_size(input) || !has_known_size(out) {
+                set_static_error("controller_step_ex: a struct_size is not the library's");
+                return FHGPC_STATUS_INVALID_INPUT;
+            }
+            // SAFETY: non-NULL and of the size this library knows.
+            let step_input = match to_step_input(&*input) {
+                Ok(s) => s,
+                Err(msg) => {
+                    set_static_error(msg);
+                    return FHGPC_STATUS_INVALID_INPUT;
+                }
+            };
+            // SAFETY: non-NULL and of the size this library knows.
+            run_step(c, &step_input, |o| unsafe { out.write(o.into()) })
+        })
+    }
+}
+
+/// Bumpless transfer: tells the controller the input actually applied since
+/// the last step (manual mode, an override). NaN means "as commanded".
+///
+/// Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`u_applied` infinite or
+/// outside `[u_min, u_max]`; nothing changed); `NULL_POINTER`; `INTERNAL`.
+///
+/// Real-time safe: no allocation (even on failure), constant time.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_controller_set_applied_input(
+    ctrl: *mut FhgpcController,
+    u_applied: f64,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_mut(ctrl, |c| match c.set_applied_input(quiet(u_applied)) {
+            Ok(()) => FHGPC_STATUS_OK,
+            Err(e) => {
+                set_static_error(e.reason);
+                FHGPC_STATUS_INVALID_INPUT
+            }
+        })
+    }
+}
+
+/// Copies the identified model into `a[na]`, `b[nb]` (unity static gain,
+/// `sum b = 1 - sum a`) and `d[n_sets]` (consequents at the cores), in the
+/// convention `y(k) = sum a_i y(k-i) + sum b_j v(k-nd-j)`,
+/// `v = sum d_s mu_s(u)`. Each `*_len` is the length of its buffer; longer
+/// buffers are fine (the rest is untouched).
+///
+/// Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL` (`a_len < na`,
+/// `b_len < nb` or `d_len < n_sets`; nothing written); `NULL_POINTER` (any
+/// pointer NULL); `INTERNAL`.
+///
+/// Real-time safe: no allocation, constant time.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_controller_model(
+    ctrl: *const FhgpcController,
+    a: *mut f64,
+    a_len: usize,
+    b: *mut f64,
+    b_len: usize,
+    d: *mut f64,
+    d_len: usize,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_ref(ctrl, |c| {
+            if a.is_null() || b.is_null() || d.is_null() {
+                return null("controller_model: a, b or d is NULL");
+            }
+            let (ma, mb, md) = c.model();
+            if a_len < ma.len() || b_len < mb.len() || d_len < md.len() {
+                set_static_error("controller_model: a buffer is shorter than na, nb or n_sets");
+                return FHGPC_STATUS_BUFFER_TOO_SMALL;
+            }
+            for (src, dst, len) in [(ma, a, a_len), (mb, b, b_len), (md, d, d_len)] {
+                // SAFETY: non-NULL caller buffer of `len` values.
+                if let Some(dst) = slice_mut(dst, len) {
+                    dst[..src.len()].copy_from_slice(src);
+                }
+            }
+            FHGPC_STATUS_OK
+        })
+    }
+}
+
+/// Writes the controller's view of its last sample into `*out`
+/// (`out->struct_size` must be `sizeof(FhgpcDiagnostics)`).
+///
+/// Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (unknown struct size, nothing
+/// written); `NULL_POINTER`; `INTERNAL`.
+///
+/// Real-time safe: no allocation, constant time.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_controller_diagnostics(
+    ctrl: *const FhgpcController,
+    out: *mut FhgpcDiagnostics,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_ref(ctrl, |c| {
+            if out.is_null() {
+                return null("controller_diagnostics: out is NULL");
+            }
+            // SAFETY: non-NULL; the caller's struct starts with struct_size.
+            if !has_known_size(out) {
+                set_static_error(
+                    "controller_diagnostics: out->struct_size is not sizeof(FhgpcDiagnostics)",
+                );
+                return FHGPC_STATUS_INVALID_INPUT;
+            }
+            // SAFETY: non-NULL and of the size this library knows.
+            out.write((&c.diagnostics()).into());
+            FHGPC_STATUS_OK
+        })
+    }
+}
+
+/// Saves the whole learned state into `buf[len]` for a warm restart
+/// (`fhgpc_controller_load`); `*written` is the number of bytes written.
+/// `fhgpc_controller_save(ctrl, NULL, 0, &written)` is a size query.
+///
+/// Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL` (`len` shorter than
+/// needed, `buf` NULL with `len == 0` included: nothing written into `buf`,
+/// `*written` set to the size needed); `NULL_POINTER` (`ctrl` or `written`
+/// NULL, or `buf` NULL with `len > 0`); `INTERNAL`.
+///
+/// Real-time safe: no allocation; time linear in the state size.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_controller_save(
+    ctrl: *const FhgpcController,
+    buf: *mut u8,
+    len: usize,
+    written: *mut usize,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_ref(ctrl, |c| {
+            if written.is_null() {
+                return null("controller_save: written is NULL");
+            }
+            // SAFETY: the caller's buffer of `len` bytes.
+            let Some(buf) = slice_mut(buf, len) else {
+                return null("controller_save: buf is NULL but len > 0");
+            };
+            let needed = c.save_len();
+            if buf.len() < needed {
+                written.write(needed);
+                set_static_error("controller_save: buffer too small; *written is the size needed");
+                return FHGPC_STATUS_BUFFER_TOO_SMALL;
+            }
+            match c.save_into(buf) {
+                Ok(n) => {
+                    written.write(n);
+                    FHGPC_STATUS_OK
+                }
+                Err(_) => {
+                    set_static_error("controller_save: the state could not be encoded");
+                    FHGPC_STATUS_INTERNAL
+                }
+            }
+        })
+    }
+}
+
+/// Restores a controller saved by `fhgpc_controller_save` from `buf[len]`;
+/// on success `*out` is a new handle, on failure `*out` is NULL. The buffer
+/// is only read and may be freed afterwards.
+///
+/// Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (truncated, corrupted or
+/// foreign data, or another format version: the last-error message says
+/// which); `NULL_POINTER` (`out` NULL, or `buf` NULL with `len > 0`);
+/// `INTERNAL`.
+///
+/// Not real-time safe: allocates.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_controller_load(
+    buf: *const u8,
+    len: usize,
+    out: *mut *mut FhgpcController,
+) -> FhgpcStatus {
+    guard(|| {
+        if out.is_null() {
+            return null("controller_load: out is NULL");
+        }
+        // SAFETY: non-NULL out-pointer from the caller.
+        unsafe { out.write(core::ptr::null_mut()) };
+        // SAFETY: the caller's buffer of `len` bytes.
+        let Some(bytes) = (unsafe { slice(buf, len) }) else {
+            return null("controller_load: buf is NULL but len > 0");
+        };
+        match Controller::load(bytes) {
+            Ok(c) => {
+                // SAFETY: non-NULL out-pointer from the caller.
+                unsafe { out.write(into_raw(c)) };
+                FHGPC_STATUS_OK
+            }
+            Err(e) => {
+                set_last_error(&format!("controller_load: {e}"));
+                FHGPC_STATUS_INVALID_INPUT
+            }
+        }
+    })
+}

@@ -1,0 +1,93 @@
+//! Small conversions at the boundary: versioned structs, floating-point
+//! classification by bits, borrowed arrays.
+
+use core::mem::size_of;
+
+/// Whether the caller's struct at `p` declares the size this library knows.
+/// Reads only the leading `struct_size` field, so a shorter struct from a
+/// different version is never read beyond its end.
+///
+/// # Safety
+/// `p` is non-NULL and points to a struct whose first field is a `u32`.
+pub(crate) unsafe fn has_known_size<T>(p: *const T) -> bool {
+    // SAFETY: every versioned struct starts with `uint32_t struct_size`.
+    let declared = unsafe { p.cast::<u32>().read() };
+    usize::try_from(declared) == Ok(size_of::<T>())
+}
+
+/// `size_of::<T>()` as the `struct_size` field value.
+pub(crate) fn size_u32<T>() -> u32 {
+    to_u32(size_of::<T>())
+}
+
+/// Whether `x` is a NaN, quiet or signalling, decided from its bits: no
+/// floating-point operation, so a signalling NaN raises no FE_INVALID.
+pub(crate) fn is_nan_bits(x: f64) -> bool {
+    x.to_bits() & !(1u64 << 63) > f64::INFINITY.to_bits()
+}
+
+/// `x`, with any NaN replaced by the canonical quiet NaN, so the numerics
+/// behind the boundary never touch a signalling NaN.
+#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
+pub(crate) fn quiet(x: f64) -> f64 {
+    if is_nan_bits(x) {
+        f64::NAN
+    } else {
+        x
+    }
+}
+
+/// A `usize` count as C's `uint32_t`, saturating (the counts reported are far
+/// below the limit; saturation keeps the conversion panic-free).
+pub(crate) fn to_u32(x: usize) -> u32 {
+    u32::try_from(x).unwrap_or(u32::MAX)
+}
+
+/// A C `uint32_t` size as `usize`, `None` if the platform cannot hold it.
+#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
+pub(crate) fn to_usize(x: u32) -> Option<usize> {
+    usize::try_from(x).ok()
+}
+
+/// The caller's array `(p, len)` as a slice; `None` for a NULL `p` with
+/// `len > 0`. A NULL `p` with `len == 0` is the empty slice.
+///
+/// # Safety
+/// A non-NULL `p` points to `len` readable, initialised values that stay
+/// unchanged during the call.
+pub(crate) unsafe fn slice<'a, T>(p: *const T, len: usize) -> Option<&'a [T]> {
+    if p.is_null() {
+        return (len == 0).then_some(&[]);
+    }
+    // SAFETY: the caller's contract.
+    Some(unsafe { core::slice::from_raw_parts(p, len) })
+}
+
+/// The caller's writable array `(p, len)`; as [`slice`].
+///
+/// # Safety
+/// A non-NULL `p` points to `len` writable values, not aliased during the
+/// call.
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, len: usize) -> Option<&'a mut [T]> {
+    if p.is_null() {
+        return (len == 0).then_some(&mut []);
+    }
+    // SAFETY: the caller's contract.
+    Some(unsafe { core::slice::from_raw_parts_mut(p, len) })
+}
+
+/// The largest magnitude of any value crossing the boundary (ABI.md: set
+/// points, measurements, configuration values, model coefficients).
+pub(crate) const MAX_MAGNITUDE: f64 = fhgpc::MAX_MAGNITUDE;
+
+/// Whether `x` is a number within `±MAX_MAGNITUDE` (NaN decided by bits
+/// first, so no comparison ever sees a signalling NaN).
+pub(crate) fn is_bounded(x: f64) -> bool {
+    !is_nan_bits(x) && x.abs() <= MAX_MAGNITUDE
+}
+
+/// The index of the first value that is NaN, infinite or beyond
+/// `±MAX_MAGNITUDE`.
+pub(crate) fn first_unbounded(xs: &[f64]) -> Option<usize> {
+    xs.iter().position(|&x| !is_bounded(x))
+}
