@@ -304,7 +304,16 @@ impl Gpc {
         let mut slack = 0.0;
         match (status, self.solver.solution()) {
             (QpStatus::Optimal, Some(x)) => {
-                self.plan.copy_from_slice(&x[..hc]);
+                // The QP meets the hard limits to its tolerance (~1e-9);
+                // projecting onto them, move by move, makes them exact up
+                // to rounding and moves the plan by no more than that.
+                let mut v = past.v;
+                for (p, &xi) in self.plan.iter_mut().zip(&x[..hc]) {
+                    let v_next = (v + xi.clamp(-limits.dv_max, limits.dv_max))
+                        .clamp(limits.v_min, limits.v_max);
+                    *p = v_next - v;
+                    v = v_next;
+                }
                 if with_slack && !self.solver.active_set().contains(&ix.lower(hc)) {
                     slack = x[hc].max(0.0);
                 }

@@ -19,13 +19,17 @@ use crate::Error;
 pub struct GpcSettings {
     /// Move weight λ on `Δv` (the seed's λ', 4.83), `≥ 0`. Default `1.0`.
     pub lambda: f64,
-    /// Quadratic slack penalty ρ_q, `> 0`. Large relative to the tracking
-    /// cost in output units², so the limits are violated only when the hard
-    /// limits leave no other choice. Default `1e4`.
+    /// Quadratic slack penalty ρ_q, `> 0`: keeps the QP strictly convex in
+    /// the slack. The exactness comes from ρ_l; a very large ρ_q only
+    /// stretches the QP's scaling (at ρ_q = 1e4 with a slack near 170 the
+    /// active-set solver was seen to stop at its refactor limit, reported as
+    /// `IterationLimit`). Default `1e2`.
     pub slack_quadratic: f64,
     /// Linear slack penalty ρ_l, `> 0`: with ρ_l above twice the output
-    /// constraint's multiplier the soft limit is met exactly whenever it can
-    /// be (an exact penalty). Default `1e4`.
+    /// constraint's multiplier the soft limit is met exactly whenever the
+    /// hard limits allow (an exact penalty), so the limits are violated only
+    /// when there is no other choice. Large relative to the tracking cost in
+    /// output units². Default `1e4`.
     pub slack_linear: f64,
     /// The QP solver's settings. Default: [`QpSettings::default`] with
     /// `max_iter = 100` (a GPC QP has at most `hc + 1` active constraints;
@@ -37,7 +41,7 @@ impl Default for GpcSettings {
     fn default() -> Self {
         GpcSettings {
             lambda: 1.0,
-            slack_quadratic: 1e4,
+            slack_quadratic: 1e2,
             slack_linear: 1e4,
             qp: QpSettings {
                 max_iter: 100,
