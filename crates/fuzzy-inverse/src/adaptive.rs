@@ -68,7 +68,12 @@ impl AdaptiveSettings {
 ///
 /// ```
 /// use fuzzy_inverse::Adaptation;
-/// let a = Adaptation { rls_error: 0.0, feedback_error: 0.0, integrated: true };
+/// let a = Adaptation {
+///     rls_error: 0.0,
+///     feedback_error: 0.0,
+///     integrated: true,
+///     covariance_reset: false,
+/// };
 /// assert!(a.integrated);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,6 +84,9 @@ pub struct Adaptation {
     pub feedback_error: f64,
     /// Whether `ε` was integrated (false while anti-windup holds `z`).
     pub integrated: bool,
+    /// Whether rounding had made the covariance indefinite, so that it was
+    /// reset to `p0 I` before this step.
+    pub covariance_reset: bool,
 }
 
 /// The adaptive fuzzy inverse with feedback-error correction (seed section
@@ -129,18 +137,16 @@ impl AdaptiveInverse {
         let antecedents = ExactInverse::new(partition, forward_consequents, settings.inverse)?;
         let n = antecedents.partition().len();
         let theta = antecedents.partition().cores().to_vec();
-        let mut cov = vec![0.0; n * n];
-        for i in 0..n {
-            cov[i * n + i] = settings.p0;
-        }
-        Ok(AdaptiveInverse {
+        let mut inv = AdaptiveInverse {
             settings,
             antecedents,
             theta,
-            cov,
+            cov: vec![0.0; n * n],
             p_phi: vec![0.0; n],
             z: 0.0,
-        })
+        };
+        inv.reset_covariance();
+        Ok(inv)
     }
 
     /// Moves the antecedent cores to new forward consequents (every sample,
@@ -204,41 +210,83 @@ impl AdaptiveInverse {
         if !(v.is_finite() && u_applied.is_finite() && v_model.is_finite()) {
             return Err(Error::NonFiniteInput);
         }
-        let rls_error = self.rls_step(v_model, u_applied);
+        let (rls_error, covariance_reset) = self.rls_step(v_model, u_applied);
         let feedback_error = v - v_model;
         let integrated = self.feedback_step(v, u_applied, feedback_error);
         Ok(Adaptation {
             rls_error,
             feedback_error,
             integrated,
+            covariance_reset,
         })
     }
 
-    /// Sparse RLS: `φ` has (at most) two non-zero entries.
-    fn rls_step(&mut self, v_model: f64, u_applied: f64) -> f64 {
-        let n = self.theta.len();
-        let lambda = self.settings.forgetting;
+    /// Sparse RLS: `φ` has (at most) two non-zero entries. Returns the
+    /// prediction error and whether the covariance had to be reset.
+    ///
+    /// `P` is kept bit-symmetric (the downdate is `g gᵀ` with `g = Pφ/√s`).
+    /// If rounding has nevertheless made it lose definiteness — `s < λ`
+    /// (impossible for `P ⪰ 0`), a non-positive diagonal or a non-finite
+    /// result — it is reset to `p0 I` and the step is taken from there.
+    fn rls_step(&mut self, v_model: f64, u_applied: f64) -> (f64, bool) {
         let (j, w) = self.antecedents.antecedent(v_model);
         let e = u_applied - (w[0] * self.theta[j[0]] + w[1] * self.theta[j[1]]);
+        if self.try_rls_step(j, w, e) {
+            return (e, false);
+        }
+        self.reset_covariance();
+        let done = self.try_rls_step(j, w, e);
+        debug_assert!(done, "a step from p0 I is well-defined");
+        (e, true)
+    }
+
+    fn try_rls_step(&mut self, j: [usize; 2], w: [f64; 2], e: f64) -> bool {
+        let n = self.theta.len();
+        let lambda = self.settings.forgetting;
         let p = &mut self.cov;
         for i in 0..n {
             self.p_phi[i] = w[0] * p[i * n + j[0]] + w[1] * p[i * n + j[1]];
         }
         let s = lambda + w[0] * self.p_phi[j[0]] + w[1] * self.p_phi[j[1]];
-        for i in 0..n {
-            self.theta[i] += self.p_phi[i] * e / s;
+        if !(s >= lambda && s.is_finite()) {
+            return false;
         }
+        let inv_s = 1.0 / s;
+        // The diagonal of P − PφφᵀP/s decides the forgetting and the check.
         let mut max_diag = 0.0_f64;
         for i in 0..n {
-            for k in 0..n {
-                p[i * n + k] -= self.p_phi[i] * self.p_phi[k] / s;
+            let d = p[i * n + i] - self.p_phi[i] * self.p_phi[i] * inv_s;
+            if !(d > 0.0 && d.is_finite()) {
+                return false;
             }
-            max_diag = max_diag.max(p[i * n + i]);
+            max_diag = max_diag.max(d);
         }
-        if lambda < 1.0 && max_diag / lambda <= self.settings.p_max {
-            p.iter_mut().for_each(|x| *x /= lambda);
+        for i in 0..n {
+            self.theta[i] += self.p_phi[i] * inv_s * e;
         }
-        e
+        let scale = if max_diag / lambda <= self.settings.p_max {
+            1.0 / lambda
+        } else {
+            1.0
+        };
+        let root = inv_s.sqrt();
+        self.p_phi.iter_mut().for_each(|x| *x *= root);
+        for i in 0..n {
+            let a = self.p_phi[i];
+            let row = &mut p[i * n..(i + 1) * n];
+            for (x, &b) in row.iter_mut().zip(&self.p_phi) {
+                *x = (*x - a * b) * scale;
+            }
+        }
+        true
+    }
+
+    fn reset_covariance(&mut self) {
+        let n = self.theta.len();
+        self.cov.fill(0.0);
+        for i in 0..n {
+            self.cov[i * n + i] = self.settings.p0;
+        }
     }
 
     /// `z ← clamp(z + ξ ε / K(u_a), ±(c_n − c_1))`, held (anti-windup) when
@@ -373,6 +421,39 @@ mod tests {
                 Error::InvalidSetting { name }
             );
         }
+    }
+
+    /// Exciting one set only: the other sets' covariance grows by 1/λ per
+    /// sample until the bound stops it, never past it.
+    #[test]
+    fn covariance_bound_holds_without_excitation() {
+        let (p, d) = setup();
+        let s = AdaptiveSettings::default();
+        let mut inv = AdaptiveInverse::new(p, &d, s).unwrap();
+        for _ in 0..2000 {
+            inv.adapt(0.5, 1.0 / 3.0, 0.5).unwrap();
+        }
+        let n = 4;
+        let diag: Vec<f64> = (0..n).map(|i| inv.cov[i * n + i]).collect();
+        assert!(diag.iter().all(|&x| x <= s.p_max), "{diag:?}");
+        assert!(diag[3] > 0.9 * s.p_max, "{diag:?}");
+        assert!(inv.theta.iter().all(|x| x.is_finite()));
+    }
+
+    /// An indefinite covariance (as rounding could leave it) is detected,
+    /// reset to p0 I and reported; the step is then the one from p0 I.
+    #[test]
+    fn indefinite_covariance_is_reset() {
+        let (p, d) = setup();
+        let mut inv = AdaptiveInverse::new(p.clone(), &d, AdaptiveSettings::default()).unwrap();
+        let mut fresh = AdaptiveInverse::new(p, &d, AdaptiveSettings::default()).unwrap();
+        inv.cov[5] = -50.0; // diag (1, 1) of the 4 × 4 matrix
+        let a = inv.adapt(0.6, 0.4, 0.55).unwrap();
+        assert!(a.covariance_reset);
+        let b = fresh.adapt(0.6, 0.4, 0.55).unwrap();
+        assert!(!b.covariance_reset);
+        assert_eq!(inv.theta, fresh.theta);
+        assert_eq!(inv.cov, fresh.cov);
     }
 
     /// One RLS step against the dense textbook formulas.

@@ -261,3 +261,27 @@ fn no_late_drift_for_admissible_xi() {
         assert!(late < 1e-9, "xi {xi}: late error {late}");
     }
 }
+
+/// A long run at the exact inverse with a cycling demand (the benchmark's
+/// loop): rounding must neither make the covariance indefinite nor let θ
+/// wander. (Before `P` was kept bit-symmetric this broke down into NaN
+/// after about 2·10⁵ samples.)
+#[test]
+fn long_run_stays_at_the_exact_inverse() {
+    let d = sampled(log_a);
+    let f = SingletonModel::new(partition(), d.clone()).unwrap();
+    let exact = ExactInverse::new(partition(), &d, InverseSettings::default()).unwrap();
+    let mut inv = AdaptiveInverse::new(partition(), &d, AdaptiveSettings::default()).unwrap();
+    let vs: Vec<f64> = (0..256)
+        .map(|k| -0.05 + 1.1 * ((k * 97) % 256) as f64 / 255.0)
+        .collect();
+    for k in 0..300_000 {
+        let v = vs[k & 255];
+        let u = inv.invert(v).unwrap().u;
+        let a = inv.adapt(v, u, f.eval(u)).unwrap();
+        assert!(!a.covariance_reset, "reset at sample {k}");
+    }
+    let dist = distance(&inv, &exact);
+    println!("after 3e5 samples: distance from the exact inverse {dist:.3e}");
+    assert!(dist < 1e-12);
+}
