@@ -40,6 +40,11 @@ fn log_a(u: f64) -> f64 {
 
 fn main() {
     // `cargo bench` passes filter arguments such as `--bench`; ignore them.
+    let vs: Vec<f64> = (0..256).map(|k| k as f64 / 255.0).collect();
+    let t = median_ns_per_call(1 << 20, |k| {
+        black_box(black_box(vs[k & 255]));
+    });
+    println!("loop overhead (load one demand): {t:.2} ns");
     for n in [6, 50] {
         let p = Partition::uniform(0.0, 1.0, n).unwrap();
         let d: Vec<f64> = p.cores().iter().map(|&c| log_a(c)).collect();

@@ -338,8 +338,7 @@ impl ExactInverse {
                 clipped: v > vk[last],
             });
         }
-        // The last knot at or below v: on a plateau, its upper end.
-        let k = vk[1..last].partition_point(|&x| x <= v);
+        let k = knot_segment(vk, v);
         Ok(Inversion {
             u: uk[k] + self.du_dv[k] * (v - vk[k]),
             clipped: false,
@@ -363,7 +362,7 @@ impl ExactInverse {
         if v >= vk[last] {
             return ([k_to_j(last); 2], [1.0, 0.0]);
         }
-        let k = vk[1..last].partition_point(|&x| x <= v);
+        let k = knot_segment(vk, v);
         let t = (v - vk[k]) / (vk[k + 1] - vk[k]);
         ([k_to_j(k), k_to_j(k + 1)], [1.0 - t, t])
     }
@@ -418,6 +417,19 @@ impl ExactInverse {
 
     pub(crate) fn gain_of_segment(&self, i: usize) -> f64 {
         self.gain[i]
+    }
+}
+
+/// The segment `k` with `vk[k] ≤ v < vk[k+1]` for `vk[0] ≤ v < vk[last]`:
+/// the number of interior knots at or below `v`, so on a plateau the upper
+/// end. A branch-free count for few knots, a binary search for many.
+#[inline]
+fn knot_segment(vk: &[f64], v: f64) -> usize {
+    let interior = &vk[1..vk.len() - 1];
+    if interior.len() <= 8 {
+        interior.iter().map(|&x| usize::from(x <= v)).sum()
+    } else {
+        interior.partition_point(|&x| x <= v)
     }
 }
 
