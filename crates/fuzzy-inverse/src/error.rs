@@ -25,8 +25,6 @@ pub enum Error {
     NonFiniteInput,
     /// A setting is out of its documented range.
     InvalidSetting { name: &'static str },
-    /// The partition or forward model was rejected by `ts-fuzzy`.
-    Model(ts_fuzzy::Error),
 }
 
 impl fmt::Display for Error {
@@ -41,22 +39,8 @@ impl fmt::Display for Error {
             Error::BadWeight { index } => write!(f, "weight {index} is not finite and positive"),
             Error::NonFiniteInput => write!(f, "input is NaN or infinite"),
             Error::InvalidSetting { name } => write!(f, "setting `{name}` is out of range"),
-            Error::Model(e) => write!(f, "fuzzy model: {e}"),
         }
     }
 }
 
-impl std::error::Error for Error {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Error::Model(e) => Some(e),
-            _ => None,
-        }
-    }
-}
-
-impl From<ts_fuzzy::Error> for Error {
-    fn from(e: ts_fuzzy::Error) -> Self {
-        Error::Model(e)
-    }
-}
+impl std::error::Error for Error {}

@@ -17,7 +17,9 @@ use crate::Error;
 pub enum DirectionPolicy {
     /// The direction of the consequents when they are monotone; otherwise
     /// the direction whose projection has the smaller weighted squared
-    /// residual (ties and constant consequents: increasing).
+    /// residual (ties and constant consequents: increasing). With
+    /// identified consequents near the tie the choice can change between
+    /// refreshes; when the actuator's direction is known, say so instead.
     #[default]
     Auto,
     /// Always non-decreasing (a known actuator direction).
@@ -557,6 +559,17 @@ mod tests {
                 assert!((a.forward(r.u).unwrap() - v).abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn weights_steer_the_projection() {
+        let mut a = inv(&[0.0, 1.0, 2.0]);
+        // [1, 3, 2] pooled with weights 3 and 1 on the last two: 2.75.
+        a.update_weighted(&[1.0, 3.0, 2.0], Some(&[1.0, 3.0, 1.0]))
+            .unwrap();
+        assert_eq!(a.inverted_consequents(), &[1.0, 2.75, 2.75]);
+        a.update(&[1.0, 3.0, 2.0]).unwrap();
+        assert_eq!(a.inverted_consequents(), &[1.0, 2.5, 2.5]);
     }
 
     #[test]

@@ -87,7 +87,13 @@
 //!   values 0.6–0.8 are in the well-damped range. Without the division by
 //!   the local gain (a fixed `ξ` in u-per-v units) the factor would be
 //!   `1 − ξ K(u)`, which varies with the operating point: a `ξ` tuned where
-//!   the nonlinearity is flat rings or diverges where it is steep.
+//!   the nonlinearity is flat rings or diverges where it is steep. For the
+//!   seed's system A (`ln(30u + 1)/3.43`, six sets on [0, 1]) the steepest
+//!   segment has `K = 2.84`, so an un-normalised correction would be
+//!   unstable there for `ξ > 2/2.84 = 0.705` — between the seed's well-behaved
+//!   `ξ = 0.6` and its drifting `ξ = 0.8`, which suggests that mechanism
+//!   for the observation (the test `feedback_gain_xi_and_the_slow_drift`
+//!   computes the figure).
 
 mod adaptive;
 mod branch;

@@ -231,6 +231,19 @@ fn feedback_gain_xi_and_the_slow_drift() {
         println!("xi = {xi}: correction settles to 1e-6 in {count} samples");
         counts.push((xi, count));
     }
+    // Without the division by K(u) the factor would be 1 − ξ K(u): the
+    // critical ξ is 2 / max K over the segments.
+    let exact = ExactInverse::new(partition(), &d, InverseSettings::default()).unwrap();
+    let k_max = (0..5)
+        .map(|i| exact.local_gain(0.1 + 0.2 * i as f64).unwrap())
+        .fold(0.0, f64::max);
+    let xi_crit = 2.0 / k_max;
+    println!(
+        "an un-normalised correction would be unstable for xi > 2 / {k_max:.3} = {xi_crit:.3}"
+    );
+    // Closed form: the first segment, (ln 7 / 3.43) / 0.2.
+    assert!((k_max - 7f64.ln() / 3.43 / 0.2).abs() < 1e-12);
+    assert!(xi_crit > 0.6 && xi_crit < 0.8);
     let at = |x: f64| counts.iter().find(|c| c.0 == x).unwrap().1;
     // The seed's values settle fast; ξ near 2 rings for a long time.
     assert!(at(0.6) <= 20 && at(0.8) <= 20);
