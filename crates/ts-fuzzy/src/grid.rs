@@ -36,6 +36,14 @@ use crate::{Error, Membership, Partition, SingletonModel, MAX_ANTECEDENTS};
 /// assert_eq!(reduced.consequents(), &[5.0, 6.0, 7.0]);
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(
+        try_from = "crate::serde_impl::GridRaw",
+        into = "crate::serde_impl::GridRaw"
+    )
+)]
 pub struct GridModel {
     inputs: usize,
     antecedents: Vec<(usize, Partition)>,

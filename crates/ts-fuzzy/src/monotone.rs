@@ -35,6 +35,7 @@ pub enum Direction {
 /// assert_eq!(monotonicity(&[0.0, 1.0, 0.5]), Monotonicity::NotMonotone);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Monotonicity {
     /// All values equal (monotone both ways, strictly neither).
     Constant,

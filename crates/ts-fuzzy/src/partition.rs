@@ -24,8 +24,18 @@ pub struct Membership {
 /// assert!((m.weights[0] - 0.5).abs() < 1e-12 && (m.weights[1] - 0.5).abs() < 1e-12);
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(
+        try_from = "crate::serde_impl::PartitionRaw",
+        into = "crate::serde_impl::PartitionRaw"
+    )
+)]
 pub struct Partition {
     cores: Vec<f64>,
+    /// `1 / (c_{i+1} - c_i)`: memberships without a division per call.
+    inv_width: Vec<f64>,
     /// `Some((c_1, 1/h))` when the cores are evenly spaced: O(1) lookup.
     uniform: Option<(f64, f64)>,
 }
@@ -58,7 +68,12 @@ impl Partition {
                 .enumerate()
                 .all(|(i, &c)| (c - (cores[0] + i as f64 * h)).abs() <= 1e-9 * h);
         let uniform = is_uniform.then(|| (cores[0], 1.0 / h));
-        Ok(Partition { cores, uniform })
+        let inv_width = cores.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
+        Ok(Partition {
+            cores,
+            inv_width,
+            uniform,
+        })
     }
 
     /// `n` cores evenly spaced over `[lo, hi]`.
@@ -71,6 +86,9 @@ impl Partition {
         }
         if !hi.is_finite() {
             return Err(Error::NonFinite { index: n - 1 });
+        }
+        if !(hi - lo).is_finite() {
+            return Err(Error::SpanOverflow { index: n - 1 });
         }
         let h = (hi - lo) / (n - 1) as f64;
         let cores = (0..n)
@@ -128,7 +146,21 @@ impl Partition {
                 }
                 i
             }
-            None => c[1..=last].partition_point(|&ci| ci <= x),
+            None => {
+                // Branch-free binary search for the last i <= last with
+                // c_i <= x (0 if none): a fixed number of steps, no
+                // mispredictions on scattered points.
+                let mut base = 0;
+                let mut size = last + 1;
+                while size > 1 {
+                    let half = size / 2;
+                    if c[base + half] <= x {
+                        base += half;
+                    }
+                    size -= half;
+                }
+                base
+            }
         }
     }
 
@@ -146,7 +178,10 @@ impl Partition {
         }
         let i = self.segment(x);
         let (lo, hi) = (self.cores[i], self.cores[i + 1]);
-        let t = ((x - lo) / (hi - lo)).clamp(0.0, 1.0);
+        let t = ((x - lo) * self.inv_width[i]).clamp(0.0, 1.0);
+        // Only the last segment holds points at or past its right core, where
+        // the rounded reciprocal could leave t one ulp below 1.
+        let t = if x >= hi { 1.0 } else { t };
         Membership {
             index: i,
             weights: [1.0 - t, t],
@@ -229,6 +264,10 @@ mod tests {
             Partition::uniform(0.0, f64::INFINITY, 3),
             Err(Error::NonFinite { index: 2 })
         );
+        assert_eq!(
+            Partition::uniform(-f64::MAX, f64::MAX, 3),
+            Err(Error::SpanOverflow { index: 2 })
+        );
     }
 
     #[test]
@@ -268,6 +307,7 @@ mod tests {
             uniform: None,
             ..u.clone()
         };
+        assert!(u.is_uniform() && !g.is_uniform());
         for k in -40..=90 {
             let x = k as f64 * 0.1 - 1.0;
             assert_eq!(u.segment(x), g.segment(x), "x = {x}");

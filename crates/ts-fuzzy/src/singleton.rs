@@ -13,19 +13,33 @@ use crate::{Direction, Error, MonotoneWorkspace, Monotonicity, Partition};
 /// assert_eq!(m.slope(0.75), 6.0);
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(
+        try_from = "crate::serde_impl::SingletonRaw",
+        into = "crate::serde_impl::SingletonRaw"
+    )
+)]
 pub struct SingletonModel {
     partition: Partition,
     consequents: Vec<f64>,
+    /// `(d_{i+1} − d_i) / (c_{i+1} − c_i)` per segment, kept in step with
+    /// the consequents.
+    slopes: Vec<f64>,
 }
 
 impl SingletonModel {
     /// Builds the model; one finite consequent per fuzzy set.
     pub fn new(partition: Partition, consequents: Vec<f64>) -> Result<Self, Error> {
         check_consequents(&partition, &consequents)?;
-        Ok(SingletonModel {
+        let mut m = SingletonModel {
+            slopes: vec![0.0; consequents.len() - 1],
             partition,
             consequents,
-        })
+        };
+        m.update_slopes();
+        Ok(m)
     }
 
     /// The antecedent partition.
@@ -48,6 +62,7 @@ impl SingletonModel {
     pub fn set_consequents(&mut self, d: &[f64]) -> Result<(), Error> {
         check_consequents(&self.partition, d)?;
         self.consequents.copy_from_slice(d);
+        self.update_slopes();
         Ok(())
     }
 
@@ -73,9 +88,7 @@ impl SingletonModel {
         if u.is_nan() {
             return f64::NAN;
         }
-        let c = self.partition.cores();
-        let i = self.partition.segment(u);
-        (self.consequents[i + 1] - self.consequents[i]) / (c[i + 1] - c[i])
+        self.slopes[self.partition.segment(u)]
     }
 
     /// [`SingletonModel::eval`] that rejects NaN with [`Error::NanInput`].
@@ -155,7 +168,17 @@ impl SingletonModel {
         direction: Direction,
         work: &mut MonotoneWorkspace,
     ) -> Result<(), Error> {
-        monotone_projection_mut(&mut self.consequents, weights, direction, work)
+        monotone_projection_mut(&mut self.consequents, weights, direction, work)?;
+        self.update_slopes();
+        Ok(())
+    }
+
+    fn update_slopes(&mut self) {
+        let c = self.partition.cores();
+        let d = &self.consequents;
+        for (i, s) in self.slopes.iter_mut().enumerate() {
+            *s = (d[i + 1] - d[i]) / (c[i + 1] - c[i]);
+        }
     }
 
     /// The reachable range `[min_j d_j, max_j d_j]`: the image of `f` over the
