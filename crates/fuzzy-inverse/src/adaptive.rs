@@ -173,6 +173,45 @@ impl AdaptiveInverse {
         Ok(())
     }
 
+    /// Appends the learned state — `θ` (n), `P` (n², row-major) and `z` — to
+    /// `out`, for persisting a controller (not a per-sample call).
+    pub fn save_state(&self, out: &mut Vec<f64>) {
+        out.extend_from_slice(&self.theta);
+        out.extend_from_slice(&self.cov);
+        out.push(self.z);
+    }
+
+    /// Restores what [`save_state`](Self::save_state) wrote, taking
+    /// `n + n² + 1` words from `words`. Everything is checked (count, finite,
+    /// `P` symmetric with a positive diagonal) before anything changes.
+    pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
+        let n = self.theta.len();
+        let want = n + n * n + 1;
+        let got: Vec<f64> = words.take(want).collect();
+        if got.len() != want {
+            return Err(Error::LengthMismatch {
+                expected: want,
+                found: got.len(),
+            });
+        }
+        if let Some(index) = got.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFiniteConsequent { index });
+        }
+        let (theta, rest) = got.split_at(n);
+        let (cov, z) = rest.split_at(n * n);
+        let symmetric = (0..n)
+            .all(|i| cov[i * n + i] > 0.0 && (0..n).all(|j| cov[i * n + j] == cov[j * n + i]));
+        if !symmetric {
+            return Err(Error::InvalidSetting {
+                name: "saved covariance (not symmetric positive)",
+            });
+        }
+        self.theta.copy_from_slice(theta);
+        self.cov.copy_from_slice(cov);
+        self.z = z[0];
+        Ok(())
+    }
+
     /// The feed-forward part `g_θ(v) = Σ_j μ̃_j(v) θ_j`.
     #[inline]
     pub fn feedforward(&self, v: f64) -> Result<f64, Error> {
@@ -483,5 +522,49 @@ mod tests {
                 assert!((inv.cov[i * n + k] - want).abs() < 1e-9 * want.abs().max(1.0));
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod state_tests {
+    use super::*;
+
+    #[test]
+    fn saved_state_restores_exactly_and_bad_state_changes_nothing() {
+        let p = Partition::uniform(0.0, 1.0, 4).unwrap();
+        let d = [0.0, 0.5, 0.7, 1.0];
+        let mut a = AdaptiveInverse::new(p.clone(), &d, AdaptiveSettings::default()).unwrap();
+        for k in 0..50 {
+            let v = 0.1 + 0.8 * ((k * 37) % 17) as f64 / 16.0;
+            let u = a.invert(v).unwrap().u;
+            // A forward model slightly off the inverse's antecedents.
+            a.adapt(v, u, 0.97 * v).unwrap();
+        }
+        let mut words = Vec::new();
+        a.save_state(&mut words);
+        let mut b = AdaptiveInverse::new(p, &d, AdaptiveSettings::default()).unwrap();
+        b.load_state(&mut words.iter().copied()).unwrap();
+        assert_eq!(a.consequents(), b.consequents());
+        assert_eq!(a.correction(), b.correction());
+        // The continuation is identical (P included): one more step each.
+        let (ra, rb) = (
+            a.adapt(0.4, 0.3, 0.41).unwrap(),
+            b.adapt(0.4, 0.3, 0.41).unwrap(),
+        );
+        assert_eq!(ra, rb);
+        assert_eq!(a.consequents(), b.consequents());
+
+        let before = b.clone();
+        assert!(b
+            .load_state(&mut words[..words.len() - 1].iter().copied())
+            .is_err());
+        let mut bad = words.clone();
+        bad[5] = f64::NAN;
+        assert!(b.load_state(&mut bad.iter().copied()).is_err());
+        let mut asym = words.clone();
+        asym[4 + 1] += 1.0; // P[0][1] without P[1][0]
+        assert!(b.load_state(&mut asym.iter().copied()).is_err());
+        assert_eq!(b.consequents(), before.consequents());
+        assert_eq!(b.correction(), before.correction());
     }
 }
