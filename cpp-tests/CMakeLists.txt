@@ -5,7 +5,10 @@
 #   cmake --build build && ctest --test-dir build --output-on-failure
 #
 # FHGPC_SANITIZE=ON builds the tests with AddressSanitizer and
-# UndefinedBehaviorSanitizer.
+# UndefinedBehaviorSanitizer (test_no_alloc, which replaces malloc, is left
+# out there: ASan owns malloc). FHGPC_PANIC_LIB names a libfhgpc built with
+# the cargo feature `test-panic`; test_panic links that variant and nothing
+# else (scripts/ctest builds it).
 cmake_minimum_required(VERSION 3.16)
 project(fhgpc_cpp_tests LANGUAGES C CXX)
 
@@ -14,6 +17,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 
 option(FHGPC_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+set(FHGPC_PANIC_LIB "" CACHE FILEPATH "libfhgpc built with the test-panic feature (for test_panic)")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fhgpc 0.1 REQUIRED CONFIG)
@@ -29,12 +33,36 @@ endif()
 # One executable per source file in src/, each a CTest test, linked to the
 # shared library through the package config.
 file(GLOB FHGPC_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/test_*.cpp")
+list(FILTER FHGPC_TEST_SOURCES EXCLUDE REGEX "/test_panic\\.cpp$")
+if(FHGPC_SANITIZE)
+  list(FILTER FHGPC_TEST_SOURCES EXCLUDE REGEX "/test_no_alloc\\.cpp$")
+endif()
 foreach(src ${FHGPC_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE fhgpc::fhgpc Eigen3::Eigen)
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
+
+# test_fenv proves its traps live by dying of SIGFPE in a child process;
+# ASan would catch the signal instead.
+if(FHGPC_SANITIZE)
+  set_tests_properties(test_fenv PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:handle_sigfpe=0")
+endif()
+
+# The panic boundary and handle poisoning, against the test-panic variant of
+# the library (same soname, found through the build RPATH of its directory).
+if(FHGPC_PANIC_LIB)
+  add_library(fhgpc_panic SHARED IMPORTED)
+  set_target_properties(fhgpc_panic PROPERTIES
+    IMPORTED_LOCATION "${FHGPC_PANIC_LIB}"
+    IMPORTED_SONAME "libfhgpc.so.1")
+  get_target_property(FHGPC_INCLUDE fhgpc::fhgpc INTERFACE_INCLUDE_DIRECTORIES)
+  add_executable(test_panic src/test_panic.cpp)
+  target_include_directories(test_panic PRIVATE ${FHGPC_INCLUDE})
+  target_link_libraries(test_panic PRIVATE fhgpc_panic)
+  add_test(NAME test_panic COMMAND test_panic)
+endif()
 
 # The same basic checks against the static library: the package's static
 # target must carry every system library a static link needs.

@@ -23,8 +23,10 @@ pub(crate) fn size_u32<T>() -> u32 {
 /// Whether `x` is a NaN, quiet or signalling, decided from its bits: no
 /// floating-point operation, so a signalling NaN raises no FE_INVALID.
 pub(crate) fn is_nan_bits(x: f64) -> bool {
-    x.to_bits() & !(1u64 << 63) > f64::INFINITY.to_bits()
+    x.to_bits() & !(1u64 << 63) > INFINITY_BITS
 }
+
+const INFINITY_BITS: u64 = 0x7ff0_0000_0000_0000;
 
 /// `x`, with any NaN replaced by the canonical quiet NaN, so the numerics
 /// behind the boundary never touch a signalling NaN.
@@ -80,10 +82,13 @@ pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, len: usize) -> Option<&'a mut [
 /// points, measurements, configuration values, model coefficients).
 pub(crate) const MAX_MAGNITUDE: f64 = fhgpc::MAX_MAGNITUDE;
 
-/// Whether `x` is a number within `±MAX_MAGNITUDE` (NaN decided by bits
-/// first, so no comparison ever sees a signalling NaN).
+/// Whether `x` is a number within `±MAX_MAGNITUDE`, decided on the bits
+/// alone: for non-negative doubles the order of the bit patterns is the order
+/// of the values, and NaNs and infinities lie above every finite pattern. No
+/// floating-point comparison happens (the compiler may evaluate comparisons
+/// speculatively, and vector compares raise FE_INVALID even on quiet NaNs).
 pub(crate) fn is_bounded(x: f64) -> bool {
-    !is_nan_bits(x) && x.abs() <= MAX_MAGNITUDE
+    x.to_bits() & !(1u64 << 63) <= MAX_MAGNITUDE.to_bits()
 }
 
 /// The index of the first value that is NaN, infinite or beyond

@@ -9,7 +9,7 @@
 use ts_fuzzy::{Partition, SingletonModel};
 
 use crate::ffi::{first_unbounded, is_nan_bits, slice, slice_mut};
-use crate::panic::{free, guard, into_raw, with_mut, with_ref, Opaque};
+use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
     set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
     FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER,
@@ -74,44 +74,33 @@ pub unsafe extern "C" fn fhgpc_fuzzy_new(
     n_sets: usize,
     out: *mut *mut FhgpcFuzzy,
 ) -> FhgpcStatus {
-    guard(|| {
-        if out.is_null() {
-            set_static_error("fuzzy_new: out is NULL");
-            return FHGPC_STATUS_NULL_POINTER;
-        }
-        // SAFETY: non-NULL out-pointer from the caller.
-        unsafe { out.write(core::ptr::null_mut()) };
-        if cores.is_null() || consequents.is_null() {
-            set_static_error("fuzzy_new: cores or consequents is NULL");
-            return FHGPC_STATUS_NULL_POINTER;
-        }
-        // SAFETY: non-NULL caller arrays of n_sets values.
-        let (Some(c), Some(d)) = (unsafe { slice(cores, n_sets) }, unsafe {
-            slice(consequents, n_sets)
-        }) else {
-            return FHGPC_STATUS_NULL_POINTER;
-        };
-        let built = check_cores(c)
-            .and_then(|()| match first_unbounded(d) {
-                Some(i) => Err(format!("consequents[{i}] is NaN, infinite or beyond 1e12")),
-                None => Ok(()),
-            })
-            .and_then(|()| {
-                let p = Partition::new(c.to_vec()).map_err(|e| e.to_string())?;
-                SingletonModel::new(p, d.to_vec()).map_err(|e| e.to_string())
-            });
-        match built {
-            Ok(m) => {
-                // SAFETY: non-NULL out-pointer from the caller.
-                unsafe { out.write(into_raw(m)) };
-                FHGPC_STATUS_OK
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        construct(out, || {
+            if cores.is_null() || consequents.is_null() {
+                set_static_error("fuzzy_new: cores or consequents is NULL");
+                return Err(FHGPC_STATUS_NULL_POINTER);
             }
-            Err(msg) => {
-                set_last_error(&format!("fuzzy_new: {msg}"));
-                FHGPC_STATUS_INVALID_CONFIG
-            }
-        }
-    })
+            // SAFETY: non-NULL caller arrays of n_sets values.
+            let (c, d) = (
+                core::slice::from_raw_parts(cores, n_sets),
+                core::slice::from_raw_parts(consequents, n_sets),
+            );
+            check_cores(c)
+                .and_then(|()| match first_unbounded(d) {
+                    Some(i) => Err(format!("consequents[{i}] is NaN, infinite or beyond 1e12")),
+                    None => Ok(()),
+                })
+                .and_then(|()| {
+                    let p = Partition::new(c.to_vec()).map_err(|e| e.to_string())?;
+                    SingletonModel::new(p, d.to_vec()).map_err(|e| e.to_string())
+                })
+                .map_err(|msg| {
+                    set_last_error(&format!("fuzzy_new: {msg}"));
+                    FHGPC_STATUS_INVALID_CONFIG
+                })
+        })
+    }
 }
 
 /// Frees a model; NULL is a no-op.

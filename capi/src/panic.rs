@@ -12,7 +12,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Once;
 
 use crate::status::{
-    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_INTERNAL, FHGPC_STATUS_NULL_POINTER,
+    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_INTERNAL,
+    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_OK,
 };
 
 /// An opaque C handle type (a `[u8; 0]` struct, as rustls-ffi does) and the
@@ -29,7 +30,7 @@ struct Handle<T> {
 
 /// Boxes `inner` and hands its pointer to C as the opaque type `O` (freed by
 /// [`free`]).
-pub(crate) fn into_raw<O: Opaque>(inner: O::Inner) -> *mut O {
+fn into_raw<O: Opaque>(inner: O::Inner) -> *mut O {
     Box::into_raw(Box::new(Handle {
         inner,
         poisoned: AtomicBool::new(false),
@@ -106,6 +107,32 @@ pub(crate) fn guard_value<T>(fallback: T, f: impl FnOnce() -> T) -> T {
 /// functions); a panic becomes `FHGPC_STATUS_INTERNAL`.
 pub(crate) fn guard(f: impl FnOnce() -> FhgpcStatus) -> FhgpcStatus {
     catch(f).unwrap_or(FHGPC_STATUS_INTERNAL)
+}
+
+/// Runs a constructor: `*out` becomes NULL first, so it is NULL after every
+/// failure (a panic included), and the new handle on success.
+///
+/// # Safety
+/// `out` is NULL or writable.
+pub(crate) unsafe fn construct<O: Opaque>(
+    out: *mut *mut O,
+    f: impl FnOnce() -> Result<O::Inner, FhgpcStatus>,
+) -> FhgpcStatus {
+    if out.is_null() {
+        set_static_error("out is NULL");
+        return FHGPC_STATUS_NULL_POINTER;
+    }
+    // SAFETY: non-NULL out-pointer from the caller.
+    unsafe { out.write(core::ptr::null_mut()) };
+    match catch(|| f().map(into_raw::<O>)) {
+        Ok(Ok(h)) => {
+            // SAFETY: as above.
+            unsafe { out.write(h) };
+            FHGPC_STATUS_OK
+        }
+        Ok(Err(status)) => status,
+        Err(()) => FHGPC_STATUS_INTERNAL,
+    }
 }
 
 /// Runs `f` on the object behind `h`: NULL gives `NULL_POINTER`, a poisoned
