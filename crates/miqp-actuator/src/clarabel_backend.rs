@@ -19,7 +19,8 @@ use clarabel::solver::{
 pub struct ClarabelSettings {
     /// Clarabel's `tol_gap_abs`, `tol_gap_rel`, `tol_feas` and the infeasibility
     /// tolerances. Default `1e-10` (tighter than Clarabel's 1e-8, so that it can
-    /// serve as a 1e-8 reference).
+    /// serve as a 1e-8 reference). A solve that ends neither solved nor
+    /// infeasible at this tolerance is retried once with Clarabel's defaults.
     pub tol: f64,
     /// Interior-point iteration limit. Default 200.
     pub max_iter: u32,
@@ -84,6 +85,57 @@ impl ClarabelQp {
     }
 }
 
+/// The constraint(s) a Clarabel row stands for.
+#[derive(Clone, Copy, Debug)]
+enum Origin {
+    Row(usize),
+    /// A fixed variable: its lower and upper bound indices.
+    Fixed(usize, usize),
+}
+
+/// Triplets of Clarabel's `A`, its right-hand side and row origins.
+#[derive(Default)]
+struct Rows {
+    ti: Vec<usize>,
+    tj: Vec<usize>,
+    tv: Vec<f64>,
+    rhs: Vec<f64>,
+    origin: Vec<Origin>,
+}
+
+impl Rows {
+    fn push_dense(&mut self, a: &[f64], rows: usize, r: usize, n: usize, b: f64, o: Origin) {
+        let row = self.rhs.len();
+        for j in 0..n {
+            let v = a[r + j * rows];
+            if v != 0.0 {
+                self.ti.push(row);
+                self.tj.push(j);
+                self.tv.push(v);
+            }
+        }
+        self.rhs.push(b);
+        self.origin.push(o);
+    }
+
+    fn push_unit(&mut self, i: usize, sign: f64, b: f64, o: Origin) {
+        self.ti.push(self.rhs.len());
+        self.tj.push(i);
+        self.tv.push(sign);
+        self.rhs.push(b);
+        self.origin.push(o);
+    }
+
+    fn append(&mut self, other: Rows) {
+        let off = self.rhs.len();
+        self.ti.extend(other.ti.iter().map(|r| r + off));
+        self.tj.extend(other.tj);
+        self.tv.extend(other.tv);
+        self.rhs.extend(other.rhs);
+        self.origin.extend(other.origin);
+    }
+}
+
 impl QpBackend for ClarabelQp {
     fn solve(&mut self, p: &QpProblem<'_>, _warm: WarmStart<'_>) -> Result<QpStatus, QpError> {
         p.validate_vectors()?;
@@ -99,53 +151,43 @@ impl QpBackend for ClarabelQp {
             self.iterations = 0;
             return Ok(QpStatus::NotConvex);
         }
-        // rows: equalities, then finite inequalities and bounds, remembering
-        // which constraint index each row stands for
-        let mut ti = Vec::new();
-        let mut tj = Vec::new();
-        let mut tv = Vec::new();
-        let mut rhs = Vec::new();
-        let mut origin = Vec::new();
-        let mut push_dense = |a: &[f64], rows: usize, r: usize, b: f64, id: usize| {
-            let row = rhs.len();
-            for j in 0..n {
-                let v = a[r + j * rows];
-                if v != 0.0 {
-                    ti.push(row);
-                    tj.push(j);
-                    tv.push(v);
-                }
-            }
-            rhs.push(b);
-            origin.push(id);
-        };
+        // rows: equalities (fixed variables among them, since an interior
+        // point method stalls on an empty interior), then finite
+        // inequalities and bounds, remembering the constraint each row is
+        let mut rows_eq = Rows::default();
+        let mut rows_in = Rows::default();
         for r in 0..me {
-            push_dense(p.a_eq, me, r, p.b_eq[r], idx.equality(r));
+            rows_eq.push_dense(p.a_eq, me, r, n, p.b_eq[r], Origin::Row(idx.equality(r)));
         }
         for r in 0..m {
             if p.b[r].is_finite() {
-                push_dense(p.a, m, r, p.b[r], idx.row(r));
+                rows_in.push_dense(p.a, m, r, n, p.b[r], Origin::Row(idx.row(r)));
             }
         }
-        let mut add_bound = |i: usize, sign: f64, b: f64, id: usize| {
-            ti.push(rhs.len());
-            tj.push(i);
-            tv.push(sign);
-            rhs.push(b);
-            origin.push(id);
-        };
         for i in 0..n {
-            if let Some(lb) = p.lb {
-                if lb[i].is_finite() {
-                    add_bound(i, -1.0, -lb[i], idx.lower(i));
-                }
+            let l = p.lb.map_or(f64::NEG_INFINITY, |lb| lb[i]);
+            let u = p.ub.map_or(f64::INFINITY, |ub| ub[i]);
+            if l == u {
+                rows_eq.push_unit(i, 1.0, u, Origin::Fixed(idx.lower(i), idx.upper(i)));
+                continue;
             }
-            if let Some(ub) = p.ub {
-                if ub[i].is_finite() {
-                    add_bound(i, 1.0, ub[i], idx.upper(i));
-                }
+            if l.is_finite() {
+                rows_in.push_unit(i, -1.0, -l, Origin::Row(idx.lower(i)));
+            }
+            if u.is_finite() {
+                rows_in.push_unit(i, 1.0, u, Origin::Row(idx.upper(i)));
             }
         }
+        let me_rows = rows_eq.rhs.len();
+        let mut all = rows_eq;
+        all.append(rows_in);
+        let Rows {
+            ti,
+            tj,
+            tv,
+            rhs,
+            origin,
+        } = all;
         let rows = rhs.len();
         let a = CscMatrix::new_from_triplets(rows, n, ti, tj, tv);
         let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
@@ -160,7 +202,7 @@ impl QpBackend for ClarabelQp {
             }
         }
         let pm = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
-        let cones = [ZeroConeT(me), NonnegativeConeT(rows - me)];
+        let cones = [ZeroConeT(me_rows), NonnegativeConeT(rows - me_rows)];
         let tol = self.settings.tol;
         let settings = DefaultSettings {
             verbose: false,
@@ -182,6 +224,27 @@ impl QpBackend for ClarabelQp {
             }
         };
         solver.solve();
+        if !matches!(
+            solver.solution.status,
+            SolverStatus::Solved | SolverStatus::PrimalInfeasible
+        ) {
+            // nearly degenerate problems can stall at tight tolerances:
+            // retry once with Clarabel's own defaults
+            let relaxed = DefaultSettings {
+                verbose: false,
+                max_iter: self.settings.max_iter,
+                ..DefaultSettings::default()
+            };
+            if let Ok(mut s2) = DefaultSolver::new(&pm, p.f, &a, &rhs, &cones, relaxed) {
+                s2.solve();
+                if matches!(
+                    s2.solution.status,
+                    SolverStatus::Solved | SolverStatus::PrimalInfeasible
+                ) {
+                    solver = s2;
+                }
+            }
+        }
         let sol = &solver.solution;
         self.iterations = sol.iterations as usize;
         self.clarabel_status = Some(sol.status);
@@ -197,8 +260,15 @@ impl QpBackend for ClarabelQp {
             self.x.extend_from_slice(&sol.x);
             self.mult.clear();
             self.mult.resize(idx.total(), 0.0);
-            for (k, &id) in origin.iter().enumerate() {
-                self.mult[id] = sol.z[k];
+            for (k, o) in origin.iter().enumerate() {
+                match *o {
+                    Origin::Row(id) => self.mult[id] = sol.z[k],
+                    // x_i = u carries μ_ub − μ_lb
+                    Origin::Fixed(lo, up) => {
+                        self.mult[up] = sol.z[k].max(0.0);
+                        self.mult[lo] = (-sol.z[k]).max(0.0);
+                    }
+                }
             }
             self.obj = p.objective(&self.x);
         }

@@ -30,11 +30,13 @@
 // Index loops mirror the subscripts of the factorisation formulas.
 #![allow(clippy::needless_range_loop)]
 
+mod branch_and_bound;
 mod clarabel_backend;
 mod dual_active_set;
 mod gram_ldl;
 mod qp;
 
+pub use branch_and_bound::{MiqpError, MiqpSettings, MiqpSolver, MiqpStatus, MAX_BINARIES};
 pub use clarabel_backend::{ClarabelQp, ClarabelSettings};
 pub use dual_active_set::{QpSettings, QpSolver};
 pub use qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, WarmStart};

@@ -1,0 +1,97 @@
+//! The GPC QPs of `data/gpc_qp_instances.txt`, solved cold (empty working set
+//! before each solve; `H` and the rows stay factored, as in any QP solver's
+//! set-up/update split) by the dual active-set solver and by Clarabel.
+//!
+//! Prints per size the median and p99 time per solve (each instance timed
+//! over repeated cold solves) and the largest difference of the answers, then
+//! runs criterion over whole sweeps. Run:
+//! `cargo bench -p miqp-actuator --bench gpc_qp -- --warm-up-time 1 --measurement-time 3`
+
+mod common;
+
+use common::{load, median_p99, time_per_call, Size};
+use criterion::{black_box, Criterion};
+use miqp_actuator::{
+    ClarabelQp, ClarabelSettings, QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart,
+};
+
+fn problem<'a>(s: &'a Size, k: usize, b: &'a [f64]) -> QpProblem<'a> {
+    QpProblem::new(&s.h, &s.inst[k].0)
+        .with_inequalities(&s.a, b)
+        .with_bounds(&s.lb, &s.ub)
+}
+
+fn report(sizes: &[Size]) {
+    println!(
+        "{:>3} {:>3} | {:>10} {:>10} | {:>10} {:>10} | {:>7} | {:>9} {:>9}",
+        "Hp", "Hc", "DAS med", "DAS p99", "Cla med", "Cla p99", "ratio", "max|dx|", "max|dJ|r"
+    );
+    for s in sizes {
+        let n = s.hc;
+        let mut das = QpSolver::new(n, 2 * n, QpSettings::default()).unwrap();
+        let mut cla = ClarabelQp::new(ClarabelSettings::default());
+        let mut b = vec![0.0; 2 * n];
+        let (mut td, mut tc) = (Vec::new(), Vec::new());
+        let (mut dx, mut dj) = (0.0f64, 0.0f64);
+        let reps = 200 / n.max(1) + 10;
+        for k in 0..s.inst.len() {
+            s.rhs_to(k, &mut b);
+            let p = problem(s, k, &b);
+            td.push(time_per_call(reps, || {
+                black_box(das.solve(black_box(&p), WarmStart::Cold).unwrap());
+            }));
+            assert_eq!(das.solve(&p, WarmStart::Cold).unwrap(), QpStatus::Optimal);
+            tc.push(time_per_call(1, || {
+                black_box(cla.solve(black_box(&p), WarmStart::Cold).unwrap());
+            }));
+            assert!(
+                cla.solution().is_some(),
+                "Clarabel did not solve instance {k}"
+            );
+            let (x1, x2) = (das.solution().unwrap(), cla.solution().unwrap());
+            for (a, c) in x1.iter().zip(x2) {
+                dx = dx.max((a - c).abs());
+            }
+            let (j1, j2) = (das.objective().unwrap(), cla.objective().unwrap());
+            dj = dj.max((j1 - j2).abs() / j2.abs().max(1e-12));
+        }
+        let (dm, d99) = median_p99(&mut td);
+        let (cm, c99) = median_p99(&mut tc);
+        println!(
+            "{:>3} {:>3} | {:>8.1}ns {:>8.1}ns | {:>8.2}us {:>8.2}us | {:>7.0} | {:>9.1e} {:>9.1e}",
+            s.hp,
+            s.hc,
+            dm * 1e9,
+            d99 * 1e9,
+            cm * 1e6,
+            c99 * 1e6,
+            cm / dm,
+            dx,
+            dj
+        );
+    }
+}
+
+fn main() {
+    let sizes = load();
+    report(&sizes);
+    let mut c = Criterion::default().configure_from_args();
+    for s in &sizes {
+        let n = s.hc;
+        let mut g = c.benchmark_group(format!("gpc_qp_hp{}_hc{}", s.hp, s.hc));
+        g.throughput(criterion::Throughput::Elements(s.inst.len() as u64));
+        let mut b = vec![0.0; 2 * n];
+        let mut das = QpSolver::new(n, 2 * n, QpSettings::default()).unwrap();
+        g.bench_function("dual_active_set_cold_sweep", |bench| {
+            bench.iter(|| {
+                for k in 0..s.inst.len() {
+                    s.rhs_to(k, &mut b);
+                    let p = problem(s, k, &b);
+                    black_box(das.solve(&p, WarmStart::Cold).unwrap());
+                }
+            })
+        });
+        g.finish();
+    }
+    c.final_summary();
+}

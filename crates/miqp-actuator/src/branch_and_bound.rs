@@ -1,0 +1,603 @@
+//! MIQP by branch-and-bound over the dual active-set QP.
+//!
+//! ```text
+//! min ½xᵀHx + fᵀx  s.t. the QP's constraints,  x_i ∈ {0, 1} for i ∈ B
+//! ```
+//!
+//! Each node fixes some binaries (`lb_i = ub_i = 0 or 1`) and solves the QP
+//! relaxation of the rest, warm-started from its parent's active set (a child
+//! differs from its parent by one bound, so the dual method typically needs
+//! one or two iterations). Branching is on the most fractional binary; the
+//! child on the rounding side is explored first.
+//!
+//! Node selection: depth-first until an incumbent exists (it finds feasible
+//! points fast and keeps warm starts local), then the open node with the
+//! lowest bound, ties to the deepest (best-bound proves optimality with the
+//! fewest nodes, and along ties it still dives). Incumbents come from the
+//! caller (e.g. the previous sample's shifted solution, checked by one QP with
+//! its binaries fixed) and from rounding the root relaxation.
+//!
+//! All node storage is preallocated for `max_nodes + 1` open nodes (every
+//! processed node opens at most one more than it closes), so a solve
+//! allocates nothing.
+
+use crate::dual_active_set::{QpSettings, QpSolver};
+use crate::qp::{QpBackend, QpError, QpProblem, QpStatus, WarmStart};
+use std::fmt;
+use std::time::{Duration, Instant};
+
+/// Most binaries one problem may have (fixings are kept as 64-bit masks).
+pub const MAX_BINARIES: usize = 64;
+
+/// Settings of [`MiqpSolver`]; each default is given beside its field.
+///
+/// ```
+/// use miqp_actuator::MiqpSettings;
+/// let s = MiqpSettings { max_nodes: 31, ..MiqpSettings::default() };
+/// assert_eq!(s.int_tol, 1e-9);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MiqpSettings {
+    /// Node limit (QP relaxations solved, incumbent checks included); fixes
+    /// the node storage at construction. Default 1000.
+    pub max_nodes: usize,
+    /// Wall-clock limit per solve, or `None`. Default `None`.
+    pub time_limit: Option<Duration>,
+    /// A binary is integral when within `int_tol` of 0 or 1. Default `1e-9`.
+    pub int_tol: f64,
+    /// A node is pruned when its bound is within `gap_abs + gap_rel·|J*|` of
+    /// the incumbent `J*`. Default `1e-9`.
+    pub gap_abs: f64,
+    /// See `gap_abs`. Default `1e-9`.
+    pub gap_rel: f64,
+    /// Settings of the QP solver of the relaxations (its `max_iter` is the
+    /// iteration limit per node). Default [`QpSettings::default`].
+    pub qp: QpSettings,
+}
+
+impl Default for MiqpSettings {
+    fn default() -> Self {
+        Self {
+            max_nodes: 1000,
+            time_limit: None,
+            int_tol: 1e-9,
+            gap_abs: 1e-9,
+            gap_rel: 1e-9,
+            qp: QpSettings::default(),
+        }
+    }
+}
+
+impl MiqpSettings {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), MiqpError> {
+        if self.max_nodes == 0 {
+            return Err(MiqpError::InvalidSettings { what: "max_nodes" });
+        }
+        let ok = |v: f64| v.is_finite() && v >= 0.0;
+        if !ok(self.int_tol) || self.int_tol >= 0.5 {
+            return Err(MiqpError::InvalidSettings { what: "int_tol" });
+        }
+        if !ok(self.gap_abs) {
+            return Err(MiqpError::InvalidSettings { what: "gap_abs" });
+        }
+        if !ok(self.gap_rel) {
+            return Err(MiqpError::InvalidSettings { what: "gap_rel" });
+        }
+        self.qp.validate().map_err(MiqpError::Qp)
+    }
+}
+
+/// Outcome of a MIQP solve.
+///
+/// ```
+/// use miqp_actuator::MiqpStatus;
+/// assert!(MiqpStatus::Optimal.has_solution() && MiqpStatus::Feasible.has_solution());
+/// assert!(!MiqpStatus::Infeasible.has_solution());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MiqpStatus {
+    /// The incumbent is proven optimal (to the gap tolerances).
+    Optimal,
+    /// A limit (nodes, time, or a relaxation's iteration limit) stopped the
+    /// search; the incumbent is feasible but not proven optimal.
+    Feasible,
+    /// No assignment of the binaries is feasible (proven).
+    Infeasible,
+    /// A limit stopped the search before any feasible point was found.
+    LimitNoSolution,
+    /// `H` is not positive definite.
+    NotConvex,
+}
+
+impl MiqpStatus {
+    /// `true` when a feasible solution is available.
+    pub fn has_solution(self) -> bool {
+        matches!(self, MiqpStatus::Optimal | MiqpStatus::Feasible)
+    }
+}
+
+/// Invalid use of [`MiqpSolver::solve`], detected before any work.
+///
+/// ```
+/// use miqp_actuator::{MiqpError, MiqpSettings, MiqpSolver, QpProblem};
+/// let mut s = MiqpSolver::new(1, 0, MiqpSettings::default()).unwrap();
+/// let (h, f) = ([1.0], [0.0]);
+/// let e = s.solve(&QpProblem::new(&h, &f), &[3], None).unwrap_err();
+/// assert_eq!(e, MiqpError::BinaryIndex { index: 3, n: 1 });
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MiqpError {
+    /// The QP data are invalid.
+    Qp(QpError),
+    /// A binary index is not a variable.
+    BinaryIndex {
+        /// The index.
+        index: usize,
+        /// Number of variables.
+        n: usize,
+    },
+    /// A binary index appears twice.
+    DuplicateBinary {
+        /// The index.
+        index: usize,
+    },
+    /// More than [`MAX_BINARIES`] binaries.
+    TooManyBinaries {
+        /// Number given.
+        got: usize,
+    },
+    /// The incumbent has the wrong length or a non-finite entry.
+    Incumbent,
+    /// A settings field is out of range.
+    InvalidSettings {
+        /// Which field.
+        what: &'static str,
+    },
+}
+
+impl fmt::Display for MiqpError {
+    fn fmt(&self, fm: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MiqpError::Qp(e) => write!(fm, "QP data: {e}"),
+            MiqpError::BinaryIndex { index, n } => {
+                write!(fm, "binary index {index} out of 0..{n}")
+            }
+            MiqpError::DuplicateBinary { index } => write!(fm, "binary index {index} repeated"),
+            MiqpError::TooManyBinaries { got } => {
+                write!(fm, "{got} binaries exceed the limit {MAX_BINARIES}")
+            }
+            MiqpError::Incumbent => write!(fm, "incumbent has the wrong length or a NaN"),
+            MiqpError::InvalidSettings { what } => write!(fm, "invalid setting `{what}`"),
+        }
+    }
+}
+
+impl std::error::Error for MiqpError {}
+
+impl From<QpError> for MiqpError {
+    fn from(e: QpError) -> Self {
+        MiqpError::Qp(e)
+    }
+}
+
+/// An open node: which binaries are fixed (bit `t` of `fixed` for
+/// `binaries[t]`) to which value, the parent's bound and its active set.
+#[derive(Clone, Copy, Debug, Default)]
+struct Node {
+    fixed: u64,
+    value: u64,
+    bound: f64,
+    depth: u32,
+    ws_len: usize,
+}
+
+/// Branch-and-bound MIQP solver owning its QP solver and node storage.
+///
+/// ```
+/// use miqp_actuator::{MiqpSettings, MiqpSolver, MiqpStatus, QpProblem};
+/// // min (x0 − 0.6)² + (x1 − 0.4)² with x0, x1 binary and x0 + x1 <= 1
+/// let h = [2.0, 0.0, 0.0, 2.0];
+/// let f = [-1.2, -0.8];
+/// let (a, b) = ([1.0, 1.0], [1.0]);
+/// let p = QpProblem::new(&h, &f).with_inequalities(&a, &b);
+/// let mut s = MiqpSolver::new(2, 1, MiqpSettings::default()).unwrap();
+/// assert_eq!(s.solve(&p, &[0, 1], None).unwrap(), MiqpStatus::Optimal);
+/// assert_eq!(s.solution().unwrap(), &[1.0, 0.0]);
+/// ```
+#[derive(Debug, Clone)]
+pub struct MiqpSolver {
+    settings: MiqpSettings,
+    qp: QpSolver,
+    n_max: usize,
+    lb0: Vec<f64>,
+    ub0: Vec<f64>,
+    lb: Vec<f64>,
+    ub: Vec<f64>,
+    nodes: Vec<Node>,
+    open: Vec<usize>,
+    free: Vec<usize>,
+    ws: Vec<usize>,
+    x_best: Vec<f64>,
+    obj_best: f64,
+    have_best: bool,
+    n: usize,
+    explored: usize,
+    status: Option<MiqpStatus>,
+}
+
+enum Relaxation {
+    Solved(f64),
+    Pruned,
+    Unresolved,
+}
+
+impl MiqpSolver {
+    /// A solver for up to `n_max` variables and `m_max` general plus equality
+    /// rows; node storage for `settings.max_nodes`.
+    pub fn new(n_max: usize, m_max: usize, settings: MiqpSettings) -> Result<Self, MiqpError> {
+        settings.validate()?;
+        let qp = QpSolver::new(n_max, m_max, settings.qp)?;
+        let cap = settings.max_nodes + 1;
+        Ok(Self {
+            settings,
+            qp,
+            n_max,
+            lb0: vec![0.0; n_max],
+            ub0: vec![0.0; n_max],
+            lb: vec![0.0; n_max],
+            ub: vec![0.0; n_max],
+            nodes: vec![Node::default(); cap],
+            open: Vec::with_capacity(cap),
+            free: Vec::with_capacity(cap),
+            ws: vec![0; cap * (n_max + 1)],
+            x_best: vec![0.0; n_max],
+            obj_best: f64::INFINITY,
+            have_best: false,
+            n: 0,
+            explored: 0,
+            status: None,
+        })
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &MiqpSettings {
+        &self.settings
+    }
+
+    /// The best feasible point, when the last status has one.
+    pub fn solution(&self) -> Option<&[f64]> {
+        match self.status {
+            Some(s) if s.has_solution() => Some(&self.x_best[..self.n]),
+            _ => None,
+        }
+    }
+
+    /// Objective of [`MiqpSolver::solution`].
+    pub fn objective(&self) -> Option<f64> {
+        self.solution().map(|_| self.obj_best)
+    }
+
+    /// QP relaxations solved in the last solve.
+    pub fn nodes(&self) -> usize {
+        self.explored
+    }
+
+    /// Solves the MIQP: `binaries` lists the variables restricted to {0, 1};
+    /// `incumbent` (length `n`) is a candidate such as the previous sample's
+    /// shifted solution: its binaries are rounded and fixed and one QP gives
+    /// the continuous part. `Err` for invalid use only, before any work.
+    pub fn solve(
+        &mut self,
+        p: &QpProblem<'_>,
+        binaries: &[usize],
+        incumbent: Option<&[f64]>,
+    ) -> Result<MiqpStatus, MiqpError> {
+        let n = p.n();
+        if n > self.n_max {
+            return Err(QpError::Capacity {
+                what: "n",
+                max: self.n_max,
+                got: n,
+            }
+            .into());
+        }
+        p.validate_vectors()?;
+        if binaries.len() > MAX_BINARIES {
+            return Err(MiqpError::TooManyBinaries {
+                got: binaries.len(),
+            });
+        }
+        for &i in binaries {
+            if i >= n {
+                return Err(MiqpError::BinaryIndex { index: i, n });
+            }
+            if binaries.iter().filter(|&&j| j == i).count() > 1 {
+                return Err(MiqpError::DuplicateBinary { index: i });
+            }
+        }
+        if let Some(x) = incumbent {
+            if x.len() != n || !x.iter().all(|v| v.is_finite()) {
+                return Err(MiqpError::Incumbent);
+            }
+        }
+        // H and the rows are validated by the first QP solve; nothing here
+        // changes state before it.
+        self.n = n;
+        for i in 0..n {
+            self.lb0[i] = p.lb.map_or(f64::NEG_INFINITY, |l| l[i]);
+            self.ub0[i] = p.ub.map_or(f64::INFINITY, |u| u[i]);
+        }
+        for &i in binaries {
+            self.lb0[i] = self.lb0[i].max(0.0);
+            self.ub0[i] = self.ub0[i].min(1.0);
+        }
+        self.explored = 0;
+        self.have_best = false;
+        self.obj_best = f64::INFINITY;
+        self.open.clear();
+        self.free.clear();
+        self.free.extend((0..self.nodes.len()).rev());
+        let start = Instant::now();
+        let mut incomplete = false;
+
+        // root relaxation (validates H and the rows)
+        self.set_bounds(binaries, 0, 0);
+        let root = self.relax(p, WarmStart::Cold)?;
+        match root {
+            Relaxation::Pruned => {
+                let s = if self.qp.status() == Some(QpStatus::NotConvex) {
+                    MiqpStatus::NotConvex
+                } else {
+                    MiqpStatus::Infeasible
+                };
+                self.status = Some(s);
+                return Ok(s);
+            }
+            Relaxation::Unresolved => incomplete = true,
+            Relaxation::Solved(obj) => {
+                let (frac, value) = self.rounding_of_solution(binaries);
+                let root = Node::default();
+                incomplete |= self.branch(p, binaries, &root, obj)?;
+                // incumbents: the caller's candidate, then the rounded root
+                if let Some(x) = incumbent {
+                    self.try_rounded(p, binaries, x)?;
+                }
+                if frac != 0 {
+                    self.try_fixed(p, binaries, value)?;
+                }
+            }
+        }
+
+        while !self.open.is_empty() {
+            if self.explored >= self.settings.max_nodes
+                || self
+                    .settings
+                    .time_limit
+                    .is_some_and(|t| start.elapsed() >= t)
+            {
+                incomplete = true;
+                break;
+            }
+            let pos = self.select();
+            let slot = self.open.swap_remove(pos);
+            let node = self.nodes[slot];
+            self.free.push(slot);
+            if self.have_best && node.bound >= self.cutoff() {
+                continue;
+            }
+            self.set_bounds(binaries, node.fixed, node.value);
+            let base = slot * (self.n_max + 1);
+            // moved out for the duration of the solve (no allocation)
+            let ws = std::mem::take(&mut self.ws);
+            let r = self.relax(p, WarmStart::ActiveSet(&ws[base..base + node.ws_len]));
+            self.ws = ws;
+            let r = r?;
+            let obj = match r {
+                Relaxation::Pruned => continue,
+                Relaxation::Unresolved => {
+                    incomplete = true;
+                    continue;
+                }
+                Relaxation::Solved(obj) => obj,
+            };
+            incomplete |= self.branch(p, binaries, &node, obj)?;
+        }
+        let status = match (self.have_best, incomplete) {
+            (true, false) => MiqpStatus::Optimal,
+            (true, true) => MiqpStatus::Feasible,
+            (false, false) => MiqpStatus::Infeasible,
+            (false, true) => MiqpStatus::LimitNoSolution,
+        };
+        self.status = Some(status);
+        Ok(status)
+    }
+
+    /// After `node`'s relaxation (objective `obj`, solution in the QP
+    /// solver): prune by bound, take an integral point, or open the two
+    /// children on the most fractional binary. Returns `true` when a limit
+    /// left the node unfinished.
+    fn branch(
+        &mut self,
+        p: &QpProblem<'_>,
+        binaries: &[usize],
+        node: &Node,
+        obj: f64,
+    ) -> Result<bool, MiqpError> {
+        if self.have_best && obj >= self.cutoff() {
+            return Ok(false);
+        }
+        let x = self.qp.solution().unwrap_or(&[]);
+        let mut pick = usize::MAX;
+        let mut best_frac = self.settings.int_tol;
+        for (t, &i) in binaries.iter().enumerate() {
+            if node.fixed >> t & 1 == 1 {
+                continue;
+            }
+            let fr = (x[i] - x[i].round()).abs();
+            if fr > best_frac {
+                best_frac = fr;
+                pick = t;
+            }
+        }
+        if pick == usize::MAX {
+            // integral: the point with every binary fixed at its rounded value
+            if node.fixed.count_ones() as usize == binaries.len() {
+                self.accept_current(binaries, obj);
+            } else if self.explored < self.settings.max_nodes {
+                let (_, value) = self.rounding_of_solution(binaries);
+                let value = (value & !node.fixed) | (node.value & node.fixed);
+                self.try_fixed(p, binaries, value)?;
+            } else {
+                return Ok(true);
+            }
+            return Ok(false);
+        }
+        let up_first = x[binaries[pick]] >= 0.5;
+        let bit = 1u64 << pick;
+        let (first, second) = if up_first { (bit, 0) } else { (0, bit) };
+        let fixed = node.fixed | bit;
+        // pushed second is explored first (ties go to the latest)
+        let a = self.open_child(fixed, node.value | second, node.depth + 1, obj);
+        let b = self.open_child(fixed, node.value | first, node.depth + 1, obj);
+        Ok(!(a && b))
+    }
+
+    fn cutoff(&self) -> f64 {
+        self.obj_best - self.settings.gap_abs - self.settings.gap_rel * self.obj_best.abs()
+    }
+
+    /// Index into `open` of the next node: the top while there is no
+    /// incumbent, else the lowest bound (ties to the deepest, then latest).
+    fn select(&self) -> usize {
+        let last = self.open.len() - 1;
+        if !self.have_best {
+            return last;
+        }
+        let mut best = last;
+        for (pos, &slot) in self.open.iter().enumerate().rev() {
+            let (a, b) = (&self.nodes[slot], &self.nodes[self.open[best]]);
+            if a.bound < b.bound || (a.bound == b.bound && a.depth > b.depth) {
+                best = pos;
+            }
+        }
+        best
+    }
+
+    fn set_bounds(&mut self, binaries: &[usize], fixed: u64, value: u64) {
+        let n = self.n;
+        self.lb[..n].copy_from_slice(&self.lb0[..n]);
+        self.ub[..n].copy_from_slice(&self.ub0[..n]);
+        for (t, &i) in binaries.iter().enumerate() {
+            if fixed >> t & 1 == 1 {
+                let v = (value >> t & 1) as f64;
+                self.lb[i] = v;
+                self.ub[i] = v;
+            }
+        }
+    }
+
+    /// Solves the relaxation with the current bounds (one node).
+    fn relax(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> Result<Relaxation, MiqpError> {
+        let n = self.n;
+        let q = QpProblem {
+            lb: Some(&self.lb[..n]),
+            ub: Some(&self.ub[..n]),
+            ..*p
+        };
+        self.explored += 1;
+        Ok(match self.qp.solve(&q, warm)? {
+            QpStatus::Optimal => Relaxation::Solved(self.qp.objective().unwrap_or(f64::INFINITY)),
+            QpStatus::PrimalInfeasible | QpStatus::NotConvex => Relaxation::Pruned,
+            QpStatus::IterationLimit => Relaxation::Unresolved,
+        })
+    }
+
+    /// Fixing masks of the current QP solution's binaries, rounded.
+    fn rounding_of_solution(&self, binaries: &[usize]) -> (u64, u64) {
+        let x = self.qp.solution().unwrap_or(&[]);
+        let mut value = 0u64;
+        let mut frac = 0u64;
+        for (t, &i) in binaries.iter().enumerate() {
+            if x[i] >= 0.5 {
+                value |= 1 << t;
+            }
+            if (x[i] - x[i].round()).abs() > self.settings.int_tol {
+                frac |= 1 << t;
+            }
+        }
+        (frac, value)
+    }
+
+    fn try_rounded(
+        &mut self,
+        p: &QpProblem<'_>,
+        binaries: &[usize],
+        x: &[f64],
+    ) -> Result<(), MiqpError> {
+        let mut value = 0u64;
+        for (t, &i) in binaries.iter().enumerate() {
+            if x[i] >= 0.5 {
+                value |= 1 << t;
+            }
+        }
+        self.try_fixed(p, binaries, value)
+    }
+
+    /// Solves with every binary fixed to `value`; keeps the point if better.
+    fn try_fixed(
+        &mut self,
+        p: &QpProblem<'_>,
+        binaries: &[usize],
+        value: u64,
+    ) -> Result<(), MiqpError> {
+        let all = if binaries.len() == 64 {
+            u64::MAX
+        } else {
+            (1u64 << binaries.len()) - 1
+        };
+        self.set_bounds(binaries, all, value);
+        if let Relaxation::Solved(obj) = self.relax(p, WarmStart::Previous)? {
+            self.accept_current(binaries, obj);
+        }
+        Ok(())
+    }
+
+    /// Keeps the current QP point (all binaries fixed) if it improves; the
+    /// binaries are written exactly (the solver returns them to rounding).
+    fn accept_current(&mut self, binaries: &[usize], obj: f64) {
+        if obj < self.obj_best {
+            let n = self.n;
+            if let Some(x) = self.qp.solution() {
+                self.x_best[..n].copy_from_slice(x);
+                for &i in binaries {
+                    self.x_best[i] = self.lb[i];
+                }
+                self.obj_best = obj;
+                self.have_best = true;
+            }
+        }
+    }
+
+    /// Opens a node warm-started from the current QP's active set; `false`
+    /// if the storage is full (cannot happen within the node limit, since
+    /// each processed node opens at most one more than it closes).
+    fn open_child(&mut self, fixed: u64, value: u64, depth: u32, bound: f64) -> bool {
+        let Some(slot) = self.free.pop() else {
+            return false;
+        };
+        let act = self.qp.active_set();
+        let base = slot * (self.n_max + 1);
+        let len = act.len().min(self.n_max + 1);
+        self.ws[base..base + len].copy_from_slice(&act[..len]);
+        self.nodes[slot] = Node {
+            fixed,
+            value,
+            bound,
+            depth,
+            ws_len: len,
+        };
+        self.open.push(slot);
+        true
+    }
+}
