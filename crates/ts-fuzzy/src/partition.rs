@@ -44,7 +44,8 @@ impl Partition {
     /// Builds a partition from strictly increasing, finite cores (at least 2).
     ///
     /// The cores count as uniform (O(1) segment lookup) when every core is
-    /// within `1e-9 h` of `c_1 + i h`; the lookup is corrected against the
+    /// within `1e-9 h` of `c_1 + i h` (and the grid is not extreme: at most
+    /// 2^24 sets, `|c| <= 2^20 h`); the lookup is corrected against the
     /// stored cores, so the flag only decides speed, never the result.
     pub fn new(cores: Vec<f64>) -> Result<Self, Error> {
         if cores.len() < 2 {
@@ -61,8 +62,14 @@ impl Partition {
         }
         let n = cores.len();
         let h = (cores[n - 1] - cores[0]) / (n - 1) as f64;
-        let is_uniform = h > 0.0
+        // The O(1) lookup relies on the scaled position (x − c_1)/h being
+        // accurate to 1e-7 segments: cores within 1e-9 h of the grid, at
+        // most 2^24 sets and |c| <= 2^20 h keep every rounding error below
+        // 3e-8 segments. Anything else takes the binary search.
+        let is_uniform = n <= 1 << 24
+            && h > 0.0
             && h.is_finite()
+            && cores[0].abs().max(cores[n - 1].abs()) <= 1048576.0 * h
             && cores
                 .iter()
                 .enumerate()
@@ -128,23 +135,20 @@ impl Partition {
     /// assert_eq!(p.segment(1.0), 19);
     /// assert_eq!(p.segment(-5.0), 0);
     /// ```
-    #[inline]
+    #[inline(always)]
     pub fn segment(&self, x: f64) -> usize {
         let c = &self.cores;
         let last = c.len() - 2;
         match self.uniform {
             Some((lo, inv_h)) => {
-                // `as usize` saturates: negative and NaN give 0, huge gives max.
-                let mut i = (((x - lo) * inv_h) as usize).min(last);
-                // The scaled guess can be one segment off next to a core
-                // (rounding); the comparisons with the stored cores decide.
-                while i < last && x >= c[i + 1] {
-                    i += 1;
-                }
-                while i > 0 && x < c[i] {
-                    i -= 1;
-                }
-                i
+                // The scaled position is within 1e-7 segments of the truth
+                // (see `new`), so shifting it down by 1e-6 makes the guess
+                // the true segment or the one to its left; one comparison
+                // with the stored core then decides, without branches. `max`
+                // maps NaN to 0.
+                let t = (x - lo) * inv_h - 1e-6;
+                let i = t.max(0.0).min(last as f64) as u32 as usize;
+                i + usize::from((i < last) & (x >= c[i + 1]))
             }
             None => {
                 // Branch-free binary search for the last i <= last with
@@ -154,9 +158,7 @@ impl Partition {
                 let mut size = last + 1;
                 while size > 1 {
                     let half = size / 2;
-                    if c[base + half] <= x {
-                        base += half;
-                    }
+                    base += usize::from(c[base + half] <= x) * half;
                     size -= half;
                 }
                 base
@@ -168,14 +170,9 @@ impl Partition {
     /// with `t = (x - c_i) / (c_{i+1} - c_i)` clamped to `[0, 1]` and
     /// `i = segment(x)`. Exact at the cores (`weights == [1, 0]` at an inner
     /// core, `[0, 1]` at the last). NaN gives index 0 and NaN weights.
-    #[inline]
+    #[inline(always)]
     pub fn membership(&self, x: f64) -> Membership {
-        if x.is_nan() {
-            return Membership {
-                index: 0,
-                weights: [f64::NAN, f64::NAN],
-            };
-        }
+        // NaN needs no branch: it lands in segment 0 and propagates into t.
         let i = self.segment(x);
         let (lo, hi) = (self.cores[i], self.cores[i + 1]);
         let t = ((x - lo) * self.inv_width[i]).clamp(0.0, 1.0);
@@ -308,6 +305,13 @@ mod tests {
             ..u.clone()
         };
         assert!(u.is_uniform() && !g.is_uniform());
+        // Far from the origin relative to the spacing: the general lookup.
+        let far = Partition::uniform(1e7, 1e7 + 5.0, 6).unwrap();
+        assert!(!far.is_uniform());
+        for (j, &c) in far.cores().iter().enumerate() {
+            assert_eq!(far.segment(c), j.min(4));
+            assert_eq!(far.segment(c - 1e-6), j.saturating_sub(1).min(4));
+        }
         for k in -40..=90 {
             let x = k as f64 * 0.1 - 1.0;
             assert_eq!(u.segment(x), g.segment(x), "x = {x}");
