@@ -14,6 +14,13 @@
 #define FHGPC_ABI_VERSION 1
 
 /**
+ * The largest workspace a handle may be created for: `n_max` variables and
+ * `m_max` rows each at most this (the workspace is `O((m_max + n_max)
+ * n_max)` doubles).
+ */
+#define FHGPC_QP_MAX_DIM 10000
+
+/**
  * `u` at `u_min` or `u_max`.
  */
 #define FHGPC_FLAG_SATURATED 1
@@ -94,6 +101,11 @@
  * A singleton fuzzy model (opaque).
  */
 typedef struct FhgpcFuzzy FhgpcFuzzy;
+
+/**
+ * Dense QP workspace (opaque).
+ */
+typedef struct FhgpcQp FhgpcQp;
 
 /**
  * The result of every fallible call (`int32_t`). See the `FHGPC_STATUS_*`
@@ -271,6 +283,62 @@ typedef struct FhgpcTuning {
    */
   double dither_amplitude;
 } FhgpcTuning;
+
+/**
+ * A QP or MIQP, borrowed from the caller for the duration of one call.
+ * Set `struct_size = sizeof(FhgpcQpProblem)`. Every finite value must lie
+ * within `±1e12`.
+ */
+typedef struct FhgpcQpProblem {
+  /**
+   * `sizeof(FhgpcQpProblem)`.
+   */
+  uint32_t struct_size;
+  /**
+   * Variables, `1 <= n <= n_max` of the handle.
+   */
+  size_t n;
+  /**
+   * Rows of `A x <= b`; `m + m_eq <= m_max` of the handle.
+   */
+  size_t m;
+  /**
+   * Rows of `A_eq x = b_eq`.
+   */
+  size_t m_eq;
+  /**
+   * `H`, `n x n` column-major, symmetric positive definite; finite.
+   */
+  const double *h;
+  /**
+   * `f`, length `n`; finite.
+   */
+  const double *f;
+  /**
+   * `A`, `m x n` column-major; finite. May be NULL when `m == 0`.
+   */
+  const double *a;
+  /**
+   * `b`, length `m`; `+INFINITY` makes a row inactive. NULL when `m == 0`.
+   */
+  const double *b;
+  /**
+   * `A_eq`, `m_eq x n` column-major; finite. NULL when `m_eq == 0`.
+   */
+  const double *a_eq;
+  /**
+   * `b_eq`, length `m_eq`; finite. NULL when `m_eq == 0`.
+   */
+  const double *b_eq;
+  /**
+   * Lower bounds, length `n`, `-INFINITY` allowed; NULL = none.
+   */
+  const double *lb;
+  /**
+   * Upper bounds, length `n`, `+INFINITY` allowed; NULL = none.
+   */
+  const double *ub;
+} FhgpcQpProblem;
 
 /**
  * One sample's input for `fhgpc_controller_step_ex`. Set
@@ -517,6 +585,81 @@ FhgpcStatus fhgpc_fuzzy_set_consequents(struct FhgpcFuzzy *fuzzy, const double *
  * Real-time safe: no allocation, time linear in `n_sets`.
  */
 FhgpcStatus fhgpc_fuzzy_consequents(const struct FhgpcFuzzy *fuzzy, double *d, size_t d_len);
+
+/**
+ * Creates a QP workspace for problems of up to `n_max` variables and
+ * `m_max` rows (inequality plus equality rows; bounds come on top), with an
+ * iteration limit of `max_iter` per solve (each constraint added to or
+ * dropped from the working set is one iteration; 0 = the default 1000). On
+ * success `*out` is a new handle (free it with `fhgpc_qp_free`), on failure
+ * NULL.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out` NULL);
+ * `INVALID_CONFIG` (`n_max` 0 or above `FHGPC_QP_MAX_DIM`, `m_max` above
+ * it); `INTERNAL`.
+ *
+ * Not real-time safe: allocates the whole workspace.
+ */
+FhgpcStatus fhgpc_qp_new(size_t n_max, size_t m_max, uint32_t max_iter, struct FhgpcQp **out);
+
+/**
+ * Frees a QP workspace; NULL is a no-op.
+ *
+ * Not real-time safe: frees memory.
+ */
+void fhgpc_qp_free(struct FhgpcQp *qp);
+
+/**
+ * Solves `*problem` from a cold start and writes the minimiser into
+ * `x[0 .. n]` (`x_len` is the buffer's length) and, when `iterations` is not
+ * NULL, the iterations used into `*iterations`.
+ *
+ * Returns `FHGPC_STATUS_OK` (KKT conditions verified; `x` written;
+ * `fhgpc_qp_multipliers` has the multipliers); `INFEASIBLE` (no point
+ * meets the constraints; `x` not written; `fhgpc_qp_certificate` has a
+ * Farkas certificate); `NUMERICAL` (the iteration limit was reached before
+ * optimality was verified; `x` not written — the dual method has no feasible
+ * iterate before it ends); `INVALID_INPUT` (unknown struct size, `n` or rows
+ * beyond the handle's capacity, a NaN, a misplaced infinity or a value beyond
+ * `1e12`, `H` not symmetric: nothing changed; or `H` found not positive
+ * definite by the factorisation: no result);
+ * `BUFFER_TOO_SMALL` (`x_len < n`; nothing changed); `NULL_POINTER`;
+ * `INTERNAL`.
+ *
+ * Real-time safe: no allocation (even on failure); time bounded by the
+ * iteration limit.
+ */
+FhgpcStatus fhgpc_qp_solve(struct FhgpcQp *qp,
+                           const struct FhgpcQpProblem *problem,
+                           double *x,
+                           size_t x_len,
+                           uint32_t *iterations);
+
+/**
+ * After a solve that returned OK: copies the `m_eq + m + 2 n` multipliers
+ * (numbering in the module documentation) into `y`.
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (the last solve was not OK);
+ * `BUFFER_TOO_SMALL` (`y_len` too short; nothing written); `NULL_POINTER`;
+ * `INTERNAL`.
+ *
+ * Real-time safe: no allocation.
+ */
+FhgpcStatus fhgpc_qp_multipliers(const struct FhgpcQp *qp, double *y, size_t y_len);
+
+/**
+ * After a solve that returned INFEASIBLE: copies the Farkas certificate
+ * `y` (`m_eq + m + 2 n` values, numbering in the module documentation) with
+ * `y >= 0` on the inequalities, `A_eq' y_eq + A' y_A - y_lb + y_ub = 0` and
+ * `b_eq' y_eq + b' y_A - lb' y_lb + ub' y_ub = -1` (up to rounding; the
+ * entries of absent bounds are 0).
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (the last solve was not
+ * INFEASIBLE); `BUFFER_TOO_SMALL`; `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation.
+ */
+FhgpcStatus fhgpc_qp_certificate(const struct FhgpcQp *qp, double *y, size_t y_len);
 
 /**
  * A static, NUL-terminated description of `status`, never NULL, for every

@@ -96,3 +96,24 @@ pub(crate) fn is_bounded(x: f64) -> bool {
 pub(crate) fn first_unbounded(xs: &[f64]) -> Option<usize> {
     xs.iter().position(|&x| !is_bounded(x))
 }
+
+/// Which infinity, if any, an array of C doubles may hold besides numbers
+/// within `±MAX_MAGNITUDE`.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Infinity {
+    None,
+    Plus,
+    Minus,
+}
+
+/// Whether every value is a number within `±MAX_MAGNITUDE` or the allowed
+/// infinity, decided on the bits alone (see [`is_bounded`]).
+pub(crate) fn all_admissible(xs: &[f64], allowed: Infinity) -> bool {
+    let inf = match allowed {
+        Infinity::None => None,
+        Infinity::Plus => Some(f64::INFINITY.to_bits()),
+        Infinity::Minus => Some(f64::NEG_INFINITY.to_bits()),
+    };
+    xs.iter()
+        .all(|&x| is_bounded(x) || Some(x.to_bits()) == inf)
+}

@@ -11,11 +11,13 @@ mod config;
 mod ffi;
 mod fuzzy;
 mod panic;
+mod qp;
 mod status;
 mod step;
 
 pub use config::*;
 pub use fuzzy::*;
+pub use qp::*;
 pub use status::*;
 pub use step::*;
 

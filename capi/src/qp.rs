@@ -1,0 +1,450 @@
+//! `fhgpc_qp_*` and `fhgpc_miqp_*`: the dense convex QP solver (dual active
+//! set) and the MIQP branch-and-bound over it (`miqp-actuator`), each a
+//! workspace handle sized at construction:
+//!
+//! ```text
+//! minimise    1/2 x' H x + f' x
+//! subject to  A_eq x = b_eq,   A x <= b,   lb <= x <= ub,   x_i in {0, 1} for i in B (MIQP)
+//! ```
+//!
+//! (seed (4.67)-(4.80)). Problems cross as `FhgpcQpProblem`, a borrowed view
+//! of column-major arrays with explicit sizes; nothing is copied or kept
+//! beyond the call except the solver's factorisation cache (reused while `H`,
+//! `A`, `A_eq` are bitwise unchanged).
+//!
+//! Multipliers and certificates use one numbering: `0 .. m_eq` the
+//! equalities, `m_eq .. m_eq+m` the rows of `A x <= b`, then the `n` lower
+//! bounds and the `n` upper bounds; the KKT conditions read
+//! `H x + f + A_eq' y_eq + A' y_A - y_lb + y_ub = 0` with `y >= 0` on every
+//! inequality.
+//!
+//! Handles are not shared between threads without external locking;
+//! different handles may be used from different threads at once.
+
+use miqp_actuator::{QpBackend, QpError, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart};
+
+use crate::ffi::{all_admissible, has_known_size, slice, slice_mut, to_u32, Infinity};
+use crate::panic::{construct, free, with_mut, with_ref, Opaque};
+use crate::status::{
+    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
+    FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
+    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK,
+};
+
+/// The largest workspace a handle may be created for: `n_max` variables and
+/// `m_max` rows each at most this (the workspace is `O((m_max + n_max)
+/// n_max)` doubles).
+pub const FHGPC_QP_MAX_DIM: usize = 10_000;
+
+/// A QP or MIQP, borrowed from the caller for the duration of one call.
+/// Set `struct_size = sizeof(FhgpcQpProblem)`. Every finite value must lie
+/// within `±1e12`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct FhgpcQpProblem {
+    /// `sizeof(FhgpcQpProblem)`.
+    pub struct_size: u32,
+    /// Variables, `1 <= n <= n_max` of the handle.
+    pub n: usize,
+    /// Rows of `A x <= b`; `m + m_eq <= m_max` of the handle.
+    pub m: usize,
+    /// Rows of `A_eq x = b_eq`.
+    pub m_eq: usize,
+    /// `H`, `n x n` column-major, symmetric positive definite; finite.
+    pub h: *const f64,
+    /// `f`, length `n`; finite.
+    pub f: *const f64,
+    /// `A`, `m x n` column-major; finite. May be NULL when `m == 0`.
+    pub a: *const f64,
+    /// `b`, length `m`; `+INFINITY` makes a row inactive. NULL when `m == 0`.
+    pub b: *const f64,
+    /// `A_eq`, `m_eq x n` column-major; finite. NULL when `m_eq == 0`.
+    pub a_eq: *const f64,
+    /// `b_eq`, length `m_eq`; finite. NULL when `m_eq == 0`.
+    pub b_eq: *const f64,
+    /// Lower bounds, length `n`, `-INFINITY` allowed; NULL = none.
+    pub lb: *const f64,
+    /// Upper bounds, length `n`, `+INFINITY` allowed; NULL = none.
+    pub ub: *const f64,
+}
+
+/// Dense QP workspace (opaque).
+pub struct FhgpcQp {
+    _private: [u8; 0],
+}
+
+/// A solver and its capacity.
+pub(crate) struct Workspace<S> {
+    solver: S,
+    capacity: Capacity,
+}
+
+/// The sizes a workspace was made for, with `±INFINITY` arrays that stand in
+/// for absent bounds without a per-call allocation.
+struct Capacity {
+    n_max: usize,
+    m_max: usize,
+    minus_inf: Vec<f64>,
+    plus_inf: Vec<f64>,
+}
+
+impl<S> Workspace<S> {
+    fn new(solver: S, n_max: usize, m_max: usize) -> Self {
+        Workspace {
+            solver,
+            capacity: Capacity {
+                n_max,
+                m_max,
+                minus_inf: vec![f64::NEG_INFINITY; n_max],
+                plus_inf: vec![f64::INFINITY; n_max],
+            },
+        }
+    }
+}
+
+impl Opaque for FhgpcQp {
+    type Inner = Workspace<QpSolver>;
+}
+
+type Rejected = (FhgpcStatus, &'static str);
+
+fn rejected(status: FhgpcStatus, msg: &'static str) -> Rejected {
+    (status, msg)
+}
+
+/// The caller's problem as a `QpProblem`, after every check that needs no
+/// floating-point comparison: struct size, NULL pointers, dimensions within
+/// the capacity, and each value a number within `±1e12` or an allowed
+/// infinity (by bits, so that no NaN ever reaches the solver's comparisons).
+///
+/// # Safety
+/// `p` is NULL or a valid `FhgpcQpProblem` whose non-NULL arrays have the
+/// lengths it declares.
+unsafe fn borrow<'a>(
+    p: *const FhgpcQpProblem,
+    ws: &'a Capacity,
+) -> Result<QpProblem<'a>, Rejected> {
+    use FHGPC_STATUS_INVALID_INPUT as INVALID;
+    if p.is_null() {
+        return Err(rejected(FHGPC_STATUS_NULL_POINTER, "problem is NULL"));
+    }
+    // SAFETY: non-NULL; the struct starts with struct_size.
+    if !unsafe { has_known_size(p) } {
+        return Err(rejected(
+            INVALID,
+            "problem->struct_size is not sizeof(FhgpcQpProblem)",
+        ));
+    }
+    // SAFETY: non-NULL and of the size this library knows.
+    let p = unsafe { &*p };
+    if p.n == 0 || p.n > ws.n_max {
+        return Err(rejected(INVALID, "n is 0 or above the handle's n_max"));
+    }
+    if !matches!(p.m.checked_add(p.m_eq), Some(rows) if rows <= ws.m_max) {
+        return Err(rejected(INVALID, "m + m_eq is above the handle's m_max"));
+    }
+    let n = p.n;
+    // Within the capacity, so no product overflows.
+    let arr = |ptr: *const f64, len: usize, what: &'static str, inf: Infinity| {
+        // SAFETY: the caller's contract on the declared lengths.
+        let s = unsafe { slice(ptr, len) }.ok_or((FHGPC_STATUS_NULL_POINTER, what))?;
+        if all_admissible(s, inf) {
+            Ok(s)
+        } else {
+            Err(rejected(INVALID, what))
+        }
+    };
+    if p.h.is_null() || p.f.is_null() {
+        return Err(rejected(
+            FHGPC_STATUS_NULL_POINTER,
+            "problem h or f is NULL",
+        ));
+    }
+    let h = arr(
+        p.h,
+        n * n,
+        "h: NULL, NaN, infinite or beyond 1e12",
+        Infinity::None,
+    )?;
+    let f = arr(
+        p.f,
+        n,
+        "f: NULL, NaN, infinite or beyond 1e12",
+        Infinity::None,
+    )?;
+    let a = arr(
+        p.a,
+        p.m * n,
+        "a: NULL, NaN, infinite or beyond 1e12",
+        Infinity::None,
+    )?;
+    let b = arr(
+        p.b,
+        p.m,
+        "b: NULL, NaN, -INFINITY or beyond 1e12",
+        Infinity::Plus,
+    )?;
+    let a_eq = arr(
+        p.a_eq,
+        p.m_eq * n,
+        "a_eq: NULL, NaN, infinite or beyond 1e12",
+        Infinity::None,
+    )?;
+    let b_eq = arr(
+        p.b_eq,
+        p.m_eq,
+        "b_eq: NULL, NaN, infinite or beyond 1e12",
+        Infinity::None,
+    )?;
+    let lb = if p.lb.is_null() {
+        &ws.minus_inf[..n]
+    } else {
+        arr(
+            p.lb,
+            n,
+            "lb: NaN, +INFINITY or beyond 1e12",
+            Infinity::Minus,
+        )?
+    };
+    let ub = if p.ub.is_null() {
+        &ws.plus_inf[..n]
+    } else {
+        arr(p.ub, n, "ub: NaN, -INFINITY or beyond 1e12", Infinity::Plus)?
+    };
+    Ok(QpProblem::new(h, f)
+        .with_inequalities(a, b)
+        .with_equalities(a_eq, b_eq)
+        .with_bounds(lb, ub))
+}
+
+/// A static description of invalid use the solver itself detected (after the
+/// boundary's checks: asymmetric `H`, mostly).
+fn qp_error_message(e: &QpError) -> &'static str {
+    match e {
+        QpError::NotSymmetric { .. } => "H is not symmetric",
+        QpError::Dimension { .. } | QpError::Capacity { .. } | QpError::Empty => {
+            "a dimension does not fit the problem or the handle"
+        }
+        QpError::NonFinite { .. } => "a NaN or misplaced infinity in the problem",
+        QpError::WarmStartIndex { .. } => "warm-start index out of range",
+        QpError::InvalidSettings { .. } => "invalid solver setting",
+    }
+}
+
+/// Checks the sizes of a new workspace.
+fn check_capacity(n_max: usize, m_max: usize, what: &str) -> Result<(), FhgpcStatus> {
+    if n_max == 0 || n_max > FHGPC_QP_MAX_DIM || m_max > FHGPC_QP_MAX_DIM {
+        set_last_error(&format!(
+            "{what}: n_max must be in 1..={FHGPC_QP_MAX_DIM} and m_max at most {FHGPC_QP_MAX_DIM}"
+        ));
+        return Err(FHGPC_STATUS_INVALID_CONFIG);
+    }
+    Ok(())
+}
+
+/// Creates a QP workspace for problems of up to `n_max` variables and
+/// `m_max` rows (inequality plus equality rows; bounds come on top), with an
+/// iteration limit of `max_iter` per solve (each constraint added to or
+/// dropped from the working set is one iteration; 0 = the default 1000). On
+/// success `*out` is a new handle (free it with `fhgpc_qp_free`), on failure
+/// NULL.
+///
+/// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out` NULL);
+/// `INVALID_CONFIG` (`n_max` 0 or above `FHGPC_QP_MAX_DIM`, `m_max` above
+/// it); `INTERNAL`.
+///
+/// Not real-time safe: allocates the whole workspace.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_qp_new(
+    n_max: usize,
+    m_max: usize,
+    max_iter: u32,
+    out: *mut *mut FhgpcQp,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        construct(out, || {
+            check_capacity(n_max, m_max, "qp_new")?;
+            let mut settings = QpSettings::default();
+            if max_iter > 0 {
+                settings.max_iter = max_iter as usize;
+            }
+            QpSolver::new(n_max, m_max, settings)
+                .map(|s| Workspace::new(s, n_max, m_max))
+                .map_err(|e| {
+                    set_last_error(&format!("qp_new: {e}"));
+                    FHGPC_STATUS_INVALID_CONFIG
+                })
+        })
+    }
+}
+
+/// Frees a QP workspace; NULL is a no-op.
+///
+/// Not real-time safe: frees memory.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_qp_free(qp: *mut FhgpcQp) {
+    // SAFETY: forwarded caller contract.
+    unsafe { free(qp) }
+}
+
+/// Solves `*problem` from a cold start and writes the minimiser into
+/// `x[0 .. n]` (`x_len` is the buffer's length) and, when `iterations` is not
+/// NULL, the iterations used into `*iterations`.
+///
+/// Returns `FHGPC_STATUS_OK` (KKT conditions verified; `x` written;
+/// `fhgpc_qp_multipliers` has the multipliers); `INFEASIBLE` (no point
+/// meets the constraints; `x` not written; `fhgpc_qp_certificate` has a
+/// Farkas certificate); `NUMERICAL` (the iteration limit was reached before
+/// optimality was verified; `x` not written — the dual method has no feasible
+/// iterate before it ends); `INVALID_INPUT` (unknown struct size, `n` or rows
+/// beyond the handle's capacity, a NaN, a misplaced infinity or a value beyond
+/// `1e12`, `H` not symmetric: nothing changed; or `H` found not positive
+/// definite by the factorisation: no result);
+/// `BUFFER_TOO_SMALL` (`x_len < n`; nothing changed); `NULL_POINTER`;
+/// `INTERNAL`.
+///
+/// Real-time safe: no allocation (even on failure); time bounded by the
+/// iteration limit.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_qp_solve(
+    qp: *mut FhgpcQp,
+    problem: *const FhgpcQpProblem,
+    x: *mut f64,
+    x_len: usize,
+    iterations: *mut u32,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_mut(qp, |ws| {
+            if x.is_null() {
+                set_static_error("qp_solve: x is NULL");
+                return FHGPC_STATUS_NULL_POINTER;
+            }
+            let p = match borrow(problem, &ws.capacity) {
+                Ok(p) => p,
+                Err((status, msg)) => {
+                    set_static_error(msg);
+                    return status;
+                }
+            };
+            let n = p.n();
+            let Some(x) = slice_mut(x, x_len).filter(|x| x.len() >= n) else {
+                set_static_error("qp_solve: x_len < n");
+                return FHGPC_STATUS_BUFFER_TOO_SMALL;
+            };
+            let status = match ws.solver.solve(&p, WarmStart::Cold) {
+                Ok(s) => s,
+                Err(e) => {
+                    set_static_error(qp_error_message(&e));
+                    return FHGPC_STATUS_INVALID_INPUT;
+                }
+            };
+            if !iterations.is_null() {
+                iterations.write(to_u32(ws.solver.iterations()));
+            }
+            match status {
+                QpStatus::Optimal => match ws.solver.solution() {
+                    Some(sol) => {
+                        x[..n].copy_from_slice(sol);
+                        FHGPC_STATUS_OK
+                    }
+                    None => FHGPC_STATUS_NUMERICAL,
+                },
+                QpStatus::PrimalInfeasible => {
+                    set_static_error("qp_solve: the constraints are infeasible");
+                    FHGPC_STATUS_INFEASIBLE
+                }
+                QpStatus::IterationLimit => {
+                    set_static_error("qp_solve: iteration limit before optimality");
+                    FHGPC_STATUS_NUMERICAL
+                }
+                QpStatus::NotConvex => {
+                    set_static_error("qp_solve: H is not positive definite");
+                    FHGPC_STATUS_INVALID_INPUT
+                }
+            }
+        })
+    }
+}
+
+/// Copies a result vector of the last solve, in the numbering of the module
+/// documentation, into the caller's buffer.
+unsafe fn copy_result(
+    src: Option<&[f64]>,
+    y: *mut f64,
+    y_len: usize,
+    missing: &'static str,
+) -> FhgpcStatus {
+    if y.is_null() {
+        set_static_error("y is NULL");
+        return FHGPC_STATUS_NULL_POINTER;
+    }
+    let Some(src) = src else {
+        set_static_error(missing);
+        return FHGPC_STATUS_INVALID_INPUT;
+    };
+    // SAFETY: the caller's buffer of y_len values.
+    let Some(dst) = (unsafe { slice_mut(y, y_len) }).filter(|d| d.len() >= src.len()) else {
+        set_static_error("y_len < m_eq + m + 2 n");
+        return FHGPC_STATUS_BUFFER_TOO_SMALL;
+    };
+    dst[..src.len()].copy_from_slice(src);
+    FHGPC_STATUS_OK
+}
+
+/// After a solve that returned OK: copies the `m_eq + m + 2 n` multipliers
+/// (numbering in the module documentation) into `y`.
+///
+/// Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (the last solve was not OK);
+/// `BUFFER_TOO_SMALL` (`y_len` too short; nothing written); `NULL_POINTER`;
+/// `INTERNAL`.
+///
+/// Real-time safe: no allocation.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_qp_multipliers(
+    qp: *const FhgpcQp,
+    y: *mut f64,
+    y_len: usize,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_ref(qp, |ws| {
+            copy_result(
+                ws.solver.multipliers(),
+                y,
+                y_len,
+                "qp_multipliers: the last solve was not optimal",
+            )
+        })
+    }
+}
+
+/// After a solve that returned INFEASIBLE: copies the Farkas certificate
+/// `y` (`m_eq + m + 2 n` values, numbering in the module documentation) with
+/// `y >= 0` on the inequalities, `A_eq' y_eq + A' y_A - y_lb + y_ub = 0` and
+/// `b_eq' y_eq + b' y_A - lb' y_lb + ub' y_ub = -1` (up to rounding; the
+/// entries of absent bounds are 0).
+///
+/// Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (the last solve was not
+/// INFEASIBLE); `BUFFER_TOO_SMALL`; `NULL_POINTER`; `INTERNAL`.
+///
+/// Real-time safe: no allocation.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_qp_certificate(
+    qp: *const FhgpcQp,
+    y: *mut f64,
+    y_len: usize,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_ref(qp, |ws| {
+            copy_result(
+                ws.solver.farkas_certificate(),
+                y,
+                y_len,
+                "qp_certificate: the last solve was not infeasible",
+            )
+        })
+    }
+}
