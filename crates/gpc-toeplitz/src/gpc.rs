@@ -90,6 +90,7 @@ pub struct Gpc {
     lb: Vec<f64>,
     ub: Vec<f64>,
     free: Vec<f64>,
+    err: Vec<f64>,
     plan: Vec<f64>,
     warm: Vec<usize>,
     n_warm: usize,
@@ -124,6 +125,7 @@ impl Gpc {
             lb: vec![0.0; hc + 1],
             ub: vec![0.0; hc + 1],
             free: vec![0.0; hp],
+            err: vec![0.0; hp],
             plan: vec![0.0; hc],
             warm: vec![0; hc + 2],
             n_warm: 0,
@@ -256,13 +258,15 @@ impl Gpc {
         let m = if with_slack { 2 * hc + 2 * hp } else { 2 * hc };
 
         // ½J: ½ Δv_fᵀ S Δv_f + Δv_fᵀ Hᵀ(f − w) + ½ρ_q s² + ½ρ_l s.
-        let h = self.pred.h();
-        for (j, col) in h.column_iter().enumerate() {
+        for (r, (e, &f)) in self.err.iter_mut().zip(&self.free).enumerate() {
+            *e = f - w.at(r);
+        }
+        for (j, col) in self.pred.h().column_iter().enumerate() {
             self.f_qp[j] = col
+                .as_slice()
                 .iter()
-                .zip(&self.free)
-                .enumerate()
-                .map(|(r, (hr, fr))| hr * (fr - w.at(r)))
+                .zip(&self.err)
+                .map(|(h, e)| h * e)
                 .sum();
         }
         self.f_qp[hc] = 0.5 * self.settings.slack_linear;

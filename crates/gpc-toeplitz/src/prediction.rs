@@ -96,10 +96,11 @@ impl Prediction {
         let step = &mut self.step[..n2];
         series_div_to(&self.q_b, &self.a_tilde, step).expect("Ã is monic");
         for c in 0..self.horizons.hc {
-            for r in 0..hp {
+            let mut col = self.h.column_mut(c);
+            for (r, h) in col.as_mut_slice().iter_mut().enumerate() {
                 // Δv(k+c) reaches y(k+j) through g_{j−c−1} (0-based series).
                 let j = n1 + r;
-                self.h[(r, c)] = if j > c { step[j - c - 1] } else { 0.0 };
+                *h = if j > c { step[j - c - 1] } else { 0.0 };
             }
         }
 
@@ -111,14 +112,18 @@ impl Prediction {
         toeplitz_solve_mut(&self.a_tilde, &mut wq).expect("Ã is monic");
 
         self.p.fill(0.0);
+        // Rows N1 … N2 of the work matrices (column-major, leading
+        // dimension N2_max).
+        let ld = self.work_p.nrows();
+        let rows = |c: usize| c * ld + n1 - 1..c * ld + n1 - 1 + hp;
         for c in 0..np {
-            for r in 0..hp {
-                self.p[(r, c)] = self.work_p[(n1 - 1 + r, c)];
-            }
+            let src = &self.work_p.as_slice()[rows(c)];
+            self.p.column_mut(c).as_mut_slice().copy_from_slice(src);
         }
         for c in 0..self.dims.na + 1 {
-            for r in 0..hp {
-                self.q[(r, c)] = -self.work_q[(n1 - 1 + r, c)];
+            let src = &self.work_q.as_slice()[rows(c)];
+            for (d, s) in self.q.column_mut(c).as_mut_slice().iter_mut().zip(src) {
+                *d = -s;
             }
         }
     }

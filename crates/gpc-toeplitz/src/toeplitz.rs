@@ -4,7 +4,7 @@
 //! coefficients past the slice are zero. Indices below are 1-based as in the
 //! seed; the code is 0-based.
 
-use nalgebra::{DMatrix, Dim, Matrix, StorageMut};
+use nalgebra::{DMatrix, Dim, Matrix, StorageMut, U1};
 
 use crate::Error;
 
@@ -28,14 +28,14 @@ fn coeff(v: &[f64], i: isize) -> f64 {
 /// let want = [1.0, 0.0, 0.0, -1.0, 1.0, 0.0, 0.0, -1.0, 1.0];
 /// assert_eq!(c, nalgebra::DMatrix::from_row_slice(3, 3, &want));
 /// ```
-pub fn toeplitz_to<R: Dim, C: Dim, S: StorageMut<f64, R, C>>(
+pub fn toeplitz_to<R: Dim, C: Dim, S: StorageMut<f64, R, C, RStride = U1>>(
     v: &[f64],
     out: &mut Matrix<f64, R, C, S>,
 ) {
-    let (rows, cols) = out.shape();
-    for j in 0..cols {
-        for i in 0..rows {
-            out[(i, j)] = coeff(v, i as isize - j as isize);
+    for j in 0..out.ncols() {
+        let mut col = out.column_mut(j);
+        for (i, o) in col.as_mut_slice().iter_mut().enumerate() {
+            *o = coeff(v, i as isize - j as isize);
         }
     }
 }
@@ -68,14 +68,14 @@ pub fn gamma(v: &[f64], cols: usize) -> DMatrix<f64> {
 /// hankel_to(&[1.0, 2.0, 3.0], &mut h);
 /// assert_eq!(h, nalgebra::DMatrix::from_row_slice(3, 2, &[2.0, 3.0, 3.0, 0.0, 0.0, 0.0]));
 /// ```
-pub fn hankel_to<R: Dim, C: Dim, S: StorageMut<f64, R, C>>(
+pub fn hankel_to<R: Dim, C: Dim, S: StorageMut<f64, R, C, RStride = U1>>(
     v: &[f64],
     out: &mut Matrix<f64, R, C, S>,
 ) {
-    let (rows, cols) = out.shape();
-    for j in 0..cols {
-        for i in 0..rows {
-            out[(i, j)] = coeff(v, (i + j + 1) as isize);
+    for j in 0..out.ncols() {
+        let mut col = out.column_mut(j);
+        for (i, o) in col.as_mut_slice().iter_mut().enumerate() {
+            *o = coeff(v, (i + j + 1) as isize);
         }
     }
 }
@@ -98,12 +98,13 @@ pub fn series_div_to(num: &[f64], den: &[f64], out: &mut [f64]) -> Result<(), Er
         Some(&d) if d != 0.0 => d,
         _ => return Err(Error::ZeroLeadingCoefficient),
     };
+    let inv = 1.0 / d0;
     for i in 0..out.len() {
         let mut acc = coeff(num, i as isize);
         for (m, &dm) in den.iter().enumerate().skip(1).take(i) {
             acc -= dm * out[i - m];
         }
-        out[i] = acc / d0;
+        out[i] = acc * inv;
     }
     Ok(())
 }
@@ -132,14 +133,17 @@ pub fn toeplitz_solve_mut<R: Dim, C: Dim, S: StorageMut<f64, R, C>>(
         Some(&d) if d != 0.0 => d,
         _ => return Err(Error::ZeroLeadingCoefficient),
     };
+    // Row by row across the columns: each column is a serial recursion,
+    // so interleaving the independent columns hides its latency.
+    let inv = 1.0 / v0;
     let (rows, cols) = x.shape();
-    for j in 0..cols {
-        for i in 0..rows {
+    for i in 0..rows {
+        for j in 0..cols {
             let mut acc = x[(i, j)];
             for (m, &vm) in v.iter().enumerate().skip(1).take(i) {
                 acc -= vm * x[(i - m, j)];
             }
-            x[(i, j)] = acc / v0;
+            x[(i, j)] = acc * inv;
         }
     }
     Ok(())
