@@ -30,12 +30,18 @@
 // Index loops mirror the subscripts of the factorisation formulas.
 #![allow(clippy::needless_range_loop)]
 
+mod actuator;
+mod backlash_mld;
 mod branch_and_bound;
 mod clarabel_backend;
 mod dual_active_set;
 mod gram_ldl;
 mod qp;
 
+pub use actuator::{
+    amplitude_rate_rows_to, Actuator, ActuatorError, Backlash, RateLimit, Saturation,
+};
+pub use backlash_mld::{BacklashMld, ROWS_PER_MOVE};
 pub use branch_and_bound::{MiqpError, MiqpSettings, MiqpSolver, MiqpStatus, MAX_BINARIES};
 pub use clarabel_backend::{ClarabelQp, ClarabelSettings};
 pub use dual_active_set::{QpSettings, QpSolver};
