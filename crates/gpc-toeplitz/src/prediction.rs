@@ -3,7 +3,7 @@
 use nalgebra::DMatrix;
 
 use crate::model::{a_tilde_to, q_b_to, validate_model};
-use crate::toeplitz::{hankel_to, series_div_to, toeplitz_solve_mut};
+use crate::toeplitz::series_div_to;
 use crate::{Error, Horizons, ModelDims};
 
 /// The predictor `ŷ = H Δv_f + P Δv_p + Q y_p` over `ŷ(k+N1) … ŷ(k+N2)`
@@ -11,12 +11,21 @@ use crate::{Error, Horizons, ModelDims};
 ///
 /// Stacking (4.44) for `k+1 … k+N2` gives (4.47)
 /// `C_Ã y_f + H_Ã y_p = C_{qB̄} Δv_f + H_{qB̄} Δv_p`, hence (4.48–4.49)
-/// `H = C_Ã⁻¹ C_{qB̄} = C_{qB̄/Ã}` (a Toeplitz matrix of the step response,
-/// one series division by (4.41)), `P = C_Ã⁻¹ H_{qB̄}`, `Q = −C_Ã⁻¹ H_Ã`
-/// (forward substitution along the band of `Ã`), keeping rows `N1 … N2` and
-/// the first `hc` columns of `H` (4.58). The dead time enters only as leading
-/// zeros of `B̄`, so the predictions are exact for any `nd`. Past vectors are
-/// newest first: `Δv_p = (Δv(k−1), …)`, `y_p = (y(k), …, y(k−na))`.
+/// `H = C_Ã⁻¹ C_{qB̄}`, `P = C_Ã⁻¹ H_{qB̄}`, `Q = −C_Ã⁻¹ H_Ã`, keeping rows
+/// `N1 … N2` and the first `hc` columns of `H` (4.58).
+///
+/// The inverse is never formed or applied by substitution: by (4.40–4.41)
+/// `C_Ã⁻¹ = C_s` with `s = 1/Ã`, so with `g = qB̄/Ã` (the step response)
+/// and 0-based row `i` of the stack,
+/// - `H(i, c) = g_{i−c}` (a Toeplitz matrix, `C_{qB̄/Ã}`);
+/// - `P(i, c) = g_{i+c+1} − Σ_{t=nd}^{c} s_{i+c+1−t} (qB̄)_t` (a Hankel
+///   matrix of `g`; the correction vanishes for the first `nd` columns);
+/// - `Q(i, c) = Σ_{t=0}^{c} s_{i+c+1−t} ã_t` (from `s·Ã = 1`).
+///
+/// Two series divisions and `O(hp·(nd + nb + na))` fills per model, only
+/// the window rows. The dead time enters only as leading zeros of `B̄`, so the
+/// predictions are exact for any `nd`. Past vectors are newest first:
+/// `Δv_p = (Δv(k−1), …)`, `y_p = (y(k), …, y(k−na))`.
 ///
 /// All storage is allocated in [`Prediction::new`]; [`Prediction::update_model`]
 /// rebuilds in place without allocating.
@@ -39,12 +48,12 @@ pub struct Prediction {
     b: Vec<f64>,
     a_tilde: Vec<f64>,
     q_b: Vec<f64>,
-    step: Vec<f64>,
+    /// `s = 1/Ã` and `g = qB̄/Ã`, as far as the Hankel parts reach.
+    s: Vec<f64>,
+    g: Vec<f64>,
     h: DMatrix<f64>,
     p: DMatrix<f64>,
     q: DMatrix<f64>,
-    work_p: DMatrix<f64>,
-    work_q: DMatrix<f64>,
 }
 
 impl Prediction {
@@ -63,12 +72,11 @@ impl Prediction {
             b: vec![0.0; dims.nb],
             a_tilde: vec![0.0; dims.na + 2],
             q_b: vec![0.0; dims.nd_max + dims.nb],
-            step: vec![0.0; n2_max],
+            s: vec![0.0; n2_max + dims.n_dv_past().max(dims.n_y_past())],
+            g: vec![0.0; n2_max + dims.n_dv_past().max(dims.n_y_past())],
             h: DMatrix::zeros(hp, horizons.hc),
             p: DMatrix::zeros(hp, dims.n_dv_past()),
             q: DMatrix::zeros(hp, dims.n_y_past()),
-            work_p: DMatrix::zeros(n2_max, dims.n_dv_past()),
-            work_q: DMatrix::zeros(n2_max, dims.n_y_past()),
         };
         pred.rebuild();
         Ok(pred)
@@ -87,43 +95,43 @@ impl Prediction {
     }
 
     fn rebuild(&mut self) {
-        let (n1, n2) = self.horizons.window.range(self.nd);
+        let (n1, _) = self.horizons.window.range(self.nd);
         let hp = self.horizons.hp();
+        let nd = self.nd;
         a_tilde_to(&self.a, &mut self.a_tilde);
-        q_b_to(&self.b, self.nd, &mut self.q_b);
-        let np = self.nd + self.dims.nb - 1;
+        q_b_to(&self.b, nd, &mut self.q_b);
+        let np = nd + self.dims.nb - 1;
+        let ny = self.dims.na + 1;
+        // Highest series index used: i + c + 1 with i ≤ N2 − 1, c < max(np, ny).
+        let len = n1 - 1 + hp + np.max(ny);
+        series_div_to(&[1.0], &self.a_tilde, &mut self.s[..len]).expect("Ã is monic");
+        series_div_to(&self.q_b, &self.a_tilde, &mut self.g[..len]).expect("Ã is monic");
+        let (s, g) = (&self.s, &self.g);
 
-        let step = &mut self.step[..n2];
-        series_div_to(&self.q_b, &self.a_tilde, step).expect("Ã is monic");
         for c in 0..self.horizons.hc {
             let mut col = self.h.column_mut(c);
             for (r, h) in col.as_mut_slice().iter_mut().enumerate() {
-                // Δv(k+c) reaches y(k+j) through g_{j−c−1} (0-based series).
-                let j = n1 + r;
-                *h = if j > c { step[j - c - 1] } else { 0.0 };
+                let i = n1 - 1 + r;
+                *h = if i >= c { g[i - c] } else { 0.0 };
             }
         }
-
-        let mut wp = self.work_p.view_mut((0, 0), (n2, np));
-        hankel_to(&self.q_b[..np + 1], &mut wp);
-        toeplitz_solve_mut(&self.a_tilde, &mut wp).expect("Ã is monic");
-        let mut wq = self.work_q.view_mut((0, 0), (n2, self.dims.na + 1));
-        hankel_to(&self.a_tilde, &mut wq);
-        toeplitz_solve_mut(&self.a_tilde, &mut wq).expect("Ã is monic");
-
         self.p.fill(0.0);
-        // Rows N1 … N2 of the work matrices (column-major, leading
-        // dimension N2_max).
-        let ld = self.work_p.nrows();
-        let rows = |c: usize| c * ld + n1 - 1..c * ld + n1 - 1 + hp;
         for c in 0..np {
-            let src = &self.work_p.as_slice()[rows(c)];
-            self.p.column_mut(c).as_mut_slice().copy_from_slice(src);
+            let mut col = self.p.column_mut(c);
+            for (r, p) in col.as_mut_slice().iter_mut().enumerate() {
+                let k = n1 + r + c; // i + c + 1
+                let mut v = g[k];
+                for t in nd..=c {
+                    v -= s[k - t] * self.q_b[t];
+                }
+                *p = v;
+            }
         }
-        for c in 0..self.dims.na + 1 {
-            let src = &self.work_q.as_slice()[rows(c)];
-            for (d, s) in self.q.column_mut(c).as_mut_slice().iter_mut().zip(src) {
-                *d = -s;
+        for c in 0..ny {
+            let mut col = self.q.column_mut(c);
+            for (r, q) in col.as_mut_slice().iter_mut().enumerate() {
+                let k = n1 + r + c;
+                *q = (0..=c).map(|t| s[k - t] * self.a_tilde[t]).sum();
             }
         }
     }
@@ -146,7 +154,7 @@ impl Prediction {
     /// The step response `g₁, g₂, …, g_{N2}` of `q⁻ⁿᵈ B̄ / A`: `g_j` is the
     /// rise of `y(k+j)` after a unit step of `v` at `k`.
     pub fn step_response(&self) -> &[f64] {
-        &self.step[..self.horizons.window.range(self.nd).1]
+        &self.g[..self.horizons.window.range(self.nd).1]
     }
 
     /// Current dead time.
