@@ -235,7 +235,7 @@ impl Actuator for Backlash {
 ///
 /// ```
 /// use miqp_actuator::amplitude_rate_rows_to;
-/// let (mut a, mut b) = (vec![0.0; 8], vec![0.0; 4]);
+/// let (mut a, mut b) = (vec![0.0; 4], vec![0.0; 4]);
 /// amplitude_rate_rows_to(1, 0.0, 1.0, 0.25, 0.5, &mut a, &mut b).unwrap();
 /// assert_eq!(b, [1.0, 0.0, 0.75, -0.25]);
 /// ```
