@@ -52,11 +52,7 @@ impl fmt::Display for Error {
                 write!(f, "cores must be strictly increasing (index {index})")
             }
             Error::SpanOverflow { index } => {
-                write!(
-                    f,
-                    "distance between cores {} and {index} overflows",
-                    index - 1
-                )
+                write!(f, "distance from core {index} to the one before overflows")
             }
             Error::LengthMismatch { expected, found } => {
                 write!(f, "expected {expected} values, got {found}")

@@ -120,8 +120,9 @@ impl Partition {
         self.uniform.is_some()
     }
 
-    /// Index `i` of the segment `[c_i, c_{i+1})` holding `x`, clamped to the
-    /// outer segments: `0` left of `c_2`, `n - 2` from `c_{n-1}` on.
+    /// Index `i` of the segment `[c_i, c_{i+1})` holding `x` (cores counted
+    /// from 0 as in [`Partition::cores`]), clamped to the outer segments:
+    /// `0` left of `c_1`, `n - 2` from `c_{n-2}` on.
     ///
     /// A point exactly at an inner core belongs to the segment on its right,
     /// for uniform and non-uniform partitions alike. NaN gives 0 (no panic);

@@ -80,6 +80,11 @@ fn per_sample_calls_do_not_allocate() {
                 sink += m.try_eval(u).unwrap_or(0.0) + m.try_slope(u).unwrap_or(0.0);
                 let mu = m.partition().membership(u);
                 sink += mu.weights[0] + mu.index as f64;
+                sink += m
+                    .partition()
+                    .try_membership(u)
+                    .map_or(0.0, |mu| mu.weights[1]);
+                sink += m.partition().segment(u) as f64;
                 m.partition().memberships_into(u, &mut dense).unwrap();
                 sink += dense[0] + m.range().0;
             }
