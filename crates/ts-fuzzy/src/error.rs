@@ -22,6 +22,9 @@ pub enum Error {
     NotIncreasing { index: usize },
     /// `cores[index] - cores[index - 1]` overflows to infinity.
     SpanOverflow { index: usize },
+    /// `cores[index] - cores[index - 1]` is so small (subnormal) that its
+    /// reciprocal overflows.
+    TooNarrow { index: usize },
     /// A slice had the wrong length.
     LengthMismatch { expected: usize, found: usize },
     /// `weights[index]` is not a finite positive number.
@@ -53,6 +56,12 @@ impl fmt::Display for Error {
             }
             Error::SpanOverflow { index } => {
                 write!(f, "distance from core {index} to the one before overflows")
+            }
+            Error::TooNarrow { index } => {
+                write!(
+                    f,
+                    "distance from core {index} to the one before is too small"
+                )
             }
             Error::LengthMismatch { expected, found } => {
                 write!(f, "expected {expected} values, got {found}")

@@ -60,6 +60,12 @@ impl Partition {
         if let Some(i) = cores.windows(2).position(|w| !(w[1] - w[0]).is_finite()) {
             return Err(Error::SpanOverflow { index: i + 1 });
         }
+        if let Some(i) = cores
+            .windows(2)
+            .position(|w| !(1.0 / (w[1] - w[0])).is_finite())
+        {
+            return Err(Error::TooNarrow { index: i + 1 });
+        }
         let n = cores.len();
         let h = (cores[n - 1] - cores[0]) / (n - 1) as f64;
         // The O(1) lookup relies on the scaled position (x − c_1)/h being
@@ -175,7 +181,8 @@ impl Partition {
     pub fn membership(&self, x: f64) -> Membership {
         // NaN needs no branch: it lands in segment 0 and propagates into t.
         let i = self.segment(x);
-        let (lo, hi) = (self.cores[i], self.cores[i + 1]);
+        let seg = &self.cores[i..i + 2];
+        let (lo, hi) = (seg[0], seg[1]);
         let t = ((x - lo) * self.inv_width[i]).clamp(0.0, 1.0);
         // Only the last segment holds points at or past its right core, where
         // the rounded reciprocal could leave t one ulp below 1.
@@ -249,6 +256,14 @@ mod tests {
         assert_eq!(
             Partition::new(vec![-f64::MAX, f64::MAX]),
             Err(Error::SpanOverflow { index: 1 })
+        );
+        assert_eq!(
+            Partition::new(vec![0.0, 1.0, 1.0 + f64::EPSILON, 2.0]).map(|p| p.len()),
+            Ok(4)
+        );
+        assert_eq!(
+            Partition::new(vec![-1.0, 0.0, 1e-310]),
+            Err(Error::TooNarrow { index: 2 })
         );
         assert_eq!(
             Partition::uniform(0.0, 1.0, 1),

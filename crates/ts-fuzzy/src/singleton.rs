@@ -73,7 +73,8 @@ impl SingletonModel {
     #[inline]
     pub fn eval(&self, u: f64) -> f64 {
         let m = self.partition.membership(u);
-        m.weights[0] * self.consequents[m.index] + m.weights[1] * self.consequents[m.index + 1]
+        let d = &self.consequents[m.index..m.index + 2];
+        m.weights[0] * d[0] + m.weights[1] * d[1]
     }
 
     /// The local slope `f'(u)`: piecewise constant,
@@ -82,6 +83,9 @@ impl SingletonModel {
     /// derivative); at and beyond the last core, and before the first, it is
     /// the slope of the outer segment — not the 0 of the flat shoulders — so
     /// that a linearisation there still points the right way. NaN gives NaN.
+    /// The value is the IEEE quotient, precomputed whenever the consequents
+    /// change: ±inf only if a difference over a very narrow segment
+    /// overflows.
     /// No allocation.
     #[inline]
     pub fn slope(&self, u: f64) -> f64 {
