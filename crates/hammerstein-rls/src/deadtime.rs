@@ -3,11 +3,23 @@
 //!
 //! One [`FhIdentifier`] per candidate `nd ∈ [nd_min, nd_max]` runs on the same
 //! data. Each is scored by the exponentially weighted mean square of its
-//! a-priori prediction error, `J_nd(k) = ρ J_nd(k−1) + (1 − ρ) e_nd(k)²`,
-//! `ρ = 1 − 1/window`. The chosen candidate changes only when another one is
-//! better by the factor `hysteresis` and the current choice has been held for
-//! `min_dwell` samples, so the choice does not chatter between candidates of
-//! nearly equal error.
+//! a-priori prediction error, `J_nd(k) = S_nd(k) / W(k)` with
+//! `S_nd(k) = ρ S_nd(k−1) + e_nd(k)²`, `W(k) = ρ W(k−1) + 1`,
+//! `ρ = 1 − 1/window` (the normalisation by `W` makes early scores true
+//! averages instead of being biased toward their zero start).
+//!
+//! With `nb ≥ 2` the candidate `nd − 1` reproduces a plant of dead time `nd`
+//! exactly (with `b_1 = 0`), so the scores of neighbouring candidates tie;
+//! the dead time is the *largest* delay that explains the data. A candidate
+//! is acceptable when `J_nd ≤ J_min / hysteresis`; the target is the largest
+//! acceptable `nd`, moved up by the number of its leading input coefficients
+//! that are negligible (`|b_j| ≤ lead_tolerance · max |b|`): while the
+//! nonlinearity is not yet fitted, the extra freedom of `nd − 1` can lower
+//! its error below that of `nd` by more than the hysteresis. The choice
+//! moves to a new target only after that target has persisted for
+//! `confirm` consecutive samples, so that neither candidates of nearly
+//! equal error nor a short burst of error (a step into a fuzzy set not yet
+//! learned) make it chatter.
 
 use ts_fuzzy::Partition;
 
@@ -29,11 +41,14 @@ pub struct DeadTimeSettings {
     pub nd_max: usize,
     /// Length (samples, ≥ 1) of the error average. Default 200.
     pub window: f64,
-    /// Switch only if `J_new < hysteresis · J_current`, in (0, 1]. Default 0.7.
+    /// A candidate is acceptable when `J_nd ≤ J_min / hysteresis`, in (0, 1]. Default 0.7.
     pub hysteresis: f64,
-    /// Samples a choice is held at least. Default 50.
-    pub min_dwell: usize,
-    /// Samples (after every candidate regresses) before the first choice. Default 100.
+    /// Leading `b_j` with `|b_j| ≤ lead_tolerance · max |b|` count as dead
+    /// time, in [0, 1). Default 0.05.
+    pub lead_tolerance: f64,
+    /// Consecutive samples a new target must persist before it is chosen. Default 50.
+    pub confirm: usize,
+    /// Samples (after every candidate regresses) before the first choice. Default 200.
     pub warmup: usize,
 }
 
@@ -44,8 +59,9 @@ impl Default for DeadTimeSettings {
             nd_max: 15,
             window: 200.0,
             hysteresis: 0.7,
-            min_dwell: 50,
-            warmup: 100,
+            lead_tolerance: 0.05,
+            confirm: 50,
+            warmup: 200,
         }
     }
 }
@@ -63,6 +79,11 @@ impl DeadTimeSettings {
         }
         if !(self.hysteresis > 0.0 && self.hysteresis <= 1.0) {
             return Err(Error::InvalidSetting { name: "hysteresis" });
+        }
+        if !(0.0..1.0).contains(&self.lead_tolerance) {
+            return Err(Error::InvalidSetting {
+                name: "lead_tolerance",
+            });
         }
         Ok(())
     }
@@ -103,10 +124,13 @@ pub struct BankReport {
 pub struct DeadTimeBank {
     settings: DeadTimeSettings,
     ids: Vec<FhIdentifier>,
+    sums: Vec<f64>,
+    weight: f64,
     cost: Vec<f64>,
     reports: Vec<UpdateReport>,
     chosen: usize,
-    held: usize,
+    /// The pending target and for how many consecutive samples it has held.
+    pending: (usize, usize),
     scored: usize,
 }
 
@@ -127,10 +151,12 @@ impl DeadTimeBank {
         Ok(DeadTimeBank {
             settings: dead_time,
             ids,
+            sums: vec![0.0; count],
+            weight: 0.0,
             cost: vec![0.0; count],
             reports: vec![UpdateReport::WAITING; count],
             chosen: 0,
-            held: 0,
+            pending: (0, 0),
             scored: 0,
         })
     }
@@ -155,25 +181,28 @@ impl DeadTimeBank {
         for (i, id) in self.ids.iter_mut().enumerate() {
             let report = id.update(u, y)?;
             match report.prior_error {
-                Some(e) => self.cost[i] = rho * self.cost[i] + (1.0 - rho) * e * e,
+                Some(e) => self.sums[i] = rho * self.sums[i] + e * e,
                 None => all_scored = false,
             }
             self.reports[i] = report;
         }
         let mut switched = false;
         if all_scored {
+            self.weight = rho * self.weight + 1.0;
+            for (c, s) in self.cost.iter_mut().zip(&self.sums) {
+                *c = s / self.weight;
+            }
             self.scored = self.scored.saturating_add(1);
-            self.held = self.held.saturating_add(1);
             if self.scored >= self.settings.warmup {
-                let best = argmin(&self.cost);
+                let target = self.target();
                 let first = self.scored == self.settings.warmup;
-                if best != self.chosen
-                    && (first
-                        || (self.held >= self.settings.min_dwell
-                            && self.cost[best] < self.settings.hysteresis * self.cost[self.chosen]))
-                {
-                    self.chosen = best;
-                    self.held = 0;
+                self.pending = if target == self.pending.0 {
+                    (target, self.pending.1.saturating_add(1))
+                } else {
+                    (target, 1)
+                };
+                if target != self.chosen && (first || self.pending.1 >= self.settings.confirm) {
+                    self.chosen = target;
                     switched = true;
                 }
             }
@@ -183,6 +212,24 @@ impl DeadTimeBank {
             switched,
             chosen: self.reports[self.chosen],
         })
+    }
+
+    /// The largest acceptable candidate, `J ≤ J_min / hysteresis`, moved past
+    /// its negligible leading `b_j`.
+    fn target(&self) -> usize {
+        let j_min = self.cost.iter().fold(f64::INFINITY, |m, &c| m.min(c));
+        let limit = j_min / self.settings.hysteresis;
+        let t = (0..self.cost.len())
+            .rev()
+            .find(|&i| self.cost[i] <= limit)
+            .unwrap_or(self.chosen);
+        let b = self.ids[t].b();
+        let b_max = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let lead = b
+            .iter()
+            .take_while(|v| v.abs() <= self.settings.lead_tolerance * b_max)
+            .count();
+        (t + lead).min(self.cost.len() - 1)
     }
 
     /// The chosen dead time.
@@ -204,14 +251,4 @@ impl DeadTimeBank {
     pub fn costs(&self) -> &[f64] {
         &self.cost
     }
-}
-
-fn argmin(v: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, x) in v.iter().enumerate() {
-        if *x < v[best] {
-            best = i;
-        }
-    }
-    best
 }

@@ -187,8 +187,6 @@ pub struct FhIdentifier {
     rls: Rls,
     projection: Rank1Projection,
     phi: Vec<f64>,
-    w: Vec<f64>,
-    scratch: Vec<f64>,
     theta_bc: Vec<f64>,
     pa: Vec<f64>,
     a_bc: Vec<f64>,
@@ -221,8 +219,6 @@ impl FhIdentifier {
             rls: Rls::new(n, settings.rls)?,
             projection: Rank1Projection::new(na, nb, ns)?,
             phi: vec![0.0; n],
-            w: vec![0.0; n * n],
-            scratch: vec![0.0; n * n],
             theta_bc: vec![0.0; n],
             pa: vec![0.0; n * na],
             a_bc: vec![0.0; na],
@@ -369,11 +365,11 @@ impl FhIdentifier {
     }
 
     fn project(&mut self) -> ProjectionStatus {
-        // Cannot fail: the buffers are sized at construction.
-        let _ = self.rls.information_into(&mut self.w, &mut self.scratch);
-        let status = self
-            .projection
-            .project(&self.theta_bc, &self.w, &self.settings.projection);
+        let status = self.projection.project(
+            &self.theta_bc,
+            self.rls.information(),
+            &self.settings.projection,
+        );
         self.projected = true;
         status
     }

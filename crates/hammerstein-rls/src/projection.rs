@@ -19,6 +19,10 @@
 
 use crate::Error;
 
+const MAX_HALVINGS: usize = 30;
+/// Relative resolution of the cost `rᵀWr` (a few hundred ulps).
+const COST_RESOLUTION: f64 = 1e-13;
+
 /// Settings of the projection.
 ///
 /// ```
@@ -29,7 +33,9 @@ use crate::Error;
 pub struct ProjectionSettings {
     /// Cap on Gauss–Newton iterations per projection (≥ 1). Default 50.
     pub max_iterations: usize,
-    /// Converged when the step is below `tolerance · (1 + |x|∞)` (> 0). Default 1e-11.
+    /// Converged when the Gauss–Newton step is below `tolerance · (1 + |x|∞)`
+    /// (> 0), or when the cost decrease it predicts is below the resolution
+    /// of the cost (1e-13 relative). Default 1e-10.
     pub tolerance: f64,
 }
 
@@ -37,7 +43,7 @@ impl Default for ProjectionSettings {
     fn default() -> Self {
         ProjectionSettings {
             max_iterations: 50,
-            tolerance: 1e-11,
+            tolerance: 1e-10,
         }
     }
 }
@@ -64,10 +70,13 @@ impl ProjectionSettings {
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ProjectionStatus {
-    /// The Gauss–Newton step fell below the tolerance.
+    /// The Gauss–Newton step, or the decrease it predicts, fell below the tolerance.
     Converged { iterations: usize },
     /// The cap was reached; the iterate is the best found (never worse than the start).
     MaxIterations { iterations: usize, last_step: f64 },
+    /// No decrease along a Gauss–Newton step above the tolerance, even
+    /// after halving it 30 times; the iterate is the best found.
+    Stalled { iterations: usize },
     /// The linearised problem was singular (e.g. `b = 0` or `d = 0`); the
     /// iterate is the starting point.
     Degenerate,
@@ -109,6 +118,9 @@ pub struct Rank1Projection {
     grad: Vec<f64>,
     delta: Vec<f64>,
     trial: Vec<f64>,
+    theta_t: Vec<f64>,
+    dt: Vec<f64>,
+    wdt: Vec<f64>,
 }
 
 impl Rank1Projection {
@@ -139,6 +151,9 @@ impl Rank1Projection {
             grad: vec![0.0; m],
             delta: vec![0.0; m],
             trial: vec![0.0; m],
+            theta_t: vec![0.0; n],
+            dt: vec![0.0; n],
+            wdt: vec![0.0; n],
         })
     }
 
@@ -187,52 +202,57 @@ impl Rank1Projection {
         assert_eq!(w.len(), n * n);
         if !self.warm || self.x.iter().any(|v| !v.is_finite()) {
             self.initialise(theta_hat);
-        } else {
-            // The linear part has no gauge: restart it from θ̂.
-            self.x[..self.na].copy_from_slice(&theta_hat[..self.na]);
         }
         balance(&mut self.x, self.na, self.nb);
-        self.theta_from(false);
-        let mut cost = self.residual_cost(theta_hat, w);
+        self.theta_from_x();
+        self.residual(theta_hat, w);
         let mut last_step = f64::INFINITY;
         for it in 1..=settings.max_iterations {
-            // Residual r and W r at the current iterate are in place (cost_at_x).
+            // Residual r and W r at the current iterate are in place.
             self.normal_equations(w);
             if !self.solve_normal_equations() {
-                self.theta_from(false);
                 self.warm = false;
                 return ProjectionStatus::Degenerate;
             }
-            // Backtracking: never accept a step that increases the cost.
+            let xmax = self.x.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            let full = self.delta.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            // Converged when the step is below the tolerance, or when the
+            // cost decrease it predicts (the Gauss–Newton decrement gᵀδ) is
+            // below the resolution of the cost itself: in poorly excited
+            // directions (W small) a step can be long yet change nothing.
+            let decrement: f64 = self.grad.iter().zip(&self.delta).map(|(g, d)| g * d).sum();
+            let resolution: f64 = self
+                .r
+                .iter()
+                .zip(&self.wr)
+                .map(|(r, w)| (r * w).abs())
+                .sum();
+            let converged = full <= settings.tolerance * (1.0 + xmax)
+                || decrement <= COST_RESOLUTION * resolution;
+            // Backtracking: never accept a step that increases the cost. A
+            // step below the tolerance is tried once.
             let mut t = 1.0;
             let mut accepted = false;
-            for _ in 0..40 {
+            for _ in 0..if converged { 1 } else { MAX_HALVINGS } {
                 for i in 0..m {
                     self.trial[i] = self.x[i] + t * self.delta[i];
                 }
-                let c = self.cost_of_trial(theta_hat, w);
-                if c <= cost {
-                    cost = c;
+                if self.cost_change_of_trial(w) <= 0.0 {
+                    self.accept_trial(theta_hat);
+                    // Balancing leaves θ, r and W r unchanged.
+                    balance(&mut self.x, self.na, self.nb);
                     accepted = true;
                     break;
                 }
                 t *= 0.5;
             }
-            let xmax = self.x.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-            let step = t * self.delta.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-            last_step = step;
-            if accepted {
-                // r, W r and θ are those of the accepted trial; balancing
-                // leaves θ unchanged.
-                self.x.copy_from_slice(&self.trial);
-                balance(&mut self.x, self.na, self.nb);
-            } else {
-                // No decrease along δ at any step length: stationary to rounding.
-                self.theta_from(false);
-            }
-            if !accepted || step <= settings.tolerance * (1.0 + xmax) {
-                self.warm = true;
+            last_step = t * full;
+            self.warm = true;
+            if converged {
                 return ProjectionStatus::Converged { iterations: it };
+            }
+            if !accepted {
+                return ProjectionStatus::Stalled { iterations: it };
             }
         }
         self.warm = true;
@@ -269,41 +289,68 @@ impl Rank1Projection {
         }
     }
 
-    /// θ(x) into `self.theta`; with `trial`, from `self.trial`.
-    fn theta_from(&mut self, trial: bool) {
+    /// θ(x) into `self.theta`.
+    fn theta_from_x(&mut self) {
         let (na, nb, ns) = (self.na, self.nb, self.ns);
-        let x = if trial { &self.trial } else { &self.x };
-        self.theta[..na].copy_from_slice(&x[..na]);
+        self.theta[..na].copy_from_slice(&self.x[..na]);
         for j in 0..nb {
             for s in 0..ns {
-                self.theta[na + j * ns + s] = x[na + j] * x[na + nb + s];
+                self.theta[na + j * ns + s] = self.x[na + j] * self.x[na + nb + s];
             }
         }
     }
 
-    fn residual_cost(&mut self, theta_hat: &[f64], w: &[f64]) -> f64 {
+    /// `r = θ̂ − θ(x)` and `W r`.
+    fn residual(&mut self, theta_hat: &[f64], w: &[f64]) {
         let n = self.n();
         for i in 0..n {
             self.r[i] = theta_hat[i] - self.theta[i];
         }
-        let mut c = 0.0;
         for i in 0..n {
             let row = &w[i * n..i * n + n];
-            let s: f64 = row.iter().zip(&self.r).map(|(a, b)| a * b).sum();
-            self.wr[i] = s;
-            c += self.r[i] * s;
+            self.wr[i] = row.iter().zip(&self.r).map(|(a, b)| a * b).sum();
         }
-        c
     }
 
-    fn cost_of_trial(&mut self, theta_hat: &[f64], w: &[f64]) -> f64 {
-        self.theta_from(true);
-        let c = self.residual_cost(theta_hat, w);
-        if c.is_finite() {
-            c
+    /// The cost change of moving to `trial`, computed from the small
+    /// difference `Δθ = θ(trial) − θ(x)` as `ΔθᵀWΔθ − 2 ΔθᵀW r`, which is
+    /// accurate where the difference of two costs would be rounding noise.
+    /// Leaves `θ(trial)` in `theta_t` and `W Δθ` in `wdt`.
+    fn cost_change_of_trial(&mut self, w: &[f64]) -> f64 {
+        let (na, nb, ns) = (self.na, self.nb, self.ns);
+        let n = self.n();
+        let x = &self.trial;
+        self.theta_t[..na].copy_from_slice(&x[..na]);
+        for j in 0..nb {
+            for s in 0..ns {
+                self.theta_t[na + j * ns + s] = x[na + j] * x[na + nb + s];
+            }
+        }
+        for i in 0..n {
+            self.dt[i] = self.theta_t[i] - self.theta[i];
+        }
+        let mut change = 0.0;
+        for i in 0..n {
+            let row = &w[i * n..i * n + n];
+            let s: f64 = row.iter().zip(&self.dt).map(|(a, b)| a * b).sum();
+            self.wdt[i] = s;
+            change += self.dt[i] * (s - 2.0 * self.wr[i]);
+        }
+        if change.is_finite() {
+            change
         } else {
             f64::INFINITY
         }
+    }
+
+    /// Moves to `trial` after [`Self::cost_change_of_trial`]: θ, r and W r.
+    fn accept_trial(&mut self, theta_hat: &[f64]) {
+        std::mem::swap(&mut self.theta, &mut self.theta_t);
+        for i in 0..self.theta.len() {
+            self.r[i] = theta_hat[i] - self.theta[i];
+            self.wr[i] -= self.wdt[i];
+        }
+        std::mem::swap(&mut self.x, &mut self.trial);
     }
 
     /// `JᵀWJ` and `JᵀW r`, with `J = ∂θ/∂x` sparse: `∂a = I`,
@@ -338,6 +385,9 @@ impl Rank1Projection {
                 out[na + nb + s] = (0..nb).map(|j| v[na + j * ns + s] * b[j]).sum();
             }
         };
+        // Row c of JᵀWJ is Jᵀ (column c of WJ); only the lower triangle
+        // (columns ≤ c) is read by the Cholesky below, but Jᵀ is cheap
+        // enough to apply in full.
         for c in 0..m {
             let col = &self.wj[c * n..c * n + n];
             jt(col, &mut self.jwj[c * m..c * m + m]);

@@ -171,6 +171,10 @@ pub struct Rls {
     /// `U`, row-major `n × n`; only the strict upper triangle is used.
     u: Vec<f64>,
     d: Vec<f64>,
+    /// The information matrix `W = P⁻¹`, row-major, propagated alongside.
+    w: Vec<f64>,
+    /// Indices of the non-zero entries of φ (the gFH regressor is sparse).
+    nz: Vec<usize>,
     f: Vec<f64>,
     g: Vec<f64>,
     k: Vec<f64>,
@@ -197,6 +201,16 @@ impl Rls {
             theta: vec![0.0; n],
             u: vec![0.0; n * n],
             d: vec![settings.p0; n],
+            w: (0..n * n)
+                .map(|i| {
+                    if i % (n + 1) == 0 {
+                        1.0 / settings.p0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+            nz: Vec::with_capacity(n),
             f: vec![0.0; n],
             g: vec![0.0; n],
             k: vec![0.0; n],
@@ -317,6 +331,18 @@ impl Rls {
             }
             self.k[j] = self.g[j];
         }
+        // W ← λ W + φφᵀ, the information form of (3.22); φφᵀ only over the
+        // non-zeros of φ.
+        for x in self.w.iter_mut() {
+            *x *= lambda;
+        }
+        self.nz.clear();
+        self.nz.extend((0..n).filter(|&i| phi[i] != 0.0));
+        for &i in &self.nz {
+            for &j in &self.nz {
+                self.w[i * n + j] += phi[i] * phi[j];
+            }
+        }
         let scale = eps / alpha;
         for (t, k) in self.theta.iter_mut().zip(&self.k) {
             *t += k * scale;
@@ -350,11 +376,15 @@ impl Rls {
             };
         }
         if any {
+            // P ← S P S is U ← S U S⁻¹, D ← S² D, and W ← S⁻¹ W S⁻¹.
             for i in 0..n {
                 let si = self.diag[i];
                 self.d[i] *= si * si;
                 for j in i + 1..n {
                     self.u[i * n + j] *= si / self.diag[j];
+                }
+                for j in 0..n {
+                    self.w[i * n + j] /= si * self.diag[j];
                 }
             }
         }
@@ -417,7 +447,16 @@ impl Rls {
         Ok(())
     }
 
-    /// The information matrix `W = P⁻¹ = U⁻ᵀ D⁻¹ U⁻¹` into `out` (row-major
+    /// The information matrix `W = P⁻¹` (row-major), propagated by
+    /// `W ← λ W + φφᵀ` and the congruence of the covariance bound rather than
+    /// by inverting `P` (O(n²) per update instead of O(n³)); agrees with
+    /// [`Rls::information_into`] to rounding.
+    pub fn information(&self) -> &[f64] {
+        &self.w
+    }
+
+    /// The information matrix `W = P⁻¹ = U⁻ᵀ D⁻¹ U⁻¹` computed from the UD
+    /// factors into `out` (row-major
     /// `n × n`), using `scratch` (length `n²`) for `U⁻¹`. Allocates nothing.
     pub fn information_into(&self, out: &mut [f64], scratch: &mut [f64]) -> Result<(), Error> {
         let n = self.n;
@@ -487,6 +526,10 @@ impl Rls {
         }
         self.u = u;
         self.d = d;
+        let mut w = vec![0.0; n * n];
+        let mut scratch = vec![0.0; n * n];
+        self.information_into(&mut w, &mut scratch)?;
+        self.w = w;
         self.theta.copy_from_slice(theta);
         Ok(())
     }
@@ -599,6 +642,10 @@ mod tests {
                 assert!((pw - id).abs() < 1e-9, "PW[{r},{c}] = {pw}");
             }
         }
+        // The propagated information matrix agrees with the inverse of the UD factors.
+        for (tracked, computed) in rls.information().iter().zip(&w) {
+            assert!((tracked - computed).abs() < 1e-9 * (1.0 + computed.abs()));
+        }
         let mut other = Rls::new(n, RlsSettings::default()).unwrap();
         other.set_state(rls.theta(), &p).unwrap();
         let mut p2 = vec![0.0; n * n];
@@ -627,6 +674,12 @@ mod tests {
         // The excited direction keeps the steady state of λ-forgetting:
         // P00 = (1 − λ) / 1, untouched by the caps of the others.
         assert!((p[0] - 0.1).abs() < 1e-9, "P00 = {}", p[0]);
+        // The propagated W follows the congruence of the caps.
+        let (mut w, mut scratch) = (vec![0.0; 9], vec![0.0; 9]);
+        rls.information_into(&mut w, &mut scratch).unwrap();
+        for (tracked, computed) in rls.information().iter().zip(&w) {
+            assert!((tracked - computed).abs() < 1e-9 * (1.0 + computed.abs()));
+        }
     }
 
     #[test]

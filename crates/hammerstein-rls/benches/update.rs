@@ -1,0 +1,96 @@
+//! One full identifier update (RLS + bias-free projection + extraction) and
+//! the dead-time bank, on a chapter 5-like record.
+
+use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion};
+use hammerstein_rls::{DeadTimeBank, DeadTimeSettings, FhIdentifier, Settings, Structure};
+use ts_fuzzy::Partition;
+
+/// A deterministic multi-level record of a first-order Hammerstein plant.
+fn record(n: usize, nd: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut state = 12345u64;
+    let mut level = 0.5;
+    let mut u = Vec::with_capacity(n);
+    for k in 0..n {
+        if k % 37 == 0 {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            level = (state >> 11) as f64 / (1u64 << 53) as f64;
+        }
+        u.push(level);
+    }
+    let a: f64 = (-1.0f64 / 60.0).exp();
+    let mut y = vec![0.0; n];
+    for k in 1..n {
+        let ud = if k > nd { u[k - 1 - nd] } else { 0.0 };
+        y[k] = a * y[k - 1] + (1.0 - a) * (ud * ud + 0.5 * ud);
+    }
+    (u, y)
+}
+
+fn bench_update(c: &mut Criterion) {
+    for (na, nb, ns) in [(1usize, 2usize, 6usize), (2, 3, 10)] {
+        let (u, y) = record(4000, 10);
+        let p = Partition::uniform(0.0, 1.0, ns).unwrap();
+        let structure = Structure { na, nb, nd: 10 };
+        let mut id = FhIdentifier::new(p, structure, Settings::default()).unwrap();
+        // Warm: the steady-state cost, not the first projections from scratch.
+        for k in 1..3000 {
+            id.update(u[k - 1], y[k]).unwrap();
+        }
+        let mut k = 3000;
+        c.bench_function(&format!("update na={na} nb={nb} sets={ns}"), |bch| {
+            bch.iter(|| {
+                let r = id.update(black_box(u[k - 1]), black_box(y[k])).unwrap();
+                k = if k + 1 < u.len() { k + 1 } else { 3000 };
+                r
+            })
+        });
+    }
+}
+
+fn bench_bank(c: &mut Criterion) {
+    let (u, y) = record(4000, 10);
+    let p = Partition::uniform(0.0, 1.0, 6).unwrap();
+    let dt = DeadTimeSettings {
+        nd_min: 0,
+        nd_max: 15,
+        ..DeadTimeSettings::default()
+    };
+    let mut bank = DeadTimeBank::new(p, 1, 2, Settings::default(), dt).unwrap();
+    for k in 1..3000 {
+        bank.update(u[k - 1], y[k]).unwrap();
+    }
+    let mut k = 3000;
+    c.bench_function("dead-time bank, 16 candidates (na=1 nb=2 sets=6)", |bch| {
+        bch.iter(|| {
+            let r = bank.update(black_box(u[k - 1]), black_box(y[k])).unwrap();
+            k = if k + 1 < u.len() { k + 1 } else { 3000 };
+            r
+        })
+    });
+}
+
+fn bench_construction(c: &mut Criterion) {
+    // Set-up kept out of the timings above; reported for completeness.
+    c.bench_function("construct na=1 nb=2 sets=6", |bch| {
+        bch.iter_batched(
+            || Partition::uniform(0.0, 1.0, 6).unwrap(),
+            |p| {
+                FhIdentifier::new(
+                    p,
+                    Structure {
+                        na: 1,
+                        nb: 2,
+                        nd: 10,
+                    },
+                    Settings::default(),
+                )
+            },
+            BatchSize::SmallInput,
+        )
+    });
+}
+
+criterion_group!(benches, bench_update, bench_bank, bench_construction);
+criterion_main!(benches);

@@ -1,0 +1,88 @@
+//! After construction, updates and predictions allocate nothing (a counting
+//! global allocator; this file is its own test binary).
+
+mod support;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use hammerstein_rls::{
+    BiasCompensation, DeadTimeBank, DeadTimeSettings, FhIdentifier, RlsSettings, Settings,
+    Structure, VariableForgetting,
+};
+use support::{multilevel, simulate, Nonlinearity, Rng};
+use ts_fuzzy::Partition;
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        System.realloc(ptr, layout, new_size)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn updates_and_predictions_do_not_allocate() {
+    let mut rng = Rng(5);
+    let u = multilevel(1500, &mut rng);
+    let y = simulate(Nonlinearity::SquareC, 60.0, &u, 0.005, &mut rng);
+    let settings = Settings {
+        rls: RlsSettings {
+            lambda: 0.95,
+            variable_forgetting: Some(VariableForgetting {
+                noise_std: 0.005,
+                ..Default::default()
+            }),
+            ..RlsSettings::default()
+        },
+        bias_compensation: BiasCompensation::EstimatedNoise,
+        ..Settings::default()
+    };
+    let p = Partition::uniform(0.0, 1.0, 6).unwrap();
+    let mut id = FhIdentifier::new(
+        p.clone(),
+        Structure {
+            na: 2,
+            nb: 3,
+            nd: 10,
+        },
+        settings,
+    )
+    .unwrap();
+    let dt = DeadTimeSettings {
+        nd_min: 5,
+        nd_max: 12,
+        ..Default::default()
+    };
+    let mut bank = DeadTimeBank::new(p, 1, 2, settings, dt).unwrap();
+    let future = vec![0.4; 30];
+    let mut out = vec![0.0; 30];
+
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let mut sum = 0.0;
+    for k in 1..u.len() {
+        // Including the warm-up samples and the first projection from scratch.
+        let r = id.update(u[k - 1], y[k]).unwrap();
+        sum += r.prior_error.unwrap_or(0.0);
+        bank.update(u[k - 1], y[k]).unwrap();
+        id.predict_into(&future, &mut out).unwrap();
+        sum += out[29] + id.predict_next(0.3).unwrap();
+        assert!(id.update(f64::NAN, y[k]).is_err());
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    assert!(sum.is_finite());
+    assert_eq!(after - before, 0, "allocations in the per-sample path");
+}

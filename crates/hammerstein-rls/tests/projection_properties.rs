@@ -1,0 +1,292 @@
+//! Properties of the constrained step (3.24–3.29): structure after a
+//! converged projection, agreement with an independent constrained least
+//! squares fit (alternating least squares in data space), and convergence to
+//! the truth on data from an exact FH model.
+
+mod support;
+
+use hammerstein_rls::{
+    batch_fit, BatchSettings, CovarianceBound, FhIdentifier, RlsSettings, Settings, Structure,
+};
+use proptest::prelude::*;
+use support::{multilevel, Rng};
+use ts_fuzzy::Partition;
+
+const P0: f64 = 1000.0;
+
+fn exact_settings() -> Settings {
+    Settings {
+        rls: RlsSettings {
+            lambda: 1.0,
+            p0: P0,
+            covariance_bound: CovarianceBound::Diagonal { p_max: P0 },
+            variable_forgetting: None,
+        },
+        ..Settings::default()
+    }
+}
+
+/// Simulates `y(k) = Σ a_i y(k−i) + Σ b_j f(u(k−nd−j)) + noise`, with `f`
+/// the given function.
+fn simulate_fh(
+    a: &[f64],
+    b: &[f64],
+    nd: usize,
+    f: impl Fn(f64) -> f64,
+    u: &[f64],
+    noise: f64,
+    rng: &mut Rng,
+) -> Vec<f64> {
+    let mut x = vec![0.0; u.len()];
+    for k in 0..u.len() {
+        let mut s = 0.0;
+        for (i, ai) in a.iter().enumerate() {
+            if k > i {
+                s += ai * x[k - i - 1];
+            }
+        }
+        for (j, bj) in b.iter().enumerate() {
+            if k > nd + j {
+                s += bj * f(u[k - nd - j - 1]);
+            }
+        }
+        x[k] = s;
+    }
+    x.iter().map(|v| v + noise * rng.normal()).collect()
+}
+
+fn identify(p: &Partition, s: Structure, u: &[f64], y: &[f64]) -> FhIdentifier {
+    let mut id = FhIdentifier::new(p.clone(), s, exact_settings()).unwrap();
+    for k in 1..y.len() {
+        id.update(u[k - 1], y[k]).unwrap();
+    }
+    id
+}
+
+/// The constrained least-squares fit of the data, independent of the RLS
+/// and of the projection: minimise `Σ (y − φᵀθ(a, b, d))² + |θ|²/p0` (the
+/// RLS prior) over the FH parameters by alternating least squares over
+/// `(a, b)` with `d` fixed and `(a, d)` with `b` fixed. The data enter
+/// through `G = ΦᵀΦ + I/p0` and `h = Φᵀy`, summed directly over the record.
+/// Returns `θ(a, b, d)`.
+fn als_fit(p: &Partition, s: Structure, u: &[f64], y: &[f64], start_d: &[f64]) -> Vec<f64> {
+    use nalgebra::{DMatrix, DVector};
+    let Structure { na, nb, nd } = s;
+    let ns = p.len();
+    let n = na + nb * ns;
+    // The identifier's first regression: sample k = max(na + 1, nd + nb).
+    let k0 = (na + 1).max(nd + nb);
+    let mut g = DMatrix::<f64>::identity(n, n) / P0;
+    let mut h = DVector::<f64>::zeros(n);
+    let mut phi = DVector::<f64>::zeros(n);
+    for k in k0..y.len() {
+        phi.fill(0.0);
+        for i in 1..=na {
+            phi[i - 1] = y[k - i];
+        }
+        for j in 1..=nb {
+            let m = p.membership(u[k - nd - j]);
+            phi[na + (j - 1) * ns + m.index] = m.weights[0];
+            phi[na + (j - 1) * ns + m.index + 1] = m.weights[1];
+        }
+        g += &phi * phi.transpose();
+        h += &phi * y[k];
+    }
+    let solve = |t: &DMatrix<f64>| -> DVector<f64> {
+        let lhs = t.transpose() * &g * t;
+        let rhs = t.transpose() * &h;
+        lhs.cholesky().unwrap().solve(&rhs)
+    };
+    let mut d = DVector::from_column_slice(start_d);
+    let mut b = DVector::<f64>::zeros(nb);
+    let mut a = DVector::<f64>::zeros(na);
+    for _ in 0..200_000 {
+        // θ = T_d [a; b] with d fixed.
+        let mut t = DMatrix::<f64>::zeros(n, na + nb);
+        for i in 0..na {
+            t[(i, i)] = 1.0;
+        }
+        for j in 0..nb {
+            for q in 0..ns {
+                t[(na + j * ns + q, na + j)] = d[q];
+            }
+        }
+        let x = solve(&t);
+        a.copy_from(&x.rows(0, na));
+        b.copy_from(&x.rows(na, nb));
+        // θ = T_b [a; d] with b fixed.
+        let mut t = DMatrix::<f64>::zeros(n, na + ns);
+        for i in 0..na {
+            t[(i, i)] = 1.0;
+        }
+        for j in 0..nb {
+            for q in 0..ns {
+                t[(na + j * ns + q, na + q)] = b[j];
+            }
+        }
+        let x = solve(&t);
+        let change = (x.rows(na, ns) - &d).amax();
+        a.copy_from(&x.rows(0, na));
+        d.copy_from(&x.rows(na, ns));
+        if change < 1e-12 {
+            break;
+        }
+    }
+    let mut theta: Vec<f64> = a.iter().copied().collect();
+    for bj in b.iter() {
+        for ds in d.iter() {
+            theta.push(bj * ds);
+        }
+    }
+    theta
+}
+
+/// A mildly non-Hammerstein-exact plant (a smooth f between the cores) with
+/// noise: the gFH estimate is not rank one, so the projection has work to do.
+fn noisy_case(seed: u64, na: usize, nb: usize) -> (Partition, Structure, Vec<f64>, Vec<f64>) {
+    let mut rng = Rng(seed);
+    let p = Partition::uniform(0.0, 1.0, 5).unwrap();
+    let s = Structure { na, nb, nd: 3 };
+    let u = multilevel(1200, &mut rng);
+    let (a, b): (Vec<f64>, Vec<f64>) = if na == 1 {
+        (vec![0.9], vec![0.06, 0.04][..nb].to_vec())
+    } else {
+        (vec![1.2, -0.35], vec![0.09, 0.06][..nb].to_vec())
+    };
+    let y = simulate_fh(&a, &b, 3, |x| x * x + 0.5 * x, &u, 0.01, &mut rng);
+    (p, s, u, y)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 6, ..ProptestConfig::default() })]
+
+    #[test]
+    fn converged_projection_is_rank_one_and_matches_constrained_least_squares(
+        seed in 0u64..1000, na in 1usize..=2, nb in 1usize..=2,
+    ) {
+        let (p, s, u, y) = noisy_case(seed, na, nb);
+        let mut id = FhIdentifier::new(p.clone(), s, exact_settings()).unwrap();
+        let mut last = None;
+        for k in 1..y.len() {
+            last = Some(id.update(u[k - 1], y[k]).unwrap());
+        }
+        let report = last.unwrap();
+        prop_assert!(report.projection.unwrap().is_converged(), "{report:?}");
+        let (a, b, d) = (id.a(), id.b(), id.d());
+        let theta = id.theta_constrained();
+        let ns = p.len();
+        // Rank-one structure (3.17/3.18) with the extracted b, d.
+        for j in 0..nb {
+            for q in 0..ns {
+                prop_assert!((theta[na + j * ns + q] - b[j] * d[q]).abs() <= 1e-9);
+            }
+        }
+        // (3.29): θ_{j,s} d_l − d_s θ_{j,l} = 0, and (3.28).
+        let gain = 1.0 - a.iter().sum::<f64>();
+        for j in 0..nb {
+            for q in 0..ns {
+                for l in 0..ns {
+                    let r = theta[na + j * ns + q] * d[l] - d[q] * theta[na + j * ns + l];
+                    prop_assert!(r.abs() <= 1e-9, "(3.29) residual {r}");
+                }
+            }
+        }
+        for q in 0..ns {
+            let col: f64 = (0..nb).map(|j| theta[na + j * ns + q]).sum();
+            prop_assert!((d[q] * gain - col).abs() <= 1e-9, "(3.28)");
+        }
+        // Independent constrained LS of the same data, started away from
+        // the projection's answer (d = 1).
+        let als = als_fit(&p, s, &u, &y, &vec![1.0; ns]);
+        for (i, (x, z)) in theta.iter().zip(&als).enumerate() {
+            prop_assert!((x - z).abs() <= 1e-6, "θ[{i}]: projection {x} vs ALS {z}");
+        }
+    }
+
+    #[test]
+    fn exact_fh_data_converges_to_the_truth(
+        seed in 0u64..1000,
+        na in 1usize..=2,
+        nb in 1usize..=3,
+        nd in 0usize..=6,
+    ) {
+        let mut rng = Rng(seed ^ 0xABCD);
+        let ns = 6;
+        let p = Partition::uniform(0.0, 1.0, ns).unwrap();
+        // Random monotone d, stable random a (poles inside 0.5..0.95), b > 0
+        // at unity gain.
+        let mut d = vec![rng.uniform() - 0.5];
+        for _ in 1..ns {
+            let last = *d.last().unwrap();
+            d.push(last + 0.05 + rng.uniform());
+        }
+        let a: Vec<f64> = if na == 1 {
+            vec![0.5 + 0.45 * rng.uniform()]
+        } else {
+            let (p1, p2) = (0.5 + 0.45 * rng.uniform(), 0.2 + 0.5 * rng.uniform());
+            vec![p1 + p2, -p1 * p2]
+        };
+        let raw: Vec<f64> = (0..nb).map(|_| 0.2 + rng.uniform()).collect();
+        let gain = 1.0 - a.iter().sum::<f64>();
+        let sr: f64 = raw.iter().sum();
+        let b: Vec<f64> = raw.iter().map(|v| v * gain / sr).collect();
+        let f = |x: f64| {
+            let m = p.membership(x);
+            m.weights[0] * d[m.index] + m.weights[1] * d[m.index + 1]
+        };
+        let u = multilevel(2000, &mut rng);
+        let y = simulate_fh(&a, &b, nd, f, &u, 0.0, &mut rng);
+        let s = Structure { na, nb, nd };
+        let settings = Settings {
+            rls: RlsSettings {
+                lambda: 1.0,
+                p0: 1e8,
+                covariance_bound: CovarianceBound::Diagonal { p_max: 1e8 },
+                variable_forgetting: None,
+            },
+            ..Settings::default()
+        };
+        let mut id = FhIdentifier::new(p.clone(), s, settings).unwrap();
+        for k in 1..y.len() {
+            id.update(u[k - 1], y[k]).unwrap();
+        }
+        let err = |x: &[f64], z: &[f64]| x.iter().zip(z).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        prop_assert!(err(id.a(), &a) < 1e-6, "a {:?} vs {:?}", id.a(), a);
+        prop_assert!(err(id.b(), &b) < 1e-6, "b {:?} vs {:?}", id.b(), b);
+        prop_assert!(err(id.d(), &d) < 1e-5, "d {:?} vs {:?}", id.d(), d);
+    }
+}
+
+/// Batch least squares (QR) and the online RLS with λ = 1 and the same
+/// prior solve the same problem: the same θ and the same projected model.
+#[test]
+fn batch_fit_matches_online_rls() {
+    let (p, s, u, y) = noisy_case(7, 2, 2);
+    let id = identify(&p, s, &u, &y);
+    // The identifier regresses y(k) for k ≥ max(na + 1, nd + nb) = 5 with
+    // update(u(k−1), y(k)); batch rows are k ≥ max(na, nd + nb) = 5: equal.
+    let fit = batch_fit(
+        &p,
+        s,
+        &u,
+        &y,
+        &BatchSettings {
+            p0: P0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for (x, z) in id.theta_gfh().iter().zip(&fit.theta) {
+        assert!((x - z).abs() < 1e-8, "θ: online {x} vs batch {z}");
+    }
+    for (x, z) in id.theta_constrained().iter().zip(&fit.theta_constrained) {
+        assert!((x - z).abs() < 1e-8);
+    }
+    for (x, z) in id.d().iter().zip(&fit.d) {
+        assert!((x - z).abs() < 1e-7);
+    }
+    // Warm start: an identifier started from the fit continues like the online one.
+    let mut warm = FhIdentifier::new(p.clone(), s, exact_settings()).unwrap();
+    warm.warm_start(&fit).unwrap();
+    assert_eq!(warm.d(), fit.d.as_slice());
+}
