@@ -232,6 +232,85 @@ impl DeadTimeBank {
         (t + lead).min(self.cost.len() - 1)
     }
 
+    /// [`FhIdentifier::set_prior`] for every candidate.
+    pub fn set_prior(&mut self, a: &[f64], b: &[f64], d: &[f64]) -> Result<(), Error> {
+        // Check once on the first candidate so a failure changes nothing.
+        let mut first = self.ids[0].clone();
+        first.set_prior(a, b, d)?;
+        for id in &mut self.ids {
+            id.set_prior(a, b, d)?;
+        }
+        Ok(())
+    }
+
+    /// [`FhIdentifier::observe`] for every candidate.
+    pub fn observe(&mut self, u: f64, y: f64) -> Result<(), Error> {
+        if !u.is_finite() {
+            return Err(Error::NonFinite {
+                name: "u",
+                index: 0,
+            });
+        }
+        if !y.is_finite() {
+            return Err(Error::NonFinite {
+                name: "y",
+                index: 0,
+            });
+        }
+        for id in &mut self.ids {
+            id.observe(u, y)?;
+        }
+        Ok(())
+    }
+
+    /// Appends every candidate's state and the choice (see
+    /// [`FhIdentifier::save_state`]).
+    pub fn save_state(&self, out: &mut Vec<f64>) {
+        for id in &self.ids {
+            id.save_state(out);
+        }
+        out.extend_from_slice(&self.sums);
+        out.extend_from_slice(&self.cost);
+        out.extend_from_slice(&[
+            self.weight,
+            self.chosen as f64,
+            self.pending.0 as f64,
+            self.pending.1.min(1 << 52) as f64,
+            self.scored.min(1 << 52) as f64,
+        ]);
+    }
+
+    /// Restores what [`DeadTimeBank::save_state`] wrote. On error the bank is
+    /// unchanged.
+    pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
+        let mut next = self.clone();
+        for id in &mut next.ids {
+            id.load_state(words)?;
+        }
+        let want = next.sums.len() + next.cost.len() + 5;
+        let got: Vec<f64> = words.take(want).collect();
+        if got.len() != want || got.iter().any(|x| !x.is_finite() || *x < 0.0) {
+            return Err(Error::InvalidSetting {
+                name: "saved dead-time bank",
+            });
+        }
+        let (sums, rest) = got.split_at(next.sums.len());
+        let (cost, rest) = rest.split_at(next.cost.len());
+        next.sums.copy_from_slice(sums);
+        next.cost.copy_from_slice(cost);
+        if rest[1] as usize >= next.ids.len() || rest[2] as usize >= next.ids.len() {
+            return Err(Error::InvalidSetting {
+                name: "saved dead-time bank (choice)",
+            });
+        }
+        next.weight = rest[0];
+        next.chosen = rest[1] as usize;
+        next.pending = (rest[2] as usize, rest[3] as usize);
+        next.scored = rest[4] as usize;
+        *self = next;
+        Ok(())
+    }
+
     /// The chosen dead time.
     pub fn nd(&self) -> usize {
         self.settings.nd_min + self.chosen

@@ -447,6 +447,124 @@ impl FhIdentifier {
         Ok(())
     }
 
+    /// Starts from a prior model instead of `θ = 0`: `θ = [a; b ⊗ d]` (3.18)
+    /// with `P = p0 · I`, and the prior's `a`, `b`, `d` in use until the
+    /// first regression. The controller's documented start-up prior comes in
+    /// here. Fails on wrong lengths or non-finite values, changing nothing.
+    pub fn set_prior(&mut self, a: &[f64], b: &[f64], d: &[f64]) -> Result<(), Error> {
+        let Structure { na, nb, .. } = self.structure;
+        let ns = self.partition.len();
+        crate::rls::check_len("a", a, na)?;
+        crate::rls::check_len("b", b, nb)?;
+        crate::rls::check_len("d", d, ns)?;
+        for (name, v) in [("a", a), ("b", b), ("d", d)] {
+            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+                return Err(Error::NonFinite { name, index });
+            }
+        }
+        let n = self.structure.n_params(ns);
+        let mut theta = vec![0.0; n];
+        theta[..na].copy_from_slice(a);
+        for (j, bj) in b.iter().enumerate() {
+            for (s, ds) in d.iter().enumerate() {
+                theta[na + j * ns + s] = bj * ds;
+            }
+        }
+        let mut p = vec![0.0; n * n];
+        for i in 0..n {
+            p[i * n + i] = self.settings.rls.p0;
+        }
+        self.rls.set_state(&theta, &p)?;
+        self.theta_bc.copy_from_slice(&theta);
+        self.projection.reset();
+        self.project();
+        self.a.copy_from_slice(a);
+        self.b.copy_from_slice(b);
+        self.d.copy_from_slice(d);
+        Ok(())
+    }
+
+    /// Advances the regressor history by one sample without learning from it:
+    /// a frozen estimator must still see time pass, or its regressor would
+    /// pair the wrong samples once learning resumes. NaN/inf is rejected.
+    /// Allocates nothing.
+    pub fn observe(&mut self, u: f64, y: f64) -> Result<(), Error> {
+        if !u.is_finite() {
+            return Err(Error::NonFinite {
+                name: "u",
+                index: 0,
+            });
+        }
+        if !y.is_finite() {
+            return Err(Error::NonFinite {
+                name: "y",
+                index: 0,
+            });
+        }
+        self.push_history(u, y);
+        Ok(())
+    }
+
+    /// Appends everything learned and the regressor history to `out`, for
+    /// persisting a controller: restored by [`FhIdentifier::load_state`] on an
+    /// identifier of the same structure, it continues bit for bit.
+    pub fn save_state(&self, out: &mut Vec<f64>) {
+        self.rls.save_state(out);
+        self.projection.save_state(out);
+        out.extend_from_slice(&self.y_hist);
+        out.extend_from_slice(&self.u_hist);
+        out.extend_from_slice(&self.a);
+        out.extend_from_slice(&self.b);
+        out.extend_from_slice(&self.d);
+        out.push(self.filled.min(1 << 52) as f64);
+        out.push(if self.projected { 1.0 } else { 0.0 });
+    }
+
+    /// Restores what [`FhIdentifier::save_state`] wrote. On error the
+    /// identifier is unchanged.
+    pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
+        let mut next = self.clone();
+        next.rls.load_state(words)?;
+        next.projection.load_state(words)?;
+        let tail =
+            next.y_hist.len() + next.u_hist.len() + next.a.len() + next.b.len() + next.d.len() + 2;
+        let got: Vec<f64> = words.take(tail).collect();
+        if got.len() != tail {
+            return Err(Error::LengthMismatch {
+                name: "saved identifier",
+                expected: tail,
+                found: got.len(),
+            });
+        }
+        if let Some(index) = got.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite {
+                name: "saved identifier",
+                index,
+            });
+        }
+        let mut rest = &got[..];
+        for v in [
+            &mut next.y_hist,
+            &mut next.u_hist,
+            &mut next.a,
+            &mut next.b,
+            &mut next.d,
+        ] {
+            let (head, tail) = rest.split_at(v.len());
+            v.copy_from_slice(head);
+            rest = tail;
+        }
+        if rest[0] < 0.0 {
+            return Err(Error::InvalidSetting {
+                name: "saved identifier (sample count)",
+            });
+        }
+        next.filled = rest[0] as usize;
+        next.projected = rest[1] != 0.0;
+        *self = next;
+        Ok(())
+    }
+
     /// Starts warm from a batch fit of the same structure and fuzzy sets: θ,
     /// `P` and the projected model are taken over; the history is not.
     pub fn warm_start(&mut self, fit: &crate::BatchFit) -> Result<(), Error> {

@@ -184,6 +184,36 @@ impl Rank1Projection {
         self.warm = false;
     }
 
+    /// Appends the warm-start iterate (persistence of the identifier).
+    pub fn save_state(&self, out: &mut Vec<f64>) {
+        out.extend_from_slice(&self.x);
+        out.extend_from_slice(&self.theta);
+        out.push(if self.warm { 1.0 } else { 0.0 });
+    }
+
+    /// Restores what [`Rank1Projection::save_state`] wrote; checked first.
+    pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
+        let (m, n) = (self.m(), self.n());
+        let got: Vec<f64> = words.take(m + n + 1).collect();
+        if got.len() != m + n + 1 {
+            return Err(Error::LengthMismatch {
+                name: "saved projection",
+                expected: m + n + 1,
+                found: got.len(),
+            });
+        }
+        if let Some(index) = got.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite {
+                name: "saved projection",
+                index,
+            });
+        }
+        self.x.copy_from_slice(&got[..m]);
+        self.theta.copy_from_slice(&got[m..m + n]);
+        self.warm = got[m + n] != 0.0;
+        Ok(())
+    }
+
     /// Projects `θ̂` onto the rank-one set in the metric `W` (row-major,
     /// symmetric positive definite, `n × n`). Starts from the previous
     /// result when there is one. Allocates nothing.

@@ -263,6 +263,56 @@ impl Rls {
         (&self.u, &self.d)
     }
 
+    /// Appends the whole estimator state (θ, the U-D factors, the information
+    /// matrix, the error and loss averages, λ) to `out`, for persistence.
+    pub fn save_state(&self, out: &mut Vec<f64>) {
+        out.extend_from_slice(&self.theta);
+        out.extend_from_slice(&self.u);
+        out.extend_from_slice(&self.d);
+        out.extend_from_slice(&self.w);
+        out.extend_from_slice(&[self.err_ms, self.loss, self.n_eff, self.lambda]);
+    }
+
+    /// Restores what [`Rls::save_state`] wrote. Checks everything (count,
+    /// finite, `D > 0`, λ in range) before changing anything.
+    pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
+        let n = self.n;
+        let want = 2 * n + 2 * n * n + 4;
+        let got: Vec<f64> = words.take(want).collect();
+        if got.len() != want {
+            return Err(Error::LengthMismatch {
+                name: "saved state",
+                expected: want,
+                found: got.len(),
+            });
+        }
+        if let Some(index) = got.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite {
+                name: "saved state",
+                index,
+            });
+        }
+        let (theta, rest) = got.split_at(n);
+        let (u, rest) = rest.split_at(n * n);
+        let (d, rest) = rest.split_at(n);
+        let (w, rest) = rest.split_at(n * n);
+        if d.iter().any(|&x| x <= 0.0) || rest[0] < 0.0 || rest[1] < 0.0 || rest[2] < 0.0 {
+            return Err(Error::InvalidSetting {
+                name: "saved state (covariance not positive)",
+            });
+        }
+        check_lambda(rest[3])?;
+        self.theta.copy_from_slice(theta);
+        self.u.copy_from_slice(u);
+        self.d.copy_from_slice(d);
+        self.w.copy_from_slice(w);
+        self.err_ms = rest[0];
+        self.loss = rest[1];
+        self.n_eff = rest[2];
+        self.lambda = rest[3];
+        Ok(())
+    }
+
     /// One step of (3.21–3.22) with the regressor `φ` and the measurement `y`.
     ///
     /// Bierman's UD update (Åström & Wittenmark, *Adaptive Control*, 2nd ed.,

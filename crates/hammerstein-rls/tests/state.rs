@@ -1,0 +1,149 @@
+//! Persistence and start-up of the identifier: a restored identifier
+//! continues bit for bit, a prior is in use before the first regression, and
+//! `observe` keeps the regressor aligned while learning is frozen.
+
+use hammerstein_rls::{DeadTimeBank, DeadTimeSettings, FhIdentifier, Settings, Structure};
+use ts_fuzzy::Partition;
+
+fn input(k: usize) -> f64 {
+    ((k * 7919) % 23) as f64 / 22.0
+}
+
+/// y(k) = 0.9 y(k−1) + 0.1 f(u(k−3)), f(u) = u² (nd = 2).
+fn data(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let u: Vec<f64> = (0..n).map(input).collect();
+    let mut y = vec![0.0; n];
+    for k in 3..n {
+        y[k] = 0.9 * y[k - 1] + 0.1 * u[k - 3] * u[k - 3];
+    }
+    (u, y)
+}
+
+fn identifier() -> FhIdentifier {
+    let p = Partition::uniform(0.0, 1.0, 5).unwrap();
+    FhIdentifier::new(
+        p,
+        Structure {
+            na: 1,
+            nb: 1,
+            nd: 2,
+        },
+        Settings::default(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn restored_identifier_continues_bit_for_bit() {
+    let (u, y) = data(400);
+    let mut id = identifier();
+    for k in 1..200 {
+        id.update(u[k - 1], y[k]).unwrap();
+    }
+    let mut words = Vec::new();
+    id.save_state(&mut words);
+    let mut restored = identifier();
+    restored.load_state(&mut words.iter().copied()).unwrap();
+    for k in 200..400 {
+        let (a, b) = (
+            id.update(u[k - 1], y[k]).unwrap(),
+            restored.update(u[k - 1], y[k]).unwrap(),
+        );
+        assert_eq!(a, b);
+    }
+    assert_eq!(
+        (id.a(), id.b(), id.d()),
+        (restored.a(), restored.b(), restored.d())
+    );
+
+    // Short or non-finite states are errors and change nothing.
+    let before = (restored.a().to_vec(), restored.d().to_vec());
+    assert!(restored
+        .load_state(&mut words[..words.len() - 1].iter().copied())
+        .is_err());
+    let mut bad = words.clone();
+    bad[3] = f64::NAN;
+    assert!(restored.load_state(&mut bad.iter().copied()).is_err());
+    assert_eq!(before, (restored.a().to_vec(), restored.d().to_vec()));
+}
+
+#[test]
+fn bank_state_round_trips() {
+    let (u, y) = data(600);
+    let p = Partition::uniform(0.0, 1.0, 5).unwrap();
+    let dt = DeadTimeSettings {
+        nd_min: 0,
+        nd_max: 4,
+        ..DeadTimeSettings::default()
+    };
+    let mut bank = DeadTimeBank::new(p.clone(), 1, 1, Settings::default(), dt).unwrap();
+    for k in 1..300 {
+        bank.update(u[k - 1], y[k]).unwrap();
+    }
+    let mut words = Vec::new();
+    bank.save_state(&mut words);
+    let mut restored = DeadTimeBank::new(p, 1, 1, Settings::default(), dt).unwrap();
+    restored.load_state(&mut words.iter().copied()).unwrap();
+    for k in 300..600 {
+        assert_eq!(
+            bank.update(u[k - 1], y[k]).unwrap(),
+            restored.update(u[k - 1], y[k]).unwrap()
+        );
+    }
+    assert_eq!(bank.nd(), 2);
+}
+
+#[test]
+fn prior_is_used_until_data_replace_it() {
+    let mut id = identifier();
+    let d = [0.0, 0.25, 0.5, 0.75, 1.0];
+    id.set_prior(&[0.8], &[0.2], &d).unwrap();
+    assert!(id.is_identified());
+    assert_eq!((id.a(), id.b(), id.d()), (&[0.8][..], &[0.2][..], &d[..]));
+    assert!(id.set_prior(&[0.8], &[0.2], &d[..4]).is_err());
+    assert!(id.set_prior(&[f64::NAN], &[0.2], &d).is_err());
+    // The data replace the prior: the estimate ends where an identifier
+    // started from θ = 0 ends on the same data, near the truth (a = 0.9,
+    // d = c² but for the 5-triangle approximation of u²).
+    let (u, y) = data(3000);
+    let mut cold = identifier();
+    for k in 1..3000 {
+        id.update(u[k - 1], y[k]).unwrap();
+        cold.update(u[k - 1], y[k]).unwrap();
+    }
+    assert!(
+        (id.a()[0] - cold.a()[0]).abs() < 1e-4,
+        "a = {:?} vs {:?}",
+        id.a(),
+        cold.a()
+    );
+    assert!((id.a()[0] - 0.9).abs() < 0.01, "a = {:?}", id.a());
+    for ((dj, dc), c) in id.d().iter().zip(cold.d()).zip([0.0, 0.25, 0.5, 0.75, 1.0]) {
+        assert!((dj - dc).abs() < 1e-3, "d = {:?} vs {:?}", id.d(), cold.d());
+        assert!((dj - c * c).abs() < 0.05, "d = {:?}", id.d());
+    }
+}
+
+#[test]
+fn observe_keeps_the_regressor_aligned() {
+    let (u, y) = data(2000);
+    let (mut learning, mut frozen) = (identifier(), identifier());
+    for k in 1..2000 {
+        learning.update(u[k - 1], y[k]).unwrap();
+        // Frozen for a stretch in the middle, but time still passes.
+        if (800..1000).contains(&k) {
+            frozen.observe(u[k - 1], y[k]).unwrap();
+        } else {
+            frozen.update(u[k - 1], y[k]).unwrap();
+        }
+    }
+    for (a, b) in learning.d().iter().zip(frozen.d()) {
+        assert!(
+            (a - b).abs() < 1e-3,
+            "{:?} vs {:?}",
+            learning.d(),
+            frozen.d()
+        );
+    }
+    assert!(frozen.observe(f64::NAN, 0.0).is_err());
+}
