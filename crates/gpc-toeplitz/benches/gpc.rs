@@ -3,10 +3,71 @@
 //! chapter-5 structure (na = 1, nb = 2, nd = 10).
 //!
 //! `cargo bench -p gpc-toeplitz --bench gpc -- --warm-up-time 1 --measurement-time 3`
+//!
+//! Every benchmark runs twice: `wall/…` with criterion's wall clock, and
+//! `cpu/…` with the thread's CPU clock (`CLOCK_THREAD_CPUTIME_ID`), which
+//! leaves out the time the thread waits for a core on a shared machine.
 
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+
+/// CPU time of the calling thread, in nanoseconds.
+struct ThreadCpu;
+
+fn thread_cpu_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "CLOCK_THREAD_CPUTIME_ID unavailable");
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+impl Measurement for ThreadCpu {
+    type Intermediate = u64;
+    type Value = u64;
+    fn start(&self) -> u64 {
+        thread_cpu_ns()
+    }
+    fn end(&self, start: u64) -> u64 {
+        thread_cpu_ns() - start
+    }
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+    fn zero(&self) -> u64 {
+        0
+    }
+    fn to_f64(&self, v: &u64) -> f64 {
+        *v as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &Nanoseconds
+    }
+}
+
+struct Nanoseconds;
+
+impl ValueFormatter for Nanoseconds {
+    fn scale_values(&self, _typical: f64, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+    fn scale_throughputs(
+        &self,
+        _typical: f64,
+        _t: &Throughput,
+        _values: &mut [f64],
+    ) -> &'static str {
+        "ns"
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
 use gpc_toeplitz::{
     DiophantinePredictor, Gpc, GpcSettings, Horizons, Limits, ModelDims, Past, Prediction,
     QpStatus, Reference,
@@ -72,7 +133,7 @@ fn record(hz: Horizons) -> Record {
     rec
 }
 
-fn benches(c: &mut Criterion) {
+fn benches<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
     for (hp, hc) in [(15usize, 2usize), (60, 20)] {
         let hz = Horizons::after_dead_time(hp, hc);
         let tag = format!("hp{hp}_hc{hc}");
@@ -80,14 +141,14 @@ fn benches(c: &mut Criterion) {
         let mut pred = Prediction::new(DIMS, hz).unwrap();
         let mut dio = DiophantinePredictor::new(DIMS, hz).unwrap();
         let mut flip = false;
-        c.bench_function(&format!("build_hpq_toeplitz/{tag}"), |b| {
+        c.bench_function(&format!("{clock}/build_hpq_toeplitz/{tag}"), |b| {
             b.iter(|| {
                 flip = !flip;
                 let (a, bb) = if flip { &MODEL_A } else { &MODEL_B };
                 pred.update_model(black_box(a), black_box(bb), 10).unwrap();
             })
         });
-        c.bench_function(&format!("build_hpq_diophantine/{tag}"), |b| {
+        c.bench_function(&format!("{clock}/build_hpq_diophantine/{tag}"), |b| {
             b.iter(|| {
                 flip = !flip;
                 let (a, bb) = if flip { &MODEL_A } else { &MODEL_B };
@@ -99,7 +160,7 @@ fn benches(c: &mut Criterion) {
         let mut gpc = Gpc::new(DIMS, hz, GpcSettings::default()).unwrap();
         gpc.update_model_and_dead_time(&MODEL_A.0, &MODEL_A.1, 10)
             .unwrap();
-        c.bench_function(&format!("update_model_full/{tag}"), |b| {
+        c.bench_function(&format!("{clock}/update_model_full/{tag}"), |b| {
             b.iter(|| {
                 flip = !flip;
                 let (a, bb) = if flip { &MODEL_A } else { &MODEL_B };
@@ -109,7 +170,7 @@ fn benches(c: &mut Criterion) {
         gpc.update_model(&MODEL_A.0, &MODEL_A.1).unwrap();
 
         let mut i = 0;
-        c.bench_function(&format!("unconstrained_move/{tag}"), |b| {
+        c.bench_function(&format!("{clock}/unconstrained_move/{tag}"), |b| {
             b.iter(|| {
                 i = (i + 1) % rec.v.len();
                 let past = Past {
@@ -121,7 +182,7 @@ fn benches(c: &mut Criterion) {
                     .unwrap()
             })
         });
-        c.bench_function(&format!("constrained_move_unchanged/{tag}"), |b| {
+        c.bench_function(&format!("{clock}/constrained_move_unchanged/{tag}"), |b| {
             b.iter(|| {
                 i = (i + 1) % rec.v.len();
                 let past = Past {
@@ -134,7 +195,7 @@ fn benches(c: &mut Criterion) {
                     .unwrap()
             })
         });
-        c.bench_function(&format!("constrained_move_changed/{tag}"), |b| {
+        c.bench_function(&format!("{clock}/constrained_move_changed/{tag}"), |b| {
             b.iter(|| {
                 i = (i + 1) % rec.v.len();
                 flip = !flip;
@@ -163,16 +224,33 @@ fn benches(c: &mut Criterion) {
     let (a, b4) = ([0.5, 0.2, -0.1, 0.05], [0.1, 0.2, 0.1, 0.05]);
     let mut pred = Prediction::new(dims, hz).unwrap();
     let mut dio = DiophantinePredictor::new(dims, hz).unwrap();
-    c.bench_function("build_hpq_toeplitz/na4_nb4_nd20_hp100", |b| {
-        b.iter(|| {
-            pred.update_model(black_box(&a), black_box(&b4), 20)
-                .unwrap()
-        })
-    });
-    c.bench_function("build_hpq_diophantine/na4_nb4_nd20_hp100", |b| {
-        b.iter(|| dio.update_model(black_box(&a), black_box(&b4), 20).unwrap())
-    });
+    c.bench_function(
+        &format!("{clock}/build_hpq_toeplitz/na4_nb4_nd20_hp100"),
+        |b| {
+            b.iter(|| {
+                pred.update_model(black_box(&a), black_box(&b4), 20)
+                    .unwrap()
+            })
+        },
+    );
+    c.bench_function(
+        &format!("{clock}/build_hpq_diophantine/na4_nb4_nd20_hp100"),
+        |b| b.iter(|| dio.update_model(black_box(&a), black_box(&b4), 20).unwrap()),
+    );
 }
 
-criterion_group!(gpc_benches, benches);
-criterion_main!(gpc_benches);
+fn wall(c: &mut Criterion<WallTime>) {
+    benches(c, "wall");
+}
+
+fn cpu(c: &mut Criterion<ThreadCpu>) {
+    benches(c, "cpu");
+}
+
+criterion_group!(wall_clock, wall);
+criterion_group! {
+    name = cpu_clock;
+    config = Criterion::default().with_measurement(ThreadCpu);
+    targets = cpu
+}
+criterion_main!(wall_clock, cpu_clock);

@@ -261,13 +261,9 @@ impl Gpc {
         for (r, (e, &f)) in self.err.iter_mut().zip(&self.free).enumerate() {
             *e = f - w.at(r);
         }
-        for (j, col) in self.pred.h().column_iter().enumerate() {
-            self.f_qp[j] = col
-                .as_slice()
-                .iter()
-                .zip(&self.err)
-                .map(|(h, e)| h * e)
-                .sum();
+        let h_cols = self.pred.h().as_slice().chunks_exact(hp);
+        for (f, col) in self.f_qp.iter_mut().zip(h_cols) {
+            *f = col.iter().zip(&self.err).map(|(h, e)| h * e).sum();
         }
         self.f_qp[hc] = 0.5 * self.settings.slack_linear;
         for i in 0..hc {

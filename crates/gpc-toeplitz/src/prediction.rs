@@ -234,11 +234,12 @@ pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Resu
 
 /// `out += M x`, column by column (column-major storage).
 pub(crate) fn axpy_columns(m: &DMatrix<f64>, x: &[f64], out: &mut [f64]) {
-    for (col, &xc) in m.column_iter().zip(x) {
-        if xc != 0.0 {
-            for (o, &mc) in out.iter_mut().zip(col.iter()) {
-                *o += mc * xc;
-            }
+    if m.nrows() == 0 {
+        return;
+    }
+    for (col, &xc) in m.as_slice().chunks_exact(m.nrows()).zip(x) {
+        for (o, &mc) in out.iter_mut().zip(col) {
+            *o += mc * xc;
         }
     }
 }
