@@ -6,13 +6,18 @@
 //!   nonlinearity `f` → first-order lag with dead time → noise.
 //! - [`run`] drives any [`LoopController`] against a scenario and records a
 //!   [`Trace`]; [`Metrics`] are the figures of merit chapter5.toml defines.
-//! - Reference controllers for honest comparison: [`Pi`] (SIMC-tuned).
+//! - Reference controllers for honest comparison: [`Oracle`] (the same GPC
+//!   with the true plant), [`Linear`] (adaptive linear GPC on `u`) and
+//!   [`Pi`] (SIMC-tuned).
 
 mod actuator;
 mod error;
+mod history;
+mod linear;
 mod metrics;
 mod noise;
 mod nonlinearity;
+mod oracle;
 mod pi;
 mod plant;
 mod runner;
@@ -20,13 +25,16 @@ pub mod scenario;
 
 pub use actuator::Actuator;
 pub use error::SimError;
+pub use linear::{Linear, LinearSettings};
 pub use metrics::{LevelError, Metrics, DV_TOLERANCE, LEVEL_TAIL};
 pub use noise::GaussianNoise;
 pub use nonlinearity::Nonlinearity;
+pub use oracle::Oracle;
 pub use pi::{Pi, PiGains};
 pub use plant::{Applied, HammersteinPlant};
 pub use runner::{
-    run, Build, ControllerEntry, Identified, LoopController, ModelLog, Sample, Trace,
+    reference_controllers, run, Build, ControllerEntry, Identified, LoopController, ModelLog,
+    Sample, Trace,
 };
 pub use scenario::{
     chapter5, Change, ControlSpec, PlantSpec, Reference, Scenario, ScenarioSet, SeedIdentified,

@@ -257,3 +257,21 @@ pub fn run(scenario: &Scenario, controller: &mut dyn LoopController) -> Result<T
     }
     Ok(trace)
 }
+
+/// The reference controllers, in table order: ORACLE, LINEAR (default
+/// settings) and PI.
+///
+/// ```
+/// let names: Vec<String> = fhgpc::sim::reference_controllers().into_iter().map(|e| e.name).collect();
+/// assert_eq!(names, ["ORACLE", "LINEAR", "PI"]);
+/// ```
+pub fn reference_controllers() -> Vec<ControllerEntry> {
+    use super::{Linear, LinearSettings, Oracle, Pi};
+    vec![
+        ControllerEntry::new("ORACLE", |s| Ok(Box::new(Oracle::new(s)?))),
+        ControllerEntry::new("LINEAR", |s| {
+            Ok(Box::new(Linear::new(s, LinearSettings::default())?))
+        }),
+        ControllerEntry::new("PI", |s| Ok(Box::new(Pi::new(s)))),
+    ]
+}
