@@ -103,6 +103,11 @@
 typedef struct FhgpcFuzzy FhgpcFuzzy;
 
 /**
+ * MIQP workspace (opaque).
+ */
+typedef struct FhgpcMiqp FhgpcMiqp;
+
+/**
  * Dense QP workspace (opaque).
  */
 typedef struct FhgpcQp FhgpcQp;
@@ -660,6 +665,62 @@ FhgpcStatus fhgpc_qp_multipliers(const struct FhgpcQp *qp, double *y, size_t y_l
  * Real-time safe: no allocation.
  */
 FhgpcStatus fhgpc_qp_certificate(const struct FhgpcQp *qp, double *y, size_t y_len);
+
+/**
+ * Creates a MIQP workspace for up to `n_max` variables and `m_max` rows,
+ * with a limit of `max_nodes` QP relaxations per solve (0 = the default
+ * 1000) and `qp_max_iter` iterations per relaxation (0 = the default 1000).
+ * On success `*out` is a new handle (free it with `fhgpc_miqp_free`), on
+ * failure NULL.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER`; `INVALID_CONFIG` (sizes as for
+ * `fhgpc_qp_new`); `INTERNAL`.
+ *
+ * Not real-time safe: allocates the workspace and the node storage.
+ */
+FhgpcStatus fhgpc_miqp_new(size_t n_max,
+                           size_t m_max,
+                           uint32_t max_nodes,
+                           uint32_t qp_max_iter,
+                           struct FhgpcMiqp **out);
+
+/**
+ * Frees a MIQP workspace; NULL is a no-op.
+ *
+ * Not real-time safe: frees memory.
+ */
+void fhgpc_miqp_free(struct FhgpcMiqp *miqp);
+
+/**
+ * Solves `*problem` with the variables `binaries[0 .. n_binaries]`
+ * (0-based, distinct, at most 64) restricted to {0, 1}, by branch-and-bound
+ * over QP relaxations. `incumbent` (length `n`, or NULL) is a candidate
+ * such as the previous sample's shifted solution: its binaries are rounded
+ * and fixed and one QP gives the continuous part. Writes the best point into
+ * `x[0 .. n]` and, when `nodes` is not NULL, the relaxations solved into
+ * `*nodes`.
+ *
+ * Returns `FHGPC_STATUS_OK` (proven optimal to the gap tolerance 1e-9;
+ * `x` written); `TIME_LIMIT` (the node limit stopped the search; `x` is the
+ * best feasible point found, not proven optimal); `NUMERICAL` (a limit
+ * stopped the search before any feasible point; `x` not written);
+ * `INFEASIBLE` (no assignment of the binaries is feasible; `x` not
+ * written); `INVALID_INPUT` (as for `fhgpc_qp_solve`, plus bad binary
+ * indices or a NaN, infinite or huge incumbent; nothing changed);
+ * `BUFFER_TOO_SMALL` (`x_len < n`); `NULL_POINTER` (`miqp`, `problem`,
+ * `x`, or `binaries` with `n_binaries > 0`); `INTERNAL`.
+ *
+ * Real-time safe: no allocation (even on failure); time bounded by the node
+ * and iteration limits.
+ */
+FhgpcStatus fhgpc_miqp_solve(struct FhgpcMiqp *miqp,
+                             const struct FhgpcQpProblem *problem,
+                             const size_t *binaries,
+                             size_t n_binaries,
+                             const double *incumbent,
+                             double *x,
+                             size_t x_len,
+                             uint32_t *nodes);
 
 /**
  * A static, NUL-terminated description of `status`, never NULL, for every

@@ -21,14 +21,17 @@
 //! Handles are not shared between threads without external locking;
 //! different handles may be used from different threads at once.
 
-use miqp_actuator::{QpBackend, QpError, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart};
+use miqp_actuator::{
+    MiqpError, MiqpSettings, MiqpSolver, MiqpStatus, QpBackend, QpError, QpProblem, QpSettings,
+    QpSolver, QpStatus, WarmStart, MAX_BINARIES,
+};
 
 use crate::ffi::{all_admissible, has_known_size, slice, slice_mut, to_u32, Infinity};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
     set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
     FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
-    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK,
+    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK, FHGPC_STATUS_TIME_LIMIT,
 };
 
 /// The largest workspace a handle may be created for: `n_max` variables and
@@ -73,6 +76,11 @@ pub struct FhgpcQp {
     _private: [u8; 0],
 }
 
+/// MIQP workspace (opaque).
+pub struct FhgpcMiqp {
+    _private: [u8; 0],
+}
+
 /// A solver and its capacity.
 pub(crate) struct Workspace<S> {
     solver: S,
@@ -104,6 +112,10 @@ impl<S> Workspace<S> {
 
 impl Opaque for FhgpcQp {
     type Inner = Workspace<QpSolver>;
+}
+
+impl Opaque for FhgpcMiqp {
+    type Inner = Workspace<MiqpSolver>;
 }
 
 type Rejected = (FhgpcStatus, &'static str);
@@ -445,6 +457,169 @@ pub unsafe extern "C" fn fhgpc_qp_certificate(
                 y_len,
                 "qp_certificate: the last solve was not infeasible",
             )
+        })
+    }
+}
+
+/// Creates a MIQP workspace for up to `n_max` variables and `m_max` rows,
+/// with a limit of `max_nodes` QP relaxations per solve (0 = the default
+/// 1000) and `qp_max_iter` iterations per relaxation (0 = the default 1000).
+/// On success `*out` is a new handle (free it with `fhgpc_miqp_free`), on
+/// failure NULL.
+///
+/// Returns `FHGPC_STATUS_OK`; `NULL_POINTER`; `INVALID_CONFIG` (sizes as for
+/// `fhgpc_qp_new`); `INTERNAL`.
+///
+/// Not real-time safe: allocates the workspace and the node storage.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_miqp_new(
+    n_max: usize,
+    m_max: usize,
+    max_nodes: u32,
+    qp_max_iter: u32,
+    out: *mut *mut FhgpcMiqp,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        construct(out, || {
+            check_capacity(n_max, m_max, "miqp_new")?;
+            let mut settings = MiqpSettings::default();
+            if max_nodes > 0 {
+                settings.max_nodes = max_nodes as usize;
+            }
+            if qp_max_iter > 0 {
+                settings.qp.max_iter = qp_max_iter as usize;
+            }
+            MiqpSolver::new(n_max, m_max, settings)
+                .map(|s| Workspace::new(s, n_max, m_max))
+                .map_err(|e| {
+                    set_last_error(&format!("miqp_new: {e}"));
+                    FHGPC_STATUS_INVALID_CONFIG
+                })
+        })
+    }
+}
+
+/// Frees a MIQP workspace; NULL is a no-op.
+///
+/// Not real-time safe: frees memory.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_miqp_free(miqp: *mut FhgpcMiqp) {
+    // SAFETY: forwarded caller contract.
+    unsafe { free(miqp) }
+}
+
+fn miqp_error_message(e: &MiqpError) -> &'static str {
+    match e {
+        MiqpError::Qp(q) => qp_error_message(q),
+        MiqpError::BinaryIndex { .. } => "a binary index is not below n",
+        MiqpError::DuplicateBinary { .. } => "a binary index is repeated",
+        MiqpError::TooManyBinaries { .. } => "more than 64 binaries",
+        MiqpError::Incumbent => "the incumbent has a NaN or infinite entry",
+        MiqpError::InvalidSettings { .. } => "invalid solver setting",
+    }
+}
+
+/// Solves `*problem` with the variables `binaries[0 .. n_binaries]`
+/// (0-based, distinct, at most 64) restricted to {0, 1}, by branch-and-bound
+/// over QP relaxations. `incumbent` (length `n`, or NULL) is a candidate
+/// such as the previous sample's shifted solution: its binaries are rounded
+/// and fixed and one QP gives the continuous part. Writes the best point into
+/// `x[0 .. n]` and, when `nodes` is not NULL, the relaxations solved into
+/// `*nodes`.
+///
+/// Returns `FHGPC_STATUS_OK` (proven optimal to the gap tolerance 1e-9;
+/// `x` written); `TIME_LIMIT` (the node limit stopped the search; `x` is the
+/// best feasible point found, not proven optimal); `NUMERICAL` (a limit
+/// stopped the search before any feasible point; `x` not written);
+/// `INFEASIBLE` (no assignment of the binaries is feasible; `x` not
+/// written); `INVALID_INPUT` (as for `fhgpc_qp_solve`, plus bad binary
+/// indices or a NaN, infinite or huge incumbent; nothing changed);
+/// `BUFFER_TOO_SMALL` (`x_len < n`); `NULL_POINTER` (`miqp`, `problem`,
+/// `x`, or `binaries` with `n_binaries > 0`); `INTERNAL`.
+///
+/// Real-time safe: no allocation (even on failure); time bounded by the node
+/// and iteration limits.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_miqp_solve(
+    miqp: *mut FhgpcMiqp,
+    problem: *const FhgpcQpProblem,
+    binaries: *const usize,
+    n_binaries: usize,
+    incumbent: *const f64,
+    x: *mut f64,
+    x_len: usize,
+    nodes: *mut u32,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_mut(miqp, |ws| {
+            if x.is_null() {
+                set_static_error("miqp_solve: x is NULL");
+                return FHGPC_STATUS_NULL_POINTER;
+            }
+            let p = match borrow(problem, &ws.capacity) {
+                Ok(p) => p,
+                Err((status, msg)) => {
+                    set_static_error(msg);
+                    return status;
+                }
+            };
+            let n = p.n();
+            if n_binaries > MAX_BINARIES {
+                set_static_error("miqp_solve: more than 64 binaries");
+                return FHGPC_STATUS_INVALID_INPUT;
+            }
+            let Some(bin) = slice(binaries, n_binaries) else {
+                set_static_error("miqp_solve: binaries is NULL");
+                return FHGPC_STATUS_NULL_POINTER;
+            };
+            let inc = if incumbent.is_null() {
+                None
+            } else {
+                let s = core::slice::from_raw_parts(incumbent, n);
+                if !all_admissible(s, Infinity::None) {
+                    set_static_error("miqp_solve: incumbent NaN, infinite or beyond 1e12");
+                    return FHGPC_STATUS_INVALID_INPUT;
+                }
+                Some(s)
+            };
+            let Some(x) = slice_mut(x, x_len).filter(|x| x.len() >= n) else {
+                set_static_error("miqp_solve: x_len < n");
+                return FHGPC_STATUS_BUFFER_TOO_SMALL;
+            };
+            let status = match ws.solver.solve(&p, bin, inc) {
+                Ok(s) => s,
+                Err(e) => {
+                    set_static_error(miqp_error_message(&e));
+                    return FHGPC_STATUS_INVALID_INPUT;
+                }
+            };
+            if !nodes.is_null() {
+                nodes.write(to_u32(ws.solver.nodes()));
+            }
+            if let Some(sol) = ws.solver.solution() {
+                x[..n].copy_from_slice(sol);
+            }
+            match status {
+                MiqpStatus::Optimal => FHGPC_STATUS_OK,
+                MiqpStatus::Feasible => {
+                    set_static_error("miqp_solve: node limit; best feasible point returned");
+                    FHGPC_STATUS_TIME_LIMIT
+                }
+                MiqpStatus::LimitNoSolution => {
+                    set_static_error("miqp_solve: limit reached before any feasible point");
+                    FHGPC_STATUS_NUMERICAL
+                }
+                MiqpStatus::Infeasible => {
+                    set_static_error("miqp_solve: no assignment of the binaries is feasible");
+                    FHGPC_STATUS_INFEASIBLE
+                }
+                MiqpStatus::NotConvex => {
+                    set_static_error("miqp_solve: H is not positive definite");
+                    FHGPC_STATUS_INVALID_INPUT
+                }
+            }
         })
     }
 }

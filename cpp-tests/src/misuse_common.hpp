@@ -78,4 +78,37 @@ inline FhgpcConfig small_config() {
   return cfg;
 }
 
+// Solves a small QP and MIQP once with every special value in every array
+// slot (each call is either rejected at the boundary or solved); used by the
+// floating-point-trap and no-allocation tests. `specials` is allocated by the
+// caller, so this allocates nothing itself.
+inline void qp_special_sweep(FhgpcQp *q, FhgpcMiqp *mi, const std::vector<double> &specials) {
+  for (double v : specials) {
+    for (int slot = 0; slot < 7; ++slot) {
+      double h[4] = {2, 0, 0, 2}, f[2] = {-2, -5}, a[2] = {1, 1}, b[1] = {1};
+      double lb[2] = {0, 0}, ub[2] = {1e3, 1e3}, inc[2] = {1, 0};
+      double *where[] = {&h[0], &f[1], &a[0], &b[0], &lb[1], &ub[0], &inc[0]};
+      *where[slot] = v;
+      FhgpcQpProblem p;
+      std::memset(&p, 0, sizeof p);
+      p.struct_size = sizeof p;
+      p.n = 2;
+      p.m = 1;
+      p.h = h;
+      p.f = f;
+      p.a = a;
+      p.b = b;
+      p.lb = lb;
+      p.ub = ub;
+      double x[2], y[5];
+      uint32_t count;
+      (void)fhgpc_qp_solve(q, &p, x, 2, &count);
+      (void)fhgpc_qp_multipliers(q, y, 5);
+      (void)fhgpc_qp_certificate(q, y, 5);
+      const size_t bin[1] = {1};
+      (void)fhgpc_miqp_solve(mi, &p, bin, 1, inc, x, 2, &count);
+    }
+  }
+}
+
 }  // namespace fhgpc_test

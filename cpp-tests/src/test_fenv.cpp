@@ -58,6 +58,16 @@ void fuzzy() {
   fhgpc_fuzzy_free(f);
 }
 
+void qp() {
+  FhgpcQp *q = nullptr;
+  FhgpcMiqp *mi = nullptr;
+  CHECK(fhgpc_qp_new(2, 1, 0, &q) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_miqp_new(2, 1, 0, 0, &mi) == FHGPC_STATUS_OK);
+  qp_special_sweep(q, mi, special_values());
+  fhgpc_qp_free(q);
+  fhgpc_miqp_free(mi);
+}
+
 }  // namespace
 
 int main() {
@@ -70,6 +80,7 @@ int main() {
 
   feenableexcept(kTraps);
   fuzzy();
+  qp();
   fedisableexcept(kTraps);
   return finish("test_fenv");
 }

@@ -159,10 +159,184 @@ void fuzzy() {
   fhgpc_fuzzy_free(nullptr);
 }
 
+
+// min (x0-1)^2 + (x1-2.5)^2  s.t.  x0 + x1 <= 1, x >= 0: x = (0, 1).
+struct SmallQp {
+  double h[4] = {2, 0, 0, 2};
+  double f[2] = {-2, -5};
+  double a[2] = {1, 1};
+  double b[1] = {1};
+  double lb[2] = {0, 0};
+  double ub[2] = {inf(), inf()};
+  FhgpcQpProblem view() {
+    FhgpcQpProblem p;
+    std::memset(&p, 0, sizeof p);
+    p.struct_size = sizeof p;
+    p.n = 2;
+    p.m = 1;
+    p.m_eq = 0;
+    p.h = h;
+    p.f = f;
+    p.a = a;
+    p.b = b;
+    p.lb = lb;
+    p.ub = ub;
+    return p;
+  }
+};
+
+void qp() {
+  FhgpcQp *q = reinterpret_cast<FhgpcQp *>(uintptr_t(0x10));
+  CHECK(fhgpc_qp_new(2, 1, 0, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_qp_new(0, 1, 0, &q) == FHGPC_STATUS_INVALID_CONFIG && q == nullptr);
+  q = reinterpret_cast<FhgpcQp *>(uintptr_t(0x10));
+  CHECK(fhgpc_qp_new(FHGPC_QP_MAX_DIM + 1, 1, 0, &q) == FHGPC_STATUS_INVALID_CONFIG && q == nullptr);
+  CHECK(fhgpc_qp_new(2, 1, 0, &q) == FHGPC_STATUS_OK && q != nullptr);
+
+  SmallQp d;
+  FhgpcQpProblem p = d.view();
+  double x[2] = {7, 7};
+  uint32_t it = 99;
+  CHECK(fhgpc_qp_solve(nullptr, &p, x, 2, &it) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_qp_solve(q, nullptr, x, 2, &it) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_qp_solve(q, &p, nullptr, 2, &it) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_qp_solve(q, &p, x, 1, &it) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  for (uint32_t size : wrong_sizes<FhgpcQpProblem>()) {
+    FhgpcQpProblem w = p;
+    w.struct_size = size;
+    CHECK(fhgpc_qp_solve(q, &w, x, 2, &it) == FHGPC_STATUS_INVALID_INPUT);
+  }
+  auto expect = [&](FhgpcQpProblem w, FhgpcStatus st) {
+    CHECK(fhgpc_qp_solve(q, &w, x, 2, &it) == st);
+  };
+  FhgpcQpProblem w = p;
+  w.n = 0;
+  expect(w, FHGPC_STATUS_INVALID_INPUT);
+  w = p;
+  w.n = 3;  // above n_max
+  expect(w, FHGPC_STATUS_INVALID_INPUT);
+  w = p;
+  w.m_eq = 1;  // m + m_eq above m_max
+  expect(w, FHGPC_STATUS_INVALID_INPUT);
+  w = p;
+  w.h = nullptr;
+  expect(w, FHGPC_STATUS_NULL_POINTER);
+  w = p;
+  w.a = nullptr;
+  expect(w, FHGPC_STATUS_NULL_POINTER);
+  CHECK(x[0] == 7 && x[1] == 7 && it == 99);
+  // Every array with every non-admissible value.
+  for (int k = 0; k < 6; ++k) {
+    for (double bad : special_values()) {
+      const bool number = !is_nan_bits(bad) && std::fabs(bad) <= 1e12;
+      const bool allowed_inf = (bad == inf() && (k == 3 || k == 5)) || (bad == -inf() && k == 4);
+      if (number || allowed_inf) continue;
+      SmallQp e;
+      double *arr[] = {e.h, e.f, e.a, e.b, e.lb, e.ub};
+      arr[k][0] = bad;
+      FhgpcQpProblem v = e.view();
+      CHECK(fhgpc_qp_solve(q, &v, x, 2, &it) == FHGPC_STATUS_INVALID_INPUT);
+    }
+  }
+  CHECK(x[0] == 7 && x[1] == 7 && it == 99);
+  double y[5];
+  CHECK(fhgpc_qp_multipliers(q, y, 5) == FHGPC_STATUS_INVALID_INPUT);  // no solve yet
+  {  // asymmetric and indefinite H
+    SmallQp e;
+    e.h[1] = 1.0;
+    FhgpcQpProblem v = e.view();
+    CHECK(fhgpc_qp_solve(q, &v, x, 2, &it) == FHGPC_STATUS_INVALID_INPUT);
+    e.h[1] = 0.0;
+    e.h[3] = -1.0;
+    v = e.view();
+    CHECK(fhgpc_qp_solve(q, &v, x, 2, &it) == FHGPC_STATUS_INVALID_INPUT);
+  }
+  CHECK(fhgpc_qp_solve(q, &p, x, 2, &it) == FHGPC_STATUS_OK);
+  CHECK(std::fabs(x[0]) < 1e-12 && std::fabs(x[1] - 1.0) < 1e-12);
+  CHECK(fhgpc_qp_multipliers(q, y, 4) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  CHECK(fhgpc_qp_multipliers(q, nullptr, 5) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_qp_multipliers(q, y, 5) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_qp_certificate(q, y, 5) == FHGPC_STATUS_INVALID_INPUT);
+  // Stationarity H x + f + A' y_A - y_lb + y_ub = 0.
+  CHECK(std::fabs(2 * x[0] - 2 + y[0] - y[1] + y[3]) < 1e-9);
+  CHECK(std::fabs(2 * x[1] - 5 + y[0] - y[2] + y[4]) < 1e-9);
+
+  // Without bounds (NULL lb, ub) the row alone binds: x = (-0.25, 1.25).
+  w = p;
+  w.lb = nullptr;
+  w.ub = nullptr;
+  CHECK(fhgpc_qp_solve(q, &w, x, 2, &it) == FHGPC_STATUS_OK);
+  CHECK(std::fabs(x[0] + 0.25) < 1e-12 && std::fabs(x[1] - 1.25) < 1e-12);
+
+  // Infeasible: x0 + x1 <= -1 with x >= 0; the certificate proves it.
+  SmallQp e;
+  e.b[0] = -1;
+  FhgpcQpProblem v = e.view();
+  x[0] = x[1] = 7;
+  CHECK(fhgpc_qp_solve(q, &v, x, 2, &it) == FHGPC_STATUS_INFEASIBLE);
+  CHECK(x[0] == 7 && x[1] == 7);
+  CHECK(fhgpc_qp_certificate(q, y, 5) == FHGPC_STATUS_OK);
+  CHECK(y[0] >= 0 && y[1] >= 0 && y[2] >= 0 && y[3] >= 0 && y[4] >= 0);
+  CHECK(std::fabs(y[0] - y[1] + y[3]) < 1e-9 && std::fabs(y[0] - y[2] + y[4]) < 1e-9);
+  // b'y_A - lb'y_lb = -1 (lb = 0; the infinite upper bounds carry y_ub = 0).
+  CHECK(std::fabs(-y[0] + 1.0) < 1e-9 && y[3] == 0 && y[4] == 0);
+  CHECK(fhgpc_qp_multipliers(q, y, 5) == FHGPC_STATUS_INVALID_INPUT);
+
+  fhgpc_qp_free(q);
+  fhgpc_qp_free(nullptr);
+}
+
+void miqp() {
+  FhgpcMiqp *s = reinterpret_cast<FhgpcMiqp *>(uintptr_t(0x10));
+  CHECK(fhgpc_miqp_new(0, 1, 0, 0, &s) == FHGPC_STATUS_INVALID_CONFIG && s == nullptr);
+  CHECK(fhgpc_miqp_new(2, 1, 0, 0, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_miqp_new(2, 1, 0, 0, &s) == FHGPC_STATUS_OK && s != nullptr);
+  // min (x0-0.6)^2 + (x1-0.4)^2, x binary, x0 + x1 <= 1: x = (1, 0).
+  double h[4] = {2, 0, 0, 2}, f[2] = {-1.2, -0.8}, a[2] = {1, 1}, b[1] = {1};
+  FhgpcQpProblem p;
+  std::memset(&p, 0, sizeof p);
+  p.struct_size = sizeof p;
+  p.n = 2;
+  p.m = 1;
+  p.h = h;
+  p.f = f;
+  p.a = a;
+  p.b = b;
+  const size_t bin[2] = {0, 1};
+  double x[2] = {7, 7};
+  uint32_t nodes = 0;
+  CHECK(fhgpc_miqp_solve(nullptr, &p, bin, 2, nullptr, x, 2, &nodes) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_miqp_solve(s, &p, nullptr, 2, nullptr, x, 2, &nodes) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_miqp_solve(s, &p, bin, 2, nullptr, nullptr, 2, &nodes) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_miqp_solve(s, &p, bin, 2, nullptr, x, 1, &nodes) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  const size_t out_of_range[1] = {2}, repeated[2] = {1, 1};
+  CHECK(fhgpc_miqp_solve(s, &p, out_of_range, 1, nullptr, x, 2, &nodes) == FHGPC_STATUS_INVALID_INPUT);
+  CHECK(fhgpc_miqp_solve(s, &p, repeated, 2, nullptr, x, 2, &nodes) == FHGPC_STATUS_INVALID_INPUT);
+  std::vector<size_t> many(65, 0);
+  CHECK(fhgpc_miqp_solve(s, &p, many.data(), 65, nullptr, x, 2, &nodes) == FHGPC_STATUS_INVALID_INPUT);
+  for (double bad : special_values()) {
+    if (!is_nan_bits(bad) && std::fabs(bad) <= 1e12) continue;
+    const double inc[2] = {bad, 0.0};
+    CHECK(fhgpc_miqp_solve(s, &p, bin, 2, inc, x, 2, &nodes) == FHGPC_STATUS_INVALID_INPUT);
+  }
+  CHECK(x[0] == 7 && x[1] == 7 && nodes == 0);
+  CHECK(fhgpc_miqp_solve(s, &p, bin, 2, nullptr, x, 2, &nodes) == FHGPC_STATUS_OK);
+  CHECK(x[0] == 1.0 && x[1] == 0.0 && nodes >= 1);
+  // Infeasible: x0 + x1 <= -0.5 over binaries.
+  b[0] = -0.5;
+  x[0] = x[1] = 7;
+  CHECK(fhgpc_miqp_solve(s, &p, bin, 2, nullptr, x, 2, &nodes) == FHGPC_STATUS_INFEASIBLE);
+  CHECK(x[0] == 7 && x[1] == 7);
+  fhgpc_miqp_free(s);
+  fhgpc_miqp_free(nullptr);
+}
+
 }  // namespace
 
 int main() {
   defaults();
   fuzzy();
+  qp();
+  miqp();
   return finish("test_misuse");
 }

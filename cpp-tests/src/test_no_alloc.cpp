@@ -113,6 +113,19 @@ void fuzzy() {
   fhgpc_fuzzy_free(f);
 }
 
+void qp() {
+  FhgpcQp *q = nullptr;
+  FhgpcMiqp *mi = nullptr;
+  CHECK(fhgpc_qp_new(2, 1, 0, &q) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_miqp_new(2, 1, 0, 0, &mi) == FHGPC_STATUS_OK);
+  const std::vector<double> specials = special_values();
+  long n = heap_calls_in([&] { qp_special_sweep(q, mi, specials); });
+  CHECK(n == 0);
+  if (n != 0) std::printf("QP/MIQP solves made %ld heap calls\n", n);
+  fhgpc_qp_free(q);
+  fhgpc_miqp_free(mi);
+}
+
 }  // namespace
 
 int main() {
@@ -126,5 +139,6 @@ int main() {
   fhgpc_fuzzy_free(f);
 
   fuzzy();
+  qp();
   return finish("test_no_alloc");
 }
