@@ -75,9 +75,10 @@ pub struct QpSettings {
     /// A new row is dependent on the working set when its pivot (the squared
     /// distance of the unit row from their span) is below this. Default `1e-10`.
     pub singular_tol: f64,
-    /// Components of the null direction of a dependent working set smaller
-    /// than `null_tol · max|p|` are rounding noise, not blocking multipliers.
-    /// Default `1e-10`.
+    /// Components of the null direction `p` of a dependent working set
+    /// smaller than `null_tol · max|p|` are rounding noise, not blocking
+    /// multipliers; an infeasibility certificate needs `dᵀp < −null_tol ·
+    /// Σ|p_i d_i|`. Default `1e-10`.
     pub null_tol: f64,
     /// `H` is not convex when a Cholesky pivot falls below
     /// `pd_tol · max_i H_ii`. Default `1e-13`.
@@ -188,6 +189,7 @@ pub struct QpSolver {
     cert: Vec<f64>,
     active: Vec<usize>,
     n_active: usize,
+    last_r2: f64,
     status: Option<QpStatus>,
     iterations: usize,
 }
@@ -235,6 +237,7 @@ impl QpSolver {
             cert: vec![0.0; nc],
             active: vec![0; n_max + 1],
             n_active: 0,
+            last_r2: 0.0,
             status: None,
             iterations: 0,
         })
@@ -486,6 +489,7 @@ impl QpSolver {
                 self.null[t] += self.tmpk[t];
             }
         }
+        self.last_r2 = r2;
         if r2 <= self.settings.singular_tol || k == n {
             true
         } else {
@@ -553,17 +557,24 @@ impl QpSolver {
             }
             self.v[k] = s;
         }
-        // d = b/‖m̂‖ + m·v
+        // d = b/‖m̂‖ + m·v; the right-hand sides go through d first
+        self.d[..me].copy_from_slice(p.b_eq);
+        self.d[me..me + m].copy_from_slice(p.b);
+        let (lo, up) = (me + m, me + m + n);
+        match p.lb {
+            Some(lb) => {
+                for (d, l) in self.d[lo..up].iter_mut().zip(lb) {
+                    *d = -l;
+                }
+            }
+            None => self.d[lo..up].iter_mut().for_each(|d| *d = f64::INFINITY),
+        }
+        match p.ub {
+            Some(ub) => self.d[up..nc].copy_from_slice(ub),
+            None => self.d[up..nc].iter_mut().for_each(|d| *d = f64::INFINITY),
+        }
         for j in 0..nc {
-            let rhs = if j < me {
-                p.b_eq[j]
-            } else if j < me + m {
-                p.b[j - me]
-            } else if j < me + m + n {
-                p.lb.map_or(f64::INFINITY, |lb| -lb[j - me - m])
-            } else {
-                p.ub.map_or(f64::INFINITY, |ub| ub[j - me - m - n])
-            };
+            let rhs = self.d[j];
             let inv = self.inv_norm[j];
             self.d[j] = if inv == 0.0 {
                 // zero row: 0 <= rhs (or 0 = rhs) holds or is infeasible alone
@@ -705,14 +716,16 @@ impl QpSolver {
                 }
                 if block == usize::MAX {
                     // dᵀp is the violation the certificate proves; trust it
-                    // only when it exceeds the tolerance at the certificate's
-                    // own scale, else the direction is rounding noise
-                    let (mut dp, mut p1) = (0.0, 0.0);
+                    // only when it is clear of the rounding in its own terms
+                    let (mut dp, mut scale) = (0.0, 0.0);
                     for t in 0..k {
-                        dp += self.lam_star[t] * self.d[self.work[t]];
-                        p1 += self.lam_star[t].abs();
+                        let term = self.lam_star[t] * self.d[self.work[t]];
+                        dp += term;
+                        scale += term.abs();
                     }
-                    if dp < -st.primal_tol * p1 {
+                    // and only when the rows really cancel: ‖Σ p_i m_i‖ = ‖r‖
+                    let p1: f64 = self.lam_star[..k].iter().map(|v| v.abs()).sum();
+                    if dp < -st.null_tol * scale && self.last_r2.sqrt() <= st.null_tol * p1 {
                         return Some(self.finish_infeasible(k));
                     }
                     return None;
@@ -769,7 +782,12 @@ impl QpSolver {
                 if dj == f64::INFINITY || self.in_w[j] {
                     continue;
                 }
-                let s = dj - self.dot_row(j, &self.z[..n]);
+                // the unconstrained start z = 0 (the common cold case) needs no product
+                let s = if k == 0 {
+                    dj
+                } else {
+                    dj - self.dot_row(j, &self.z[..n])
+                };
                 if s < smin {
                     smin = s;
                     jmin = j;

@@ -6,21 +6,33 @@ use miqp_actuator::{
     QpStatus, WarmStart,
 };
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    // only the measuring thread counts: the test harness allocates on its own
+    static ACTIVE: Cell<bool> = const { Cell::new(false) };
+}
+
+fn note() {
+    if ACTIVE.with(|a| a.get()) {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        note();
         System.alloc(l)
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         System.dealloc(p, l)
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        note();
         System.realloc(p, l, n)
     }
 }
@@ -30,7 +42,9 @@ static GLOBAL: Counting = Counting;
 
 fn allocations_in(f: impl FnOnce()) -> usize {
     let before = ALLOCS.load(Ordering::SeqCst);
+    ACTIVE.with(|a| a.set(true));
     f();
+    ACTIVE.with(|a| a.set(false));
     ALLOCS.load(Ordering::SeqCst) - before
 }
 

@@ -1,6 +1,9 @@
 //! Reader for `data/gpc_qp_instances.txt` (format in
 //! `data/gen_gpc_qp_instances.py`) and the QP each instance stands for.
 
+// Shared by both bench binaries; each uses a part of it.
+#![allow(dead_code)]
+
 use std::time::Instant;
 
 /// One size block of the instance file.

@@ -1,0 +1,122 @@
+//! The backlash MIQP of DESIGN.md with hc = 2 (4 binaries), on instances
+//! built from the Hp = 15, Hc = 2 GPC QPs of `data/gpc_qp_instances.txt`
+//! (System A's tuning: a = exp(−1/120), λ = 0.4): the GPC's `H_g`, `f_g`,
+//! `u_a(−1) = vprev`, `u_c(−1) = vprev + dprev·w/2` (the command at the edge
+//! of the dead band in the last move's direction), `w = 0.04`, command rate
+//! limit `du_max = 0.05` (comparable to w, where the MIQP matters), and
+//! `K = f'(u_a(−1))` of System A's `f(u) = ln(30u + 1)/3.43`.
+//!
+//! Prints median and p99 per solve and checks each optimum against the
+//! enumeration of all 16 binary fixings; then criterion over the sweep. Run:
+//! `cargo bench -p miqp-actuator --bench backlash_miqp -- --warm-up-time 1 --measurement-time 3`
+
+mod common;
+
+use common::{load, median_p99, time_per_call};
+use criterion::{black_box, Criterion};
+use miqp_actuator::{
+    BacklashMld, MiqpSettings, MiqpSolver, MiqpStatus, QpBackend, QpProblem, QpSettings, QpSolver,
+    QpStatus, WarmStart,
+};
+
+const W: f64 = 0.04;
+const DU_MAX: f64 = 0.05;
+const RHO: f64 = 1e-3;
+const EPS: f64 = 1e-6;
+
+struct Instance {
+    h: Vec<f64>,
+    f: Vec<f64>,
+    a: Vec<f64>,
+    b: Vec<f64>,
+}
+
+fn build() -> (BacklashMld, Vec<f64>, Vec<f64>, Vec<Instance>) {
+    let sizes = load();
+    let s = sizes
+        .iter()
+        .find(|s| s.hp == 15 && s.hc == 2)
+        .expect("Hp=15, Hc=2");
+    let mld = BacklashMld::new(2, 0.0, 1.0, W, DU_MAX).unwrap();
+    let (n, m) = (mld.n(), mld.m());
+    let (mut lb, mut ub) = (vec![0.0; n], vec![0.0; n]);
+    mld.bounds_to(&mut lb, &mut ub).unwrap();
+    let inst = s
+        .inst
+        .iter()
+        .map(|(fg, vprev, dprev)| {
+            let ua = *vprev;
+            let uc = (ua + dprev * 0.5 * W).clamp(0.0, 1.0);
+            let k = 30.0 / (3.43 * (30.0 * ua + 1.0));
+            let (mut h, mut f) = (vec![0.0; n * n], vec![0.0; n]);
+            mld.cost_to(&s.h, fg, k, uc, ua, RHO, EPS, &mut h, &mut f)
+                .unwrap();
+            let (mut a, mut b) = (vec![0.0; m * n], vec![0.0; m]);
+            mld.rows_to(uc, ua, &mut a, &mut b).unwrap();
+            Instance { h, f, a, b }
+        })
+        .collect();
+    (mld, lb, ub, inst)
+}
+
+fn main() {
+    let (mld, lb, ub, inst) = build();
+    let (n, m) = (mld.n(), mld.m());
+    let mut bins = [0usize; 4];
+    mld.binaries_to(&mut bins);
+    let mut s = MiqpSolver::new(n, m, MiqpSettings::default()).unwrap();
+    let mut qp = QpSolver::new(n, m, QpSettings::default()).unwrap();
+    let mut times = Vec::new();
+    let mut nodes = Vec::new();
+    let mut worst = 0.0f64;
+    for d in &inst {
+        let p = QpProblem::new(&d.h, &d.f)
+            .with_inequalities(&d.a, &d.b)
+            .with_bounds(&lb, &ub);
+        times.push(time_per_call(20, || {
+            black_box(s.solve(black_box(&p), &bins, None).unwrap());
+        }));
+        assert_eq!(s.solve(&p, &bins, None).unwrap(), MiqpStatus::Optimal);
+        nodes.push(s.nodes() as f64);
+        // enumeration of the 16 fixings
+        let mut best = f64::INFINITY;
+        for mask in 0..16u32 {
+            let (mut l, mut u) = (lb.clone(), ub.clone());
+            for (t, &i) in bins.iter().enumerate() {
+                l[i] = (mask >> t & 1) as f64;
+                u[i] = l[i];
+            }
+            let q = QpProblem::new(&d.h, &d.f)
+                .with_inequalities(&d.a, &d.b)
+                .with_bounds(&l, &u);
+            if qp.solve(&q, WarmStart::Cold).unwrap() == QpStatus::Optimal {
+                best = best.min(qp.objective().unwrap());
+            }
+        }
+        let o = s.objective().unwrap();
+        worst = worst.max((o - best).abs() / best.abs().max(1e-12));
+    }
+    let (tm, t99) = median_p99(&mut times);
+    let (nm, n99) = median_p99(&mut nodes);
+    println!(
+        "backlash MIQP hc=2 (4 binaries), {} instances: median {:.2} us, p99 {:.2} us; nodes median {} p99 {}; max rel. objective difference to enumeration {:.1e}",
+        inst.len(),
+        tm * 1e6,
+        t99 * 1e6,
+        nm,
+        n99,
+        worst
+    );
+    let mut c = Criterion::default().configure_from_args();
+    c.bench_function("backlash_miqp_hc2_sweep", |bench| {
+        bench.iter(|| {
+            for d in &inst {
+                let p = QpProblem::new(&d.h, &d.f)
+                    .with_inequalities(&d.a, &d.b)
+                    .with_bounds(&lb, &ub);
+                black_box(s.solve(&p, &bins, None).unwrap());
+            }
+        })
+    });
+    c.final_summary();
+}
