@@ -26,6 +26,31 @@
 //!   `solve` each sample with new `f`, `b`, bounds.
 //! - Constraint numbering (multipliers, active set, warm start):
 //!   [`ConstraintIndex`].
+//! - [`ClarabelQp`]: the same [`QpBackend`] trait over Clarabel (interior
+//!   point), the reference in tests and a robust fallback; it allocates.
+//!
+//! # MIQP
+//!
+//! [`MiqpSolver::solve`]`(&problem, binaries, incumbent)` runs
+//! branch-and-bound over [`QpSolver`] (warm-started children, depth-first
+//! then best-bound, node/time limits, preallocated node storage) and returns
+//! [`MiqpStatus`]: proven `Optimal`, `Feasible` (a limit stopped it),
+//! `Infeasible`, `LimitNoSolution`, `NotConvex`.
+//!
+//! # Actuators
+//!
+//! Simulators [`Saturation`], [`RateLimit`], [`Backlash`] ([`Actuator`]
+//! trait, state = output); [`amplitude_rate_rows_to`] writes saturation and
+//! rate limits over a horizon as linear rows; [`BacklashMld`] writes the
+//! backlash as mixed-logical rows with big-M from `[u_min, u_max]` and `w`,
+//! and the GPC cost through it ([`BacklashMld::cost_to`]).
+//!
+//! # Benchmarks
+//!
+//! `cargo bench -p miqp-actuator --bench gpc_qp -- --warm-up-time 1 --measurement-time 3`
+//! (the GPC QP instances of `benches/data/`, this solver and Clarabel, medians
+//! and p99 per solve, answer differences) and
+//! `cargo bench -p miqp-actuator --bench backlash_miqp -- --warm-up-time 1 --measurement-time 3`.
 #![allow(non_snake_case)]
 // Index loops mirror the subscripts of the factorisation formulas.
 #![allow(clippy::needless_range_loop)]
