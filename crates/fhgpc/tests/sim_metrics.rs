@@ -145,3 +145,62 @@ fn a_non_finite_command_is_an_error() {
     let err = run(set.get("tiny").unwrap(), &mut Broken(0)).unwrap_err();
     assert_eq!(err, SimError::NonFiniteCommand { sample: 3 });
 }
+
+/// Ten levels of ten samples, |e| = 0.01 × level index; τ changes at 25 s,
+/// f at 62 s. After the first change the whole levels are [30, 40), [40, 50),
+/// [50, 60) (the one holding 62 s belongs to neither); after the second,
+/// [70, 80), [80, 90), [90, 100).
+#[test]
+fn settled_levels_count_whole_levels_after_each_change() {
+    let set = ScenarioSet::parse(
+        r#"
+        [[scenario]]
+        name = "steps"
+        sample_time = 1.0
+        duration = 100.0
+        delay = 1
+        nonlinearity = "square_c"
+        tau = 5.0
+        u_min = 0.0
+        u_max = 1.0
+        u_init = 0.0
+        n_sets = 3
+        dv_max = 0.1
+        na = 1
+        nb = 2
+        reference = { kind = "pulse", low = 0.2, high = 0.4, half_period = 10.0 }
+        tuning = { lambda = 0.1, hc = 1, hp = 2, xi = 0.7 }
+        changes = [ { at = 25.0, tau = 2.0 }, { at = 62.0, nonlinearity = "cubic" } ]
+        "#,
+    )
+    .unwrap();
+    let s = set.get("steps").unwrap();
+    let n = s.samples;
+    let r: Vec<f64> = (0..n).map(|k| s.reference.at(k as f64)).collect();
+    let y: Vec<f64> = (0..n).map(|k| r[k] - 0.01 * (k / 10) as f64).collect();
+    let trace = fhgpc::sim::Trace {
+        t: (0..n).map(|k| k as f64).collect(),
+        r,
+        y,
+        u: vec![0.0; n],
+        v: vec![0.0; n],
+        dv: vec![0.0; n],
+        u_a: vec![0.0; n],
+        v_true: vec![0.0; n],
+        model: None,
+    };
+    let m = Metrics::of(&trace, s);
+    assert_eq!(m.levels.len(), 10);
+    for (i, l) in m.levels.iter().enumerate() {
+        assert!((l.mean_abs_error - 0.01 * i as f64).abs() < 1e-12);
+    }
+    let settled = m.settled_after_changes(s, 2, 3);
+    assert_eq!(settled.len(), 2);
+    assert_eq!((settled[0].from_level, settled[0].checked), (2, 2));
+    assert!((settled[0].worst - 0.05).abs() < 1e-12);
+    assert_eq!((settled[1].from_level, settled[1].checked), (3, 1));
+    assert!((settled[1].worst - 0.09).abs() < 1e-12);
+    let none = m.settled_after_changes(s, 4, 4);
+    assert_eq!(none[0].checked, 0);
+    assert!(none[0].worst.is_nan());
+}

@@ -27,6 +27,26 @@ pub struct LevelError {
     pub mean_abs_error: f64,
 }
 
+/// How well the levels after one plant change settle (issue 8, `varying`).
+///
+/// ```
+/// let s = fhgpc::sim::SettledLevels { change: 0, from_level: 3, checked: 5, worst: 0.004 };
+/// assert!(s.worst < 0.012);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SettledLevels {
+    /// Index of the change in the scenario's `changes`.
+    pub change: usize,
+    /// The first level checked, counting from 1 the levels that start at or
+    /// after the change.
+    pub from_level: usize,
+    /// Number of levels checked: from `from_level` to the last level that
+    /// ends before the next change (or the run).
+    pub checked: usize,
+    /// The largest [`LevelError::mean_abs_error`] among them (NaN if none).
+    pub worst: f64,
+}
+
 /// The metrics of one run. Over samples `k = 0 … N−1`, `e = r − y`:
 ///
 /// ```text
@@ -73,6 +93,47 @@ fn max_finite(values: impl Iterator<Item = f64>) -> f64 {
 }
 
 impl Metrics {
+    /// Per change of `scenario`, the worst level error from level
+    /// `from_after_tau` (a change of τ) or `from_after_f` (a change of the
+    /// nonlinearity, or of both) on; see [`SettledLevels`].
+    pub fn settled_after_changes(
+        &self,
+        scenario: &Scenario,
+        from_after_tau: usize,
+        from_after_f: usize,
+    ) -> Vec<SettledLevels> {
+        let changes = &scenario.plant.changes;
+        let sample_of = |at: f64| (at / scenario.plant.sample_time).ceil() as usize;
+        changes
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let from_level = if c.nonlinearity.is_some() {
+                    from_after_f
+                } else {
+                    from_after_tau
+                };
+                let start = sample_of(c.at);
+                let stop = changes.get(i + 1).map_or(usize::MAX, |n| sample_of(n.at));
+                let after: Vec<&LevelError> = self
+                    .levels
+                    .iter()
+                    .filter(|l| l.start >= start && l.end <= stop)
+                    .skip(from_level.saturating_sub(1))
+                    .collect();
+                SettledLevels {
+                    change: i,
+                    from_level,
+                    checked: after.len(),
+                    worst: after
+                        .iter()
+                        .map(|l| l.mean_abs_error)
+                        .fold(f64::NAN, f64::max),
+                }
+            })
+            .collect()
+    }
+
     /// The metrics of `trace`, a run of `scenario`.
     pub fn of(trace: &Trace, scenario: &Scenario) -> Self {
         let n = trace.samples();
@@ -98,7 +159,7 @@ impl Metrics {
             .count();
         let f_end = scenario.plant.nonlinearity_at(n.saturating_sub(1));
         let d_error = trace.model.as_ref().map_or(f64::NAN, |log| {
-            if log.samples() == 0 || log.cores.len() != log.shape.2 {
+            if log.samples() == 0 || log.shape.2 == 0 || log.cores.len() != log.shape.2 {
                 return f64::NAN;
             }
             let d = log.d_at(log.samples() - 1);

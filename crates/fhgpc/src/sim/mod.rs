@@ -6,6 +6,7 @@
 //!   nonlinearity `f` → first-order lag with dead time → noise.
 //! - [`run`] drives any [`LoopController`] against a scenario and records a
 //!   [`Trace`]; [`Metrics`] are the figures of merit chapter5.toml defines.
+//! - [`plot`]: SVG line charts for the main job.
 //! - Reference controllers for honest comparison: [`Oracle`] (the same GPC
 //!   with the true plant), [`Linear`] (adaptive linear GPC on `u`) and
 //!   [`Pi`] (SIMC-tuned).
@@ -20,13 +21,14 @@ mod nonlinearity;
 mod oracle;
 mod pi;
 mod plant;
+pub mod plot;
 mod runner;
 pub mod scenario;
 
 pub use actuator::Actuator;
 pub use error::SimError;
 pub use linear::{Linear, LinearSettings};
-pub use metrics::{LevelError, Metrics, DV_TOLERANCE, LEVEL_TAIL};
+pub use metrics::{LevelError, Metrics, SettledLevels, DV_TOLERANCE, LEVEL_TAIL};
 pub use noise::GaussianNoise;
 pub use nonlinearity::Nonlinearity;
 pub use oracle::Oracle;

@@ -1,0 +1,488 @@
+//! The main job: every chapter 5 scenario for every registered controller.
+//!
+//! ```text
+//! cargo run --release -p fhgpc --example chapter5 [OUT_DIR]
+//! ```
+//!
+//! Prints the comparison tables and writes, per scenario, `<name>.csv` (every
+//! signal of every controller) and SVG plots into `OUT_DIR` (default
+//! `out/chapter5`): `<name>_output.svg` (set point and outputs),
+//! `<name>_inputs.svg` (u, v with its bounds, Δv with ±dv_max),
+//! `<name>_model.svg` (identified consequents against the true f over time,
+//! the pole, the dead-time estimate).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use fhgpc::sim::plot::{colour, figure, Panel, Series, Stroke};
+use fhgpc::sim::{chapter5, reference_controllers, run, ControllerEntry, Metrics, Scenario, Trace};
+
+/// The controllers of the comparison, in table order. The fuzzy Hammerstein
+/// GPC joins with one `entries.insert(0, ControllerEntry::new(...))`.
+fn controllers() -> Vec<ControllerEntry> {
+    reference_controllers()
+}
+
+/// Colour of set points and true values, and of limits.
+const TRUTH: &str = "#000000";
+const BOUND: &str = "#888888";
+
+/// One controller's model over a run, as plot columns.
+struct ModelHistory<'a> {
+    colour: &'static str,
+    outcome: &'a Outcome,
+    /// `d[j][k]`: consequent j at sample k.
+    d: Vec<Vec<f64>>,
+    /// `a₁(k)` (empty without an `a`).
+    a1: Vec<f64>,
+}
+
+struct Outcome {
+    controller: String,
+    trace: Trace,
+    metrics: Metrics,
+    seconds: f64,
+}
+
+fn main() {
+    if let Err(e) = main_job() {
+        eprintln!("chapter5: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn main_job() -> Result<(), Box<dyn std::error::Error>> {
+    let out_dir = PathBuf::from(
+        std::env::args()
+            .nth(1)
+            .unwrap_or_else(|| "out/chapter5".into()),
+    );
+    std::fs::create_dir_all(&out_dir)?;
+    let set = chapter5()?;
+    let entries = controllers();
+    let started = Instant::now();
+    let mut results: Vec<(&Scenario, Vec<Outcome>)> = Vec::new();
+    let total = set.scenarios().len() * entries.len();
+    let mut done = 0;
+    for scenario in set.scenarios() {
+        let mut outcomes = Vec::new();
+        for entry in &entries {
+            done += 1;
+            eprint!(
+                "[{done:>2}/{total}] {:<24} {:<10} ",
+                scenario.name, entry.name
+            );
+            let t0 = Instant::now();
+            let mut controller = (entry.build)(scenario)?;
+            match run(scenario, controller.as_mut()) {
+                Ok(trace) => {
+                    let seconds = t0.elapsed().as_secs_f64();
+                    eprintln!("{seconds:6.2} s");
+                    outcomes.push(Outcome {
+                        controller: entry.name.clone(),
+                        metrics: Metrics::of(&trace, scenario),
+                        trace,
+                        seconds,
+                    });
+                }
+                Err(e) => eprintln!("failed: {e}"),
+            }
+        }
+        write_csv(&out_dir, scenario, &outcomes)?;
+        write_plots(&out_dir, scenario, &outcomes)?;
+        results.push((scenario, outcomes));
+    }
+    print_performance(&results);
+    print_identification(&results);
+    print_settling(&results);
+    println!(
+        "\n{} runs in {:.1} s; CSV and SVG files in {}",
+        total,
+        started.elapsed().as_secs_f64(),
+        out_dir.display()
+    );
+    Ok(())
+}
+
+fn fmt_or_dash(x: f64, decimals: usize) -> String {
+    if x.is_nan() {
+        "-".into()
+    } else {
+        format!("{x:.decimals$}")
+    }
+}
+
+/// A short coefficient list; long ones (a numerator spanning an uncertain
+/// dead time) as their count, largest tap and sum.
+fn fmt_list(xs: &[f64]) -> String {
+    if xs.len() > 3 {
+        let (arg, max) =
+            xs.iter().enumerate().fold(
+                (0, f64::NEG_INFINITY),
+                |m, (j, &x)| if x > m.1 { (j, x) } else { m },
+            );
+        return format!(
+            "{} taps, max b{}={:.4}, sum {:.4}",
+            xs.len(),
+            arg + 1,
+            max,
+            xs.iter().sum::<f64>()
+        );
+    }
+    let inner: Vec<String> = xs.iter().map(|x| fmt_or_dash(*x, 4)).collect();
+    format!("[{}]", inner.join(", "))
+}
+
+fn print_performance(results: &[(&Scenario, Vec<Outcome>)]) {
+    println!("\nPerformance (iae_late over the second half; ratio to ORACLE's)");
+    println!(
+        "{:<24} {:<10} {:>9} {:>9} {:>7} {:>8} {:>8} {:>7} {:>6} {:>7}",
+        "scenario",
+        "controller",
+        "iae",
+        "iae_late",
+        "/ORACLE",
+        "max|dv|",
+        "max|du|",
+        "u_viol",
+        "dv>max",
+        "time s"
+    );
+    for (scenario, outcomes) in results {
+        let oracle = outcomes
+            .iter()
+            .find(|o| o.controller == "ORACLE")
+            .map_or(f64::NAN, |o| o.metrics.iae_late);
+        for o in outcomes {
+            let m = &o.metrics;
+            println!(
+                "{:<24} {:<10} {:>9.2} {:>9.2} {:>7.3} {:>8} {:>8.4} {:>7} {:>6} {:>7.2}",
+                scenario.name,
+                o.controller,
+                m.iae,
+                m.iae_late,
+                m.iae_late / oracle,
+                fmt_or_dash(m.max_abs_dv, 4),
+                m.max_abs_du,
+                if m.u_violation == 0.0 {
+                    "0".to_owned()
+                } else {
+                    format!("{:.1e}", m.u_violation)
+                },
+                m.dv_violations,
+                o.seconds
+            );
+        }
+    }
+}
+
+fn print_identification(results: &[(&Scenario, Vec<Outcome>)]) {
+    println!(
+        "\nIdentification at the end of the run (truth: the final plant; seed: its printed values)"
+    );
+    println!(
+        "{:<24} {:<10} {:>8} {:>8} {:>8} {:<20} {:<18} {:<18} {:>7} {:>8} {:>7}",
+        "scenario",
+        "controller",
+        "a",
+        "a true",
+        "a seed",
+        "b",
+        "b true",
+        "b seed",
+        "d_err",
+        "seed d_e",
+        "nd/true"
+    );
+    for (scenario, outcomes) in results {
+        let p = &scenario.plant;
+        let last = scenario.samples - 1;
+        let a_true = p.pole_at(last);
+        let f = p.nonlinearity_at(last);
+        let n_sets = scenario.control.n_sets;
+        let seed = scenario.seed_identified.as_ref();
+        let seed_d_error = seed.map_or(f64::NAN, |s| {
+            s.d.iter()
+                .enumerate()
+                .map(|(j, d)| {
+                    let c = p.u_min + (p.u_max - p.u_min) * j as f64 / (n_sets - 1) as f64;
+                    (d - f.eval(c)).abs()
+                })
+                .fold(0.0, f64::max)
+        });
+        for o in outcomes {
+            let Some(log) = o.trace.model.as_ref().filter(|l| l.samples() > 0) else {
+                println!("{:<24} {:<10} (no model)", scenario.name, o.controller);
+                continue;
+            };
+            let k = log.samples() - 1;
+            println!(
+                "{:<24} {:<10} {:>8} {:>8.4} {:>8} {:<20} {:<18} {:<18} {:>7} {:>8} {:>3}/{:<3}",
+                scenario.name,
+                o.controller,
+                fmt_list(log.a_at(k)),
+                a_true,
+                seed.map_or("-".into(), |s| fmt_list(&s.a)),
+                fmt_list(log.b_at(k)),
+                fmt_list(&[1.0 - a_true, 0.0]),
+                seed.map_or("-".into(), |s| fmt_list(&s.b)),
+                fmt_or_dash(o.metrics.d_error, 4),
+                fmt_or_dash(seed_d_error, 4),
+                fmt_or_dash(log.nd[k], 0),
+                p.delay
+            );
+        }
+    }
+}
+
+/// Issue 8's `varying` criterion: from the third level after each change of
+/// τ and the fifth after the change of f, every level's mean |e| over its
+/// last 100 samples below 0.012.
+fn print_settling(results: &[(&Scenario, Vec<Outcome>)]) {
+    const LIMIT: f64 = 0.012;
+    println!(
+        "\nSettling after plant changes (worst level mean |e|, last 100 samples; limit {LIMIT})"
+    );
+    for (scenario, outcomes) in results.iter().filter(|(s, _)| !s.plant.changes.is_empty()) {
+        for o in outcomes {
+            let cells: Vec<String> = o
+                .metrics
+                .settled_after_changes(scenario, 3, 5)
+                .iter()
+                .map(|s| {
+                    let at = scenario.plant.changes[s.change].at;
+                    let verdict = if s.worst < LIMIT { "ok" } else { "NO" };
+                    format!(
+                        "t={at:.0}: {:.4} over {} levels from #{} {verdict}",
+                        s.worst, s.checked, s.from_level
+                    )
+                })
+                .collect();
+            println!(
+                "{:<24} {:<10} {}",
+                scenario.name,
+                o.controller,
+                cells.join(" | ")
+            );
+        }
+    }
+}
+
+fn write_csv(dir: &Path, scenario: &Scenario, outcomes: &[Outcome]) -> std::io::Result<()> {
+    let mut header = String::from("t,r");
+    for o in outcomes {
+        let c = &o.controller;
+        let _ = write!(header, ",y_{c},u_{c},v_{c},dv_{c},u_a_{c},v_true_{c}");
+        if let Some(log) = &o.trace.model {
+            let (na, nb, ns) = log.shape;
+            for i in 1..=na {
+                let _ = write!(header, ",a{i}_{c}");
+            }
+            for j in 1..=nb {
+                let _ = write!(header, ",b{j}_{c}");
+            }
+            for j in 1..=ns {
+                let _ = write!(header, ",d{j}_{c}");
+            }
+            let _ = write!(header, ",nd_{c}");
+        }
+    }
+    let mut text = header;
+    text.push('\n');
+    for k in 0..scenario.samples {
+        let _ = write!(
+            text,
+            "{},{}",
+            outcomes.first().map_or(0.0, |o| o.trace.t[k]),
+            scenario.reference.at(scenario.time(k))
+        );
+        for o in outcomes {
+            let t = &o.trace;
+            let _ = write!(
+                text,
+                ",{},{},{},{},{},{}",
+                t.y[k], t.u[k], t.v[k], t.dv[k], t.u_a[k], t.v_true[k]
+            );
+            if let Some(log) = &t.model {
+                for x in log.a_at(k).iter().chain(log.b_at(k)).chain(log.d_at(k)) {
+                    let _ = write!(text, ",{x}");
+                }
+                let _ = write!(text, ",{}", log.nd[k]);
+            }
+        }
+        text.push('\n');
+    }
+    std::fs::write(dir.join(format!("{}.csv", scenario.name)), text)
+}
+
+fn write_plots(dir: &Path, scenario: &Scenario, outcomes: &[Outcome]) -> std::io::Result<()> {
+    let Some(first) = outcomes.first() else {
+        return Ok(());
+    };
+    let t = &first.trace.t;
+    let name = &scenario.name;
+    let p = &scenario.plant;
+    let c = &scenario.control;
+
+    let mut output = Panel::new("set point and output", "t (s)", "y");
+    output
+        .series
+        .push(Series::new("set point", t, &first.trace.r, Stroke::Dashed).coloured(TRUTH));
+    let errors: Vec<Vec<f64>> = outcomes
+        .iter()
+        .map(|o| {
+            o.trace
+                .r
+                .iter()
+                .zip(&o.trace.y)
+                .map(|(r, y)| r - y)
+                .collect()
+        })
+        .collect();
+    let mut error = Panel::new("tracking error e = r - y", "t (s)", "e");
+    for (i, (o, e)) in outcomes.iter().zip(&errors).enumerate() {
+        output
+            .series
+            .push(Series::new(&o.controller, t, &o.trace.y, Stroke::Solid).coloured(colour(i)));
+        error
+            .series
+            .push(Series::new(&o.controller, t, e, Stroke::Solid).coloured(colour(i)));
+    }
+    std::fs::write(
+        dir.join(format!("{name}_output.svg")),
+        figure(&format!("{name}: output"), &[output, error]),
+    )?;
+
+    let mut u = Panel::new("command u", "t (s)", "u");
+    u.hlines.push((c.u_min, "u_min".into()));
+    u.hlines.push((c.u_max, "u_max".into()));
+    let mut v = Panel::new("virtual input v (controllers that have one)", "t (s)", "v");
+    let v_min: Vec<f64> = (0..scenario.samples)
+        .map(|k| p.nonlinearity_at(k).eval(c.u_min))
+        .collect();
+    let v_max: Vec<f64> = (0..scenario.samples)
+        .map(|k| p.nonlinearity_at(k).eval(c.u_max))
+        .collect();
+    v.series
+        .push(Series::new("f(u_min)", t, &v_min, Stroke::Dashed).coloured(BOUND));
+    v.series
+        .push(Series::new("f(u_max)", t, &v_max, Stroke::Dashed).coloured(BOUND));
+    let mut dv = Panel::new("move dv = v(k) - v(k-1)", "t (s)", "dv");
+    dv.hlines.push((c.dv_max, "+dv_max".into()));
+    dv.hlines.push((-c.dv_max, "-dv_max".into()));
+    for (i, o) in outcomes.iter().enumerate() {
+        u.series
+            .push(Series::new(&o.controller, t, &o.trace.u, Stroke::Solid).coloured(colour(i)));
+        if o.trace.v.iter().any(|x| !x.is_nan()) {
+            v.series
+                .push(Series::new(&o.controller, t, &o.trace.v, Stroke::Solid).coloured(colour(i)));
+            dv.series.push(
+                Series::new(&o.controller, t, &o.trace.dv, Stroke::Solid).coloured(colour(i)),
+            );
+        }
+    }
+    std::fs::write(
+        dir.join(format!("{name}_inputs.svg")),
+        figure(&format!("{name}: inputs"), &[u, v, dv]),
+    )?;
+
+    // The true f at the cores over time (the ORACLE's consequents are the truth).
+    let cores: Vec<f64> = (0..c.n_sets)
+        .map(|j| c.u_min + (c.u_max - c.u_min) * j as f64 / (c.n_sets - 1) as f64)
+        .collect();
+    let truth: Vec<Vec<f64>> = cores
+        .iter()
+        .map(|&cj| {
+            (0..scenario.samples)
+                .map(|k| p.nonlinearity_at(k).eval(cj))
+                .collect()
+        })
+        .collect();
+    let pole_true: Vec<f64> = (0..scenario.samples).map(|k| p.pole_at(k)).collect();
+    let delay_true = vec![p.delay as f64; scenario.samples];
+    let mut panels = Vec::new();
+    let mut pole = Panel::new("pole a1: identified vs true", "t (s)", "a1");
+    pole.series
+        .push(Series::new("true", t, &pole_true, Stroke::Dashed).coloured(TRUTH));
+    let mut dead = Panel::new("dead time: in use vs true", "t (s)", "nd (samples)");
+    dead.series
+        .push(Series::new("true", t, &delay_true, Stroke::Dashed).coloured(TRUTH));
+    // Per controller with a model: its consequent and pole histories.
+    let histories: Vec<ModelHistory> = outcomes
+        .iter()
+        .enumerate()
+        .filter_map(|(i, o)| {
+            let log = o.trace.model.as_ref()?;
+            let (na, _, ns) = log.shape;
+            let d = (0..ns)
+                .map(|j| (0..log.samples()).map(|k| log.d_at(k)[j]).collect())
+                .collect();
+            let a1 = if na > 0 {
+                (0..log.samples()).map(|k| log.a_at(k)[0]).collect()
+            } else {
+                Vec::new()
+            };
+            Some(ModelHistory {
+                colour: colour(i),
+                outcome: o,
+                d,
+                a1,
+            })
+        })
+        .collect();
+    for ModelHistory {
+        colour: tint,
+        outcome: o,
+        d,
+        a1,
+    } in &histories
+    {
+        if !a1.is_empty() {
+            pole.series
+                .push(Series::new(&o.controller, t, a1, Stroke::Solid).coloured(tint));
+        }
+        if let Some(log) = &o.trace.model {
+            dead.series
+                .push(Series::new(&o.controller, t, &log.nd, Stroke::Solid).coloured(tint));
+        }
+        if o.controller == "ORACLE" || d.is_empty() {
+            continue;
+        }
+        let mut panel = Panel::new(
+            &format!(
+                "{}: consequents d_j (solid) vs true f(c_j) (dashed)",
+                o.controller
+            ),
+            "t (s)",
+            "v",
+        );
+        for (j, (dj, fj)) in d.iter().zip(&truth).enumerate() {
+            panel.series.push(
+                Series::new(&format!("d{}", j + 1), t, dj, Stroke::Solid).coloured(colour(j)),
+            );
+            panel.series.push(
+                Series::new(&format!("f(c{})", j + 1), t, fj, Stroke::Dashed).coloured(colour(j)),
+            );
+        }
+        panels.push(panel);
+    }
+    if panels.is_empty() {
+        let mut panel = Panel::new("true f(c_j) (no fuzzy model registered)", "t (s)", "v");
+        for (j, fj) in truth.iter().enumerate() {
+            panel.series.push(Series::new(
+                &format!("f(c{})", j + 1),
+                t,
+                fj,
+                Stroke::Dashed,
+            ));
+        }
+        panels.push(panel);
+    }
+    panels.push(pole);
+    panels.push(dead);
+    std::fs::write(
+        dir.join(format!("{name}_model.svg")),
+        figure(&format!("{name}: identified model"), &panels),
+    )
+}
