@@ -237,33 +237,35 @@ impl Rank1Projection {
         self.theta_from_x();
         self.residual(theta_hat, w);
         let mut last_step = f64::INFINITY;
+        let mut factor_ready = false;
         for it in 1..=settings.max_iterations {
             // Residual r and W r at the current iterate are in place.
+            if factor_ready {
+                // Stationarity check without a new matrix: the gradient at
+                // the new iterate, scaled by the previous iteration's factor
+                // (same W, nearby x). Below the tolerance, g ≈ 0 and the
+                // iterate is converged; otherwise a full step follows.
+                self.gradient();
+                if self.solve_with_factor() && self.converged(settings).0 {
+                    self.try_final_step(theta_hat, w);
+                    return ProjectionStatus::Converged { iterations: it };
+                }
+            }
             self.normal_equations(w);
-            if !self.solve_normal_equations() {
+            if !self.factorise() || !self.solve_with_factor() {
                 self.warm = false;
                 return ProjectionStatus::Degenerate;
             }
-            let xmax = self.x.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-            let full = self.delta.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-            // Converged when the step is below the tolerance, or when the
-            // cost decrease it predicts (the Gauss–Newton decrement gᵀδ) is
-            // below the resolution of the cost itself: in poorly excited
-            // directions (W small) a step can be long yet change nothing.
-            let decrement: f64 = self.grad.iter().zip(&self.delta).map(|(g, d)| g * d).sum();
-            let resolution: f64 = self
-                .r
-                .iter()
-                .zip(&self.wr)
-                .map(|(r, w)| (r * w).abs())
-                .sum();
-            let converged = full <= settings.tolerance * (1.0 + xmax)
-                || decrement <= COST_RESOLUTION * resolution;
-            // Backtracking: never accept a step that increases the cost. A
-            // step below the tolerance is tried once.
+            factor_ready = true;
+            let (converged, full) = self.converged(settings);
+            if converged {
+                self.try_final_step(theta_hat, w);
+                return ProjectionStatus::Converged { iterations: it };
+            }
+            // Backtracking: never accept a step that increases the cost.
             let mut t = 1.0;
             let mut accepted = false;
-            for _ in 0..if converged { 1 } else { MAX_HALVINGS } {
+            for _ in 0..MAX_HALVINGS {
                 for i in 0..m {
                     self.trial[i] = self.x[i] + t * self.delta[i];
                 }
@@ -278,9 +280,6 @@ impl Rank1Projection {
             }
             last_step = t * full;
             self.warm = true;
-            if converged {
-                return ProjectionStatus::Converged { iterations: it };
-            }
             if !accepted {
                 return ProjectionStatus::Stalled { iterations: it };
             }
@@ -290,6 +289,45 @@ impl Rank1Projection {
             iterations: settings.max_iterations,
             last_step,
         }
+    }
+
+    /// Whether the step in `delta` is below the tolerance, or the cost
+    /// decrease it predicts (the Gauss–Newton decrement gᵀδ) is below the
+    /// resolution of the cost itself: in poorly excited directions (W small)
+    /// a step can be long yet change nothing. Also returns `|δ|∞`.
+    fn converged(&self, settings: &ProjectionSettings) -> (bool, f64) {
+        let xmax = self.x.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        let full = self.delta.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        let decrement: f64 = self.grad.iter().zip(&self.delta).map(|(g, d)| g * d).sum();
+        let resolution: f64 = self
+            .r
+            .iter()
+            .zip(&self.wr)
+            .map(|(r, w)| (r * w).abs())
+            .sum();
+        let converged =
+            full <= settings.tolerance * (1.0 + xmax) || decrement <= COST_RESOLUTION * resolution;
+        (converged, full)
+    }
+
+    /// Takes the (tiny) final step once if it does not increase the cost.
+    fn try_final_step(&mut self, theta_hat: &[f64], w: &[f64]) {
+        let m = self.m();
+        for i in 0..m {
+            self.trial[i] = self.x[i] + self.delta[i];
+        }
+        if self.cost_change_of_trial(w) <= 0.0 {
+            self.accept_trial(theta_hat);
+            balance(&mut self.x, self.na, self.nb);
+        }
+        self.warm = true;
+    }
+
+    /// `g = JᵀW r` at the current iterate.
+    fn gradient(&mut self) {
+        let (na, nb, ns) = (self.na, self.nb, self.ns);
+        let (b, d) = self.x[na..].split_at(nb);
+        jt(na, b, d, ns, &self.wr, &mut self.grad);
     }
 
     /// Start: `a` from θ̂, `(b, d)` the dominant singular pair of the `nb × N`
@@ -405,24 +443,11 @@ impl Rank1Projection {
                     (0..nb).map(|j| wrow[na + j * ns + s] * b[j]).sum();
             }
         }
-        // Jᵀ v for a vector v of length n, written as a closure over the sparsity.
-        let jt = |v: &[f64], out: &mut [f64]| {
-            out[..na].copy_from_slice(&v[..na]);
-            for j in 0..nb {
-                out[na + j] = (0..ns).map(|s| v[na + j * ns + s] * d[s]).sum();
-            }
-            for s in 0..ns {
-                out[na + nb + s] = (0..nb).map(|j| v[na + j * ns + s] * b[j]).sum();
-            }
-        };
-        // Row c of JᵀWJ is Jᵀ (column c of WJ); only the lower triangle
-        // (columns ≤ c) is read by the Cholesky below, but Jᵀ is cheap
-        // enough to apply in full.
         for c in 0..m {
             let col = &self.wj[c * n..c * n + n];
-            jt(col, &mut self.jwj[c * m..c * m + m]);
+            jt(na, b, d, ns, col, &mut self.jwj[c * m..c * m + m]);
         }
-        jt(&self.wr, &mut self.grad);
+        jt(na, b, d, ns, &self.wr, &mut self.grad);
         // Gauge: J n₀ = 0 for n₀ = [0; b; −d]. Adding γ n₀n₀ᵀ makes the
         // matrix regular and selects the step orthogonal to n₀ (Jᵀ W r ⊥ n₀).
         let mut nn = 0.0;
@@ -449,8 +474,9 @@ impl Rank1Projection {
         }
     }
 
-    /// Cholesky solve of `jwj δ = grad` in place; false if not positive definite.
-    fn solve_normal_equations(&mut self) -> bool {
+    /// Cholesky factorisation of `jwj` in place (lower triangle); false if
+    /// not positive definite.
+    fn factorise(&mut self) -> bool {
         let m = self.m();
         let a = &mut self.jwj;
         for j in 0..m {
@@ -471,6 +497,13 @@ impl Rank1Projection {
                 a[i * m + j] = t / l;
             }
         }
+        true
+    }
+
+    /// `δ = (L Lᵀ)⁻¹ g` with the factor in `jwj`; false if not finite.
+    fn solve_with_factor(&mut self) -> bool {
+        let m = self.m();
+        let a = &self.jwj;
         let y = &mut self.delta;
         y.copy_from_slice(&self.grad);
         for i in 0..m {
@@ -488,6 +521,19 @@ impl Rank1Projection {
             y[i] = t / a[i * m + i];
         }
         y.iter().all(|v| v.is_finite())
+    }
+}
+
+/// `out = Jᵀ v` for the sparse Jacobian of `θ(a, b, d)`: `∂a = I`,
+/// `∂θ_{j,s}/∂b_j = d_s`, `∂θ_{j,s}/∂d_s = b_j`.
+fn jt(na: usize, b: &[f64], d: &[f64], ns: usize, v: &[f64], out: &mut [f64]) {
+    let nb = b.len();
+    out[..na].copy_from_slice(&v[..na]);
+    for j in 0..nb {
+        out[na + j] = (0..ns).map(|s| v[na + j * ns + s] * d[s]).sum();
+    }
+    for s in 0..ns {
+        out[na + nb + s] = (0..nb).map(|j| v[na + j * ns + s] * b[j]).sum();
     }
 }
 
