@@ -21,10 +21,46 @@ fn problem<'a>(s: &'a Size, k: usize, b: &'a [f64]) -> QpProblem<'a> {
         .with_bounds(&s.lb, &s.ub)
 }
 
+/// Worst absolute KKT residual (4.74) of `(x, y)`: stationarity, primal
+/// and dual feasibility, complementarity (the instances are well scaled:
+/// |f| ~ 1e-2, |x| <= 0.1).
+fn kkt_residual(p: &QpProblem<'_>, x: &[f64], y: &[f64]) -> f64 {
+    let (n, m) = (p.n(), p.m());
+    let lb = p.lb.unwrap();
+    let ub = p.ub.unwrap();
+    let mut worst = p.max_violation(x);
+    for i in 0..n {
+        let mut g = p.f[i] + y[m + n + i] - y[m + i];
+        for j in 0..n {
+            g += p.h[i + j * n] * x[j];
+        }
+        for r in 0..m {
+            g += p.a[r + i * m] * y[r];
+        }
+        worst = worst.max(g.abs());
+        worst = worst.max((y[m + i] * (lb[i] - x[i])).abs());
+        worst = worst.max((y[m + n + i] * (x[i] - ub[i])).abs());
+    }
+    for r in 0..m {
+        let ax: f64 = (0..n).map(|j| p.a[r + j * m] * x[j]).sum();
+        worst = worst.max((y[r] * (ax - p.b[r])).abs());
+    }
+    worst.max(-y.iter().fold(0.0f64, |s, v| s.min(*v)))
+}
+
 fn report(sizes: &[Size]) {
     println!(
-        "{:>3} {:>3} | {:>10} {:>10} | {:>10} {:>10} | {:>7} | {:>9} {:>9}",
-        "Hp", "Hc", "DAS med", "DAS p99", "Cla med", "Cla p99", "ratio", "max|dx|", "max|dJ|r"
+        "{:>3} {:>3} | {:>10} {:>10} | {:>10} {:>10} | {:>7} | {:>9} {:>9} | {:>9}",
+        "Hp",
+        "Hc",
+        "DAS med",
+        "DAS p99",
+        "Cla med",
+        "Cla p99",
+        "ratio",
+        "max|dx|",
+        "max|dJ|r",
+        "DAS KKT"
     );
     for s in sizes {
         let n = s.hc;
@@ -32,7 +68,7 @@ fn report(sizes: &[Size]) {
         let mut cla = ClarabelQp::new(ClarabelSettings::default());
         let mut b = vec![0.0; 2 * n];
         let (mut td, mut tc) = (Vec::new(), Vec::new());
-        let (mut dx, mut dj) = (0.0f64, 0.0f64);
+        let (mut dx, mut dj, mut kkt) = (0.0f64, 0.0f64, 0.0f64);
         let reps = 200 / n.max(1) + 10;
         for k in 0..s.inst.len() {
             s.rhs_to(k, &mut b);
@@ -52,13 +88,14 @@ fn report(sizes: &[Size]) {
             for (a, c) in x1.iter().zip(x2) {
                 dx = dx.max((a - c).abs());
             }
+            kkt = kkt.max(kkt_residual(&p, x1, das.multipliers().unwrap()));
             let (j1, j2) = (das.objective().unwrap(), cla.objective().unwrap());
             dj = dj.max((j1 - j2).abs() / j2.abs().max(1e-12));
         }
         let (dm, d99) = median_p99(&mut td);
         let (cm, c99) = median_p99(&mut tc);
         println!(
-            "{:>3} {:>3} | {:>8.1}ns {:>8.1}ns | {:>8.2}us {:>8.2}us | {:>7.0} | {:>9.1e} {:>9.1e}",
+            "{:>3} {:>3} | {:>8.1}ns {:>8.1}ns | {:>8.2}us {:>8.2}us | {:>7.0} | {:>9.1e} {:>9.1e} | {:>9.1e}",
             s.hp,
             s.hc,
             dm * 1e9,
@@ -67,7 +104,8 @@ fn report(sizes: &[Size]) {
             c99 * 1e6,
             cm / dm,
             dx,
-            dj
+            dj,
+            kkt
         );
     }
 }
