@@ -228,7 +228,9 @@ impl Config {
 /// particular scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tuning {
-    /// Penalty on the slack of the soft output limits. Default 1e4.
+    /// Linear (exact) penalty on the slack of the soft output limits: above
+    /// the output constraint's multiplier, the limit holds whenever the hard
+    /// limits allow. Default 1e4.
     pub output_penalty: f64,
     /// Iteration limit of each QP solve. Default 100.
     pub qp_max_iter: usize,

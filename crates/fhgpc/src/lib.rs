@@ -3,11 +3,76 @@
 //! Composes identification (`hammerstein-rls`), inversion (`fuzzy-inverse`),
 //! prediction and optimisation (`gpc-toeplitz`, `miqp-actuator`) into the
 //! controller of the seed's Fig 4.1, with measurement validation, fallbacks,
-//! bumpless transfer and state persistence; `sim` runs it against plants.
+//! bumpless transfer and state persistence; [`sim`] runs it against plants.
+//!
+//! # One sample ([`Controller::step_ex`])
+//!
+//! 1. The set point and measurement are classified by their bits (NaN,
+//!    infinite or beyond 1e12 is rejected with the last output held, before
+//!    any arithmetic that could raise a floating-point exception).
+//! 2. The identifier is updated with the pair `(u(k−1−nd), y(k))`, where `u`
+//!    is the input the plant really received: the command (clipped by the
+//!    controller itself, so known even at a limit) or the applied input
+//!    reported by the host, through the backlash model when there is one.
+//! 3. The supervisor decides whether the new model replaces the one in use.
+//! 4. The constrained GPC computes `Δv` under the limits mapped into the
+//!    v-domain: `v ∈ [f(u_min), f(u_max)]`, `|Δv| ≤ min(dv_max, f'(u)·du_max)`
+//!    (4.84–4.86 with the local slope, as DESIGN.md corrects).
+//! 5. The adaptive inverse turns `v` into the plant-side input; the backlash
+//!    inverse turns that into a command; the command is clipped to the
+//!    amplitude and rate limits.
+//!
+//! # Adaptation supervisor
+//!
+//! - Learning uses the input actually applied and is frozen (flag
+//!   `ADAPTATION_FROZEN`) while the measurement is BAD or UNCERTAIN (and for
+//!   the `na + nb + nd + 1` samples after, whose regressor holds the model's
+//!   prediction instead of a measurement), while the applied input is unknown
+//!   (MANUAL/TRACK without `u_applied`), and while the output moved by less
+//!   than `excitation_threshold` noise standard deviations over the last
+//!   `accept_window` samples (the noise level estimated online from `Δ²y`).
+//! - A new model is accepted only if it is finite, strictly stable (Jury
+//!   test), has a non-degenerate static map, and predicts the last
+//!   `accept_window` samples no worse than the current one; the replaced
+//!   model is kept as the fallback.
+//! - The covariance is bounded per parameter (never by scaling its trace:
+//!   unvisited fuzzy sets must not starve the visited ones) and the
+//!   forgetting factor rises from `forgetting` towards `forgetting_max` while
+//!   the prediction error is at the noise level.
+//!
+//! # Start-up prior
+//!
+//! A first-order lag with time constant `prior_time_constant`, unity gain on
+//! the first input tap, and the static map `f(u) = u` over the actuator range:
+//! safe from the first sample for an increasing plant, and replaced by the
+//! data as they come (the seed's behaviour, learning in closed loop from
+//! `t = 0`, is this with any prior).
+//!
+//! ```
+//! use fhgpc::{Config, Controller};
+//! // A first-order plant with a dead time of 3 samples and f(u) = u².
+//! let cfg = Config { nd: 3, hp: 10, hc: 2, lambda: 0.1, dv_max: 0.1, ..Config::default() };
+//! let mut c = Controller::new(cfg).unwrap();
+//! let (mut y, mut line) = (0.0, [0.0f64; 4]);
+//! for _ in 0..1500 {
+//!     let u = c.step(0.5, y).unwrap().u;
+//!     line.rotate_right(1);
+//!     line[0] = u;
+//!     y = 0.95 * y + 0.05 * line[3] * line[3];
+//! }
+//! assert!((y - 0.5).abs() < 1e-3);
+//! ```
 
 mod config;
+mod controller;
+mod history;
+mod measurement;
+mod persist;
 pub mod sim;
 mod step;
+mod supervisor;
 
 pub use config::{Config, ConfigError, Tuning, MAX_MAGNITUDE};
+pub use controller::{Controller, FALLBACK_MANUAL_AFTER};
+pub use persist::LoadError;
 pub use step::{flags, Diagnostics, InputError, Mode, Quality, StepInput, StepOutput, StepStatus};

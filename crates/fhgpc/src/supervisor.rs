@@ -1,0 +1,247 @@
+//! The adaptation supervisor: when to learn, and when a newly identified
+//! model may replace the one the controller uses.
+//!
+//! Rules (each also stated in the crate docs):
+//! 1. **Excitation.** Learning runs only while the output moved by more than
+//!    `excitation_threshold` noise standard deviations over the last
+//!    `accept_window` samples. The noise level is estimated online from the
+//!    second difference of `y` (for white noise `E[(Δ²y)²] = 6σ²`; a smooth
+//!    plant adds little to it), so a settled loop, which carries no
+//!    information about the plant, does not wind the estimator up.
+//! 2. **Plausibility.** A candidate model must be finite, strictly stable
+//!    (Jury test on `A(z)`), have a non-degenerate static map (its
+//!    consequents span more than a millionth of their scale) and a step
+//!    response that ends the GPC window with the sign of its static gain.
+//! 3. **No worse.** Over the last `accept_window` samples the candidate's
+//!    one-step prediction errors must sum (in squares) to no more than the
+//!    current model's. The replaced model is kept as the fallback.
+
+use crate::history::History;
+
+/// Sum of squares over a sliding window, O(1) per sample.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct WindowedSse {
+    sq: History,
+    sum: f64,
+    count: usize,
+}
+
+impl WindowedSse {
+    pub(crate) fn new(window: usize) -> Self {
+        WindowedSse {
+            sq: History::new(window, 0.0),
+            sum: 0.0,
+            count: 0,
+        }
+    }
+
+    pub(crate) fn push(&mut self, e: f64) {
+        let oldest = self.sq.get(self.sq.capacity() - 1);
+        let e2 = e * e;
+        self.sq.push(e2);
+        // The subtraction cancels exactly only in exact arithmetic; clamp.
+        self.sum = (self.sum + e2
+            - if self.count >= self.sq.capacity() {
+                oldest
+            } else {
+                0.0
+            })
+        .max(0.0);
+        self.count = (self.count + 1).min(self.sq.capacity());
+    }
+
+    pub(crate) fn sum(&self) -> f64 {
+        self.sum
+    }
+
+    pub(crate) fn is_full(&self) -> bool {
+        self.count >= self.sq.capacity()
+    }
+
+    pub(crate) fn copy_from(&mut self, other: &WindowedSse) {
+        self.sq.copy_from(&other.sq);
+        self.sum = other.sum;
+        self.count = other.count;
+    }
+
+    pub(crate) fn save(&self, w: &mut Vec<f64>) {
+        w.extend(self.sq.iter());
+        w.push(self.sum);
+        w.push(self.count as f64);
+    }
+
+    pub(crate) fn load(
+        &mut self,
+        r: &mut crate::persist::Words<'_>,
+    ) -> Result<(), crate::LoadError> {
+        let n = self.sq.capacity();
+        let values = (0..n).map(|_| r.finite()).collect::<Result<Vec<_>, _>>()?;
+        self.sq.restore(values.into_iter());
+        self.sum = r.finite()?.max(0.0);
+        self.count = r.size(n)?;
+        Ok(())
+    }
+}
+
+/// Online estimate of the measurement noise variance from `Δ²y`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct NoiseEstimate {
+    /// Exponentially weighted mean of `(Δ²y)² / 6`.
+    var: f64,
+    y1: f64,
+    y2: f64,
+    seen: u32,
+}
+
+impl NoiseEstimate {
+    /// Forgetting of the estimate: about 200 samples of memory.
+    const ALPHA: f64 = 1.0 / 200.0;
+
+    pub(crate) fn new() -> Self {
+        NoiseEstimate {
+            var: 0.0,
+            y1: 0.0,
+            y2: 0.0,
+            seen: 0,
+        }
+    }
+
+    pub(crate) fn push(&mut self, y: f64) {
+        if self.seen >= 2 {
+            let d2 = y - 2.0 * self.y1 + self.y2;
+            let x = d2 * d2 / 6.0;
+            // Robust to outliers: one sample moves the estimate at most 4x.
+            let x = if self.var > 0.0 {
+                x.min(16.0 * self.var.max(1e-300) + 1e-300)
+            } else {
+                x
+            };
+            self.var += Self::ALPHA * (x - self.var);
+        }
+        self.y2 = self.y1;
+        self.y1 = y;
+        self.seen = self.seen.saturating_add(1);
+    }
+
+    pub(crate) fn std(&self) -> f64 {
+        self.var.max(0.0).sqrt()
+    }
+
+    pub(crate) fn words(&self) -> [f64; 4] {
+        [self.var, self.y1, self.y2, f64::from(self.seen)]
+    }
+
+    pub(crate) fn from_words(w: [f64; 4]) -> Self {
+        NoiseEstimate {
+            var: w[0].max(0.0),
+            y1: w[1],
+            y2: w[2],
+            seen: w[3].clamp(0.0, u32::MAX as f64) as u32,
+        }
+    }
+}
+
+/// Range (max − min) of the values in a history.
+pub(crate) fn range(h: &History) -> f64 {
+    let (lo, hi) = h
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        });
+    hi - lo
+}
+
+/// Whether `A(z) = z^na − a₁ z^(na−1) − … − a_na` has every root strictly
+/// inside the unit circle, by the Schur–Cohn (Jury) recursion: reduce the
+/// polynomial degree by one while every reflection coefficient is below 1 in
+/// magnitude. `a.len() <= 8`.
+pub(crate) fn is_schur_stable(a: &[f64]) -> bool {
+    let n = a.len();
+    // Coefficients of A(q⁻¹) = 1 − Σ aᵢ q⁻ⁱ, highest power first in z.
+    let mut p = [0.0f64; 9];
+    p[0] = 1.0;
+    for (i, &ai) in a.iter().enumerate() {
+        p[i + 1] = -ai;
+    }
+    let mut deg = n;
+    while deg > 0 {
+        let k = p[deg] / p[0];
+        if !k.is_finite() || k.abs() >= 1.0 {
+            return false;
+        }
+        let mut q = [0.0f64; 9];
+        for i in 0..deg {
+            q[i] = (p[i] - k * p[deg - i]) / (1.0 - k * k);
+        }
+        p = q;
+        deg -= 1;
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Roots of z² − a₁ z − a₂ by the quadratic formula, for comparison.
+    fn quadratic_stable(a1: f64, a2: f64) -> bool {
+        let disc = a1 * a1 + 4.0 * a2;
+        if disc >= 0.0 {
+            let r1 = (a1 + disc.sqrt()) / 2.0;
+            let r2 = (a1 - disc.sqrt()) / 2.0;
+            r1.abs() < 1.0 && r2.abs() < 1.0
+        } else {
+            // |r|² = product of the roots = −a₂.
+            -a2 < 1.0
+        }
+    }
+
+    #[test]
+    fn jury_test_matches_the_roots() {
+        assert!(is_schur_stable(&[0.99]));
+        assert!(!is_schur_stable(&[1.0]));
+        assert!(!is_schur_stable(&[-1.2]));
+        let mut mismatches = 0;
+        for i in 0..81 {
+            for j in 0..81 {
+                let a1 = -2.05 + 0.0517 * i as f64;
+                let a2 = -1.05 + 0.0263 * j as f64;
+                if is_schur_stable(&[a1, a2]) != quadratic_stable(a1, a2) {
+                    mismatches += 1;
+                }
+            }
+        }
+        assert_eq!(mismatches, 0);
+        // (z − 0.5)³ is stable, (z − 0.5)²(z − 1.1) is not.
+        assert!(is_schur_stable(&[1.5, -0.75, 0.125]));
+        assert!(!is_schur_stable(&[2.1, -1.35, 0.275]));
+    }
+
+    #[test]
+    fn windowed_sum_of_squares() {
+        let mut w = WindowedSse::new(3);
+        for e in [1.0, 2.0, 3.0] {
+            w.push(e);
+        }
+        assert!(w.is_full());
+        assert!((w.sum() - 14.0).abs() < 1e-12);
+        w.push(4.0);
+        assert!((w.sum() - 29.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn noise_estimate_recovers_white_noise() {
+        let mut n = NoiseEstimate::new();
+        // A deterministic pseudo-random ±σ sequence (variance σ²).
+        let sigma = 0.01;
+        let mut s: u64 = 12345;
+        for k in 0..20_000 {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let e = if (s >> 33) & 1 == 1 { sigma } else { -sigma };
+            n.push(0.5 + 1e-4 * k as f64 + e);
+        }
+        assert!((n.std() / sigma - 1.0).abs() < 0.15, "std {}", n.std());
+    }
+}
