@@ -7,6 +7,9 @@
 //! runs criterion over whole sweeps. Run:
 //! `cargo bench -p miqp-actuator --bench gpc_qp -- --warm-up-time 1 --measurement-time 3`
 
+// Index loops mirror the subscripts of the KKT conditions.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::{load, median_p99, time_per_call, Size};
