@@ -42,6 +42,8 @@ impl PiGains {
 /// u(k) = clamp(u(k−1) + Kc [e(k) − e(k−1) + (Ts/τI) e(k)]),   e(−1) = 0, u(−1) = u_init
 /// ```
 ///
+/// A non-finite error (bad measurement) holds the last output.
+///
 /// Tuned by SIMC on the true plant linearised mid-range: `K = f'((u_min +
 /// u_max)/2)` (the lag has unit gain), `τ` the initial time constant, and
 /// `θ = delay·Ts + Ts/2` (the sample-and-hold adds half a sample).
@@ -91,6 +93,13 @@ impl Pi {
 impl LoopController for Pi {
     fn step(&mut self, r: f64, y: f64) -> Sample {
         let e = r - y;
+        if !e.is_finite() {
+            // A bad measurement: hold the output, keep the state.
+            return Sample {
+                u: self.u_prev,
+                v: f64::NAN,
+            };
+        }
         let g = self.gains;
         let du = g.kc * (e - self.e_prev + self.sample_time / g.ti * e);
         let u = (self.u_prev + du.clamp(-self.du_max, self.du_max)).clamp(self.u_min, self.u_max);

@@ -65,6 +65,13 @@ pub trait LoopController {
 }
 
 /// Builds a controller for a scenario.
+///
+/// ```
+/// use fhgpc::sim::{Build, Pi};
+/// let build: Build = Box::new(|s| Ok(Box::new(Pi::new(s))));
+/// let set = fhgpc::sim::chapter5().unwrap();
+/// assert!(build(set.get("system_b").unwrap()).is_ok());
+/// ```
 pub type Build = Box<dyn Fn(&Scenario) -> Result<Box<dyn LoopController>, SimError>>;
 
 /// A named controller factory: the main job runs every registered entry on
