@@ -98,6 +98,11 @@
 #define FHGPC_MAX_MAGNITUDE 1e12
 
 /**
+ * The adaptive controller (opaque).
+ */
+typedef struct FhgpcController FhgpcController;
+
+/**
  * A singleton fuzzy model (opaque).
  */
 typedef struct FhgpcFuzzy FhgpcFuzzy;
@@ -290,62 +295,6 @@ typedef struct FhgpcTuning {
 } FhgpcTuning;
 
 /**
- * A QP or MIQP, borrowed from the caller for the duration of one call.
- * Set `struct_size = sizeof(FhgpcQpProblem)`. Every finite value must lie
- * within `±1e12`.
- */
-typedef struct FhgpcQpProblem {
-  /**
-   * `sizeof(FhgpcQpProblem)`.
-   */
-  uint32_t struct_size;
-  /**
-   * Variables, `1 <= n <= n_max` of the handle.
-   */
-  size_t n;
-  /**
-   * Rows of `A x <= b`; `m + m_eq <= m_max` of the handle.
-   */
-  size_t m;
-  /**
-   * Rows of `A_eq x = b_eq`.
-   */
-  size_t m_eq;
-  /**
-   * `H`, `n x n` column-major, symmetric positive definite; finite.
-   */
-  const double *h;
-  /**
-   * `f`, length `n`; finite.
-   */
-  const double *f;
-  /**
-   * `A`, `m x n` column-major; finite. May be NULL when `m == 0`.
-   */
-  const double *a;
-  /**
-   * `b`, length `m`; `+INFINITY` makes a row inactive. NULL when `m == 0`.
-   */
-  const double *b;
-  /**
-   * `A_eq`, `m_eq x n` column-major; finite. NULL when `m_eq == 0`.
-   */
-  const double *a_eq;
-  /**
-   * `b_eq`, length `m_eq`; finite. NULL when `m_eq == 0`.
-   */
-  const double *b_eq;
-  /**
-   * Lower bounds, length `n`, `-INFINITY` allowed; NULL = none.
-   */
-  const double *lb;
-  /**
-   * Upper bounds, length `n`, `+INFINITY` allowed; NULL = none.
-   */
-  const double *ub;
-} FhgpcQpProblem;
-
-/**
  * One sample's input for `fhgpc_controller_step_ex`. Set
  * `struct_size = sizeof(FhgpcStepInput)` and call `fhgpc_step_input_default`
  * first.
@@ -400,6 +349,118 @@ typedef struct FhgpcStepOutput {
    */
   uint32_t flags;
 } FhgpcStepOutput;
+
+/**
+ * The controller's view of its last sample. Set
+ * `struct_size = sizeof(FhgpcDiagnostics)` before
+ * `fhgpc_controller_diagnostics`.
+ */
+typedef struct FhgpcDiagnostics {
+  /**
+   * `sizeof(FhgpcDiagnostics)`.
+   */
+  uint32_t struct_size;
+  /**
+   * Samples processed (statuses OK, NUMERICAL, INFEASIBLE, TIME_LIMIT).
+   */
+  uint64_t steps;
+  /**
+   * Filtered set point used at the last step.
+   */
+  double w;
+  /**
+   * Virtual control action (GPC output).
+   */
+  double v;
+  /**
+   * Its increment.
+   */
+  double dv;
+  /**
+   * Input returned at the last step.
+   */
+  double u;
+  /**
+   * One-step-ahead prediction made at the last step.
+   */
+  double y_pred;
+  /**
+   * `y(k) - y_pred(k|k-1)`.
+   */
+  double prediction_error;
+  /**
+   * Dead time in use.
+   */
+  uint32_t nd_estimate;
+  /**
+   * QP iterations of the last step.
+   */
+  uint32_t qp_iterations;
+  /**
+   * Branch-and-bound nodes of the last step; 0 without backlash.
+   */
+  uint32_t mip_nodes;
+  /**
+   * `FHGPC_FLAG_*` bits.
+   */
+  uint32_t flags;
+} FhgpcDiagnostics;
+
+/**
+ * A QP or MIQP, borrowed from the caller for the duration of one call.
+ * Set `struct_size = sizeof(FhgpcQpProblem)`. Every finite value must lie
+ * within `±1e12`.
+ */
+typedef struct FhgpcQpProblem {
+  /**
+   * `sizeof(FhgpcQpProblem)`.
+   */
+  uint32_t struct_size;
+  /**
+   * Variables, `1 <= n <= n_max` of the handle.
+   */
+  size_t n;
+  /**
+   * Rows of `A x <= b`; `m + m_eq <= m_max` of the handle.
+   */
+  size_t m;
+  /**
+   * Rows of `A_eq x = b_eq`.
+   */
+  size_t m_eq;
+  /**
+   * `H`, `n x n` column-major, symmetric positive definite; finite.
+   */
+  const double *h;
+  /**
+   * `f`, length `n`; finite.
+   */
+  const double *f;
+  /**
+   * `A`, `m x n` column-major; finite. May be NULL when `m == 0`.
+   */
+  const double *a;
+  /**
+   * `b`, length `m`; `+INFINITY` makes a row inactive. NULL when `m == 0`.
+   */
+  const double *b;
+  /**
+   * `A_eq`, `m_eq x n` column-major; finite. NULL when `m_eq == 0`.
+   */
+  const double *a_eq;
+  /**
+   * `b_eq`, length `m_eq`; finite. NULL when `m_eq == 0`.
+   */
+  const double *b_eq;
+  /**
+   * Lower bounds, length `n`, `-INFINITY` allowed; NULL = none.
+   */
+  const double *lb;
+  /**
+   * Upper bounds, length `n`, `+INFINITY` allowed; NULL = none.
+   */
+  const double *ub;
+} FhgpcQpProblem;
 
 /**
  * Success.
@@ -493,6 +554,165 @@ FhgpcStatus fhgpc_config_default(struct FhgpcConfig *cfg);
  * Real-time safe: no allocation, constant time.
  */
 FhgpcStatus fhgpc_tuning_default(struct FhgpcTuning *tuning);
+
+/**
+ * Creates a controller from `*cfg` with the default `FhgpcTuning`; on
+ * success `*out` is a new handle (free it with `fhgpc_controller_free`), on
+ * failure `*out` is NULL.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`cfg` or `out` NULL);
+ * `INVALID_CONFIG` (unknown `cfg->struct_size`, or a field out of the
+ * ranges of `FhgpcConfig`: the thread's last-error message names the field);
+ * `INTERNAL`.
+ *
+ * Not real-time safe: allocates every workspace the per-sample calls use.
+ */
+FhgpcStatus fhgpc_controller_new(const struct FhgpcConfig *cfg, struct FhgpcController **out);
+
+/**
+ * Creates a controller from `*cfg` and `*tuning` (NULL = the defaults of
+ * `fhgpc_tuning_default`); on success `*out` is a new handle, on failure
+ * `*out` is NULL.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`cfg` or `out` NULL);
+ * `INVALID_CONFIG` (unknown `cfg->struct_size`, or a field of `*cfg` or
+ * `*tuning` out of range: the last-error message names the field);
+ * `INVALID_INPUT` (unknown `tuning->struct_size`); `INTERNAL`.
+ *
+ * Not real-time safe: allocates.
+ */
+FhgpcStatus fhgpc_controller_new_ex(const struct FhgpcConfig *cfg,
+                                    const struct FhgpcTuning *tuning,
+                                    struct FhgpcController **out);
+
+/**
+ * Frees a controller. NULL is a no-op; a poisoned handle is freed too. The
+ * handle must not be used afterwards.
+ *
+ * Not real-time safe: frees memory.
+ */
+void fhgpc_controller_free(struct FhgpcController *ctrl);
+
+/**
+ * One sample in AUTO with a good measurement: `y` is `y(k)`, `setpoint`
+ * is `r(k)`; `*u_out` is `u(k)`, to hold until the next call. The same as
+ * `fhgpc_controller_step_ex` with GOOD quality, AUTO mode and
+ * `u_applied = NaN`.
+ *
+ * Returns `FHGPC_STATUS_OK`; `TIME_LIMIT`, `NUMERICAL`, `INFEASIBLE` (the
+ * optimiser's outcome, see ABI.md; `*u_out` is still a limit-respecting
+ * input); `INVALID_INPUT` (`y` or `setpoint` NaN, infinite or beyond
+ * `1e12`: the state is kept and `*u_out` is the last output, held);
+ * `NULL_POINTER` (`ctrl` or `u_out` NULL, nothing changed); `INTERNAL`
+ * (caught panic: the handle is poisoned, `*u_out` untouched).
+ *
+ * Real-time safe: no allocation (even on failure; messages are static),
+ * bounded time (iteration and node limits of `FhgpcTuning`).
+ */
+FhgpcStatus fhgpc_controller_step(struct FhgpcController *ctrl,
+                                  double setpoint,
+                                  double y,
+                                  double *u_out);
+
+/**
+ * One sample with signal quality, operating mode and the input actually
+ * applied (ABI.md, "DCS-grade step"). `in->struct_size` and
+ * `out->struct_size` must be set.
+ *
+ * A BAD or UNCERTAIN measurement holds the last output, sets
+ * `FHGPC_FLAG_MEASUREMENT_REJECT`, learns nothing and returns OK. Outside
+ * AUTO `out->u` is the tracked input; the return to AUTO is bumpless.
+ *
+ * Returns `FHGPC_STATUS_OK`; `TIME_LIMIT`, `NUMERICAL`, `INFEASIBLE` (the
+ * optimiser's outcome; `*out` is still limit-respecting); `INVALID_INPUT`
+ * (NaN, infinite or out-of-range `y`, set point or `u_applied`, or an
+ * unknown quality or mode: the state is kept, the diagnostics record the
+ * rejection and `*out` holds the last output; or an unknown struct size:
+ * nothing is written or changed); `NULL_POINTER` (`ctrl`, `in` or `out`
+ * NULL, nothing changed); `INTERNAL` (caught panic: the handle is
+ * poisoned).
+ *
+ * Real-time safe: no allocation (even on failure), bounded time.
+ */
+FhgpcStatus fhgpc_controller_step_ex(struct FhgpcController *ctrl,
+                                     const struct FhgpcStepInput *input,
+                                     struct FhgpcStepOutput *out);
+
+/**
+ * Bumpless transfer: tells the controller the input actually applied since
+ * the last step (manual mode, an override). NaN means "as commanded".
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`u_applied` infinite or
+ * outside `[u_min, u_max]`; nothing changed); `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation (even on failure), constant time.
+ */
+FhgpcStatus fhgpc_controller_set_applied_input(struct FhgpcController *ctrl, double u_applied);
+
+/**
+ * Copies the identified model into `a[na]`, `b[nb]` (unity static gain,
+ * `sum b = 1 - sum a`) and `d[n_sets]` (consequents at the cores), in the
+ * convention `y(k) = sum a_i y(k-i) + sum b_j v(k-nd-j)`,
+ * `v = sum d_s mu_s(u)`. Each `*_len` is the length of its buffer; longer
+ * buffers are fine (the rest is untouched).
+ *
+ * Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL` (`a_len < na`,
+ * `b_len < nb` or `d_len < n_sets`; nothing written); `NULL_POINTER` (any
+ * pointer NULL); `INTERNAL`.
+ *
+ * Real-time safe: no allocation, constant time.
+ */
+FhgpcStatus fhgpc_controller_model(const struct FhgpcController *ctrl,
+                                   double *a,
+                                   size_t a_len,
+                                   double *b,
+                                   size_t b_len,
+                                   double *d,
+                                   size_t d_len);
+
+/**
+ * Writes the controller's view of its last sample into `*out`
+ * (`out->struct_size` must be `sizeof(FhgpcDiagnostics)`).
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (unknown struct size, nothing
+ * written); `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation, constant time.
+ */
+FhgpcStatus fhgpc_controller_diagnostics(const struct FhgpcController *ctrl,
+                                         struct FhgpcDiagnostics *out);
+
+/**
+ * Saves the whole learned state into `buf[len]` for a warm restart
+ * (`fhgpc_controller_load`); `*written` is the number of bytes written.
+ * `fhgpc_controller_save(ctrl, NULL, 0, &written)` is a size query.
+ *
+ * Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL` (`len` shorter than
+ * needed, `buf` NULL with `len == 0` included: nothing written into `buf`,
+ * `*written` set to the size needed); `NULL_POINTER` (`ctrl` or `written`
+ * NULL, or `buf` NULL with `len > 0`); `INTERNAL`.
+ *
+ * Not real-time safe: allocates a temporary copy of the state (call it from
+ * a background task, not once per sample).
+ */
+FhgpcStatus fhgpc_controller_save(const struct FhgpcController *ctrl,
+                                  uint8_t *buf,
+                                  size_t len,
+                                  size_t *written);
+
+/**
+ * Restores a controller saved by `fhgpc_controller_save` from `buf[len]`;
+ * on success `*out` is a new handle, on failure `*out` is NULL. The buffer
+ * is only read and may be freed afterwards.
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (truncated, corrupted or
+ * foreign data, or another format version: the last-error message says
+ * which); `NULL_POINTER` (`out` NULL, or `buf` NULL with `len > 0`);
+ * `INTERNAL`.
+ *
+ * Not real-time safe: allocates.
+ */
+FhgpcStatus fhgpc_controller_load(const uint8_t *buf, size_t len, struct FhgpcController **out);
 
 /**
  * Creates a model from `n_sets` strictly increasing `cores` and one

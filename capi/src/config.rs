@@ -164,7 +164,6 @@ impl From<&Tuning> for FhgpcTuning {
 
 /// A NaN field, found from the bits before `validate` compares anything (a
 /// signalling NaN must not reach a comparison, which would raise FE_INVALID).
-#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
 fn first_nan(fields: &[(&'static str, f64)]) -> Result<(), ConfigError> {
     match fields.iter().find(|(_, x)| is_nan_bits(*x)) {
         Some(&(field, _)) => Err(ConfigError {
@@ -175,7 +174,6 @@ fn first_nan(fields: &[(&'static str, f64)]) -> Result<(), ConfigError> {
     }
 }
 
-#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
 fn size_field(field: &'static str, x: u32) -> Result<usize, ConfigError> {
     to_usize(x).ok_or(ConfigError {
         field,
@@ -183,7 +181,6 @@ fn size_field(field: &'static str, x: u32) -> Result<usize, ConfigError> {
     })
 }
 
-#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
 impl FhgpcConfig {
     /// The validated `fhgpc::Config`, or the first offending field.
     pub(crate) fn validated(&self) -> Result<Config, ConfigError> {
@@ -231,7 +228,6 @@ impl FhgpcConfig {
     }
 }
 
-#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
 impl FhgpcTuning {
     /// The validated `fhgpc::Tuning` for `config`, or the first offending
     /// field.
@@ -263,7 +259,6 @@ impl FhgpcTuning {
 }
 
 /// Records `e` as the thread's last error (construction time: allocates).
-#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
 pub(crate) fn report_config_error(e: &ConfigError) -> FhgpcStatus {
     set_last_error(&e.to_string());
     FHGPC_STATUS_INVALID_CONFIG

@@ -11,12 +11,11 @@ use fhgpc::{Controller, StepInput, StepOutput, StepStatus, Tuning};
 
 use crate::config::{report_config_error, FhgpcConfig, FhgpcTuning};
 use crate::ffi::{has_known_size, quiet, slice, slice_mut};
-use crate::panic::{free, guard, into_raw, with_mut, with_ref, Opaque};
+use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
     set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
-    FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INTERNAL, FHGPC_STATUS_INVALID_CONFIG,
-    FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL,
-    FHGPC_STATUS_OK, FHGPC_STATUS_TIME_LIMIT,
+    FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
+    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK, FHGPC_STATUS_TIME_LIMIT,
 };
 use crate::step::{to_step_input, FhgpcDiagnostics, FhgpcStepInput, FhgpcStepOutput};
 
@@ -51,11 +50,7 @@ fn status_of(s: StepStatus) -> FhgpcStatus {
 
 /// Runs one sample and reports it through `write` (also on a rejected input,
 /// with the held output).
-fn run_step(
-    c: &mut Controller,
-    input: &StepInput,
-    write: impl FnOnce(&StepOutput),
-) -> FhgpcStatus {
+fn run_step(c: &mut Controller, input: &StepInput, write: impl FnOnce(&StepOutput)) -> FhgpcStatus {
     match c.step_ex(input) {
         Ok(o) => {
             write(&o);
@@ -69,53 +64,38 @@ fn run_step(
     }
 }
 
-/// Builds a controller from `*cfg` (and `tuning`, NULL = defaults) into
-/// `*out`; the common body of `_new` and `_new_ex`.
-unsafe fn new_into(
+/// Builds a controller from `*cfg` and `tuning` (NULL = defaults); the
+/// common body of `_new` and `_new_ex`.
+unsafe fn build(
     cfg: *const FhgpcConfig,
     tuning: *const FhgpcTuning,
-    out: *mut *mut FhgpcController,
-) -> FhgpcStatus {
-    if out.is_null() {
-        return null("controller_new: out is NULL");
-    }
-    // SAFETY: non-NULL out-pointer from the caller.
-    unsafe { out.write(core::ptr::null_mut()) };
+) -> Result<Controller, FhgpcStatus> {
     if cfg.is_null() {
-        return null("controller_new: cfg is NULL");
+        return Err(null("controller_new: cfg is NULL"));
     }
     // SAFETY: non-NULL; the caller's struct starts with struct_size.
     if !unsafe { has_known_size(cfg) } {
         set_static_error("controller_new: cfg->struct_size is not sizeof(FhgpcConfig)");
-        return FHGPC_STATUS_INVALID_CONFIG;
+        return Err(FHGPC_STATUS_INVALID_CONFIG);
     }
     // SAFETY: non-NULL and of the size this library knows.
-    let config = match unsafe { &*cfg }.validated() {
-        Ok(c) => c,
-        Err(e) => return report_config_error(&e),
-    };
+    let config = unsafe { &*cfg }
+        .validated()
+        .map_err(|e| report_config_error(&e))?;
     let tuning = if tuning.is_null() {
         Tuning::default()
     } else {
         // SAFETY: non-NULL; the caller's struct starts with struct_size.
         if !unsafe { has_known_size(tuning) } {
             set_static_error("controller_new_ex: tuning->struct_size is not sizeof(FhgpcTuning)");
-            return FHGPC_STATUS_INVALID_INPUT;
+            return Err(FHGPC_STATUS_INVALID_INPUT);
         }
         // SAFETY: non-NULL and of the size this library knows.
-        match unsafe { &*tuning }.validated(&config) {
-            Ok(t) => t,
-            Err(e) => return report_config_error(&e),
-        }
+        unsafe { &*tuning }
+            .validated(&config)
+            .map_err(|e| report_config_error(&e))?
     };
-    match Controller::with_tuning(config, tuning) {
-        Ok(c) => {
-            // SAFETY: non-NULL out-pointer from the caller.
-            unsafe { out.write(into_raw(c)) };
-            FHGPC_STATUS_OK
-        }
-        Err(e) => report_config_error(&e),
-    }
+    Controller::with_tuning(config, tuning).map_err(|e| report_config_error(&e))
 }
 
 /// Creates a controller from `*cfg` with the default `FhgpcTuning`; on
@@ -134,7 +114,7 @@ pub unsafe extern "C" fn fhgpc_controller_new(
     out: *mut *mut FhgpcController,
 ) -> FhgpcStatus {
     // SAFETY: forwarded caller contract.
-    guard(|| unsafe { new_into(cfg, core::ptr::null(), out) })
+    unsafe { construct(out, || build(cfg, core::ptr::null())) }
 }
 
 /// Creates a controller from `*cfg` and `*tuning` (NULL = the defaults of
@@ -154,7 +134,7 @@ pub unsafe extern "C" fn fhgpc_controller_new_ex(
     out: *mut *mut FhgpcController,
 ) -> FhgpcStatus {
     // SAFETY: forwarded caller contract.
-    guard(|| unsafe { new_into(cfg, tuning, out) })
+    unsafe { construct(out, || build(cfg, tuning)) }
 }
 
 /// Frees a controller. NULL is a no-op; a poisoned handle is freed too. The
@@ -199,8 +179,8 @@ pub unsafe extern "C" fn fhgpc_controller_step(
                 y: quiet(y),
                 ..StepInput::default()
             };
-            // SAFETY: non-NULL out-pointer from the caller.
-            run_step(c, &input, |o| unsafe { u_out.write(o.u) })
+            // Non-NULL out-pointer from the caller.
+            run_step(c, &input, |o| u_out.write(o.u))
         })
     }
 }
@@ -215,10 +195,12 @@ pub unsafe extern "C" fn fhgpc_controller_step(
 ///
 /// Returns `FHGPC_STATUS_OK`; `TIME_LIMIT`, `NUMERICAL`, `INFEASIBLE` (the
 /// optimiser's outcome; `*out` is still limit-respecting); `INVALID_INPUT`
-/// (NaN, infinite or out-of-range `y`, set point or `u_applied`: the state is
-/// kept and `*out` holds the last output; or an unknown struct size, quality
-/// or mode: nothing is written); `NULL_POINTER` (`ctrl`, `in` or `out` NULL,
-/// nothing changed); `INTERNAL` (caught panic: the handle is poisoned).
+/// (NaN, infinite or out-of-range `y`, set point or `u_applied`, or an
+/// unknown quality or mode: the state is kept, the diagnostics record the
+/// rejection and `*out` holds the last output; or an unknown struct size:
+/// nothing is written or changed); `NULL_POINTER` (`ctrl`, `in` or `out`
+/// NULL, nothing changed); `INTERNAL` (caught panic: the handle is
+/// poisoned).
 ///
 /// Real-time safe: no allocation (even on failure), bounded time.
 #[no_mangle]
@@ -245,12 +227,21 @@ pub unsafe extern "C" fn fhgpc_controller_step_ex(
             let step_input = match to_step_input(&*input) {
                 Ok(s) => s,
                 Err(msg) => {
+                    // An unknown quality or mode is an invalid per-sample
+                    // input like a NaN set point: the controller's own
+                    // rejection path holds the last output, records the
+                    // rejection and keeps the state, as ABI.md prescribes.
+                    let reject = StepInput {
+                        setpoint: f64::NAN,
+                        ..StepInput::default()
+                    };
+                    let status = run_step(c, &reject, |o| out.write(o.into()));
                     set_static_error(msg);
-                    return FHGPC_STATUS_INVALID_INPUT;
+                    return status;
                 }
             };
-            // SAFETY: non-NULL and of the size this library knows.
-            run_step(c, &step_input, |o| unsafe { out.write(o.into()) })
+            // Non-NULL and of the size this library knows.
+            run_step(c, &step_input, |o| out.write(o.into()))
         })
     }
 }
@@ -363,7 +354,8 @@ pub unsafe extern "C" fn fhgpc_controller_diagnostics(
 /// `*written` set to the size needed); `NULL_POINTER` (`ctrl` or `written`
 /// NULL, or `buf` NULL with `len > 0`); `INTERNAL`.
 ///
-/// Real-time safe: no allocation; time linear in the state size.
+/// Not real-time safe: allocates a temporary copy of the state (call it from
+/// a background task, not once per sample).
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_controller_save(
     ctrl: *const FhgpcController,
@@ -381,20 +373,17 @@ pub unsafe extern "C" fn fhgpc_controller_save(
             let Some(buf) = slice_mut(buf, len) else {
                 return null("controller_save: buf is NULL but len > 0");
             };
-            let needed = c.save_len();
-            if buf.len() < needed {
-                written.write(needed);
-                set_static_error("controller_save: buffer too small; *written is the size needed");
-                return FHGPC_STATUS_BUFFER_TOO_SMALL;
-            }
             match c.save_into(buf) {
                 Ok(n) => {
                     written.write(n);
                     FHGPC_STATUS_OK
                 }
-                Err(_) => {
-                    set_static_error("controller_save: the state could not be encoded");
-                    FHGPC_STATUS_INTERNAL
+                Err(needed) => {
+                    written.write(needed);
+                    set_static_error(
+                        "controller_save: buffer too small; *written is the size needed",
+                    );
+                    FHGPC_STATUS_BUFFER_TOO_SMALL
                 }
             }
         })
@@ -417,26 +406,16 @@ pub unsafe extern "C" fn fhgpc_controller_load(
     len: usize,
     out: *mut *mut FhgpcController,
 ) -> FhgpcStatus {
-    guard(|| {
-        if out.is_null() {
-            return null("controller_load: out is NULL");
-        }
-        // SAFETY: non-NULL out-pointer from the caller.
-        unsafe { out.write(core::ptr::null_mut()) };
-        // SAFETY: the caller's buffer of `len` bytes.
-        let Some(bytes) = (unsafe { slice(buf, len) }) else {
-            return null("controller_load: buf is NULL but len > 0");
-        };
-        match Controller::load(bytes) {
-            Ok(c) => {
-                // SAFETY: non-NULL out-pointer from the caller.
-                unsafe { out.write(into_raw(c)) };
-                FHGPC_STATUS_OK
-            }
-            Err(e) => {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        construct(out, || {
+            // SAFETY: the caller's buffer of `len` bytes.
+            let bytes =
+                slice(buf, len).ok_or_else(|| null("controller_load: buf is NULL but len > 0"))?;
+            Controller::load(bytes).map_err(|e| {
                 set_last_error(&format!("controller_load: {e}"));
                 FHGPC_STATUS_INVALID_INPUT
-            }
-        }
-    })
+            })
+        })
+    }
 }

@@ -30,7 +30,6 @@ const INFINITY_BITS: u64 = 0x7ff0_0000_0000_0000;
 
 /// `x`, with any NaN replaced by the canonical quiet NaN, so the numerics
 /// behind the boundary never touch a signalling NaN.
-#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
 pub(crate) fn quiet(x: f64) -> f64 {
     if is_nan_bits(x) {
         f64::NAN
@@ -46,7 +45,6 @@ pub(crate) fn to_u32(x: usize) -> u32 {
 }
 
 /// A C `uint32_t` size as `usize`, `None` if the platform cannot hold it.
-#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
 pub(crate) fn to_usize(x: u32) -> Option<usize> {
     usize::try_from(x).ok()
 }

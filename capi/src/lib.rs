@@ -8,6 +8,7 @@
 #![allow(clippy::missing_safety_doc)] // the safety contract is in each function's C doc
 
 mod config;
+mod controller;
 mod ffi;
 mod fuzzy;
 mod panic;
@@ -16,6 +17,7 @@ mod status;
 mod step;
 
 pub use config::*;
+pub use controller::*;
 pub use fuzzy::*;
 pub use qp::*;
 pub use status::*;

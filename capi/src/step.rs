@@ -137,7 +137,6 @@ pub struct FhgpcDiagnostics {
 
 /// Why a well-sized `FhgpcStepInput` cannot become a `StepInput` (a static
 /// message for the per-sample path).
-#[allow(dead_code)] // PENDING-CONTROLLER: used by controller.rs
 pub(crate) fn to_step_input(i: &FhgpcStepInput) -> Result<StepInput, &'static str> {
     let quality =
         Quality::try_from(i.y_quality).map_err(|()| "step_ex: unknown y_quality value")?;

@@ -111,4 +111,30 @@ inline void qp_special_sweep(FhgpcQp *q, FhgpcMiqp *mi, const std::vector<double
   }
 }
 
+// A Hammerstein test plant matching small_config's structure:
+// y(k) = 0.8 y(k-1) + 0.2 g(u(k-2)), g(u) = u (0.5 + u) / 1.5 on [0, 1].
+struct Plant {
+  double y = 0.0;
+  double u1 = 0.0, u2 = 0.0;  // u(k-1), u(k-2)
+  static double g(double u) { return u * (0.5 + u) / 1.5; }
+  // Applies u(k) and returns y(k+1).
+  double step(double u) {
+    y = 0.8 * y + 0.2 * g(u2);
+    u2 = u1;
+    u1 = u;
+    return y;
+  }
+};
+
+// A set point schedule that excites the loop: steps between 0.2 and 0.6.
+inline double setpoint_at(int k) { return (k / 40) % 2 == 0 ? 0.2 : 0.6; }
+
+// The model of a controller (a[na], b[nb], d[n_sets]) as one vector.
+inline std::vector<double> model_of(const FhgpcController *c, const FhgpcConfig &cfg) {
+  std::vector<double> m(cfg.na + cfg.nb + cfg.n_sets);
+  fhgpc_controller_model(c, m.data(), cfg.na, m.data() + cfg.na, cfg.nb,
+                         m.data() + cfg.na + cfg.nb, cfg.n_sets);
+  return m;
+}
+
 }  // namespace fhgpc_test

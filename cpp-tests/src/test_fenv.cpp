@@ -11,6 +11,7 @@
 #include <csignal>
 #include <cstdint>
 #include <cstring>
+#include <vector>
 
 #include "check.hpp"
 #include "fhgpc.h"
@@ -68,6 +69,71 @@ void qp() {
   fhgpc_miqp_free(mi);
 }
 
+// Every per-sample controller call with every special value, in every mode
+// and quality, plus construction and loading with special values.
+void controller(const FhgpcConfig &cfg) {
+  FhgpcController *c = nullptr;
+  CHECK(fhgpc_controller_new(&cfg, &c) == FHGPC_STATUS_OK);
+  Plant plant;
+  double u = 0;
+  int k = 0;
+  const uint32_t modes[] = {FHGPC_MODE_AUTO, FHGPC_MODE_MANUAL, FHGPC_MODE_TRACK, 7u};
+  const uint32_t qualities[] = {FHGPC_QUALITY_GOOD, FHGPC_QUALITY_UNCERTAIN, FHGPC_QUALITY_BAD, 9u};
+  for (int round = 0; round < 3; ++round) {
+    for (; k < 40 * (round + 1); ++k) {
+      CHECK(fhgpc_controller_step(c, setpoint_at(k), plant.y, &u) == FHGPC_STATUS_OK);
+      plant.step(u);
+    }
+    for (double v : special_values()) {
+      const bool ok_value = !is_nan_bits(v) && v >= -1e12 && v <= 1e12;
+      FhgpcStatus s = fhgpc_controller_step(c, setpoint_at(k), v, &u);
+      CHECK(s == (ok_value ? FHGPC_STATUS_OK : FHGPC_STATUS_INVALID_INPUT));
+      s = fhgpc_controller_step(c, v, plant.y, &u);
+      CHECK(s == (ok_value ? FHGPC_STATUS_OK : FHGPC_STATUS_INVALID_INPUT));
+      (void)fhgpc_controller_set_applied_input(c, v);
+      for (uint32_t mode : modes) {
+        for (uint32_t q : qualities) {
+          FhgpcStepInput in;
+          in.struct_size = sizeof in;
+          fhgpc_step_input_default(&in);
+          in.mode = mode;
+          in.y_quality = q;
+          FhgpcStepOutput out;
+          out.struct_size = sizeof out;
+          in.setpoint = setpoint_at(k);
+          in.y = v;
+          (void)fhgpc_controller_step_ex(c, &in, &out);
+          in.y = plant.y;
+          in.setpoint = v;
+          (void)fhgpc_controller_step_ex(c, &in, &out);
+          in.setpoint = setpoint_at(k);
+          in.u_applied = v;
+          (void)fhgpc_controller_step_ex(c, &in, &out);
+        }
+      }
+      FhgpcDiagnostics d;
+      d.struct_size = sizeof d;
+      CHECK(fhgpc_controller_diagnostics(c, &d) == FHGPC_STATUS_OK);
+      (void)model_of(c, cfg);
+    }
+  }
+  // Save and load, with every truncation and single-bit flip, under traps.
+  size_t need = 0;
+  CHECK(fhgpc_controller_save(c, nullptr, 0, &need) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  std::vector<uint8_t> buf(need);
+  CHECK(fhgpc_controller_save(c, buf.data(), need, &need) == FHGPC_STATUS_OK);
+  for (size_t i = 0; i < need; ++i) {
+    FhgpcController *b = nullptr;
+    (void)fhgpc_controller_load(buf.data(), i, &b);
+    fhgpc_controller_free(b);
+    std::vector<uint8_t> f = buf;
+    f[i] ^= uint8_t(1u << (i % 8));
+    (void)fhgpc_controller_load(f.data(), f.size(), &b);
+    fhgpc_controller_free(b);
+  }
+  fhgpc_controller_free(c);
+}
+
 }  // namespace
 
 int main() {
@@ -81,6 +147,18 @@ int main() {
   feenableexcept(kTraps);
   fuzzy();
   qp();
+  controller(small_config());
+  FhgpcConfig backlash = small_config();
+  backlash.backlash = 0.05;
+  controller(backlash);
+  FhgpcConfig limited = small_config();
+  limited.y_min = 0.0;
+  limited.y_max = 0.5;
+  limited.dv_max = 0.05;
+  limited.nd_max = 3;  // dead-time estimation
+  limited.ref_filter_pole = 0.7;
+  limited.xi = 0.7;
+  controller(limited);
   fedisableexcept(kTraps);
   return finish("test_fenv");
 }

@@ -331,6 +331,362 @@ void miqp() {
   fhgpc_miqp_free(nullptr);
 }
 
+
+FhgpcController *const kSentinelCtrl = reinterpret_cast<FhgpcController *>(uintptr_t(0x10));
+
+// One invalid field: the constructor fails with INVALID_CONFIG, leaves *out
+// NULL and names the field in the message.
+struct BadField {
+  const char *field;  // the field the message must name
+  std::function<void(FhgpcConfig &)> set;
+};
+
+void controller_construction() {
+  FhgpcConfig cfg = small_config();
+  FhgpcController *c = kSentinelCtrl;
+  CHECK(fhgpc_controller_new(&cfg, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_controller_new(nullptr, &c) == FHGPC_STATUS_NULL_POINTER && c == nullptr);
+  for (uint32_t size : wrong_sizes<FhgpcConfig>()) {
+    FhgpcConfig w = cfg;
+    w.struct_size = size;
+    c = kSentinelCtrl;
+    CHECK(fhgpc_controller_new(&w, &c) == FHGPC_STATUS_INVALID_CONFIG && c == nullptr);
+    c = kSentinelCtrl;
+    CHECK(fhgpc_controller_new_ex(&w, nullptr, &c) == FHGPC_STATUS_INVALID_CONFIG && c == nullptr);
+  }
+
+  const double nan = qnan(), sn = snan(), big = 2e12;
+  std::vector<BadField> bad = {
+      {"sample_time", [](FhgpcConfig &x) { x.sample_time = 0; }},
+      {"sample_time", [](FhgpcConfig &x) { x.sample_time = -1; }},
+      {"sample_time", [=](FhgpcConfig &x) { x.sample_time = sn; }},
+      {"sample_time", [=](FhgpcConfig &x) { x.sample_time = big; }},
+      {"sample_time", [](FhgpcConfig &x) { x.sample_time = inf(); }},
+      {"n_sets", [](FhgpcConfig &x) { x.n_sets = 0; }},
+      {"n_sets", [](FhgpcConfig &x) { x.n_sets = 1; }},
+      {"n_sets", [](FhgpcConfig &x) { x.n_sets = 65; }},
+      {"n_sets", [](FhgpcConfig &x) { x.n_sets = 0xFFFFFFFFu; }},
+      {"u_min", [=](FhgpcConfig &x) { x.u_min = nan; }},
+      {"u_min", [](FhgpcConfig &x) { x.u_min = -inf(); }},
+      {"u_min", [=](FhgpcConfig &x) { x.u_min = -big; }},
+      {"u_max", [](FhgpcConfig &x) { x.u_max = x.u_min; }},
+      {"u_max", [=](FhgpcConfig &x) { x.u_max = sn; }},
+      {"u_max", [](FhgpcConfig &x) { x.u_max = inf(); }},
+      {"du_max", [](FhgpcConfig &x) { x.du_max = 0; }},
+      {"du_max", [](FhgpcConfig &x) { x.du_max = -0.1; }},
+      {"du_max", [](FhgpcConfig &x) { x.du_max = -inf(); }},
+      {"du_max", [=](FhgpcConfig &x) { x.du_max = nan; }},
+      {"na", [](FhgpcConfig &x) { x.na = 0; }},
+      {"na", [](FhgpcConfig &x) { x.na = 9; }},
+      {"nb", [](FhgpcConfig &x) { x.nb = 0; }},
+      {"nb", [](FhgpcConfig &x) { x.nb = 9; }},
+      {"nd", [](FhgpcConfig &x) { x.nd = 256; }},
+      {"nd_max", [](FhgpcConfig &x) { x.nd_max = 256; }},
+      {"forgetting", [](FhgpcConfig &x) { x.forgetting = 0.89; }},
+      {"forgetting", [](FhgpcConfig &x) { x.forgetting = 1.01; }},
+      {"forgetting", [=](FhgpcConfig &x) { x.forgetting = nan; }},
+      {"p0", [](FhgpcConfig &x) { x.p0 = 0; }},
+      {"p0", [](FhgpcConfig &x) { x.p0 = -1; }},
+      {"p0", [](FhgpcConfig &x) { x.p0 = inf(); }},
+      {"p0", [=](FhgpcConfig &x) { x.p0 = big; }},
+      {"hp", [](FhgpcConfig &x) { x.hp = 0; }},
+      {"hp", [](FhgpcConfig &x) { x.hp = 1001; }},
+      {"hc", [](FhgpcConfig &x) { x.hc = 0; }},
+      {"hc", [](FhgpcConfig &x) { x.hc = x.hp + 1; }},
+      {"hc", [](FhgpcConfig &x) { x.hp = 1000; x.hc = 101; }},
+      {"lambda", [](FhgpcConfig &x) { x.lambda = -0.1; }},
+      {"lambda", [=](FhgpcConfig &x) { x.lambda = sn; }},
+      {"lambda", [](FhgpcConfig &x) { x.lambda = inf(); }},
+      {"dv_max", [](FhgpcConfig &x) { x.dv_max = 0; }},
+      {"dv_max", [](FhgpcConfig &x) { x.dv_max = -inf(); }},
+      {"dv_max", [=](FhgpcConfig &x) { x.dv_max = nan; }},
+      {"y_min", [=](FhgpcConfig &x) { x.y_min = nan; }},
+      {"y_min", [](FhgpcConfig &x) { x.y_min = inf(); }},
+      {"y_max", [](FhgpcConfig &x) { x.y_min = 1; x.y_max = 0; }},
+      {"y_max", [=](FhgpcConfig &x) { x.y_max = sn; }},
+      {"y_max", [](FhgpcConfig &x) { x.y_max = -inf(); }},
+      {"xi", [](FhgpcConfig &x) { x.xi = -0.1; }},
+      {"xi", [](FhgpcConfig &x) { x.xi = 2.0; }},
+      {"xi", [=](FhgpcConfig &x) { x.xi = nan; }},
+      {"ref_filter_pole", [](FhgpcConfig &x) { x.ref_filter_pole = -0.1; }},
+      {"ref_filter_pole", [](FhgpcConfig &x) { x.ref_filter_pole = 1.0; }},
+      {"ref_filter_pole", [=](FhgpcConfig &x) { x.ref_filter_pole = nan; }},
+      {"backlash", [](FhgpcConfig &x) { x.backlash = -0.1; }},
+      {"backlash", [](FhgpcConfig &x) { x.backlash = x.u_max - x.u_min; }},
+      {"backlash", [=](FhgpcConfig &x) { x.backlash = sn; }},
+      {"u_init", [](FhgpcConfig &x) { x.u_init = x.u_min - 0.1; }},
+      {"u_init", [](FhgpcConfig &x) { x.u_init = x.u_max + 0.1; }},
+      {"u_init", [=](FhgpcConfig &x) { x.u_init = nan; }},
+  };
+  for (const BadField &b : bad) {
+    FhgpcConfig w = small_config();
+    b.set(w);
+    c = kSentinelCtrl;
+    const FhgpcStatus st = fhgpc_controller_new(&w, &c);
+    CHECK(st == FHGPC_STATUS_INVALID_CONFIG && c == nullptr);
+    const std::string msg = last_error();
+    if (msg.find(b.field) == std::string::npos) {
+      std::printf("config field %s: message '%s' does not name it\n", b.field, msg.c_str());
+      CHECK(false);
+    }
+  }
+
+  // Tuning: unknown size, each field out of range.
+  FhgpcTuning t;
+  t.struct_size = sizeof t;
+  fhgpc_tuning_default(&t);
+  for (uint32_t size : wrong_sizes<FhgpcTuning>()) {
+    FhgpcTuning w = t;
+    w.struct_size = size;
+    c = kSentinelCtrl;
+    CHECK(fhgpc_controller_new_ex(&cfg, &w, &c) == FHGPC_STATUS_INVALID_INPUT && c == nullptr);
+  }
+  std::vector<std::pair<const char *, std::function<void(FhgpcTuning &)>>> bad_t = {
+      {"output_penalty", [](FhgpcTuning &x) { x.output_penalty = 0; }},
+      {"output_penalty", [=](FhgpcTuning &x) { x.output_penalty = sn; }},
+      {"qp_max_iter", [](FhgpcTuning &x) { x.qp_max_iter = 0; }},
+      {"qp_max_iter", [](FhgpcTuning &x) { x.qp_max_iter = 10001; }},
+      {"mip_max_nodes", [](FhgpcTuning &x) { x.mip_max_nodes = 0; }},
+      {"mip_max_nodes", [](FhgpcTuning &x) { x.mip_max_nodes = 4097; }},
+      {"prior_time_constant", [](FhgpcTuning &x) { x.prior_time_constant = 0; }},
+      {"covariance_max", [](FhgpcTuning &x) { x.covariance_max = -1; }},
+      {"forgetting_max", [](FhgpcTuning &x) { x.forgetting_max = 0.5; }},
+      {"forgetting_max", [](FhgpcTuning &x) { x.forgetting_max = 1.5; }},
+      {"noise_std", [](FhgpcTuning &x) { x.noise_std = 0; }},
+      {"excitation_threshold", [](FhgpcTuning &x) { x.excitation_threshold = -1; }},
+      {"accept_window", [](FhgpcTuning &x) { x.accept_window = 0; }},
+      {"dither_amplitude", [=](FhgpcTuning &x) { x.dither_amplitude = nan; }},
+  };
+  for (auto &b : bad_t) {
+    FhgpcTuning w = t;
+    b.second(w);
+    c = kSentinelCtrl;
+    CHECK(fhgpc_controller_new_ex(&cfg, &w, &c) == FHGPC_STATUS_INVALID_CONFIG && c == nullptr);
+    CHECK(last_error().find(b.first) != std::string::npos);
+  }
+  CHECK(fhgpc_controller_new_ex(&cfg, &t, &c) == FHGPC_STATUS_OK && c != nullptr);
+  fhgpc_controller_free(c);
+  CHECK(fhgpc_controller_new_ex(&cfg, nullptr, &c) == FHGPC_STATUS_OK && c != nullptr);
+  fhgpc_controller_free(c);
+  fhgpc_controller_free(nullptr);
+}
+
+// Runs `n` good closed-loop samples on c and plant from sample k0.
+double run_loop(FhgpcController *c, Plant &plant, int k0, int n) {
+  double u = 0.0;
+  for (int k = k0; k < k0 + n; ++k) {
+    CHECK(fhgpc_controller_step(c, setpoint_at(k), plant.y, &u) == FHGPC_STATUS_OK);
+    plant.step(u);
+  }
+  return u;
+}
+
+FhgpcDiagnostics diagnostics_of(const FhgpcController *c) {
+  FhgpcDiagnostics d;
+  d.struct_size = sizeof d;
+  CHECK(fhgpc_controller_diagnostics(c, &d) == FHGPC_STATUS_OK);
+  return d;
+}
+
+void controller_per_sample() {
+  const FhgpcConfig cfg = small_config();
+  FhgpcController *a = nullptr, *b = nullptr;
+  CHECK(fhgpc_controller_new(&cfg, &a) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_controller_new(&cfg, &b) == FHGPC_STATUS_OK);
+  Plant pa, pb;
+  run_loop(a, pa, 0, 60);
+  run_loop(b, pb, 0, 60);
+
+  // NULL handle and out-pointer: nothing changes, nothing counts.
+  double u = 42.0;
+  const uint64_t steps = diagnostics_of(a).steps;
+  CHECK(steps == 60);
+  CHECK(fhgpc_controller_step(nullptr, 0.5, 0.1, &u) == FHGPC_STATUS_NULL_POINTER && u == 42.0);
+  CHECK(fhgpc_controller_step(a, 0.5, 0.1, nullptr) == FHGPC_STATUS_NULL_POINTER);
+
+  // Every non-admissible measurement and set point on a: INVALID_INPUT, the
+  // last output held, not counted, the rejection flagged. b never sees them.
+  FhgpcDiagnostics before = diagnostics_of(a);
+  const std::vector<double> model_before = model_of(a, cfg);
+  for (double bad : special_values()) {
+    if (!is_nan_bits(bad) && std::fabs(bad) <= 1e12) continue;
+    u = 42.0;
+    CHECK(fhgpc_controller_step(a, setpoint_at(60), bad, &u) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(u == before.u);
+    CHECK((diagnostics_of(a).flags & FHGPC_FLAG_MEASUREMENT_REJECT) != 0);
+    u = 42.0;
+    CHECK(fhgpc_controller_step(a, bad, pa.y, &u) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(u == before.u);
+  }
+  CHECK(diagnostics_of(a).steps == steps);
+  CHECK(model_of(a, cfg) == model_before);
+  // Kept its state: from here a and b run bit-identical loops.
+  for (int k = 60; k < 120; ++k) {
+    double ua = 0, ub = 0;
+    CHECK(fhgpc_controller_step(a, setpoint_at(k), pa.y, &ua) == FHGPC_STATUS_OK);
+    CHECK(fhgpc_controller_step(b, setpoint_at(k), pb.y, &ub) == FHGPC_STATUS_OK);
+    CHECK(ua == ub);
+    pa.step(ua);
+    pb.step(ub);
+  }
+  CHECK(model_of(a, cfg) == model_of(b, cfg));
+
+  // step_ex: NULL pointers, unknown struct sizes (nothing written), unknown
+  // quality and mode (held output written), bad u_applied.
+  FhgpcStepInput in;
+  in.struct_size = sizeof in;
+  fhgpc_step_input_default(&in);
+  in.setpoint = 0.5;
+  in.y = pa.y;
+  FhgpcStepOutput out = poisoned_struct<FhgpcStepOutput>(sizeof(FhgpcStepOutput));
+  const FhgpcStepOutput out_before = out;
+  CHECK(fhgpc_controller_step_ex(nullptr, &in, &out) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_controller_step_ex(a, nullptr, &out) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_controller_step_ex(a, &in, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  for (uint32_t size : wrong_sizes<FhgpcStepInput>()) {
+    FhgpcStepInput w = in;
+    w.struct_size = size;
+    CHECK(fhgpc_controller_step_ex(a, &w, &out) == FHGPC_STATUS_INVALID_INPUT);
+  }
+  for (uint32_t size : wrong_sizes<FhgpcStepOutput>()) {
+    FhgpcStepOutput w = poisoned_struct<FhgpcStepOutput>(size);
+    const FhgpcStepOutput w0 = w;
+    CHECK(fhgpc_controller_step_ex(a, &in, &w) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(same_bytes(w, w0));
+  }
+  CHECK(same_bytes(out, out_before));
+  const double held = diagnostics_of(a).u;
+  for (uint32_t q : {3u, 100u, 0xFFFFFFFFu}) {
+    FhgpcStepInput w = in;
+    w.y_quality = q;
+    out = poisoned_struct<FhgpcStepOutput>(sizeof(FhgpcStepOutput));
+    CHECK(fhgpc_controller_step_ex(a, &w, &out) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(out.u == held && out.struct_size == sizeof out);
+    w = in;
+    w.mode = q;
+    CHECK(fhgpc_controller_step_ex(a, &w, &out) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(out.u == held);
+  }
+  for (double bad : {inf(), -inf(), cfg.u_max + 0.1, cfg.u_min - 0.1, 1e300}) {
+    FhgpcStepInput w = in;
+    w.u_applied = bad;
+    CHECK(fhgpc_controller_step_ex(a, &w, &out) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(out.u == held);
+  }
+  CHECK(diagnostics_of(a).steps == 120);
+
+  // set_applied_input.
+  CHECK(fhgpc_controller_set_applied_input(nullptr, 0.5) == FHGPC_STATUS_NULL_POINTER);
+  for (double bad : {inf(), -inf(), cfg.u_max + 0.1, cfg.u_min - 0.1, 1e300, -1e300})
+    CHECK(fhgpc_controller_set_applied_input(a, bad) == FHGPC_STATUS_INVALID_INPUT);
+  for (double fine : {qnan(), snan(), cfg.u_min, cfg.u_max, 0.5})
+    CHECK(fhgpc_controller_set_applied_input(a, fine) == FHGPC_STATUS_OK);
+
+  // model: NULL pointers and short buffers write nothing; unity gain.
+  double ma[8], mb[8], md[64];
+  for (double &x : ma) x = 99;
+  CHECK(fhgpc_controller_model(nullptr, ma, 8, mb, 8, md, 64) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_controller_model(a, nullptr, 8, mb, 8, md, 64) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_controller_model(a, ma, 8, nullptr, 8, md, 64) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_controller_model(a, ma, 8, mb, 8, nullptr, 64) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_controller_model(a, ma, cfg.na - 1, mb, 8, md, 64) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  CHECK(fhgpc_controller_model(a, ma, 8, mb, cfg.nb - 1, md, 64) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  CHECK(fhgpc_controller_model(a, ma, 8, mb, 8, md, cfg.n_sets - 1) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  CHECK(ma[0] == 99);
+  CHECK(fhgpc_controller_model(a, ma, 8, mb, 8, md, 64) == FHGPC_STATUS_OK);
+  CHECK(ma[cfg.na] == 99);  // only na values written
+  double sa = 0, sb = 0;
+  for (uint32_t i = 0; i < cfg.na; ++i) sa += ma[i];
+  for (uint32_t j = 0; j < cfg.nb; ++j) sb += mb[j];
+  CHECK_NEAR(sb, 1.0 - sa, 1e-12);
+
+  // diagnostics: NULL, unknown sizes (nothing written).
+  FhgpcDiagnostics d = poisoned_struct<FhgpcDiagnostics>(sizeof(FhgpcDiagnostics));
+  CHECK(fhgpc_controller_diagnostics(nullptr, &d) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_controller_diagnostics(a, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  for (uint32_t size : wrong_sizes<FhgpcDiagnostics>()) {
+    FhgpcDiagnostics w = poisoned_struct<FhgpcDiagnostics>(size);
+    const FhgpcDiagnostics w0 = w;
+    CHECK(fhgpc_controller_diagnostics(a, &w) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(same_bytes(w, w0));
+  }
+  fhgpc_controller_free(a);
+  fhgpc_controller_free(b);
+}
+
+void controller_save_load() {
+  const FhgpcConfig cfg = small_config();
+  FhgpcController *a = nullptr;
+  CHECK(fhgpc_controller_new(&cfg, &a) == FHGPC_STATUS_OK);
+  Plant pa;
+  run_loop(a, pa, 0, 80);
+
+  size_t need = 0;
+  CHECK(fhgpc_controller_save(nullptr, nullptr, 0, &need) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_controller_save(a, nullptr, 0, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_controller_save(a, nullptr, 16, &need) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_controller_save(a, nullptr, 0, &need) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  CHECK(need > 0);
+  std::vector<uint8_t> buf(need + 16, 0xA5);
+  size_t written = 0;
+  CHECK(fhgpc_controller_save(a, buf.data(), need - 1, &written) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  CHECK(written == need);
+  bool untouched = true;
+  for (uint8_t x : buf) untouched &= x == 0xA5;
+  CHECK(untouched);
+  CHECK(fhgpc_controller_save(a, buf.data(), buf.size(), &written) == FHGPC_STATUS_OK);
+  CHECK(written == need && buf[need] == 0xA5);
+  buf.resize(need);
+
+  FhgpcController *b = kSentinelCtrl;
+  CHECK(fhgpc_controller_load(buf.data(), buf.size(), nullptr) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_controller_load(nullptr, 10, &b) == FHGPC_STATUS_NULL_POINTER && b == nullptr);
+  b = kSentinelCtrl;
+  CHECK(fhgpc_controller_load(nullptr, 0, &b) == FHGPC_STATUS_INVALID_INPUT && b == nullptr);
+  // Every truncation.
+  int bad_truncations = 0;
+  for (size_t len = 0; len < need; ++len) {
+    b = kSentinelCtrl;
+    if (fhgpc_controller_load(buf.data(), len, &b) != FHGPC_STATUS_INVALID_INPUT || b != nullptr)
+      ++bad_truncations;
+  }
+  CHECK(bad_truncations == 0);
+  // One flipped bit in every byte (the bit position cycles).
+  int bad_flips = 0;
+  for (size_t i = 0; i < need; ++i) {
+    std::vector<uint8_t> f = buf;
+    f[i] ^= uint8_t(1u << (i % 8));
+    b = kSentinelCtrl;
+    if (fhgpc_controller_load(f.data(), f.size(), &b) != FHGPC_STATUS_INVALID_INPUT || b != nullptr) {
+      ++bad_flips;
+      fhgpc_controller_free(b == kSentinelCtrl ? nullptr : b);
+    }
+  }
+  CHECK(bad_flips == 0);
+  if (bad_flips) std::printf("%d of %zu bit flips were accepted\n", bad_flips, need);
+  // Trailing garbage is not a state either.
+  std::vector<uint8_t> longer = buf;
+  longer.push_back(0);
+  b = kSentinelCtrl;
+  CHECK(fhgpc_controller_load(longer.data(), longer.size(), &b) == FHGPC_STATUS_INVALID_INPUT);
+  CHECK(b == nullptr);
+
+  // The intact state continues exactly where a stopped.
+  CHECK(fhgpc_controller_load(buf.data(), buf.size(), &b) == FHGPC_STATUS_OK && b != nullptr);
+  CHECK(diagnostics_of(b).steps == 80);
+  Plant pb = pa;
+  for (int k = 80; k < 160; ++k) {
+    double ua = 0, ub = 0;
+    CHECK(fhgpc_controller_step(a, setpoint_at(k), pa.y, &ua) == FHGPC_STATUS_OK);
+    CHECK(fhgpc_controller_step(b, setpoint_at(k), pb.y, &ub) == FHGPC_STATUS_OK);
+    CHECK(ua == ub);
+    pa.step(ua);
+    pb.step(ub);
+  }
+  fhgpc_controller_free(a);
+  fhgpc_controller_free(b);
+}
+
 }  // namespace
 
 int main() {
@@ -338,5 +694,8 @@ int main() {
   fuzzy();
   qp();
   miqp();
+  controller_construction();
+  controller_per_sample();
+  controller_save_load();
   return finish("test_misuse");
 }

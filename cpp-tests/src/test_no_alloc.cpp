@@ -126,6 +126,78 @@ void qp() {
   fhgpc_miqp_free(mi);
 }
 
+// Every per-sample controller function, succeeding and failing in every
+// way, after a warm-up that reaches every code path once.
+void controller(const FhgpcConfig &cfg, const char *name) {
+  FhgpcController *c = nullptr;
+  CHECK(fhgpc_controller_new(&cfg, &c) == FHGPC_STATUS_OK);
+  const std::vector<double> specials = special_values();
+  Plant plant;
+  int k = 0;
+  auto sweep = [&] {
+    double u = 0;
+    for (int j = 0; j < 60; ++j, ++k) {
+      (void)fhgpc_controller_step(c, setpoint_at(k), plant.y, &u);
+      plant.step(u);
+    }
+    for (double v : specials) {
+      (void)fhgpc_controller_step(c, setpoint_at(k), v, &u);
+      (void)fhgpc_controller_step(c, v, plant.y, &u);
+      (void)fhgpc_controller_set_applied_input(c, v);
+      for (uint32_t mode : {0u, 1u, 2u, 5u}) {
+        for (uint32_t q : {0u, 1u, 2u, 5u}) {
+          FhgpcStepInput in;
+          in.struct_size = sizeof in;
+          (void)fhgpc_step_input_default(&in);
+          in.mode = mode;
+          in.y_quality = q;
+          in.setpoint = setpoint_at(k);
+          in.y = plant.y;
+          in.u_applied = (mode == 0) ? v : 0.4;
+          FhgpcStepOutput out;
+          out.struct_size = sizeof out;
+          (void)fhgpc_controller_step_ex(c, &in, &out);
+          in.y = v;
+          (void)fhgpc_controller_step_ex(c, &in, &out);
+          out.struct_size = 3;
+          (void)fhgpc_controller_step_ex(c, &in, &out);
+        }
+      }
+    }
+    // Back to AUTO and the loop, through a manual period.
+    for (int j = 0; j < 20; ++j, ++k) {
+      FhgpcStepInput in;
+      in.struct_size = sizeof in;
+      (void)fhgpc_step_input_default(&in);
+      in.mode = j < 10 ? FHGPC_MODE_MANUAL : FHGPC_MODE_AUTO;
+      in.u_applied = j < 10 ? 0.7 : qnan();
+      in.setpoint = setpoint_at(k);
+      in.y = plant.y;
+      FhgpcStepOutput out;
+      out.struct_size = sizeof out;
+      (void)fhgpc_controller_step_ex(c, &in, &out);
+      plant.step(out.u);
+    }
+    (void)fhgpc_controller_step(nullptr, 0.5, 0.5, &u);
+    (void)fhgpc_controller_step(c, 0.5, 0.5, nullptr);
+    FhgpcDiagnostics d;
+    d.struct_size = sizeof d;
+    (void)fhgpc_controller_diagnostics(c, &d);
+    d.struct_size = 1;
+    (void)fhgpc_controller_diagnostics(c, &d);
+    double a[8], b[8], dd[64];
+    (void)fhgpc_controller_model(c, a, 8, b, 8, dd, 64);
+    (void)fhgpc_controller_model(c, a, 0, b, 8, dd, 64);
+    char msg[128];
+    (void)fhgpc_last_error_message(msg, sizeof msg);
+  };
+  sweep();  // warm-up (uncounted)
+  const long n = heap_calls_in(sweep);
+  CHECK(n == 0);
+  if (n != 0) std::printf("%s: per-sample controller calls made %ld heap calls\n", name, n);
+  fhgpc_controller_free(c);
+}
+
 }  // namespace
 
 int main() {
@@ -140,5 +212,17 @@ int main() {
 
   fuzzy();
   qp();
+  controller(small_config(), "plain");
+  FhgpcConfig backlash = small_config();
+  backlash.backlash = 0.05;
+  controller(backlash, "backlash");
+  FhgpcConfig limited = small_config();
+  limited.y_min = 0.0;
+  limited.y_max = 0.5;
+  limited.dv_max = 0.05;
+  limited.nd_max = 3;
+  limited.ref_filter_pole = 0.7;
+  limited.xi = 0.7;
+  controller(limited, "limits+dead-time estimation");
   return finish("test_no_alloc");
 }

@@ -7,6 +7,7 @@
 // call with INTERNAL until it is freed, while other handles work on.
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "check.hpp"
 #include "fhgpc.h"
@@ -68,10 +69,68 @@ void fuzzy() {
   fhgpc_fuzzy_free(g);
 }
 
+void controller() {
+  const FhgpcConfig cfg = small_config();
+  FhgpcController *c = reinterpret_cast<FhgpcController *>(uintptr_t(0x10));
+  fhgpc_test_panic_next_call();
+  CHECK(fhgpc_controller_new(&cfg, &c) == FHGPC_STATUS_INTERNAL && c == nullptr);
+  c = reinterpret_cast<FhgpcController *>(uintptr_t(0x10));
+  fhgpc_test_panic_next_call();
+  CHECK(fhgpc_controller_new_ex(&cfg, nullptr, &c) == FHGPC_STATUS_INTERNAL && c == nullptr);
+
+  FhgpcController *other = nullptr;
+  CHECK(fhgpc_controller_new(&cfg, &c) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_controller_new(&cfg, &other) == FHGPC_STATUS_OK);
+  Plant plant;
+  double u = 0;
+  for (int k = 0; k < 30; ++k) {
+    CHECK(fhgpc_controller_step(c, setpoint_at(k), plant.y, &u) == FHGPC_STATUS_OK);
+    plant.step(u);
+  }
+  size_t need = 0;
+  CHECK(fhgpc_controller_save(c, nullptr, 0, &need) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  std::vector<uint8_t> buf(need);
+  CHECK(fhgpc_controller_save(c, buf.data(), need, &need) == FHGPC_STATUS_OK);
+  FhgpcController *loaded = reinterpret_cast<FhgpcController *>(uintptr_t(0x10));
+  fhgpc_test_panic_next_call();
+  CHECK(fhgpc_controller_load(buf.data(), need, &loaded) == FHGPC_STATUS_INTERNAL && loaded == nullptr);
+
+  // The panic inside a step poisons c.
+  u = -7.0;
+  fhgpc_test_panic_next_call();
+  CHECK(fhgpc_controller_step(c, 0.5, plant.y, &u) == FHGPC_STATUS_INTERNAL && u == -7.0);
+  CHECK(fhgpc_controller_step(c, 0.5, plant.y, &u) == FHGPC_STATUS_INTERNAL && u == -7.0);
+  FhgpcStepInput in;
+  in.struct_size = sizeof in;
+  fhgpc_step_input_default(&in);
+  FhgpcStepOutput out;
+  out.struct_size = sizeof out;
+  CHECK(fhgpc_controller_step_ex(c, &in, &out) == FHGPC_STATUS_INTERNAL);
+  CHECK(fhgpc_controller_set_applied_input(c, 0.5) == FHGPC_STATUS_INTERNAL);
+  FhgpcDiagnostics d;
+  d.struct_size = sizeof d;
+  CHECK(fhgpc_controller_diagnostics(c, &d) == FHGPC_STATUS_INTERNAL);
+  double a[8], b[8], m[64];
+  CHECK(fhgpc_controller_model(c, a, 8, b, 8, m, 64) == FHGPC_STATUS_INTERNAL);
+  CHECK(fhgpc_controller_save(c, buf.data(), need, &need) == FHGPC_STATUS_INTERNAL);
+  // A panic in a reading call poisons as well.
+  fhgpc_test_panic_next_call();
+  CHECK(fhgpc_controller_diagnostics(other, &d) == FHGPC_STATUS_INTERNAL);
+  CHECK(fhgpc_controller_step(other, 0.5, 0.1, &u) == FHGPC_STATUS_INTERNAL);
+  fhgpc_controller_free(c);
+  fhgpc_controller_free(other);
+
+  // A fresh handle, and one loaded from the saved state, work.
+  CHECK(fhgpc_controller_load(buf.data(), need, &loaded) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_controller_step(loaded, 0.5, plant.y, &u) == FHGPC_STATUS_OK);
+  fhgpc_controller_free(loaded);
+}
+
 }  // namespace
 
 int main() {
   value_functions_and_defaults();
   fuzzy();
+  controller();
   return finish("test_panic");
 }
