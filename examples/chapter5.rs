@@ -16,12 +16,19 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use fhgpc::sim::plot::{colour, figure, Panel, Series, Stroke};
-use fhgpc::sim::{chapter5, reference_controllers, run, ControllerEntry, Metrics, Scenario, Trace};
+use fhgpc::sim::{
+    chapter5, reference_controllers, run, ControllerEntry, FhgpcLoop, Metrics, Scenario, Trace,
+};
 
 /// The controllers of the comparison, in table order. The fuzzy Hammerstein
 /// GPC joins with one `entries.insert(0, ControllerEntry::new(...))`.
 fn controllers() -> Vec<ControllerEntry> {
-    reference_controllers()
+    let mut entries = reference_controllers();
+    entries.insert(
+        0,
+        ControllerEntry::new("FHGPC", |s| Ok(Box::new(FhgpcLoop::new(s)?))),
+    );
+    entries
 }
 
 /// Colour of set points and true values, and of limits.

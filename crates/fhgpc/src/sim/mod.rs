@@ -13,6 +13,7 @@
 
 mod actuator;
 mod error;
+mod fhgpc_loop;
 mod history;
 mod linear;
 mod metrics;
@@ -27,6 +28,7 @@ pub mod scenario;
 
 pub use actuator::Actuator;
 pub use error::SimError;
+pub use fhgpc_loop::{config_for, FhgpcLoop};
 pub use linear::{Linear, LinearSettings};
 pub use metrics::{LevelError, Metrics, SettledLevels, DV_TOLERANCE, LEVEL_TAIL};
 pub use noise::GaussianNoise;
