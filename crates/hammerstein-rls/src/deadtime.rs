@@ -23,6 +23,7 @@
 
 use ts_fuzzy::Partition;
 
+use crate::identifier::check_sample;
 use crate::identifier::{FhIdentifier, Settings, Structure, UpdateReport};
 use crate::Error;
 
@@ -164,18 +165,7 @@ impl DeadTimeBank {
     /// Updates every candidate with `u = u(k−1)`, `y = y(k)` and revises the
     /// choice. NaN/inf is rejected before any candidate is touched.
     pub fn update(&mut self, u: f64, y: f64) -> Result<BankReport, Error> {
-        if !u.is_finite() {
-            return Err(Error::NonFinite {
-                name: "u",
-                index: 0,
-            });
-        }
-        if !y.is_finite() {
-            return Err(Error::NonFinite {
-                name: "y",
-                index: 0,
-            });
-        }
+        check_sample(u, y)?;
         let rho = 1.0 - 1.0 / self.settings.window;
         let mut all_scored = true;
         for (i, id) in self.ids.iter_mut().enumerate() {
@@ -245,18 +235,7 @@ impl DeadTimeBank {
 
     /// [`FhIdentifier::observe`] for every candidate.
     pub fn observe(&mut self, u: f64, y: f64) -> Result<(), Error> {
-        if !u.is_finite() {
-            return Err(Error::NonFinite {
-                name: "u",
-                index: 0,
-            });
-        }
-        if !y.is_finite() {
-            return Err(Error::NonFinite {
-                name: "y",
-                index: 0,
-            });
-        }
+        check_sample(u, y)?;
         for id in &mut self.ids {
             id.observe(u, y)?;
         }

@@ -306,18 +306,7 @@ impl FhIdentifier {
     /// One sample: `u = u(k−1)`, `y = y(k)`. NaN/inf is rejected with an error
     /// and leaves the identifier unchanged. Allocates nothing.
     pub fn update(&mut self, u: f64, y: f64) -> Result<UpdateReport, Error> {
-        if !u.is_finite() {
-            return Err(Error::NonFinite {
-                name: "u",
-                index: 0,
-            });
-        }
-        if !y.is_finite() {
-            return Err(Error::NonFinite {
-                name: "y",
-                index: 0,
-            });
-        }
+        check_sample(u, y)?;
         let Structure { na, nb, nd } = self.structure;
         let ns = self.partition.len();
         let mut report = UpdateReport {
@@ -489,18 +478,7 @@ impl FhIdentifier {
     /// pair the wrong samples once learning resumes. NaN/inf is rejected.
     /// Allocates nothing.
     pub fn observe(&mut self, u: f64, y: f64) -> Result<(), Error> {
-        if !u.is_finite() {
-            return Err(Error::NonFinite {
-                name: "u",
-                index: 0,
-            });
-        }
-        if !y.is_finite() {
-            return Err(Error::NonFinite {
-                name: "y",
-                index: 0,
-            });
-        }
+        check_sample(u, y)?;
         self.push_history(u, y);
         Ok(())
     }
@@ -612,4 +590,21 @@ pub(crate) fn unity_gain(
         *o = v / t;
     }
     GainStatus::Normalised
+}
+
+/// Rejects a NaN or infinite sample before anything is touched.
+pub(crate) fn check_sample(u: f64, y: f64) -> Result<(), Error> {
+    if !u.is_finite() {
+        return Err(Error::NonFinite {
+            name: "u",
+            index: 0,
+        });
+    }
+    if !y.is_finite() {
+        return Err(Error::NonFinite {
+            name: "y",
+            index: 0,
+        });
+    }
+    Ok(())
 }
