@@ -23,7 +23,8 @@ pub struct Config {
     pub n_sets: usize,
     /// Actuator lower limit (saturation). Default 0.
     pub u_min: f64,
-    /// Actuator upper limit, `> u_min`. Default 1.
+    /// Actuator upper limit, above `u_min` by more than `1e-9` of their
+    /// scale. Default 1.
     pub u_max: f64,
     /// Actuator rate limit per sample, `> 0` or `INFINITY` (none). Default `INFINITY`.
     pub du_max: f64,
@@ -37,14 +38,15 @@ pub struct Config {
     pub nd_max: usize,
     /// RLS forgetting factor, in `[0.9, 1]`. Default 0.995.
     pub forgetting: f64,
-    /// Initial covariance `P(0) = p0 I`, `> 0`. Default 100.
+    /// Initial covariance `P(0) = p0 I`, in `[1e-12, 1e12]`. Default 100.
     pub p0: f64,
     /// Prediction horizon beyond the dead time, `ŷ(k+nd+1) … ŷ(k+nd+hp)`,
     /// `1 ..= 1000`. Default 15.
     pub hp: usize,
     /// Control horizon, `1 <= hc <= min(hp, 100)`. Default 2.
     pub hc: usize,
-    /// Weight λ' on `Δv²` (4.81–4.83), `>= 0`. Default 0.1.
+    /// Weight λ' on `Δv²` (4.81–4.83), `>= 0`; below 1e-300 it counts as 0
+    /// (a subnormal weight is numerically no weight). Default 0.1.
     pub lambda: f64,
     /// Bound on `|Δv|` per sample, `> 0` or `INFINITY`. Default `INFINITY`.
     pub dv_max: f64,
@@ -151,8 +153,10 @@ impl Config {
         }
         check_f64("u_min", self.u_min, None)?;
         check_f64("u_max", self.u_max, None)?;
-        if self.u_max <= self.u_min {
-            return err("u_max", "> u_min");
+        // A range too narrow to hold n_sets distinct cores (down to
+        // subnormal widths, whose reciprocal overflows) is no actuator.
+        if self.u_max - self.u_min <= 1e-9 * (1.0 + self.u_min.abs().max(self.u_max.abs())) {
+            return err("u_max", "> u_min by more than 1e-9 of their scale");
         }
         check_f64("du_max", self.du_max, inf)?;
         if self.du_max <= 0.0 {
@@ -175,8 +179,10 @@ impl Config {
             return err("forgetting", "in [0.9, 1]");
         }
         check_f64("p0", self.p0, None)?;
-        if self.p0 <= 0.0 {
-            return err("p0", "> 0");
+        // Below 1e-12 the prior would be frozen (and 1/p0 overflows for
+        // subnormal p0).
+        if self.p0 < 1e-12 {
+            return err("p0", ">= 1e-12");
         }
         if !(1..=1000).contains(&self.hp) {
             return err("hp", "in 1..=1000");

@@ -241,7 +241,7 @@ impl Controller {
         .map_err(|_| config_err("xi", "in [0, 2)"))?;
 
         let gpc_settings = GpcSettings {
-            lambda: cfg.lambda,
+            lambda: if cfg.lambda < 1e-300 { 0.0 } else { cfg.lambda },
             // The quadratic part keeps the QP well conditioned; the linear
             // (exact) penalty makes the limit hold whenever it can.
             slack_linear: tuning.output_penalty,
