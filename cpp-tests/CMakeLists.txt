@@ -51,14 +51,6 @@ if(FHGPC_SANITIZE)
     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:handle_sigfpe=0")
 endif()
 
-# test_fenv_config fails today (5 of 238 cases trap with FE_OVERFLOW at
-# construction, none on a per-sample call): u_max - u_min subnormal (ts-fuzzy
-# Partition::new computes 1/width), p0 subnormal (hammerstein-rls Rls::new
-# computes 1/p0), lambda subnormal (gpc-toeplitz cholesky::solve_mut divides by
-# a pivot of sqrt(lambda) while the model is still zero). Disabled until those
-# crates or Config::validate handle subnormal values without overflow; run it
-# with `ctest -R test_fenv_config` after enabling.
-set_tests_properties(test_fenv_config PROPERTIES DISABLED TRUE)
 
 # The panic boundary and handle poisoning, against the test-panic variant of
 # the library (same soname, found through the build RPATH of its directory).
