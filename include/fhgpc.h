@@ -14,6 +14,11 @@
 #define FHGPC_ABI_VERSION 1
 
 /**
+ * Most `a` or `b` coefficients of a GPC model (as for the controller).
+ */
+#define FHGPC_GPC_MAX_ORDER 8
+
+/**
  * The largest workspace a handle may be created for: `n_max` variables and
  * `m_max` rows each at most this (the workspace is `O((m_max + n_max)
  * n_max)` doubles).
@@ -106,6 +111,11 @@ typedef struct FhgpcController FhgpcController;
  * A singleton fuzzy model (opaque).
  */
 typedef struct FhgpcFuzzy FhgpcFuzzy;
+
+/**
+ * A GPC with its limits (opaque).
+ */
+typedef struct FhgpcGpc FhgpcGpc;
 
 /**
  * MIQP workspace (opaque).
@@ -405,6 +415,40 @@ typedef struct FhgpcDiagnostics {
    */
   uint32_t flags;
 } FhgpcDiagnostics;
+
+/**
+ * Limits of the constrained move, in the `v` domain (4.60-4.66). Set
+ * `struct_size = sizeof(FhgpcGpcLimits)` and call `fhgpc_gpc_limits_default`
+ * (no limits) first. Rate and amplitude limits are hard; the output limits
+ * are soft (one slack variable with an exact penalty).
+ */
+typedef struct FhgpcGpcLimits {
+  /**
+   * `sizeof(FhgpcGpcLimits)`.
+   */
+  uint32_t struct_size;
+  /**
+   * Lower limit on `v(k+i)`, `i < hc`; `-INFINITY` = none. Default none.
+   */
+  double v_min;
+  /**
+   * Upper limit on `v(k+i)`, `>= v_min`; `INFINITY` = none. Default none.
+   */
+  double v_max;
+  /**
+   * Bound on `|dv(k+i)|`, `> 0`; `INFINITY` = none. Default none.
+   */
+  double dv_max;
+  /**
+   * Soft lower limit on the predictions; `-INFINITY` = none. Default none.
+   */
+  double y_min;
+  /**
+   * Soft upper limit on the predictions, `>= y_min`; `INFINITY` = none.
+   * Default none.
+   */
+  double y_max;
+} FhgpcGpcLimits;
 
 /**
  * A QP or MIQP, borrowed from the caller for the duration of one call.
@@ -810,6 +854,197 @@ FhgpcStatus fhgpc_fuzzy_set_consequents(struct FhgpcFuzzy *fuzzy, const double *
  * Real-time safe: no allocation, time linear in `n_sets`.
  */
 FhgpcStatus fhgpc_fuzzy_consequents(const struct FhgpcFuzzy *fuzzy, double *d, size_t d_len);
+
+/**
+ * Creates a GPC for the model `a[0 .. na]`, `b[0 .. nb]` (copied) with dead
+ * time `nd`, prediction horizon `hp` (`y_hat(k+nd+1) .. y_hat(k+nd+hp)`),
+ * control horizon `hc` and move weight `lambda`, without limits. On success
+ * `*out` is a new handle (free it with `fhgpc_gpc_free`), on failure NULL.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out`, or `a` with `na > 0`,
+ * or `b`); `INVALID_CONFIG` (`na > 8`, `nb` not in `1..=8`, `nd > 255`,
+ * `hp` not in `1..=1000`, `hc` not in `1..=min(hp, 100)`, `lambda` negative
+ * or not a number within `1e12`, a coefficient NaN, infinite or beyond
+ * `1e12`, or a model whose response exceeds `1e50` over the horizon: the
+ * last-error message says which); `INTERNAL`.
+ *
+ * Not real-time safe: allocates every workspace.
+ */
+FhgpcStatus fhgpc_gpc_new(const double *a,
+                          size_t na,
+                          const double *b,
+                          size_t nb,
+                          uint32_t nd,
+                          uint32_t hp,
+                          uint32_t hc,
+                          double lambda,
+                          struct FhgpcGpc **out);
+
+/**
+ * Frees a GPC; NULL is a no-op.
+ *
+ * Not real-time safe: frees memory.
+ */
+void fhgpc_gpc_free(struct FhgpcGpc *gpc);
+
+/**
+ * Writes the sizes of the matrices and past vectors: `*hp` rows and `*hc`
+ * columns of `H`, `*n_dv_past = nd + nb - 1` entries of `dv_p` (columns of
+ * `P`), `*n_y_past = na + 1` entries of `y_p` (columns of `Q`). Any of the
+ * out-pointers may be NULL (not written).
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`gpc` NULL); `INTERNAL`.
+ *
+ * Real-time safe: no allocation, constant time.
+ */
+FhgpcStatus fhgpc_gpc_sizes(const struct FhgpcGpc *gpc,
+                            size_t *hp,
+                            size_t *hc,
+                            size_t *n_dv_past,
+                            size_t *n_y_past);
+
+/**
+ * Copies the prediction matrices, column-major: `H` into `h` (`hp * hc`
+ * values), `P` into `p` (`hp * n_dv_past`), `Q` into `q` (`hp * n_y_past`);
+ * the `*_len` are the buffers' lengths.
+ *
+ * Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL` (a buffer too short;
+ * nothing written); `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation, time linear in the matrix sizes.
+ */
+FhgpcStatus fhgpc_gpc_matrices(const struct FhgpcGpc *gpc,
+                               double *h,
+                               size_t h_len,
+                               double *p,
+                               size_t p_len,
+                               double *q,
+                               size_t q_len);
+
+/**
+ * Replaces the model by `a[0 .. na]`, `b[0 .. nb]` (the lengths given at
+ * construction), keeping the dead time; rebuilds `H`, `P`, `Q` and the gain
+ * in place.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NUMERICAL` (accepted, but `H'H + lambda I` is
+ * singular, e.g. `b = 0` with `lambda = 0`: the moves are 0);
+ * `INVALID_INPUT` (wrong lengths, a value NaN, infinite or beyond `1e12`,
+ * or a response beyond `1e50` over the horizon; nothing changed);
+ * `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation; time polynomial in the horizons.
+ */
+FhgpcStatus fhgpc_gpc_set_model(struct FhgpcGpc *gpc,
+                                const double *a,
+                                size_t na,
+                                const double *b,
+                                size_t nb);
+
+/**
+ * Changes the move weight `lambda` (a number in `[0, 1e12]`) and recomputes
+ * the gain.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NUMERICAL` (singular Hessian, see
+ * `fhgpc_gpc_set_model`); `INVALID_INPUT` (nothing changed);
+ * `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation; time polynomial in the horizons.
+ */
+FhgpcStatus fhgpc_gpc_set_lambda(struct FhgpcGpc *gpc, double lambda);
+
+/**
+ * Fills `*limits` with "no limits" (every bound infinite). The caller sets
+ * `limits->struct_size` first.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER`; `INVALID_INPUT` (unknown
+ * struct size; nothing written).
+ *
+ * Real-time safe: no allocation, constant time.
+ */
+FhgpcStatus fhgpc_gpc_limits_default(struct FhgpcGpcLimits *limits);
+
+/**
+ * Sets the limits used by `fhgpc_gpc_move`.
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (unknown struct size, a NaN,
+ * a finite value beyond `1e12`, a wrongly signed infinity, `v_min > v_max`,
+ * `y_min > y_max`, `dv_max <= 0`; nothing changed); `NULL_POINTER`;
+ * `INTERNAL`.
+ *
+ * Real-time safe: no allocation, constant time.
+ */
+FhgpcStatus fhgpc_gpc_set_limits(struct FhgpcGpc *gpc, const struct FhgpcGpcLimits *limits);
+
+/**
+ * One constrained move with the limits of `fhgpc_gpc_set_limits`: the QP
+ * (4.59-4.66) over `dv_f` (and the slack of the soft output limits),
+ * warm-started from the previous active set. Inputs: the past increments
+ * `dv_past[0 .. n_dv_past]` and outputs `y_past[0 .. n_y_past]` (newest
+ * first, lengths from `fhgpc_gpc_sizes`), the last virtual input `v_prev`,
+ * and the reference `w[0 .. w_len]`: one value (constant over the window)
+ * or `hp` values (a known profile). Writes `dv(k)` into `*dv_out`;
+ * `fhgpc_gpc_plan` then has all `hc` moves.
+ *
+ * Returns `FHGPC_STATUS_OK` (QP solved; `*dv_out` optimal); `INFEASIBLE`
+ * (the hard rate and amplitude limits conflict, e.g. `v_prev` farther than
+ * `dv_max` outside `[v_min, v_max]`) or `NUMERICAL` (iteration limit or a
+ * numerical failure): in both `*dv_out` is the previous plan's next move
+ * (0 once it is used up), which may violate the new limits;
+ * `INVALID_INPUT` (wrong lengths, a value NaN, infinite or beyond `1e12`;
+ * nothing changed); `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation (even on failure); time bounded by the QP
+ * iteration limit (100).
+ */
+FhgpcStatus fhgpc_gpc_move(struct FhgpcGpc *gpc,
+                           const double *dv_past,
+                           size_t n_dv_past,
+                           const double *y_past,
+                           size_t n_y_past,
+                           double v_prev,
+                           const double *w,
+                           size_t w_len,
+                           double *dv_out);
+
+/**
+ * The unconstrained move (4.56) from the precomputed gain, ignoring the
+ * limits: `dv(k) = k'(w - P dv_p - Q y_p)`. Arguments as for
+ * `fhgpc_gpc_move` (no `v_prev`).
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT`; `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation, time linear in `hp + nd + nb + na`.
+ */
+FhgpcStatus fhgpc_gpc_unconstrained_move(const struct FhgpcGpc *gpc,
+                                         const double *dv_past,
+                                         size_t n_dv_past,
+                                         const double *y_past,
+                                         size_t n_y_past,
+                                         const double *w,
+                                         size_t w_len,
+                                         double *dv_out);
+
+/**
+ * Copies the planned moves `dv(k) .. dv(k+hc-1)` of the last
+ * `fhgpc_gpc_move` into `plan[0 .. hc]`.
+ *
+ * Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL` (`len < hc`; nothing
+ * written); `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation.
+ */
+FhgpcStatus fhgpc_gpc_plan(const struct FhgpcGpc *gpc, double *plan, size_t len);
+
+/**
+ * Copies the free response `f = P dv_p + Q y_p` (`hp` values) of the last
+ * `fhgpc_gpc_move` into `f[0 .. hp]`.
+ *
+ * Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL`; `NULL_POINTER`;
+ * `INTERNAL`.
+ *
+ * Real-time safe: no allocation.
+ */
+FhgpcStatus fhgpc_gpc_free_response(const struct FhgpcGpc *gpc, double *f, size_t len);
 
 /**
  * Creates a QP workspace for problems of up to `n_max` variables and

@@ -20,10 +20,18 @@ pub(crate) fn size_u32<T>() -> u32 {
     to_u32(size_of::<T>())
 }
 
+/// The bits of `x`, opaque to the optimiser: without the barrier it may turn
+/// an integer test of the bits back into a floating-point comparison (for
+/// instance `bits == bits(-inf)` into `x == -inf`), which raises FE_INVALID
+/// on a signalling NaN.
+fn bits(x: f64) -> u64 {
+    core::hint::black_box(x.to_bits())
+}
+
 /// Whether `x` is a NaN, quiet or signalling, decided from its bits: no
 /// floating-point operation, so a signalling NaN raises no FE_INVALID.
 pub(crate) fn is_nan_bits(x: f64) -> bool {
-    x.to_bits() & !(1u64 << 63) > INFINITY_BITS
+    bits(x) & !(1u64 << 63) > INFINITY_BITS
 }
 
 const INFINITY_BITS: u64 = 0x7ff0_0000_0000_0000;
@@ -86,7 +94,7 @@ pub(crate) const MAX_MAGNITUDE: f64 = fhgpc::MAX_MAGNITUDE;
 /// floating-point comparison happens (the compiler may evaluate comparisons
 /// speculatively, and vector compares raise FE_INVALID even on quiet NaNs).
 pub(crate) fn is_bounded(x: f64) -> bool {
-    x.to_bits() & !(1u64 << 63) <= MAX_MAGNITUDE.to_bits()
+    bits(x) & !(1u64 << 63) <= MAX_MAGNITUDE.to_bits()
 }
 
 /// The index of the first value that is NaN, infinite or beyond
@@ -112,6 +120,16 @@ pub(crate) fn all_admissible(xs: &[f64], allowed: Infinity) -> bool {
         Infinity::Plus => Some(f64::INFINITY.to_bits()),
         Infinity::Minus => Some(f64::NEG_INFINITY.to_bits()),
     };
-    xs.iter()
-        .all(|&x| is_bounded(x) || Some(x.to_bits()) == inf)
+    xs.iter().all(|&x| {
+        let b = bits(x);
+        b & !(1u64 << 63) <= MAX_MAGNITUDE.to_bits() || Some(b) == inf
+    })
+}
+
+/// `x`, opaque to the optimiser. Placed after a bit-level check, it keeps the
+/// compiler from evaluating later floating-point comparisons on the value
+/// before the check has rejected NaNs (it may otherwise compute both sides
+/// of a `||` branch-free, and a comparison on a NaN raises FE_INVALID).
+pub(crate) fn checked<T>(x: T) -> T {
+    core::hint::black_box(x)
 }

@@ -8,7 +8,7 @@
 
 use ts_fuzzy::{Partition, SingletonModel};
 
-use crate::ffi::{first_unbounded, is_nan_bits, slice, slice_mut};
+use crate::ffi::{checked, first_unbounded, is_nan_bits, slice, slice_mut};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
     set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
@@ -54,7 +54,7 @@ pub(crate) fn check_cores(cores: &[f64]) -> Result<(), String> {
 /// would raise FE_INVALID).
 pub(crate) fn onto_cores(p: &Partition, u: f64) -> f64 {
     let c = p.cores();
-    u.clamp(c[0], c[c.len() - 1])
+    checked(u).clamp(c[0], c[c.len() - 1])
 }
 
 /// Creates a model from `n_sets` strictly increasing `cores` and one

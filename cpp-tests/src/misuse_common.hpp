@@ -137,4 +137,40 @@ inline std::vector<double> model_of(const FhgpcController *c, const FhgpcConfig 
   return m;
 }
 
+// Every per-sample GPC call with every special value in every argument
+// slot; allocates nothing itself (specials from the caller). The handle has
+// na = 1, nb = 2, nd = 1 (dv_p: 2 values, y_p: 2 values).
+inline void gpc_special_sweep(FhgpcGpc *g, const std::vector<double> &specials) {
+  for (double v : specials) {
+    for (int slot = 0; slot < 6; ++slot) {
+      double dv[2] = {0.01, 0.0}, y[2] = {0.3, 0.29}, w[1] = {0.5}, v_prev = 0.2;
+      double a[1] = {0.8}, b[2] = {0.15, 0.05};
+      double *where[] = {&dv[0], &y[1], &w[0], &v_prev, &a[0], &b[1]};
+      *where[slot] = v;
+      double out = 0, plan[4], f[16];
+      (void)fhgpc_gpc_move(g, dv, 2, y, 2, v_prev, w, 1, &out);
+      (void)fhgpc_gpc_unconstrained_move(g, dv, 2, y, 2, w, 1, &out);
+      (void)fhgpc_gpc_plan(g, plan, 4);
+      (void)fhgpc_gpc_free_response(g, f, 16);
+      if (slot >= 4) (void)fhgpc_gpc_set_model(g, a, 1, b, 2);
+    }
+    FhgpcGpcLimits l;
+    l.struct_size = sizeof l;
+    (void)fhgpc_gpc_limits_default(&l);
+    l.v_min = -0.5;
+    l.v_max = 1.0;
+    l.dv_max = 0.1;
+    l.y_max = 0.45;
+    double *lw[] = {&l.v_min, &l.v_max, &l.dv_max, &l.y_min, &l.y_max};
+    for (double *p : lw) {
+      FhgpcGpcLimits m = l;
+      *(&m.v_min + (p - &l.v_min)) = v;
+      (void)fhgpc_gpc_set_limits(g, &m);
+      double dv[2] = {0.01, 0.0}, y[2] = {0.3, 0.29}, w[1] = {0.5}, out;
+      (void)fhgpc_gpc_move(g, dv, 2, y, 2, 0.2, w, 1, &out);
+    }
+    (void)fhgpc_gpc_set_limits(g, &l);
+  }
+}
+
 }  // namespace fhgpc_test

@@ -59,6 +59,14 @@ void fuzzy() {
   fhgpc_fuzzy_free(f);
 }
 
+void gpc() {
+  const double a[1] = {0.8}, b[2] = {0.15, 0.05};
+  FhgpcGpc *g = nullptr;
+  CHECK(fhgpc_gpc_new(a, 1, b, 2, 1, 10, 2, 0.1, &g) == FHGPC_STATUS_OK);
+  gpc_special_sweep(g, special_values());
+  fhgpc_gpc_free(g);
+}
+
 void qp() {
   FhgpcQp *q = nullptr;
   FhgpcMiqp *mi = nullptr;
@@ -147,6 +155,7 @@ int main() {
   feenableexcept(kTraps);
   fuzzy();
   qp();
+  gpc();
   controller(small_config());
   FhgpcConfig backlash = small_config();
   backlash.backlash = 0.05;

@@ -687,6 +687,130 @@ void controller_save_load() {
   fhgpc_controller_free(b);
 }
 
+void gpc() {
+  const double a[1] = {0.8}, b[2] = {0.15, 0.05};
+  FhgpcGpc *g = reinterpret_cast<FhgpcGpc *>(uintptr_t(0x10));
+  CHECK(fhgpc_gpc_new(a, 1, b, 2, 1, 10, 2, 0.1, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_gpc_new(nullptr, 1, b, 2, 1, 10, 2, 0.1, &g) == FHGPC_STATUS_NULL_POINTER && !g);
+  struct Bad {
+    size_t na, nb;
+    uint32_t nd, hp, hc;
+    double lambda;
+  };
+  const Bad bad[] = {{1, 0, 1, 10, 2, 0.1},   {9, 2, 1, 10, 2, 0.1},  {1, 9, 1, 10, 2, 0.1},
+                     {1, 2, 256, 10, 2, 0.1}, {1, 2, 1, 0, 1, 0.1},   {1, 2, 1, 1001, 2, 0.1},
+                     {1, 2, 1, 10, 0, 0.1},   {1, 2, 1, 10, 11, 0.1}, {1, 2, 1, 500, 101, 0.1},
+                     {1, 2, 1, 10, 2, -1.0},  {1, 2, 1, 10, 2, qnan()}, {1, 2, 1, 10, 2, inf()}};
+  double big_a[9] = {0}, big_b[9] = {1};
+  for (const Bad &x : bad) {
+    g = reinterpret_cast<FhgpcGpc *>(uintptr_t(0x10));
+    CHECK(fhgpc_gpc_new(big_a, x.na, big_b, x.nb, x.nd, x.hp, x.hc, x.lambda, &g) ==
+          FHGPC_STATUS_INVALID_CONFIG);
+    CHECK(g == nullptr);
+  }
+  const double explosive[1] = {1.5};  // 1.5^300 ~ 1e52 over nd + hp
+  CHECK(fhgpc_gpc_new(explosive, 1, b, 2, 1, 300, 2, 0.1, &g) == FHGPC_STATUS_INVALID_CONFIG);
+  CHECK(last_error().find("1e50") != std::string::npos);
+  CHECK(fhgpc_gpc_new(a, 1, b, 2, 1, 10, 2, 0.1, &g) == FHGPC_STATUS_OK && g);
+
+  size_t hp = 0, hc = 0, ndv = 0, ny = 0;
+  CHECK(fhgpc_gpc_sizes(nullptr, &hp, &hc, &ndv, &ny) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_gpc_sizes(g, &hp, &hc, &ndv, &ny) == FHGPC_STATUS_OK);
+  CHECK(hp == 10 && hc == 2 && ndv == 2 && ny == 2);
+  CHECK(fhgpc_gpc_sizes(g, nullptr, nullptr, nullptr, nullptr) == FHGPC_STATUS_OK);
+  std::vector<double> H(20, 9), P(20, 9), Q(20, 9);
+  CHECK(fhgpc_gpc_matrices(g, H.data(), 19, P.data(), 20, Q.data(), 20) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  CHECK(fhgpc_gpc_matrices(g, H.data(), 20, nullptr, 20, Q.data(), 20) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(H[0] == 9 && P[0] == 9);
+  CHECK(fhgpc_gpc_matrices(g, H.data(), 20, P.data(), 20, Q.data(), 20) == FHGPC_STATUS_OK);
+  // H is lower triangular Toeplitz in the step response: H(0,1) = 0 and
+  // H(0,0) = g(1) = b1 (the first effective step-response sample after nd).
+  CHECK_NEAR(H[0], 0.15, 1e-15);
+  CHECK(H[10] == 0.0);
+
+  const double dv[2] = {0.0, 0.0}, y[2] = {0.0, 0.0}, w[1] = {1.0};
+  double out = 7;
+  CHECK(fhgpc_gpc_move(nullptr, dv, 2, y, 2, 0.0, w, 1, &out) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_gpc_move(g, dv, 2, y, 2, 0.0, w, 1, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_gpc_move(g, nullptr, 2, y, 2, 0.0, w, 1, &out) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_gpc_move(g, dv, 1, y, 2, 0.0, w, 1, &out) == FHGPC_STATUS_INVALID_INPUT);
+  CHECK(fhgpc_gpc_move(g, dv, 2, y, 3, 0.0, w, 1, &out) == FHGPC_STATUS_INVALID_INPUT);
+  CHECK(fhgpc_gpc_move(g, dv, 2, y, 2, 0.0, w, 2, &out) == FHGPC_STATUS_INVALID_INPUT);
+  for (double bad_v : {qnan(), snan(), inf(), 2e12}) {
+    CHECK(fhgpc_gpc_move(g, dv, 2, y, 2, bad_v, w, 1, &out) == FHGPC_STATUS_INVALID_INPUT);
+    const double wb[1] = {bad_v};
+    CHECK(fhgpc_gpc_move(g, dv, 2, y, 2, 0.0, wb, 1, &out) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(fhgpc_gpc_unconstrained_move(g, dv, 2, y, 2, wb, 1, &out) == FHGPC_STATUS_INVALID_INPUT);
+  }
+  CHECK(out == 7);
+  // Without limits the constrained move is the unconstrained one.
+  double free_move = 0;
+  CHECK(fhgpc_gpc_unconstrained_move(g, dv, 2, y, 2, w, 1, &free_move) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_gpc_move(g, dv, 2, y, 2, 0.0, w, 1, &out) == FHGPC_STATUS_OK);
+  CHECK_NEAR(out, free_move, 1e-9);
+  CHECK(free_move > 0);
+  // A profile of hp values equal to the constant gives the same move.
+  std::vector<double> profile(10, 1.0);
+  double out2 = 0;
+  CHECK(fhgpc_gpc_move(g, dv, 2, y, 2, 0.0, profile.data(), 10, &out2) == FHGPC_STATUS_OK);
+  CHECK_NEAR(out2, out, 1e-12);
+
+  // Limits: validation, a binding rate limit, conflicting hard limits.
+  FhgpcGpcLimits l = poisoned_struct<FhgpcGpcLimits>(3);
+  const FhgpcGpcLimits l0 = l;
+  CHECK(fhgpc_gpc_limits_default(&l) == FHGPC_STATUS_INVALID_INPUT && same_bytes(l, l0));
+  CHECK(fhgpc_gpc_limits_default(nullptr) == FHGPC_STATUS_NULL_POINTER);
+  l.struct_size = sizeof l;
+  CHECK(fhgpc_gpc_limits_default(&l) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_gpc_set_limits(g, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  FhgpcGpcLimits m = l;
+  m.struct_size = 7;
+  CHECK(fhgpc_gpc_set_limits(g, &m) == FHGPC_STATUS_INVALID_INPUT);
+  const std::vector<std::function<void(FhgpcGpcLimits &)>> bad_limits = {
+      [](FhgpcGpcLimits &x) { x.v_min = qnan(); },  [](FhgpcGpcLimits &x) { x.v_min = inf(); },
+      [](FhgpcGpcLimits &x) { x.v_max = -inf(); },  [](FhgpcGpcLimits &x) { x.dv_max = 0; },
+      [](FhgpcGpcLimits &x) { x.dv_max = -inf(); }, [](FhgpcGpcLimits &x) { x.y_min = 1; x.y_max = 0; },
+      [](FhgpcGpcLimits &x) { x.v_min = 1; x.v_max = 0; }, [](FhgpcGpcLimits &x) { x.y_max = 2e12; },
+      [](FhgpcGpcLimits &x) { x.y_max = snan(); }};
+  for (auto &set : bad_limits) {
+    m = l;
+    set(m);
+    CHECK(fhgpc_gpc_set_limits(g, &m) == FHGPC_STATUS_INVALID_INPUT);
+  }
+  m = l;
+  m.dv_max = 0.25 * free_move;
+  CHECK(fhgpc_gpc_set_limits(g, &m) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_gpc_move(g, dv, 2, y, 2, 0.0, w, 1, &out) == FHGPC_STATUS_OK);
+  CHECK_NEAR(out, 0.25 * free_move, 1e-9);
+  double plan[2] = {9, 9};
+  CHECK(fhgpc_gpc_plan(g, plan, 1) == FHGPC_STATUS_BUFFER_TOO_SMALL && plan[0] == 9);
+  CHECK(fhgpc_gpc_plan(g, plan, 2) == FHGPC_STATUS_OK && plan[0] == out);
+  double fr[10];
+  CHECK(fhgpc_gpc_free_response(g, fr, 9) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  CHECK(fhgpc_gpc_free_response(g, fr, 10) == FHGPC_STATUS_OK && fr[0] == 0.0);
+  m.v_min = 0.5;  // v_prev = 0 is farther than dv_max below v_min: infeasible
+  m.v_max = 1.0;
+  CHECK(fhgpc_gpc_set_limits(g, &m) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_gpc_move(g, dv, 2, y, 2, 0.0, w, 1, &out) == FHGPC_STATUS_INFEASIBLE);
+
+  // set_model / set_lambda.
+  CHECK(fhgpc_gpc_set_model(g, a, 1, b, 1) == FHGPC_STATUS_INVALID_INPUT);
+  const double a_explosive[1] = {1e4};  // 1e4^15 over nd + hp + nb + na + 1 samples
+  CHECK(fhgpc_gpc_set_model(g, a_explosive, 1, b, 2) == FHGPC_STATUS_INVALID_INPUT);
+  const double b_nan[2] = {qnan(), 0.0};
+  CHECK(fhgpc_gpc_set_model(g, a, 1, b_nan, 2) == FHGPC_STATUS_INVALID_INPUT);
+  CHECK(fhgpc_gpc_matrices(g, H.data(), 20, P.data(), 20, Q.data(), 20) == FHGPC_STATUS_OK);
+  CHECK_NEAR(H[0], 0.15, 1e-15);  // unchanged
+  const double b_zero[2] = {0.0, 0.0};
+  CHECK(fhgpc_gpc_set_lambda(g, 0.0) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_gpc_set_model(g, a, 1, b_zero, 2) == FHGPC_STATUS_NUMERICAL);
+  CHECK(fhgpc_gpc_set_lambda(g, -1.0) == FHGPC_STATUS_INVALID_INPUT);
+  CHECK(fhgpc_gpc_set_lambda(g, qnan()) == FHGPC_STATUS_INVALID_INPUT);
+  CHECK(fhgpc_gpc_set_model(g, a, 1, b, 2) == FHGPC_STATUS_OK);
+  fhgpc_gpc_free(g);
+  fhgpc_gpc_free(nullptr);
+}
+
 }  // namespace
 
 int main() {
@@ -694,6 +818,7 @@ int main() {
   fuzzy();
   qp();
   miqp();
+  gpc();
   controller_construction();
   controller_per_sample();
   controller_save_load();

@@ -113,6 +113,18 @@ void fuzzy() {
   fhgpc_fuzzy_free(f);
 }
 
+void gpc() {
+  const double a[1] = {0.8}, b[2] = {0.15, 0.05};
+  FhgpcGpc *g = nullptr;
+  CHECK(fhgpc_gpc_new(a, 1, b, 2, 1, 10, 2, 0.1, &g) == FHGPC_STATUS_OK);
+  const std::vector<double> specials = special_values();
+  gpc_special_sweep(g, specials);  // warm-up
+  long n = heap_calls_in([&] { gpc_special_sweep(g, specials); });
+  CHECK(n == 0);
+  if (n != 0) std::printf("GPC calls made %ld heap calls\n", n);
+  fhgpc_gpc_free(g);
+}
+
 void qp() {
   FhgpcQp *q = nullptr;
   FhgpcMiqp *mi = nullptr;
@@ -212,6 +224,7 @@ int main() {
 
   fuzzy();
   qp();
+  gpc();
   controller(small_config(), "plain");
   FhgpcConfig backlash = small_config();
   backlash.backlash = 0.05;
