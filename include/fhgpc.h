@@ -118,6 +118,16 @@ typedef struct FhgpcFuzzy FhgpcFuzzy;
 typedef struct FhgpcGpc FhgpcGpc;
 
 /**
+ * An online fuzzy Hammerstein identifier (opaque).
+ */
+typedef struct FhgpcIdentifier FhgpcIdentifier;
+
+/**
+ * An adaptive fuzzy inverse (opaque).
+ */
+typedef struct FhgpcInverse FhgpcInverse;
+
+/**
  * MIQP workspace (opaque).
  */
 typedef struct FhgpcMiqp FhgpcMiqp;
@@ -1045,6 +1055,203 @@ FhgpcStatus fhgpc_gpc_plan(const struct FhgpcGpc *gpc, double *plan, size_t len)
  * Real-time safe: no allocation.
  */
 FhgpcStatus fhgpc_gpc_free_response(const struct FhgpcGpc *gpc, double *f, size_t len);
+
+/**
+ * Creates an identifier for `na` output lags, `nb` input lags and dead time
+ * `nd`, over the fuzzy sets with the `n_sets` strictly increasing `cores`
+ * (copied), with RLS forgetting factor `forgetting` and initial covariance
+ * `P(0) = p0 I`; the diagonal of the covariance is capped at `p0` (so an
+ * unexcited direction cannot wind up under forgetting). The model starts at
+ * `a = 0`, `b = (1, 0, ...)`, `d = 0`. On success `*out` is a new handle
+ * (free it with `fhgpc_identifier_free`), on failure NULL.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out` or `cores`);
+ * `INVALID_CONFIG` (`na` or `nb` not in `1..=8`, `nd > 255`, `n_sets` not
+ * in `2..=64`, cores not numbers within `1e12` increasing by at least
+ * `1e-12`, `forgetting` not in `[0.9, 1]`, `p0` not in `[1e-12, 1e12]`: the
+ * last-error message says which); `INTERNAL`.
+ *
+ * Not real-time safe: allocates every workspace.
+ */
+FhgpcStatus fhgpc_identifier_new(uint32_t na,
+                                 uint32_t nb,
+                                 uint32_t nd,
+                                 const double *cores,
+                                 size_t n_sets,
+                                 double forgetting,
+                                 double p0,
+                                 struct FhgpcIdentifier **out);
+
+/**
+ * Frees an identifier; NULL is a no-op.
+ *
+ * Not real-time safe: frees memory.
+ */
+void fhgpc_identifier_free(struct FhgpcIdentifier *id);
+
+/**
+ * One sample: `u` is the input `u(k-1)` applied during the last sample, `y`
+ * the measurement `y(k)`. Updates the estimate (once the history holds
+ * `max(na, nd + nb)` samples) and the extracted model.
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`u` or `y` NaN, infinite or
+ * beyond `1e12`; nothing changed); `NUMERICAL` (the update overflowed;
+ * nothing changed); `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation (even on failure); time
+ * `O((na + nb n_sets)^2)`.
+ */
+FhgpcStatus fhgpc_identifier_update(struct FhgpcIdentifier *id, double u, double y);
+
+/**
+ * Copies the identified model into `a[na]`, `b[nb]` (`sum b = 1 - sum a`)
+ * and `d[n_sets]` (consequents at the cores); the `*_len` are the buffers'
+ * lengths.
+ *
+ * Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL` (nothing written);
+ * `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation.
+ */
+FhgpcStatus fhgpc_identifier_model(const struct FhgpcIdentifier *id,
+                                   double *a,
+                                   size_t a_len,
+                                   double *b,
+                                   size_t b_len,
+                                   double *d,
+                                   size_t d_len);
+
+/**
+ * Copies the unconstrained estimate of the generalised model (3.20),
+ * `theta = (a_1 .. a_na, c_11 .. c_1N, .., c_nb1 .. c_nbN)` with
+ * `c_js ~ b_j d_s`, `na + nb n_sets` values, into `theta[0 .. len]`. With
+ * forgetting 1 it is the least-squares fit of `y(k)` on the regressor
+ * `(y(k-1) .. y(k-na), mu(u(k-nd-1)), .., mu(u(k-nd-nb)))`, regularised by
+ * `1/p0`.
+ *
+ * Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL` (nothing written);
+ * `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation.
+ */
+FhgpcStatus fhgpc_identifier_theta(const struct FhgpcIdentifier *id, double *theta, size_t len);
+
+/**
+ * The one-step prediction `y_hat(k+1)` of the identified model after the
+ * update at sample `k`, given `u_now = u(k)` (it matters only when
+ * `nd = 0`), into `*y_next`.
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`u_now` NaN, infinite or
+ * beyond `1e12`); `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation, constant time.
+ */
+FhgpcStatus fhgpc_identifier_predict(const struct FhgpcIdentifier *id,
+                                     double u_now,
+                                     double *y_next);
+
+/**
+ * Creates the inverse of the forward model with the `n_sets` strictly
+ * increasing `cores` and the `consequents` (both copied), with feedback
+ * error gain `xi`. On success `*out` is a new handle (free it with
+ * `fhgpc_inverse_free`), on failure NULL.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out`, `cores` or
+ * `consequents`); `INVALID_CONFIG` (`n_sets` not in `2..=64`, a value NaN,
+ * infinite or beyond `1e12`, cores not increasing by at least `1e-12`,
+ * `xi` not in `[0, 2)`: the last-error message says which); `INTERNAL`.
+ *
+ * Not real-time safe: allocates.
+ */
+FhgpcStatus fhgpc_inverse_new(const double *cores,
+                              const double *consequents,
+                              size_t n_sets,
+                              double xi,
+                              struct FhgpcInverse **out);
+
+/**
+ * Frees an inverse; NULL is a no-op.
+ *
+ * Not real-time safe: frees memory.
+ */
+void fhgpc_inverse_free(struct FhgpcInverse *inverse);
+
+/**
+ * The adaptive inverse `u = sat(g_theta(v) + z)`, saturated to
+ * `[c_1, c_n]`, into `*u_out`; `*clipped` (when not NULL) is 1 when `v` is
+ * outside the reachable range or `u` saturated, else 0.
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`v` NaN, infinite or beyond
+ * `1e12`; nothing written); `NULL_POINTER` (`inverse` or `u_out`);
+ * `INTERNAL`.
+ *
+ * Real-time safe: no allocation, `O(log n_sets)`.
+ */
+FhgpcStatus fhgpc_inverse_invert(const struct FhgpcInverse *inverse,
+                                 double v,
+                                 double *u_out,
+                                 uint32_t *clipped);
+
+/**
+ * The exact inverse of the current forward consequents (projected onto
+ * monotone ones when they are not), without the learned consequents and the
+ * correction: `u` on the knots `(d_j, c_j)`, clipped to the extreme core
+ * outside the reachable range. Arguments and statuses as for
+ * `fhgpc_inverse_invert`.
+ *
+ * Real-time safe: no allocation, `O(log n_sets)`.
+ */
+FhgpcStatus fhgpc_inverse_invert_exact(const struct FhgpcInverse *inverse,
+                                       double v,
+                                       double *u_out,
+                                       uint32_t *clipped);
+
+/**
+ * One adaptation step after the input `u_applied` (what the actuator really
+ * did, in `[c_1, c_n]`) was applied for the demand `v`, with
+ * `v_model = f(u_applied)` from the forward model: RLS on
+ * `(mu~(v_model), u_applied)`, then `z <- z + xi (v - v_model) / K(u_applied)`
+ * (held while `v` is unreachable or `u_applied` sits at a bound the step
+ * would push past), `K` the floored local gain.
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (a value NaN, infinite or
+ * beyond `1e12`, or `u_applied` outside `[c_1, c_n]`; nothing changed);
+ * `NULL_POINTER`; `INTERNAL`.
+ *
+ * Real-time safe: no allocation, `O(n_sets^2)`.
+ */
+FhgpcStatus fhgpc_inverse_adapt(struct FhgpcInverse *inverse,
+                                double v,
+                                double u_applied,
+                                double v_model);
+
+/**
+ * Moves the inverse's antecedent sets to new forward consequents
+ * `d[0 .. n_sets]` (every sample, from the identifier); the learned
+ * consequents and the correction are kept.
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`len != n_sets`, a value
+ * NaN, infinite or beyond `1e12`; nothing changed); `NULL_POINTER`;
+ * `INTERNAL`.
+ *
+ * Real-time safe: no allocation, `O(n_sets)`.
+ */
+FhgpcStatus fhgpc_inverse_set_forward(struct FhgpcInverse *inverse, const double *d, size_t len);
+
+/**
+ * Copies the learned inverse consequents `theta_j` (`n_sets` values, in the
+ * core order of the forward model) into `theta[0 .. len]` and, when
+ * `z_out` is not NULL, the feedback correction `z` into `*z_out`.
+ *
+ * Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL` (nothing written);
+ * `NULL_POINTER` (`inverse` or `theta`); `INTERNAL`.
+ *
+ * Real-time safe: no allocation.
+ */
+FhgpcStatus fhgpc_inverse_state(const struct FhgpcInverse *inverse,
+                                double *theta,
+                                size_t len,
+                                double *z_out);
 
 /**
  * Creates a QP workspace for problems of up to `n_max` variables and

@@ -173,4 +173,37 @@ inline void gpc_special_sweep(FhgpcGpc *g, const std::vector<double> &specials) 
   }
 }
 
+// Every per-sample identifier and inverse call with every special value in
+// every argument slot; allocates nothing itself.
+inline void identifier_special_sweep(FhgpcIdentifier *id, const std::vector<double> &specials) {
+  for (double v : specials) {
+    double y = 0, a[1], b[1], d[5], theta[6];
+    (void)fhgpc_identifier_update(id, v, 0.3);
+    (void)fhgpc_identifier_update(id, 0.4, v);
+    (void)fhgpc_identifier_update(id, 0.4, 0.3);
+    (void)fhgpc_identifier_predict(id, v, &y);
+    (void)fhgpc_identifier_model(id, a, 1, b, 1, d, 5);
+    (void)fhgpc_identifier_theta(id, theta, 6);
+    (void)fhgpc_identifier_theta(id, theta, 2);
+  }
+}
+
+inline void inverse_special_sweep(FhgpcInverse *inv, const std::vector<double> &specials) {
+  for (double v : specials) {
+    double u = 0, theta[5], z;
+    uint32_t clipped;
+    (void)fhgpc_inverse_invert(inv, v, &u, &clipped);
+    (void)fhgpc_inverse_invert_exact(inv, v, &u, &clipped);
+    (void)fhgpc_inverse_adapt(inv, v, 0.5, 0.4);
+    (void)fhgpc_inverse_adapt(inv, 0.4, v, 0.4);
+    (void)fhgpc_inverse_adapt(inv, 0.4, 0.5, v);
+    double d[5] = {0.0, 0.1, 0.3, 0.6, 1.0};
+    d[2] = v;
+    (void)fhgpc_inverse_set_forward(inv, d, 5);
+    (void)fhgpc_inverse_state(inv, theta, 5, &z);
+  }
+  const double d0[5] = {0.0, 0.1, 0.3, 0.6, 1.0};
+  (void)fhgpc_inverse_set_forward(inv, d0, 5);
+}
+
 }  // namespace fhgpc_test

@@ -67,6 +67,19 @@ void gpc() {
   fhgpc_gpc_free(g);
 }
 
+void blocks() {
+  const double cores[5] = {0.0, 0.25, 0.5, 0.75, 1.0};
+  const double d[5] = {0.0, 0.1, 0.3, 0.6, 1.0};
+  FhgpcIdentifier *id = nullptr;
+  FhgpcInverse *inv = nullptr;
+  CHECK(fhgpc_identifier_new(1, 1, 1, cores, 5, 0.99, 100, &id) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_inverse_new(cores, d, 5, 0.7, &inv) == FHGPC_STATUS_OK);
+  identifier_special_sweep(id, special_values());
+  inverse_special_sweep(inv, special_values());
+  fhgpc_identifier_free(id);
+  fhgpc_inverse_free(inv);
+}
+
 void qp() {
   FhgpcQp *q = nullptr;
   FhgpcMiqp *mi = nullptr;
@@ -156,6 +169,7 @@ int main() {
   fuzzy();
   qp();
   gpc();
+  blocks();
   controller(small_config());
   FhgpcConfig backlash = small_config();
   backlash.backlash = 0.05;

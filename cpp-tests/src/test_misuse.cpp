@@ -5,6 +5,7 @@
 // and never crash (scripts/ctest also runs this under ASan and UBSan).
 #include <cmath>
 #include <cstring>
+#include <algorithm>
 #include <functional>
 #include <string>
 #include <vector>
@@ -811,6 +812,162 @@ void gpc() {
   fhgpc_gpc_free(nullptr);
 }
 
+// The piecewise-linear map through (c_s, d_s): the forward model the
+// identifier and the inverse are tested on, so that both can be exact.
+double pwl(double u) {
+  const double c[5] = {0.0, 0.25, 0.5, 0.75, 1.0}, d[5] = {0.0, 0.1, 0.3, 0.6, 1.0};
+  if (u <= 0) return 0;
+  if (u >= 1) return 1;
+  int i = std::min(3, int(u / 0.25));
+  return d[i] + (d[i + 1] - d[i]) * (u - c[i]) / 0.25;
+}
+
+void identifier() {
+  const double cores[5] = {0.0, 0.25, 0.5, 0.75, 1.0};
+  FhgpcIdentifier *id = reinterpret_cast<FhgpcIdentifier *>(uintptr_t(0x10));
+  CHECK(fhgpc_identifier_new(1, 1, 1, cores, 5, 1.0, 1e6, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_identifier_new(1, 1, 1, nullptr, 5, 1.0, 1e6, &id) == FHGPC_STATUS_NULL_POINTER && !id);
+  struct Bad {
+    uint32_t na, nb, nd;
+    size_t n;
+    double forgetting, p0;
+  };
+  const Bad bad[] = {{0, 1, 1, 5, 1.0, 1e6},  {9, 1, 1, 5, 1.0, 1e6},    {1, 0, 1, 5, 1.0, 1e6},
+                     {1, 1, 256, 5, 1.0, 1e6}, {1, 1, 1, 1, 1.0, 1e6},    {1, 1, 1, 65, 1.0, 1e6},
+                     {1, 1, 1, 5, 0.89, 1e6},  {1, 1, 1, 5, qnan(), 1e6}, {1, 1, 1, 5, 1.0, 0.0},
+                     {1, 1, 1, 5, 1.0, subnormal()}, {1, 1, 1, 5, 1.0, inf()}};
+  std::vector<double> many_cores(65);
+  for (size_t i = 0; i < many_cores.size(); ++i) many_cores[i] = double(i);
+  for (const Bad &x : bad) {
+    id = reinterpret_cast<FhgpcIdentifier *>(uintptr_t(0x10));
+    const double *c = x.n > 5 ? many_cores.data() : cores;
+    CHECK(fhgpc_identifier_new(x.na, x.nb, x.nd, c, x.n, x.forgetting, x.p0, &id) ==
+          FHGPC_STATUS_INVALID_CONFIG);
+    CHECK(id == nullptr);
+  }
+  const double bad_cores[5] = {0.0, 0.25, 0.25, 0.75, 1.0};
+  CHECK(fhgpc_identifier_new(1, 1, 1, bad_cores, 5, 1.0, 1e6, &id) == FHGPC_STATUS_INVALID_CONFIG);
+  CHECK(fhgpc_identifier_new(1, 1, 1, cores, 5, 1.0, 1e6, &id) == FHGPC_STATUS_OK && id);
+
+  // Identify y(k) = 0.8 y(k-1) + 0.2 f(u(k-2)) with f the map through
+  // (c_s, d_s), noise-free, from a pseudo-random input: exact recovery.
+  double y = 0, u1 = 0;
+  uint32_t seed = 12345;
+  for (int k = 0; k < 400; ++k) {
+    // u1 = u(k-1): the input applied during the last sample.
+    CHECK(fhgpc_identifier_update(id, u1, y) == FHGPC_STATUS_OK);
+    seed = seed * 1103515245u + 12345u;
+    const double u = double((seed >> 8) & 0xFFFF) / 65535.0;
+    y = 0.8 * y + 0.2 * pwl(u1);  // y(k+1), from u(k-1): nd = 1
+    u1 = u;
+  }
+  double a[1], b[1], d[5];
+  CHECK(fhgpc_identifier_model(id, a, 1, b, 1, d, 5) == FHGPC_STATUS_OK);
+  CHECK_NEAR(a[0], 0.8, 1e-6);
+  CHECK_NEAR(b[0], 0.2, 1e-6);
+  const double d_true[5] = {0.0, 0.1, 0.3, 0.6, 1.0};
+  for (int s = 0; s < 5; ++s) CHECK_NEAR(d[s], d_true[s], 1e-5);
+  double y_next = 0;
+  // y_hat(k+1) after the last update is the plant's y(k+1), already in y.
+  CHECK(fhgpc_identifier_predict(id, u1, &y_next) == FHGPC_STATUS_OK);
+  CHECK_NEAR(y_next, y, 1e-6);
+
+  // Misuse: nothing changes.
+  CHECK(fhgpc_identifier_update(nullptr, 0.5, 0.5) == FHGPC_STATUS_NULL_POINTER);
+  for (double v : special_values()) {
+    if (!is_nan_bits(v) && std::fabs(v) <= 1e12) continue;
+    CHECK(fhgpc_identifier_update(id, v, 0.5) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(fhgpc_identifier_update(id, 0.5, v) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(fhgpc_identifier_predict(id, v, &y_next) == FHGPC_STATUS_INVALID_INPUT);
+  }
+  double a2[1], b2[1], d2[5];
+  CHECK(fhgpc_identifier_model(id, a2, 1, b2, 1, d2, 5) == FHGPC_STATUS_OK);
+  CHECK(a2[0] == a[0] && b2[0] == b[0] && std::memcmp(d, d2, sizeof d) == 0);
+  CHECK(fhgpc_identifier_model(id, a2, 0, b2, 1, d2, 5) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  CHECK(fhgpc_identifier_model(id, a2, 1, b2, 1, d2, 4) == FHGPC_STATUS_BUFFER_TOO_SMALL);
+  CHECK(fhgpc_identifier_model(id, nullptr, 1, b2, 1, d2, 5) == FHGPC_STATUS_NULL_POINTER);
+  double theta[6] = {0};
+  CHECK(fhgpc_identifier_theta(id, theta, 5) == FHGPC_STATUS_BUFFER_TOO_SMALL && theta[0] == 0);
+  CHECK(fhgpc_identifier_theta(id, theta, 6) == FHGPC_STATUS_OK);
+  CHECK_NEAR(theta[0], 0.8, 1e-6);  // theta = (a, b d_1 .. b d_5)
+  for (int s = 0; s < 5; ++s) CHECK_NEAR(theta[1 + s], 0.2 * d_true[s], 1e-6);
+  CHECK(fhgpc_identifier_predict(id, 0.5, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  fhgpc_identifier_free(id);
+  fhgpc_identifier_free(nullptr);
+}
+
+void inverse() {
+  const double cores[5] = {0.0, 0.25, 0.5, 0.75, 1.0};
+  const double d[5] = {0.0, 0.1, 0.3, 0.6, 1.0};
+  FhgpcInverse *inv = reinterpret_cast<FhgpcInverse *>(uintptr_t(0x10));
+  CHECK(fhgpc_inverse_new(cores, d, 5, 0.7, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_inverse_new(cores, nullptr, 5, 0.7, &inv) == FHGPC_STATUS_NULL_POINTER && !inv);
+  for (double xi : {-0.1, 2.0, qnan(), inf()}) {
+    inv = reinterpret_cast<FhgpcInverse *>(uintptr_t(0x10));
+    CHECK(fhgpc_inverse_new(cores, d, 5, xi, &inv) == FHGPC_STATUS_INVALID_CONFIG && !inv);
+  }
+  for (size_t n : {size_t(0), size_t(1), size_t(65)}) {
+    inv = reinterpret_cast<FhgpcInverse *>(uintptr_t(0x10));
+    CHECK(fhgpc_inverse_new(cores, d, n, 0.7, &inv) == FHGPC_STATUS_INVALID_CONFIG && !inv);
+  }
+  const double d_bad[5] = {0.0, 0.1, snan(), 0.6, 1.0};
+  CHECK(fhgpc_inverse_new(cores, d_bad, 5, 0.7, &inv) == FHGPC_STATUS_INVALID_CONFIG);
+  CHECK(last_error().find("consequents[2]") != std::string::npos);
+  CHECK(fhgpc_inverse_new(cores, d, 5, 0.7, &inv) == FHGPC_STATUS_OK && inv);
+
+  // Starts at the exact inverse: f(u(v)) = v on the reachable range.
+  for (int i = 0; i <= 20; ++i) {
+    const double v = i / 20.0;
+    double u = -1, ue = -1;
+    uint32_t clipped = 9;
+    CHECK(fhgpc_inverse_invert(inv, v, &u, &clipped) == FHGPC_STATUS_OK && clipped == 0);
+    CHECK(fhgpc_inverse_invert_exact(inv, v, &ue, nullptr) == FHGPC_STATUS_OK);
+    CHECK_NEAR(pwl(u), v, 1e-12);
+    CHECK_NEAR(u, ue, 1e-12);
+  }
+  double u = -1;
+  uint32_t clipped = 0;
+  CHECK(fhgpc_inverse_invert(inv, 2.0, &u, &clipped) == FHGPC_STATUS_OK && u == 1.0 && clipped == 1);
+
+  // Misuse.
+  u = -1;
+  CHECK(fhgpc_inverse_invert(nullptr, 0.5, &u, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  CHECK(fhgpc_inverse_invert(inv, 0.5, nullptr, nullptr) == FHGPC_STATUS_NULL_POINTER);
+  for (double v : special_values()) {
+    if (!is_nan_bits(v) && std::fabs(v) <= 1e12) continue;
+    CHECK(fhgpc_inverse_invert(inv, v, &u, nullptr) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(fhgpc_inverse_invert_exact(inv, v, &u, nullptr) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(fhgpc_inverse_adapt(inv, v, 0.5, 0.3) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(fhgpc_inverse_adapt(inv, 0.3, v, 0.3) == FHGPC_STATUS_INVALID_INPUT);
+    CHECK(fhgpc_inverse_adapt(inv, 0.3, 0.5, v) == FHGPC_STATUS_INVALID_INPUT);
+  }
+  CHECK(u == -1);
+  CHECK(fhgpc_inverse_adapt(inv, 0.3, 1.5, 0.3) == FHGPC_STATUS_INVALID_INPUT);
+  CHECK(fhgpc_inverse_adapt(inv, 0.3, -0.1, 0.3) == FHGPC_STATUS_INVALID_INPUT);
+  CHECK(fhgpc_inverse_set_forward(inv, d, 4) == FHGPC_STATUS_INVALID_INPUT);
+  CHECK(fhgpc_inverse_set_forward(inv, d_bad, 5) == FHGPC_STATUS_INVALID_INPUT);
+  CHECK(fhgpc_inverse_set_forward(inv, nullptr, 5) == FHGPC_STATUS_NULL_POINTER);
+  double theta[5], z = 9;
+  CHECK(fhgpc_inverse_state(inv, theta, 4, &z) == FHGPC_STATUS_BUFFER_TOO_SMALL && z == 9);
+  CHECK(fhgpc_inverse_state(inv, theta, 5, &z) == FHGPC_STATUS_OK);
+  for (int s = 0; s < 5; ++s) CHECK(theta[s] == cores[s]);  // exact start, untouched
+  CHECK(z == 0.0);
+
+  // The feedback correction: a plant whose real map is 0.8 f(u) leaves an
+  // error the correction integrates; with xi = 0.7 it removes it at a fixed
+  // demand.
+  const double v = 0.4;
+  for (int k = 0; k < 200; ++k) {
+    double uk = 0;
+    CHECK(fhgpc_inverse_invert(inv, v, &uk, nullptr) == FHGPC_STATUS_OK);
+    CHECK(fhgpc_inverse_adapt(inv, v, uk, 0.8 * pwl(uk)) == FHGPC_STATUS_OK);
+    u = uk;
+  }
+  CHECK_NEAR(0.8 * pwl(u), v, 1e-6);
+  fhgpc_inverse_free(inv);
+  fhgpc_inverse_free(nullptr);
+}
+
 }  // namespace
 
 int main() {
@@ -819,6 +976,8 @@ int main() {
   qp();
   miqp();
   gpc();
+  identifier();
+  inverse();
   controller_construction();
   controller_per_sample();
   controller_save_load();

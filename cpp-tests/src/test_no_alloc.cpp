@@ -125,6 +125,24 @@ void gpc() {
   fhgpc_gpc_free(g);
 }
 
+void blocks() {
+  const double cores[5] = {0.0, 0.25, 0.5, 0.75, 1.0};
+  const double d[5] = {0.0, 0.1, 0.3, 0.6, 1.0};
+  FhgpcIdentifier *id = nullptr;
+  FhgpcInverse *inv = nullptr;
+  CHECK(fhgpc_identifier_new(1, 1, 1, cores, 5, 0.99, 100, &id) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_inverse_new(cores, d, 5, 0.7, &inv) == FHGPC_STATUS_OK);
+  const std::vector<double> specials = special_values();
+  long n = heap_calls_in([&] {
+    identifier_special_sweep(id, specials);
+    inverse_special_sweep(inv, specials);
+  });
+  CHECK(n == 0);
+  if (n != 0) std::printf("identifier/inverse calls made %ld heap calls\n", n);
+  fhgpc_identifier_free(id);
+  fhgpc_inverse_free(inv);
+}
+
 void qp() {
   FhgpcQp *q = nullptr;
   FhgpcMiqp *mi = nullptr;
@@ -225,6 +243,7 @@ int main() {
   fuzzy();
   qp();
   gpc();
+  blocks();
   controller(small_config(), "plain");
   FhgpcConfig backlash = small_config();
   backlash.backlash = 0.05;

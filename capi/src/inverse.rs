@@ -1,0 +1,287 @@
+//! `fhgpc_inverse_*`: the adaptive inverse of the static nonlinearity on its
+//! own (`fuzzy_inverse::AdaptiveInverse`, seed 4.6-4.6.1.3, Fig 4.10-4.13).
+//!
+//! For the forward model `f(u) = sum_j mu_j(u) d_j` on the cores
+//! `c_1 < ... < c_n`, the exact inverse is piecewise linear through the knots
+//! `(d_j, c_j)` (non-monotone consequents are first projected onto the
+//! nearest monotone ones); the adaptive inverse is
+//! `u = sat(g_theta(v) + z)` with consequents `theta` learned by RLS and a
+//! feedback correction `z` integrated with gain `xi`. It starts at the exact
+//! inverse (`theta_j = c_j`, `z = 0`).
+//!
+//! Handles are not shared between threads without external locking;
+//! different handles may be used from different threads at once.
+
+use fuzzy_inverse::{AdaptiveInverse, AdaptiveSettings, Inversion};
+use ts_fuzzy::Partition;
+
+use crate::ffi::{checked, first_unbounded, is_bounded, slice, slice_mut};
+use crate::fuzzy::check_cores;
+use crate::panic::{construct, free, with_mut, with_ref, Opaque};
+use crate::status::{
+    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
+    FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER,
+    FHGPC_STATUS_OK,
+};
+
+/// An adaptive fuzzy inverse (opaque).
+pub struct FhgpcInverse {
+    _private: [u8; 0],
+}
+
+impl Opaque for FhgpcInverse {
+    type Inner = AdaptiveInverse;
+}
+
+/// Creates the inverse of the forward model with the `n_sets` strictly
+/// increasing `cores` and the `consequents` (both copied), with feedback
+/// error gain `xi`. On success `*out` is a new handle (free it with
+/// `fhgpc_inverse_free`), on failure NULL.
+///
+/// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out`, `cores` or
+/// `consequents`); `INVALID_CONFIG` (`n_sets` not in `2..=64`, a value NaN,
+/// infinite or beyond `1e12`, cores not increasing by at least `1e-12`,
+/// `xi` not in `[0, 2)`: the last-error message says which); `INTERNAL`.
+///
+/// Not real-time safe: allocates.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_inverse_new(
+    cores: *const f64,
+    consequents: *const f64,
+    n_sets: usize,
+    xi: f64,
+    out: *mut *mut FhgpcInverse,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        construct(out, || {
+            let fail = |msg: &str| {
+                set_last_error(&format!("inverse_new: {msg}"));
+                FHGPC_STATUS_INVALID_CONFIG
+            };
+            if cores.is_null() || consequents.is_null() {
+                set_static_error("inverse_new: cores or consequents is NULL");
+                return Err(FHGPC_STATUS_NULL_POINTER);
+            }
+            if !(2..=64).contains(&n_sets) {
+                return Err(fail("n_sets must be in 2..=64"));
+            }
+            let c = core::slice::from_raw_parts(cores, n_sets);
+            let d = core::slice::from_raw_parts(consequents, n_sets);
+            check_cores(c).map_err(|m| fail(&m))?;
+            if let Some(i) = first_unbounded(d) {
+                return Err(fail(&format!(
+                    "consequents[{i}] is NaN, infinite or beyond 1e12"
+                )));
+            }
+            if !is_bounded(xi) || !(0.0..2.0).contains(&checked(xi)) {
+                return Err(fail("xi must be in [0, 2)"));
+            }
+            let partition = Partition::new(c.to_vec()).map_err(|e| fail(&e.to_string()))?;
+            let settings = AdaptiveSettings {
+                xi,
+                ..AdaptiveSettings::default()
+            };
+            AdaptiveInverse::new(partition, d, settings).map_err(|e| fail(&e.to_string()))
+        })
+    }
+}
+
+/// Frees an inverse; NULL is a no-op.
+///
+/// Not real-time safe: frees memory.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_inverse_free(inverse: *mut FhgpcInverse) {
+    // SAFETY: forwarded caller contract.
+    unsafe { free(inverse) }
+}
+
+fn write_inversion(r: Inversion, u_out: *mut f64, clipped: *mut u32) -> FhgpcStatus {
+    // SAFETY: u_out checked non-NULL by the callers; clipped may be NULL.
+    unsafe {
+        u_out.write(r.u);
+        if !clipped.is_null() {
+            clipped.write(u32::from(r.clipped));
+        }
+    }
+    FHGPC_STATUS_OK
+}
+
+/// The adaptive inverse `u = sat(g_theta(v) + z)`, saturated to
+/// `[c_1, c_n]`, into `*u_out`; `*clipped` (when not NULL) is 1 when `v` is
+/// outside the reachable range or `u` saturated, else 0.
+///
+/// Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`v` NaN, infinite or beyond
+/// `1e12`; nothing written); `NULL_POINTER` (`inverse` or `u_out`);
+/// `INTERNAL`.
+///
+/// Real-time safe: no allocation, `O(log n_sets)`.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_inverse_invert(
+    inverse: *const FhgpcInverse,
+    v: f64,
+    u_out: *mut f64,
+    clipped: *mut u32,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_ref(inverse, |inv| {
+            if u_out.is_null() {
+                set_static_error("inverse_invert: u_out is NULL");
+                return FHGPC_STATUS_NULL_POINTER;
+            }
+            if !is_bounded(v) {
+                set_static_error("inverse_invert: v is NaN, infinite or beyond 1e12");
+                return FHGPC_STATUS_INVALID_INPUT;
+            }
+            match inv.invert(checked(v)) {
+                Ok(r) => write_inversion(r, u_out, clipped),
+                Err(_) => FHGPC_STATUS_INVALID_INPUT,
+            }
+        })
+    }
+}
+
+/// The exact inverse of the current forward consequents (projected onto
+/// monotone ones when they are not), without the learned consequents and the
+/// correction: `u` on the knots `(d_j, c_j)`, clipped to the extreme core
+/// outside the reachable range. Arguments and statuses as for
+/// `fhgpc_inverse_invert`.
+///
+/// Real-time safe: no allocation, `O(log n_sets)`.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_inverse_invert_exact(
+    inverse: *const FhgpcInverse,
+    v: f64,
+    u_out: *mut f64,
+    clipped: *mut u32,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_ref(inverse, |inv| {
+            if u_out.is_null() {
+                set_static_error("inverse_invert_exact: u_out is NULL");
+                return FHGPC_STATUS_NULL_POINTER;
+            }
+            if !is_bounded(v) {
+                set_static_error("inverse_invert_exact: v is NaN, infinite or beyond 1e12");
+                return FHGPC_STATUS_INVALID_INPUT;
+            }
+            match inv.antecedents().invert(checked(v)) {
+                Ok(r) => write_inversion(r, u_out, clipped),
+                Err(_) => FHGPC_STATUS_INVALID_INPUT,
+            }
+        })
+    }
+}
+
+/// One adaptation step after the input `u_applied` (what the actuator really
+/// did, in `[c_1, c_n]`) was applied for the demand `v`, with
+/// `v_model = f(u_applied)` from the forward model: RLS on
+/// `(mu~(v_model), u_applied)`, then `z <- z + xi (v - v_model) / K(u_applied)`
+/// (held while `v` is unreachable or `u_applied` sits at a bound the step
+/// would push past), `K` the floored local gain.
+///
+/// Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (a value NaN, infinite or
+/// beyond `1e12`, or `u_applied` outside `[c_1, c_n]`; nothing changed);
+/// `NULL_POINTER`; `INTERNAL`.
+///
+/// Real-time safe: no allocation, `O(n_sets^2)`.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_inverse_adapt(
+    inverse: *mut FhgpcInverse,
+    v: f64,
+    u_applied: f64,
+    v_model: f64,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_mut(inverse, |inv| {
+            if !is_bounded(v) || !is_bounded(u_applied) || !is_bounded(v_model) {
+                set_static_error("inverse_adapt: a value is NaN, infinite or beyond 1e12");
+                return FHGPC_STATUS_INVALID_INPUT;
+            }
+            let c = inv.antecedents().partition().cores();
+            if !(c[0]..=c[c.len() - 1]).contains(&checked(u_applied)) {
+                set_static_error("inverse_adapt: u_applied outside [c_1, c_n]");
+                return FHGPC_STATUS_INVALID_INPUT;
+            }
+            match inv.adapt(v, u_applied, v_model) {
+                Ok(_) => FHGPC_STATUS_OK,
+                Err(_) => FHGPC_STATUS_INVALID_INPUT,
+            }
+        })
+    }
+}
+
+/// Moves the inverse's antecedent sets to new forward consequents
+/// `d[0 .. n_sets]` (every sample, from the identifier); the learned
+/// consequents and the correction are kept.
+///
+/// Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`len != n_sets`, a value
+/// NaN, infinite or beyond `1e12`; nothing changed); `NULL_POINTER`;
+/// `INTERNAL`.
+///
+/// Real-time safe: no allocation, `O(n_sets)`.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_inverse_set_forward(
+    inverse: *mut FhgpcInverse,
+    d: *const f64,
+    len: usize,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_mut(inverse, |inv| {
+            let Some(d) = slice(d, len).filter(|_| !d.is_null()) else {
+                set_static_error("inverse_set_forward: d is NULL");
+                return FHGPC_STATUS_NULL_POINTER;
+            };
+            if d.len() != inv.consequents().len() || first_unbounded(d).is_some() {
+                set_static_error(
+                    "inverse_set_forward: len != n_sets, or a value NaN, infinite or beyond 1e12",
+                );
+                return FHGPC_STATUS_INVALID_INPUT;
+            }
+            match inv.set_forward(d) {
+                Ok(_) => FHGPC_STATUS_OK,
+                Err(_) => FHGPC_STATUS_INVALID_INPUT,
+            }
+        })
+    }
+}
+
+/// Copies the learned inverse consequents `theta_j` (`n_sets` values, in the
+/// core order of the forward model) into `theta[0 .. len]` and, when
+/// `z_out` is not NULL, the feedback correction `z` into `*z_out`.
+///
+/// Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL` (nothing written);
+/// `NULL_POINTER` (`inverse` or `theta`); `INTERNAL`.
+///
+/// Real-time safe: no allocation.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_inverse_state(
+    inverse: *const FhgpcInverse,
+    theta: *mut f64,
+    len: usize,
+    z_out: *mut f64,
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        with_ref(inverse, |inv| {
+            if theta.is_null() {
+                set_static_error("inverse_state: theta is NULL");
+                return FHGPC_STATUS_NULL_POINTER;
+            }
+            let src = inv.consequents();
+            let Some(dst) = slice_mut(theta, len).filter(|d| d.len() >= src.len()) else {
+                set_static_error("inverse_state: len < n_sets");
+                return FHGPC_STATUS_BUFFER_TOO_SMALL;
+            };
+            dst[..src.len()].copy_from_slice(src);
+            if !z_out.is_null() {
+                z_out.write(inv.correction());
+            }
+            FHGPC_STATUS_OK
+        })
+    }
+}
