@@ -10,12 +10,12 @@ use hammerstein_rls::{
     Structure, UpdateReport, VariableForgetting,
 };
 use miqp_actuator::{Actuator, Backlash};
-use ts_fuzzy::Partition;
+use ts_fuzzy::{monotone_projection_into, Direction, MonotoneWorkspace, Partition};
 
 use crate::history::History;
 use crate::measurement::{is_finite_bits, is_nan_bits, is_within};
 use crate::persist::{decode, encode, LoadError, Words};
-use crate::supervisor::{is_schur_stable, range, NoiseEstimate, WindowedSse};
+use crate::supervisor::{is_schur_stable, range, ChangeDetector, NoiseEstimate, WindowedSse};
 use crate::{
     flags, Config, ConfigError, Diagnostics, InputError, Mode, Quality, StepInput, StepOutput,
     StepStatus, Tuning, MAX_MAGNITUDE,
@@ -92,6 +92,13 @@ impl Identification {
         }
     }
 
+    fn reset_covariance(&mut self, p: f64) {
+        let _ = match self {
+            Identification::Fixed(id) => id.reset_covariance(p),
+            Identification::Bank(bank) => bank.reset_covariance(p),
+        };
+    }
+
     fn observe(&mut self, u: f64, y: f64) {
         let _ = match self {
             Identification::Fixed(id) => id.observe(u, y),
@@ -138,11 +145,15 @@ pub struct Controller {
     noise: NoiseEstimate,
     sse_active: WindowedSse,
     sse_candidate: WindowedSse,
+    change: ChangeDetector,
     /// Samples left during which learning stays frozen (after a rejected
     /// measurement, whose synthetic history must leave the regressor).
     freeze_left: usize,
     dv_past: Vec<f64>,
     y_past: Vec<f64>,
+    /// Workspace of the monotonicity test of new static maps.
+    mono_out: Vec<f64>,
+    mono_work: MonotoneWorkspace,
     /// The previous plan `Δv(k−1+i)` for the level-1 fallback.
     plan: Vec<f64>,
     plan_age: usize,
@@ -301,9 +312,12 @@ impl Controller {
             noise: NoiseEstimate::new(),
             sse_active: WindowedSse::new(tuning.accept_window),
             sse_candidate: WindowedSse::new(tuning.accept_window),
+            change: ChangeDetector::new(),
             freeze_left: 0,
             dv_past: vec![0.0; dims.n_dv_past()],
             y_past: vec![0.0; dims.n_y_past()],
+            mono_out: vec![0.0; cfg.n_sets],
+            mono_work: MonotoneWorkspace::new(cfg.n_sets),
             plan: vec![0.0; cfg.hc],
             plan_age: usize::MAX,
             u_cmd: cfg.u_init,
@@ -452,6 +466,19 @@ impl Controller {
             > self.tuning.excitation_threshold * self.noise.std() + 1e-9 * (1.0 + y.abs());
         let learn = good && input_known && excited && self.freeze_left == 0;
         if learn {
+            // Rule 4: a change of the plant resets the covariance (the
+            // estimate is kept), to the identifier's per-parameter bound.
+            let sigma = self.tuning.noise_std.max(self.noise.std());
+            if self.change.push(
+                y - y_pred_active,
+                self.sse_active.sum(),
+                self.sse_active.is_full(),
+                self.tuning.accept_window,
+                sigma * sigma,
+            ) {
+                self.ident
+                    .reset_covariance(self.tuning.covariance_max.max(self.cfg.p0));
+            }
             self.ident.update(u_plant_prev, y);
         } else {
             out_flags |= flags::ADAPTATION_FROZEN;
@@ -488,7 +515,7 @@ impl Controller {
     }
 
     /// Rule 2 and 3 of the supervisor: plausible and no worse.
-    fn candidate_acceptable(&self) -> bool {
+    fn candidate_acceptable(&mut self) -> bool {
         let cand = self.ident.current();
         if !cand.is_identified() {
             return false;
@@ -502,7 +529,9 @@ impl Controller {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
                 (l.min(x), h.max(x))
             });
-        if hi - lo <= 1e-6 * (1.0 + hi.abs().max(lo.abs())) {
+        if hi - lo <= 1e-6 * (1.0 + hi.abs().max(lo.abs()))
+            || !nearly_monotone(d, hi - lo, &mut self.mono_out, &mut self.mono_work)
+        {
             return false;
         }
         if !self.sse_candidate.is_full() {
@@ -819,6 +848,7 @@ impl Controller {
         w.extend_from_slice(&self.noise.words());
         self.sse_active.save(&mut w);
         self.sse_candidate.save(&mut w);
+        w.extend_from_slice(&self.change.words());
         w.push(self.freeze_left as f64);
         w.extend_from_slice(&self.plan);
         w.push(self.plan_age.min(self.plan.len() + 1) as f64);
@@ -937,6 +967,7 @@ impl Controller {
         c.noise = NoiseEstimate::from_words([r.finite()?, r.finite()?, r.finite()?, r.finite()?]);
         c.sse_active.load(&mut r)?;
         c.sse_candidate.load(&mut r)?;
+        c.change = ChangeDetector::from_words([r.finite()?, r.finite()?, r.finite()?]);
         c.freeze_left = r.size(nd_max + cfg.na + cfg.nb + 1)?;
         for p in c.plan.iter_mut() {
             *p = r.finite()?;
@@ -1009,6 +1040,26 @@ impl Prior {
             d: partition.cores().to_vec(),
         }
     }
+}
+
+/// Largest departure from monotone, as a fraction of the map's range, that a
+/// new static map may have: beyond it the inverse (of the monotone
+/// projection) and the v-domain limits `f(u_min)`, `f(u_max)` no longer
+/// describe the map, and a loop can settle on a wrong branch.
+const MONOTONE_TOLERANCE: f64 = 0.1;
+
+/// Whether `d` is within [`MONOTONE_TOLERANCE`] of `range` of its least-squares
+/// monotone projection in one direction or the other (ts-fuzzy's weighted
+/// pool-adjacent-violators). No allocation.
+fn nearly_monotone(d: &[f64], range: f64, out: &mut [f64], work: &mut MonotoneWorkspace) -> bool {
+    [Direction::Increasing, Direction::Decreasing]
+        .into_iter()
+        .any(|dir| {
+            monotone_projection_into(d, None, dir, out, work).is_ok()
+                && d.iter()
+                    .zip(out.iter())
+                    .all(|(x, p)| (x - p).abs() <= MONOTONE_TOLERANCE * range)
+        })
 }
 
 /// `ŷ(t) = Σᵢ aᵢ y(t−i) + Σⱼ bⱼ f(u(t−nd−j))`, `f(u) = Σ d_s μ_s(u)` (3.12,

@@ -32,7 +32,8 @@
 //!   than `excitation_threshold` noise standard deviations over the last
 //!   `accept_window` samples (the noise level estimated online from `Δ²y`).
 //! - A new model is accepted only if it is finite, strictly stable (Jury
-//!   test), has a non-degenerate static map, and predicts the last
+//!   test), has a non-degenerate static map that is monotone up to a tenth
+//!   of its range, and predicts the last
 //!   `accept_window` samples no worse than the current one; the replaced
 //!   model is kept as the fallback.
 //! - The covariance is bounded per parameter (never by scaling its trace:

@@ -10,11 +10,21 @@
 //!    information about the plant, does not wind the estimator up.
 //! 2. **Plausibility.** A candidate model must be finite, strictly stable
 //!    (Jury test on `A(z)`), have a non-degenerate static map (its
-//!    consequents span more than a millionth of their scale) and a step
+//!    consequents span more than a millionth of their scale) that is
+//!    monotone up to a tenth of its range (its least-squares monotone
+//!    projection is that close), and a step
 //!    response that ends the GPC window with the sign of its static gain.
 //! 3. **No worse.** Over the last `accept_window` samples the candidate's
 //!    one-step prediction errors must sum (in squares) to no more than the
 //!    current model's. The replaced model is kept as the fallback.
+//! 4. **Change.** When the current model's mean square prediction error over
+//!    the last `accept_window` samples stays above 10 times its own normal
+//!    level (a slow average, floored at the noise variance) for more than a
+//!    whole window, the plant has changed: the estimator's covariance is
+//!    reset to its bound `covariance_max` (the estimate is kept), once per
+//!    episode ([`ChangeDetector`]). The old information would otherwise pin
+//!    the well-determined parameters (the pole) to the old plant and push
+//!    the misfit into the static map.
 
 use crate::history::History;
 
@@ -141,6 +151,90 @@ impl NoiseEstimate {
     }
 }
 
+/// Detection of a change of the plant from the active model's one-step
+/// prediction errors (rule 4 of the supervisor).
+///
+/// The mean square error over the supervisor's window is compared with the
+/// model's own normal level: a slow, outlier-clipped average of the squared
+/// errors, floored at the noise variance. When the window's mean square stays
+/// above [`ChangeDetector::RATIO`] times that level for more than a whole
+/// window (so one outlier, which leaves the window after `window` samples,
+/// can never raise the alarm alone), the data no longer fit the plant the
+/// estimator's information describes: the controller resets the covariance.
+/// The detector then stays disarmed until the error has come back below the
+/// threshold, so a persistent mismatch resets once, not at every sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ChangeDetector {
+    /// Slow average of the clipped squared errors (the model's normal level).
+    base: f64,
+    /// Consecutive samples in alarm.
+    count: u32,
+    armed: bool,
+}
+
+impl ChangeDetector {
+    /// Mean square error ratio that counts as a change: an RMS error more
+    /// than three times (√10) the normal level for over a whole window; the
+    /// mean square of 50 samples of noise scatters by ±20 % and exceeds
+    /// twice its mean with a probability below 1e-4, so noise alone never
+    /// holds it there.
+    pub(crate) const RATIO: f64 = 10.0;
+    /// Memory of the normal level, in windows.
+    const MEMORY: f64 = 20.0;
+
+    pub(crate) fn new() -> Self {
+        ChangeDetector {
+            base: 0.0,
+            count: 0,
+            armed: true,
+        }
+    }
+
+    /// One sample: `e` the active model's prediction error, `sse` the sum of
+    /// its squares over the last `window` samples (`full` once the window
+    /// is), `noise_var` the floor. True when the covariance is to be reset.
+    pub(crate) fn push(
+        &mut self,
+        e: f64,
+        sse: f64,
+        full: bool,
+        window: usize,
+        noise_var: f64,
+    ) -> bool {
+        let level = self.base.max(noise_var);
+        let alpha = 1.0 / (Self::MEMORY * window as f64);
+        self.base += alpha * ((e * e).min(Self::RATIO * level) - self.base);
+        let alarm = full && sse / window as f64 > Self::RATIO * level;
+        if !alarm {
+            self.count = 0;
+            self.armed = true;
+            return false;
+        }
+        self.count = self.count.saturating_add(1);
+        if self.armed && self.count as usize > window {
+            self.armed = false;
+            return true;
+        }
+        false
+    }
+
+    pub(crate) fn words(&self) -> [f64; 3] {
+        [
+            self.base,
+            f64::from(self.count),
+            if self.armed { 1.0 } else { 0.0 },
+        ]
+    }
+
+    pub(crate) fn from_words(w: [f64; 3]) -> Self {
+        ChangeDetector {
+            base: w[0].max(0.0),
+            count: w[1].clamp(0.0, u32::MAX as f64) as u32,
+            armed: w[2] != 0.0,
+        }
+    }
+}
+
 /// Range (max − min) of the values in a history.
 pub(crate) fn range(h: &History) -> f64 {
     let (lo, hi) = h
@@ -215,6 +309,33 @@ mod tests {
         // (z − 0.5)³ is stable, (z − 0.5)²(z − 1.1) is not.
         assert!(is_schur_stable(&[1.5, -0.75, 0.125]));
         assert!(!is_schur_stable(&[2.1, -1.35, 0.275]));
+    }
+
+    #[test]
+    fn change_detector_fires_once_on_a_persistent_error_not_on_an_outlier() {
+        let window = 50;
+        let mut det = ChangeDetector::new();
+        let mut sse = WindowedSse::new(window);
+        let mut push = |det: &mut ChangeDetector, e: f64| {
+            sse.push(e);
+            det.push(e, sse.sum(), sse.is_full(), window, 1e-6)
+        };
+        // Noise-level errors, then one large outlier: no reset.
+        for k in 0..2000 {
+            let e = if k == 1000 {
+                0.5
+            } else if k % 2 == 0 {
+                1e-3
+            } else {
+                -1e-3
+            };
+            assert!(!push(&mut det, e), "outlier fired at {k}");
+        }
+        // A persistent error ten times the normal RMS: exactly one reset,
+        // a little more than a window after it began.
+        let fired: Vec<usize> = (0..500).filter(|_| push(&mut det, 1e-2)).collect();
+        assert_eq!(fired.len(), 1, "{fired:?}");
+        assert!(fired[0] > window && fired[0] < 2 * window, "{fired:?}");
     }
 
     #[test]

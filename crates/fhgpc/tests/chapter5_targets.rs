@@ -105,13 +105,10 @@ fn varying_plant_levels_settle_without_retuning() {
     }
 }
 
-/// Measured 2026-12-14: iae_late 337.3 against the ORACLE's 251.3 (x1.342):
-/// the identification of each new plant takes two to three set-point levels
-/// (the second level after the change to τ = 20 costs 52.8 against 13.2), and
-/// the 6-set model of exp_b biases `a` at τ = 20 (τ̂ ≈ 17) which costs about
-/// 10 % per level afterwards. Kept as the target, not met yet.
+/// Measured 2026-12-14: iae_late 268.4 against the ORACLE's 251.3 (x1.068),
+/// with the supervisor's change detection and covariance reset (x1.342
+/// without: the old covariance kept `a` near the old plant's for levels).
 #[test]
-#[ignore = "target not met: x1.342 of the ORACLE (see the doc comment)"]
 fn varying_plant_within_fifteen_percent_of_the_oracle() {
     let set = chapter5().unwrap();
     let s = set.get("varying").unwrap();

@@ -233,6 +233,14 @@ impl DeadTimeBank {
         Ok(())
     }
 
+    /// [`FhIdentifier::reset_covariance`] for every candidate.
+    pub fn reset_covariance(&mut self, p: f64) -> Result<(), Error> {
+        for id in &mut self.ids {
+            id.reset_covariance(p)?;
+        }
+        Ok(())
+    }
+
     /// [`FhIdentifier::observe`] for every candidate.
     pub fn observe(&mut self, u: f64, y: f64) -> Result<(), Error> {
         check_sample(u, y)?;

@@ -287,6 +287,12 @@ impl FhIdentifier {
         self.projection.theta()
     }
 
+    /// [`Rls::reset_covariance`]: `P ← p I`, the estimate kept (the model in
+    /// use does not change until the next update).
+    pub fn reset_covariance(&mut self, p: f64) -> Result<(), Error> {
+        self.rls.reset_covariance(p)
+    }
+
     /// The RLS state (covariance, loss).
     pub fn rls(&self) -> &Rls {
         &self.rls

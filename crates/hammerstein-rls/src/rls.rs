@@ -313,6 +313,28 @@ impl Rls {
         Ok(())
     }
 
+    /// Covariance resetting (Goodwin & Sin, *Adaptive Filtering, Prediction
+    /// and Control*): `P ← p I` (then the covariance bound), `θ` kept. After a detected change of
+    /// the plant the accumulated information describes the old plant; a
+    /// fresh `P` lets every parameter move again at the rate of the start-up
+    /// estimator, without the long, noise-amplifying windows of a low
+    /// forgetting factor. Allocates nothing; `p` must be positive and finite.
+    pub fn reset_covariance(&mut self, p: f64) -> Result<(), Error> {
+        if !(p > 0.0 && p.is_finite()) {
+            return Err(Error::NonPositiveP0 { p0: p });
+        }
+        let n = self.n;
+        self.u.iter_mut().for_each(|x| *x = 0.0);
+        for x in self.d.iter_mut() {
+            *x = p;
+        }
+        for (i, x) in self.w.iter_mut().enumerate() {
+            *x = if i % (n + 1) == 0 { 1.0 / p } else { 0.0 };
+        }
+        self.apply_bound();
+        Ok(())
+    }
+
     /// One step of (3.21–3.22) with the regressor `φ` and the measurement `y`.
     ///
     /// Bierman's UD update (Åström & Wittenmark, *Adaptive Control*, 2nd ed.,
