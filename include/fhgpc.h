@@ -8,6 +8,40 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/*
+ * Conventions of libfhgpc (the contract is ABI.md):
+ *
+ * - Statuses: every fallible call returns FhgpcStatus; results go through
+ *   out-pointers, written only on success unless a function's documentation
+ *   says otherwise (the per-sample controller calls also write the held
+ *   output on INVALID_INPUT, NUMERICAL, INFEASIBLE and TIME_LIMIT). A failed
+ *   call leaves the object as it was.
+ * - Versioned structs: set struct_size = sizeof(T) before passing any struct
+ *   with a struct_size field (also to the *_default functions).
+ * - Ownership: *_new and *_load return a handle the caller owns and releases
+ *   with the matching *_free; *_free(NULL) is a no-op; a failed constructor
+ *   sets *out to NULL. Arrays are borrowed for the call only; matrices are
+ *   column-major with explicit sizes.
+ * - Errors: fhgpc_last_error_message gives the calling thread's message of
+ *   its latest failure; per-sample calls record static messages (no
+ *   allocation), constructors formatted ones naming the offending field.
+ * - Panics: none crosses the boundary. A caught one returns
+ *   FHGPC_STATUS_INTERNAL and poisons the handle: every later call on it
+ *   returns INTERNAL until it is freed.
+ * - Threads: a handle must not be used by two threads at once (lock it
+ *   externally to share it); different handles may be used from different
+ *   threads concurrently. Handles share no mutable state (the only global is
+ *   the panic hook, installed once on the first call).
+ * - Real time: each function's documentation says whether it may be called
+ *   from a real-time context (no allocation, bounded time); after a
+ *   successful *_new, the per-sample calls allocate nothing, even when they
+ *   fail.
+ * - Floating point: no input (NaN, signalling NaN, infinity, huge or
+ *   subnormal values) makes the library raise FE_DIVBYZERO, FE_INVALID or
+ *   FE_OVERFLOW; inputs are classified by their bits first.
+ */
+
+
 /**
  * The ABI version of this header and library.
  */

@@ -126,11 +126,66 @@ void controller() {
   fhgpc_controller_free(loaded);
 }
 
+// The building blocks share the boundary: a forced panic in a call poisons
+// that handle for every later call.
+void blocks() {
+  const double cores[5] = {0.0, 0.25, 0.5, 0.75, 1.0};
+  const double d[5] = {0.0, 0.1, 0.3, 0.6, 1.0};
+  FhgpcIdentifier *id = nullptr;
+  FhgpcInverse *inv = nullptr;
+  FhgpcGpc *g = nullptr;
+  FhgpcQp *q = nullptr;
+  FhgpcMiqp *mi = nullptr;
+  const double a[1] = {0.8}, b[2] = {0.15, 0.05};
+  CHECK(fhgpc_identifier_new(1, 1, 1, cores, 5, 0.99, 100, &id) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_inverse_new(cores, d, 5, 0.7, &inv) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_gpc_new(a, 1, b, 2, 1, 10, 2, 0.1, &g) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_qp_new(2, 1, 0, &q) == FHGPC_STATUS_OK);
+  CHECK(fhgpc_miqp_new(2, 1, 0, 0, &mi) == FHGPC_STATUS_OK);
+
+  double x = 0, theta[6], xs[2];
+  fhgpc_test_panic_next_call();
+  CHECK(fhgpc_identifier_update(id, 0.5, 0.5) == FHGPC_STATUS_INTERNAL);
+  CHECK(fhgpc_identifier_predict(id, 0.5, &x) == FHGPC_STATUS_INTERNAL);
+  CHECK(fhgpc_identifier_theta(id, theta, 6) == FHGPC_STATUS_INTERNAL);
+
+  fhgpc_test_panic_next_call();
+  CHECK(fhgpc_inverse_invert(inv, 0.5, &x, nullptr) == FHGPC_STATUS_INTERNAL);
+  CHECK(fhgpc_inverse_adapt(inv, 0.5, 0.5, 0.5) == FHGPC_STATUS_INTERNAL);
+
+  const double dv[2] = {0, 0}, y[2] = {0, 0}, w[1] = {1};
+  fhgpc_test_panic_next_call();
+  CHECK(fhgpc_gpc_move(g, dv, 2, y, 2, 0.0, w, 1, &x) == FHGPC_STATUS_INTERNAL);
+  CHECK(fhgpc_gpc_unconstrained_move(g, dv, 2, y, 2, w, 1, &x) == FHGPC_STATUS_INTERNAL);
+
+  double h[4] = {2, 0, 0, 2}, f[2] = {-2, -5};
+  FhgpcQpProblem p;
+  std::memset(&p, 0, sizeof p);
+  p.struct_size = sizeof p;
+  p.n = 2;
+  p.h = h;
+  p.f = f;
+  fhgpc_test_panic_next_call();
+  CHECK(fhgpc_qp_solve(q, &p, xs, 2, nullptr) == FHGPC_STATUS_INTERNAL);
+  CHECK(fhgpc_qp_solve(q, &p, xs, 2, nullptr) == FHGPC_STATUS_INTERNAL);
+  CHECK(fhgpc_miqp_solve(mi, &p, nullptr, 0, nullptr, xs, 2, nullptr) == FHGPC_STATUS_OK);
+  fhgpc_test_panic_next_call();
+  CHECK(fhgpc_miqp_solve(mi, &p, nullptr, 0, nullptr, xs, 2, nullptr) == FHGPC_STATUS_INTERNAL);
+  CHECK(fhgpc_miqp_solve(mi, &p, nullptr, 0, nullptr, xs, 2, nullptr) == FHGPC_STATUS_INTERNAL);
+
+  fhgpc_identifier_free(id);
+  fhgpc_inverse_free(inv);
+  fhgpc_gpc_free(g);
+  fhgpc_qp_free(q);
+  fhgpc_miqp_free(mi);
+}
+
 }  // namespace
 
 int main() {
   value_functions_and_defaults();
   fuzzy();
   controller();
+  blocks();
   return finish("test_panic");
 }
