@@ -12,6 +12,7 @@ use hammerstein_rls::{
 use miqp_actuator::{Actuator, Backlash};
 use ts_fuzzy::{monotone_projection_into, Direction, MonotoneWorkspace, Partition};
 
+use crate::backlash_plan::{BacklashPlan, PlanOutcome};
 use crate::history::History;
 use crate::measurement::{is_finite_bits, is_nan_bits, is_within};
 use crate::persist::{decode, encode, LoadError, Words};
@@ -134,6 +135,8 @@ pub struct Controller {
     gpc: Gpc,
     filter: ReferenceFilter,
     backlash: Option<Backlash>,
+    /// The backlash MIQP (backlash with a finite command rate limit).
+    backlash_plan: Option<BacklashPlan>,
     /// Plant-side input (actuator output) `u(k−1), u(k−2), …`.
     u_hist: History,
     /// Virtual input `v(k−1), v(k−2), …`.
@@ -304,6 +307,7 @@ impl Controller {
             inverse,
             gpc,
             filter,
+            backlash_plan: BacklashPlan::new(&cfg, &tuning),
             backlash,
             u_hist: History::new(n_hist, cfg.u_init),
             v_hist: History::new(n_hist, v0),
@@ -587,12 +591,12 @@ impl Controller {
         let v_prev = self.v_hist.get(0);
         let (mut v_min, mut v_max) = self.v_limits();
         // The actuator rate limit mapped through the local slope (4.85).
-        let k = self
+        let k_signed = self
             .inverse
             .antecedents()
             .local_gain(self.u_hist.get(0))
-            .unwrap_or(1.0)
-            .abs();
+            .unwrap_or(1.0);
+        let k = k_signed.abs();
         let dv_max = self.cfg.dv_max.min(k * self.cfg.du_max);
         // A model change may leave v(k−1) outside the new range; keep the
         // hard limits consistent so the move returns towards it at the rate
@@ -662,15 +666,58 @@ impl Controller {
             u: self.u_target,
             clipped: true,
         });
+        // The exact inverse; with a rate-limited backlash only the fallback
+        // (and the incumbent) of the MIQP, whose flags replace these.
+        let mut simple_flags = out_flags;
         if inv.clipped {
-            out_flags |= flags::INVERSE_CLIPPED;
+            simple_flags |= flags::INVERSE_CLIPPED;
         }
         let u_target = inv.u.clamp(self.cfg.u_min, self.cfg.u_max);
         let u_cmd = match &self.backlash {
             Some(b) => backlash_command(b, u_target, self.u_cmd),
             None => u_target,
         };
-        let u = self.clip_command(u_cmd, &mut out_flags);
+        let mut u = self.clip_command(u_cmd, &mut simple_flags);
+        let u_aim = u_cmd.clamp(self.cfg.u_min, self.cfg.u_max);
+        let mut v = v;
+        let mut planned = false;
+        self.diag.mip_nodes = 0;
+        match (&mut self.backlash_plan, &self.backlash) {
+            (Some(plan), Some(b)) if level == 0 => {
+                match plan.solve(&self.gpc, w, k_signed, self.u_cmd, b.output(), u_aim) {
+                    PlanOutcome::Planned { u_c, proven, nodes } => {
+                        self.diag.mip_nodes = nodes as u32;
+                        if !proven {
+                            status = StepStatus::TimeLimit;
+                        }
+                        planned = true;
+                        u = u_c;
+                    }
+                    PlanOutcome::Failed { nodes } => {
+                        // The exact inverse of the GPC's move, flagged.
+                        self.diag.mip_nodes = nodes as u32;
+                        simple_flags |= flags::FALLBACK;
+                        status = StepStatus::Numerical;
+                        self.fallback_count = self.fallback_count.saturating_add(1);
+                        level = if self.fallback_count >= FALLBACK_MANUAL_AFTER {
+                            3
+                        } else {
+                            1
+                        };
+                    }
+                }
+            }
+            (Some(plan), _) => plan.forget(),
+            _ => {}
+        }
+        if planned {
+            u = self.clip_command(u, &mut out_flags);
+            if (u - self.u_cmd).abs() >= self.cfg.du_max * (1.0 - 1e-9) {
+                out_flags |= flags::RATE_LIMITED;
+            }
+        } else {
+            out_flags = simple_flags;
+        }
         // What the plant will really get, for the inverse's learning and
         // the history (differs from the target when the command was clipped).
         let u_plant = match &self.backlash {
@@ -678,6 +725,13 @@ impl Controller {
             None => u,
         };
         let v_plant = self.inverse.antecedents().forward(u_plant).unwrap_or(v);
+        if planned {
+            // The MIQP chose the actuator output; the GPC's history gets the
+            // model's v of it, within dv_max of the last (a model change
+            // moves f(u) itself; the inverse's feedback absorbs the rest).
+            v = v_prev + (v_plant - v_prev).clamp(-self.cfg.dv_max, self.cfg.dv_max);
+        }
+        let dv = v - v_prev;
         let _ = self.inverse.adapt(v, u_plant, v_plant);
         let u_target = u_plant;
         self.u_target = u_target;
@@ -749,6 +803,9 @@ impl Controller {
         self.u_target = u_plant;
         self.plan_age = usize::MAX;
         self.fallback_count = 0;
+        if let Some(p) = &mut self.backlash_plan {
+            p.forget();
+        }
         StepOutput {
             u,
             fallback_level: 0,
@@ -880,6 +937,9 @@ impl Controller {
             f64::from(d.mip_nodes),
             f64::from(d.flags),
         ]);
+        if let Some(p) = &self.backlash_plan {
+            p.save(&mut w);
+        }
         w
     }
 
@@ -998,6 +1058,11 @@ impl Controller {
         c.diag.qp_iterations = r.size(u32::MAX as usize)? as u32;
         c.diag.mip_nodes = r.size(u32::MAX as usize)? as u32;
         c.diag.flags = r.size(u32::MAX as usize)? as u32;
+        if let Some(p) = &mut c.backlash_plan {
+            if !p.load(r.rest()) {
+                return Err(CORRUPT);
+            }
+        }
         r.end()?;
         let in_range = |u: f64| (cfg.u_min..=cfg.u_max).contains(&u);
         if !in_range(c.u_cmd) || !in_range(c.last.u) {

@@ -64,6 +64,7 @@
 //! assert!((y - 0.5).abs() < 1e-3);
 //! ```
 
+mod backlash_plan;
 mod config;
 mod controller;
 mod history;

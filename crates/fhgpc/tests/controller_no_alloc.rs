@@ -70,11 +70,18 @@ fn per_sample_calls_allocate_nothing() {
             backlash: 0.04,
             ..base
         },
+        // rate limit comparable to the dead band: the backlash MIQP
+        Config {
+            backlash: 0.04,
+            du_max: 0.01,
+            ..base
+        },
         Config { y_max: 0.6, ..base },
     ] {
         let mut c = Controller::new(cfg).unwrap();
         let (mut x, a) = (0.0f64, (-1.0f64 / 20.0).exp());
         let mut line = [0.0f64; 4];
+        let mut mip_nodes = 0u32;
         let before = allocations();
         COUNTING.with(|c| c.set(true));
         for k in 0..3000 {
@@ -102,7 +109,7 @@ fn per_sample_calls_allocate_nothing() {
                 Err(e) => e.held,
             };
             let _ = c.set_applied_input(f64::INFINITY);
-            let _ = c.diagnostics();
+            mip_nodes = mip_nodes.max(c.diagnostics().mip_nodes);
             line.rotate_right(1);
             line[0] = out.u;
             x = a * x + (1.0 - a) * (line[3] * line[3] + 0.5 * line[3]);
@@ -110,5 +117,7 @@ fn per_sample_calls_allocate_nothing() {
         COUNTING.with(|c| c.set(false));
         let n = allocations() - before;
         assert_eq!(n, 0, "{n} allocations in 3000 samples with {cfg:?}");
+        // backlash with a finite rate limit runs the MIQP
+        assert_eq!(mip_nodes > 0, cfg.backlash > 0.0, "{cfg:?}");
     }
 }

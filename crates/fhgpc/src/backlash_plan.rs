@@ -1,0 +1,563 @@
+//! Backlash compensation under a command rate limit as a mixed-integer QP
+//! (DESIGN.md "Backlash compensation as a mixed-integer QP").
+//!
+//! Used when the backlash width `w > 0` and the command rate limit
+//! `du_max` is finite (and there are no output limits); otherwise the exact
+//! inverse `u_a* ± w/2` of the controller is used.
+//!
+//! # Formulation
+//!
+//! Over `N` moves `i = 0 … N−1` the variables are
+//! `x = [u_c(0..N), u_a(0..N), δ↑(0..N), δ↓(0..N)]` (commands, actuator
+//! outputs, mode binaries), with the rows of [`miqp_actuator::BacklashMld`]:
+//!
+//! ```text
+//! δᵢ↑ + δᵢ↓ <= 1
+//! up:      u_a(i) = u_c(i) − w/2 >= u_a(i−1)            (big-M, active when δᵢ↑ = 1)
+//! down:    u_a(i) = u_c(i) + w/2 <= u_a(i−1)            (big-M, active when δᵢ↓ = 1)
+//! neither: u_a(i) = u_a(i−1),  |u_c(i) − u_a(i−1)| <= w/2  (active when δᵢ↑ = δᵢ↓ = 0)
+//! u_c, u_a ∈ [u_min, u_max],  |u_c(i) − u_c(i−1)| <= du_max
+//! ```
+//!
+//! The mode rows are written with their big-M tightened from about
+//! `u_max − u_min` to `w` and `du_max`, valid because the output always lies
+//! in the band around the command and so moves by at most the command's
+//! move (the actuator keeps `|u_c(−1) − u_a(−1)| <= w/2`):
+//!
+//! ```text
+//! u_a(i) − u_c(i) <= w/2 − w δᵢ↑,   u_c(i) − u_a(i) <= w/2 − w δᵢ↓
+//! u_a(i) − u_a(i−1) <= du_max δᵢ↑,  u_a(i−1) − u_a(i) <= du_max δᵢ↓
+//! |u_c(i) − u_a(i−1)| <= w/2 + du_max (δᵢ↑ + δᵢ↓)
+//! u_a(i) ∈ [min(u_min + w/2, u_a(−1)), max(u_max − w/2, u_a(−1))]
+//! ```
+//!
+//! At binary points these are exactly up / down / neither; they dominate the
+//! other rows of `BacklashMld` (which are dropped), so the relaxations are
+//! much tighter and smaller (9 rows per move instead of 13). Plus, when
+//! `dv_max` is finite, the v-domain rate limit through the local slope,
+//! `|K (u_a(i) − u_a(i−1))| <= dv_max`. The cost is the GPC's own,
+//! with `Δv(i) = K Δu_a(i)` (`K` the signed local slope of the fuzzy model at
+//! `u_a(−1)`, the same linearisation as the v-domain rate limits):
+//!
+//! ```text
+//! J = ½ Δvᵀ (H_Nᵀ H_N + λ I) Δv + Δvᵀ H_Nᵀ (f − w) + ½ρ Σ Δu_c² + ½ε Σ (δ² − δ)
+//! ```
+//!
+//! with `f` the GPC's free response of this sample, `H_N` its step-response
+//! (Toeplitz) matrix extended to `N` columns, `ρ` and `ε` tiny (a tie-break on
+//! command movement that makes `H` positive definite; the ε term vanishes at
+//! every binary point).
+//!
+//! # Horizon
+//!
+//! `N = hc + ⌈w / du_max⌉` (capped at `hp` and at 32 moves): crossing the
+//! dead band at the rate limit takes `⌈w / du_max⌉` samples during which the
+//! output cannot move, so over only `hc` moves a reversal can change nothing
+//! the cost sees, and the plan would stay at the band's edge for ever. The
+//! extra moves let the plan pay for the crossing and still have `hc` moves of
+//! the output after it (with `w <= du_max`, `N = hc + 1`).
+//!
+//! # Search
+//!
+//! [`miqp_actuator::MiqpSolver`] (branch-and-bound over the dual active-set
+//! QP, node limit `Tuning::mip_max_nodes`, everything preallocated). The
+//! incumbent is the previous sample's mode sequence shifted by one move
+//! (the last move "neither"), or, without one, the modes of the exact
+//! inverse's command held as the aim and reached at the rate limit. A limit
+//! with a feasible point gives that point (`StepStatus::TimeLimit`); no
+//! feasible point falls back to the exact inverse (`FALLBACK`,
+//! `StepStatus::Numerical`).
+//!
+//! # Use in the controller
+//!
+//! The command is the plan's `u_c(0)` (clipped to the limits once more);
+//! the GPC's history gets `v = f̂(u_a(0))`, moved at most `dv_max` from the
+//! last `v`.
+
+use gpc_toeplitz::Gpc;
+use miqp_actuator::{
+    BacklashMld, MiqpSettings, MiqpSolver, MiqpStatus, QpProblem, QpSettings, ROWS_PER_MOVE,
+};
+
+use crate::{Config, Tuning};
+
+/// Most moves of the plan (`2N` binaries must fit the solver's 64).
+const MAX_MOVES: usize = 32;
+
+/// Valid inequalities per move that tighten the relaxation (see
+/// [`BacklashPlan::solve`]).
+const CUTS_PER_MOVE: usize = 6;
+
+/// The rows of [`BacklashMld`] kept per move (`δ↑ + δ↓ <= 1` and the two
+/// rate rows); the cuts dominate the other ten (see [`BacklashPlan::solve`]).
+const KEPT_MLD_ROWS: [usize; 3] = [0, 11, 12];
+
+/// Command-movement weight ρ, binary weight ε and the optimality gaps,
+/// relative to the cost's scale. The ε term makes the relaxations up to
+/// `2N·ε/8` cheaper than any binary point, so the absolute gap must exceed
+/// that for the bound to prune. With the constants dropped, the optimum `J*`
+/// is the improvement over holding the output (`J = 0`), so the relative gap
+/// accepts a plan within 1 % of the best improvement: on
+/// `system_a_backlash_rate` it cuts the mean node count from ~12 (with
+/// `1e-6`) to ~4 and the samples stopped by the node limit (64) from ~13 %
+/// to ~0.1 %, with `iae_late` unchanged within the run-to-run spread.
+const RHO: f64 = 1e-6;
+const EPS: f64 = 1e-8;
+const GAP_ABS: f64 = 1e-6;
+const GAP_REL: f64 = 1e-2;
+
+/// What a plan produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum PlanOutcome {
+    /// A feasible plan: its first command; `proven` when optimal, else a
+    /// limit stopped the search.
+    Planned {
+        u_c: f64,
+        proven: bool,
+        nodes: usize,
+    },
+    /// No feasible plan in time or a numerical failure.
+    Failed { nodes: usize },
+}
+
+/// The backlash MIQP and all its workspace.
+#[derive(Debug, Clone)]
+pub(crate) struct BacklashPlan {
+    mld: BacklashMld,
+    moves: usize,
+    width: f64,
+    u_min: f64,
+    u_max: f64,
+    du_max: f64,
+    dv_max: f64,
+    solver: MiqpSolver,
+    /// GPC cost over `N` moves in Δv: `S_N` (N×N) and gradient.
+    h_g: Vec<f64>,
+    f_g: Vec<f64>,
+    /// `H_N` (hp × N), column-major.
+    h_n: Vec<f64>,
+    h: Vec<f64>,
+    f: Vec<f64>,
+    a_mld: Vec<f64>,
+    b_mld: Vec<f64>,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    lb: Vec<f64>,
+    ub: Vec<f64>,
+    binaries: Vec<usize>,
+    incumbent: Vec<f64>,
+    /// The last plan's binaries `[δ↑(0..N), δ↓(0..N)]`, when it had one.
+    modes: Vec<f64>,
+    have_modes: bool,
+}
+
+impl BacklashPlan {
+    /// The plan for `cfg`, or `None` when the exact inverse is used instead
+    /// (no backlash, unlimited command rate, output limits).
+    pub(crate) fn new(cfg: &Config, tuning: &Tuning) -> Option<Self> {
+        let applies = cfg.backlash > 0.0
+            && cfg.du_max.is_finite()
+            && !cfg.y_min.is_finite()
+            && !cfg.y_max.is_finite();
+        if !applies {
+            return None;
+        }
+        let crossing = (cfg.backlash / cfg.du_max * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+        let moves = (cfg.hc + crossing).min(cfg.hp.max(cfg.hc)).min(MAX_MOVES);
+        let mld = BacklashMld::new(moves, cfg.u_min, cfg.u_max, cfg.backlash, cfg.du_max).ok()?;
+        let (n, m_mld) = (mld.n(), mld.m());
+        let dv_rows = if cfg.dv_max.is_finite() { 2 * moves } else { 0 };
+        let m = KEPT_MLD_ROWS.len() * moves + CUTS_PER_MOVE * moves + dv_rows;
+        let settings = MiqpSettings {
+            max_nodes: tuning.mip_max_nodes,
+            gap_abs: GAP_ABS,
+            gap_rel: GAP_REL,
+            qp: QpSettings {
+                max_iter: tuning.qp_max_iter,
+                ..QpSettings::default()
+            },
+            ..MiqpSettings::default()
+        };
+        let solver = MiqpSolver::new(n, m, settings).ok()?;
+        let mut binaries = vec![0; 2 * moves];
+        mld.binaries_to(&mut binaries);
+        let mut lb = vec![0.0; n];
+        let mut ub = vec![0.0; n];
+        mld.bounds_to(&mut lb, &mut ub).ok()?;
+        Some(BacklashPlan {
+            mld,
+            moves,
+            width: cfg.backlash,
+            u_min: cfg.u_min,
+            u_max: cfg.u_max,
+            du_max: cfg.du_max,
+            dv_max: cfg.dv_max,
+            solver,
+            h_g: vec![0.0; moves * moves],
+            f_g: vec![0.0; moves],
+            h_n: vec![0.0; cfg.hp * moves],
+            h: vec![0.0; n * n],
+            f: vec![0.0; n],
+            a_mld: vec![0.0; m_mld * n],
+            b_mld: vec![0.0; m_mld],
+            a: vec![0.0; m * n],
+            b: vec![0.0; m],
+            lb,
+            ub,
+            binaries,
+            incumbent: vec![0.0; n],
+            modes: vec![0.0; 2 * moves],
+            have_modes: false,
+        })
+    }
+
+    /// Forgets the previous plan's modes (no shifted incumbent next time).
+    pub(crate) fn forget(&mut self) {
+        self.have_modes = false;
+    }
+
+    /// One plan from the GPC of this sample (after its `constrained_move`:
+    /// the free response is this sample's), the filtered set point `w`, the
+    /// signed local slope `k`, the last command and actuator output, and the
+    /// exact inverse's command before the rate limit `u_aim` (for the
+    /// incumbent).
+    pub(crate) fn solve(
+        &mut self,
+        gpc: &Gpc,
+        w: f64,
+        k: f64,
+        u_c_prev: f64,
+        u_a_prev: f64,
+        u_aim: f64,
+    ) -> PlanOutcome {
+        let failed = PlanOutcome::Failed { nodes: 0 };
+        if !self.gpc_cost(gpc, w) {
+            self.have_modes = false;
+            return failed;
+        }
+        let (n, nm) = (self.mld.n(), self.moves);
+        // The cost is normalised by the scale of the Δu_a block, so that the
+        // tie-break weights and the absolute gap mean the same every sample.
+        let scale = (k * k * self.h_g[0]).abs().max(1e-12);
+        if self
+            .mld
+            .cost_to(
+                &self.h_g,
+                &self.f_g,
+                k,
+                u_c_prev,
+                u_a_prev,
+                RHO * scale,
+                EPS * scale,
+                &mut self.h,
+                &mut self.f,
+            )
+            .is_err()
+            || self
+                .mld
+                .rows_to(u_c_prev, u_a_prev, &mut self.a_mld, &mut self.b_mld)
+                .is_err()
+        {
+            self.have_modes = false;
+            return failed;
+        }
+        self.h
+            .iter_mut()
+            .chain(self.f.iter_mut())
+            .for_each(|v| *v /= scale);
+        // Of the MLD rows, δ↑ + δ↓ <= 1 and the rate rows; then the MLD's
+        // mode rows with their big-M tightened from ~(u_max − u_min) to w and
+        // du_max, valid at every binary point because the output always lies
+        // in the band around the command and (so) moves by at most the
+        // command's move (they need |u_c(−1) − u_a(−1)| <= w/2, which the
+        // actuator keeps):
+        //   u_a(i) − u_c(i) <= w/2 − w δᵢ↑,   u_c(i) − u_a(i) <= w/2 − w δᵢ↓,
+        //   u_a(i) − u_a(i−1) <= du_max δᵢ↑,  u_a(i−1) − u_a(i) <= du_max δᵢ↓,
+        //   |u_c(i) − u_a(i−1)| <= w/2 + du_max (δᵢ↑ + δᵢ↓).
+        // At binary points they are exactly up / down / neither; they
+        // dominate the other MLD rows (given δ↑ + δ↓ <= 1), so the
+        // relaxations are the same with fewer rows. Then
+        // |u_a(i) − u_a(i−1)| <= dv_max / |K|, and the output's bounds.
+        let (m_all, m) = (self.mld.m(), self.b.len());
+        let m_mld = KEPT_MLD_ROWS.len() * nm;
+        self.a.fill(0.0);
+        for i in 0..nm {
+            for (t, &row) in KEPT_MLD_ROWS.iter().enumerate() {
+                let (src, dst) = (ROWS_PER_MOVE * i + row, KEPT_MLD_ROWS.len() * i + t);
+                for j in 0..n {
+                    self.a[dst + j * m] = self.a_mld[src + j * m_all];
+                }
+                self.b[dst] = self.b_mld[src];
+            }
+        }
+        let half = 0.5 * self.width;
+        // (the dropped |u_c(i) − u_a(i−1)| rows have M = u_max − u_min − w/2)
+        let du_max = self.du_max.min(self.u_max - self.u_min - half);
+        // Once moved, the output stays in [u_min + w/2, u_max − w/2].
+        let (lo, hi) = (
+            (self.u_min + half).min(u_a_prev),
+            (self.u_max - half).max(u_a_prev),
+        );
+        for i in 0..nm {
+            self.lb[self.mld.output(i)] = lo;
+            self.ub[self.mld.output(i)] = hi;
+        }
+        for i in 0..nm {
+            let r = m_mld + CUTS_PER_MOVE * i;
+            let (uc, ua) = (self.mld.command(i), self.mld.output(i));
+            let (up, dn) = (self.mld.up(i), self.mld.down(i));
+            self.a[r + ua * m] = 1.0;
+            self.a[r + uc * m] = -1.0;
+            self.a[r + up * m] = self.width;
+            self.b[r] = half;
+            self.a[r + 1 + ua * m] = -1.0;
+            self.a[r + 1 + uc * m] = 1.0;
+            self.a[r + 1 + dn * m] = self.width;
+            self.b[r + 1] = half;
+            self.a[r + 4 + uc * m] = 1.0;
+            self.a[r + 5 + uc * m] = -1.0;
+            for row in [r + 4, r + 5] {
+                self.a[row + up * m] = -du_max;
+                self.a[row + dn * m] = -du_max;
+            }
+            self.a[r + 2 + ua * m] = 1.0;
+            self.a[r + 2 + up * m] = -du_max;
+            self.a[r + 3 + ua * m] = -1.0;
+            self.a[r + 3 + dn * m] = -du_max;
+            if i == 0 {
+                self.b[r + 2] = u_a_prev;
+                self.b[r + 3] = -u_a_prev;
+                self.b[r + 4] = half + u_a_prev;
+                self.b[r + 5] = half - u_a_prev;
+            } else {
+                let prev = self.mld.output(i - 1);
+                self.a[r + 2 + prev * m] = -1.0;
+                self.a[r + 3 + prev * m] = 1.0;
+                self.a[r + 4 + prev * m] = -1.0;
+                self.a[r + 5 + prev * m] = 1.0;
+                self.b[r + 2] = 0.0;
+                self.b[r + 3] = 0.0;
+                self.b[r + 4] = half;
+                self.b[r + 5] = half;
+            }
+        }
+        let m_cut = m_mld + CUTS_PER_MOVE * nm;
+        if m > m_cut {
+            let du_a = self.dv_max / k.abs().max(1e-12);
+            for i in 0..nm {
+                let (r_up, r_dn) = (m_cut + 2 * i, m_cut + 2 * i + 1);
+                let ua = self.mld.output(i);
+                self.a[r_up + ua * m] = 1.0;
+                self.a[r_dn + ua * m] = -1.0;
+                if i == 0 {
+                    self.b[r_up] = du_a + u_a_prev;
+                    self.b[r_dn] = du_a - u_a_prev;
+                } else {
+                    let prev = self.mld.output(i - 1);
+                    self.a[r_up + prev * m] = -1.0;
+                    self.a[r_dn + prev * m] = 1.0;
+                    self.b[r_up] = du_a;
+                    self.b[r_dn] = du_a;
+                }
+            }
+        }
+        self.incumbent_to(u_c_prev, u_a_prev, u_aim);
+        let problem = QpProblem::new(&self.h, &self.f)
+            .with_inequalities(&self.a, &self.b)
+            .with_bounds(&self.lb, &self.ub);
+        let status = self
+            .solver
+            .solve(&problem, &self.binaries, Some(&self.incumbent));
+        let nodes = self.solver.nodes();
+        let proven = match status {
+            Ok(MiqpStatus::Optimal) => true,
+            Ok(MiqpStatus::Feasible) => false,
+            _ => {
+                self.have_modes = false;
+                return PlanOutcome::Failed { nodes };
+            }
+        };
+        let Some(x) = self.solver.solution() else {
+            self.have_modes = false;
+            return PlanOutcome::Failed { nodes };
+        };
+        let u_c = x[self.mld.command(0)];
+        for (t, &i) in self.binaries.iter().enumerate() {
+            self.modes[t] = x[i];
+        }
+        self.have_modes = u_c.is_finite();
+        if !u_c.is_finite() {
+            return PlanOutcome::Failed { nodes };
+        }
+        PlanOutcome::Planned { u_c, proven, nodes }
+    }
+
+    /// `S_N = H_Nᵀ H_N + λI` and `H_Nᵀ (f − w)` over `N` moves, `H_N` from
+    /// the step response (`H[r, c] = g[nd + r − c]`, the GPC's `H` in its
+    /// first `hc` columns). `false` on non-finite data.
+    fn gpc_cost(&mut self, gpc: &Gpc, w: f64) -> bool {
+        let pred = gpc.prediction();
+        let (g, nd) = (pred.step_response(), pred.dead_time());
+        let free = gpc.free_response();
+        let (hp, nm) = (free.len(), self.moves);
+        if self.h_n.len() != hp * nm || g.len() < nd + hp {
+            return false;
+        }
+        for c in 0..nm {
+            for r in 0..hp {
+                self.h_n[r + c * hp] = if nd + r >= c { g[nd + r - c] } else { 0.0 };
+            }
+        }
+        let lambda = gpc.settings().lambda;
+        for p in 0..nm {
+            let cp = &self.h_n[p * hp..(p + 1) * hp];
+            for q in 0..nm {
+                let cq = &self.h_n[q * hp..(q + 1) * hp];
+                let s: f64 = cp.iter().zip(cq).map(|(a, b)| a * b).sum();
+                self.h_g[p + q * nm] = s + if p == q { lambda } else { 0.0 };
+            }
+            self.f_g[p] = cp.iter().zip(free).map(|(h, f)| h * (f - w)).sum();
+        }
+        self.h_g.iter().chain(&self.f_g).all(|v| v.is_finite())
+    }
+
+    /// The incumbent's binaries: the last plan's modes shifted by one move,
+    /// else the exact inverse's mode for the first move; "neither" after.
+    fn incumbent_to(&mut self, u_c_prev: f64, u_a_prev: f64, u_aim: f64) {
+        let nm = self.moves;
+        self.incumbent.fill(0.0);
+        let (up0, dn0) = (self.mld.up(0), self.mld.down(0));
+        if self.have_modes {
+            for i in 0..nm - 1 {
+                self.incumbent[up0 + i] = self.modes[i + 1];
+                self.incumbent[dn0 + i] = self.modes[nm + i + 1];
+            }
+        } else {
+            // The exact inverse's command held as the aim, at the rate limit.
+            let half = 0.5 * self.width;
+            let (mut uc, mut ua) = (u_c_prev, u_a_prev);
+            for i in 0..nm {
+                uc += (u_aim - uc).clamp(-self.du_max, self.du_max);
+                if uc - half > ua {
+                    ua = uc - half;
+                    self.incumbent[up0 + i] = 1.0;
+                } else if uc + half < ua {
+                    ua = uc + half;
+                    self.incumbent[dn0 + i] = 1.0;
+                }
+            }
+        }
+    }
+
+    /// The last plan's modes for saving: `[have, δ↑(0..N), δ↓(0..N)]`.
+    pub(crate) fn save(&self, out: &mut Vec<f64>) {
+        out.push(if self.have_modes { 1.0 } else { 0.0 });
+        out.extend_from_slice(&self.modes);
+    }
+
+    /// Restores [`BacklashPlan::save`]'s words; `false` if they are invalid.
+    pub(crate) fn load(&mut self, words: &mut dyn Iterator<Item = f64>) -> bool {
+        let Some(have) = words.next() else {
+            return false;
+        };
+        for m in self.modes.iter_mut() {
+            match words.next() {
+                Some(v) if v == 0.0 || v == 1.0 => *m = v,
+                _ => return false,
+            }
+        }
+        self.have_modes = have == 1.0;
+        have == 0.0 || have == 1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gpc_toeplitz::{GpcSettings, Horizons, Limits, ModelDims, Past, Reference};
+
+    fn gpc_at(y: f64, w: f64) -> Gpc {
+        let dims = ModelDims {
+            na: 1,
+            nb: 2,
+            nd_max: 3,
+        };
+        let settings = GpcSettings {
+            lambda: 0.4,
+            ..GpcSettings::default()
+        };
+        let mut gpc = Gpc::new(dims, Horizons::after_dead_time(15, 2), settings).unwrap();
+        gpc.update_model_and_dead_time(&[0.9], &[0.1, 0.0], 3)
+            .unwrap();
+        let past = Past {
+            dv: &[0.0; 4],
+            y: &[y, y],
+            v: y,
+        };
+        gpc.constrained_move(&past, Reference::Constant(w), &Limits::NONE)
+            .unwrap();
+        gpc
+    }
+
+    fn config() -> Config {
+        Config {
+            nd: 3,
+            hp: 15,
+            hc: 2,
+            backlash: 0.04,
+            du_max: 0.01,
+            ..Config::default()
+        }
+    }
+
+    #[test]
+    fn extended_toeplitz_matrix_agrees_with_the_gpc() {
+        let gpc = gpc_at(0.3, 0.5);
+        let mut plan = BacklashPlan::new(&config(), &Tuning::default()).unwrap();
+        assert_eq!(plan.moves, 6);
+        assert!(plan.gpc_cost(&gpc, 0.5));
+        let h = gpc.prediction().h();
+        for c in 0..2 {
+            for r in 0..15 {
+                assert_eq!(plan.h_n[r + c * 15], h[(r, c)]);
+            }
+        }
+        let s = gpc.gain().hessian();
+        for p in 0..2 {
+            for q in 0..2 {
+                assert!((plan.h_g[p + q * 6] - s[(p, q)]).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn a_reversal_crosses_the_band_at_the_rate_limit() {
+        // at rest after moving up (command at the band's top edge), the set
+        // point far below: the plan starts down at once although the output
+        // cannot move for ⌈w/du_max⌉ = 4 samples
+        let gpc = gpc_at(0.5, 0.2);
+        let mut plan = BacklashPlan::new(&config(), &Tuning::default()).unwrap();
+        let (u_a, u_c) = (0.5, 0.52);
+        match plan.solve(&gpc, 0.2, 1.0, u_c, u_a, 0.0) {
+            PlanOutcome::Planned {
+                u_c: first, nodes, ..
+            } => {
+                assert!((first - (u_c - 0.01)).abs() < 1e-7, "{first}");
+                assert!(nodes >= 1);
+            }
+            other => panic!("{other:?}"),
+        }
+        // and the sequence of the exact inverse held: nothing to gain by waiting
+        let x = plan.solver.solution().unwrap();
+        for i in 0..4 {
+            assert!((x[plan.mld.output(i)] - u_a).abs() < 1e-7);
+        }
+        assert!(x[plan.mld.output(5)] < u_a - 0.015);
+        // at the set point nothing moves
+        let gpc = gpc_at(0.5, 0.5);
+        match plan.solve(&gpc, 0.5, 1.0, u_c, u_a, u_c) {
+            PlanOutcome::Planned { u_c: first, .. } => assert!((first - u_c).abs() < 1e-7),
+            other => panic!("{other:?}"),
+        }
+    }
+}
