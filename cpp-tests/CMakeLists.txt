@@ -84,9 +84,3 @@ if(NOT FHGPC_SANITIZE)
             "${FHGPC_PREFIX}" "${CMAKE_CURRENT_SOURCE_DIR}/../examples/c" "${CMAKE_CURRENT_BINARY_DIR}")
 endif()
 
-# test_chapter5_loops_varying fails today: on the varying plant the library's
-# iae_late is 337.3 against the known-model ORACLE's 251.3 (ratio 1.34, target
-# 1.15); most of the loss is the re-learning after tau -> 20 s at 10640 s
-# (iae 76.7 against 29.4 over 10640..12000 s). Disabled until the controller
-# meets it; run it with `ctest -R test_chapter5_loops_varying` after enabling.
-set_tests_properties(test_chapter5_loops_varying PROPERTIES DISABLED TRUE)
