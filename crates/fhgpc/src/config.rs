@@ -264,8 +264,10 @@ pub struct Tuning {
     /// Samples over which a new model must predict no worse than the current
     /// one to be accepted. Default 50.
     pub accept_window: usize,
-    /// Amplitude of an exciting dither added to `v` while the loop is
-    /// settled and the model is unconfirmed; 0 = off. Default 0.
+    /// The optional exciting policy: while the loop is settled (the
+    /// excitation test fails), the GPC tracks the set point ± this amplitude
+    /// as a square wave of half period `2 (nd + hp)` samples, for plants
+    /// where the set point alone excites too little; 0 = off. Default 0.
     pub dither_amplitude: f64,
 }
 

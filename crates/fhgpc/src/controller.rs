@@ -154,6 +154,10 @@ pub struct Controller {
     freeze_left: usize,
     dv_past: Vec<f64>,
     y_past: Vec<f64>,
+    /// Whether the last sample passed the excitation test (for the dither).
+    excited: bool,
+    /// Samples the loop has been settled, the dither's clock.
+    settled_for: u64,
     /// Workspace of the monotonicity test of new static maps.
     mono_out: Vec<f64>,
     mono_work: MonotoneWorkspace,
@@ -320,6 +324,8 @@ impl Controller {
             freeze_left: 0,
             dv_past: vec![0.0; dims.n_dv_past()],
             y_past: vec![0.0; dims.n_y_past()],
+            excited: false,
+            settled_for: 0,
             mono_out: vec![0.0; cfg.n_sets],
             mono_work: MonotoneWorkspace::new(cfg.n_sets),
             plan: vec![0.0; cfg.hc],
@@ -468,6 +474,7 @@ impl Controller {
         }
         let excited = range(&self.y_window)
             > self.tuning.excitation_threshold * self.noise.std() + 1e-9 * (1.0 + y.abs());
+        self.excited = excited;
         let learn = good && input_known && excited && self.freeze_left == 0;
         if learn {
             // Rule 4: a change of the plant resets the covariance (the
@@ -538,6 +545,20 @@ impl Controller {
         {
             return false;
         }
+        // A change of the sign of the static gain needs a map at least half
+        // as pronounced as the one in use: a noisy, nearly flat map of the
+        // other sign is no evidence that the plant reversed (it would turn
+        // the loop round and freeze it on a wrong branch).
+        let active = &self.active.d;
+        let (a_first, a_last) = (active[0], active[active.len() - 1]);
+        let (a_lo, a_hi) = active
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+                (l.min(x), h.max(x))
+            });
+        if (d[d.len() - 1] - d[0]) * (a_last - a_first) < 0.0 && hi - lo < 0.5 * (a_hi - a_lo) {
+            return false;
+        }
         if !self.sse_candidate.is_full() {
             return true;
         }
@@ -587,6 +608,26 @@ impl Controller {
     fn auto_move(&mut self, setpoint: f64, y: f64, mut out_flags: u32) -> StepOutput {
         let w = self.filter.step(setpoint).unwrap_or(setpoint);
         self.diag.w = w;
+        // The optional exciting policy: while the loop is settled (the
+        // excitation test fails), the GPC tracks w ± dither_amplitude, a
+        // square wave whose half period 2·(nd + hp) lets each half show
+        // through the dead time and the window. Off (0) by default.
+        self.settled_for = if self.excited {
+            0
+        } else {
+            self.settled_for + 1
+        };
+        let half = 2 * (self.active.nd + self.cfg.hp) as u64;
+        let dither = if self.tuning.dither_amplitude > 0.0 && self.settled_for > half {
+            if (self.settled_for / half) % 2 == 0 {
+                self.tuning.dither_amplitude
+            } else {
+                -self.tuning.dither_amplitude
+            }
+        } else {
+            0.0
+        };
+        let w_gpc = w + dither;
         self.fill_past(y);
         let v_prev = self.v_hist.get(0);
         let (mut v_min, mut v_max) = self.v_limits();
@@ -617,7 +658,7 @@ impl Controller {
         };
         let outcome = self
             .gpc
-            .constrained_move(&past, Reference::Constant(w), &limits);
+            .constrained_move(&past, Reference::Constant(w_gpc), &limits);
         let mut status = StepStatus::Ok;
         let mut level = 0;
         let dv = match outcome {
@@ -684,7 +725,7 @@ impl Controller {
         self.diag.mip_nodes = 0;
         match (&mut self.backlash_plan, &self.backlash) {
             (Some(plan), Some(b)) if level == 0 => {
-                match plan.solve(&self.gpc, w, k_signed, self.u_cmd, b.output(), u_aim) {
+                match plan.solve(&self.gpc, w_gpc, k_signed, self.u_cmd, b.output(), u_aim) {
                     PlanOutcome::Planned { u_c, proven, nodes } => {
                         self.diag.mip_nodes = nodes as u32;
                         if !proven {
@@ -907,6 +948,8 @@ impl Controller {
         self.sse_candidate.save(&mut w);
         w.extend_from_slice(&self.change.words());
         w.push(self.freeze_left as f64);
+        w.push(self.settled_for as f64);
+        w.push(if self.excited { 1.0 } else { 0.0 });
         w.extend_from_slice(&self.plan);
         w.push(self.plan_age.min(self.plan.len() + 1) as f64);
         let status = match self.last.status {
@@ -1029,6 +1072,8 @@ impl Controller {
         c.sse_candidate.load(&mut r)?;
         c.change = ChangeDetector::from_words([r.finite()?, r.finite()?, r.finite()?]);
         c.freeze_left = r.size(nd_max + cfg.na + cfg.nb + 1)?;
+        c.settled_for = r.size(1 << 53)? as u64;
+        c.excited = r.size(1)? == 1;
         for p in c.plan.iter_mut() {
             *p = r.finite()?;
         }

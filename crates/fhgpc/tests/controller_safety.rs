@@ -241,3 +241,45 @@ fn corrupted_saved_states_are_errors() {
     }
     assert!(Controller::load(b"not a state at all, just bytes.").is_err());
 }
+
+#[test]
+fn dither_excites_a_settled_loop_only_when_asked() {
+    let cfg = config();
+    let spread = |tuning: fhgpc::Tuning| {
+        let (mut c, mut p) = (Controller::with_tuning(cfg, tuning).unwrap(), Plant::new(4));
+        let ys: Vec<f64> = (0..3000)
+            .map(|_| {
+                let u = c.step(0.5, p.y()).unwrap().u;
+                p.apply(u);
+                p.y()
+            })
+            .collect();
+        let late = &ys[2000..];
+        let (lo, hi) = late
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &y| {
+                (l.min(y), h.max(y))
+            });
+        let mean = late.iter().sum::<f64>() / late.len() as f64;
+        (hi - lo, mean)
+    };
+    let (still, _) = spread(fhgpc::Tuning::default());
+    let (dithered, mean) = spread(fhgpc::Tuning {
+        dither_amplitude: 0.02,
+        ..fhgpc::Tuning::default()
+    });
+    assert!(
+        still < 1e-3,
+        "without dither the settled output stays put: spread {still}"
+    );
+    // It runs only while the loop is settled, so the output moves by a
+    // fraction of the amplitude before the excitation test stops it again.
+    assert!(
+        dithered > 0.005 && dithered > 10.0 * still,
+        "the dither moves the output: spread {dithered}"
+    );
+    assert!(
+        (mean - 0.5).abs() < 0.01,
+        "and keeps it centred on the set point: mean {mean}"
+    );
+}
