@@ -2,17 +2,25 @@
 //! allocate nothing (a counting global allocator; one test binary of its own).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use fhgpc::sim::{chapter5, HammersteinPlant, Linear, LinearSettings, LoopController, Oracle, Pi};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Counted on the test's own thread only: the harness allocates on its
+    /// threads at any time (a global counter made this test flaky under load).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    ALLOCATIONS.with(|n| n.set(n.get() + 1));
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         System.alloc(layout)
     }
 
@@ -21,7 +29,7 @@ unsafe impl GlobalAlloc for Counting {
     }
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         System.realloc(ptr, layout, new_size)
     }
 }
@@ -45,7 +53,7 @@ fn plant_and_controller_steps_do_not_allocate() {
             Box::new(Linear::new(s, LinearSettings::default()).unwrap()),
             Box::new(Pi::new(s)),
         ];
-        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let before = ALLOCATIONS.with(Cell::get);
         // Through set-point steps and, for `varying`, the first τ change.
         for k in 0..6000 {
             let r = s.reference.at(s.time(k));
@@ -60,7 +68,7 @@ fn plant_and_controller_steps_do_not_allocate() {
             }
             plant.apply(u);
         }
-        let after = ALLOCATIONS.load(Ordering::Relaxed);
+        let after = ALLOCATIONS.with(Cell::get);
         assert_eq!(after - before, 0, "{name}: {} allocations", after - before);
     }
 }
