@@ -3,10 +3,6 @@
 
 mod support;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use hammerstein_rls::{
     BiasCompensation, DeadTimeBank, DeadTimeSettings, FhIdentifier, RlsSettings, Settings,
     Structure, VariableForgetting,
@@ -14,38 +10,8 @@ use hammerstein_rls::{
 use support::{multilevel, simulate, Nonlinearity, Rng};
 use ts_fuzzy::Partition;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    // Only the test's own thread counts: the harness's threads may allocate
-    // while it runs.
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn count() {
-    if COUNTING.with(|c| c.get()) {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        System.realloc(ptr, layout, new_size)
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: alloc_count::Counting = alloc_count::Counting;
 
 #[test]
 fn updates_and_predictions_do_not_allocate() {
@@ -84,20 +50,18 @@ fn updates_and_predictions_do_not_allocate() {
     let future = vec![0.4; 30];
     let mut out = vec![0.0; 30];
 
-    COUNTING.with(|c| c.set(true));
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
     let mut sum = 0.0;
-    for k in 1..u.len() {
-        // Including the warm-up samples and the first projection from scratch.
-        let r = id.update(u[k - 1], y[k]).unwrap();
-        sum += r.prior_error.unwrap_or(0.0);
-        bank.update(u[k - 1], y[k]).unwrap();
-        id.predict_into(&future, &mut out).unwrap();
-        sum += out[29] + id.predict_next(0.3).unwrap();
-        assert!(id.update(f64::NAN, y[k]).is_err());
-    }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
-    COUNTING.with(|c| c.set(false));
+    let allocations = alloc_count::allocations_in(|| {
+        for k in 1..u.len() {
+            // Including the warm-up samples and the first projection from scratch.
+            let r = id.update(u[k - 1], y[k]).unwrap();
+            sum += r.prior_error.unwrap_or(0.0);
+            bank.update(u[k - 1], y[k]).unwrap();
+            id.predict_into(&future, &mut out).unwrap();
+            sum += out[29] + id.predict_next(0.3).unwrap();
+            assert!(id.update(f64::NAN, y[k]).is_err());
+        }
+    });
     assert!(sum.is_finite());
-    assert_eq!(after - before, 0, "allocations in the per-sample path");
+    assert_eq!(allocations, 0, "allocations in the per-sample path");
 }
