@@ -1,137 +1,25 @@
 //! Building H, P, Q (Toeplitz vs Diophantine), the unconstrained move, and
 //! the constrained move with the model unchanged and changed, for the
-//! chapter-5 structure (na = 1, nb = 2, nd = 10).
+//! chapter-5 structure of `scenario/mod.rs` (na = 1, nb = 2, nd = 10).
 //!
 //! `cargo bench -p gpc-toeplitz --bench gpc -- --warm-up-time 1 --measurement-time 3`
 //!
 //! Every benchmark runs twice: `wall/…` with criterion's wall clock, and
-//! `cpu/…` with the thread's CPU clock (`CLOCK_THREAD_CPUTIME_ID`), which
+//! `cpu/…` with the thread's CPU clock ([`cpu_clock::ThreadCpuTime`]), which
 //! leaves out the time the thread waits for a core on a shared machine.
+//! Instruction counts of the same kernels: `examples/move_loop.rs`.
 
 use std::hint::black_box;
 
-use criterion::measurement::{Measurement, ValueFormatter, WallTime};
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-
-/// CPU time of the calling thread, in nanoseconds.
-struct ThreadCpu;
-
-fn thread_cpu_ns() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    assert_eq!(rc, 0, "CLOCK_THREAD_CPUTIME_ID unavailable");
-    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
-}
-
-impl Measurement for ThreadCpu {
-    type Intermediate = u64;
-    type Value = u64;
-    fn start(&self) -> u64 {
-        thread_cpu_ns()
-    }
-    fn end(&self, start: u64) -> u64 {
-        thread_cpu_ns() - start
-    }
-    fn add(&self, a: &u64, b: &u64) -> u64 {
-        a + b
-    }
-    fn zero(&self) -> u64 {
-        0
-    }
-    fn to_f64(&self, v: &u64) -> f64 {
-        *v as f64
-    }
-    fn formatter(&self) -> &dyn ValueFormatter {
-        &Nanoseconds
-    }
-}
-
-struct Nanoseconds;
-
-impl ValueFormatter for Nanoseconds {
-    fn scale_values(&self, _typical: f64, _values: &mut [f64]) -> &'static str {
-        "ns"
-    }
-    fn scale_throughputs(
-        &self,
-        _typical: f64,
-        _t: &Throughput,
-        _values: &mut [f64],
-    ) -> &'static str {
-        "ns"
-    }
-    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
-        "ns"
-    }
-}
+use cpu_clock::ThreadCpuTime;
+use criterion::measurement::{Measurement, WallTime};
+use criterion::{criterion_group, criterion_main, Criterion};
 use gpc_toeplitz::{
-    DiophantinePredictor, Gpc, GpcSettings, Horizons, Limits, ModelDims, Past, Prediction,
-    QpStatus, Reference,
+    DiophantinePredictor, Gpc, GpcSettings, Horizons, ModelDims, Prediction, Reference,
 };
 
-const DIMS: ModelDims = ModelDims {
-    na: 1,
-    nb: 2,
-    nd_max: 10,
-};
-const MODEL_A: ([f64; 1], [f64; 2]) = ([0.992], [0.004, 0.004]);
-const MODEL_B: ([f64; 1], [f64; 2]) = ([0.99], [0.006, 0.004]);
-const LIMITS: Limits = Limits {
-    v_min: 0.0,
-    v_max: 1.2,
-    dv_max: 0.02,
-    y_min: -0.05,
-    y_max: 1.02,
-};
-
-/// Past vectors of a closed loop through a set-point step, so that the rate
-/// and output limits bind in part of the record and the warm start sees
-/// consecutive states.
-struct Record {
-    dv: Vec<[f64; 11]>,
-    y: Vec<[f64; 2]>,
-    v: Vec<f64>,
-}
-
-fn record(hz: Horizons) -> Record {
-    let mut gpc = Gpc::new(DIMS, hz, GpcSettings::default()).unwrap();
-    gpc.update_model_and_dead_time(&MODEL_A.0, &MODEL_A.1, 10)
-        .unwrap();
-    let n = 400;
-    let (mut v, mut y) = (vec![0.0; n + 13], vec![0.0; n + 13]);
-    let mut rec = Record {
-        dv: Vec::new(),
-        y: Vec::new(),
-        v: Vec::new(),
-    };
-    for k in 13..n + 13 {
-        y[k] = 0.992 * y[k - 1] + 0.004 * (v[k - 11] + v[k - 12]);
-        let mut dv = [0.0; 11];
-        for (p, d) in dv.iter_mut().enumerate() {
-            *d = v[k - 1 - p] - v[k - 2 - p];
-        }
-        let yp = [y[k], y[k - 1]];
-        let r = if k < 200 { 1.0 } else { 0.2 };
-        let past = Past {
-            dv: &dv,
-            y: &yp,
-            v: v[k - 1],
-        };
-        let out = gpc
-            .constrained_move(&past, Reference::Constant(r), &LIMITS)
-            .unwrap();
-        assert_eq!(out.status, QpStatus::Optimal);
-        v[k] = out.v;
-        rec.dv.push(dv);
-        rec.y.push(yp);
-        rec.v.push(v[k - 1]);
-    }
-    rec
-}
+mod scenario;
+use scenario::{Record, DIMS, LIMITS, MODEL_A, MODEL_B};
 
 fn benches<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
     for (hp, hc) in [(15usize, 2usize), (60, 20)] {
@@ -156,7 +44,7 @@ fn benches<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
             })
         });
 
-        let rec = record(hz);
+        let rec = Record::new(hz);
         let mut gpc = Gpc::new(DIMS, hz, GpcSettings::default()).unwrap();
         gpc.update_model_and_dead_time(&MODEL_A.0, &MODEL_A.1, 10)
             .unwrap();
@@ -172,42 +60,27 @@ fn benches<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
         let mut i = 0;
         c.bench_function(&format!("{clock}/unconstrained_move/{tag}"), |b| {
             b.iter(|| {
-                i = (i + 1) % rec.v.len();
-                let past = Past {
-                    dv: &rec.dv[i],
-                    y: &rec.y[i],
-                    v: rec.v[i],
-                };
-                gpc.unconstrained_move(black_box(&past), Reference::Constant(1.0))
+                i = (i + 1) % rec.len();
+                gpc.unconstrained_move(black_box(&rec.past(i)), Reference::Constant(1.0))
                     .unwrap()
             })
         });
         c.bench_function(&format!("{clock}/constrained_move_unchanged/{tag}"), |b| {
             b.iter(|| {
-                i = (i + 1) % rec.v.len();
-                let past = Past {
-                    dv: &rec.dv[i],
-                    y: &rec.y[i],
-                    v: rec.v[i],
-                };
-                let r = if i < 187 { 1.0 } else { 0.2 };
-                gpc.constrained_move(black_box(&past), Reference::Constant(r), &LIMITS)
+                i = (i + 1) % rec.len();
+                let w = Reference::Constant(Record::set_point(i));
+                gpc.constrained_move(black_box(&rec.past(i)), w, &LIMITS)
                     .unwrap()
             })
         });
         c.bench_function(&format!("{clock}/constrained_move_changed/{tag}"), |b| {
             b.iter(|| {
-                i = (i + 1) % rec.v.len();
+                i = (i + 1) % rec.len();
                 flip = !flip;
                 let (a, bb) = if flip { &MODEL_A } else { &MODEL_B };
                 gpc.update_model(black_box(a), black_box(bb)).unwrap();
-                let past = Past {
-                    dv: &rec.dv[i],
-                    y: &rec.y[i],
-                    v: rec.v[i],
-                };
-                let r = if i < 187 { 1.0 } else { 0.2 };
-                gpc.constrained_move(black_box(&past), Reference::Constant(r), &LIMITS)
+                let w = Reference::Constant(Record::set_point(i));
+                gpc.constrained_move(black_box(&rec.past(i)), w, &LIMITS)
                     .unwrap()
             })
         });
@@ -243,14 +116,14 @@ fn wall(c: &mut Criterion<WallTime>) {
     benches(c, "wall");
 }
 
-fn cpu(c: &mut Criterion<ThreadCpu>) {
+fn cpu(c: &mut Criterion<ThreadCpuTime>) {
     benches(c, "cpu");
 }
 
 criterion_group!(wall_clock, wall);
 criterion_group! {
-    name = cpu_clock;
-    config = Criterion::default().with_measurement(ThreadCpu);
+    name = cpu_clock_group;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
     targets = cpu
 }
-criterion_main!(wall_clock, cpu_clock);
+criterion_main!(wall_clock, cpu_clock_group);
