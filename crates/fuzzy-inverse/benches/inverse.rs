@@ -1,6 +1,15 @@
 //! One inversion (6 and 50 sets) and one adaptive update; the demands
 //! cycle through 256 values so that the branch predictor cannot learn one.
+//!
+//! `cargo bench -p fuzzy-inverse --bench inverse -- --warm-up-time 1 --measurement-time 3`
+//!
+//! Every benchmark runs twice: under `wall/` with criterion's wall clock and
+//! under `cpu/` with this thread's CPU time (`cpu_clock::ThreadCpuTime`),
+//! which does not count the time the thread waits for a core, so a loaded
+//! machine inflates it much less. Filter with `-- cpu/` or `-- wall/`.
 
+use cpu_clock::ThreadCpuTime;
+use criterion::measurement::Measurement;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use fuzzy_inverse::{AdaptiveInverse, AdaptiveSettings, ExactInverse, InverseSettings};
 use ts_fuzzy::{Partition, SingletonModel};
@@ -18,12 +27,12 @@ fn setup(n: usize) -> (Partition, Vec<f64>, Vec<f64>) {
     (p, d, vs)
 }
 
-fn bench(c: &mut Criterion) {
+fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
     for n in [6, 50] {
         let (p, d, vs) = setup(n);
         let inv = ExactInverse::new(p.clone(), &d, InverseSettings::default()).unwrap();
         let mut k = 0;
-        c.bench_function(&format!("invert/{n}"), |b| {
+        c.bench_function(&format!("{clock}/invert/{n}"), |b| {
             b.iter(|| {
                 k = (k + 1) & 255;
                 inv.invert(black_box(vs[k]))
@@ -35,13 +44,13 @@ fn bench(c: &mut Criterion) {
             .enumerate()
             .map(|(j, x)| x + 0.05 * (j as f64).sin())
             .collect();
-        c.bench_function(&format!("update/{n}"), |b| {
+        c.bench_function(&format!("{clock}/update/{n}"), |b| {
             b.iter(|| inv.update(black_box(&wavy)))
         });
         let f = SingletonModel::new(p.clone(), d.clone()).unwrap();
         let mut ad = AdaptiveInverse::new(p, &d, AdaptiveSettings::default()).unwrap();
         let mut k = 0;
-        c.bench_function(&format!("adapt/{n}"), |b| {
+        c.bench_function(&format!("{clock}/adapt/{n}"), |b| {
             b.iter(|| {
                 k = (k + 1) & 255;
                 let v = vs[k];
@@ -52,5 +61,18 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
-criterion_main!(benches);
+fn wall(c: &mut Criterion) {
+    bench(c, "wall");
+}
+
+fn cpu(c: &mut Criterion<ThreadCpuTime>) {
+    bench(c, "cpu");
+}
+
+criterion_group!(wall_time, wall);
+criterion_group! {
+    name = cpu_time;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
+    targets = cpu
+}
+criterion_main!(wall_time, cpu_time);

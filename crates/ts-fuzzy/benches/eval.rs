@@ -4,7 +4,7 @@
 //! `cargo bench -p ts-fuzzy --bench eval -- --warm-up-time 1 --measurement-time 3`
 //!
 //! Every benchmark runs twice: under `wall/` with criterion's wall clock, and
-//! under `cpu/` with this thread's CPU time (`CLOCK_THREAD_CPUTIME_ID`),
+//! under `cpu/` with this thread's CPU time (`cpu_clock::ThreadCpuTime`),
 //! which does not count the time the thread waits for a core. On a shared
 //! machine (2 cores, many builds) the wall clock mostly measures the queue;
 //! filter with `-- cpu/` or `-- wall/`.
@@ -13,49 +13,12 @@
 //! over (and a little beyond) the cores, so branch prediction cannot learn a
 //! single segment. Models and points are built outside the timing.
 
-use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use cpu_clock::ThreadCpuTime;
+use criterion::measurement::Measurement;
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 use ts_fuzzy::{
     monotone_projection_into, Direction, GridModel, MonotoneWorkspace, Partition, SingletonModel,
 };
-
-/// The calling thread's CPU time, in nanoseconds like [`WallTime`].
-struct ThreadCpuTime;
-
-fn thread_cpu_ns() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    assert_eq!(rc, 0, "CLOCK_THREAD_CPUTIME_ID unavailable");
-    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
-}
-
-impl Measurement for ThreadCpuTime {
-    type Intermediate = u64;
-    type Value = u64;
-    fn start(&self) -> u64 {
-        thread_cpu_ns()
-    }
-    fn end(&self, start: u64) -> u64 {
-        thread_cpu_ns() - start
-    }
-    fn add(&self, a: &u64, b: &u64) -> u64 {
-        a + b
-    }
-    fn zero(&self) -> u64 {
-        0
-    }
-    fn to_f64(&self, v: &u64) -> f64 {
-        *v as f64
-    }
-    fn formatter(&self) -> &dyn ValueFormatter {
-        // Nanoseconds, formatted as durations.
-        WallTime.formatter()
-    }
-}
 
 /// A deterministic sequence in [0, 1) (64-bit LCG, top 53 bits).
 fn unit_points(n: usize, mut state: u64) -> Vec<f64> {
@@ -177,10 +140,10 @@ fn cpu(c: &mut Criterion<ThreadCpuTime>) {
     grid(c, "cpu");
 }
 
-criterion_group!(wall_clock, wall);
+criterion_group!(wall_time, wall);
 criterion_group! {
-    name = cpu_clock;
+    name = cpu_time;
     config = Criterion::default().with_measurement(ThreadCpuTime);
     targets = cpu
 }
-criterion_main!(wall_clock, cpu_clock);
+criterion_main!(wall_time, cpu_time);
