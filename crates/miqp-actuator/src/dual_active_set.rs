@@ -39,6 +39,7 @@
 //! thus pays per sample only `O(n·(m+n))` for `d` plus the active-set
 //! iterations.
 
+use crate::blas1::{axpy, dot};
 use crate::gram_ldl::GramLdl;
 /// Refactorisations allowed per solve when the accepted point fails the
 /// check of its active rows (a drifted factor), before giving up.
@@ -52,6 +53,12 @@ const REFINE_BELOW: f64 = 1e-4;
 /// Below this differenced pivot, dependence is decided by the directly
 /// formed projection residual instead.
 const AMBIGUOUS_PIVOT: f64 = 1e-6;
+
+/// The Gram matrix of all constraints, `M Mᵀ`, is cached (column by column,
+/// as rows enter a working set) when the constraint count `m_max + 2 n_max`
+/// is at most this (a 2 MB cache); larger solvers form every product from
+/// the rows.
+const GRAM_CACHE_MAX: usize = 512;
 
 use crate::qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, WarmStart};
 
@@ -165,14 +172,21 @@ pub struct QpSolver {
     convex: bool,
     h_key: Vec<f64>,
     a_key: Vec<f64>,
-    // factorisation: R⁻¹ row-major upper (stride n), normalised rows M (stride n)
+    // factorisation: R⁻¹ row-major upper (stride n), H⁻¹ (n×n), normalised
+    // rows M (stride n)
     r: Vec<f64>,
     rinv: Vec<f64>,
+    hinv: Vec<f64>,
     mrow: Vec<f64>,
     inv_norm: Vec<f64>,
+    // Gram entries m_iᵀm_j (column j at j·gs), valid where gram_ok[j]
+    gram: Vec<f64>,
+    gram_ok: Vec<bool>,
+    gs: usize,
     // per solve
     f_copy: Vec<f64>,
-    v: Vec<f64>,
+    xu: Vec<f64>,
+    slack: Vec<f64>,
     d: Vec<f64>,
     z: Vec<f64>,
     x: Vec<f64>,
@@ -203,6 +217,7 @@ impl QpSolver {
             return Err(QpError::Empty);
         }
         let nc = m_max + 2 * n_max;
+        let gram_len = if nc <= GRAM_CACHE_MAX { nc * nc } else { 0 };
         Ok(Self {
             settings,
             n_max,
@@ -217,10 +232,15 @@ impl QpSolver {
             a_key: vec![0.0; m_max * n_max],
             r: vec![0.0; n_max * n_max],
             rinv: vec![0.0; n_max * n_max],
+            hinv: vec![0.0; n_max * n_max],
             mrow: vec![0.0; nc * n_max],
             inv_norm: vec![0.0; nc],
+            gram: vec![0.0; gram_len],
+            gram_ok: vec![false; nc],
+            gs: nc,
             f_copy: vec![0.0; n_max],
-            v: vec![0.0; n_max],
+            xu: vec![0.0; n_max],
+            slack: vec![0.0; nc],
             d: vec![0.0; nc],
             z: vec![0.0; n_max],
             x: vec![0.0; n_max],
@@ -313,10 +333,12 @@ impl QpSolver {
         }
         p.validate_vectors()?;
         let same_dims = n == self.n && p.m() == self.m && p.m_eq() == self.m_eq;
-        let h_same = same_dims && self.h_ok && self.h_key[..n * n] == *p.h;
+        let h_same = same_dims && self.h_ok && bits_eq(&self.h_key[..n * n], p.h);
         let (me, m) = (p.m_eq() * n, p.m() * n);
-        let rows_same =
-            h_same && self.rows_ok && self.a_key[..me] == *p.a_eq && self.a_key[me..me + m] == *p.a;
+        let rows_same = h_same
+            && self.rows_ok
+            && bits_eq(&self.a_key[..me], p.a_eq)
+            && bits_eq(&self.a_key[me..me + m], p.a);
         if !h_same {
             p.validate_hessian(self.settings.sym_tol)?;
         }
@@ -374,6 +396,14 @@ impl QpSolver {
                 ri[i * n + c] = s / r[i * n + i];
             }
         }
+        // H⁻¹ = R⁻¹R⁻ᵀ: (H⁻¹)_ij = Σ_{c ≥ max(i,j)} (R⁻¹)_ic (R⁻¹)_jc
+        for j in 0..n {
+            for i in 0..n {
+                let c0 = i.max(j);
+                self.hinv[i + j * n] =
+                    dot(&ri[i * n + c0..(i + 1) * n], &ri[j * n + c0..(j + 1) * n]);
+            }
+        }
         true
     }
 
@@ -421,27 +451,51 @@ impl QpSolver {
             self.inv_norm[lo] = inv;
             self.inv_norm[up] = inv;
         }
+        self.gram_ok.iter_mut().for_each(|v| *v = false);
+    }
+
+    fn gram_cached(&self) -> bool {
+        !self.gram.is_empty()
+    }
+
+    /// Column `j` of the Gram matrix `M Mᵀ` (all constraints), computed on
+    /// first use after the rows changed.
+    fn gram_column(&mut self, j: usize) -> &[f64] {
+        let nc = self.nc();
+        let s = self.gs;
+        if !self.gram_ok[j] {
+            for i in 0..nc {
+                self.gram[i + j * s] = self.dot_row(i, &self.mrow[j * self.n..(j + 1) * self.n]);
+            }
+            self.gram_ok[j] = true;
+        }
+        &self.gram[j * s..j * s + nc]
     }
 
     fn dot_row(&self, j: usize, y: &[f64]) -> f64 {
         let n = self.n;
-        self.mrow[j * n..(j + 1) * n]
-            .iter()
-            .zip(y)
-            .map(|(a, b)| a * b)
-            .sum()
+        dot(&self.mrow[j * n..(j + 1) * n], y)
     }
 
     /// Appends constraint `j` to the factor; returns the pivot.
     fn push_row(&mut self, j: usize) -> f64 {
         let n = self.n;
         let k = self.ldl.len();
-        let mj = &self.mrow[j * n..(j + 1) * n];
-        for (t, &w) in self.work[..k].iter().enumerate() {
-            let mw = &self.mrow[w * n..(w + 1) * n];
-            self.g[t] = mw.iter().zip(mj).map(|(a, b)| a * b).sum();
-        }
-        let gamma = mj.iter().map(|a| a * a).sum();
+        let gamma = if self.gram_cached() {
+            self.gram_column(j);
+            let col = &self.gram[j * self.gs..];
+            for (g, &w) in self.g[..k].iter_mut().zip(&self.work[..k]) {
+                *g = col[w];
+            }
+            col[j]
+        } else {
+            let mj = &self.mrow[j * n..(j + 1) * n];
+            for (t, &w) in self.work[..k].iter().enumerate() {
+                let mw = &self.mrow[w * n..(w + 1) * n];
+                self.g[t] = mw.iter().zip(mj).map(|(a, b)| a * b).sum();
+            }
+            mj.iter().map(|a| a * a).sum()
+        };
         let piv = self.ldl.push(&self.g[..k], gamma);
         self.work[k] = j;
         self.lam[k] = 0.0;
@@ -540,61 +594,14 @@ impl QpSolver {
 
     fn run(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> QpStatus {
         let n = self.n;
-        let (me, m) = (self.m_eq, self.m);
-        let nc = self.nc();
-        let st = self.settings;
         self.iterations = 0;
         if !self.convex {
             self.n_active = 0;
             return QpStatus::NotConvex;
         }
         self.f_copy[..n].copy_from_slice(p.f);
-        // v = R⁻ᵀ f
-        for k in 0..n {
-            let mut s = 0.0;
-            for i in 0..=k {
-                s += self.rinv[i * n + k] * p.f[i];
-            }
-            self.v[k] = s;
-        }
-        // d = b/‖m̂‖ + m·v; the right-hand sides go through d first
-        self.d[..me].copy_from_slice(p.b_eq);
-        self.d[me..me + m].copy_from_slice(p.b);
-        let (lo, up) = (me + m, me + m + n);
-        match p.lb {
-            Some(lb) => {
-                for (d, l) in self.d[lo..up].iter_mut().zip(lb) {
-                    *d = -l;
-                }
-            }
-            None => self.d[lo..up].iter_mut().for_each(|d| *d = f64::INFINITY),
-        }
-        match p.ub {
-            Some(ub) => self.d[up..nc].copy_from_slice(ub),
-            None => self.d[up..nc].iter_mut().for_each(|d| *d = f64::INFINITY),
-        }
-        for j in 0..nc {
-            let rhs = self.d[j];
-            let inv = self.inv_norm[j];
-            self.d[j] = if inv == 0.0 {
-                // zero row: 0 <= rhs (or 0 = rhs) holds or is infeasible alone
-                let bad = if j < me {
-                    rhs.abs() > st.primal_tol
-                } else {
-                    rhs < -st.primal_tol
-                };
-                if bad {
-                    self.cert[..nc].iter_mut().for_each(|c| *c = 0.0);
-                    self.cert[j] = -1.0 / rhs;
-                    self.n_active = 0;
-                    return QpStatus::PrimalInfeasible;
-                }
-                f64::INFINITY
-            } else if rhs == f64::INFINITY {
-                f64::INFINITY
-            } else {
-                rhs * inv + self.dot_row(j, &self.v[..n])
-            };
+        if let Some(status) = self.scaled_slacks(p) {
+            return status;
         }
         let mut restarts = 0;
         let mut from_active = matches!(warm, WarmStart::Previous);
@@ -627,6 +634,68 @@ impl QpSolver {
                 }
             }
         }
+    }
+
+    /// The unconstrained minimiser `x_u = −H⁻¹f = −R⁻¹R⁻ᵀf` and the right-hand
+    /// sides of the least-distance problem, `d = b/‖m̂‖ + M R⁻ᵀ f`, which are
+    /// the slacks at `x_u` scaled by the rows' norms:
+    /// `d_j = (b_j − a_jᵀx_u)/‖R⁻ᵀa_j‖` (bounds: `a_j = ±e_i`, no product).
+    /// Returns a status only when a zero row is infeasible on its own.
+    fn scaled_slacks(&mut self, p: &QpProblem<'_>) -> Option<QpStatus> {
+        let n = self.n;
+        let (me, m) = (self.m_eq, self.m);
+        let nc = self.nc();
+        // x_u and A x_u by columns (H⁻¹ and the stored A are column-major)
+        let xu = &mut self.xu[..n];
+        xu.iter_mut().for_each(|v| *v = 0.0);
+        for (col, &fc) in self.hinv[..n * n].chunks_exact(n).zip(p.f) {
+            axpy(xu, -fc, col);
+        }
+        let (aeq, a) = self.a_key[..(me + m) * n].split_at(me * n);
+        let (deq, da) = self.d[..me + m].split_at_mut(me);
+        deq.iter_mut().for_each(|v| *v = 0.0);
+        da.iter_mut().for_each(|v| *v = 0.0);
+        if me > 0 {
+            for (col, &xc) in aeq.chunks_exact(me).zip(xu.iter()) {
+                axpy(deq, xc, col);
+            }
+        }
+        if m > 0 {
+            for (col, &xc) in a.chunks_exact(m).zip(xu.iter()) {
+                axpy(da, xc, col);
+            }
+        }
+        for j in 0..me + m {
+            let rhs = if j < me { p.b_eq[j] } else { p.b[j - me] };
+            let inv = self.inv_norm[j];
+            self.d[j] = if inv == 0.0 {
+                // zero row: 0 <= rhs (or 0 = rhs) holds or is infeasible alone
+                let bad = if j < me {
+                    rhs.abs() > self.settings.primal_tol
+                } else {
+                    rhs < -self.settings.primal_tol
+                };
+                if bad {
+                    self.cert[..nc].iter_mut().for_each(|c| *c = 0.0);
+                    self.cert[j] = -1.0 / rhs;
+                    self.n_active = 0;
+                    return Some(QpStatus::PrimalInfeasible);
+                }
+                f64::INFINITY
+            } else {
+                // +∞ (an absent row) stays +∞
+                (rhs - self.d[j]) * inv
+            };
+        }
+        let (lo, up) = (me + m, me + m + n);
+        for i in 0..n {
+            let l = p.lb.map_or(f64::NEG_INFINITY, |lb| lb[i]);
+            let u = p.ub.map_or(f64::INFINITY, |ub| ub[i]);
+            let inv = self.inv_norm[lo + i];
+            self.d[lo + i] = (self.xu[i] - l) * inv;
+            self.d[up + i] = (u - self.xu[i]) * inv;
+        }
+        None
     }
 
     /// Clears the working set and loads the equalities, then the warm-start
@@ -682,7 +751,6 @@ impl QpSolver {
     /// `None` when the accepted point violates an active row or an
     /// infeasibility direction is not clear of rounding (refactor).
     fn iterate(&mut self) -> Option<QpStatus> {
-        let n = self.n;
         let me = self.m_eq;
         let nc = self.nc();
         let st = self.settings;
@@ -766,29 +834,13 @@ impl QpSolver {
                 continue;
             }
             self.lam[..k].copy_from_slice(&self.lam_star[..k]);
-            // z = −M_Wᵀ λ
-            self.z[..n].iter_mut().for_each(|v| *v = 0.0);
-            for t in 0..k {
-                let w = self.work[t];
-                let l = self.lam[t];
-                for (zi, mi) in self.z[..n].iter_mut().zip(&self.mrow[w * n..(w + 1) * n]) {
-                    *zi -= l * mi;
-                }
-            }
+            self.slacks(k);
             let mut jmin = usize::MAX;
             let mut smin = -st.primal_tol;
             for j in me..nc {
-                let dj = self.d[j];
-                if dj == f64::INFINITY || self.in_w[j] {
-                    continue;
-                }
-                // the unconstrained start z = 0 (the common cold case) needs no product
-                let s = if k == 0 {
-                    dj
-                } else {
-                    dj - self.dot_row(j, &self.z[..n])
-                };
-                if s < smin {
+                let s = self.slack[j];
+                // working rows and absent rows (+∞) never qualify
+                if s < smin && !self.in_w[j] {
                     smin = s;
                     jmin = j;
                 }
@@ -796,8 +848,7 @@ impl QpSolver {
             if jmin == usize::MAX {
                 // verify the active rows too: they hold only as well as the factor
                 for t in 0..k {
-                    let j = self.work[t];
-                    if (self.d[j] - self.dot_row(j, &self.z[..n])).abs() > st.primal_tol {
+                    if self.slack[self.work[t]].abs() > st.primal_tol {
                         return None;
                     }
                 }
@@ -806,6 +857,41 @@ impl QpSolver {
             }
             singular = self.push_checked(jmin);
             self.in_w[jmin] = true;
+        }
+    }
+
+    /// The slacks `s = d − M z` of every constraint at the primal point
+    /// `z = −M_Wᵀλ` (4.80) of the working set: from the cached Gram columns
+    /// of the working rows, `s = d + Σ_t λ_t M m_{w_t}` (`O(nc·k)`, no `z`),
+    /// else from the rows (`O(nc·n)`).
+    fn slacks(&mut self, k: usize) {
+        let nc = self.nc();
+        self.slack[..nc].copy_from_slice(&self.d[..nc]);
+        if k == 0 {
+            return;
+        }
+        if self.gram_cached() {
+            let s = self.gs;
+            let slack = &mut self.slack[..nc];
+            for (&w, &l) in self.work[..k].iter().zip(&self.lam[..k]) {
+                axpy(slack, l, &self.gram[w * s..w * s + nc]);
+            }
+        } else {
+            let n = self.n;
+            self.primal_z(k);
+            for j in 0..nc {
+                self.slack[j] -= self.dot_row(j, &self.z[..n]);
+            }
+        }
+    }
+
+    /// `z = −M_Wᵀλ` (4.80).
+    fn primal_z(&mut self, k: usize) {
+        let n = self.n;
+        let z = &mut self.z[..n];
+        z.iter_mut().for_each(|v| *v = 0.0);
+        for (&w, &l) in self.work[..k].iter().zip(&self.lam[..k]) {
+            axpy(z, -l, &self.mrow[w * n..(w + 1) * n]);
         }
     }
 
@@ -832,18 +918,13 @@ impl QpSolver {
         }
     }
 
+    /// `x = R⁻¹ z + x_u` and the multipliers in [`ConstraintIndex`] numbering.
     fn finish_optimal(&mut self, k: usize) {
         let n = self.n;
         let nc = self.nc();
+        self.primal_z(k);
         for i in 0..n {
-            self.z[i] -= self.v[i];
-        }
-        for i in 0..n {
-            let mut s = 0.0;
-            for c in i..n {
-                s += self.rinv[i * n + c] * self.z[c];
-            }
-            self.x[i] = s;
+            self.x[i] = self.xu[i] + dot(&self.rinv[i * n + i..(i + 1) * n], &self.z[i..n]);
         }
         self.mult[..nc].iter_mut().for_each(|v| *v = 0.0);
         for t in 0..k {
@@ -853,6 +934,16 @@ impl QpSolver {
         }
         self.n_active = k;
     }
+}
+
+/// Bitwise equality (the cache key: `−0.0 ≠ 0.0` here, which only costs a
+/// refactorisation), without early exit so that it vectorises.
+fn bits_eq(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .fold(0u64, |acc, (x, y)| acc | (x.to_bits() ^ y.to_bits()))
+            == 0
 }
 
 /// Cholesky factor `H = RᵀR` of the column-major `n×n` `h` into `r`

@@ -4,6 +4,8 @@
 //! Storage is fixed at construction: `L` row-major with stride `cap`, unit
 //! diagonal implied.
 
+use crate::blas1::{axpy, dot};
+
 #[derive(Debug, Clone)]
 pub(crate) struct GramLdl {
     cap: usize,
@@ -108,22 +110,18 @@ impl GramLdl {
     /// Solves `G₁₁ y = rhs` with the leading `k×k` block of `G`, in place.
     pub(crate) fn solve_leading_mut(&self, k: usize, y: &mut [f64]) {
         let c = self.cap;
-        for i in 0..k {
-            let mut s = y[i];
-            for j in 0..i {
-                s -= self.l[i * c + j] * y[j];
-            }
-            y[i] = s;
+        let y = &mut y[..k];
+        // L y = rhs by rows, then D, then Lᵀ y = · by rows of L (as axpys)
+        for i in 1..k {
+            let (done, rest) = y.split_at_mut(i);
+            rest[0] -= dot(&self.l[i * c..i * c + i], done);
         }
-        for i in 0..k {
-            y[i] /= self.d[i];
+        for (yi, di) in y.iter_mut().zip(&self.d[..k]) {
+            *yi /= di;
         }
-        for i in (0..k).rev() {
-            let mut s = y[i];
-            for j in i + 1..k {
-                s -= self.l[j * c + i] * y[j];
-            }
-            y[i] = s;
+        for j in (1..k).rev() {
+            let (head, tail) = y.split_at_mut(j);
+            axpy(head, -tail[0], &self.l[j * c..j * c + j]);
         }
     }
 

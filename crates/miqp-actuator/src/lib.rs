@@ -57,6 +57,7 @@
 
 mod actuator;
 mod backlash_mld;
+mod blas1;
 mod branch_and_bound;
 mod clarabel_backend;
 mod dual_active_set;
