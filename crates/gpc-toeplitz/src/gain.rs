@@ -2,7 +2,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::prediction::check_len;
+use crate::prediction::{axpy_columns, check_len, dot};
 use crate::{cholesky, Error, Prediction, Reference};
 
 /// Whether the Hessian `HᵀH + λI` could be factored.
@@ -86,10 +86,10 @@ impl UnconstrainedGain {
         check_len("prediction hc", self.s.nrows(), h.ncols())?;
         check_len("prediction hp", self.k.len(), h.nrows())?;
         self.lambda = lambda;
-        let hc = h.ncols();
-        for j in 0..hc {
-            for i in j..hc {
-                let v = h.column(i).dot(&h.column(j)) + if i == j { lambda } else { 0.0 };
+        let hp = h.nrows();
+        for (j, hj) in h.as_slice().chunks_exact(hp).enumerate() {
+            for (i, hi) in h.as_slice().chunks_exact(hp).enumerate().skip(j) {
+                let v = dot(hi, hj) + if i == j { lambda } else { 0.0 };
                 self.s[(i, j)] = v;
                 self.s[(j, i)] = v;
             }
@@ -107,13 +107,13 @@ impl UnconstrainedGain {
         }
         // k = H z, z = S⁻¹e₁ (S symmetric, so e₁ᵀS⁻¹Hᵀ = (H S⁻¹ e₁)ᵀ).
         self.k.fill(0.0);
-        crate::prediction::axpy_columns(h, &self.z, &mut self.k);
+        axpy_columns(h, &self.z, &mut self.k);
         self.k_sum = self.k.iter().sum();
-        for (kp, col) in self.kp.iter_mut().zip(pred.p().column_iter()) {
-            *kp = col.iter().zip(&self.k).map(|(a, b)| a * b).sum();
+        for (kp, col) in self.kp.iter_mut().zip(pred.p().as_slice().chunks_exact(hp)) {
+            *kp = dot(col, &self.k);
         }
-        for (kq, col) in self.kq.iter_mut().zip(pred.q().column_iter()) {
-            *kq = col.iter().zip(&self.k).map(|(a, b)| a * b).sum();
+        for (kq, col) in self.kq.iter_mut().zip(pred.q().as_slice().chunks_exact(hp)) {
+            *kq = dot(col, &self.k);
         }
         Ok(self.status)
     }
@@ -159,6 +159,16 @@ impl UnconstrainedGain {
     /// `J = Δv_fᵀ S Δv_f − 2 Δv_fᵀ Hᵀ(w − f) + const` (4.52–4.54).
     pub fn hessian(&self) -> &DMatrix<f64> {
         &self.s
+    }
+
+    /// Overwrites `x` (length hc) with `S⁻¹x`; `false` (and `x` unchanged)
+    /// when `S` is singular.
+    pub(crate) fn solve_hessian_mut(&self, x: &mut [f64]) -> bool {
+        if self.status != GainStatus::Ok {
+            return false;
+        }
+        cholesky::solve_mut(&self.l, x);
+        true
     }
 
     /// The λ of the last update.

@@ -1,9 +1,10 @@
 //! The controller object: unconstrained and constrained GPC moves
 //! (4.50–4.66) in the v-domain of the Hammerstein model (4.81–4.86).
 
-use miqp_actuator::{ConstraintIndex, QpBackend, QpProblem, QpSolver, QpStatus, WarmStart};
+use miqp_actuator::{QpBackend, QpProblem, QpSolver, QpStatus, WarmStart};
 
-use crate::prediction::check_len;
+use crate::constraints::{Rows, Shape};
+use crate::prediction::{axpy_columns, check_len, dot};
 use crate::{
     Error, GainStatus, GpcSettings, Horizons, Limits, ModelDims, Past, Prediction, Reference,
     UnconstrainedGain,
@@ -81,22 +82,23 @@ pub struct Gpc {
     /// `S` (hc × hc) and `[S 0; 0 ρ_q]`, column-major.
     h_plain: Vec<f64>,
     h_slack: Vec<f64>,
-    /// Amplitude rows (2hc × hc), and amplitude + output rows
-    /// ((2hc + 2hp) × (hc + 1)), column-major.
-    a_plain: Vec<f64>,
-    a_slack: Vec<f64>,
+    /// The general rows of the last QP's shape; valid for the current model
+    /// only while `rows_valid`.
+    rows: Rows,
+    rows_valid: bool,
     f_qp: Vec<f64>,
     b_qp: Vec<f64>,
     lb: Vec<f64>,
     ub: Vec<f64>,
     free: Vec<f64>,
     err: Vec<f64>,
+    y_hat: Vec<f64>,
     plan: Vec<f64>,
     warm: Vec<usize>,
     n_warm: usize,
-    /// Shape of the last optimal QP (`true`: with slack); its active set is
-    /// in `warm`.
-    warm_shape: Option<bool>,
+    /// Shape of the last optimal move; its active set (shifted) is in
+    /// `warm`.
+    warm_shape: Option<Shape>,
 }
 
 impl Gpc {
@@ -106,9 +108,9 @@ impl Gpc {
         settings.validate()?;
         let pred = Prediction::new(dims, horizons)?;
         let (hp, hc) = (horizons.hp(), horizons.hc);
-        let m_slack = 2 * hc + 2 * hp;
+        let m_max = 2 * hc + 2 * hp;
         let solver =
-            QpSolver::new(hc + 1, m_slack, settings.qp).map_err(|_| Error::InvalidWeight {
+            QpSolver::new(hc + 1, m_max, settings.qp).map_err(|_| Error::InvalidWeight {
                 what: "qp settings (see QpSettings::validate)",
             })?;
         let mut gpc = Gpc {
@@ -118,14 +120,15 @@ impl Gpc {
             solver,
             h_plain: vec![0.0; hc * hc],
             h_slack: vec![0.0; (hc + 1) * (hc + 1)],
-            a_plain: vec![0.0; 2 * hc * hc],
-            a_slack: vec![0.0; m_slack * (hc + 1)],
+            rows: Rows::new(hc, hp),
+            rows_valid: false,
             f_qp: vec![0.0; hc + 1],
-            b_qp: vec![0.0; m_slack],
+            b_qp: vec![0.0; m_max],
             lb: vec![0.0; hc + 1],
             ub: vec![0.0; hc + 1],
             free: vec![0.0; hp],
             err: vec![0.0; hp],
+            y_hat: vec![0.0; hp],
             plan: vec![0.0; hc],
             warm: vec![0; hc + 2],
             n_warm: 0,
@@ -170,7 +173,6 @@ impl Gpc {
     fn rebuild(&mut self) -> Result<GainStatus, Error> {
         let status = self.gain.update(&self.pred, self.settings.lambda)?;
         let hc = self.pred.horizons().hc;
-        let hp = self.pred.horizons().hp();
         let s = self.gain.hessian();
         let n = hc + 1;
         for j in 0..hc {
@@ -182,29 +184,8 @@ impl Gpc {
             self.h_slack[j + hc * n] = 0.0;
         }
         self.h_slack[hc + hc * n] = self.settings.slack_quadratic;
-
-        // v(k+i) − v(k−1) = Σ_{l ≤ i} Δv(k+l): the rows of C_{1/Δ} (4.62).
-        let m_plain = 2 * hc;
-        let m = 2 * hc + 2 * hp;
-        self.a_slack.fill(0.0);
-        for j in 0..hc {
-            for i in 0..hc {
-                let c = if j <= i { 1.0 } else { 0.0 };
-                self.a_plain[i + j * m_plain] = c;
-                self.a_plain[hc + i + j * m_plain] = -c;
-                self.a_slack[i + j * m] = c;
-                self.a_slack[hc + i + j * m] = -c;
-            }
-        }
-        let h = self.pred.h();
-        for r in 0..hp {
-            for j in 0..hc {
-                self.a_slack[2 * hc + r + j * m] = h[(r, j)];
-                self.a_slack[2 * hc + hp + r + j * m] = -h[(r, j)];
-            }
-            self.a_slack[2 * hc + r + hc * m] = -1.0;
-            self.a_slack[2 * hc + hp + r + hc * m] = -1.0;
-        }
+        // The rows follow at the next move that needs the QP.
+        self.rows_valid = false;
         Ok(status)
     }
 
@@ -245,6 +226,18 @@ impl Gpc {
         w: Reference<'_>,
         limits: &Limits,
     ) -> Result<MoveOutcome, Error> {
+        self.move_within(past, w, limits, true)
+    }
+
+    /// [`Gpc::constrained_move`]; `shortcut = false` sends every problem to
+    /// the QP (the tests compare the two).
+    fn move_within(
+        &mut self,
+        past: &Past<'_>,
+        w: Reference<'_>,
+        limits: &Limits,
+        shortcut: bool,
+    ) -> Result<MoveOutcome, Error> {
         self.check_past(past)?;
         let hz = self.pred.horizons();
         let (hp, hc) = (hz.hp(), hz.hc);
@@ -253,9 +246,7 @@ impl Gpc {
 
         self.pred
             .free_response_to(past.dv, past.y, &mut self.free)?;
-        let with_slack = limits.has_output_limits();
-        let n = if with_slack { hc + 1 } else { hc };
-        let m = if with_slack { 2 * hc + 2 * hp } else { 2 * hc };
+        let shape = Shape::of(limits);
 
         // ½J: ½ Δv_fᵀ S Δv_f + Δv_fᵀ Hᵀ(f − w) + ½ρ_q s² + ½ρ_l s.
         for (r, (e, &f)) in self.err.iter_mut().zip(&self.free).enumerate() {
@@ -263,33 +254,48 @@ impl Gpc {
         }
         let h_cols = self.pred.h().as_slice().chunks_exact(hp);
         for (f, col) in self.f_qp.iter_mut().zip(h_cols) {
-            *f = col.iter().zip(&self.err).map(|(h, e)| h * e).sum();
+            *f = dot(col, &self.err);
         }
-        self.f_qp[hc] = 0.5 * self.settings.slack_linear;
-        for i in 0..hc {
-            self.b_qp[i] = limits.v_max - past.v;
-            self.b_qp[hc + i] = past.v - limits.v_min;
-            self.lb[i] = -limits.dv_max;
-            self.ub[i] = limits.dv_max;
-        }
-        self.lb[hc] = 0.0;
-        self.ub[hc] = f64::INFINITY;
-        if with_slack {
-            for r in 0..hp {
-                self.b_qp[2 * hc + r] = limits.y_max - self.free[r];
-                self.b_qp[2 * hc + hp + r] = self.free[r] - limits.y_min;
-            }
+        if shortcut && self.unconstrained_plan_is_feasible(past.v, limits) {
+            // The unconstrained minimiser meets every limit with s = 0, so it
+            // satisfies the QP's KKT conditions with no active constraint
+            // (the slack's bound s ≥ 0 has multiplier ρ_l/2 > 0): it is the
+            // QP's solution, found without iterating.
+            self.n_warm = 0;
+            self.warm_shape = Some(shape);
+            let dv = self.plan[0];
+            return Ok(MoveOutcome {
+                dv,
+                v: past.v + dv,
+                status: QpStatus::Optimal,
+                iterations: 0,
+                slack: 0.0,
+            });
         }
 
-        let (hq, aq) = if with_slack {
-            (&self.h_slack[..], &self.a_slack[..])
+        if !self.rows_valid || self.rows.shape() != shape {
+            self.rows.build(shape, self.pred.h());
+            self.rows_valid = true;
+        }
+        let with_slack = shape.slack();
+        let (n, m) = (shape.n(hc), shape.m(hc, hp));
+        self.f_qp[hc] = 0.5 * self.settings.slack_linear;
+        self.rows
+            .rhs_to(limits, past.v, &self.free, &mut self.b_qp[..m]);
+        self.lb[..hc].fill(-limits.dv_max);
+        self.ub[..hc].fill(limits.dv_max);
+        self.lb[hc] = 0.0;
+        self.ub[hc] = f64::INFINITY;
+
+        let hq = if with_slack {
+            &self.h_slack[..]
         } else {
-            (&self.h_plain[..], &self.a_plain[..])
+            &self.h_plain[..]
         };
         let problem = QpProblem::new(hq, &self.f_qp[..n])
-            .with_inequalities(aq, &self.b_qp[..m])
+            .with_inequalities(self.rows.a(), &self.b_qp[..m])
             .with_bounds(&self.lb[..n], &self.ub[..n]);
-        let warm = if self.warm_shape == Some(with_slack) {
+        let warm = if self.warm_shape == Some(shape) {
             WarmStart::ActiveSet(&self.warm[..self.n_warm])
         } else {
             WarmStart::Cold
@@ -317,9 +323,10 @@ impl Gpc {
                 if with_slack && !self.solver.active_set().contains(&ix.lower(hc)) {
                     slack = x[hc].max(0.0);
                 }
-                self.n_warm =
-                    shift_active_set(self.solver.active_set(), ix, hc, hp, &mut self.warm);
-                self.warm_shape = Some(with_slack);
+                self.n_warm = self
+                    .rows
+                    .shift_active_set(self.solver.active_set(), &mut self.warm);
+                self.warm_shape = Some(shape);
             }
             _ => {
                 self.plan.copy_within(1.., 0);
@@ -335,6 +342,40 @@ impl Gpc {
             iterations,
             slack,
         })
+    }
+
+    /// Writes the unconstrained minimiser `Δv_f = −S⁻¹ Hᵀ(f − w)` (from
+    /// `f_qp`) into the plan if it meets every limit exactly (the soft output
+    /// limits with `s = 0`), `O(hc·hp)`; otherwise leaves the plan alone.
+    fn unconstrained_plan_is_feasible(&mut self, v_prev: f64, limits: &Limits) -> bool {
+        let hc = self.plan.len();
+        // `err` is free once f_qp holds Hᵀ(f − w); its head holds the plan
+        // until it is known to be feasible.
+        let x = &mut self.err[..hc];
+        for (xi, &fi) in x.iter_mut().zip(&self.f_qp) {
+            *xi = -fi;
+        }
+        if !self.gain.solve_hessian_mut(x) {
+            return false;
+        }
+        let mut v = v_prev;
+        for &dv in x.iter() {
+            v += dv;
+            // NaN from an overflowing model fails too.
+            if !(dv.abs() <= limits.dv_max && v >= limits.v_min && v <= limits.v_max) {
+                return false;
+            }
+        }
+        if limits.has_output_limits() {
+            self.y_hat.copy_from_slice(&self.free);
+            axpy_columns(self.pred.h(), x, &mut self.y_hat);
+            let inside = |y: &f64| *y >= limits.y_min && *y <= limits.y_max;
+            if !self.y_hat.iter().all(inside) {
+                return false;
+            }
+        }
+        self.plan.copy_from_slice(x);
+        true
     }
 
     /// The planned moves `Δv(k) … Δv(k+hc−1)` of the last constrained move
@@ -375,45 +416,89 @@ impl Gpc {
     }
 }
 
-/// The previous active set moved one sample on: the constraint on move
-/// `i + 1` (rate bound, amplitude row) or prediction `r + 1` (output row)
-/// becomes the one on `i` (`r`); constraints on move 0 or prediction 0 are
-/// dropped; the slack's bound is kept. Returns the count written to `out`.
-fn shift_active_set(
-    active: &[usize],
-    ix: ConstraintIndex,
-    hc: usize,
-    hp: usize,
-    out: &mut [usize],
-) -> usize {
-    let mut count = 0;
-    for &j in active {
-        let shifted = if j < ix.m {
-            let (block, pos, len) = if j < 2 * hc {
-                (j / hc, j % hc, hc)
-            } else {
-                let k = j - 2 * hc;
-                (2 + k / hp, k % hp, hp)
-            };
-            let base = if block < 2 {
-                block * hc
-            } else {
-                2 * hc + (block - 2) * hp
-            };
-            (pos > 0 && pos < len).then(|| base + pos - 1)
-        } else {
-            let k = j - ix.m;
-            let (side, i) = (k / ix.n, k % ix.n);
-            if i == hc {
-                Some(j)
-            } else {
-                (i > 0).then(|| ix.m + side * ix.n + i - 1)
-            }
-        };
-        if let Some(s) = shifted {
-            out[count] = s;
-            count += 1;
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Horizons, ModelDims};
+
+    /// Deterministic uniform numbers in `[lo, hi)`.
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
         }
     }
-    count
+
+    /// Where the unconstrained minimiser meets the limits, the move without
+    /// the QP equals the QP's; elsewhere both take the QP. Both branches are
+    /// exercised often.
+    #[test]
+    fn shortcut_equals_the_qp() {
+        let mut rng = Lcg(17);
+        let (mut shortcuts, mut qps) = (0, 0);
+        for case in 0..400 {
+            let nb = 1 + case % 2;
+            let nd = case % 5;
+            let hp = 1 + (rng.next(0.0, 20.0) as usize);
+            let hc = (1 + case % 4).min(hp);
+            let dims = ModelDims {
+                na: 1,
+                nb,
+                nd_max: nd,
+            };
+            let settings = GpcSettings {
+                lambda: rng.next(0.01, 2.0),
+                ..GpcSettings::default()
+            };
+            let mut g = Gpc::new(dims, Horizons::after_dead_time(hp, hc), settings).unwrap();
+            let b: Vec<f64> = (0..nb).map(|_| rng.next(0.05, 1.0)).collect();
+            g.update_model(&[rng.next(-0.9, 0.99)], &b).unwrap();
+            let dv: Vec<f64> = (0..dims.n_dv_past()).map(|_| rng.next(-0.2, 0.2)).collect();
+            let y = [rng.next(-1.0, 1.0), rng.next(-1.0, 1.0)];
+            let past = Past {
+                dv: &dv,
+                y: &y,
+                v: rng.next(-1.0, 1.0),
+            };
+            let y_mid = rng.next(-1.0, 1.0);
+            let y_span = rng.next(0.1, 4.0);
+            let limits = Limits {
+                v_min: past.v - rng.next(0.05, 3.0),
+                v_max: past.v + rng.next(0.05, 3.0),
+                dv_max: rng.next(0.05, 2.0),
+                y_min: y_mid - y_span,
+                y_max: y_mid + y_span,
+            };
+            let w = Reference::Constant(rng.next(-2.0, 2.0));
+            let mut qp = g.clone();
+            let fast = g.constrained_move(&past, w, &limits).unwrap();
+            let slow = qp.move_within(&past, w, &limits, false).unwrap();
+            assert_eq!(fast.status, slow.status);
+            if fast.iterations == 0 {
+                shortcuts += 1;
+                assert_eq!(slow.slack, 0.0);
+                let scale = slow.dv.abs().max(1.0);
+                for (x, y) in g.plan().iter().zip(qp.plan()) {
+                    assert!(
+                        (x - y).abs() < 1e-9 * scale,
+                        "{:?} vs QP {:?}",
+                        g.plan(),
+                        qp.plan()
+                    );
+                }
+            } else {
+                qps += 1;
+                assert_eq!(g.plan(), qp.plan());
+            }
+        }
+        assert!(
+            shortcuts >= 50 && qps >= 50,
+            "{shortcuts} shortcuts, {qps} QPs"
+        );
+    }
 }

@@ -19,6 +19,7 @@
 #![warn(missing_docs)]
 
 mod cholesky;
+mod constraints;
 mod diophantine;
 mod error;
 mod gain;

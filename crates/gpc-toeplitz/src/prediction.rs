@@ -106,32 +106,31 @@ impl Prediction {
         let len = n1 - 1 + hp + np.max(ny);
         series_div_to(&[1.0], &self.a_tilde, &mut self.s[..len]).expect("Ã is monic");
         series_div_to(&self.q_b, &self.a_tilde, &mut self.g[..len]).expect("Ã is monic");
-        let (s, g) = (&self.s, &self.g);
+        let (s, g) = (&self.s[..len], &self.g[..len]);
 
-        for c in 0..self.horizons.hc {
-            let mut col = self.h.column_mut(c);
-            for (r, h) in col.as_mut_slice().iter_mut().enumerate() {
-                let i = n1 - 1 + r;
-                *h = if i >= c { g[i - c] } else { 0.0 };
+        // Every column is a window of a series: copies and axpys over
+        // contiguous slices, row i = N1 − 1 + r of the stack.
+        for (c, col) in self.h.as_mut_slice().chunks_exact_mut(hp).enumerate() {
+            // Rows with i < c are above the Toeplitz diagonal.
+            let zeros = (c + 1).saturating_sub(n1).min(hp);
+            col[..zeros].fill(0.0);
+            let from = n1 - 1 + zeros - c;
+            col[zeros..].copy_from_slice(&g[from..from + hp - zeros]);
+        }
+        for (c, col) in self.p.as_mut_slice().chunks_exact_mut(hp).enumerate() {
+            if c >= np {
+                col.fill(0.0);
+                continue;
+            }
+            col.copy_from_slice(&g[n1 + c..n1 + c + hp]);
+            for t in nd..=c {
+                axpy(-self.q_b[t], &s[n1 + c - t..n1 + c - t + hp], col);
             }
         }
-        self.p.fill(0.0);
-        for c in 0..np {
-            let mut col = self.p.column_mut(c);
-            for (r, p) in col.as_mut_slice().iter_mut().enumerate() {
-                let k = n1 + r + c; // i + c + 1
-                let mut v = g[k];
-                for t in nd..=c {
-                    v -= s[k - t] * self.q_b[t];
-                }
-                *p = v;
-            }
-        }
-        for c in 0..ny {
-            let mut col = self.q.column_mut(c);
-            for (r, q) in col.as_mut_slice().iter_mut().enumerate() {
-                let k = n1 + r + c;
-                *q = (0..=c).map(|t| s[k - t] * self.a_tilde[t]).sum();
+        for (c, col) in self.q.as_mut_slice().chunks_exact_mut(hp).enumerate() {
+            col.fill(0.0);
+            for t in 0..=c {
+                axpy(self.a_tilde[t], &s[n1 + c - t..n1 + c - t + hp], col);
             }
         }
     }
@@ -238,8 +237,35 @@ pub(crate) fn axpy_columns(m: &DMatrix<f64>, x: &[f64], out: &mut [f64]) {
         return;
     }
     for (col, &xc) in m.as_slice().chunks_exact(m.nrows()).zip(x) {
-        for (o, &mc) in out.iter_mut().zip(col) {
-            *o += mc * xc;
+        axpy(xc, col, out);
+    }
+}
+
+/// `out += α x` over the common length.
+#[inline]
+pub(crate) fn axpy(alpha: f64, x: &[f64], out: &mut [f64]) {
+    for (o, &xi) in out.iter_mut().zip(x) {
+        *o += alpha * xi;
+    }
+}
+
+/// `xᵀy` over the common length, in four interleaved sums (a serial sum is
+/// bound by the latency of the adds).
+#[inline]
+pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len().min(y.len());
+    let (x, y) = (&x[..n], &y[..n]);
+    let mut acc = [0.0; 4];
+    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
+    let (xr, yr) = (xc.remainder(), yc.remainder());
+    for (a, b) in xc.zip(yc) {
+        for ((s, &p), &q) in acc.iter_mut().zip(a).zip(b) {
+            *s += p * q;
         }
     }
+    let mut tail = 0.0;
+    for (a, b) in xr.iter().zip(yr) {
+        tail += a * b;
+    }
+    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
 }
