@@ -1,5 +1,11 @@
 use crate::Error;
 
+/// Non-uniform partitions with at most this many inner cores (18 sets) find
+/// the segment by counting the cores left of the point, larger ones by
+/// binary search. Counting costs a vector compare per two cores and never
+/// mispredicts; it was the faster of the two up to about 20 sets.
+const LINEAR_SEARCH_MAX: usize = 16;
+
 /// The (at most) two non-zero memberships of a point.
 ///
 /// `μ_index = weights[0]`, `μ_{index+1} = weights[1]`, every other membership
@@ -134,6 +140,10 @@ impl Partition {
     /// for uniform and non-uniform partitions alike. NaN gives 0 (no panic);
     /// use [`Partition::try_membership`] to reject it.
     ///
+    /// Cost: O(1) for uniform cores; otherwise a branch-free count of the
+    /// inner cores at or left of `x` up to 18 sets, a binary search
+    /// (O(log n)) beyond.
+    ///
     /// ```
     /// use ts_fuzzy::Partition;
     /// let p = Partition::uniform(-1.0, 1.0, 21).unwrap();
@@ -157,10 +167,21 @@ impl Partition {
                 let i = t.max(0.0).min(last as f64) as u32 as usize;
                 i + usize::from((i < last) & (x >= c[i + 1]))
             }
+            None if last <= LINEAR_SEARCH_MAX => {
+                // Few cores: count the inner cores at or left of x. No
+                // data-dependent jump (see the binary search below) and the
+                // compares are independent, not a chain of dependent loads.
+                // NaN compares false: segment 0.
+                c[1..=last].iter().map(|&ci| usize::from(ci <= x)).sum()
+            }
             None => {
-                // Branch-free binary search for the last i <= last with
-                // c_i <= x (0 if none): a fixed number of steps, no
-                // mispredictions on scattered points.
+                // Binary search for the last i <= last with c_i <= x (0 if
+                // none): a fixed number of steps. LLVM compiles the step's
+                // select to a conditional jump on x86 (every formulation
+                // tried; `std::hint::select_unpredictable` keeps a cmov but
+                // needs Rust 1.88, above the MSRV), so scattered points
+                // mispredict steps; from ~20 sets on that still beats
+                // counting.
                 let mut base = 0;
                 let mut size = last + 1;
                 while size > 1 {
@@ -311,6 +332,36 @@ mod tests {
                 found: 2
             })
         );
+    }
+
+    #[test]
+    fn both_general_searches_agree_with_brute_force() {
+        // Sizes on both sides of LINEAR_SEARCH_MAX (counted in inner cores).
+        for n in [2, 3, 6, 17, 18, 19, 20, 40, 200] {
+            let c: Vec<f64> = (0..n)
+                .map(|i| {
+                    let t = i as f64 / (n - 1) as f64;
+                    t * t + t - 0.5
+                })
+                .collect();
+            // Two cores are always uniform: force the general search.
+            let p = Partition {
+                uniform: None,
+                ..Partition::new(c.clone()).unwrap()
+            };
+            let reference = |x: f64| (1..n - 1).rev().find(|&i| c[i] <= x).unwrap_or(0);
+            let mut xs = vec![f64::NEG_INFINITY, f64::INFINITY, -1.0, 2.0];
+            for &ci in &c {
+                // The core and its two neighbouring doubles (no core is 0).
+                let b = ci.to_bits();
+                xs.extend([ci, f64::from_bits(b + 1), f64::from_bits(b - 1)]);
+            }
+            xs.extend((0..500).map(|k| -0.6 + 2.2 * k as f64 / 499.0));
+            for x in xs {
+                assert_eq!(p.segment(x), reference(x), "n = {n}, x = {x}");
+            }
+            assert_eq!(p.segment(f64::NAN), 0);
+        }
     }
 
     #[test]
