@@ -23,6 +23,7 @@ mod bias;
 mod deadtime;
 mod error;
 mod identifier;
+mod linalg;
 mod projection;
 mod rls;
 

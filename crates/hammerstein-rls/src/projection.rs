@@ -17,6 +17,7 @@
 //! step orthogonal to it and balancing `|b| = |d|` between iterations. The
 //! iteration is capped and its convergence reported.
 
+use crate::linalg::{axpy, dot, matvec};
 use crate::Error;
 
 const MAX_HALVINGS: usize = 30;
@@ -359,25 +360,15 @@ impl Rank1Projection {
 
     /// θ(x) into `self.theta`.
     fn theta_from_x(&mut self) {
-        let (na, nb, ns) = (self.na, self.nb, self.ns);
-        self.theta[..na].copy_from_slice(&self.x[..na]);
-        for j in 0..nb {
-            for s in 0..ns {
-                self.theta[na + j * ns + s] = self.x[na + j] * self.x[na + nb + s];
-            }
-        }
+        lift(self.na, self.nb, self.ns, &self.x, &mut self.theta);
     }
 
     /// `r = θ̂ − θ(x)` and `W r`.
     fn residual(&mut self, theta_hat: &[f64], w: &[f64]) {
-        let n = self.n();
-        for i in 0..n {
-            self.r[i] = theta_hat[i] - self.theta[i];
+        for ((r, t), th) in self.r.iter_mut().zip(theta_hat).zip(&self.theta) {
+            *r = t - th;
         }
-        for i in 0..n {
-            let row = &w[i * n..i * n + n];
-            self.wr[i] = row.iter().zip(&self.r).map(|(a, b)| a * b).sum();
-        }
+        matvec(w, &self.r, &mut self.wr);
     }
 
     /// The cost change of moving to `trial`, computed from the small
@@ -385,25 +376,18 @@ impl Rank1Projection {
     /// accurate where the difference of two costs would be rounding noise.
     /// Leaves `θ(trial)` in `theta_t` and `W Δθ` in `wdt`.
     fn cost_change_of_trial(&mut self, w: &[f64]) -> f64 {
-        let (na, nb, ns) = (self.na, self.nb, self.ns);
-        let n = self.n();
-        let x = &self.trial;
-        self.theta_t[..na].copy_from_slice(&x[..na]);
-        for j in 0..nb {
-            for s in 0..ns {
-                self.theta_t[na + j * ns + s] = x[na + j] * x[na + nb + s];
-            }
+        lift(self.na, self.nb, self.ns, &self.trial, &mut self.theta_t);
+        for ((dt, t), th) in self.dt.iter_mut().zip(&self.theta_t).zip(&self.theta) {
+            *dt = t - th;
         }
-        for i in 0..n {
-            self.dt[i] = self.theta_t[i] - self.theta[i];
-        }
-        let mut change = 0.0;
-        for i in 0..n {
-            let row = &w[i * n..i * n + n];
-            let s: f64 = row.iter().zip(&self.dt).map(|(a, b)| a * b).sum();
-            self.wdt[i] = s;
-            change += self.dt[i] * (s - 2.0 * self.wr[i]);
-        }
+        matvec(w, &self.dt, &mut self.wdt);
+        let change: f64 = self
+            .dt
+            .iter()
+            .zip(&self.wdt)
+            .zip(&self.wr)
+            .map(|((dt, wdt), wr)| dt * (wdt - 2.0 * wr))
+            .sum();
         if change.is_finite() {
             change
         } else {
@@ -414,9 +398,15 @@ impl Rank1Projection {
     /// Moves to `trial` after [`Self::cost_change_of_trial`]: θ, r and W r.
     fn accept_trial(&mut self, theta_hat: &[f64]) {
         std::mem::swap(&mut self.theta, &mut self.theta_t);
-        for i in 0..self.theta.len() {
-            self.r[i] = theta_hat[i] - self.theta[i];
-            self.wr[i] -= self.wdt[i];
+        for (((r, wr), t), (th, wdt)) in self
+            .r
+            .iter_mut()
+            .zip(self.wr.iter_mut())
+            .zip(theta_hat)
+            .zip(self.theta.iter().zip(&self.wdt))
+        {
+            *r = t - th;
+            *wr -= wdt;
         }
         std::mem::swap(&mut self.x, &mut self.trial);
     }
@@ -428,44 +418,40 @@ impl Rank1Projection {
         let n = self.n();
         let m = self.m();
         let (b, d) = self.x[na..].split_at(nb);
-        // WJ, column-major n × m.
-        for row in 0..n {
-            let wrow = &w[row * n..row * n + n];
-            for i in 0..na {
-                self.wj[i * n + row] = wrow[i];
-            }
-            for j in 0..nb {
-                let blk = &wrow[na + j * ns..na + (j + 1) * ns];
-                self.wj[(na + j) * n + row] = blk.iter().zip(d).map(|(a, c)| a * c).sum();
-            }
-            for s in 0..ns {
-                self.wj[(na + nb + s) * n + row] =
-                    (0..nb).map(|j| wrow[na + j * ns + s] * b[j]).sum();
-            }
+        // W J row by row (row-major n × m): row i of WJ is Jᵀ (row i of W).
+        for (wrow, out) in w.chunks_exact(n).zip(self.wj.chunks_exact_mut(m)) {
+            jt(na, b, d, ns, wrow, out);
         }
-        for c in 0..m {
-            let col = &self.wj[c * n..c * n + n];
-            jt(na, b, d, ns, col, &mut self.jwj[c * m..c * m + m]);
+        // Jᵀ (WJ): the rows of JᵀWJ are combinations of the rows of WJ.
+        let (wj_a, wj_th) = self.wj.split_at(na * m);
+        let (h_a, h_bd) = self.jwj.split_at_mut(na * m);
+        h_a.copy_from_slice(wj_a);
+        let (h_b, h_d) = h_bd.split_at_mut(nb * m);
+        h_b.fill(0.0);
+        h_d.fill(0.0);
+        for ((blk, hb), bj) in wj_th
+            .chunks_exact(ns * m)
+            .zip(h_b.chunks_exact_mut(m))
+            .zip(b)
+        {
+            for ((row, hd), ds) in blk.chunks_exact(m).zip(h_d.chunks_exact_mut(m)).zip(d) {
+                axpy(*ds, row, hb);
+                axpy(*bj, row, hd);
+            }
         }
         jt(na, b, d, ns, &self.wr, &mut self.grad);
         // Gauge: J n₀ = 0 for n₀ = [0; b; −d]. Adding γ n₀n₀ᵀ makes the
         // matrix regular and selects the step orthogonal to n₀ (Jᵀ W r ⊥ n₀).
-        let mut nn = 0.0;
-        for j in 0..nb {
-            nn += b[j] * b[j];
-        }
-        for s in 0..ns {
-            nn += d[s] * d[s];
-        }
+        let nn = dot(b, b) + dot(d, d);
         let gamma = (0..m).fold(0.0f64, |g, i| g.max(self.jwj[i * m + i]));
         if nn > 0.0 {
             let scale = gamma / nn;
-            for p in 0..nb + ns {
-                let vp = if p < nb { b[p] } else { -d[p - nb] };
-                for q in 0..nb + ns {
-                    let vq = if q < nb { b[q] } else { -d[q - nb] };
-                    self.jwj[(na + p) * m + na + q] += scale * vp * vq;
-                }
+            let gauge = self.jwj[na * m..].chunks_exact_mut(m);
+            for (p, row) in gauge.enumerate() {
+                let vp = scale * if p < nb { b[p] } else { -d[p - nb] };
+                let (rb, rd) = row[na..].split_at_mut(nb);
+                axpy(vp, b, rb);
+                axpy(-vp, d, rd);
             }
         }
         // A whisper of damping against exact singularity (b or d ≈ 0).
@@ -474,28 +460,22 @@ impl Rank1Projection {
         }
     }
 
-    /// Cholesky factorisation of `jwj` in place (lower triangle); false if
-    /// not positive definite.
+    /// Cholesky factorisation of `jwj` in place (lower triangle, row by
+    /// row); false if not positive definite.
     fn factorise(&mut self) -> bool {
         let m = self.m();
-        let a = &mut self.jwj;
-        for j in 0..m {
-            let mut s = a[j * m + j];
-            for k in 0..j {
-                s -= a[j * m + k] * a[j * m + k];
+        for i in 0..m {
+            let (done, rest) = self.jwj.split_at_mut(i * m);
+            let row = &mut rest[..m];
+            for (j, lj) in done.chunks_exact(m).enumerate() {
+                let t = row[j] - dot(&row[..j], &lj[..j]);
+                row[j] = t / lj[j];
             }
+            let s = row[i] - dot(&row[..i], &row[..i]);
             if !(s > 0.0 && s.is_finite()) {
                 return false;
             }
-            let l = s.sqrt();
-            a[j * m + j] = l;
-            for i in j + 1..m {
-                let mut t = a[i * m + j];
-                for k in 0..j {
-                    t -= a[i * m + k] * a[j * m + k];
-                }
-                a[i * m + j] = t / l;
-            }
+            row[i] = s.sqrt();
         }
         true
     }
@@ -503,37 +483,43 @@ impl Rank1Projection {
     /// `δ = (L Lᵀ)⁻¹ g` with the factor in `jwj`; false if not finite.
     fn solve_with_factor(&mut self) -> bool {
         let m = self.m();
-        let a = &self.jwj;
         let y = &mut self.delta;
         y.copy_from_slice(&self.grad);
-        for i in 0..m {
-            let mut t = y[i];
-            for k in 0..i {
-                t -= a[i * m + k] * y[k];
-            }
-            y[i] = t / a[i * m + i];
+        for (i, row) in self.jwj.chunks_exact(m).enumerate() {
+            y[i] = (y[i] - dot(&row[..i], &y[..i])) / row[i];
         }
-        for i in (0..m).rev() {
-            let mut t = y[i];
-            for k in i + 1..m {
-                t -= a[k * m + i] * y[k];
-            }
-            y[i] = t / a[i * m + i];
+        for (i, row) in self.jwj.chunks_exact(m).enumerate().rev() {
+            let yi = y[i] / row[i];
+            y[i] = yi;
+            axpy(-yi, &row[..i], &mut y[..i]);
         }
         y.iter().all(|v| v.is_finite())
+    }
+}
+
+/// `θ = [a; b ⊗ d]` from `x = [a; b; d]`.
+fn lift(na: usize, nb: usize, ns: usize, x: &[f64], theta: &mut [f64]) {
+    let (a, rest) = x.split_at(na);
+    let (b, d) = rest.split_at(nb);
+    let (ta, tb) = theta.split_at_mut(na);
+    ta.copy_from_slice(a);
+    for (blk, bj) in tb.chunks_exact_mut(ns).zip(b) {
+        for (t, ds) in blk.iter_mut().zip(d) {
+            *t = bj * ds;
+        }
     }
 }
 
 /// `out = Jᵀ v` for the sparse Jacobian of `θ(a, b, d)`: `∂a = I`,
 /// `∂θ_{j,s}/∂b_j = d_s`, `∂θ_{j,s}/∂d_s = b_j`.
 fn jt(na: usize, b: &[f64], d: &[f64], ns: usize, v: &[f64], out: &mut [f64]) {
-    let nb = b.len();
-    out[..na].copy_from_slice(&v[..na]);
-    for j in 0..nb {
-        out[na + j] = (0..ns).map(|s| v[na + j * ns + s] * d[s]).sum();
-    }
-    for s in 0..ns {
-        out[na + nb + s] = (0..nb).map(|j| v[na + j * ns + s] * b[j]).sum();
+    let (oa, rest) = out.split_at_mut(na);
+    let (ob, od) = rest.split_at_mut(b.len());
+    oa.copy_from_slice(&v[..na]);
+    od.fill(0.0);
+    for ((blk, obj), bj) in v[na..].chunks_exact(ns).zip(ob.iter_mut()).zip(b) {
+        *obj = dot(blk, d);
+        axpy(*bj, blk, od);
     }
 }
 

@@ -8,6 +8,7 @@
 //! definiteness after long runs with `λ < 1` on poorly exciting data; the
 //! test `rls_ud_million_updates` shows the UD form does not.
 
+use crate::linalg::axpy;
 use crate::Error;
 
 /// How the covariance is kept from winding up under poor excitation.
@@ -137,6 +138,14 @@ impl RlsSettings {
     }
 }
 
+/// A checked RLS step waiting to be committed ([`Rls::prepare`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Prepared {
+    eps: f64,
+    lambda: f64,
+    err_ms: f64,
+}
+
 /// What one RLS step did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RlsStep {
@@ -175,6 +184,8 @@ pub struct Rls {
     w: Vec<f64>,
     /// Indices of the non-zero entries of φ (the gFH regressor is sparse).
     nz: Vec<usize>,
+    /// `1 / s_i` of the covariance bound's scaling.
+    inv_scale: Vec<f64>,
     f: Vec<f64>,
     g: Vec<f64>,
     k: Vec<f64>,
@@ -211,6 +222,7 @@ impl Rls {
                 })
                 .collect(),
             nz: Vec::with_capacity(n),
+            inv_scale: vec![1.0; n],
             f: vec![0.0; n],
             g: vec![0.0; n],
             k: vec![0.0; n],
@@ -339,13 +351,24 @@ impl Rls {
     ///
     /// Bierman's UD update (Åström & Wittenmark, *Adaptive Control*, 2nd ed.,
     /// §11.4); then the covariance bound. Allocates nothing. Non-finite input
-    /// is rejected and the estimator is unchanged; if the step overflows the
-    /// previous state is restored and [`Error::Overflow`] is returned.
+    /// is rejected and the estimator is unchanged; so is a step that would
+    /// overflow ([`Error::Overflow`]): everything that can fail is checked
+    /// before the state is touched.
     pub fn update(&mut self, phi: &[f64], y: f64) -> Result<RlsStep, Error> {
-        if phi.len() != self.n {
+        let step = self.prepare(phi, y)?;
+        Ok(self.commit(phi, step))
+    }
+
+    /// The fallible half of [`Rls::update`]: checks the sample and computes
+    /// the a-priori error, λ and `f = Uᵀφ`, `g = D f` into the workspace,
+    /// without changing the estimate. A [`Prepared`] step must be committed
+    /// with the same `φ` before anything else touches the estimator.
+    pub(crate) fn prepare(&mut self, phi: &[f64], y: f64) -> Result<Prepared, Error> {
+        let n = self.n;
+        if phi.len() != n {
             return Err(Error::LengthMismatch {
                 name: "phi",
-                expected: self.n,
+                expected: n,
                 found: phi.len(),
             });
         }
@@ -358,9 +381,12 @@ impl Rls {
                 index: 0,
             });
         }
-        let eps = y - dot(phi, &self.theta);
+        // The gFH regressor has na + 2 nb non-zeros out of na + nb N.
+        self.nz.clear();
+        self.nz.extend((0..n).filter(|&i| phi[i] != 0.0));
+        let eps = y - self.nz.iter().map(|&i| phi[i] * self.theta[i]).sum::<f64>();
         // Variable forgetting reacts to the a-priori error of this sample.
-        let lambda = match self.settings.variable_forgetting {
+        let (lambda, err_ms) = match self.settings.variable_forgetting {
             Some(v) => {
                 let rho = 1.0 - 1.0 / v.window;
                 let err_ms = rho * self.err_ms + (1.0 - rho) * eps * eps;
@@ -370,49 +396,68 @@ impl Rls {
                 if !(err_ms.is_finite() && lam.is_finite()) {
                     return Err(Error::Overflow);
                 }
-                self.err_ms = err_ms;
-                lam
+                (lam, err_ms)
             }
-            None => self.settings.lambda,
+            None => (self.settings.lambda, self.err_ms),
         };
-        let n = self.n;
-        // f = Uᵀ φ, g = D f.
-        for j in 0..n {
-            let mut s = phi[j];
-            for i in 0..j {
-                s += self.u[i * n + j] * phi[i];
-            }
-            self.f[j] = s;
-            self.g[j] = self.d[j] * s;
+        // f = Uᵀφ over the non-zeros of φ (rows of U), g = D f.
+        self.f.copy_from_slice(phi);
+        for &i in &self.nz {
+            axpy(
+                phi[i],
+                &self.u[i * n + i + 1..(i + 1) * n],
+                &mut self.f[i + 1..],
+            );
         }
-        // Overflow check before touching the factors: α = λ + φᵀPφ.
-        let alpha_n = lambda + dot(&self.f, &self.g);
-        if !alpha_n.is_finite() || !(eps * eps).is_finite() {
+        for ((g, f), d) in self.g.iter_mut().zip(&self.f).zip(&self.d) {
+            *g = d * f;
+        }
+        // α = λ + φᵀPφ; the update divides by it and scales by ε / α.
+        let alpha = lambda + self.f.iter().zip(&self.g).map(|(f, g)| f * g).sum::<f64>();
+        if !alpha.is_finite() || !(eps * eps).is_finite() {
             return Err(Error::Overflow);
         }
+        Ok(Prepared {
+            eps,
+            lambda,
+            err_ms,
+        })
+    }
+
+    /// The infallible half of [`Rls::update`], after [`Rls::prepare`] with the same `φ`.
+    pub(crate) fn commit(&mut self, phi: &[f64], step: Prepared) -> RlsStep {
+        let Prepared {
+            eps,
+            lambda,
+            err_ms,
+        } = step;
+        let n = self.n;
+        self.err_ms = err_ms;
         let mut alpha = lambda;
         for j in 0..n {
+            let (fj, gj) = (self.f[j], self.g[j]);
             let alpha_prev = alpha;
-            alpha += self.f[j] * self.g[j];
+            alpha += fj * gj;
             self.d[j] *= alpha_prev / (alpha * lambda);
-            let p = -self.f[j] / alpha_prev;
-            for i in 0..j {
-                let uij = self.u[i * n + j];
-                self.u[i * n + j] = uij + p * self.k[i];
-                self.k[i] += uij * self.g[j];
+            let p = -fj / alpha_prev;
+            // Column j of U above the diagonal: U_ij, i < j.
+            let column = self.u[j..].iter_mut().step_by(n);
+            for (uij, ki) in column.zip(&mut self.k[..j]) {
+                let old = *uij;
+                *uij = old + p * *ki;
+                *ki += old * gj;
             }
-            self.k[j] = self.g[j];
+            self.k[j] = gj;
         }
         // W ← λ W + φφᵀ, the information form of (3.22); φφᵀ only over the
         // non-zeros of φ.
         for x in self.w.iter_mut() {
             *x *= lambda;
         }
-        self.nz.clear();
-        self.nz.extend((0..n).filter(|&i| phi[i] != 0.0));
         for &i in &self.nz {
+            let row = &mut self.w[i * n..(i + 1) * n];
             for &j in &self.nz {
-                self.w[i * n + j] += phi[i] * phi[j];
+                row[j] += phi[i] * phi[j];
             }
         }
         let scale = eps / alpha;
@@ -423,11 +468,11 @@ impl Rls {
         self.n_eff = lambda * self.n_eff + 1.0;
         self.lambda = lambda;
         let capped = self.apply_bound();
-        Ok(RlsStep {
+        RlsStep {
             prior_error: eps,
             lambda,
             capped,
-        })
+        }
     }
 
     fn apply_bound(&mut self) -> bool {
@@ -438,25 +483,26 @@ impl Rls {
         let n = self.n;
         self.diagonal_to_internal();
         let mut any = false;
-        for s in self.diag.iter_mut() {
-            // diag now holds the scale factors s_i.
-            *s = if *s > p_max {
+        for (s, t) in self.diag.iter_mut().zip(self.inv_scale.iter_mut()) {
+            // diag now holds the scale factors s_i, inv_scale their reciprocals.
+            (*s, *t) = if *s > p_max {
                 any = true;
-                (p_max / *s).sqrt()
+                ((p_max / *s).sqrt(), (*s / p_max).sqrt())
             } else {
-                1.0
+                (1.0, 1.0)
             };
         }
         if any {
             // P ← S P S is U ← S U S⁻¹, D ← S² D, and W ← S⁻¹ W S⁻¹.
+            let (s, t) = (&self.diag, &self.inv_scale);
             for i in 0..n {
-                let si = self.diag[i];
-                self.d[i] *= si * si;
-                for j in i + 1..n {
-                    self.u[i * n + j] *= si / self.diag[j];
+                self.d[i] *= s[i] * s[i];
+                let row = &mut self.u[i * n + i + 1..(i + 1) * n];
+                for (u, tj) in row.iter_mut().zip(&t[i + 1..]) {
+                    *u *= s[i] * tj;
                 }
-                for j in 0..n {
-                    self.w[i * n + j] /= si * self.diag[j];
+                for (w, tj) in self.w[i * n..(i + 1) * n].iter_mut().zip(t) {
+                    *w *= t[i] * tj;
                 }
             }
         }
@@ -466,12 +512,13 @@ impl Rls {
     fn diagonal_to_internal(&mut self) {
         let n = self.n;
         for i in 0..n {
-            let mut s = self.d[i];
-            for j in i + 1..n {
-                let uij = self.u[i * n + j];
-                s += uij * uij * self.d[j];
-            }
-            self.diag[i] = s;
+            let row = &self.u[i * n + i + 1..(i + 1) * n];
+            let s: f64 = row
+                .iter()
+                .zip(&self.d[i + 1..])
+                .map(|(u, d)| u * u * d)
+                .sum();
+            self.diag[i] = self.d[i] + s;
         }
     }
 
@@ -613,10 +660,6 @@ impl Rls {
     }
 }
 
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
 pub(crate) fn check_len(name: &'static str, s: &[f64], expected: usize) -> Result<(), Error> {
     if s.len() == expected {
         Ok(())
@@ -632,6 +675,7 @@ pub(crate) fn check_len(name: &'static str, s: &[f64], expected: usize) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::dot;
 
     struct Lcg(u64);
     impl Lcg {
