@@ -25,6 +25,7 @@ use ts_fuzzy::Partition;
 
 use crate::identifier::check_sample;
 use crate::identifier::{FhIdentifier, Settings, Structure, UpdateReport};
+use crate::rls::Prepared;
 use crate::Error;
 
 /// Settings of [`DeadTimeBank`].
@@ -129,6 +130,8 @@ pub struct DeadTimeBank {
     weight: f64,
     cost: Vec<f64>,
     reports: Vec<UpdateReport>,
+    /// Workspace: the checked step of every candidate.
+    steps: Vec<Option<Prepared>>,
     chosen: usize,
     /// The pending target and for how many consecutive samples it has held.
     pending: (usize, usize),
@@ -156,6 +159,7 @@ impl DeadTimeBank {
             weight: 0.0,
             cost: vec![0.0; count],
             reports: vec![UpdateReport::WAITING; count],
+            steps: vec![None; count],
             chosen: 0,
             pending: (0, 0),
             scored: 0,
@@ -163,13 +167,18 @@ impl DeadTimeBank {
     }
 
     /// Updates every candidate with `u = u(k−1)`, `y = y(k)` and revises the
-    /// choice. NaN/inf is rejected before any candidate is touched.
+    /// choice. NaN/inf, or a sample on which any candidate's RLS step would
+    /// overflow, is rejected before any candidate is touched. Allocates nothing.
     pub fn update(&mut self, u: f64, y: f64) -> Result<BankReport, Error> {
         check_sample(u, y)?;
+        // All or nothing: every candidate's step is checked before any is taken.
+        for (id, step) in self.ids.iter_mut().zip(self.steps.iter_mut()) {
+            *step = id.prepare(u, y)?;
+        }
         let rho = 1.0 - 1.0 / self.settings.window;
         let mut all_scored = true;
-        for (i, id) in self.ids.iter_mut().enumerate() {
-            let report = id.update(u, y)?;
+        for (i, (id, step)) in self.ids.iter_mut().zip(&self.steps).enumerate() {
+            let report = id.commit(u, y, *step);
             match report.prior_error {
                 Some(e) => self.sums[i] = rho * self.sums[i] + e * e,
                 None => all_scored = false,

@@ -13,8 +13,9 @@
 use ts_fuzzy::Partition;
 
 use crate::bias::{compensate, BiasCompensation, BiasStatus};
+use crate::linalg::dot;
 use crate::projection::{ProjectionSettings, ProjectionStatus, Rank1Projection};
-use crate::rls::{Rls, RlsSettings};
+use crate::rls::{Prepared, Rls, RlsSettings};
 use crate::Error;
 
 /// Model orders and dead time.
@@ -310,40 +311,54 @@ impl FhIdentifier {
     }
 
     /// One sample: `u = u(k−1)`, `y = y(k)`. NaN/inf is rejected with an error
-    /// and leaves the identifier unchanged. Allocates nothing.
+    /// and leaves the identifier unchanged, and so does a sample on which the
+    /// RLS step would overflow. Allocates nothing.
     pub fn update(&mut self, u: f64, y: f64) -> Result<UpdateReport, Error> {
+        let step = self.prepare(u, y)?;
+        Ok(self.commit(u, y, step))
+    }
+
+    /// The fallible half of [`FhIdentifier::update`]: checks the sample,
+    /// builds the gFH regressor (3.19) and checks the RLS step
+    /// ([`Rls::prepare`]), changing only workspace. `None`: the history is
+    /// still filling. Must be followed by [`FhIdentifier::commit`] with the
+    /// same sample before anything else touches the identifier.
+    pub(crate) fn prepare(&mut self, u: f64, y: f64) -> Result<Option<Prepared>, Error> {
         check_sample(u, y)?;
         let Structure { na, nb, nd } = self.structure;
+        if !(self.filled >= na && self.filled + 1 >= nd + nb) {
+            return Ok(None);
+        }
         let ns = self.partition.len();
+        // History including u(k−1) = u: u(k−1−i) is u for i = 0, else u_hist[i−1].
+        self.phi.fill(0.0);
+        self.phi[..na].copy_from_slice(&self.y_hist);
+        for j in 1..=nb {
+            let lag = nd + j - 1;
+            let uj = if lag == 0 { u } else { self.u_hist[lag - 1] };
+            let m = self.partition.membership(uj);
+            let base = na + (j - 1) * ns + m.index;
+            self.phi[base] = m.weights[0];
+            self.phi[base + 1] = m.weights[1];
+        }
+        self.rls.prepare(&self.phi, y).map(Some)
+    }
+
+    /// The infallible half of [`FhIdentifier::update`]: the RLS step, bias
+    /// compensation, projection, extraction and the history.
+    pub(crate) fn commit(&mut self, u: f64, y: f64, step: Option<Prepared>) -> UpdateReport {
         let mut report = UpdateReport {
             lambda: self.rls.lambda(),
             ..UpdateReport::WAITING
         };
-        // History including u(k−1) = u: u(k−1−i) is u for i = 0, else u_hist[i−1].
-        if self.filled >= na && self.filled + 1 >= nd + nb {
-            self.phi.fill(0.0);
-            self.phi[..na].copy_from_slice(&self.y_hist);
-            for j in 1..=nb {
-                let lag = nd + j - 1;
-                let uj = if lag == 0 { u } else { self.u_hist[lag - 1] };
-                let m = self.partition.membership(uj);
-                let base = na + (j - 1) * ns + m.index;
-                self.phi[base] = m.weights[0];
-                self.phi[base + 1] = m.weights[1];
-            }
-            let prior = self.projected.then(|| {
-                y - self
-                    .phi
-                    .iter()
-                    .zip(self.projection.theta())
-                    .map(|(p, t)| p * t)
-                    .sum::<f64>()
-            });
-            // The only fallible step; it leaves the RLS unchanged on error.
-            let step = self.rls.update(&self.phi, y)?;
+        if let Some(step) = step {
+            let na = self.structure.na;
+            report.prior_error = self
+                .projected
+                .then(|| y - dot(&self.phi, self.projection.theta()));
+            let rls = self.rls.commit(&self.phi, step);
             report.regressed = true;
-            report.prior_error = prior;
-            report.lambda = step.lambda;
+            report.lambda = rls.lambda;
             report.bias = compensate(
                 self.settings.bias_compensation,
                 &self.rls,
@@ -356,7 +371,7 @@ impl FhIdentifier {
             report.gain = self.extract();
         }
         self.push_history(u, y);
-        Ok(report)
+        report
     }
 
     fn project(&mut self) -> ProjectionStatus {

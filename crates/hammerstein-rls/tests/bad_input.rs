@@ -296,3 +296,50 @@ fn integrating_plant_holds_the_extraction_without_nan() {
     println!("held {held}, normalised {normalised}; a = {:?}", id.a());
     assert!(held > 100, "held only {held} times");
 }
+
+/// A sample on which one candidate's RLS step overflows (absurd but finite
+/// state) leaves the whole bank unchanged, including the candidates before it.
+#[test]
+fn dead_time_bank_update_is_all_or_nothing() {
+    let mut rng = Rng(4);
+    let u = multilevel(400, &mut rng);
+    let y = simulate(Nonlinearity::SquareC, 20.0, &u, 0.0, &mut rng);
+    let dt = DeadTimeSettings {
+        nd_min: 0,
+        nd_max: 5,
+        ..Default::default()
+    };
+    let mut bank = DeadTimeBank::new(part(), 1, 2, Settings::default(), dt).unwrap();
+    for k in 1..300 {
+        bank.update(u[k - 1], y[k]).unwrap();
+    }
+    let mut words = Vec::new();
+    bank.save_state(&mut words);
+    let mut first = Vec::new();
+    bank.identifiers()[0].save_state(&mut first);
+    // Candidate nd = 1's state follows candidate 0's and opens with θ: a_1 = 1e200
+    // makes its a-priori error overflow when squared; candidate 0 is unaffected.
+    words[first.len()] = 1e200;
+    bank.load_state(&mut words.iter().copied()).unwrap();
+    let bits = |b: &DeadTimeBank| {
+        let mut w = Vec::new();
+        b.save_state(&mut w);
+        w.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+    };
+    let before = bits(&bank);
+    assert!(matches!(bank.update(u[299], y[300]), Err(Error::Overflow)));
+    let after = bits(&bank);
+    let changed = before.iter().zip(&after).position(|(x, z)| x != z);
+    assert_eq!(
+        changed, None,
+        "a half-applied bank update (first changed word)"
+    );
+    // The single identifier is just as atomic.
+    let mut id = bank.identifiers()[1].clone();
+    let mut w0 = Vec::new();
+    id.save_state(&mut w0);
+    assert!(matches!(id.update(u[299], y[300]), Err(Error::Overflow)));
+    let mut w1 = Vec::new();
+    id.save_state(&mut w1);
+    assert_eq!(w0, w1);
+}
