@@ -2,8 +2,8 @@ use crate::Error;
 
 /// Non-uniform partitions with at most this many inner cores (18 sets) find
 /// the segment by counting the cores left of the point, larger ones by
-/// binary search. Counting costs a vector compare per two cores and never
-/// mispredicts; it was the faster of the two up to about 20 sets.
+/// binary search. Counting costs a vector compare per two cores, the search a
+/// chain of dependent loads; counting was the faster up to about 20 sets.
 const LINEAR_SEARCH_MAX: usize = 16;
 
 /// The (at most) two non-zero memberships of a point.
@@ -168,28 +168,18 @@ impl Partition {
                 i + usize::from((i < last) & (x >= c[i + 1]))
             }
             None if last <= LINEAR_SEARCH_MAX => {
-                // Few cores: count the inner cores at or left of x. No
-                // data-dependent jump (see the binary search below) and the
-                // compares are independent, not a chain of dependent loads.
-                // NaN compares false: segment 0.
+                // Few cores: count the inner cores at or left of x. The
+                // compares are independent, not a chain of dependent loads,
+                // and there is no data-dependent jump. NaN compares false:
+                // segment 0.
                 c[1..=last].iter().map(|&ci| usize::from(ci <= x)).sum()
             }
             None => {
-                // Binary search for the last i <= last with c_i <= x (0 if
-                // none): a fixed number of steps. LLVM compiles the step's
-                // select to a conditional jump on x86 (every formulation
-                // tried; `std::hint::select_unpredictable` keeps a cmov but
-                // needs Rust 1.88, above the MSRV), so scattered points
-                // mispredict steps; from ~20 sets on that still beats
-                // counting.
-                let mut base = 0;
-                let mut size = last + 1;
-                while size > 1 {
-                    let half = size / 2;
-                    base += usize::from(c[base + half] <= x) * half;
-                    size -= half;
-                }
-                base
+                // Binary search for the same count. std's partition_point
+                // selects with a conditional move (no jump to mispredict; a
+                // hand-written `base += (c <= x) * half` loop was compiled
+                // to a jump on x86, about 3 mispredicts a call).
+                c[1..=last].partition_point(|&ci| ci <= x)
             }
         }
     }
