@@ -1,9 +1,10 @@
-//! The constraint rows of the GPC QP (4.59–4.66), only for the limits that
-//! are finite, and their right-hand sides per sample.
+//! The constraint rows of the GPC QP (4.59–4.66): only for limits that are
+//! finite and can bind, built once per model, and their right-hand sides per
+//! sample.
 //!
-//! Over `x = (Δv_f, s)` (the slack `s` only with an output limit), the
-//! general rows are, in this order and each block only when its limit is
-//! finite:
+//! Over `x = (Δv_f, s)` (the slack `s` only with output rows), the general
+//! rows come in four blocks, in this order, each present or absent as a
+//! whole:
 //!
 //! ```text
 //! v_max:   C_{1/Δ} Δv_f       ≤ v_max − v(k−1)      (hc rows, 4.62)
@@ -14,42 +15,37 @@
 //!
 //! with `C_{1/Δ}` lower triangular ones (`v(k+i) − v(k−1) = Σ_{l ≤ i} Δv(k+l)`);
 //! the rate limit `|Δv(k+i)| ≤ dv_max` is the QP's simple bounds, `s ≥ 0`
-//! its lower bound. The matrix depends only on the model and the [`Shape`],
-//! so the QP's factorisation survives every sample with the same model and
-//! the same finite limits; the right-hand sides carry the sample.
+//! its lower bound.
 //!
-//! A row that the rate bounds already imply gets `b = +∞` (the QP skips it):
-//! the upper amplitude row `i` when `v(k−1) + (i+1)·dv_max ≤ v_max`, the
-//! upper output row `r` when `f_r + dv_max·Σ_j |H_rj| ≤ y_max` (and the
-//! lower ones alike). The feasible set is unchanged, so is the solution.
+//! A row that the rate bounds imply gets `b = +∞` (the QP skips it): the
+//! upper amplitude row `i` when `v(k−1) + (i+1)·dv_max ≤ v_max`, the upper
+//! output row `r` when `f_r + dv_max·Σ_j |H_rj| ≤ y_max`, the lower ones
+//! alike, and every row of an infinite limit. A block whose rows are all
+//! implied is left out of the matrix — the feasible set, hence the
+//! solution, is the same, and the QP is smaller (its set-up and every
+//! iteration scale with the row count). The matrix, and with it the QP's
+//! factorisation, changes only when the model changes (then it holds the
+//! blocks that can bind at that sample) or when a block it lacks can bind
+//! (then that block is added): at most four times per model, and never in a
+//! steady state.
 
-use miqp_actuator::ConstraintIndex;
 use nalgebra::DMatrix;
 
 use crate::Limits;
 
-/// Which limit blocks the QP carries (a block only for a finite limit).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Shape {
-    v_max: bool,
-    v_min: bool,
-    y_max: bool,
-    y_min: bool,
-}
+const V_MAX: usize = 0;
+const V_MIN: usize = 1;
+const Y_MAX: usize = 2;
+const Y_MIN: usize = 3;
 
-impl Shape {
-    pub(crate) fn of(limits: &Limits) -> Shape {
-        Shape {
-            v_max: limits.v_max.is_finite(),
-            v_min: limits.v_min.is_finite(),
-            y_max: limits.y_max.is_finite(),
-            y_min: limits.y_min.is_finite(),
-        }
-    }
+/// Which of the four row blocks (`v_max`, `v_min`, `y_max`, `y_min`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) struct Blocks([bool; 4]);
 
-    /// Whether `x` carries the slack `s` of the soft output limits.
+impl Blocks {
+    /// Whether `x` carries the slack `s` (some output block present).
     pub(crate) fn slack(&self) -> bool {
-        self.y_max || self.y_min
+        self.0[Y_MAX] || self.0[Y_MIN]
     }
 
     /// Number of variables.
@@ -57,195 +53,296 @@ impl Shape {
         hc + usize::from(self.slack())
     }
 
-    /// The blocks' row counts in row order (0 for an absent block).
-    fn lens(&self, hc: usize, hp: usize) -> [usize; 4] {
-        let on = |b: bool, len: usize| if b { len } else { 0 };
-        [
-            on(self.v_max, hc),
-            on(self.v_min, hc),
-            on(self.y_max, hp),
-            on(self.y_min, hp),
-        ]
+    fn len(block: usize, hc: usize, hp: usize) -> usize {
+        if block < Y_MAX {
+            hc
+        } else {
+            hp
+        }
     }
 
     /// Number of general rows.
     pub(crate) fn m(&self, hc: usize, hp: usize) -> usize {
-        self.lens(hc, hp).iter().sum()
+        (0..4)
+            .filter(|&b| self.0[b])
+            .map(|b| Blocks::len(b, hc, hp))
+            .sum()
+    }
+
+    fn contains(&self, other: Blocks) -> bool {
+        (0..4).all(|b| self.0[b] || !other.0[b])
+    }
+
+    fn union(&self, other: Blocks) -> Blocks {
+        Blocks(std::array::from_fn(|b| self.0[b] || other.0[b]))
     }
 }
 
-/// The rows of one [`Shape`] for one model (column-major `m × n`), with
-/// `Σ_j |H_rj|` for the screening of the output rows.
+/// A constraint of the QP independent of which blocks are present, so that
+/// a warm start survives a change of the matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Slot {
+    /// Row `pos` of a block (move `pos` or prediction `pos`).
+    Row { block: usize, pos: usize },
+    /// The lower bound of variable `i` (`i = hc`: the slack).
+    Lower(usize),
+    /// The upper bound of variable `i`.
+    Upper(usize),
+}
+
+/// The rows of the present blocks for one model (column-major `m × n`),
+/// `Σ_j |H_rj|` for the screening of the output rows, and the screened
+/// right-hand sides of the last sample, block by block.
 #[derive(Debug, Clone)]
 pub(crate) struct Rows {
     hc: usize,
     hp: usize,
-    shape: Shape,
+    blocks: Blocks,
     a: Vec<f64>,
     h_abs: Vec<f64>,
+    rhs: [Vec<f64>; 4],
+    finite: Blocks,
 }
 
 impl Rows {
-    /// Storage for the largest shape.
+    /// Storage for all four blocks.
     pub(crate) fn new(hc: usize, hp: usize) -> Rows {
         Rows {
             hc,
             hp,
-            shape: Shape::of(&Limits::NONE),
+            blocks: Blocks::default(),
             a: vec![0.0; (2 * hc + 2 * hp) * (hc + 1)],
             h_abs: vec![0.0; hp],
+            rhs: std::array::from_fn(|b| vec![0.0; Blocks::len(b, hc, hp)]),
+            finite: Blocks::default(),
         }
     }
 
-    /// Writes the rows of `shape` from `h` (hp × hc).
-    pub(crate) fn build(&mut self, shape: Shape, h: &DMatrix<f64>) {
-        let (hc, hp) = (self.hc, self.hp);
-        let (m, n) = (shape.m(hc, hp), shape.n(hc));
-        self.shape = shape;
-        let a = &mut self.a[..m * n];
-        a.fill(0.0);
-        let [l_vmax, l_vmin, l_ymax, _] = shape.lens(hc, hp);
-        let (o_vmin, o_ymax) = (l_vmax, l_vmax + l_vmin);
-        let o_ymin = o_ymax + l_ymax;
-        let hs = h.as_slice();
-        for j in 0..hc {
-            let col = &mut a[j * m..(j + 1) * m];
-            if shape.v_max {
-                col[j..hc].fill(1.0);
-            }
-            if shape.v_min {
-                col[o_vmin + j..o_vmin + hc].fill(-1.0);
-            }
-            let hj = &hs[j * hp..(j + 1) * hp];
-            if shape.y_max {
-                col[o_ymax..o_ymax + hp].copy_from_slice(hj);
-            }
-            if shape.y_min {
-                for (o, &x) in col[o_ymin..o_ymin + hp].iter_mut().zip(hj) {
-                    *o = -x;
-                }
-            }
-        }
-        if shape.slack() {
-            a[hc * m + o_ymax..].fill(-1.0);
-        }
+    /// The blocks in the matrix.
+    pub(crate) fn blocks(&self) -> Blocks {
+        self.blocks
+    }
+
+    /// `Σ_j |H_rj|` of a new model `h` (hp × hc); the matrix itself follows
+    /// in [`Rows::build`].
+    pub(crate) fn set_model(&mut self, h: &DMatrix<f64>) {
         self.h_abs.fill(0.0);
-        for hj in hs.chunks_exact(hp) {
+        for hj in h.as_slice().chunks_exact(self.hp) {
             for (s, x) in self.h_abs.iter_mut().zip(hj) {
                 *s += x.abs();
             }
         }
     }
 
-    /// The shape the rows were built for.
-    pub(crate) fn shape(&self) -> Shape {
-        self.shape
+    /// The blocks the matrix must hold for the last [`Rows::screen`]: `None`
+    /// if it already holds them (`valid`: built for the current model),
+    /// else the new set (after a model change exactly the binding blocks,
+    /// otherwise the present ones plus the binding).
+    pub(crate) fn needs(&self, binding: Blocks, valid: bool) -> Option<Blocks> {
+        if !valid {
+            Some(binding)
+        } else if !self.blocks.contains(binding) {
+            Some(self.blocks.union(binding))
+        } else {
+            None
+        }
+    }
+
+    /// Writes the rows of `blocks` from `h` (hp × hc).
+    pub(crate) fn build(&mut self, blocks: Blocks, h: &DMatrix<f64>) {
+        let (hc, hp) = (self.hc, self.hp);
+        let (m, n) = (blocks.m(hc, hp), blocks.n(hc));
+        self.blocks = blocks;
+        let a = &mut self.a[..m * n];
+        a.fill(0.0);
+        let hs = h.as_slice();
+        let mut o = 0;
+        let mut o_out = m;
+        for b in (0..4).filter(|&b| blocks.0[b]) {
+            for (j, col) in a.chunks_exact_mut(m).take(hc).enumerate() {
+                let rows = &mut col[o..o + Blocks::len(b, hc, hp)];
+                let hj = &hs[j * hp..(j + 1) * hp];
+                match b {
+                    V_MAX => rows[j..].fill(1.0),
+                    V_MIN => rows[j..].fill(-1.0),
+                    Y_MAX => rows.copy_from_slice(hj),
+                    _ => rows.iter_mut().zip(hj).for_each(|(r, &x)| *r = -x),
+                }
+            }
+            if b >= Y_MAX {
+                o_out = o_out.min(o);
+            }
+            o += Blocks::len(b, hc, hp);
+        }
+        if blocks.slack() {
+            a[hc * m + o_out..].fill(-1.0);
+        }
     }
 
     /// The matrix, column-major `m × n`.
     pub(crate) fn a(&self) -> &[f64] {
-        let (m, n) = (self.shape.m(self.hc, self.hp), self.shape.n(self.hc));
+        let (m, n) = (self.blocks.m(self.hc, self.hp), self.blocks.n(self.hc));
         &self.a[..m * n]
     }
 
-    /// The right-hand sides for `limits` (of this shape), `v(k−1) = v` and
-    /// the free response `free`, into `b` (length `m`), with implied rows
-    /// set to `+∞`.
-    pub(crate) fn rhs_to(&self, limits: &Limits, v: f64, free: &[f64], b: &mut [f64]) {
-        let (hc, hp) = (self.hc, self.hp);
-        let shape = self.shape;
+    /// The right-hand sides of every finite limit's rows for `limits`,
+    /// `v(k−1) = v` and the free response `free`, rows implied by the rate
+    /// bounds set to `+∞`. Returns the blocks with a row that is not
+    /// implied. `O(hc + hp)`.
+    pub(crate) fn screen(&mut self, limits: &Limits, v: f64, free: &[f64]) -> Blocks {
         let dv = limits.dv_max;
-        let mut o = 0;
-        if shape.v_max {
-            for (i, bi) in b[o..o + hc].iter_mut().enumerate() {
+        let [r_vmax, r_vmin, r_ymax, r_ymin] = &mut self.rhs;
+        let mut binding = Blocks::default();
+        self.finite = Blocks([
+            limits.v_max.is_finite(),
+            limits.v_min.is_finite(),
+            limits.y_max.is_finite(),
+            limits.y_min.is_finite(),
+        ]);
+        let mut mark = |block: usize, implied: bool, b: f64| {
+            binding.0[block] |= !implied;
+            if implied {
+                f64::INFINITY
+            } else {
+                b
+            }
+        };
+        if self.finite.0[V_MAX] {
+            for (i, bi) in r_vmax.iter_mut().enumerate() {
                 let implied = v + (i + 1) as f64 * dv <= limits.v_max;
-                *bi = if implied {
-                    f64::INFINITY
-                } else {
-                    limits.v_max - v
-                };
+                *bi = mark(V_MAX, implied, limits.v_max - v);
             }
-            o += hc;
         }
-        if shape.v_min {
-            for (i, bi) in b[o..o + hc].iter_mut().enumerate() {
+        if self.finite.0[V_MIN] {
+            for (i, bi) in r_vmin.iter_mut().enumerate() {
                 let implied = v - (i + 1) as f64 * dv >= limits.v_min;
-                *bi = if implied {
-                    f64::INFINITY
-                } else {
-                    v - limits.v_min
-                };
+                *bi = mark(V_MIN, implied, v - limits.v_min);
             }
-            o += hc;
         }
         // With dv_max = ∞ the reach is ∞ (or NaN for a zero row of H):
         // neither passes the tests below, so nothing is dropped.
-        if shape.y_max {
-            let rows = b[o..o + hp].iter_mut().zip(free).zip(&self.h_abs);
+        if self.finite.0[Y_MAX] {
+            let rows = r_ymax.iter_mut().zip(free).zip(&self.h_abs);
             for ((bi, &f), &ha) in rows {
                 let implied = f + ha * dv <= limits.y_max;
-                *bi = if implied {
-                    f64::INFINITY
-                } else {
-                    limits.y_max - f
-                };
+                *bi = mark(Y_MAX, implied, limits.y_max - f);
             }
-            o += hp;
         }
-        if shape.y_min {
-            let rows = b[o..o + hp].iter_mut().zip(free).zip(&self.h_abs);
+        if self.finite.0[Y_MIN] {
+            let rows = r_ymin.iter_mut().zip(free).zip(&self.h_abs);
             for ((bi, &f), &ha) in rows {
                 let implied = f - ha * dv >= limits.y_min;
-                *bi = if implied {
-                    f64::INFINITY
-                } else {
-                    f - limits.y_min
-                };
+                *bi = mark(Y_MIN, implied, f - limits.y_min);
             }
+        }
+        binding
+    }
+
+    /// The right-hand sides of the present blocks from the last
+    /// [`Rows::screen`] into `b` (length `m`); a present block of an
+    /// infinite limit gets `+∞`.
+    pub(crate) fn rhs_to(&self, b: &mut [f64]) {
+        let mut o = 0;
+        for block in (0..4).filter(|&k| self.blocks.0[k]) {
+            let len = Blocks::len(block, self.hc, self.hp);
+            let out = &mut b[o..o + len];
+            if self.finite.0[block] {
+                out.copy_from_slice(&self.rhs[block]);
+            } else {
+                out.fill(f64::INFINITY);
+            }
+            o += len;
         }
     }
 
-    /// The previous active set moved one sample on: the constraint on move
-    /// `i + 1` (rate bound, amplitude row) or prediction `r + 1` (output
-    /// row) becomes the one on `i` (`r`); constraints on move 0 or
-    /// prediction 0 are dropped; the slack's bound is kept. Returns the
-    /// count written to `out`.
-    pub(crate) fn shift_active_set(&self, active: &[usize], out: &mut [usize]) -> usize {
+    /// The constraint `j` of the QP numbering (`ConstraintIndex`, no
+    /// equalities) of the present blocks.
+    fn slot(&self, j: usize) -> Slot {
         let (hc, hp) = (self.hc, self.hp);
-        let ix = ConstraintIndex {
-            n: self.shape.n(hc),
-            m: self.shape.m(hc, hp),
-            m_eq: 0,
-        };
-        let lens = self.shape.lens(hc, hp);
-        let mut count = 0;
-        for &j in active {
-            let shifted = if j < ix.m {
-                // Position within its block: a shift moves it one back.
-                let mut start = 0;
-                let mut pos = j;
-                for &len in &lens {
-                    if pos < len {
-                        break;
-                    }
-                    pos -= len;
-                    start += len;
-                }
-                (pos > 0).then(|| start + pos - 1)
+        let (m, n) = (self.blocks.m(hc, hp), self.blocks.n(hc));
+        if j >= m {
+            let k = j - m;
+            return if k < n {
+                Slot::Lower(k)
             } else {
-                let k = j - ix.m;
-                let (side, i) = (k / ix.n, k % ix.n);
-                if i == hc {
-                    Some(j)
-                } else {
-                    (i > 0).then(|| ix.m + side * ix.n + i - 1)
-                }
+                Slot::Upper(k - n)
             };
-            if let Some(s) = shifted {
-                out[count] = s;
-                count += 1;
+        }
+        let mut pos = j;
+        for block in (0..4).filter(|&k| self.blocks.0[k]) {
+            let len = Blocks::len(block, hc, hp);
+            if pos < len {
+                return Slot::Row { block, pos };
+            }
+            pos -= len;
+        }
+        unreachable!("row {j} beyond the {m} rows")
+    }
+
+    /// The index of `slot` in the QP numbering of the present blocks, if
+    /// it is present.
+    pub(crate) fn index(&self, slot: Slot) -> Option<usize> {
+        let (hc, hp) = (self.hc, self.hp);
+        let (m, n) = (self.blocks.m(hc, hp), self.blocks.n(hc));
+        match slot {
+            Slot::Row { block, pos } => {
+                if !self.blocks.0[block] {
+                    return None;
+                }
+                let before: usize = (0..block)
+                    .filter(|&k| self.blocks.0[k])
+                    .map(|k| Blocks::len(k, hc, hp))
+                    .sum();
+                Some(before + pos)
+            }
+            Slot::Lower(i) => (i < n).then_some(m + i),
+            Slot::Upper(i) => (i < n).then_some(m + n + i),
+        }
+    }
+
+    /// The active set `active` (QP numbering) moved one sample on, as the
+    /// next sample's warm start: the constraint on move `i + 1` (rate
+    /// bound, amplitude row) or prediction `r + 1` (output row) becomes the
+    /// one on `i` (`r`); constraints on move 0 or prediction 0 are dropped;
+    /// the slack's bound is kept; then the constraints on the last move or
+    /// prediction are also kept where they are (the new last move continues
+    /// the old one: a saturated plan stays saturated). At most `n` slots
+    /// (no working set holds more), written to `out`; returns their count.
+    pub(crate) fn shift_active_set(&self, active: &[usize], out: &mut [Slot]) -> usize {
+        let (hc, hp) = (self.hc, self.hp);
+        let cap = self.blocks.n(hc).min(out.len());
+        let mut count = 0;
+        for last in [false, true] {
+            for &j in active {
+                let slot = self.slot(j);
+                let (pos, len) = match slot {
+                    Slot::Row { block, pos } => (pos, Blocks::len(block, hc, hp)),
+                    Slot::Lower(i) | Slot::Upper(i) if i == hc => (1, 0),
+                    Slot::Lower(i) | Slot::Upper(i) => (i, hc),
+                };
+                let next = match (last, len) {
+                    (false, 0) => Some(slot),
+                    (false, _) => (pos > 0).then(|| shifted(slot, pos - 1)),
+                    (true, _) => (pos + 1 == len).then_some(slot),
+                };
+                if let Some(s) = next {
+                    if count == cap {
+                        return count;
+                    }
+                    out[count] = s;
+                    count += 1;
+                }
             }
         }
         count
+    }
+}
+
+/// `slot` moved to position `pos` of its block (or variable `pos`).
+fn shifted(slot: Slot, pos: usize) -> Slot {
+    match slot {
+        Slot::Row { block, .. } => Slot::Row { block, pos },
+        Slot::Lower(_) => Slot::Lower(pos),
+        Slot::Upper(_) => Slot::Upper(pos),
     }
 }

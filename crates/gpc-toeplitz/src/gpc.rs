@@ -3,7 +3,7 @@
 
 use miqp_actuator::{QpBackend, QpProblem, QpSolver, QpStatus, WarmStart};
 
-use crate::constraints::{Rows, Shape};
+use crate::constraints::{Rows, Slot};
 use crate::prediction::{axpy_columns, check_len, dot};
 use crate::{
     Error, GainStatus, GpcSettings, Horizons, Limits, ModelDims, Past, Prediction, Reference,
@@ -94,11 +94,11 @@ pub struct Gpc {
     err: Vec<f64>,
     y_hat: Vec<f64>,
     plan: Vec<f64>,
-    warm: Vec<usize>,
+    /// The last optimal move's active set shifted one sample on (`n_warm`
+    /// slots), and its indices in the next QP.
+    warm: Vec<Slot>,
     n_warm: usize,
-    /// Shape of the last optimal move; its active set (shifted) is in
-    /// `warm`.
-    warm_shape: Option<Shape>,
+    warm_ix: Vec<usize>,
 }
 
 impl Gpc {
@@ -130,9 +130,9 @@ impl Gpc {
             err: vec![0.0; hp],
             y_hat: vec![0.0; hp],
             plan: vec![0.0; hc],
-            warm: vec![0; hc + 2],
+            warm: vec![Slot::Lower(0); 2 * (hc + 2)],
             n_warm: 0,
-            warm_shape: None,
+            warm_ix: vec![0; 2 * (hc + 2)],
         };
         gpc.rebuild()?;
         Ok(gpc)
@@ -185,6 +185,7 @@ impl Gpc {
         }
         self.h_slack[hc + hc * n] = self.settings.slack_quadratic;
         // The rows follow at the next move that needs the QP.
+        self.rows.set_model(self.pred.h());
         self.rows_valid = false;
         Ok(status)
     }
@@ -246,7 +247,6 @@ impl Gpc {
 
         self.pred
             .free_response_to(past.dv, past.y, &mut self.free)?;
-        let shape = Shape::of(limits);
 
         // ½J: ½ Δv_fᵀ S Δv_f + Δv_fᵀ Hᵀ(f − w) + ½ρ_q s² + ½ρ_l s.
         for (r, (e, &f)) in self.err.iter_mut().zip(&self.free).enumerate() {
@@ -262,7 +262,6 @@ impl Gpc {
             // (the slack's bound s ≥ 0 has multiplier ρ_l/2 > 0): it is the
             // QP's solution, found without iterating.
             self.n_warm = 0;
-            self.warm_shape = Some(shape);
             let dv = self.plan[0];
             return Ok(MoveOutcome {
                 dv,
@@ -273,15 +272,16 @@ impl Gpc {
             });
         }
 
-        if !self.rows_valid || self.rows.shape() != shape {
-            self.rows.build(shape, self.pred.h());
+        let binding = self.rows.screen(limits, past.v, &self.free);
+        if let Some(blocks) = self.rows.needs(binding, self.rows_valid) {
+            self.rows.build(blocks, self.pred.h());
             self.rows_valid = true;
         }
-        let with_slack = shape.slack();
-        let (n, m) = (shape.n(hc), shape.m(hc, hp));
+        let blocks = self.rows.blocks();
+        let with_slack = blocks.slack();
+        let (n, m) = (blocks.n(hc), blocks.m(hc, hp));
         self.f_qp[hc] = 0.5 * self.settings.slack_linear;
-        self.rows
-            .rhs_to(limits, past.v, &self.free, &mut self.b_qp[..m]);
+        self.rows.rhs_to(&mut self.b_qp[..m]);
         self.lb[..hc].fill(-limits.dv_max);
         self.ub[..hc].fill(limits.dv_max);
         self.lb[hc] = 0.0;
@@ -295,11 +295,14 @@ impl Gpc {
         let problem = QpProblem::new(hq, &self.f_qp[..n])
             .with_inequalities(self.rows.a(), &self.b_qp[..m])
             .with_bounds(&self.lb[..n], &self.ub[..n]);
-        let warm = if self.warm_shape == Some(shape) {
-            WarmStart::ActiveSet(&self.warm[..self.n_warm])
-        } else {
-            WarmStart::Cold
-        };
+        let mut n_ix = 0;
+        for &slot in &self.warm[..self.n_warm] {
+            if let Some(j) = self.rows.index(slot) {
+                self.warm_ix[n_ix] = j;
+                n_ix += 1;
+            }
+        }
+        let warm = WarmStart::ActiveSet(&self.warm_ix[..n_ix]);
         let status = self
             .solver
             .solve(&problem, warm)
@@ -326,12 +329,11 @@ impl Gpc {
                 self.n_warm = self
                     .rows
                     .shift_active_set(self.solver.active_set(), &mut self.warm);
-                self.warm_shape = Some(shape);
             }
             _ => {
                 self.plan.copy_within(1.., 0);
                 self.plan[hc - 1] = 0.0;
-                self.warm_shape = None;
+                self.n_warm = 0;
             }
         }
         let dv = self.plan[0];
@@ -412,7 +414,7 @@ impl Gpc {
     /// Forgets the plan and the warm start (e.g. after a manual period).
     pub fn reset_plan(&mut self) {
         self.plan.fill(0.0);
-        self.warm_shape = None;
+        self.n_warm = 0;
     }
 }
 
