@@ -1,6 +1,8 @@
 //! The GPC QPs of `data/gpc_qp_instances.txt`, solved cold (empty working set
-//! before each solve; `H` and the rows stay factored, as in any QP solver's
-//! set-up/update split) by the dual active-set solver and by Clarabel.
+//! before each solve; `H` and the rows are set up once per size with
+//! `QpSolver::setup`, each instance is a `solve_vectors` with its `f` and `b`,
+//! as in any QP solver's set-up/update split) by the dual active-set solver
+//! and by Clarabel.
 //!
 //! Prints per size the median and p99 time per solve (each instance timed
 //! over repeated cold solves) and the largest difference of the answers, then
@@ -15,8 +17,19 @@ mod common;
 use common::{load, median_p99, time_per_call, Size};
 use criterion::{black_box, Criterion};
 use miqp_actuator::{
-    ClarabelQp, ClarabelSettings, QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart,
+    ClarabelQp, ClarabelSettings, QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, QpVectors,
+    WarmStart,
 };
+
+fn vectors<'a>(s: &'a Size, k: usize, b: &'a [f64]) -> QpVectors<'a> {
+    QpVectors {
+        f: &s.inst[k].0,
+        b,
+        b_eq: &[],
+        lb: Some(&s.lb),
+        ub: Some(&s.ub),
+    }
+}
 
 fn problem<'a>(s: &'a Size, k: usize, b: &'a [f64]) -> QpProblem<'a> {
     QpProblem::new(&s.h, &s.inst[k].0)
@@ -73,13 +86,19 @@ fn report(sizes: &[Size]) {
         let (mut td, mut tc) = (Vec::new(), Vec::new());
         let (mut dx, mut dj, mut kkt) = (0.0f64, 0.0f64, 0.0f64);
         let reps = 200 / n.max(1) + 10;
+        s.rhs_to(0, &mut b);
+        das.setup(&problem(s, 0, &b)).unwrap();
         for k in 0..s.inst.len() {
             s.rhs_to(k, &mut b);
             let p = problem(s, k, &b);
+            let v = vectors(s, k, &b);
             td.push(time_per_call(reps, || {
-                black_box(das.solve(black_box(&p), WarmStart::Cold).unwrap());
+                black_box(das.solve_vectors(black_box(&v), WarmStart::Cold).unwrap());
             }));
-            assert_eq!(das.solve(&p, WarmStart::Cold).unwrap(), QpStatus::Optimal);
+            assert_eq!(
+                das.solve_vectors(&v, WarmStart::Cold).unwrap(),
+                QpStatus::Optimal
+            );
             tc.push(time_per_call(1, || {
                 black_box(cla.solve(black_box(&p), WarmStart::Cold).unwrap());
             }));
@@ -123,7 +142,21 @@ fn main() {
         g.throughput(criterion::Throughput::Elements(s.inst.len() as u64));
         let mut b = vec![0.0; 2 * n];
         let mut das = QpSolver::new(n, 2 * n, QpSettings::default()).unwrap();
+        s.rhs_to(0, &mut b);
+        das.setup(&problem(s, 0, &b)).unwrap();
         g.bench_function("dual_active_set_cold_sweep", |bench| {
+            bench.iter(|| {
+                for k in 0..s.inst.len() {
+                    s.rhs_to(k, &mut b);
+                    black_box(
+                        das.solve_vectors(&vectors(s, k, &b), WarmStart::Cold)
+                            .unwrap(),
+                    );
+                }
+            })
+        });
+        // the same through `QpBackend::solve` (compares H and A to its cache)
+        g.bench_function("dual_active_set_cold_sweep_solve", |bench| {
             bench.iter(|| {
                 for k in 0..s.inst.len() {
                     s.rhs_to(k, &mut b);

@@ -1,12 +1,13 @@
-//! Runs one size of `benches/data/gpc_qp_instances.txt` cold, `reps` times
-//! over all its instances, for instruction counts:
+//! Runs one size of `benches/data/gpc_qp_instances.txt` cold (matrices set
+//! up once, `solve_vectors` per instance), `reps` times over all its
+//! instances, for instruction counts:
 //! `valgrind --tool=callgrind --toggle-collect='*kernel_sweep*' target/release/examples/qp_kernel 15 2 1`
 //! (per solve = `Ir / (reps · 1000)`).
 
 #[path = "../benches/common/mod.rs"]
 mod common;
 
-use miqp_actuator::{QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart};
+use miqp_actuator::{QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, QpVectors, WarmStart};
 use std::hint::black_box;
 
 #[inline(never)]
@@ -15,10 +16,14 @@ fn kernel_sweep(s: &common::Size, das: &mut QpSolver, b: &mut [f64], reps: usize
     for _ in 0..reps {
         for k in 0..s.inst.len() {
             s.rhs_to(k, b);
-            let p = QpProblem::new(&s.h, &s.inst[k].0)
-                .with_inequalities(&s.a, b)
-                .with_bounds(&s.lb, &s.ub);
-            if das.solve(black_box(&p), WarmStart::Cold).unwrap() == QpStatus::Optimal {
+            let v = QpVectors {
+                f: &s.inst[k].0,
+                b,
+                b_eq: &[],
+                lb: Some(&s.lb),
+                ub: Some(&s.ub),
+            };
+            if das.solve_vectors(black_box(&v), WarmStart::Cold).unwrap() == QpStatus::Optimal {
                 optimal += 1;
             }
         }
@@ -40,7 +45,12 @@ fn main() {
         .expect("a size of the instance file");
     let mut das = QpSolver::new(hc, 2 * hc, QpSettings::default()).unwrap();
     let mut b = vec![0.0; 2 * hc];
-    // the first solve factors H and the rows; the sweep then measures solves
+    s.rhs_to(0, &mut b);
+    let setup = QpProblem::new(&s.h, &s.inst[0].0)
+        .with_inequalities(&s.a, &b)
+        .with_bounds(&s.lb, &s.ub);
+    das.setup(&setup).unwrap();
+    // the first sweep fills the Gram cache; the second measures solves
     kernel_sweep(s, &mut das, &mut b, 1);
     let t0 = std::time::Instant::now();
     let opt = kernel_sweep(s, &mut das, &mut b, reps);

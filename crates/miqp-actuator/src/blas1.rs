@@ -10,6 +10,14 @@ pub(crate) fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     }
 }
 
+/// `y ← x0 + a x` over the common length.
+#[inline]
+pub(crate) fn axpy_to(y: &mut [f64], x0: &[f64], a: f64, x: &[f64]) {
+    for ((yi, x0i), xi) in y.iter_mut().zip(x0).zip(x) {
+        *yi = x0i + a * xi;
+    }
+}
+
 /// `xᵀy` over the common length, with four partial sums (vectorisable; the
 /// summation order differs from the sequential one only in rounding).
 #[inline]
@@ -45,8 +53,11 @@ mod tests {
             assert_eq!(dot(&x, &y), want);
             let mut z = y.clone();
             axpy(&mut z, 2.0, &x);
+            let mut w = vec![0.0; len];
+            axpy_to(&mut w, &y, 2.0, &x);
             for i in 0..len {
                 assert_eq!(z[i], y[i] + 2.0 * x[i]);
+                assert_eq!(w[i], z[i]);
             }
         }
     }

@@ -39,7 +39,7 @@
 //! thus pays per sample only `O(n·(m+n))` for `d` plus the active-set
 //! iterations.
 
-use crate::blas1::{axpy, dot};
+use crate::blas1::{axpy, axpy_to, dot};
 use crate::gram_ldl::GramLdl;
 /// Refactorisations allowed per solve when the accepted point fails the
 /// check of its active rows (a drifted factor), before giving up.
@@ -60,7 +60,7 @@ const AMBIGUOUS_PIVOT: f64 = 1e-6;
 /// the rows.
 const GRAM_CACHE_MAX: usize = 512;
 
-use crate::qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, WarmStart};
+use crate::qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
 
 /// Settings of [`QpSolver`]; each default is given beside its field.
 ///
@@ -173,19 +173,22 @@ pub struct QpSolver {
     h_key: Vec<f64>,
     a_key: Vec<f64>,
     // factorisation: R⁻¹ row-major upper (stride n), H⁻¹ (n×n), normalised
-    // rows M (stride n)
+    // rows M (stride n), their primal directions P = M R⁻ᵀ by rows (stride n)
+    // and by columns (stride nc), whether some general row is zero
     r: Vec<f64>,
     rinv: Vec<f64>,
     hinv: Vec<f64>,
     mrow: Vec<f64>,
+    prow: Vec<f64>,
+    pcol: Vec<f64>,
     inv_norm: Vec<f64>,
+    zero_rows: bool,
     // Gram entries m_iᵀm_j (column j at j·gs), valid where gram_ok[j]
     gram: Vec<f64>,
     gram_ok: Vec<bool>,
     gs: usize,
     // per solve
     f_copy: Vec<f64>,
-    xu: Vec<f64>,
     slack: Vec<f64>,
     d: Vec<f64>,
     z: Vec<f64>,
@@ -234,12 +237,14 @@ impl QpSolver {
             rinv: vec![0.0; n_max * n_max],
             hinv: vec![0.0; n_max * n_max],
             mrow: vec![0.0; nc * n_max],
+            prow: vec![0.0; nc * n_max],
+            pcol: vec![0.0; nc * n_max],
             inv_norm: vec![0.0; nc],
+            zero_rows: false,
             gram: vec![0.0; gram_len],
             gram_ok: vec![false; nc],
             gs: nc,
             f_copy: vec![0.0; n_max],
-            xu: vec![0.0; n_max],
             slack: vec![0.0; nc],
             d: vec![0.0; nc],
             z: vec![0.0; n_max],
@@ -345,12 +350,7 @@ impl QpSolver {
         if !rows_same {
             p.validate_matrices()?;
         }
-        if let WarmStart::ActiveSet(ws) = warm {
-            let total = p.index().total();
-            if let Some(&index) = ws.iter().find(|&&j| j >= total) {
-                return Err(QpError::WarmStartIndex { index, total });
-            }
-        }
+        check_warm_start(warm, p.index().total())?;
         // From here on nothing can fail.
         if !same_dims {
             self.n = n;
@@ -372,6 +372,80 @@ impl QpSolver {
             }
         }
         Ok(())
+    }
+
+    /// Takes the matrices `H`, `A`, `A_eq` of `problem` (validated, then
+    /// factored unless bitwise equal to those already held) for later
+    /// [`QpSolver::solve_vectors`] calls; its vectors are validated but not
+    /// solved. Clears the last solution. Nothing changes on `Err`.
+    ///
+    /// This is the set-up/update split of an MPC with a fixed model: per
+    /// sample only `f`, `b`, `b_eq` and the bounds change, and
+    /// `solve_vectors` skips the comparison of the matrices that
+    /// [`QpBackend::solve`] makes to decide whether to refactor. A `H` that
+    /// is not positive definite is not an `Err` here: the solves report
+    /// [`QpStatus::NotConvex`].
+    ///
+    /// ```
+    /// use miqp_actuator::{QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, QpVectors, WarmStart};
+    /// // min ½x² + f x  s.t.  x <= 1, for two samples of f
+    /// let (h, a, b) = ([1.0], [1.0], [1.0]);
+    /// let mut s = QpSolver::new(1, 1, QpSettings::default()).unwrap();
+    /// s.setup(&QpProblem::new(&h, &[0.0]).with_inequalities(&a, &b)).unwrap();
+    /// for (f, x) in [(-0.5, 0.5), (-3.0, 1.0)] {
+    ///     let v = QpVectors { f: &[f], b: &b, b_eq: &[], lb: None, ub: None };
+    ///     assert_eq!(s.solve_vectors(&v, WarmStart::Cold).unwrap(), QpStatus::Optimal);
+    ///     assert_eq!(s.solution().unwrap(), &[x]);
+    /// }
+    /// ```
+    pub fn setup(&mut self, problem: &QpProblem<'_>) -> Result<(), QpError> {
+        self.prepare(problem, WarmStart::Cold)?;
+        self.status = None;
+        Ok(())
+    }
+
+    /// Solves the QP with the matrices of the last [`QpSolver::setup`] (or
+    /// of the last [`QpBackend::solve`]) and the vectors `v`; allocates
+    /// nothing. `Err` (before any work, nothing changed) for vectors whose
+    /// lengths differ from the set-up `n`, `m`, `m_eq`, for NaN or misplaced
+    /// infinities, for a bad warm-start index, and [`QpError::Empty`] when
+    /// nothing was set up yet. Results as after [`QpBackend::solve`].
+    pub fn solve_vectors(
+        &mut self,
+        v: &QpVectors<'_>,
+        warm: WarmStart<'_>,
+    ) -> Result<QpStatus, QpError> {
+        if self.n == 0 {
+            return Err(QpError::Empty);
+        }
+        let dim = |what, expected, got| {
+            if expected == got {
+                Ok(())
+            } else {
+                Err(QpError::Dimension {
+                    what,
+                    expected,
+                    got,
+                })
+            }
+        };
+        dim("f", self.n, v.f.len())?;
+        dim("b", self.m, v.b.len())?;
+        dim("b_eq", self.m_eq, v.b_eq.len())?;
+        v.validate()?;
+        check_warm_start(warm, self.nc())?;
+        if !(self.h_ok && self.rows_ok) {
+            // after `invalidate`: refactor the matrices held
+            self.convex = self.factor_hessian();
+            self.h_ok = true;
+            if self.convex {
+                self.build_rows();
+            }
+            self.rows_ok = true;
+        }
+        let status = self.run(v, warm);
+        self.status = Some(status);
+        Ok(status)
     }
 
     /// `H = RᵀR`, then `R⁻¹`; `false` when a pivot is not positive enough.
@@ -450,6 +524,17 @@ impl QpSolver {
             }
             self.inv_norm[lo] = inv;
             self.inv_norm[up] = inv;
+        }
+        self.zero_rows = self.inv_norm[..me + m].contains(&0.0);
+        // P_j = R⁻¹ m_j = H⁻¹ a_j / ‖R⁻ᵀa_j‖: d = b/‖·‖ + P f, x = −H⁻¹f − Pᵀλ
+        let nc = self.nc();
+        for j in 0..nc {
+            let mj = &self.mrow[j * n..(j + 1) * n];
+            for i in 0..n {
+                let pji = dot(&self.rinv[i * n + i..(i + 1) * n], &mj[i..]);
+                self.prow[j * n + i] = pji;
+                self.pcol[j + i * nc] = pji;
+            }
         }
         self.gram_ok.iter_mut().for_each(|v| *v = false);
     }
@@ -592,7 +677,7 @@ impl QpSolver {
         QpStatus::PrimalInfeasible
     }
 
-    fn run(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> QpStatus {
+    fn run(&mut self, p: &QpVectors<'_>, warm: WarmStart<'_>) -> QpStatus {
         let n = self.n;
         self.iterations = 0;
         if !self.convex {
@@ -636,40 +721,53 @@ impl QpSolver {
         }
     }
 
-    /// The unconstrained minimiser `x_u = −H⁻¹f = −R⁻¹R⁻ᵀf` and the right-hand
-    /// sides of the least-distance problem, `d = b/‖m̂‖ + M R⁻ᵀ f`, which are
-    /// the slacks at `x_u` scaled by the rows' norms:
-    /// `d_j = (b_j − a_jᵀx_u)/‖R⁻ᵀa_j‖` (bounds: `a_j = ±e_i`, no product).
-    /// Returns a status only when a zero row is infeasible on its own.
-    fn scaled_slacks(&mut self, p: &QpProblem<'_>) -> Option<QpStatus> {
+    /// The right-hand sides of the least-distance problem,
+    /// `d = b/‖R⁻ᵀa‖ + M R⁻ᵀ f = b/‖R⁻ᵀa‖ + P f`: the slacks at the
+    /// unconstrained minimiser `x_u = −H⁻¹f`, scaled by the rows' norms,
+    /// `d_j = (b_j − a_jᵀx_u)/‖R⁻ᵀa_j‖`. Returns a status only when a zero row
+    /// is infeasible on its own.
+    fn scaled_slacks(&mut self, p: &QpVectors<'_>) -> Option<QpStatus> {
         let n = self.n;
         let (me, m) = (self.m_eq, self.m);
         let nc = self.nc();
-        // x_u and A x_u by columns (H⁻¹ and the stored A are column-major)
-        let xu = &mut self.xu[..n];
-        xu.iter_mut().for_each(|v| *v = 0.0);
-        for (col, &fc) in self.hinv[..n * n].chunks_exact(n).zip(p.f) {
-            axpy(xu, -fc, col);
+        let (lo, up) = (me + m, me + m + n);
+        let d = &mut self.d[..nc];
+        let inv = &self.inv_norm[..nc];
+        let mut cols = self.pcol[..n * nc].chunks_exact(nc).zip(p.f);
+        if let Some((col, &f0)) = cols.next() {
+            d.iter_mut().zip(col).for_each(|(dj, pj)| *dj = f0 * pj);
         }
-        let (aeq, a) = self.a_key[..(me + m) * n].split_at(me * n);
-        let (deq, da) = self.d[..me + m].split_at_mut(me);
-        deq.iter_mut().for_each(|v| *v = 0.0);
-        da.iter_mut().for_each(|v| *v = 0.0);
-        if me > 0 {
-            for (col, &xc) in aeq.chunks_exact(me).zip(xu.iter()) {
-                axpy(deq, xc, col);
+        for (col, &fc) in cols {
+            axpy(d, fc, col);
+        }
+        // b = +∞ (an absent row) gives d = +∞
+        let rows = d[..lo].iter_mut().zip(&inv[..lo]);
+        for ((dj, ij), bj) in rows.zip(p.b_eq.iter().chain(p.b)) {
+            *dj += bj * ij;
+        }
+        match p.lb {
+            Some(lb) => {
+                for ((dj, ij), l) in d[lo..up].iter_mut().zip(&inv[lo..up]).zip(lb) {
+                    *dj -= l * ij;
+                }
             }
+            None => d[lo..up].iter_mut().for_each(|v| *v = f64::INFINITY),
         }
-        if m > 0 {
-            for (col, &xc) in a.chunks_exact(m).zip(xu.iter()) {
-                axpy(da, xc, col);
+        match p.ub {
+            Some(ub) => {
+                for ((dj, ij), u) in d[up..].iter_mut().zip(&inv[up..]).zip(ub) {
+                    *dj += u * ij;
+                }
             }
+            None => d[up..].iter_mut().for_each(|v| *v = f64::INFINITY),
         }
-        for j in 0..me + m {
-            let rhs = if j < me { p.b_eq[j] } else { p.b[j - me] };
-            let inv = self.inv_norm[j];
-            self.d[j] = if inv == 0.0 {
+        if self.zero_rows {
+            for j in 0..lo {
+                if self.inv_norm[j] != 0.0 {
+                    continue;
+                }
                 // zero row: 0 <= rhs (or 0 = rhs) holds or is infeasible alone
+                let rhs = if j < me { p.b_eq[j] } else { p.b[j - me] };
                 let bad = if j < me {
                     rhs.abs() > self.settings.primal_tol
                 } else {
@@ -681,19 +779,8 @@ impl QpSolver {
                     self.n_active = 0;
                     return Some(QpStatus::PrimalInfeasible);
                 }
-                f64::INFINITY
-            } else {
-                // +∞ (an absent row) stays +∞
-                (rhs - self.d[j]) * inv
-            };
-        }
-        let (lo, up) = (me + m, me + m + n);
-        for i in 0..n {
-            let l = p.lb.map_or(f64::NEG_INFINITY, |lb| lb[i]);
-            let u = p.ub.map_or(f64::INFINITY, |ub| ub[i]);
-            let inv = self.inv_norm[lo + i];
-            self.d[lo + i] = (self.xu[i] - l) * inv;
-            self.d[up + i] = (u - self.xu[i]) * inv;
+                self.d[j] = f64::INFINITY;
+            }
         }
         None
     }
@@ -835,10 +922,15 @@ impl QpSolver {
             }
             self.lam[..k].copy_from_slice(&self.lam_star[..k]);
             self.slacks(k);
+            // at λ = 0 (the cold start) the slacks are d itself
+            let slack = if k == 0 {
+                &self.d[..nc]
+            } else {
+                &self.slack[..nc]
+            };
             let mut jmin = usize::MAX;
             let mut smin = -st.primal_tol;
-            for j in me..nc {
-                let s = self.slack[j];
+            for (j, &s) in slack.iter().enumerate().skip(me) {
                 // working rows and absent rows (+∞) never qualify
                 if s < smin && !self.in_w[j] {
                     smin = s;
@@ -847,8 +939,8 @@ impl QpSolver {
             }
             if jmin == usize::MAX {
                 // verify the active rows too: they hold only as well as the factor
-                for t in 0..k {
-                    if self.slack[self.work[t]].abs() > st.primal_tol {
+                for &w in &self.work[..k] {
+                    if slack[w].abs() > st.primal_tol {
                         return None;
                     }
                 }
@@ -866,21 +958,22 @@ impl QpSolver {
     /// else from the rows (`O(nc·n)`).
     fn slacks(&mut self, k: usize) {
         let nc = self.nc();
-        self.slack[..nc].copy_from_slice(&self.d[..nc]);
         if k == 0 {
             return;
         }
         if self.gram_cached() {
             let s = self.gs;
             let slack = &mut self.slack[..nc];
-            for (&w, &l) in self.work[..k].iter().zip(&self.lam[..k]) {
+            let (w0, l0) = (self.work[0], self.lam[0]);
+            axpy_to(slack, &self.d[..nc], l0, &self.gram[w0 * s..w0 * s + nc]);
+            for (&w, &l) in self.work[1..k].iter().zip(&self.lam[1..k]) {
                 axpy(slack, l, &self.gram[w * s..w * s + nc]);
             }
         } else {
             let n = self.n;
             self.primal_z(k);
             for j in 0..nc {
-                self.slack[j] -= self.dot_row(j, &self.z[..n]);
+                self.slack[j] = self.d[j] - self.dot_row(j, &self.z[..n]);
             }
         }
     }
@@ -918,13 +1011,18 @@ impl QpSolver {
         }
     }
 
-    /// `x = R⁻¹ z + x_u` and the multipliers in [`ConstraintIndex`] numbering.
+    /// `x = R⁻¹(z − R⁻ᵀf) = −H⁻¹f − Σ_t λ_t P_{w_t}` (4.80 mapped back) and
+    /// the multipliers in [`ConstraintIndex`] numbering.
     fn finish_optimal(&mut self, k: usize) {
         let n = self.n;
         let nc = self.nc();
-        self.primal_z(k);
-        for i in 0..n {
-            self.x[i] = self.xu[i] + dot(&self.rinv[i * n + i..(i + 1) * n], &self.z[i..n]);
+        let x = &mut self.x[..n];
+        x.iter_mut().for_each(|v| *v = 0.0);
+        for (col, &fc) in self.hinv[..n * n].chunks_exact(n).zip(&self.f_copy[..n]) {
+            axpy(x, -fc, col);
+        }
+        for (&w, &l) in self.work[..k].iter().zip(&self.lam[..k]) {
+            axpy(x, -l, &self.prow[w * n..(w + 1) * n]);
         }
         self.mult[..nc].iter_mut().for_each(|v| *v = 0.0);
         for t in 0..k {
@@ -934,6 +1032,16 @@ impl QpSolver {
         }
         self.n_active = k;
     }
+}
+
+/// `Err` when a warm-start index is outside `0..total`.
+fn check_warm_start(warm: WarmStart<'_>, total: usize) -> Result<(), QpError> {
+    if let WarmStart::ActiveSet(ws) = warm {
+        if let Some(&index) = ws.iter().find(|&&j| j >= total) {
+            return Err(QpError::WarmStartIndex { index, total });
+        }
+    }
+    Ok(())
 }
 
 /// Bitwise equality (the cache key: `−0.0 ≠ 0.0` here, which only costs a
@@ -980,7 +1088,7 @@ impl QpBackend for QpSolver {
     /// when `H`, `A`, `A_eq` are bitwise unchanged since the last solve.
     fn solve(&mut self, problem: &QpProblem<'_>, warm: WarmStart<'_>) -> Result<QpStatus, QpError> {
         self.prepare(problem, warm)?;
-        let status = self.run(problem, warm);
+        let status = self.run(&problem.vectors(), warm);
         self.status = Some(status);
         Ok(status)
     }

@@ -24,6 +24,10 @@
 //! - The Cholesky factor of `H` and the transformed rows are kept while `H`,
 //!   `A`, `A_eq` stay bitwise equal: a GPC with a fixed model just calls
 //!   `solve` each sample with new `f`, `b`, bounds.
+//! - The fastest per-sample path skips even that comparison:
+//!   [`QpSolver::setup`]`(&problem)` once per model (takes `H`, `A`, `A_eq`),
+//!   then [`QpSolver::solve_vectors`]`(&`[`QpVectors`]` { f, b, b_eq, lb, ub },
+//!   warm)` per sample; results, statuses and warm starts as after `solve`.
 //! - Constraint numbering (multipliers, active set, warm start):
 //!   [`ConstraintIndex`].
 //! - [`ClarabelQp`]: the same [`QpBackend`] trait over Clarabel (interior
@@ -71,4 +75,4 @@ pub use backlash_mld::{BacklashMld, ROWS_PER_MOVE};
 pub use branch_and_bound::{MiqpError, MiqpSettings, MiqpSolver, MiqpStatus, MAX_BINARIES};
 pub use clarabel_backend::{ClarabelQp, ClarabelSettings};
 pub use dual_active_set::{QpSettings, QpSolver};
-pub use qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, WarmStart};
+pub use qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};

@@ -199,6 +199,17 @@ impl<'a> QpProblem<'a> {
         worst
     }
 
+    /// The vectors of this problem (everything but `H` and the rows).
+    pub fn vectors(&self) -> QpVectors<'a> {
+        QpVectors {
+            f: self.f,
+            b: self.b,
+            b_eq: self.b_eq,
+            lb: self.lb,
+            ub: self.ub,
+        }
+    }
+
     /// Checks dimensions and finiteness of everything but `H` and the
     /// constraint matrices (which solvers check once per change).
     pub(crate) fn validate_vectors(&self) -> Result<(), QpError> {
@@ -209,32 +220,7 @@ impl<'a> QpProblem<'a> {
         dim("h", n * n, self.h.len())?;
         dim("a", self.m() * n, self.a.len())?;
         dim("a_eq", self.m_eq() * n, self.a_eq.len())?;
-        if let Some(lb) = self.lb {
-            dim("lb", n, lb.len())?;
-        }
-        if let Some(ub) = self.ub {
-            dim("ub", n, ub.len())?;
-        }
-        if !self.f.iter().all(|v| v.is_finite()) {
-            return Err(QpError::NonFinite { what: "f" });
-        }
-        if !self.b_eq.iter().all(|v| v.is_finite()) {
-            return Err(QpError::NonFinite { what: "b_eq" });
-        }
-        if self.b.iter().any(|v| v.is_nan() || *v == f64::NEG_INFINITY) {
-            return Err(QpError::NonFinite { what: "b" });
-        }
-        if let Some(lb) = self.lb {
-            if lb.iter().any(|v| v.is_nan() || *v == f64::INFINITY) {
-                return Err(QpError::NonFinite { what: "lb" });
-            }
-        }
-        if let Some(ub) = self.ub {
-            if ub.iter().any(|v| v.is_nan() || *v == f64::NEG_INFINITY) {
-                return Err(QpError::NonFinite { what: "ub" });
-            }
-        }
-        Ok(())
+        self.vectors().validate()
     }
 
     /// Checks `H` for finiteness and symmetry (relative tolerance `tol`).
@@ -261,6 +247,65 @@ impl<'a> QpProblem<'a> {
         }
         if !self.a_eq.iter().all(|v| v.is_finite()) {
             return Err(QpError::NonFinite { what: "a_eq" });
+        }
+        Ok(())
+    }
+}
+
+/// The vectors of a QP whose matrices `H`, `A`, `A_eq` a solver already holds
+/// (from [`crate::QpSolver::setup`] or its last solve): the per-sample data of
+/// an MPC with a fixed model. Same conventions as [`QpProblem`]; `n`, `m` and
+/// `m_eq` are those of the matrices set up.
+///
+/// ```
+/// use miqp_actuator::{QpProblem, QpVectors};
+/// let (h, f) = ([2.0], [-1.0]);
+/// let v: QpVectors = QpProblem::new(&h, &f).vectors();
+/// assert_eq!(v.f, &[-1.0]);
+/// assert!(v.lb.is_none() && v.b.is_empty());
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct QpVectors<'a> {
+    /// Linear term, length `n`.
+    pub f: &'a [f64],
+    /// Right-hand side of `A x <= b` (`+INFINITY` entries: row inactive).
+    pub b: &'a [f64],
+    /// Right-hand side of `A_eq x = b_eq`.
+    pub b_eq: &'a [f64],
+    /// Lower bounds (length `n`), or `None` for none.
+    pub lb: Option<&'a [f64]>,
+    /// Upper bounds (length `n`), or `None` for none.
+    pub ub: Option<&'a [f64]>,
+}
+
+impl QpVectors<'_> {
+    /// Checks the finiteness rules and the bounds' lengths (`n = f.len()`).
+    pub(crate) fn validate(&self) -> Result<(), QpError> {
+        let n = self.f.len();
+        if let Some(lb) = self.lb {
+            dim("lb", n, lb.len())?;
+        }
+        if let Some(ub) = self.ub {
+            dim("ub", n, ub.len())?;
+        }
+        if !self.f.iter().all(|v| v.is_finite()) {
+            return Err(QpError::NonFinite { what: "f" });
+        }
+        if !self.b_eq.iter().all(|v| v.is_finite()) {
+            return Err(QpError::NonFinite { what: "b_eq" });
+        }
+        if self.b.iter().any(|v| v.is_nan() || *v == f64::NEG_INFINITY) {
+            return Err(QpError::NonFinite { what: "b" });
+        }
+        if let Some(lb) = self.lb {
+            if lb.iter().any(|v| v.is_nan() || *v == f64::INFINITY) {
+                return Err(QpError::NonFinite { what: "lb" });
+            }
+        }
+        if let Some(ub) = self.ub {
+            if ub.iter().any(|v| v.is_nan() || *v == f64::NEG_INFINITY) {
+                return Err(QpError::NonFinite { what: "ub" });
+            }
         }
         Ok(())
     }

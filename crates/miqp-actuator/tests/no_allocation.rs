@@ -86,6 +86,18 @@ fn solves_do_not_allocate() {
             QpStatus::PrimalInfeasible
         );
         assert!(qp.farkas_certificate().is_some());
+        // the set-up/update split
+        let p0 = QpProblem::new(&h, &fs[0])
+            .with_inequalities(&a, &bs[0])
+            .with_bounds(&lb, &ub);
+        qp.setup(&p0).unwrap();
+        for k in 0..20 {
+            let p = QpProblem::new(&h, &fs[k])
+                .with_inequalities(&a, &bs[k])
+                .with_bounds(&lb, &ub);
+            let st = qp.solve_vectors(&p.vectors(), WarmStart::Cold).unwrap();
+            assert_eq!(st, QpStatus::Optimal);
+        }
     });
     assert_eq!(count, 0, "QP solves allocated {count} times");
 

@@ -330,6 +330,15 @@ fn check(seed: u64, n: usize, m: usize, kind: u32) -> Result<(), TestCaseError> 
     let d2 = d.copy_of();
     let mut fresh = QpSolver::new(20, 83, QpSettings::default()).unwrap();
     prop_assert_eq!(fresh.solve(&d2.problem(), WarmStart::Cold).unwrap(), s1);
+    // the set-up/update split gives the very same result as `solve`
+    let mut split = QpSolver::new(20, 83, QpSettings::default()).unwrap();
+    split.setup(&d2.problem()).unwrap();
+    prop_assert!(split.solution().is_none());
+    let v = d2.problem().vectors();
+    prop_assert_eq!(split.solve_vectors(&v, WarmStart::Cold).unwrap(), s1);
+    prop_assert_eq!(split.solution(), fresh.solution());
+    prop_assert_eq!(split.multipliers(), fresh.multipliers());
+    prop_assert_eq!(split.farkas_certificate(), fresh.farkas_certificate());
     Ok(())
 }
 
@@ -412,6 +421,42 @@ fn error_per_bad_argument() {
         ),
         Err(QpError::InvalidSettings { what: "primal_tol" })
     ));
+    // the set-up/update split: nothing set up, then vectors of the wrong length
+    use miqp_actuator::QpVectors;
+    let mut t = QpSolver::new(2, 1, QpSettings::default()).unwrap();
+    let v = QpVectors {
+        f: &f,
+        b: &b,
+        b_eq: &[],
+        lb: None,
+        ub: None,
+    };
+    assert_eq!(bad(t.solve_vectors(&v, WarmStart::Cold)), QpError::Empty);
+    t.setup(&QpProblem::new(&h, &f).with_inequalities(&a, &b))
+        .unwrap();
+    let short = QpVectors { f: &f[..1], ..v };
+    assert!(matches!(
+        bad(t.solve_vectors(&short, WarmStart::Cold)),
+        QpError::Dimension { what: "f", .. }
+    ));
+    let no_row = QpVectors { b: &[], ..v };
+    assert!(matches!(
+        bad(t.solve_vectors(&no_row, WarmStart::Cold)),
+        QpError::Dimension { what: "b", .. }
+    ));
+    let nan_f = [f64::NAN, 0.0];
+    assert_eq!(
+        bad(t.solve_vectors(&QpVectors { f: &nan_f, ..v }, WarmStart::Cold)),
+        QpError::NonFinite { what: "f" }
+    );
+    assert!(matches!(
+        bad(t.solve_vectors(&v, WarmStart::ActiveSet(&[5]))),
+        QpError::WarmStartIndex { index: 5, total: 5 }
+    ));
+    assert_eq!(
+        t.solve_vectors(&v, WarmStart::Cold).unwrap(),
+        QpStatus::Optimal
+    );
     // an error leaves the previous result in place
     let ok = QpProblem::new(&h, &[-1.0, 0.0]);
     assert_eq!(s.solve(&ok, WarmStart::Cold).unwrap(), QpStatus::Optimal);
