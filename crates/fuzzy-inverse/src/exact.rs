@@ -1,8 +1,8 @@
 //! The exact inverse of a singleton model (seed 4.10–4.13, Fig 4.10–4.11).
 
 use ts_fuzzy::{
-    monotone_projection_into, monotonicity, Direction, MonotoneWorkspace, Monotonicity, Partition,
-    SingletonModel,
+    knot_segment, monotone_projection_into, monotonicity, Direction, MonotoneWorkspace,
+    Monotonicity, Partition, SingletonModel,
 };
 
 use crate::Error;
@@ -160,8 +160,14 @@ pub struct ExactInverse {
     /// Knots `(v_knots[k], u_knots[k])` with `v_knots` non-decreasing.
     v_knots: Vec<f64>,
     u_knots: Vec<f64>,
-    /// `du/dv` of knot segment `k` (0 on a flat segment).
-    du_dv: Vec<f64>,
+    /// Knot segment `k` as one record (one bounds check, one cache line
+    /// per inversion): `(v_knots[k], u_knots[k], du/dv)`, `du/dv = 0` on a
+    /// flat segment.
+    segments: Vec<KnotSegment>,
+    /// The interior knots `v_1 … v_{n−2}` padded with `+∞` to
+    /// `SMALL_INTERIOR` entries, when they fit: the segment is then a count
+    /// over a fixed length (unrolled, no loop, no jump).
+    small_interior: [f64; SMALL_INTERIOR],
     /// The floored local gain `dv/du` of core segment `i`.
     gain: Vec<f64>,
     direction: Direction,
@@ -187,7 +193,15 @@ impl ExactInverse {
             work: MonotoneWorkspace::new(n),
             v_knots: vec![0.0; n],
             u_knots: vec![0.0; n],
-            du_dv: vec![0.0; n - 1],
+            segments: vec![
+                KnotSegment {
+                    v: 0.0,
+                    u: 0.0,
+                    du_dv: 0.0
+                };
+                n - 1
+            ],
+            small_interior: [f64::INFINITY; SMALL_INTERIOR],
             gain: vec![0.0; n - 1],
             direction: Direction::Increasing,
             shape: Shape::Strict,
@@ -296,12 +310,20 @@ impl ExactInverse {
             self.u_knots[k] = c[j];
         }
         for k in 0..n - 1 {
-            let dv = self.v_knots[k + 1] - self.v_knots[k];
-            self.du_dv[k] = if dv > 0.0 {
-                (self.u_knots[k + 1] - self.u_knots[k]) / dv
-            } else {
-                0.0
+            let (v, u) = (self.v_knots[k], self.u_knots[k]);
+            let dv = self.v_knots[k + 1] - v;
+            self.segments[k] = KnotSegment {
+                v,
+                u,
+                du_dv: if dv > 0.0 {
+                    (self.u_knots[k + 1] - u) / dv
+                } else {
+                    0.0
+                },
             };
+        }
+        if n - 2 <= SMALL_INTERIOR {
+            self.small_interior[..n - 2].copy_from_slice(&self.v_knots[1..n - 1]);
         }
         let (lo, hi) = (self.v_knots[0], self.v_knots[n - 1]);
         let mean = (hi - lo) / (c[n - 1] - c[0]);
@@ -340,11 +362,27 @@ impl ExactInverse {
                 clipped: v > vk[last],
             });
         }
-        let k = knot_segment(vk, v);
+        let s = self.segments[self.knot_segment(v)];
         Ok(Inversion {
-            u: uk[k] + self.du_dv[k] * (v - vk[k]),
+            u: s.u + s.du_dv * (v - s.v),
             clipped: false,
         })
+    }
+
+    /// The knot segment `k` with `v_k ≤ v < v_{k+1}` for
+    /// `v_0 ≤ v < v_{n−1}`: the number of interior knots at or below `v`, so
+    /// on a plateau the upper end.
+    #[inline(always)]
+    fn knot_segment(&self, v: f64) -> usize {
+        if self.v_knots.len() - 2 <= SMALL_INTERIOR {
+            // +∞ padding never counts (v is finite).
+            self.small_interior
+                .iter()
+                .map(|&x| usize::from(x <= v))
+                .sum()
+        } else {
+            knot_segment(&self.v_knots, v)
+        }
     }
 
     /// The antecedent memberships of `v` in the inverse's sets `Ã_j`
@@ -364,7 +402,7 @@ impl ExactInverse {
         if v >= vk[last] {
             return ([k_to_j(last); 2], [1.0, 0.0]);
         }
-        let k = knot_segment(vk, v);
+        let k = self.knot_segment(v);
         let t = (v - vk[k]) / (vk[k + 1] - vk[k]);
         ([k_to_j(k), k_to_j(k + 1)], [1.0 - t, t])
     }
@@ -422,17 +460,16 @@ impl ExactInverse {
     }
 }
 
-/// The segment `k` with `vk[k] ≤ v < vk[k+1]` for `vk[0] ≤ v < vk[last]`:
-/// the number of interior knots at or below `v`, so on a plateau the upper
-/// end. A branch-free count for few knots, a binary search for many.
-#[inline]
-fn knot_segment(vk: &[f64], v: f64) -> usize {
-    let interior = &vk[1..vk.len() - 1];
-    if interior.len() <= 8 {
-        interior.iter().map(|&x| usize::from(x <= v)).sum()
-    } else {
-        interior.partition_point(|&x| x <= v)
-    }
+/// Up to this many interior knots (10 sets) the segment search counts over
+/// a fixed-length copy of them.
+const SMALL_INTERIOR: usize = 8;
+
+/// One knot segment of the inverse: `u = u + du_dv (v' − v)` on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct KnotSegment {
+    v: f64,
+    u: f64,
+    du_dv: f64,
 }
 
 fn check_values(values: &[f64], n: usize) -> Result<(), Error> {
@@ -536,6 +573,37 @@ mod tests {
         // Decreasing: knots reversed, the plateau's upper knot is core 0.
         assert_eq!(b.invert(2.0).unwrap().u, 0.0);
         assert!((b.invert(1.5).unwrap().u - 0.75).abs() < 1e-15);
+    }
+
+    /// Both segment searches (a fixed-length count up to 10 sets, the
+    /// general search beyond) against a scan of the knots.
+    #[test]
+    fn segment_searches_agree_with_a_scan() {
+        for n in [2, 3, 6, 10, 11, 13, 30] {
+            // Plateaus every third knot: d = 0, 1, 1, 2, 3, 3, 4, ...
+            let d: Vec<f64> = (0..n).map(|j| (j - j / 3) as f64).collect();
+            let a = inv(&d);
+            let c = a.partition().cores();
+            for k in 0..=(8 * n) {
+                let v = k as f64 / 8.0 - 0.5;
+                let r = a.invert(v).unwrap();
+                let top = d[n - 1];
+                let want = if v < 0.0 {
+                    c[0]
+                } else if v >= top {
+                    c[n - 1]
+                } else {
+                    // The last knot segment [d_j, d_j+1) holding v.
+                    let j = (0..n - 1).rev().find(|&j| d[j] <= v).unwrap();
+                    c[j] + (c[j + 1] - c[j]) * (v - d[j]) / (d[j + 1] - d[j])
+                };
+                assert!(
+                    (r.u - want).abs() < 1e-12,
+                    "n = {n}, v = {v}: {r:?} vs {want}"
+                );
+                assert_eq!(r.clipped, !(0.0..=top).contains(&v));
+            }
+        }
     }
 
     #[test]

@@ -47,7 +47,7 @@ pub use monotone::{
     monotone_projection, monotone_projection_into, monotone_projection_mut, monotonicity,
     Direction, MonotoneWorkspace, Monotonicity,
 };
-pub use partition::{Membership, Partition};
+pub use partition::{knot_segment, Membership, Partition};
 pub use singleton::SingletonModel;
 
 /// The most antecedent inputs a grid model may have: a point activates

@@ -1,10 +1,43 @@
 use crate::Error;
 
-/// Non-uniform partitions with at most this many inner cores (18 sets) find
-/// the segment by counting the cores left of the point, larger ones by
-/// binary search. Counting costs a vector compare per two cores, the search a
-/// chain of dependent loads; counting was the faster up to about 20 sets.
+/// Up to this many inner knots (18 knots) [`knot_segment`] counts the knots
+/// at or below the point, beyond it binary-searches. Counting costs a vector
+/// compare per two knots, the search a chain of dependent loads; counting
+/// was the faster up to about 20 knots.
 const LINEAR_SEARCH_MAX: usize = 16;
+
+/// The segment of `x` among non-decreasing knots `k_0 ≤ k_1 ≤ … ≤ k_{m−1}`:
+/// the number of inner knots `k_1 … k_{m−2}` at or below `x`, so `0` left
+/// of `k_1` and `m − 2` from `k_{m−2}` on. A point at a knot belongs to the
+/// segment on its right; on a run of equal knots, to the segment after the
+/// run. NaN gives 0; fewer than 3 knots give 0. No allocation, no panic.
+///
+/// This is [`Partition::segment`] for non-uniform cores, usable on knots
+/// that may repeat (the plateaus of an inverse model). Up to 18 knots it is
+/// a branch-free count, beyond a binary search (std's `partition_point`,
+/// which selects with a conditional move; a hand-written
+/// `base += (k <= x) * half` loop was compiled to a jump on x86, about 3
+/// mispredicts a call on scattered points).
+///
+/// ```
+/// use ts_fuzzy::knot_segment;
+/// let k = [0.0, 1.0, 1.0, 3.0];
+/// assert_eq!(knot_segment(&k, 0.5), 0);
+/// assert_eq!(knot_segment(&k, 1.0), 2); // after the run of equal knots
+/// assert_eq!(knot_segment(&k, 9.0), 2);
+/// assert_eq!(knot_segment(&k, f64::NAN), 0);
+/// ```
+#[inline(always)]
+pub fn knot_segment(knots: &[f64], x: f64) -> usize {
+    let inner = knots.get(1..knots.len().saturating_sub(1)).unwrap_or(&[]);
+    if inner.len() <= LINEAR_SEARCH_MAX {
+        // Independent compares, not a chain of dependent loads, and no
+        // data-dependent jump. NaN compares false.
+        inner.iter().map(|&k| usize::from(k <= x)).sum()
+    } else {
+        inner.partition_point(|&k| k <= x)
+    }
+}
 
 /// The (at most) two non-zero memberships of a point.
 ///
@@ -140,9 +173,8 @@ impl Partition {
     /// for uniform and non-uniform partitions alike. NaN gives 0 (no panic);
     /// use [`Partition::try_membership`] to reject it.
     ///
-    /// Cost: O(1) for uniform cores; otherwise a branch-free count of the
-    /// inner cores at or left of `x` up to 18 sets, a binary search
-    /// (O(log n)) beyond.
+    /// Cost: O(1) for uniform cores; otherwise [`knot_segment`] on the cores
+    /// (a branch-free count up to 18 sets, a binary search beyond).
     ///
     /// ```
     /// use ts_fuzzy::Partition;
@@ -167,20 +199,7 @@ impl Partition {
                 let i = t.max(0.0).min(last as f64) as u32 as usize;
                 i + usize::from((i < last) & (x >= c[i + 1]))
             }
-            None if last <= LINEAR_SEARCH_MAX => {
-                // Few cores: count the inner cores at or left of x. The
-                // compares are independent, not a chain of dependent loads,
-                // and there is no data-dependent jump. NaN compares false:
-                // segment 0.
-                c[1..=last].iter().map(|&ci| usize::from(ci <= x)).sum()
-            }
-            None => {
-                // Binary search for the same count. std's partition_point
-                // selects with a conditional move (no jump to mispredict; a
-                // hand-written `base += (c <= x) * half` loop was compiled
-                // to a jump on x86, about 3 mispredicts a call).
-                c[1..=last].partition_point(|&ci| ci <= x)
-            }
+            None => knot_segment(c, x),
         }
     }
 
@@ -351,6 +370,16 @@ mod tests {
                 assert_eq!(p.segment(x), reference(x), "n = {n}, x = {x}");
             }
             assert_eq!(p.segment(f64::NAN), 0);
+        }
+        // Repeated knots (plateaus), both searches.
+        for m in [0usize, 1, 2, 3, 6, 18, 19, 40] {
+            let k: Vec<f64> = (0..m).map(|i| (i / 3) as f64).collect();
+            for j in 0..=(4 * m) {
+                let x = j as f64 / 12.0 - 0.5;
+                let want = (1..m.saturating_sub(1)).filter(|&i| k[i] <= x).count();
+                assert_eq!(knot_segment(&k, x), want, "m = {m}, x = {x}");
+            }
+            assert_eq!(knot_segment(&k, f64::NAN), 0);
         }
     }
 
