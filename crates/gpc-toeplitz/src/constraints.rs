@@ -18,8 +18,8 @@
 //! its lower bound.
 //!
 //! A row that the rate bounds imply gets `b = +∞` (the QP skips it): the
-//! upper amplitude row `i` when `v(k−1) + (i+1)·dv_max ≤ v_max`, the upper
-//! output row `r` when `f_r + dv_max·Σ_j |H_rj| ≤ y_max`, the lower ones
+//! upper amplitude row `i` when `(i+1)·dv_max ≤ v_max − v(k−1)`, the upper
+//! output row `r` when `dv_max·Σ_j |H_rj| ≤ y_max − f_r`, the lower ones
 //! alike, and every row of an infinite limit. A block whose rows are all
 //! implied is left out of the matrix — the feasible set, hence the
 //! solution, is the same, and the QP is smaller (its set-up and every
@@ -191,51 +191,51 @@ impl Rows {
     /// implied. `O(hc + hp)`.
     pub(crate) fn screen(&mut self, limits: &Limits, v: f64, free: &[f64]) -> Blocks {
         let dv = limits.dv_max;
-        let [r_vmax, r_vmin, r_ymax, r_ymin] = &mut self.rhs;
-        let mut binding = Blocks::default();
         self.finite = Blocks([
             limits.v_max.is_finite(),
             limits.v_min.is_finite(),
             limits.y_max.is_finite(),
             limits.y_min.is_finite(),
         ]);
-        let mut mark = |block: usize, implied: bool, b: f64| {
-            binding.0[block] |= !implied;
-            if implied {
-                f64::INFINITY
-            } else {
-                b
+        // Row by row: the room `b` left by the limit, and whether the
+        // farthest the rate bounds can reach stays inside it. With
+        // dv_max = ∞ the reach is ∞ (or NaN for a zero row of H): never
+        // inside, so nothing is dropped.
+        fn amplitude(out: &mut [f64], room: f64, dv: f64) -> bool {
+            let mut binding = false;
+            for (i, o) in out.iter_mut().enumerate() {
+                let implied = (i + 1) as f64 * dv <= room;
+                binding |= !implied;
+                *o = if implied { f64::INFINITY } else { room };
             }
-        };
-        if self.finite.0[V_MAX] {
-            for (i, bi) in r_vmax.iter_mut().enumerate() {
-                let implied = v + (i + 1) as f64 * dv <= limits.v_max;
-                *bi = mark(V_MAX, implied, limits.v_max - v);
-            }
+            binding
         }
-        if self.finite.0[V_MIN] {
-            for (i, bi) in r_vmin.iter_mut().enumerate() {
-                let implied = v - (i + 1) as f64 * dv >= limits.v_min;
-                *bi = mark(V_MIN, implied, v - limits.v_min);
+        fn output(
+            out: &mut [f64],
+            free: &[f64],
+            h_abs: &[f64],
+            lim: f64,
+            sign: f64,
+            dv: f64,
+        ) -> bool {
+            let mut binding = false;
+            for ((o, &f), &ha) in out.iter_mut().zip(free).zip(h_abs) {
+                let room = sign * (lim - f);
+                let implied = ha * dv <= room;
+                binding |= !implied;
+                *o = if implied { f64::INFINITY } else { room };
             }
+            binding
         }
-        // With dv_max = ∞ the reach is ∞ (or NaN for a zero row of H):
-        // neither passes the tests below, so nothing is dropped.
-        if self.finite.0[Y_MAX] {
-            let rows = r_ymax.iter_mut().zip(free).zip(&self.h_abs);
-            for ((bi, &f), &ha) in rows {
-                let implied = f + ha * dv <= limits.y_max;
-                *bi = mark(Y_MAX, implied, limits.y_max - f);
-            }
-        }
-        if self.finite.0[Y_MIN] {
-            let rows = r_ymin.iter_mut().zip(free).zip(&self.h_abs);
-            for ((bi, &f), &ha) in rows {
-                let implied = f - ha * dv >= limits.y_min;
-                *bi = mark(Y_MIN, implied, f - limits.y_min);
-            }
-        }
-        binding
+        let [r_vmax, r_vmin, r_ymax, r_ymin] = &mut self.rhs;
+        let f = &self.finite.0;
+        let h = &self.h_abs;
+        Blocks([
+            f[V_MAX] && amplitude(r_vmax, limits.v_max - v, dv),
+            f[V_MIN] && amplitude(r_vmin, v - limits.v_min, dv),
+            f[Y_MAX] && output(r_ymax, free, h, limits.y_max, 1.0, dv),
+            f[Y_MIN] && output(r_ymin, free, h, limits.y_min, -1.0, dv),
+        ])
     }
 
     /// The right-hand sides of the present blocks from the last

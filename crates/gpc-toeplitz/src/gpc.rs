@@ -4,7 +4,7 @@
 use miqp_actuator::{QpBackend, QpProblem, QpSolver, QpStatus, WarmStart};
 
 use crate::constraints::{Rows, Slot};
-use crate::prediction::{axpy_columns, check_len, dot};
+use crate::prediction::{axpy, axpy_columns, check_len, dot};
 use crate::{
     Error, GainStatus, GpcSettings, Horizons, Limits, ModelDims, Past, Prediction, Reference,
     UnconstrainedGain,
@@ -353,12 +353,13 @@ impl Gpc {
         let hc = self.plan.len();
         // `err` is free once f_qp holds Hᵀ(f − w); its head holds the plan
         // until it is known to be feasible.
-        let x = &mut self.err[..hc];
-        for (xi, &fi) in x.iter_mut().zip(&self.f_qp) {
-            *xi = -fi;
-        }
-        if !self.gain.solve_hessian_mut(x) {
+        let Some(s_inv) = self.gain.hessian_inverse() else {
             return false;
+        };
+        let x = &mut self.err[..hc];
+        x.fill(0.0);
+        for (col, &fj) in s_inv.chunks_exact(hc).zip(&self.f_qp) {
+            axpy(-fj, col, x);
         }
         let mut v = v_prev;
         for &dv in x.iter() {

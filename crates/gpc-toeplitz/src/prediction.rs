@@ -197,9 +197,7 @@ impl Prediction {
         check_len("dv_past", self.dims.n_dv_past(), dv_past.len())?;
         check_len("y_past", self.dims.n_y_past(), y_past.len())?;
         check_len("out", self.horizons.hp(), out.len())?;
-        out.fill(0.0);
-        axpy_columns(&self.p, dv_past, out);
-        axpy_columns(&self.q, y_past, out);
+        gemv2_to(self.p.as_slice(), dv_past, self.q.as_slice(), y_past, out);
         Ok(())
     }
 
@@ -238,6 +236,43 @@ pub(crate) fn axpy_columns(m: &DMatrix<f64>, x: &[f64], out: &mut [f64]) {
     }
     for (col, &xc) in m.as_slice().chunks_exact(m.nrows()).zip(x) {
         axpy(xc, col, out);
+    }
+}
+
+/// `out = A x + B y` for column-major `A`, `B` of `out.len()` rows, four
+/// rows at a time so that the partial sums stay in registers across the
+/// columns; the last four rows overlap the block before them when the rows
+/// are not a multiple of four (each row is summed over the columns in
+/// order either way, so the overlap writes the same values).
+pub(crate) fn gemv2_to(a: &[f64], x: &[f64], b: &[f64], y: &[f64], out: &mut [f64]) {
+    let rows = out.len();
+    if rows < 4 {
+        for (r, o) in out.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            for (m, v) in [(a, x), (b, y)] {
+                for (col, &xc) in m.chunks_exact(rows).zip(v) {
+                    acc += col[r] * xc;
+                }
+            }
+            *o = acc;
+        }
+        return;
+    }
+    let starts = (0..rows - 3)
+        .step_by(4)
+        .chain((rows % 4 != 0).then_some(rows - 4));
+    for r in starts {
+        let mut acc = [0.0; 4];
+        for (m, v) in [(a, x), (b, y)] {
+            for (col, &xc) in m.chunks_exact(rows).zip(v) {
+                let c = &col[r..r + 4];
+                acc[0] += c[0] * xc;
+                acc[1] += c[1] * xc;
+                acc[2] += c[2] * xc;
+                acc[3] += c[3] * xc;
+            }
+        }
+        out[r..r + 4].copy_from_slice(&acc);
     }
 }
 

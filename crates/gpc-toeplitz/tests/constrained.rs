@@ -334,6 +334,62 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// One controller through a sequence of samples whose model and limits
+    /// change now and then (so the QP's rows are kept, grown and rebuilt,
+    /// and warm starts cross those changes): every move has Clarabel's cost
+    /// and a fresh controller's plan, and meets the hard limits.
+    #[test]
+    fn a_sequence_with_changing_models_and_limits_matches_fresh_solves(
+        case in case(),
+        steps in prop::collection::vec(
+            (any::<bool>(), -0.05f64..0.05, limits(), any::<bool>(), -0.3f64..0.3),
+            12,
+        ),
+    ) {
+        let mut g = case.gpc();
+        let mut cur = case.clone();
+        let mut l = Limits::NONE;
+        for (change_model, da, new_limits, change_limits, dy) in steps {
+            if change_model {
+                cur.a[0] = (cur.a[0] + da).clamp(-1.5, 1.5);
+                g.update_model(&cur.a, &cur.b).unwrap();
+            }
+            if change_limits {
+                l = new_limits;
+            }
+            let out = g.constrained_move(&cur.past(), cur.reference(), &l).unwrap();
+            let mut fresh = cur.gpc();
+            let cold = fresh.constrained_move(&cur.past(), cur.reference(), &l).unwrap();
+            prop_assert_eq!(out.status, cold.status);
+            prop_assert_ne!(out.status, QpStatus::IterationLimit);
+            if out.status == QpStatus::Optimal {
+                check_hard(g.plan(), cur.v_prev, &l)?;
+                for (x, y) in g.plan().iter().zip(fresh.plan()) {
+                    prop_assert!((x - y).abs() < 1e-7 * x.abs().max(1.0), "warm {:?} vs fresh {:?}", g.plan(), fresh.plan());
+                }
+                let (_, cost) = clarabel_plan(&cur, &g, &l);
+                let (want, _) = clarabel_plan(&cur, &fresh, &l);
+                let mut ours = g.plan().to_vec();
+                ours.push(out.slack);
+                let (j_ours, j_theirs) = (cost(&ours), cost(&want));
+                prop_assert!(j_ours <= j_theirs + 1e-7 * j_theirs.abs().max(1.0), "J {j_ours} > Clarabel's {j_theirs}");
+            }
+            // The next sample: the move applied, the output nudged.
+            let dv = if out.status == QpStatus::Optimal { out.dv } else { 0.0 };
+            if !cur.dv_p.is_empty() {
+                cur.dv_p.rotate_right(1);
+                cur.dv_p[0] = dv;
+            }
+            cur.y_p.rotate_right(1);
+            cur.y_p[0] = cur.y_p[1] + dy;
+            cur.v_prev += dv;
+        }
+    }
+}
+
 #[test]
 fn failed_qp_falls_back_to_the_shifted_plan() {
     let case = Case {
