@@ -14,9 +14,10 @@ pub struct Clarabel {
 }
 
 impl Clarabel {
-    /// Rows `[L; −L; −I; I] x <= [vmax − vprev; vprev − vmin; −lb; ub]`,
-    /// Clarabel's default tolerances (1e-8).
-    pub fn new(s: &Size) -> Self {
+    /// Rows `[L; −L; −I; I] x <= [vmax − vprev; vprev − vmin; −lb; ub]`;
+    /// `tol` sets the gap, feasibility and infeasibility tolerances (`None`:
+    /// Clarabel's defaults, 1e-8).
+    pub fn new(s: &Size, tol: Option<f64>) -> Self {
         let n = s.hc;
         let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
         for j in 0..n {
@@ -44,6 +45,18 @@ impl Clarabel {
             b[2 * n + i] = -s.lb[i];
             b[3 * n + i] = s.ub[i];
         }
+        let mut settings = DefaultSettings {
+            verbose: false,
+            presolve_enable: false,
+            ..DefaultSettings::default()
+        };
+        if let Some(t) = tol {
+            settings.tol_gap_abs = t;
+            settings.tol_gap_rel = t;
+            settings.tol_feas = t;
+            settings.tol_infeas_abs = t;
+            settings.tol_infeas_rel = t;
+        }
         let mut c = Clarabel {
             solver: DefaultSolver::new(
                 &p,
@@ -51,11 +64,7 @@ impl Clarabel {
                 &a,
                 &b,
                 &[NonnegativeConeT(4 * n)],
-                DefaultSettings {
-                    verbose: false,
-                    presolve_enable: false,
-                    ..DefaultSettings::default()
-                },
+                settings,
             )
             .expect("Clarabel setup"),
             n,

@@ -19,7 +19,9 @@
 //!   factorised by DAQP) before each solve.
 //! - OSQP: warm-started from the previous instance's `(x, y)` before each
 //!   solve (restored each time, so that repeats do not start at the answer).
-//! - Clarabel: default tolerances, no warm start (interior point).
+//! - Clarabel: default tolerances, no warm start (interior point); and
+//!   "Clarabel 1e-10" at the project's reference tolerance (`ClarabelQp`'s
+//!   default), an independent check of DAQP's answers.
 //!
 //! Per instance the time is the mean of `K` repeated identical solves (`K`
 //! per solver and size from a pilot on the first instances, so that one
@@ -54,12 +56,23 @@ const TIMING_SPAN: f64 = 5e-6;
 /// Instances of the pilot that chooses `K`.
 const PILOT: usize = 20;
 
-const NAMES: [&str; 5] = ["project", "DAQP cold", "DAQP warm", "OSQP", "Clarabel"];
+/// Tolerances of the second Clarabel (as `miqp_actuator::ClarabelSettings`).
+const CLARABEL_REF_TOL: f64 = 1e-10;
+
+const NAMES: [&str; 6] = [
+    "project",
+    "DAQP cold",
+    "DAQP warm",
+    "OSQP",
+    "Clarabel",
+    "Clarabel 1e-10",
+];
 const PROJECT: usize = 0;
 const DAQP_COLD: usize = 1;
 const DAQP_WARM: usize = 2;
 const OSQP: usize = 3;
 const CLARABEL: usize = 4;
+const CLARABEL_REF: usize = 5;
 
 /// One solver's figures on one size.
 struct Series {
@@ -84,12 +97,13 @@ impl Series {
 
 /// Solves the first `count` instances of `s` with every solver, `reps[i]`
 /// repeated solves per timing for solver `i`.
-fn sweep(s: &Size, count: usize, reps: [usize; 5]) -> Vec<Series> {
+fn sweep(s: &Size, count: usize, reps: [usize; 6]) -> Vec<Series> {
     let n = s.hc;
     let mut project = QpSolver::new(n, 2 * n, QpSettings::default()).expect("QpSolver");
     let mut dq = Daqp::new(s, DAQP_PRIMAL_TOL);
     let mut os = Osqp::new(s, OSQP_EPS);
-    let mut cl = Clarabel::new(s);
+    let mut cl = Clarabel::new(s, None);
+    let mut ct = Clarabel::new(s, Some(CLARABEL_REF_TOL));
     let mut b = vec![0.0; 2 * n];
     let mut x_ref = vec![0.0; n];
     let mut out: Vec<Series> = reps
@@ -133,6 +147,10 @@ fn sweep(s: &Size, count: usize, reps: [usize; 5]) -> Vec<Series> {
         cl.set_instance(s, k);
         let t = time_per_call(reps[CLARABEL], || ok = black_box(cl.solve()));
         out[CLARABEL].record(t, ok, cl.x(), &x_ref);
+
+        ct.set_instance(s, k);
+        let t = time_per_call(reps[CLARABEL_REF], || ok = black_box(ct.solve()));
+        out[CLARABEL_REF].record(t, ok, ct.x(), &x_ref);
     }
     out
 }
@@ -175,7 +193,7 @@ fn main() {
         } else {
             s.inst.len()
         };
-        let pilot = sweep(s, PILOT.min(count), [1; 5]);
+        let pilot = sweep(s, PILOT.min(count), [1; 6]);
         let reps = std::array::from_fn(|i| {
             let (med, _) = median_p99(&mut pilot[i].times.clone());
             ((TIMING_SPAN / med).ceil() as usize).clamp(1, 100_000)
@@ -225,7 +243,7 @@ fn main() {
     println!();
     println!(
         "DAQP primal_tol {DAQP_PRIMAL_TOL:.0e}; OSQP eps_abs = eps_rel = {OSQP_EPS:.0e}, polishing; \
-         Clarabel default tolerances (1e-8); {} instances per size.",
+         Clarabel default tolerances (1e-8) and {CLARABEL_REF_TOL:.0e}; {} instances per size.",
         if quick { "100" } else { "1000" }
     );
     if failed {
