@@ -95,6 +95,16 @@ fn settle_count(history: &[f64], tol: f64) -> Option<usize> {
 /// first (θ alone maps every demand near 0.5); it needs a demand held for
 /// a few samples to build up, so an i.i.d. demand (hold 1) reaches the top
 /// set late. Both figures are reported; held levels are asserted.
+///
+/// Why hold 1 is slow (745 samples): θ_1…θ_5 are right within ~50
+/// samples, but θ_6 = 0.5 < θ_5 keeps g_θ below c_5 = 0.8 on the top
+/// segment, so only z can push `u` into (0.8, 1], and z decays by 1 − ξ
+/// on every other demand. The top set first gets a pair at sample 742,
+/// when a demand in the top segment (6 % of the v-range for ln(30u+1)) is
+/// followed by one just below it; θ_6 is exact one sample later. It is
+/// excitation, not memory: λ = 0.9 or 1 gives 745 and 782 (the top set
+/// has no data to forget; its P is at p_max already). ξ = 1 (deadbeat z)
+/// gives 58; seeds 2–7 at the default: 172–326.
 #[test]
 fn cold_start_converges_to_the_exact_inverse() {
     let d = sampled(log_a);
@@ -145,6 +155,12 @@ fn cold_start_without_feedback_is_not_excited() {
 /// consequents at once (the seed's scheme, refreshed every sample). Case
 /// "lagging": they follow through a first-order lag of 20 samples, as an
 /// identifier would, while the pairs come from the jumped model at once.
+///
+/// The lagging figures depend on when the demand next visits each segment:
+/// over demand seeds 1–7 (this test uses 7) they are 126–411 for x1.2 and
+/// 187–542 for x0.8 (seed 1), and with a new level every sample (hold 1)
+/// 243–437 and 177–207. Resetting P at the jump, λ = 0.9 or 0.95, or ξ = 1
+/// leave seed 1's 542 unchanged (540–542).
 #[test]
 fn re_converges_after_a_jump_of_the_forward_model() {
     let d = sampled(log_a);
