@@ -16,11 +16,28 @@
 //! increases. The scale gauge `b → t b, d → d / t` is fixed by keeping the
 //! step orthogonal to it and balancing `|b| = |d|` between iterations. The
 //! iteration is capped and its convergence reported.
+//!
+//! Online, θ̂ and `W` change little from one sample to the next, so each
+//! projection starts from the previous result and reuses the previous
+//! Cholesky factor of the Gauss–Newton matrix (a chord iteration) while its
+//! steps contract by a factor `CHORD_CONTRACTION` = 0.25 or better and need no
+//! backtracking;
+//! otherwise, and at least every `MAX_FACTOR_AGE` = 4 projections, the matrix
+//! is rebuilt at the current iterate. Since `W(k) ≥ λ W(k−1)`, a factor from
+//! an earlier sample does not understate the curvature by more than the
+//! forgetting factor. A warm start can stay in a poor critical point of the
+//! (non-convex) rank-one fit forever, so every
+//! [`ProjectionSettings::cold_start_interval`] projections the fit is also
+//! run from the cold start and the better of the two is kept.
 
 use crate::linalg::{axpy, dot, matvec};
 use crate::Error;
 
 const MAX_HALVINGS: usize = 30;
+/// A reused factor's step must be at most this fraction of the previous step.
+const CHORD_CONTRACTION: f64 = 0.25;
+/// A factor is reused by at most this many later projections.
+const MAX_FACTOR_AGE: u32 = 4;
 /// Relative resolution of the cost `rᵀWr` (a few hundred ulps).
 const COST_RESOLUTION: f64 = 1e-13;
 
@@ -38,6 +55,12 @@ pub struct ProjectionSettings {
     /// (> 0), or when the cost decrease it predicts is below the resolution
     /// of the cost (1e-13 relative). Default 1e-10.
     pub tolerance: f64,
+    /// Every this many warm-started projections, the fit is also run from
+    /// the cold start (the dominant singular pair of θ̂'s `b`-`d` block) and
+    /// the cold result is kept if its cost is lower by more than 1e-9
+    /// (relative); 0 never checks. The check roughly doubles the work of
+    /// that one projection (still capped by `max_iterations`). Default 100.
+    pub cold_start_interval: usize,
 }
 
 impl Default for ProjectionSettings {
@@ -45,6 +68,7 @@ impl Default for ProjectionSettings {
         ProjectionSettings {
             max_iterations: 50,
             tolerance: 1e-10,
+            cold_start_interval: 100,
         }
     }
 }
@@ -111,6 +135,15 @@ pub struct Rank1Projection {
     x: Vec<f64>,
     /// Whether `x` holds a usable warm start.
     warm: bool,
+    /// Whether `jwj` holds the Cholesky factor of the Gauss–Newton matrix
+    /// at a recent iterate, and how many projections ago it was built.
+    factor_ready: bool,
+    factor_age: u32,
+    /// Warm-started projections since the last cold-start check.
+    since_cold: usize,
+    /// The warm result while the cold start is tried.
+    x_warm: Vec<f64>,
+    theta_warm: Vec<f64>,
     theta: Vec<f64>,
     r: Vec<f64>,
     wr: Vec<f64>,
@@ -144,6 +177,11 @@ impl Rank1Projection {
             ns: n_sets,
             x: vec![0.0; m],
             warm: false,
+            factor_ready: false,
+            factor_age: 0,
+            since_cold: 0,
+            x_warm: vec![0.0; m],
+            theta_warm: vec![0.0; n],
             theta: vec![0.0; n],
             r: vec![0.0; n],
             wr: vec![0.0; n],
@@ -183,23 +221,32 @@ impl Rank1Projection {
     /// approximation of θ̂.
     pub fn reset(&mut self) {
         self.warm = false;
+        self.factor_ready = false;
+        self.since_cold = 0;
     }
 
-    /// Appends the warm-start iterate (persistence of the identifier).
+    /// Appends the warm start: the iterate, the reusable factor and the
+    /// counters (persistence of the identifier; a restored projection
+    /// continues bit for bit).
     pub fn save_state(&self, out: &mut Vec<f64>) {
         out.extend_from_slice(&self.x);
         out.extend_from_slice(&self.theta);
         out.push(if self.warm { 1.0 } else { 0.0 });
+        out.push(if self.factor_ready { 1.0 } else { 0.0 });
+        out.push(f64::from(self.factor_age));
+        out.push(self.since_cold.min(1 << 52) as f64);
+        out.extend_from_slice(&self.jwj);
     }
 
     /// Restores what [`Rank1Projection::save_state`] wrote; checked first.
     pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
         let (m, n) = (self.m(), self.n());
-        let got: Vec<f64> = words.take(m + n + 1).collect();
-        if got.len() != m + n + 1 {
+        let want = m + n + 4 + m * m;
+        let got: Vec<f64> = words.take(want).collect();
+        if got.len() != want {
             return Err(Error::LengthMismatch {
                 name: "saved projection",
-                expected: m + n + 1,
+                expected: want,
                 found: got.len(),
             });
         }
@@ -209,15 +256,27 @@ impl Rank1Projection {
                 index,
             });
         }
+        let counters = &got[m + n..m + n + 4];
+        let age = counters[2];
+        if counters[3] < 0.0 || !(0.0..=f64::from(u32::MAX)).contains(&age) {
+            return Err(Error::InvalidSetting {
+                name: "saved projection (counters)",
+            });
+        }
         self.x.copy_from_slice(&got[..m]);
         self.theta.copy_from_slice(&got[m..m + n]);
-        self.warm = got[m + n] != 0.0;
+        self.warm = counters[0] != 0.0;
+        self.factor_ready = counters[1] != 0.0;
+        self.factor_age = age as u32;
+        self.since_cold = counters[3] as usize;
+        self.jwj.copy_from_slice(&got[m + n + 4..]);
         Ok(())
     }
 
     /// Projects `θ̂` onto the rank-one set in the metric `W` (row-major,
     /// symmetric positive definite, `n × n`). Starts from the previous
-    /// result when there is one. Allocates nothing.
+    /// result when there is one (see the module documentation for the reuse
+    /// of the factor and the periodic cold start). Allocates nothing.
     ///
     /// Panics only on wrong slice lengths (an internal contract; the public
     /// identifier sizes them itself).
@@ -227,42 +286,94 @@ impl Rank1Projection {
         w: &[f64],
         settings: &ProjectionSettings,
     ) -> ProjectionStatus {
-        let n = self.n();
-        let m = self.m();
-        assert_eq!(theta_hat.len(), n);
-        assert_eq!(w.len(), n * n);
-        if !self.warm || self.x.iter().any(|v| !v.is_finite()) {
+        assert_eq!(theta_hat.len(), self.n());
+        assert_eq!(w.len(), self.n() * self.n());
+        let warm = self.warm && self.x.iter().all(|v| v.is_finite());
+        if warm {
+            self.factor_age = self.factor_age.saturating_add(1);
+            self.factor_ready &= self.factor_age <= MAX_FACTOR_AGE;
+        } else {
             self.initialise(theta_hat);
         }
+        let status = self.iterate(theta_hat, w, settings);
+        if !warm || settings.cold_start_interval == 0 {
+            return status;
+        }
+        self.since_cold += 1;
+        if self.since_cold < settings.cold_start_interval {
+            return status;
+        }
+        self.since_cold = 0;
+        // The cold start, kept only if clearly better than the warm result.
+        let warm_cost = self.cost();
+        let warm_flag = self.warm;
+        self.x_warm.copy_from_slice(&self.x);
+        self.theta_warm.copy_from_slice(&self.theta);
+        self.initialise(theta_hat);
+        let cold = self.iterate(theta_hat, w, settings);
+        if cold != ProjectionStatus::Degenerate && self.cost() < warm_cost * (1.0 - 1e-9) {
+            return cold;
+        }
+        self.x.copy_from_slice(&self.x_warm);
+        self.theta.copy_from_slice(&self.theta_warm);
+        self.warm = warm_flag;
+        // The factor now belongs to the cold iterate.
+        self.factor_ready = false;
+        status
+    }
+
+    /// The cost `rᵀWr` at the current iterate (after [`Self::iterate`]).
+    fn cost(&self) -> f64 {
+        dot(&self.r, &self.wr)
+    }
+
+    /// Gauss–Newton with backtracking from the current `x`, reusing the
+    /// factor in `jwj` while it serves (the module documentation says when).
+    fn iterate(
+        &mut self,
+        theta_hat: &[f64],
+        w: &[f64],
+        settings: &ProjectionSettings,
+    ) -> ProjectionStatus {
+        let m = self.m();
         balance(&mut self.x, self.na, self.nb);
         self.theta_from_x();
         self.residual(theta_hat, w);
         let mut last_step = f64::INFINITY;
-        let mut factor_ready = false;
+        // The length of the previous step; a reused factor's step must contract.
+        let mut previous = f64::INFINITY;
         for it in 1..=settings.max_iterations {
             // Residual r and W r at the current iterate are in place.
-            if factor_ready {
-                // Stationarity check without a new matrix: the gradient at
-                // the new iterate, scaled by the previous iteration's factor
-                // (same W, nearby x). Below the tolerance, g ≈ 0 and the
-                // iterate is converged; otherwise a full step follows.
+            let mut reuse = false;
+            if self.factor_ready {
+                // The step with the factor at hand, without a new matrix.
+                // Below the tolerance, g ≈ 0 and the iterate is converged.
                 self.gradient();
-                if self.solve_with_factor() && self.converged(settings).0 {
+                if self.solve_with_factor() {
+                    let (converged, full) = self.converged(settings);
+                    if converged {
+                        self.try_final_step(theta_hat, w);
+                        return ProjectionStatus::Converged { iterations: it };
+                    }
+                    reuse = full <= CHORD_CONTRACTION * previous;
+                }
+            }
+            if !reuse {
+                self.normal_equations(w);
+                if !self.factorise() || !self.solve_with_factor() {
+                    self.warm = false;
+                    self.factor_ready = false;
+                    return ProjectionStatus::Degenerate;
+                }
+                self.factor_ready = true;
+                self.factor_age = 0;
+                let (converged, _) = self.converged(settings);
+                if converged {
                     self.try_final_step(theta_hat, w);
                     return ProjectionStatus::Converged { iterations: it };
                 }
             }
-            self.normal_equations(w);
-            if !self.factorise() || !self.solve_with_factor() {
-                self.warm = false;
-                return ProjectionStatus::Degenerate;
-            }
-            factor_ready = true;
-            let (converged, full) = self.converged(settings);
-            if converged {
-                self.try_final_step(theta_hat, w);
-                return ProjectionStatus::Converged { iterations: it };
-            }
+            let full = self.delta.iter().fold(0.0f64, |s, v| s.max(v.abs()));
             // Backtracking: never accept a step that increases the cost.
             let mut t = 1.0;
             let mut accepted = false;
@@ -281,9 +392,12 @@ impl Rank1Projection {
             }
             last_step = t * full;
             self.warm = true;
-            if !accepted {
+            if !accepted && !reuse {
                 return ProjectionStatus::Stalled { iterations: it };
             }
+            // A reused factor that needed backtracking models the cost
+            // poorly: the next iteration rebuilds it.
+            previous = if reuse && t < 1.0 { 0.0 } else { last_step };
         }
         self.warm = true;
         ProjectionStatus::MaxIterations {

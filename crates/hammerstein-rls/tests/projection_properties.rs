@@ -6,7 +6,8 @@
 mod support;
 
 use hammerstein_rls::{
-    batch_fit, BatchSettings, CovarianceBound, FhIdentifier, RlsSettings, Settings, Structure,
+    batch_fit, BatchSettings, CovarianceBound, FhIdentifier, ProjectionSettings, Rank1Projection,
+    RlsSettings, Settings, Structure,
 };
 use proptest::prelude::*;
 use support::{multilevel, Rng};
@@ -294,4 +295,59 @@ fn batch_fit_matches_online_rls() {
     let mut warm = FhIdentifier::new(p.clone(), s, exact_settings()).unwrap();
     warm.warm_start(&fit).unwrap();
     assert_eq!(warm.d(), fit.d.as_slice());
+}
+
+/// A warm start sitting on a critical point that is not the best rank-one
+/// fit stays there (W = I: the critical points are σ_i u_i v_iᵀ, and the
+/// iterates never leave the span of the old singular pair); the periodic
+/// cold start finds the Eckart–Young optimum within one interval.
+#[test]
+fn periodic_cold_start_leaves_a_poor_warm_start() {
+    let (na, nb, ns) = (1, 2, 3);
+    let n = na + nb * ns;
+    let mut w = vec![0.0; n * n];
+    for i in 0..n {
+        w[i * n + i] = 1.0;
+    }
+    // θ = [a; B] with B = σ₁ e₁e₁ᵀ + σ₂ e₂e₂ᵀ (2 × 3, row-major).
+    let theta = |s1: f64, s2: f64| [0.5, s1, 0.0, 0.0, 0.0, s2, 0.0];
+    let cost = |p: &Rank1Projection, th: &[f64]| -> f64 {
+        p.theta().iter().zip(th).map(|(x, y)| (x - y).powi(2)).sum()
+    };
+    let settings = ProjectionSettings::default();
+    let interval = settings.cold_start_interval;
+    let mut p = Rank1Projection::new(na, nb, ns).unwrap();
+    // The first θ̂ is exactly 3 e₁e₁ᵀ, so the warm start has exact zeros
+    // outside the span of e₁ (an approximate one would escape the saddle
+    // by itself, slowly).
+    assert!(p.project(&theta(3.0, 0.0), &w, &settings).is_converged());
+    // Now e₂e₂ᵀ dominates: the best rank-one fit leaves 1² (Eckart–Young),
+    // the warm start's critical point 1·e₁e₁ᵀ leaves 2².
+    let target = theta(1.0, 2.0);
+    let mut costs = Vec::new();
+    for _ in 0..interval {
+        assert!(p.project(&target, &w, &settings).is_converged());
+        costs.push(cost(&p, &target));
+    }
+    assert!(
+        (costs[0] - 4.0).abs() < 1e-9,
+        "the warm start's critical point: {}",
+        costs[0]
+    );
+    let last = *costs.last().unwrap();
+    assert!(
+        (last - 1.0).abs() < 1e-9,
+        "cost after {interval} projections: {last}"
+    );
+    // Without the check the warm start never leaves.
+    let never = ProjectionSettings {
+        cold_start_interval: 0,
+        ..settings
+    };
+    let mut q = Rank1Projection::new(na, nb, ns).unwrap();
+    q.project(&theta(3.0, 0.0), &w, &never);
+    for _ in 0..3 * interval {
+        q.project(&target, &w, &never);
+    }
+    assert!((cost(&q, &target) - 4.0).abs() < 1e-9);
 }
