@@ -31,22 +31,30 @@ pub(crate) fn factor_mut(s: &mut DMatrix<f64>) -> bool {
     true
 }
 
-/// Solves `L Lᵀ x = x` in place with the factor from [`factor_mut`].
+/// Solves `L Lᵀ x = x` in place with the factor from [`factor_mut`]; both
+/// triangular solves run down the columns of `L` (contiguous storage).
 pub(crate) fn solve_mut(l: &DMatrix<f64>, x: &mut [f64]) {
     let n = l.nrows();
-    for i in 0..n {
-        let mut v = x[i];
-        for k in 0..i {
-            v -= l[(i, k)] * x[k];
+    let ls = l.as_slice();
+    // L y = x: y_k = x_k / L_kk, then x_i −= L_ik y_k below.
+    for k in 0..n {
+        let col = &ls[k * n..(k + 1) * n];
+        let yk = x[k] / col[k];
+        x[k] = yk;
+        for (xi, &lik) in x[k + 1..].iter_mut().zip(&col[k + 1..]) {
+            *xi -= lik * yk;
         }
-        x[i] = v / l[(i, i)];
     }
+    // Lᵀ x = y: x_i = (y_i − Σ_{k>i} L_ki x_k) / L_ii.
     for i in (0..n).rev() {
-        let mut v = x[i];
-        for k in i + 1..n {
-            v -= l[(k, i)] * x[k];
-        }
-        x[i] = v / l[(i, i)];
+        let col = &ls[i * n..(i + 1) * n];
+        let (head, tail) = x.split_at_mut(i + 1);
+        let s: f64 = col[i + 1..]
+            .iter()
+            .zip(tail.iter())
+            .map(|(a, b)| a * b)
+            .sum();
+        head[i] = (head[i] - s) / col[i];
     }
 }
 

@@ -46,8 +46,6 @@ pub struct UnconstrainedGain {
     status: GainStatus,
     s: DMatrix<f64>,
     l: DMatrix<f64>,
-    /// `S⁻¹`, column-major (zero when `S` is singular).
-    s_inv: Vec<f64>,
     z: Vec<f64>,
     k: Vec<f64>,
     k_sum: f64,
@@ -66,7 +64,6 @@ impl UnconstrainedGain {
             status: GainStatus::SingularHessian,
             s: DMatrix::zeros(hz.hc, hz.hc),
             l: DMatrix::zeros(hz.hc, hz.hc),
-            s_inv: vec![0.0; hz.hc * hz.hc],
             z: vec![0.0; hz.hc],
             k: vec![0.0; hz.hp()],
             k_sum: 0.0,
@@ -103,17 +100,11 @@ impl UnconstrainedGain {
         } else {
             GainStatus::SingularHessian
         };
-        self.s_inv.fill(0.0);
+        self.z.fill(0.0);
         if self.status == GainStatus::Ok {
-            let hc = self.z.len();
-            for (i, col) in self.s_inv.chunks_exact_mut(hc).enumerate() {
-                col[i] = 1.0;
-                cholesky::solve_mut(&self.l, col);
-            }
+            self.z[0] = 1.0;
+            cholesky::solve_mut(&self.l, &mut self.z);
         }
-        // z = S⁻¹e₁
-        let hc = self.z.len();
-        self.z.copy_from_slice(&self.s_inv[..hc]);
         // k = H z, z = S⁻¹e₁ (S symmetric, so e₁ᵀS⁻¹Hᵀ = (H S⁻¹ e₁)ᵀ).
         self.k.fill(0.0);
         axpy_columns(h, &self.z, &mut self.k);
@@ -170,9 +161,14 @@ impl UnconstrainedGain {
         &self.s
     }
 
-    /// `S⁻¹` (hc × hc, column-major), or `None` when `S` is singular.
-    pub(crate) fn hessian_inverse(&self) -> Option<&[f64]> {
-        (self.status == GainStatus::Ok).then_some(&self.s_inv[..])
+    /// Overwrites `x` (length hc) with `S⁻¹x`; `false` (and `x` unchanged)
+    /// when `S` is singular.
+    pub(crate) fn solve_hessian_mut(&self, x: &mut [f64]) -> bool {
+        if self.status != GainStatus::Ok {
+            return false;
+        }
+        cholesky::solve_mut(&self.l, x);
+        true
     }
 
     /// The λ of the last update.

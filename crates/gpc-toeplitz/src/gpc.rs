@@ -4,7 +4,7 @@
 use miqp_actuator::{QpBackend, QpProblem, QpSolver, QpStatus, WarmStart};
 
 use crate::constraints::{Rows, Slot};
-use crate::prediction::{axpy, axpy_columns, check_len, dot};
+use crate::prediction::{axpy_columns, check_len, dot};
 use crate::{
     Error, GainStatus, GpcSettings, Horizons, Limits, ModelDims, Past, Prediction, Reference,
     UnconstrainedGain,
@@ -28,7 +28,8 @@ pub struct MoveOutcome {
     pub v: f64,
     /// The QP's numerical outcome.
     pub status: QpStatus,
-    /// Active-set iterations of the QP.
+    /// Active-set iterations of the QP (0: the unconstrained minimiser met
+    /// every limit and no QP was solved).
     pub iterations: usize,
     /// The slack `s` of the soft output limits (0 without output limits or
     /// when the limits hold).
@@ -52,7 +53,14 @@ impl MoveOutcome {
 ///   `x = (Δv_f, s)` with rate bounds, amplitude rows `C_{1/Δ} Δv_f + L v(k−1)`
 ///   and soft output rows `H Δv_f + f ∓ s`, solved by
 ///   [`miqp_actuator::QpSolver`] with the previous active set shifted by one
-///   sample as warm start.
+///   sample as warm start. When the unconstrained minimiser
+///   `Δv_f = S⁻¹Hᵀ(w − f)` meets every limit it is the QP's solution and is
+///   returned without the QP (`O(hc·hp)`, [`MoveOutcome::iterations`] 0).
+///   The QP carries rows only for the limits that are finite and can bind
+///   (a row the rate bounds imply is skipped); its matrices are built and
+///   factored when the model or λ changed, or when a block of rows that can
+///   now bind is missing (at most four times per model); every other sample
+///   hands the QP only the new linear term and right-hand sides.
 ///
 /// All workspace is allocated in [`Gpc::new`]; the moves and
 /// [`Gpc::update_model`] allocate nothing. The matrices and the gain change
@@ -82,8 +90,8 @@ pub struct Gpc {
     /// `S` (hc × hc) and `[S 0; 0 ρ_q]`, column-major.
     h_plain: Vec<f64>,
     h_slack: Vec<f64>,
-    /// The general rows of the last QP's shape; valid for the current model
-    /// only while `rows_valid`.
+    /// The general rows of the QP; valid for the current model, and set up
+    /// in `solver`, only while `rows_valid`.
     rows: Rows,
     rows_valid: bool,
     f_qp: Vec<f64>,
@@ -273,7 +281,8 @@ impl Gpc {
         }
 
         let binding = self.rows.screen(limits, past.v, &self.free);
-        if let Some(blocks) = self.rows.needs(binding, self.rows_valid) {
+        let new_rows = self.rows.needs(binding, self.rows_valid);
+        if let Some(blocks) = new_rows {
             self.rows.build(blocks, self.pred.h());
             self.rows_valid = true;
         }
@@ -303,10 +312,16 @@ impl Gpc {
             }
         }
         let warm = WarmStart::ActiveSet(&self.warm_ix[..n_ix]);
+        // The QP factors H and the rows only here; otherwise it takes the
+        // new vectors alone.
+        let valid = "the QP is built from validated data in preallocated storage";
+        if new_rows.is_some() {
+            self.solver.setup(&problem).expect(valid);
+        }
         let status = self
             .solver
-            .solve(&problem, warm)
-            .expect("the QP is built from validated data in preallocated storage");
+            .solve_vectors(&problem.vectors(), warm)
+            .expect(valid);
         let iterations = self.solver.iterations();
 
         let ix = problem.index();
@@ -353,13 +368,12 @@ impl Gpc {
         let hc = self.plan.len();
         // `err` is free once f_qp holds Hᵀ(f − w); its head holds the plan
         // until it is known to be feasible.
-        let Some(s_inv) = self.gain.hessian_inverse() else {
-            return false;
-        };
         let x = &mut self.err[..hc];
-        x.fill(0.0);
-        for (col, &fj) in s_inv.chunks_exact(hc).zip(&self.f_qp) {
-            axpy(-fj, col, x);
+        for (xi, &fi) in x.iter_mut().zip(&self.f_qp) {
+            *xi = -fi;
+        }
+        if !self.gain.solve_hessian_mut(x) {
+            return false;
         }
         let mut v = v_prev;
         for &dv in x.iter() {

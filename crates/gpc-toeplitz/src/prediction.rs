@@ -105,7 +105,14 @@ impl Prediction {
         // Highest series index used: i + c + 1 with i ≤ N2 − 1, c < max(np, ny).
         let len = n1 - 1 + hp + np.max(ny);
         series_div_to(&[1.0], &self.a_tilde, &mut self.s[..len]).expect("Ã is monic");
-        series_div_to(&self.q_b, &self.a_tilde, &mut self.g[..len]).expect("Ã is monic");
+        // g = s·qB̄ (C_{qB̄/Ã} = C_{1/Ã} C_{qB̄}): nb shifted copies of s
+        // rather than a second serial division.
+        let g = &mut self.g[..len];
+        g.fill(0.0);
+        for (j, &bj) in self.b.iter().enumerate() {
+            let lag = (nd + j).min(len);
+            axpy(bj, &self.s[..len - lag], &mut g[lag..]);
+        }
         let (s, g) = (&self.s[..len], &self.g[..len]);
 
         // Every column is a window of a series: copies and axpys over

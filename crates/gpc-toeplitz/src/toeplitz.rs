@@ -99,12 +99,16 @@ pub fn series_div_to(num: &[f64], den: &[f64], out: &mut [f64]) -> Result<(), Er
         _ => return Err(Error::ZeroLeadingCoefficient),
     };
     let inv = 1.0 / d0;
+    let d = den.len() - 1;
     for i in 0..out.len() {
-        let mut acc = coeff(num, i as isize);
-        for (m, &dm) in den.iter().enumerate().skip(1).take(i) {
-            acc -= dm * out[i - m];
+        let mut acc = num.get(i).copied().unwrap_or(0.0);
+        let (done, rest) = out.split_at_mut(i);
+        let k = d.min(i);
+        // den_m · out_{i−m} for m = 1..=k, newest output first.
+        for (dm, o) in den[1..=k].iter().zip(done[i - k..].iter().rev()) {
+            acc -= dm * o;
         }
-        out[i] = acc * inv;
+        rest[0] = acc * inv;
     }
     Ok(())
 }
