@@ -12,52 +12,13 @@
 
 mod common;
 
-use common::{load, median_p99, time_per_call};
+use common::backlash::build;
+use common::{median_p99, time_per_call};
 use criterion::{black_box, Criterion};
 use miqp_actuator::{
-    BacklashMld, MiqpSettings, MiqpSolver, MiqpStatus, QpBackend, QpProblem, QpSettings, QpSolver,
-    QpStatus, WarmStart,
+    MiqpSettings, MiqpSolver, MiqpStatus, QpBackend, QpProblem, QpSettings, QpSolver, QpStatus,
+    WarmStart,
 };
-
-const W: f64 = 0.04;
-const DU_MAX: f64 = 0.05;
-const RHO: f64 = 1e-3;
-const EPS: f64 = 1e-6;
-
-struct Instance {
-    h: Vec<f64>,
-    f: Vec<f64>,
-    a: Vec<f64>,
-    b: Vec<f64>,
-}
-
-fn build() -> (BacklashMld, Vec<f64>, Vec<f64>, Vec<Instance>) {
-    let sizes = load();
-    let s = sizes
-        .iter()
-        .find(|s| s.hp == 15 && s.hc == 2)
-        .expect("Hp=15, Hc=2");
-    let mld = BacklashMld::new(2, 0.0, 1.0, W, DU_MAX).unwrap();
-    let (n, m) = (mld.n(), mld.m());
-    let (mut lb, mut ub) = (vec![0.0; n], vec![0.0; n]);
-    mld.bounds_to(&mut lb, &mut ub).unwrap();
-    let inst = s
-        .inst
-        .iter()
-        .map(|(fg, vprev, dprev)| {
-            let ua = *vprev;
-            let uc = (ua + dprev * 0.5 * W).clamp(0.0, 1.0);
-            let k = 30.0 / (3.43 * (30.0 * ua + 1.0));
-            let (mut h, mut f) = (vec![0.0; n * n], vec![0.0; n]);
-            mld.cost_to(&s.h, fg, k, uc, ua, RHO, EPS, &mut h, &mut f)
-                .unwrap();
-            let (mut a, mut b) = (vec![0.0; m * n], vec![0.0; m]);
-            mld.rows_to(uc, ua, &mut a, &mut b).unwrap();
-            Instance { h, f, a, b }
-        })
-        .collect();
-    (mld, lb, ub, inst)
-}
 
 fn main() {
     let (mld, lb, ub, inst) = build();

@@ -22,7 +22,7 @@
 //! allocates nothing.
 
 use crate::dual_active_set::{QpSettings, QpSolver};
-use crate::qp::{QpBackend, QpError, QpProblem, QpStatus, WarmStart};
+use crate::qp::{QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
 use std::fmt;
 use std::time::{Duration, Instant};
 
@@ -321,8 +321,9 @@ impl MiqpSolver {
                 return Err(MiqpError::Incumbent);
             }
         }
-        // H and the rows are validated by the first QP solve; nothing here
-        // changes state before it.
+        // H and the rows: validated and factored once, every node then only
+        // changes bounds (nothing of this solver changed on `Err`)
+        self.qp.setup(p)?;
         self.n = n;
         for i in 0..n {
             self.lb0[i] = p.lb.map_or(f64::NEG_INFINITY, |l| l[i]);
@@ -497,16 +498,17 @@ impl MiqpSolver {
         }
     }
 
-    /// Solves the relaxation with the current bounds (one node).
+    /// Solves the relaxation with the current bounds (one node) on the
+    /// matrices set up at the start of the solve.
     fn relax(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> Result<Relaxation, MiqpError> {
         let n = self.n;
-        let q = QpProblem {
+        let v = QpVectors {
             lb: Some(&self.lb[..n]),
             ub: Some(&self.ub[..n]),
-            ..*p
+            ..p.vectors()
         };
         self.explored += 1;
-        Ok(match self.qp.solve(&q, warm)? {
+        Ok(match self.qp.solve_vectors(&v, warm)? {
             QpStatus::Optimal => Relaxation::Solved(self.qp.objective().unwrap_or(f64::INFINITY)),
             QpStatus::PrimalInfeasible | QpStatus::NotConvex => Relaxation::Pruned,
             QpStatus::IterationLimit => Relaxation::Unresolved,

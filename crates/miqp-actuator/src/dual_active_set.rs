@@ -206,6 +206,9 @@ pub struct QpSolver {
     cert: Vec<f64>,
     active: Vec<usize>,
     n_active: usize,
+    // the factor `ldl` and `work`, `in_w` still describe `active` (the last
+    // solve ended optimal and the matrices did not change since)
+    factor_current: bool,
     last_r2: f64,
     status: Option<QpStatus>,
     iterations: usize,
@@ -262,6 +265,7 @@ impl QpSolver {
             cert: vec![0.0; nc],
             active: vec![0; n_max + 1],
             n_active: 0,
+            factor_current: false,
             last_r2: 0.0,
             status: None,
             iterations: 0,
@@ -303,6 +307,7 @@ impl QpSolver {
 
     /// Forgets the cached factorisation, so that the next solve refactors.
     pub fn invalidate(&mut self) {
+        self.factor_current = false;
         self.h_ok = false;
         self.rows_ok = false;
     }
@@ -352,6 +357,9 @@ impl QpSolver {
         }
         check_warm_start(warm, p.index().total())?;
         // From here on nothing can fail.
+        if !rows_same {
+            self.factor_current = false;
+        }
         if !same_dims {
             self.n = n;
             self.m = p.m();
@@ -680,6 +688,15 @@ impl QpSolver {
     fn run(&mut self, p: &QpVectors<'_>, warm: WarmStart<'_>) -> QpStatus {
         let n = self.n;
         self.iterations = 0;
+        // a warm start from the last optimal active set keeps its factor
+        let active = &self.active[..self.n_active];
+        let mut keep = self.factor_current
+            && match warm {
+                WarmStart::Cold => false,
+                WarmStart::Previous => true,
+                WarmStart::ActiveSet(ws) => ws == active,
+            };
+        self.factor_current = false;
         if !self.convex {
             self.n_active = 0;
             return QpStatus::NotConvex;
@@ -695,11 +712,14 @@ impl QpSolver {
             _ => &[],
         };
         loop {
-            if let Some(status) =
-                self.load_working_set(if from_active { None } else { Some(warm_set) })
-            {
-                return status;
+            if !(keep && self.working_set_still_valid()) {
+                if let Some(status) =
+                    self.load_working_set(if from_active { None } else { Some(warm_set) })
+                {
+                    return status;
+                }
             }
+            keep = false;
             match self.iterate() {
                 Some(status) => return status,
                 None => {
@@ -783,6 +803,16 @@ impl QpSolver {
             }
         }
         None
+    }
+
+    /// Whether the kept working set (the last optimal one, factored) fits the
+    /// new right-hand sides: no row of it became absent (`d = +∞`), and every
+    /// present equality is in it (a dependent equality left out earlier may
+    /// now be inconsistent, which only a reload detects).
+    fn working_set_still_valid(&self) -> bool {
+        let k = self.ldl.len();
+        self.work[..k].iter().all(|&w| self.d[w] != f64::INFINITY)
+            && (0..self.m_eq).all(|j| self.in_w[j] || self.d[j] == f64::INFINITY)
     }
 
     /// Clears the working set and loads the equalities, then the warm-start
@@ -1031,6 +1061,7 @@ impl QpSolver {
             self.active[t] = j;
         }
         self.n_active = k;
+        self.factor_current = true;
     }
 }
 

@@ -4,6 +4,8 @@
 // Shared by both bench binaries; each uses a part of it.
 #![allow(dead_code)]
 
+pub mod backlash;
+
 use std::time::Instant;
 
 /// One size block of the instance file.
