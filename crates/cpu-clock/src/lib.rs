@@ -8,12 +8,28 @@
 //! thread runs, so a bench reports both: its usual group under the wall
 //! clock and a second group under [`ThreadCpuTime`]:
 //!
-//! ```ignore
-//! criterion_group! {
-//!     name = cpu;
-//!     config = Criterion::default().with_measurement(cpu_clock::ThreadCpuTime);
-//!     targets = benches_cpu
+//! ```no_run
+//! use cpu_clock::ThreadCpuTime;
+//! use criterion::measurement::Measurement;
+//! use criterion::{criterion_group, criterion_main, Criterion};
+//!
+//! fn benches<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
+//!     c.bench_function(&format!("{clock}/sum"), |b| b.iter(|| (0..100u64).sum::<u64>()));
 //! }
+//! fn wall(c: &mut Criterion) {
+//!     benches(c, "wall");
+//! }
+//! fn cpu(c: &mut Criterion<ThreadCpuTime>) {
+//!     benches(c, "cpu");
+//! }
+//!
+//! criterion_group!(wall_time, wall);
+//! criterion_group! {
+//!     name = cpu_time;
+//!     config = Criterion::default().with_measurement(ThreadCpuTime);
+//!     targets = cpu
+//! }
+//! criterion_main!(wall_time, cpu_time);
 //! ```
 //!
 //! Values are nanoseconds, like criterion's `WallTime`, and are printed with
