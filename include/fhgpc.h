@@ -780,8 +780,10 @@ FhgpcStatus fhgpc_controller_diagnostics(const struct FhgpcController *ctrl,
  * `*written` set to the size needed); `NULL_POINTER` (`ctrl` or `written`
  * NULL, or `buf` NULL with `len > 0`); `INTERNAL`.
  *
- * Not real-time safe: allocates a temporary copy of the state (call it from
- * a background task, not once per sample).
+ * Not real-time safe: allocates a temporary copy of the state, the size
+ * query included. Call it between samples, not as part of one; a handle
+ * takes one call at a time, so a save from another thread holds the lock
+ * the per-sample calls take, and they wait for it.
  */
 FhgpcStatus fhgpc_controller_save(const struct FhgpcController *ctrl,
                                   uint8_t *buf,
@@ -1431,9 +1433,10 @@ const char *fhgpc_status_str(FhgpcStatus status);
  * bytes including the terminating NUL; truncated to fit) and returns the
  * full message length in bytes, without the NUL. With `buf == NULL` or
  * `len == 0` nothing is written and the length is still returned, so a caller
- * can size its buffer. The message is that of the latest failed call on this
- * thread (successful calls leave it alone); an empty message means no error
- * has been recorded on this thread.
+ * can size its buffer. The message is that of the latest call on this thread
+ * that returned a status other than `FHGPC_STATUS_OK` (every such call
+ * records one; calls returning OK leave it alone); an empty message means
+ * none has been recorded on this thread.
  *
  * Real-time safe: no allocation.
  */

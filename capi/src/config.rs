@@ -3,11 +3,9 @@
 
 use fhgpc::{Config, ConfigError, Tuning};
 
-use crate::ffi::{has_known_size, is_nan_bits, size_u32, to_u32, to_usize};
-use crate::panic::guard;
+use crate::ffi::{fill_default, is_nan_bits, size_u32, to_u32, to_usize};
 use crate::status::{
-    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_INVALID_CONFIG,
-    FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_OK,
+    set_last_error, FhgpcStatus, FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
 };
 
 /// Configuration of the adaptive controller (ABI.md, fixed within ABI
@@ -274,20 +272,16 @@ pub(crate) fn report_config_error(e: &ConfigError) -> FhgpcStatus {
 /// Real-time safe: no allocation, constant time.
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_config_default(cfg: *mut FhgpcConfig) -> FhgpcStatus {
-    guard(|| {
-        if cfg.is_null() {
-            set_static_error("fhgpc_config_default: cfg is NULL");
-            return FHGPC_STATUS_NULL_POINTER;
-        }
-        // SAFETY: non-NULL; the caller's struct starts with struct_size.
-        if !unsafe { has_known_size(cfg) } {
-            set_static_error("fhgpc_config_default: cfg->struct_size is not sizeof(FhgpcConfig)");
-            return FHGPC_STATUS_INVALID_CONFIG;
-        }
-        // SAFETY: non-NULL and of the size this library knows.
-        unsafe { cfg.write(FhgpcConfig::from(&Config::default())) };
-        FHGPC_STATUS_OK
-    })
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        fill_default(
+            cfg,
+            FHGPC_STATUS_INVALID_CONFIG,
+            "fhgpc_config_default: cfg is NULL",
+            "fhgpc_config_default: cfg->struct_size is not sizeof(FhgpcConfig)",
+            || FhgpcConfig::from(&Config::default()),
+        )
+    }
 }
 
 /// Fills `*tuning` with the documented defaults. The caller sets
@@ -300,22 +294,16 @@ pub unsafe extern "C" fn fhgpc_config_default(cfg: *mut FhgpcConfig) -> FhgpcSta
 /// Real-time safe: no allocation, constant time.
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_tuning_default(tuning: *mut FhgpcTuning) -> FhgpcStatus {
-    guard(|| {
-        if tuning.is_null() {
-            set_static_error("fhgpc_tuning_default: tuning is NULL");
-            return FHGPC_STATUS_NULL_POINTER;
-        }
-        // SAFETY: non-NULL; the caller's struct starts with struct_size.
-        if !unsafe { has_known_size(tuning) } {
-            set_static_error(
-                "fhgpc_tuning_default: tuning->struct_size is not sizeof(FhgpcTuning)",
-            );
-            return FHGPC_STATUS_INVALID_INPUT;
-        }
-        // SAFETY: non-NULL and of the size this library knows.
-        unsafe { tuning.write(FhgpcTuning::from(&Tuning::default())) };
-        FHGPC_STATUS_OK
-    })
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        fill_default(
+            tuning,
+            FHGPC_STATUS_INVALID_INPUT,
+            "fhgpc_tuning_default: tuning is NULL",
+            "fhgpc_tuning_default: tuning->struct_size is not sizeof(FhgpcTuning)",
+            || FhgpcTuning::from(&Tuning::default()),
+        )
+    }
 }
 
 #[cfg(test)]

@@ -10,10 +10,10 @@
 use fhgpc::{Controller, StepInput, StepOutput, StepStatus, Tuning};
 
 use crate::config::{report_config_error, FhgpcConfig, FhgpcTuning};
-use crate::ffi::{has_known_size, quiet, slice, slice_mut};
+use crate::ffi::{check_struct, copy_out, quiet, slice, slice_mut};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
-    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
+    fail, set_last_error, try_status, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
     FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
     FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK, FHGPC_STATUS_TIME_LIMIT,
 };
@@ -28,23 +28,21 @@ impl Opaque for FhgpcController {
     type Inner = Controller;
 }
 
-fn null(msg: &'static str) -> FhgpcStatus {
-    set_static_error(msg);
-    FHGPC_STATUS_NULL_POINTER
-}
-
 fn status_of(s: StepStatus) -> FhgpcStatus {
     match s {
         StepStatus::Ok => FHGPC_STATUS_OK,
-        StepStatus::TimeLimit => FHGPC_STATUS_TIME_LIMIT,
-        StepStatus::Numerical => {
-            set_static_error("the optimiser failed; a fallback move was used");
-            FHGPC_STATUS_NUMERICAL
-        }
-        StepStatus::Infeasible => {
-            set_static_error("hard limits could not all be met; nearest admissible input");
-            FHGPC_STATUS_INFEASIBLE
-        }
+        StepStatus::TimeLimit => fail(
+            FHGPC_STATUS_TIME_LIMIT,
+            "the optimiser hit its node limit; the best feasible output was used",
+        ),
+        StepStatus::Numerical => fail(
+            FHGPC_STATUS_NUMERICAL,
+            "the optimiser failed; a fallback move was used",
+        ),
+        StepStatus::Infeasible => fail(
+            FHGPC_STATUS_INFEASIBLE,
+            "hard limits could not all be met; nearest admissible input",
+        ),
     }
 }
 
@@ -58,8 +56,7 @@ fn run_step(c: &mut Controller, input: &StepInput, write: impl FnOnce(&StepOutpu
         }
         Err(e) => {
             write(&e.held);
-            set_static_error(e.reason);
-            FHGPC_STATUS_INVALID_INPUT
+            fail(FHGPC_STATUS_INVALID_INPUT, e.reason)
         }
     }
 }
@@ -70,14 +67,15 @@ unsafe fn build(
     cfg: *const FhgpcConfig,
     tuning: *const FhgpcTuning,
 ) -> Result<Controller, FhgpcStatus> {
-    if cfg.is_null() {
-        return Err(null("controller_new: cfg is NULL"));
-    }
-    // SAFETY: non-NULL; the caller's struct starts with struct_size.
-    if !unsafe { has_known_size(cfg) } {
-        set_static_error("controller_new: cfg->struct_size is not sizeof(FhgpcConfig)");
-        return Err(FHGPC_STATUS_INVALID_CONFIG);
-    }
+    // SAFETY: the caller's contract.
+    unsafe {
+        check_struct(
+            cfg,
+            FHGPC_STATUS_INVALID_CONFIG,
+            "controller_new: cfg is NULL",
+            "controller_new: cfg->struct_size is not sizeof(FhgpcConfig)",
+        )
+    }?;
     // SAFETY: non-NULL and of the size this library knows.
     let config = unsafe { &*cfg }
         .validated()
@@ -85,11 +83,15 @@ unsafe fn build(
     let tuning = if tuning.is_null() {
         Tuning::default()
     } else {
-        // SAFETY: non-NULL; the caller's struct starts with struct_size.
-        if !unsafe { has_known_size(tuning) } {
-            set_static_error("controller_new_ex: tuning->struct_size is not sizeof(FhgpcTuning)");
-            return Err(FHGPC_STATUS_INVALID_INPUT);
-        }
+        // SAFETY: the caller's contract.
+        unsafe {
+            check_struct(
+                tuning,
+                FHGPC_STATUS_INVALID_INPUT,
+                "controller_new_ex: tuning is NULL",
+                "controller_new_ex: tuning->struct_size is not sizeof(FhgpcTuning)",
+            )
+        }?;
         // SAFETY: non-NULL and of the size this library knows.
         unsafe { &*tuning }
             .validated(&config)
@@ -172,7 +174,7 @@ pub unsafe extern "C" fn fhgpc_controller_step(
     unsafe {
         with_mut(ctrl, |c| {
             if u_out.is_null() {
-                return null("controller_step: u_out is NULL");
+                return fail(FHGPC_STATUS_NULL_POINTER, "controller_step: u_out is NULL");
             }
             let input = StepInput {
                 setpoint: quiet(setpoint),
@@ -212,17 +214,18 @@ pub unsafe extern "C" fn fhgpc_controller_step_ex(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_mut(ctrl, |c| {
-            if input.is_null() {
-                return null("controller_step_ex: in is NULL");
-            }
-            if out.is_null() {
-                return null("controller_step_ex: out is NULL");
-            }
-            // SAFETY: non-NULL; the caller's structs start with struct_size.
-            if !has_known_size(input) || !has_known_size(out) {
-                set_static_error("controller_step_ex: a struct_size is not the library's");
-                return FHGPC_STATUS_INVALID_INPUT;
-            }
+            try_status!(check_struct(
+                input,
+                FHGPC_STATUS_INVALID_INPUT,
+                "controller_step_ex: in is NULL",
+                "controller_step_ex: in->struct_size is not sizeof(FhgpcStepInput)",
+            ));
+            try_status!(check_struct(
+                out,
+                FHGPC_STATUS_INVALID_INPUT,
+                "controller_step_ex: out is NULL",
+                "controller_step_ex: out->struct_size is not sizeof(FhgpcStepOutput)",
+            ));
             // SAFETY: non-NULL and of the size this library knows.
             let step_input = match to_step_input(&*input) {
                 Ok(s) => s,
@@ -236,8 +239,7 @@ pub unsafe extern "C" fn fhgpc_controller_step_ex(
                         ..StepInput::default()
                     };
                     let status = run_step(c, &reject, |o| out.write(o.into()));
-                    set_static_error(msg);
-                    return status;
+                    return fail(status, msg);
                 }
             };
             // Non-NULL and of the size this library knows.
@@ -262,10 +264,7 @@ pub unsafe extern "C" fn fhgpc_controller_set_applied_input(
     unsafe {
         with_mut(ctrl, |c| match c.set_applied_input(quiet(u_applied)) {
             Ok(()) => FHGPC_STATUS_OK,
-            Err(e) => {
-                set_static_error(e.reason);
-                FHGPC_STATUS_INVALID_INPUT
-            }
+            Err(e) => fail(FHGPC_STATUS_INVALID_INPUT, e.reason),
         })
     }
 }
@@ -294,21 +293,12 @@ pub unsafe extern "C" fn fhgpc_controller_model(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_ref(ctrl, |c| {
-            if a.is_null() || b.is_null() || d.is_null() {
-                return null("controller_model: a, b or d is NULL");
-            }
             let (ma, mb, md) = c.model();
-            if a_len < ma.len() || b_len < mb.len() || d_len < md.len() {
-                set_static_error("controller_model: a buffer is shorter than na, nb or n_sets");
-                return FHGPC_STATUS_BUFFER_TOO_SMALL;
-            }
-            for (src, dst, len) in [(ma, a, a_len), (mb, b, b_len), (md, d, d_len)] {
-                // SAFETY: non-NULL caller buffer of `len` values.
-                if let Some(dst) = slice_mut(dst, len) {
-                    dst[..src.len()].copy_from_slice(src);
-                }
-            }
-            FHGPC_STATUS_OK
+            copy_out(
+                [(ma, a, a_len), (mb, b, b_len), (md, d, d_len)],
+                "controller_model: a, b or d is NULL",
+                "controller_model: a buffer is shorter than na, nb or n_sets",
+            )
         })
     }
 }
@@ -328,16 +318,12 @@ pub unsafe extern "C" fn fhgpc_controller_diagnostics(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_ref(ctrl, |c| {
-            if out.is_null() {
-                return null("controller_diagnostics: out is NULL");
-            }
-            // SAFETY: non-NULL; the caller's struct starts with struct_size.
-            if !has_known_size(out) {
-                set_static_error(
-                    "controller_diagnostics: out->struct_size is not sizeof(FhgpcDiagnostics)",
-                );
-                return FHGPC_STATUS_INVALID_INPUT;
-            }
+            try_status!(check_struct(
+                out,
+                FHGPC_STATUS_INVALID_INPUT,
+                "controller_diagnostics: out is NULL",
+                "controller_diagnostics: out->struct_size is not sizeof(FhgpcDiagnostics)",
+            ));
             // SAFETY: non-NULL and of the size this library knows.
             out.write((&c.diagnostics()).into());
             FHGPC_STATUS_OK
@@ -354,8 +340,10 @@ pub unsafe extern "C" fn fhgpc_controller_diagnostics(
 /// `*written` set to the size needed); `NULL_POINTER` (`ctrl` or `written`
 /// NULL, or `buf` NULL with `len > 0`); `INTERNAL`.
 ///
-/// Not real-time safe: allocates a temporary copy of the state (call it from
-/// a background task, not once per sample).
+/// Not real-time safe: allocates a temporary copy of the state, the size
+/// query included. Call it between samples, not as part of one; a handle
+/// takes one call at a time, so a save from another thread holds the lock
+/// the per-sample calls take, and they wait for it.
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_controller_save(
     ctrl: *const FhgpcController,
@@ -367,11 +355,17 @@ pub unsafe extern "C" fn fhgpc_controller_save(
     unsafe {
         with_ref(ctrl, |c| {
             if written.is_null() {
-                return null("controller_save: written is NULL");
+                return fail(
+                    FHGPC_STATUS_NULL_POINTER,
+                    "controller_save: written is NULL",
+                );
             }
             // SAFETY: the caller's buffer of `len` bytes.
             let Some(buf) = slice_mut(buf, len) else {
-                return null("controller_save: buf is NULL but len > 0");
+                return fail(
+                    FHGPC_STATUS_NULL_POINTER,
+                    "controller_save: buf is NULL but len > 0",
+                );
             };
             match c.save_into(buf) {
                 Ok(n) => {
@@ -380,10 +374,10 @@ pub unsafe extern "C" fn fhgpc_controller_save(
                 }
                 Err(needed) => {
                     written.write(needed);
-                    set_static_error(
+                    fail(
+                        FHGPC_STATUS_BUFFER_TOO_SMALL,
                         "controller_save: buffer too small; *written is the size needed",
-                    );
-                    FHGPC_STATUS_BUFFER_TOO_SMALL
+                    )
                 }
             }
         })
@@ -410,8 +404,12 @@ pub unsafe extern "C" fn fhgpc_controller_load(
     unsafe {
         construct(out, || {
             // SAFETY: the caller's buffer of `len` bytes.
-            let bytes =
-                slice(buf, len).ok_or_else(|| null("controller_load: buf is NULL but len > 0"))?;
+            let bytes = slice(buf, len).ok_or_else(|| {
+                fail(
+                    FHGPC_STATUS_NULL_POINTER,
+                    "controller_load: buf is NULL but len > 0",
+                )
+            })?;
             Controller::load(bytes).map_err(|e| {
                 set_last_error(&format!("controller_load: {e}"));
                 FHGPC_STATUS_INVALID_INPUT

@@ -3,16 +3,84 @@
 
 use core::mem::size_of;
 
-/// Whether the caller's struct at `p` declares the size this library knows.
-/// Reads only the leading `struct_size` field, so a shorter struct from a
-/// different version is never read beyond its end.
+use crate::status::{
+    fail, try_status, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL, FHGPC_STATUS_NULL_POINTER,
+    FHGPC_STATUS_OK,
+};
+
+/// Checks a versioned struct from C before it is read or written: NULL gives
+/// `NULL_POINTER` (message `null_msg`), a `struct_size` other than
+/// `sizeof(T)` gives `wrong_size` (message `size_msg`). Reads only the
+/// leading `struct_size` field, so a shorter struct from a different version
+/// is never read beyond its end.
 ///
 /// # Safety
-/// `p` is non-NULL and points to a struct whose first field is a `u32`.
-pub(crate) unsafe fn has_known_size<T>(p: *const T) -> bool {
-    // SAFETY: every versioned struct starts with `uint32_t struct_size`.
+/// `p` is NULL or points to a struct whose first field is a `u32`.
+pub(crate) unsafe fn check_struct<T>(
+    p: *const T,
+    wrong_size: FhgpcStatus,
+    null_msg: &'static str,
+    size_msg: &'static str,
+) -> Result<(), FhgpcStatus> {
+    if p.is_null() {
+        return Err(fail(FHGPC_STATUS_NULL_POINTER, null_msg));
+    }
+    // SAFETY: non-NULL; every versioned struct starts with `uint32_t struct_size`.
     let declared = unsafe { p.cast::<u32>().read() };
-    usize::try_from(declared) == Ok(size_of::<T>())
+    if usize::try_from(declared) != Ok(size_of::<T>()) {
+        return Err(fail(wrong_size, size_msg));
+    }
+    Ok(())
+}
+
+/// The body of every `fhgpc_*_default`: checks `p` as [`check_struct`] does
+/// and then writes `value()` into it, inside the panic boundary.
+///
+/// # Safety
+/// `p` is NULL or points to a writable struct whose first field is a `u32`.
+pub(crate) unsafe fn fill_default<T>(
+    p: *mut T,
+    wrong_size: FhgpcStatus,
+    null_msg: &'static str,
+    size_msg: &'static str,
+    value: impl FnOnce() -> T,
+) -> FhgpcStatus {
+    crate::panic::guard(|| {
+        // SAFETY: the caller's contract.
+        try_status!(unsafe { check_struct(p, wrong_size, null_msg, size_msg) });
+        // SAFETY: non-NULL and of the size this library knows.
+        unsafe { p.write(value()) };
+        FHGPC_STATUS_OK
+    })
+}
+
+/// Copies each `src` into its caller buffer `(dst, len)`, all or nothing:
+/// `NULL_POINTER` when a `dst` is NULL (message `null_msg`),
+/// `BUFFER_TOO_SMALL` when a `len` is below its `src`'s length (message
+/// `short_msg`), and nothing is written in either case. Longer buffers are
+/// fine: the values beyond `src` are left alone.
+///
+/// # Safety
+/// Each non-NULL `dst` points to `len` writable values, not aliased during
+/// the call.
+pub(crate) unsafe fn copy_out<const N: usize>(
+    parts: [(&[f64], *mut f64, usize); N],
+    null_msg: &'static str,
+    short_msg: &'static str,
+) -> FhgpcStatus {
+    if parts.iter().any(|(_, dst, _)| dst.is_null()) {
+        return fail(FHGPC_STATUS_NULL_POINTER, null_msg);
+    }
+    if parts.iter().any(|(src, _, len)| *len < src.len()) {
+        return fail(FHGPC_STATUS_BUFFER_TOO_SMALL, short_msg);
+    }
+    for (src, dst, len) in parts {
+        // SAFETY: non-NULL caller buffer of `len >= src.len()` values.
+        if let Some(dst) = unsafe { slice_mut(dst, len) } {
+            dst[..src.len()].copy_from_slice(src);
+        }
+    }
+    FHGPC_STATUS_OK
 }
 
 /// `size_of::<T>()` as the `struct_size` field value.

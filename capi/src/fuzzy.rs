@@ -8,12 +8,11 @@
 
 use ts_fuzzy::{Partition, SingletonModel};
 
-use crate::ffi::{checked, first_unbounded, is_nan_bits, slice, slice_mut};
+use crate::ffi::{checked, copy_out, first_unbounded, is_nan_bits, slice, slice_mut};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
-    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
-    FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER,
-    FHGPC_STATUS_OK,
+    fail, invalid_config, try_status, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
+    FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_OK,
 };
 
 /// A singleton fuzzy model (opaque).
@@ -30,9 +29,9 @@ impl Opaque for FhgpcFuzzy {
 /// so no evaluation can overflow.
 pub(crate) const MIN_CORE_SPACING: f64 = 1e-12;
 
-/// Checks cores (and consequents) from C before they reach `ts_fuzzy`: every
-/// value a number within `±1e12`, cores at least `MIN_CORE_SPACING` apart.
-pub(crate) fn check_cores(cores: &[f64]) -> Result<(), String> {
+/// Checks cores from C before they reach `ts_fuzzy`: every value a number
+/// within `±1e12`, cores at least `MIN_CORE_SPACING` apart.
+fn check_cores(cores: &[f64]) -> Result<(), String> {
     if let Some(i) = first_unbounded(cores) {
         return Err(format!("cores[{i}] is NaN, infinite or beyond 1e12"));
     }
@@ -46,6 +45,69 @@ pub(crate) fn check_cores(cores: &[f64]) -> Result<(), String> {
         ));
     }
     Ok(())
+}
+
+/// The partition over the caller's `n_sets` cores (copied), checked by
+/// [`check_cores`] first; a failure is `INVALID_CONFIG` with the message
+/// `"{what}: ..."` naming the index (construction time: allocates).
+///
+/// # Safety
+/// `cores` points to `n_sets` readable values.
+pub(crate) unsafe fn partition_from_c(
+    cores: *const f64,
+    n_sets: usize,
+    what: &str,
+) -> Result<Partition, FhgpcStatus> {
+    // SAFETY: the caller's contract.
+    let c = unsafe { core::slice::from_raw_parts(cores, n_sets) };
+    check_cores(c).map_err(|m| invalid_config(what, m))?;
+    Partition::new(c.to_vec()).map_err(|e| invalid_config(what, e))
+}
+
+/// The caller's `n` consequents, each a number within `±1e12`; otherwise
+/// `INVALID_CONFIG` with the message naming the index (construction time).
+///
+/// # Safety
+/// `d` points to `n` readable values that stay unchanged during the call.
+pub(crate) unsafe fn consequents_from_c<'a>(
+    d: *const f64,
+    n: usize,
+    what: &str,
+) -> Result<&'a [f64], FhgpcStatus> {
+    // SAFETY: the caller's contract.
+    let d = unsafe { core::slice::from_raw_parts(d, n) };
+    match first_unbounded(d) {
+        Some(i) => Err(invalid_config(
+            what,
+            format_args!("consequents[{i}] is NaN, infinite or beyond 1e12"),
+        )),
+        None => Ok(d),
+    }
+}
+
+/// The per-sample replacement of a model's `n` consequents by the caller's
+/// `d[0 .. len]`: NULL `d` is `NULL_POINTER` (message `null_msg`), a length
+/// other than `n` or a value NaN, infinite or beyond `1e12` is
+/// `INVALID_INPUT` (message `bad_msg`).
+///
+/// # Safety
+/// A non-NULL `d` points to `len` readable values that stay unchanged
+/// during the call.
+pub(crate) unsafe fn new_consequents<'a>(
+    d: *const f64,
+    len: usize,
+    n: usize,
+    null_msg: &'static str,
+    bad_msg: &'static str,
+) -> Result<&'a [f64], FhgpcStatus> {
+    if d.is_null() {
+        return Err(fail(FHGPC_STATUS_NULL_POINTER, null_msg));
+    }
+    // SAFETY: non-NULL; the caller's contract.
+    match unsafe { slice(d, len) } {
+        Some(d) if d.len() == n && first_unbounded(d).is_none() => Ok(d),
+        _ => Err(fail(FHGPC_STATUS_INVALID_INPUT, bad_msg)),
+    }
 }
 
 /// `u` moved onto `[c_1, c_n]`: the memberships, value and slope beyond the
@@ -78,27 +140,15 @@ pub unsafe extern "C" fn fhgpc_fuzzy_new(
     unsafe {
         construct(out, || {
             if cores.is_null() || consequents.is_null() {
-                set_static_error("fuzzy_new: cores or consequents is NULL");
-                return Err(FHGPC_STATUS_NULL_POINTER);
+                return Err(fail(
+                    FHGPC_STATUS_NULL_POINTER,
+                    "fuzzy_new: cores or consequents is NULL",
+                ));
             }
             // SAFETY: non-NULL caller arrays of n_sets values.
-            let (c, d) = (
-                core::slice::from_raw_parts(cores, n_sets),
-                core::slice::from_raw_parts(consequents, n_sets),
-            );
-            check_cores(c)
-                .and_then(|()| match first_unbounded(d) {
-                    Some(i) => Err(format!("consequents[{i}] is NaN, infinite or beyond 1e12")),
-                    None => Ok(()),
-                })
-                .and_then(|()| {
-                    let p = Partition::new(c.to_vec()).map_err(|e| e.to_string())?;
-                    SingletonModel::new(p, d.to_vec()).map_err(|e| e.to_string())
-                })
-                .map_err(|msg| {
-                    set_last_error(&format!("fuzzy_new: {msg}"));
-                    FHGPC_STATUS_INVALID_CONFIG
-                })
+            let partition = partition_from_c(cores, n_sets, "fuzzy_new")?;
+            let d = consequents_from_c(consequents, n_sets, "fuzzy_new")?;
+            SingletonModel::new(partition, d.to_vec()).map_err(|e| invalid_config("fuzzy_new", e))
         })
     }
 }
@@ -126,8 +176,10 @@ pub unsafe extern "C" fn fhgpc_fuzzy_n_sets(
     unsafe {
         with_ref(fuzzy, |m| {
             if n_sets_out.is_null() {
-                set_static_error("fuzzy_n_sets: n_sets_out is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
+                return fail(
+                    FHGPC_STATUS_NULL_POINTER,
+                    "fuzzy_n_sets: n_sets_out is NULL",
+                );
             }
             n_sets_out.write(m.partition().len());
             FHGPC_STATUS_OK
@@ -139,8 +191,7 @@ pub unsafe extern "C" fn fhgpc_fuzzy_n_sets(
 /// values are fine (they sit on a shoulder).
 fn check_u(u: f64, msg: &'static str) -> Result<(), FhgpcStatus> {
     if is_nan_bits(u) {
-        set_static_error(msg);
-        return Err(FHGPC_STATUS_INVALID_INPUT);
+        return Err(fail(FHGPC_STATUS_INVALID_INPUT, msg));
     }
     Ok(())
 }
@@ -166,21 +217,18 @@ pub unsafe extern "C" fn fhgpc_fuzzy_memberships(
     unsafe {
         with_ref(fuzzy, |m| {
             if mu.is_null() {
-                set_static_error("fuzzy_memberships: mu is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
+                return fail(FHGPC_STATUS_NULL_POINTER, "fuzzy_memberships: mu is NULL");
             }
-            if let Err(s) = check_u(u, "fuzzy_memberships: u is NaN") {
-                return s;
-            }
+            try_status!(check_u(u, "fuzzy_memberships: u is NaN"));
             let p = m.partition();
             let n = p.len();
+            let short = "fuzzy_memberships: mu_len < n_sets";
             let Some(mu) = slice_mut(mu, mu_len).filter(|b| b.len() >= n) else {
-                set_static_error("fuzzy_memberships: mu_len < n_sets");
-                return FHGPC_STATUS_BUFFER_TOO_SMALL;
+                return fail(FHGPC_STATUS_BUFFER_TOO_SMALL, short);
             };
             match p.memberships_into(onto_cores(p, u), &mut mu[..n]) {
                 Ok(()) => FHGPC_STATUS_OK,
-                Err(_) => FHGPC_STATUS_BUFFER_TOO_SMALL,
+                Err(_) => fail(FHGPC_STATUS_BUFFER_TOO_SMALL, short),
             }
         })
     }
@@ -204,12 +252,9 @@ pub unsafe extern "C" fn fhgpc_fuzzy_eval(
     unsafe {
         with_ref(fuzzy, |m| {
             if value_out.is_null() {
-                set_static_error("fuzzy_eval: value_out is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
+                return fail(FHGPC_STATUS_NULL_POINTER, "fuzzy_eval: value_out is NULL");
             }
-            if let Err(s) = check_u(u, "fuzzy_eval: u is NaN") {
-                return s;
-            }
+            try_status!(check_u(u, "fuzzy_eval: u is NaN"));
             value_out.write(m.eval(onto_cores(m.partition(), u)));
             FHGPC_STATUS_OK
         })
@@ -235,12 +280,9 @@ pub unsafe extern "C" fn fhgpc_fuzzy_slope(
     unsafe {
         with_ref(fuzzy, |m| {
             if slope_out.is_null() {
-                set_static_error("fuzzy_slope: slope_out is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
+                return fail(FHGPC_STATUS_NULL_POINTER, "fuzzy_slope: slope_out is NULL");
             }
-            if let Err(s) = check_u(u, "fuzzy_slope: u is NaN") {
-                return s;
-            }
+            try_status!(check_u(u, "fuzzy_slope: u is NaN"));
             slope_out.write(m.slope(onto_cores(m.partition(), u)));
             FHGPC_STATUS_OK
         })
@@ -263,19 +305,19 @@ pub unsafe extern "C" fn fhgpc_fuzzy_set_consequents(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_mut(fuzzy, |m| {
-            let Some(d) = slice(d, d_len).filter(|_| !d.is_null()) else {
-                set_static_error("fuzzy_set_consequents: d is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
-            };
-            if d.len() != m.partition().len() || first_unbounded(d).is_some() {
-                set_static_error(
-                    "fuzzy_set_consequents: d_len != n_sets, or a value NaN, infinite or beyond 1e12",
-                );
-                return FHGPC_STATUS_INVALID_INPUT;
-            }
+            let d = try_status!(new_consequents(
+                d,
+                d_len,
+                m.partition().len(),
+                "fuzzy_set_consequents: d is NULL",
+                "fuzzy_set_consequents: d_len != n_sets, or a value NaN, infinite or beyond 1e12",
+            ));
             match m.set_consequents(d) {
                 Ok(()) => FHGPC_STATUS_OK,
-                Err(_) => FHGPC_STATUS_INVALID_INPUT,
+                Err(_) => fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "fuzzy_set_consequents: rejected by the model",
+                ),
             }
         })
     }
@@ -297,17 +339,11 @@ pub unsafe extern "C" fn fhgpc_fuzzy_consequents(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_ref(fuzzy, |m| {
-            if d.is_null() {
-                set_static_error("fuzzy_consequents: d is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
-            }
-            let src = m.consequents();
-            let Some(dst) = slice_mut(d, d_len).filter(|b| b.len() >= src.len()) else {
-                set_static_error("fuzzy_consequents: d_len < n_sets");
-                return FHGPC_STATUS_BUFFER_TOO_SMALL;
-            };
-            dst[..src.len()].copy_from_slice(src);
-            FHGPC_STATUS_OK
+            copy_out(
+                [(m.consequents(), d, d_len)],
+                "fuzzy_consequents: d is NULL",
+                "fuzzy_consequents: d_len < n_sets",
+            )
         })
     }
 }

@@ -17,12 +17,14 @@ use gpc_toeplitz::{
     Error, GainStatus, Gpc, GpcSettings, Horizons, Limits, ModelDims, Past, QpStatus, Reference,
 };
 
-use crate::ffi::{all_admissible, checked, has_known_size, is_bounded, slice, slice_mut, Infinity};
+use crate::ffi::{
+    all_admissible, check_struct, checked, copy_out, fill_default, is_bounded, size_u32, slice,
+    Infinity,
+};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
-    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
-    FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
-    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK,
+    fail, invalid_config, try_status, FhgpcStatus, FHGPC_STATUS_INFEASIBLE,
+    FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK,
 };
 
 /// Most `a` or `b` coefficients of a GPC model (as for the controller).
@@ -115,6 +117,11 @@ fn check_model(a: &[f64], b: &[f64], horizon: usize) -> Result<(), &'static str>
     Ok(())
 }
 
+/// Whether `lambda` is a number in `[0, 1e12]` (NaN rejected by bits first).
+fn valid_lambda(lambda: f64) -> bool {
+    is_bounded(lambda) && checked(lambda) >= 0.0
+}
+
 /// Samples over which the predictor's responses are formed.
 fn horizon_of(gpc: &Gpc) -> usize {
     let p = gpc.prediction();
@@ -150,33 +157,30 @@ pub unsafe extern "C" fn fhgpc_gpc_new(
     // SAFETY: forwarded caller contract.
     unsafe {
         construct(out, || {
-            let fail = |msg: &str| {
-                set_last_error(&format!("gpc_new: {msg}"));
-                FHGPC_STATUS_INVALID_CONFIG
-            };
+            const WHAT: &str = "gpc_new";
             let (Some(a), Some(b)) = (slice(a, na), slice(b, nb).filter(|_| !b.is_null())) else {
-                set_static_error("gpc_new: a or b is NULL");
-                return Err(FHGPC_STATUS_NULL_POINTER);
+                return Err(fail(FHGPC_STATUS_NULL_POINTER, "gpc_new: a or b is NULL"));
             };
             let (nd, hp, hc) = (nd as usize, hp as usize, hc as usize);
             if nd > 255 || !(1..=1000).contains(&hp) || !(1..=hp.min(100)).contains(&hc) {
-                return Err(fail(
+                return Err(invalid_config(
+                    WHAT,
                     "nd <= 255, 1 <= hp <= 1000 and 1 <= hc <= min(hp, 100) required",
                 ));
             }
-            if !is_bounded(lambda) || checked(lambda) < 0.0 {
-                return Err(fail("lambda must be a number in [0, 1e12]"));
+            if !valid_lambda(lambda) {
+                return Err(invalid_config(WHAT, "lambda must be a number in [0, 1e12]"));
             }
-            check_model(a, b, nd + hp + nb + na + 1).map_err(fail)?;
+            check_model(a, b, nd + hp + nb + na + 1).map_err(|m| invalid_config(WHAT, m))?;
             let dims = ModelDims { na, nb, nd_max: nd };
             let settings = GpcSettings {
                 lambda,
                 ..GpcSettings::default()
             };
             let mut gpc = Gpc::new(dims, Horizons::after_dead_time(hp, hc), settings)
-                .map_err(|e| fail(&e.to_string()))?;
+                .map_err(|e| invalid_config(WHAT, e))?;
             gpc.update_model_and_dead_time(a, b, nd)
-                .map_err(|e| fail(&e.to_string()))?;
+                .map_err(|e| invalid_config(WHAT, e))?;
             Ok(GpcBlock {
                 gpc,
                 limits: Limits::NONE,
@@ -251,26 +255,16 @@ pub unsafe extern "C" fn fhgpc_gpc_matrices(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_ref(gpc, |g| {
-            if h.is_null() || p.is_null() || q.is_null() {
-                set_static_error("gpc_matrices: h, p or q is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
-            }
             let pred = g.gpc.prediction();
-            let mats = [
-                (pred.h().as_slice(), h, h_len),
-                (pred.p().as_slice(), p, p_len),
-                (pred.q().as_slice(), q, q_len),
-            ];
-            if mats.iter().any(|(src, _, len)| *len < src.len()) {
-                set_static_error("gpc_matrices: a buffer is shorter than its matrix");
-                return FHGPC_STATUS_BUFFER_TOO_SMALL;
-            }
-            for (src, dst, len) in mats {
-                if let Some(dst) = slice_mut(dst, len) {
-                    dst[..src.len()].copy_from_slice(src);
-                }
-            }
-            FHGPC_STATUS_OK
+            copy_out(
+                [
+                    (pred.h().as_slice(), h, h_len),
+                    (pred.p().as_slice(), p, p_len),
+                    (pred.q().as_slice(), q, q_len),
+                ],
+                "gpc_matrices: h, p or q is NULL",
+                "gpc_matrices: a buffer is shorter than its matrix",
+            )
         })
     }
 }
@@ -298,17 +292,17 @@ pub unsafe extern "C" fn fhgpc_gpc_set_model(
     unsafe {
         with_mut(gpc, |g| {
             let (Some(a), Some(b)) = (slice(a, na), slice(b, nb).filter(|_| !b.is_null())) else {
-                set_static_error("gpc_set_model: a or b is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
+                return fail(FHGPC_STATUS_NULL_POINTER, "gpc_set_model: a or b is NULL");
             };
             let d = g.gpc.prediction().dims();
             if na != d.na || nb != d.nb {
-                set_static_error("gpc_set_model: na or nb differs from construction");
-                return FHGPC_STATUS_INVALID_INPUT;
+                return fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "gpc_set_model: na or nb differs from construction",
+                );
             }
             if let Err(msg) = check_model(a, b, horizon_of(&g.gpc)) {
-                set_static_error(msg);
-                return FHGPC_STATUS_INVALID_INPUT;
+                return fail(FHGPC_STATUS_INVALID_INPUT, msg);
             }
             gain_status(g.gpc.update_model(a, b))
         })
@@ -318,14 +312,11 @@ pub unsafe extern "C" fn fhgpc_gpc_set_model(
 fn gain_status(r: Result<GainStatus, Error>) -> FhgpcStatus {
     match r {
         Ok(GainStatus::Ok) => FHGPC_STATUS_OK,
-        Ok(GainStatus::SingularHessian) => {
-            set_static_error("H'H + lambda I is singular: the moves are 0");
-            FHGPC_STATUS_NUMERICAL
-        }
-        Err(e) => {
-            set_static_error(error_message(&e));
-            FHGPC_STATUS_INVALID_INPUT
-        }
+        Ok(GainStatus::SingularHessian) => fail(
+            FHGPC_STATUS_NUMERICAL,
+            "H'H + lambda I is singular: the moves are 0",
+        ),
+        Err(e) => fail(FHGPC_STATUS_INVALID_INPUT, error_message(&e)),
     }
 }
 
@@ -342,9 +333,11 @@ pub unsafe extern "C" fn fhgpc_gpc_set_lambda(gpc: *mut FhgpcGpc, lambda: f64) -
     // SAFETY: forwarded caller contract.
     unsafe {
         with_mut(gpc, |g| {
-            if !is_bounded(lambda) || checked(lambda) < 0.0 {
-                set_static_error("gpc_set_lambda: lambda must be a number in [0, 1e12]");
-                return FHGPC_STATUS_INVALID_INPUT;
+            if !valid_lambda(lambda) {
+                return fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "gpc_set_lambda: lambda must be a number in [0, 1e12]",
+                );
             }
             gain_status(g.gpc.set_lambda(lambda))
         })
@@ -360,30 +353,26 @@ pub unsafe extern "C" fn fhgpc_gpc_set_lambda(gpc: *mut FhgpcGpc, lambda: f64) -
 /// Real-time safe: no allocation, constant time.
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_gpc_limits_default(limits: *mut FhgpcGpcLimits) -> FhgpcStatus {
-    crate::panic::guard(|| {
-        if limits.is_null() {
-            set_static_error("gpc_limits_default: limits is NULL");
-            return FHGPC_STATUS_NULL_POINTER;
-        }
-        // SAFETY: non-NULL; the struct starts with struct_size.
-        if !unsafe { has_known_size(limits) } {
-            set_static_error("gpc_limits_default: struct_size is not sizeof(FhgpcGpcLimits)");
-            return FHGPC_STATUS_INVALID_INPUT;
-        }
-        let l = Limits::NONE;
-        // SAFETY: non-NULL and of the size this library knows.
-        unsafe {
-            limits.write(FhgpcGpcLimits {
-                struct_size: crate::ffi::size_u32::<FhgpcGpcLimits>(),
-                v_min: l.v_min,
-                v_max: l.v_max,
-                dv_max: l.dv_max,
-                y_min: l.y_min,
-                y_max: l.y_max,
-            })
-        };
-        FHGPC_STATUS_OK
-    })
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        fill_default(
+            limits,
+            FHGPC_STATUS_INVALID_INPUT,
+            "gpc_limits_default: limits is NULL",
+            "gpc_limits_default: struct_size is not sizeof(FhgpcGpcLimits)",
+            || {
+                let l = Limits::NONE;
+                FhgpcGpcLimits {
+                    struct_size: size_u32::<FhgpcGpcLimits>(),
+                    v_min: l.v_min,
+                    v_max: l.v_max,
+                    dv_max: l.dv_max,
+                    y_min: l.y_min,
+                    y_max: l.y_max,
+                }
+            },
+        )
+    }
 }
 
 /// Sets the limits used by `fhgpc_gpc_move`.
@@ -402,21 +391,18 @@ pub unsafe extern "C" fn fhgpc_gpc_set_limits(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_mut(gpc, |g| {
-            if limits.is_null() {
-                set_static_error("gpc_set_limits: limits is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
-            }
-            if !has_known_size(limits) {
-                set_static_error("gpc_set_limits: struct_size is not sizeof(FhgpcGpcLimits)");
-                return FHGPC_STATUS_INVALID_INPUT;
-            }
+            try_status!(check_struct(
+                limits,
+                FHGPC_STATUS_INVALID_INPUT,
+                "gpc_set_limits: limits is NULL",
+                "gpc_set_limits: struct_size is not sizeof(FhgpcGpcLimits)",
+            ));
             let l = &*limits;
-            let msg = "gpc_set_limits: NaN, misplaced infinity, huge value or empty set";
+            let bad = "gpc_set_limits: NaN, misplaced infinity, huge value or empty set";
             if !all_admissible(&[l.v_min, l.y_min], Infinity::Minus)
                 || !all_admissible(&[l.v_max, l.dv_max, l.y_max], Infinity::Plus)
             {
-                set_static_error(msg);
-                return FHGPC_STATUS_INVALID_INPUT;
+                return fail(FHGPC_STATUS_INVALID_INPUT, bad);
             }
             let candidate = checked(Limits {
                 v_min: l.v_min,
@@ -426,10 +412,7 @@ pub unsafe extern "C" fn fhgpc_gpc_set_limits(
                 y_max: l.y_max,
             });
             if candidate.validate().is_err() {
-                set_static_error(
-                    "gpc_set_limits: NaN, misplaced infinity, huge value or empty set",
-                );
-                return FHGPC_STATUS_INVALID_INPUT;
+                return fail(FHGPC_STATUS_INVALID_INPUT, bad);
             }
             g.limits = candidate;
             FHGPC_STATUS_OK
@@ -440,7 +423,8 @@ pub unsafe extern "C" fn fhgpc_gpc_set_limits(
 /// A C array: pointer and length.
 type Array = (*const f64, usize);
 
-/// The caller's past and reference, checked (lengths, values by bits).
+/// The caller's past and reference, checked (lengths, values by bits). A
+/// failure has its message recorded.
 unsafe fn borrow_past<'a>(
     gpc: &Gpc,
     dv_past: Array,
@@ -456,20 +440,26 @@ unsafe fn borrow_past<'a>(
         unsafe { slice(y_past.0, y_past.1) },
         unsafe { slice(w.0, w.1) },
     ) else {
-        set_static_error("gpc: dv_past, y_past or w is NULL");
-        return Err(FHGPC_STATUS_NULL_POINTER);
+        return Err(fail(
+            FHGPC_STATUS_NULL_POINTER,
+            "gpc: dv_past, y_past or w is NULL",
+        ));
     };
     if dv.len() != d.n_dv_past() || y.len() != d.n_y_past() || !(w.len() == 1 || w.len() == hp) {
-        set_static_error("gpc: dv_past, y_past or w has the wrong length");
-        return Err(FHGPC_STATUS_INVALID_INPUT);
+        return Err(fail(
+            FHGPC_STATUS_INVALID_INPUT,
+            "gpc: dv_past, y_past or w has the wrong length",
+        ));
     }
     if !all_admissible(dv, Infinity::None)
         || !all_admissible(y, Infinity::None)
         || !all_admissible(w, Infinity::None)
         || !is_bounded(v_prev)
     {
-        set_static_error("gpc: a past value or the reference is NaN, infinite or beyond 1e12");
-        return Err(FHGPC_STATUS_INVALID_INPUT);
+        return Err(fail(
+            FHGPC_STATUS_INVALID_INPUT,
+            "gpc: a past value or the reference is NaN, infinite or beyond 1e12",
+        ));
     }
     let reference = if w.len() == 1 {
         Reference::Constant(w[0])
@@ -514,39 +504,32 @@ pub unsafe extern "C" fn fhgpc_gpc_move(
     unsafe {
         with_mut(gpc, |g| {
             if dv_out.is_null() {
-                set_static_error("gpc_move: dv_out is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
+                return fail(FHGPC_STATUS_NULL_POINTER, "gpc_move: dv_out is NULL");
             }
-            let (past, reference) = match borrow_past(
+            let (past, reference) = try_status!(borrow_past(
                 &g.gpc,
                 (dv_past, n_dv_past),
                 (y_past, n_y_past),
                 v_prev,
                 (w, w_len),
-            ) {
-                Ok(x) => x,
-                Err(s) => return s,
-            };
+            ));
             let limits = g.limits;
             match g.gpc.constrained_move(&past, reference, &limits) {
                 Ok(o) => {
                     dv_out.write(o.dv);
                     match o.status {
                         QpStatus::Optimal => FHGPC_STATUS_OK,
-                        QpStatus::PrimalInfeasible => {
-                            set_static_error("gpc_move: the hard limits conflict");
-                            FHGPC_STATUS_INFEASIBLE
-                        }
-                        QpStatus::IterationLimit | QpStatus::NotConvex => {
-                            set_static_error("gpc_move: the QP failed; previous plan shifted");
-                            FHGPC_STATUS_NUMERICAL
-                        }
+                        QpStatus::PrimalInfeasible => fail(
+                            FHGPC_STATUS_INFEASIBLE,
+                            "gpc_move: the hard limits conflict",
+                        ),
+                        QpStatus::IterationLimit | QpStatus::NotConvex => fail(
+                            FHGPC_STATUS_NUMERICAL,
+                            "gpc_move: the QP failed; previous plan shifted",
+                        ),
                     }
                 }
-                Err(e) => {
-                    set_static_error(error_message(&e));
-                    FHGPC_STATUS_INVALID_INPUT
-                }
+                Err(e) => fail(FHGPC_STATUS_INVALID_INPUT, error_message(&e)),
             }
         })
     }
@@ -574,46 +557,27 @@ pub unsafe extern "C" fn fhgpc_gpc_unconstrained_move(
     unsafe {
         with_ref(gpc, |g| {
             if dv_out.is_null() {
-                set_static_error("gpc_unconstrained_move: dv_out is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
+                return fail(
+                    FHGPC_STATUS_NULL_POINTER,
+                    "gpc_unconstrained_move: dv_out is NULL",
+                );
             }
-            let (past, reference) = match borrow_past(
+            let (past, reference) = try_status!(borrow_past(
                 &g.gpc,
                 (dv_past, n_dv_past),
                 (y_past, n_y_past),
                 0.0,
                 (w, w_len),
-            ) {
-                Ok(x) => x,
-                Err(s) => return s,
-            };
+            ));
             match g.gpc.unconstrained_move(&past, reference) {
                 Ok(dv) => {
                     dv_out.write(dv);
                     FHGPC_STATUS_OK
                 }
-                Err(e) => {
-                    set_static_error(error_message(&e));
-                    FHGPC_STATUS_INVALID_INPUT
-                }
+                Err(e) => fail(FHGPC_STATUS_INVALID_INPUT, error_message(&e)),
             }
         })
     }
-}
-
-/// Copies a vector the handle holds into the caller's buffer.
-unsafe fn copy_out(src: &[f64], dst: *mut f64, len: usize) -> FhgpcStatus {
-    if dst.is_null() {
-        set_static_error("gpc: output buffer is NULL");
-        return FHGPC_STATUS_NULL_POINTER;
-    }
-    // SAFETY: the caller's buffer of `len` values.
-    let Some(d) = (unsafe { slice_mut(dst, len) }).filter(|d| d.len() >= src.len()) else {
-        set_static_error("gpc: output buffer too short");
-        return FHGPC_STATUS_BUFFER_TOO_SMALL;
-    };
-    d[..src.len()].copy_from_slice(src);
-    FHGPC_STATUS_OK
 }
 
 /// Copies the planned moves `dv(k) .. dv(k+hc-1)` of the last
@@ -630,7 +594,15 @@ pub unsafe extern "C" fn fhgpc_gpc_plan(
     len: usize,
 ) -> FhgpcStatus {
     // SAFETY: forwarded caller contract.
-    unsafe { with_ref(gpc, |g| copy_out(g.gpc.plan(), plan, len)) }
+    unsafe {
+        with_ref(gpc, |g| {
+            copy_out(
+                [(g.gpc.plan(), plan, len)],
+                "gpc_plan: plan is NULL",
+                "gpc_plan: len < hc",
+            )
+        })
+    }
 }
 
 /// Copies the free response `f = P dv_p + Q y_p` (`hp` values) of the last
@@ -647,7 +619,15 @@ pub unsafe extern "C" fn fhgpc_gpc_free_response(
     len: usize,
 ) -> FhgpcStatus {
     // SAFETY: forwarded caller contract.
-    unsafe { with_ref(gpc, |g| copy_out(g.gpc.free_response(), f, len)) }
+    unsafe {
+        with_ref(gpc, |g| {
+            copy_out(
+                [(g.gpc.free_response(), f, len)],
+                "gpc_free_response: f is NULL",
+                "gpc_free_response: len < hp",
+            )
+        })
+    }
 }
 
 #[cfg(test)]

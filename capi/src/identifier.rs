@@ -9,14 +9,12 @@
 //! different handles may be used from different threads at once.
 
 use hammerstein_rls::{CovarianceBound, Error, FhIdentifier, RlsSettings, Settings, Structure};
-use ts_fuzzy::Partition;
 
-use crate::ffi::{checked, is_bounded, slice_mut};
-use crate::fuzzy::{check_cores, onto_cores};
+use crate::ffi::{checked, copy_out, is_bounded};
+use crate::fuzzy::{onto_cores, partition_from_c};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
-    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
-    FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER,
+    fail, invalid_config, FhgpcStatus, FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER,
     FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK,
 };
 
@@ -58,25 +56,27 @@ pub unsafe extern "C" fn fhgpc_identifier_new(
     // SAFETY: forwarded caller contract.
     unsafe {
         construct(out, || {
-            let fail = |msg: &str| {
-                set_last_error(&format!("identifier_new: {msg}"));
-                FHGPC_STATUS_INVALID_CONFIG
-            };
+            const WHAT: &str = "identifier_new";
             if cores.is_null() {
-                set_static_error("identifier_new: cores is NULL");
-                return Err(FHGPC_STATUS_NULL_POINTER);
+                return Err(fail(
+                    FHGPC_STATUS_NULL_POINTER,
+                    "identifier_new: cores is NULL",
+                ));
             }
             let (na, nb, nd) = (na as usize, nb as usize, nd as usize);
             if !(1..=8).contains(&na) || !(1..=8).contains(&nb) || nd > 255 {
-                return Err(fail("na and nb must be in 1..=8 and nd at most 255"));
+                return Err(invalid_config(
+                    WHAT,
+                    "na and nb must be in 1..=8 and nd at most 255",
+                ));
             }
             if !(2..=64).contains(&n_sets) {
-                return Err(fail("n_sets must be in 2..=64"));
+                return Err(invalid_config(WHAT, "n_sets must be in 2..=64"));
             }
-            let c = core::slice::from_raw_parts(cores, n_sets);
-            check_cores(c).map_err(|m| fail(&m))?;
+            let partition = partition_from_c(cores, n_sets, WHAT)?;
             if !is_bounded(forgetting) || !is_bounded(p0) || checked(p0) < 1e-12 {
-                return Err(fail(
+                return Err(invalid_config(
+                    WHAT,
                     "forgetting must be in [0.9, 1] and p0 in [1e-12, 1e12]",
                 ));
             }
@@ -89,9 +89,8 @@ pub unsafe extern "C" fn fhgpc_identifier_new(
                 },
                 ..Settings::default()
             };
-            let partition = Partition::new(c.to_vec()).map_err(|e| fail(&e.to_string()))?;
             FhIdentifier::new(partition, Structure { na, nb, nd }, settings)
-                .map_err(|e| fail(&e.to_string()))
+                .map_err(|e| invalid_config(WHAT, e))
         })
     }
 }
@@ -125,21 +124,23 @@ pub unsafe extern "C" fn fhgpc_identifier_update(
     unsafe {
         with_mut(id, |ident| {
             if !is_bounded(u) || !is_bounded(y) {
-                set_static_error("identifier_update: u or y is NaN, infinite or beyond 1e12");
-                return FHGPC_STATUS_INVALID_INPUT;
+                return fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "identifier_update: u or y is NaN, infinite or beyond 1e12",
+                );
             }
             // Beyond the outer cores the memberships are those at them.
             let u = onto_cores(ident.partition(), u);
             match ident.update(u, y) {
                 Ok(_) => FHGPC_STATUS_OK,
-                Err(Error::Overflow) => {
-                    set_static_error("identifier_update: the update overflowed; nothing changed");
-                    FHGPC_STATUS_NUMERICAL
-                }
-                Err(_) => {
-                    set_static_error("identifier_update: u or y rejected");
-                    FHGPC_STATUS_INVALID_INPUT
-                }
+                Err(Error::Overflow) => fail(
+                    FHGPC_STATUS_NUMERICAL,
+                    "identifier_update: the update overflowed; nothing changed",
+                ),
+                Err(_) => fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "identifier_update: u or y rejected",
+                ),
             }
         })
     }
@@ -166,25 +167,15 @@ pub unsafe extern "C" fn fhgpc_identifier_model(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_ref(id, |ident| {
-            if a.is_null() || b.is_null() || d.is_null() {
-                set_static_error("identifier_model: a, b or d is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
-            }
-            let parts = [
-                (ident.a(), a, a_len),
-                (ident.b(), b, b_len),
-                (ident.d(), d, d_len),
-            ];
-            if parts.iter().any(|(src, _, len)| *len < src.len()) {
-                set_static_error("identifier_model: a buffer is shorter than na, nb or n_sets");
-                return FHGPC_STATUS_BUFFER_TOO_SMALL;
-            }
-            for (src, dst, len) in parts {
-                if let Some(dst) = slice_mut(dst, len) {
-                    dst[..src.len()].copy_from_slice(src);
-                }
-            }
-            FHGPC_STATUS_OK
+            copy_out(
+                [
+                    (ident.a(), a, a_len),
+                    (ident.b(), b, b_len),
+                    (ident.d(), d, d_len),
+                ],
+                "identifier_model: a, b or d is NULL",
+                "identifier_model: a buffer is shorter than na, nb or n_sets",
+            )
         })
     }
 }
@@ -209,17 +200,11 @@ pub unsafe extern "C" fn fhgpc_identifier_theta(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_ref(id, |ident| {
-            if theta.is_null() {
-                set_static_error("identifier_theta: theta is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
-            }
-            let src = ident.theta_gfh();
-            let Some(dst) = slice_mut(theta, len).filter(|d| d.len() >= src.len()) else {
-                set_static_error("identifier_theta: len < na + nb n_sets");
-                return FHGPC_STATUS_BUFFER_TOO_SMALL;
-            };
-            dst[..src.len()].copy_from_slice(src);
-            FHGPC_STATUS_OK
+            copy_out(
+                [(ident.theta_gfh(), theta, len)],
+                "identifier_theta: theta is NULL",
+                "identifier_theta: len < na + nb n_sets",
+            )
         })
     }
 }
@@ -242,22 +227,26 @@ pub unsafe extern "C" fn fhgpc_identifier_predict(
     unsafe {
         with_ref(id, |ident| {
             if y_next.is_null() {
-                set_static_error("identifier_predict: y_next is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
+                return fail(
+                    FHGPC_STATUS_NULL_POINTER,
+                    "identifier_predict: y_next is NULL",
+                );
             }
             if !is_bounded(u_now) {
-                set_static_error("identifier_predict: u_now is NaN, infinite or beyond 1e12");
-                return FHGPC_STATUS_INVALID_INPUT;
+                return fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "identifier_predict: u_now is NaN, infinite or beyond 1e12",
+                );
             }
             match ident.predict_next(onto_cores(ident.partition(), u_now)) {
                 Ok(y) => {
                     y_next.write(y);
                     FHGPC_STATUS_OK
                 }
-                Err(_) => {
-                    set_static_error("identifier_predict: prediction failed");
-                    FHGPC_STATUS_NUMERICAL
-                }
+                Err(_) => fail(
+                    FHGPC_STATUS_NUMERICAL,
+                    "identifier_predict: prediction failed",
+                ),
             }
         })
     }
@@ -266,6 +255,7 @@ pub unsafe extern "C" fn fhgpc_identifier_predict(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ts_fuzzy::Partition;
 
     #[test]
     fn clamped_inputs_give_the_same_regressor() {

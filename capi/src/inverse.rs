@@ -12,16 +12,14 @@
 //! Handles are not shared between threads without external locking;
 //! different handles may be used from different threads at once.
 
-use fuzzy_inverse::{AdaptiveInverse, AdaptiveSettings, Inversion};
-use ts_fuzzy::Partition;
+use fuzzy_inverse::{AdaptiveInverse, AdaptiveSettings, Error, Inversion};
 
-use crate::ffi::{checked, first_unbounded, is_bounded, slice, slice_mut};
-use crate::fuzzy::check_cores;
+use crate::ffi::{checked, copy_out, is_bounded};
+use crate::fuzzy::{consequents_from_c, new_consequents, partition_from_c};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
-    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
-    FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER,
-    FHGPC_STATUS_OK,
+    fail, invalid_config, try_status, FhgpcStatus, FHGPC_STATUS_INVALID_INPUT,
+    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_OK,
 };
 
 /// An adaptive fuzzy inverse (opaque).
@@ -55,34 +53,26 @@ pub unsafe extern "C" fn fhgpc_inverse_new(
     // SAFETY: forwarded caller contract.
     unsafe {
         construct(out, || {
-            let fail = |msg: &str| {
-                set_last_error(&format!("inverse_new: {msg}"));
-                FHGPC_STATUS_INVALID_CONFIG
-            };
+            const WHAT: &str = "inverse_new";
             if cores.is_null() || consequents.is_null() {
-                set_static_error("inverse_new: cores or consequents is NULL");
-                return Err(FHGPC_STATUS_NULL_POINTER);
+                return Err(fail(
+                    FHGPC_STATUS_NULL_POINTER,
+                    "inverse_new: cores or consequents is NULL",
+                ));
             }
             if !(2..=64).contains(&n_sets) {
-                return Err(fail("n_sets must be in 2..=64"));
+                return Err(invalid_config(WHAT, "n_sets must be in 2..=64"));
             }
-            let c = core::slice::from_raw_parts(cores, n_sets);
-            let d = core::slice::from_raw_parts(consequents, n_sets);
-            check_cores(c).map_err(|m| fail(&m))?;
-            if let Some(i) = first_unbounded(d) {
-                return Err(fail(&format!(
-                    "consequents[{i}] is NaN, infinite or beyond 1e12"
-                )));
-            }
+            let partition = partition_from_c(cores, n_sets, WHAT)?;
+            let d = consequents_from_c(consequents, n_sets, WHAT)?;
             if !is_bounded(xi) || !(0.0..2.0).contains(&checked(xi)) {
-                return Err(fail("xi must be in [0, 2)"));
+                return Err(invalid_config(WHAT, "xi must be in [0, 2)"));
             }
-            let partition = Partition::new(c.to_vec()).map_err(|e| fail(&e.to_string()))?;
             let settings = AdaptiveSettings {
                 xi,
                 ..AdaptiveSettings::default()
             };
-            AdaptiveInverse::new(partition, d, settings).map_err(|e| fail(&e.to_string()))
+            AdaptiveInverse::new(partition, d, settings).map_err(|e| invalid_config(WHAT, e))
         })
     }
 }
@@ -96,15 +86,38 @@ pub unsafe extern "C" fn fhgpc_inverse_free(inverse: *mut FhgpcInverse) {
     unsafe { free(inverse) }
 }
 
-fn write_inversion(r: Inversion, u_out: *mut f64, clipped: *mut u32) -> FhgpcStatus {
-    // SAFETY: u_out checked non-NULL by the callers; clipped may be NULL.
+/// The body of `fhgpc_inverse_invert` and `_invert_exact`: `map` is the
+/// inversion they differ by; the messages name the call.
+///
+/// # Safety
+/// As for `fhgpc_inverse_invert`.
+unsafe fn invert_with(
+    inverse: *const FhgpcInverse,
+    v: f64,
+    u_out: *mut f64,
+    clipped: *mut u32,
+    map: impl FnOnce(&AdaptiveInverse, f64) -> Result<Inversion, Error>,
+    [null_msg, bad_msg]: [&'static str; 2],
+) -> FhgpcStatus {
+    // SAFETY: forwarded caller contract.
     unsafe {
-        u_out.write(r.u);
-        if !clipped.is_null() {
-            clipped.write(u32::from(r.clipped));
-        }
+        with_ref(inverse, |inv| {
+            if u_out.is_null() {
+                return fail(FHGPC_STATUS_NULL_POINTER, null_msg);
+            }
+            if !is_bounded(v) {
+                return fail(FHGPC_STATUS_INVALID_INPUT, bad_msg);
+            }
+            let Ok(r) = map(inv, checked(v)) else {
+                return fail(FHGPC_STATUS_INVALID_INPUT, bad_msg);
+            };
+            u_out.write(r.u);
+            if !clipped.is_null() {
+                clipped.write(u32::from(r.clipped));
+            }
+            FHGPC_STATUS_OK
+        })
     }
-    FHGPC_STATUS_OK
 }
 
 /// The adaptive inverse `u = sat(g_theta(v) + z)`, saturated to
@@ -125,20 +138,17 @@ pub unsafe extern "C" fn fhgpc_inverse_invert(
 ) -> FhgpcStatus {
     // SAFETY: forwarded caller contract.
     unsafe {
-        with_ref(inverse, |inv| {
-            if u_out.is_null() {
-                set_static_error("inverse_invert: u_out is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
-            }
-            if !is_bounded(v) {
-                set_static_error("inverse_invert: v is NaN, infinite or beyond 1e12");
-                return FHGPC_STATUS_INVALID_INPUT;
-            }
-            match inv.invert(checked(v)) {
-                Ok(r) => write_inversion(r, u_out, clipped),
-                Err(_) => FHGPC_STATUS_INVALID_INPUT,
-            }
-        })
+        invert_with(
+            inverse,
+            v,
+            u_out,
+            clipped,
+            |inv, v| inv.invert(v),
+            [
+                "inverse_invert: u_out is NULL",
+                "inverse_invert: v is NaN, infinite or beyond 1e12",
+            ],
+        )
     }
 }
 
@@ -158,20 +168,17 @@ pub unsafe extern "C" fn fhgpc_inverse_invert_exact(
 ) -> FhgpcStatus {
     // SAFETY: forwarded caller contract.
     unsafe {
-        with_ref(inverse, |inv| {
-            if u_out.is_null() {
-                set_static_error("inverse_invert_exact: u_out is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
-            }
-            if !is_bounded(v) {
-                set_static_error("inverse_invert_exact: v is NaN, infinite or beyond 1e12");
-                return FHGPC_STATUS_INVALID_INPUT;
-            }
-            match inv.antecedents().invert(checked(v)) {
-                Ok(r) => write_inversion(r, u_out, clipped),
-                Err(_) => FHGPC_STATUS_INVALID_INPUT,
-            }
-        })
+        invert_with(
+            inverse,
+            v,
+            u_out,
+            clipped,
+            |inv, v| inv.antecedents().invert(v),
+            [
+                "inverse_invert_exact: u_out is NULL",
+                "inverse_invert_exact: v is NaN, infinite or beyond 1e12",
+            ],
+        )
     }
 }
 
@@ -198,17 +205,24 @@ pub unsafe extern "C" fn fhgpc_inverse_adapt(
     unsafe {
         with_mut(inverse, |inv| {
             if !is_bounded(v) || !is_bounded(u_applied) || !is_bounded(v_model) {
-                set_static_error("inverse_adapt: a value is NaN, infinite or beyond 1e12");
-                return FHGPC_STATUS_INVALID_INPUT;
+                return fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "inverse_adapt: a value is NaN, infinite or beyond 1e12",
+                );
             }
             let c = inv.antecedents().partition().cores();
             if !(c[0]..=c[c.len() - 1]).contains(&checked(u_applied)) {
-                set_static_error("inverse_adapt: u_applied outside [c_1, c_n]");
-                return FHGPC_STATUS_INVALID_INPUT;
+                return fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "inverse_adapt: u_applied outside [c_1, c_n]",
+                );
             }
             match inv.adapt(v, u_applied, v_model) {
                 Ok(_) => FHGPC_STATUS_OK,
-                Err(_) => FHGPC_STATUS_INVALID_INPUT,
+                Err(_) => fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "inverse_adapt: rejected by the inverse; nothing changed",
+                ),
             }
         })
     }
@@ -232,19 +246,19 @@ pub unsafe extern "C" fn fhgpc_inverse_set_forward(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_mut(inverse, |inv| {
-            let Some(d) = slice(d, len).filter(|_| !d.is_null()) else {
-                set_static_error("inverse_set_forward: d is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
-            };
-            if d.len() != inv.consequents().len() || first_unbounded(d).is_some() {
-                set_static_error(
-                    "inverse_set_forward: len != n_sets, or a value NaN, infinite or beyond 1e12",
-                );
-                return FHGPC_STATUS_INVALID_INPUT;
-            }
+            let d = try_status!(new_consequents(
+                d,
+                len,
+                inv.consequents().len(),
+                "inverse_set_forward: d is NULL",
+                "inverse_set_forward: len != n_sets, or a value NaN, infinite or beyond 1e12",
+            ));
             match inv.set_forward(d) {
                 Ok(_) => FHGPC_STATUS_OK,
-                Err(_) => FHGPC_STATUS_INVALID_INPUT,
+                Err(_) => fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "inverse_set_forward: rejected by the inverse; nothing changed",
+                ),
             }
         })
     }
@@ -268,20 +282,15 @@ pub unsafe extern "C" fn fhgpc_inverse_state(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_ref(inverse, |inv| {
-            if theta.is_null() {
-                set_static_error("inverse_state: theta is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
-            }
-            let src = inv.consequents();
-            let Some(dst) = slice_mut(theta, len).filter(|d| d.len() >= src.len()) else {
-                set_static_error("inverse_state: len < n_sets");
-                return FHGPC_STATUS_BUFFER_TOO_SMALL;
-            };
-            dst[..src.len()].copy_from_slice(src);
-            if !z_out.is_null() {
+            let status = copy_out(
+                [(inv.consequents(), theta, len)],
+                "inverse_state: theta is NULL",
+                "inverse_state: len < n_sets",
+            );
+            if status == FHGPC_STATUS_OK && !z_out.is_null() {
                 z_out.write(inv.correction());
             }
-            FHGPC_STATUS_OK
+            status
         })
     }
 }

@@ -12,8 +12,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Once;
 
 use crate::status::{
-    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_INTERNAL,
-    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_OK,
+    fail, set_last_error, FhgpcStatus, FHGPC_STATUS_INTERNAL, FHGPC_STATUS_NULL_POINTER,
+    FHGPC_STATUS_OK,
 };
 
 /// An opaque C handle type (a `[u8; 0]` struct, as rustls-ffi does) and the
@@ -119,8 +119,7 @@ pub(crate) unsafe fn construct<O: Opaque>(
     f: impl FnOnce() -> Result<O::Inner, FhgpcStatus>,
 ) -> FhgpcStatus {
     if out.is_null() {
-        set_static_error("out is NULL");
-        return FHGPC_STATUS_NULL_POINTER;
+        return fail(FHGPC_STATUS_NULL_POINTER, "out is NULL");
     }
     // SAFETY: non-NULL out-pointer from the caller.
     unsafe { out.write(core::ptr::null_mut()) };
@@ -197,11 +196,12 @@ pub(crate) unsafe fn free<O: Opaque>(h: *mut O) {
 }
 
 fn null_handle() -> FhgpcStatus {
-    set_static_error("NULL handle");
-    FHGPC_STATUS_NULL_POINTER
+    fail(FHGPC_STATUS_NULL_POINTER, "NULL handle")
 }
 
 fn poisoned() -> FhgpcStatus {
-    set_static_error("the handle is poisoned by an earlier internal error; free it");
-    FHGPC_STATUS_INTERNAL
+    fail(
+        FHGPC_STATUS_INTERNAL,
+        "the handle is poisoned by an earlier internal error; free it",
+    )
 }

@@ -26,12 +26,12 @@ use miqp_actuator::{
     QpSolver, QpStatus, WarmStart, MAX_BINARIES,
 };
 
-use crate::ffi::{all_admissible, has_known_size, slice, slice_mut, to_u32, Infinity};
+use crate::ffi::{all_admissible, check_struct, copy_out, slice, slice_mut, to_u32, Infinity};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
-    set_last_error, set_static_error, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
-    FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
-    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK, FHGPC_STATUS_TIME_LIMIT,
+    fail, invalid_config, try_status, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
+    FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER,
+    FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK, FHGPC_STATUS_TIME_LIMIT,
 };
 
 /// The largest workspace a handle may be created for: `n_max` variables and
@@ -118,16 +118,11 @@ impl Opaque for FhgpcMiqp {
     type Inner = Workspace<MiqpSolver>;
 }
 
-type Rejected = (FhgpcStatus, &'static str);
-
-fn rejected(status: FhgpcStatus, msg: &'static str) -> Rejected {
-    (status, msg)
-}
-
 /// The caller's problem as a `QpProblem`, after every check that needs no
 /// floating-point comparison: struct size, NULL pointers, dimensions within
 /// the capacity, and each value a number within `±1e12` or an allowed
 /// infinity (by bits, so that no NaN ever reaches the solver's comparisons).
+/// A failure has its message recorded.
 ///
 /// # Safety
 /// `p` is NULL or a valid `FhgpcQpProblem` whose non-NULL arrays have the
@@ -135,43 +130,36 @@ fn rejected(status: FhgpcStatus, msg: &'static str) -> Rejected {
 unsafe fn borrow<'a>(
     p: *const FhgpcQpProblem,
     ws: &'a Capacity,
-) -> Result<QpProblem<'a>, Rejected> {
+) -> Result<QpProblem<'a>, FhgpcStatus> {
     use FHGPC_STATUS_INVALID_INPUT as INVALID;
-    if p.is_null() {
-        return Err(rejected(FHGPC_STATUS_NULL_POINTER, "problem is NULL"));
-    }
-    // SAFETY: non-NULL; the struct starts with struct_size.
-    if !unsafe { has_known_size(p) } {
-        return Err(rejected(
+    // SAFETY: the caller's contract.
+    unsafe {
+        check_struct(
+            p,
             INVALID,
+            "problem is NULL",
             "problem->struct_size is not sizeof(FhgpcQpProblem)",
-        ));
-    }
+        )
+    }?;
     // SAFETY: non-NULL and of the size this library knows.
     let p = unsafe { &*p };
     if p.n == 0 || p.n > ws.n_max {
-        return Err(rejected(INVALID, "n is 0 or above the handle's n_max"));
+        return Err(fail(INVALID, "n is 0 or above the handle's n_max"));
     }
     if !matches!(p.m.checked_add(p.m_eq), Some(rows) if rows <= ws.m_max) {
-        return Err(rejected(INVALID, "m + m_eq is above the handle's m_max"));
+        return Err(fail(INVALID, "m + m_eq is above the handle's m_max"));
     }
     let n = p.n;
     // Within the capacity, so no product overflows.
     let arr = |ptr: *const f64, len: usize, what: &'static str, inf: Infinity| {
         // SAFETY: the caller's contract on the declared lengths.
-        let s = unsafe { slice(ptr, len) }.ok_or((FHGPC_STATUS_NULL_POINTER, what))?;
+        let s = unsafe { slice(ptr, len) }.ok_or_else(|| fail(FHGPC_STATUS_NULL_POINTER, what))?;
         if all_admissible(s, inf) {
             Ok(s)
         } else {
-            Err(rejected(INVALID, what))
+            Err(fail(INVALID, what))
         }
     };
-    if p.h.is_null() || p.f.is_null() {
-        return Err(rejected(
-            FHGPC_STATUS_NULL_POINTER,
-            "problem h or f is NULL",
-        ));
-    }
     let h = arr(
         p.h,
         n * n,
@@ -243,15 +231,63 @@ fn qp_error_message(e: &QpError) -> &'static str {
     }
 }
 
-/// Checks the sizes of a new workspace.
-fn check_capacity(n_max: usize, m_max: usize, what: &str) -> Result<(), FhgpcStatus> {
-    if n_max == 0 || n_max > FHGPC_QP_MAX_DIM || m_max > FHGPC_QP_MAX_DIM {
-        set_last_error(&format!(
-            "{what}: n_max must be in 1..={FHGPC_QP_MAX_DIM} and m_max at most {FHGPC_QP_MAX_DIM}"
-        ));
-        return Err(FHGPC_STATUS_INVALID_CONFIG);
+/// The body of `fhgpc_qp_new` and `fhgpc_miqp_new`: checks the sizes and
+/// wraps the solver `make` builds in a workspace handle.
+///
+/// # Safety
+/// `out` is NULL or writable.
+unsafe fn new_workspace<O, S, E>(
+    out: *mut *mut O,
+    n_max: usize,
+    m_max: usize,
+    what: &str,
+    make: impl FnOnce() -> Result<S, E>,
+) -> FhgpcStatus
+where
+    O: Opaque<Inner = Workspace<S>>,
+    E: core::fmt::Display,
+{
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        construct(out, || {
+            if n_max == 0 || n_max > FHGPC_QP_MAX_DIM || m_max > FHGPC_QP_MAX_DIM {
+                return Err(invalid_config(
+                    what,
+                    format_args!(
+                        "n_max must be in 1..={FHGPC_QP_MAX_DIM} and m_max at most {FHGPC_QP_MAX_DIM}"
+                    ),
+                ));
+            }
+            make()
+                .map(|s| Workspace::new(s, n_max, m_max))
+                .map_err(|e| invalid_config(what, e))
+        })
     }
-    Ok(())
+}
+
+/// The arguments both solves share: the problem, checked against the
+/// workspace, and the caller's buffer `x` of at least `n` values. A failure
+/// has its message recorded.
+///
+/// # Safety
+/// As [`borrow`]; `x` is NULL or points to `x_len` writable values.
+unsafe fn solve_args<'a, 'x>(
+    problem: *const FhgpcQpProblem,
+    ws: &'a Capacity,
+    x: *mut f64,
+    x_len: usize,
+) -> Result<(QpProblem<'a>, &'x mut [f64]), FhgpcStatus> {
+    if x.is_null() {
+        return Err(fail(FHGPC_STATUS_NULL_POINTER, "x is NULL"));
+    }
+    // SAFETY: forwarded caller contract.
+    let p = unsafe { borrow(problem, ws) }?;
+    let n = p.n();
+    // SAFETY: the caller's buffer of x_len values.
+    match unsafe { slice_mut(x, x_len) } {
+        Some(x) if x.len() >= n => Ok((p, &mut x[..n])),
+        _ => Err(fail(FHGPC_STATUS_BUFFER_TOO_SMALL, "x_len < n")),
+    }
 }
 
 /// Creates a QP workspace for problems of up to `n_max` variables and
@@ -273,20 +309,14 @@ pub unsafe extern "C" fn fhgpc_qp_new(
     max_iter: u32,
     out: *mut *mut FhgpcQp,
 ) -> FhgpcStatus {
+    let mut settings = QpSettings::default();
+    if max_iter > 0 {
+        settings.max_iter = max_iter as usize;
+    }
     // SAFETY: forwarded caller contract.
     unsafe {
-        construct(out, || {
-            check_capacity(n_max, m_max, "qp_new")?;
-            let mut settings = QpSettings::default();
-            if max_iter > 0 {
-                settings.max_iter = max_iter as usize;
-            }
+        new_workspace(out, n_max, m_max, "qp_new", || {
             QpSolver::new(n_max, m_max, settings)
-                .map(|s| Workspace::new(s, n_max, m_max))
-                .map_err(|e| {
-                    set_last_error(&format!("qp_new: {e}"));
-                    FHGPC_STATUS_INVALID_CONFIG
-                })
         })
     }
 }
@@ -329,28 +359,10 @@ pub unsafe extern "C" fn fhgpc_qp_solve(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_mut(qp, |ws| {
-            if x.is_null() {
-                set_static_error("qp_solve: x is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
-            }
-            let p = match borrow(problem, &ws.capacity) {
-                Ok(p) => p,
-                Err((status, msg)) => {
-                    set_static_error(msg);
-                    return status;
-                }
-            };
-            let n = p.n();
-            let Some(x) = slice_mut(x, x_len).filter(|x| x.len() >= n) else {
-                set_static_error("qp_solve: x_len < n");
-                return FHGPC_STATUS_BUFFER_TOO_SMALL;
-            };
+            let (p, x) = try_status!(solve_args(problem, &ws.capacity, x, x_len));
             let status = match ws.solver.solve(&p, WarmStart::Cold) {
                 Ok(s) => s,
-                Err(e) => {
-                    set_static_error(qp_error_message(&e));
-                    return FHGPC_STATUS_INVALID_INPUT;
-                }
+                Err(e) => return fail(FHGPC_STATUS_INVALID_INPUT, qp_error_message(&e)),
             };
             if !iterations.is_null() {
                 iterations.write(to_u32(ws.solver.iterations()));
@@ -358,51 +370,47 @@ pub unsafe extern "C" fn fhgpc_qp_solve(
             match status {
                 QpStatus::Optimal => match ws.solver.solution() {
                     Some(sol) => {
-                        x[..n].copy_from_slice(sol);
+                        x.copy_from_slice(sol);
                         FHGPC_STATUS_OK
                     }
-                    None => FHGPC_STATUS_NUMERICAL,
+                    None => fail(
+                        FHGPC_STATUS_NUMERICAL,
+                        "qp_solve: optimal but no solution stored",
+                    ),
                 },
-                QpStatus::PrimalInfeasible => {
-                    set_static_error("qp_solve: the constraints are infeasible");
-                    FHGPC_STATUS_INFEASIBLE
-                }
-                QpStatus::IterationLimit => {
-                    set_static_error("qp_solve: iteration limit before optimality");
-                    FHGPC_STATUS_NUMERICAL
-                }
-                QpStatus::NotConvex => {
-                    set_static_error("qp_solve: H is not positive definite");
-                    FHGPC_STATUS_INVALID_INPUT
-                }
+                QpStatus::PrimalInfeasible => fail(
+                    FHGPC_STATUS_INFEASIBLE,
+                    "qp_solve: the constraints are infeasible",
+                ),
+                QpStatus::IterationLimit => fail(
+                    FHGPC_STATUS_NUMERICAL,
+                    "qp_solve: iteration limit before optimality",
+                ),
+                QpStatus::NotConvex => fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "qp_solve: H is not positive definite",
+                ),
             }
         })
     }
 }
 
 /// Copies a result vector of the last solve, in the numbering of the module
-/// documentation, into the caller's buffer.
+/// documentation, into the caller's buffer; `missing` is the message when
+/// the last solve did not produce it.
 unsafe fn copy_result(
     src: Option<&[f64]>,
     y: *mut f64,
     y_len: usize,
     missing: &'static str,
 ) -> FhgpcStatus {
-    if y.is_null() {
-        set_static_error("y is NULL");
-        return FHGPC_STATUS_NULL_POINTER;
+    const NULL: &str = "y is NULL";
+    match src {
+        // SAFETY: the caller's buffer of y_len values.
+        Some(src) => unsafe { copy_out([(src, y, y_len)], NULL, "y_len < m_eq + m + 2 n") },
+        None if y.is_null() => fail(FHGPC_STATUS_NULL_POINTER, NULL),
+        None => fail(FHGPC_STATUS_INVALID_INPUT, missing),
     }
-    let Some(src) = src else {
-        set_static_error(missing);
-        return FHGPC_STATUS_INVALID_INPUT;
-    };
-    // SAFETY: the caller's buffer of y_len values.
-    let Some(dst) = (unsafe { slice_mut(y, y_len) }).filter(|d| d.len() >= src.len()) else {
-        set_static_error("y_len < m_eq + m + 2 n");
-        return FHGPC_STATUS_BUFFER_TOO_SMALL;
-    };
-    dst[..src.len()].copy_from_slice(src);
-    FHGPC_STATUS_OK
 }
 
 /// After a solve that returned OK: copies the `m_eq + m + 2 n` multipliers
@@ -479,23 +487,17 @@ pub unsafe extern "C" fn fhgpc_miqp_new(
     qp_max_iter: u32,
     out: *mut *mut FhgpcMiqp,
 ) -> FhgpcStatus {
+    let mut settings = MiqpSettings::default();
+    if max_nodes > 0 {
+        settings.max_nodes = max_nodes as usize;
+    }
+    if qp_max_iter > 0 {
+        settings.qp.max_iter = qp_max_iter as usize;
+    }
     // SAFETY: forwarded caller contract.
     unsafe {
-        construct(out, || {
-            check_capacity(n_max, m_max, "miqp_new")?;
-            let mut settings = MiqpSettings::default();
-            if max_nodes > 0 {
-                settings.max_nodes = max_nodes as usize;
-            }
-            if qp_max_iter > 0 {
-                settings.qp.max_iter = qp_max_iter as usize;
-            }
+        new_workspace(out, n_max, m_max, "miqp_new", || {
             MiqpSolver::new(n_max, m_max, settings)
-                .map(|s| Workspace::new(s, n_max, m_max))
-                .map_err(|e| {
-                    set_last_error(&format!("miqp_new: {e}"));
-                    FHGPC_STATUS_INVALID_CONFIG
-                })
         })
     }
 }
@@ -554,71 +556,56 @@ pub unsafe extern "C" fn fhgpc_miqp_solve(
     // SAFETY: forwarded caller contract.
     unsafe {
         with_mut(miqp, |ws| {
-            if x.is_null() {
-                set_static_error("miqp_solve: x is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
-            }
-            let p = match borrow(problem, &ws.capacity) {
-                Ok(p) => p,
-                Err((status, msg)) => {
-                    set_static_error(msg);
-                    return status;
-                }
-            };
-            let n = p.n();
+            let (p, x) = try_status!(solve_args(problem, &ws.capacity, x, x_len));
             if n_binaries > MAX_BINARIES {
-                set_static_error("miqp_solve: more than 64 binaries");
-                return FHGPC_STATUS_INVALID_INPUT;
+                return fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "miqp_solve: more than 64 binaries",
+                );
             }
             let Some(bin) = slice(binaries, n_binaries) else {
-                set_static_error("miqp_solve: binaries is NULL");
-                return FHGPC_STATUS_NULL_POINTER;
+                return fail(FHGPC_STATUS_NULL_POINTER, "miqp_solve: binaries is NULL");
             };
             let inc = if incumbent.is_null() {
                 None
             } else {
-                let s = core::slice::from_raw_parts(incumbent, n);
+                let s = core::slice::from_raw_parts(incumbent, x.len());
                 if !all_admissible(s, Infinity::None) {
-                    set_static_error("miqp_solve: incumbent NaN, infinite or beyond 1e12");
-                    return FHGPC_STATUS_INVALID_INPUT;
+                    return fail(
+                        FHGPC_STATUS_INVALID_INPUT,
+                        "miqp_solve: incumbent NaN, infinite or beyond 1e12",
+                    );
                 }
                 Some(s)
             };
-            let Some(x) = slice_mut(x, x_len).filter(|x| x.len() >= n) else {
-                set_static_error("miqp_solve: x_len < n");
-                return FHGPC_STATUS_BUFFER_TOO_SMALL;
-            };
             let status = match ws.solver.solve(&p, bin, inc) {
                 Ok(s) => s,
-                Err(e) => {
-                    set_static_error(miqp_error_message(&e));
-                    return FHGPC_STATUS_INVALID_INPUT;
-                }
+                Err(e) => return fail(FHGPC_STATUS_INVALID_INPUT, miqp_error_message(&e)),
             };
             if !nodes.is_null() {
                 nodes.write(to_u32(ws.solver.nodes()));
             }
             if let Some(sol) = ws.solver.solution() {
-                x[..n].copy_from_slice(sol);
+                x.copy_from_slice(sol);
             }
             match status {
                 MiqpStatus::Optimal => FHGPC_STATUS_OK,
-                MiqpStatus::Feasible => {
-                    set_static_error("miqp_solve: node limit; best feasible point returned");
-                    FHGPC_STATUS_TIME_LIMIT
-                }
-                MiqpStatus::LimitNoSolution => {
-                    set_static_error("miqp_solve: limit reached before any feasible point");
-                    FHGPC_STATUS_NUMERICAL
-                }
-                MiqpStatus::Infeasible => {
-                    set_static_error("miqp_solve: no assignment of the binaries is feasible");
-                    FHGPC_STATUS_INFEASIBLE
-                }
-                MiqpStatus::NotConvex => {
-                    set_static_error("miqp_solve: H is not positive definite");
-                    FHGPC_STATUS_INVALID_INPUT
-                }
+                MiqpStatus::Feasible => fail(
+                    FHGPC_STATUS_TIME_LIMIT,
+                    "miqp_solve: node limit; best feasible point returned",
+                ),
+                MiqpStatus::LimitNoSolution => fail(
+                    FHGPC_STATUS_NUMERICAL,
+                    "miqp_solve: limit reached before any feasible point",
+                ),
+                MiqpStatus::Infeasible => fail(
+                    FHGPC_STATUS_INFEASIBLE,
+                    "miqp_solve: no assignment of the binaries is feasible",
+                ),
+                MiqpStatus::NotConvex => fail(
+                    FHGPC_STATUS_INVALID_INPUT,
+                    "miqp_solve: H is not positive definite",
+                ),
             }
         })
     }

@@ -86,6 +86,33 @@ pub(crate) fn set_static_error(msg: &'static str) {
     LATEST_IS_STATIC.with(|l| l.set(true));
 }
 
+/// Fails a call: records the static message `msg` (no allocation) and
+/// returns `status`.
+pub(crate) fn fail(status: FhgpcStatus, msg: &'static str) -> FhgpcStatus {
+    set_static_error(msg);
+    status
+}
+
+/// Fails a constructor with `INVALID_CONFIG` and the message
+/// `"{what}: {why}"` (construction time: allocates).
+pub(crate) fn invalid_config(what: &str, why: impl core::fmt::Display) -> FhgpcStatus {
+    set_last_error(&format!("{what}: {why}"));
+    FHGPC_STATUS_INVALID_CONFIG
+}
+
+/// The value of a `Result<T, FhgpcStatus>`, or returns its failure status
+/// (whose message is already recorded) from the enclosing function, as
+/// rustls-ffi's `try_*` macros do.
+macro_rules! try_status {
+    ($e:expr) => {
+        match $e {
+            Ok(v) => v,
+            Err(status) => return status,
+        }
+    };
+}
+pub(crate) use try_status;
+
 /// Copies `bytes` into the caller's buffer as described for
 /// `fhgpc_last_error_message`.
 unsafe fn copy_message(bytes: &[u8], buf: *mut libc::c_char, len: usize) -> usize {
@@ -104,9 +131,10 @@ unsafe fn copy_message(bytes: &[u8], buf: *mut libc::c_char, len: usize) -> usiz
 /// bytes including the terminating NUL; truncated to fit) and returns the
 /// full message length in bytes, without the NUL. With `buf == NULL` or
 /// `len == 0` nothing is written and the length is still returned, so a caller
-/// can size its buffer. The message is that of the latest failed call on this
-/// thread (successful calls leave it alone); an empty message means no error
-/// has been recorded on this thread.
+/// can size its buffer. The message is that of the latest call on this thread
+/// that returned a status other than `FHGPC_STATUS_OK` (every such call
+/// records one; calls returning OK leave it alone); an empty message means
+/// none has been recorded on this thread.
 ///
 /// Real-time safe: no allocation.
 #[no_mangle]

@@ -4,12 +4,8 @@
 
 use fhgpc::{flags, Diagnostics, Mode, Quality, StepInput, StepOutput};
 
-use crate::ffi::{has_known_size, quiet, size_u32, to_u32};
-use crate::panic::guard;
-use crate::status::{
-    set_static_error, FhgpcStatus, FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER,
-    FHGPC_STATUS_OK,
-};
+use crate::ffi::{fill_default, quiet, size_u32, to_u32};
+use crate::status::{FhgpcStatus, FHGPC_STATUS_INVALID_INPUT};
 
 /// `u` at `u_min` or `u_max`.
 pub const FHGPC_FLAG_SATURATED: u32 = 1;
@@ -190,30 +186,26 @@ impl From<&Diagnostics> for FhgpcDiagnostics {
 /// Real-time safe: no allocation, constant time.
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_step_input_default(input: *mut FhgpcStepInput) -> FhgpcStatus {
-    guard(|| {
-        if input.is_null() {
-            set_static_error("fhgpc_step_input_default: input is NULL");
-            return FHGPC_STATUS_NULL_POINTER;
-        }
-        // SAFETY: non-NULL; the caller's struct starts with struct_size.
-        if !unsafe { has_known_size(input) } {
-            set_static_error("fhgpc_step_input_default: struct_size is not sizeof(FhgpcStepInput)");
-            return FHGPC_STATUS_INVALID_INPUT;
-        }
-        let d = StepInput::default();
-        // SAFETY: non-NULL and of the size this library knows.
-        unsafe {
-            input.write(FhgpcStepInput {
-                struct_size: size_u32::<FhgpcStepInput>(),
-                setpoint: d.setpoint,
-                y: d.y,
-                y_quality: d.quality as u32,
-                mode: d.mode as u32,
-                u_applied: d.u_applied,
-            })
-        };
-        FHGPC_STATUS_OK
-    })
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        fill_default(
+            input,
+            FHGPC_STATUS_INVALID_INPUT,
+            "fhgpc_step_input_default: input is NULL",
+            "fhgpc_step_input_default: struct_size is not sizeof(FhgpcStepInput)",
+            || {
+                let d = StepInput::default();
+                FhgpcStepInput {
+                    struct_size: size_u32::<FhgpcStepInput>(),
+                    setpoint: d.setpoint,
+                    y: d.y,
+                    y_quality: d.quality as u32,
+                    mode: d.mode as u32,
+                    u_applied: d.u_applied,
+                }
+            },
+        )
+    }
 }
 
 /// Fills `*output` with zeros (`u` 0, `fallback_level` 0, no flags) and
@@ -226,29 +218,21 @@ pub unsafe extern "C" fn fhgpc_step_input_default(input: *mut FhgpcStepInput) ->
 /// Real-time safe: no allocation, constant time.
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_step_output_default(output: *mut FhgpcStepOutput) -> FhgpcStatus {
-    guard(|| {
-        if output.is_null() {
-            set_static_error("fhgpc_step_output_default: output is NULL");
-            return FHGPC_STATUS_NULL_POINTER;
-        }
-        // SAFETY: non-NULL; the caller's struct starts with struct_size.
-        if !unsafe { has_known_size(output) } {
-            set_static_error(
-                "fhgpc_step_output_default: struct_size is not sizeof(FhgpcStepOutput)",
-            );
-            return FHGPC_STATUS_INVALID_INPUT;
-        }
-        // SAFETY: non-NULL and of the size this library knows.
-        unsafe {
-            output.write(FhgpcStepOutput {
+    // SAFETY: forwarded caller contract.
+    unsafe {
+        fill_default(
+            output,
+            FHGPC_STATUS_INVALID_INPUT,
+            "fhgpc_step_output_default: output is NULL",
+            "fhgpc_step_output_default: struct_size is not sizeof(FhgpcStepOutput)",
+            || FhgpcStepOutput {
                 struct_size: size_u32::<FhgpcStepOutput>(),
                 u: 0.0,
                 fallback_level: 0,
                 flags: 0,
-            })
-        };
-        FHGPC_STATUS_OK
-    })
+            },
+        )
+    }
 }
 
 #[cfg(test)]

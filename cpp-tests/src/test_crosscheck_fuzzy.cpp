@@ -1,45 +1,16 @@
 // fhgpc_fuzzy_* against the direct formulas of the 0th-order TS model over a
-// triangular Ruspini partition (seed 3.10, 3.12), on even and uneven cores:
-//   mu_j(u) = (c_{j+1} - u) / (c_{j+1} - c_j),  mu_{j+1}(u) = (u - c_j) / (c_{j+1} - c_j)
-//   on [c_j, c_{j+1}], flat shoulders beyond the outer cores;
-//   f(u) = sum_j mu_j(u) d_j, and the slope of the segment u lies on.
+// triangular Ruspini partition (seed 3.10, 3.12; eigen_pwl.hpp), on even and
+// uneven cores: memberships, f(u) = sum_j mu_j(u) d_j, and the slope of the
+// segment u lies on.
 #include <Eigen/Dense>
 #include <cstdio>
 #include <random>
 
 #include "check.hpp"
+#include "eigen_pwl.hpp"
 #include "fhgpc.h"
 
 namespace {
-
-Eigen::VectorXd direct_memberships(const Eigen::VectorXd &c, double u) {
-  const Eigen::Index n = c.size();
-  Eigen::VectorXd mu = Eigen::VectorXd::Zero(n);
-  if (u <= c(0)) {
-    mu(0) = 1.0;
-  } else if (u >= c(n - 1)) {
-    mu(n - 1) = 1.0;
-  } else {
-    Eigen::Index j = 0;
-    while (!(u >= c(j) && u < c(j + 1))) ++j;
-    const double h = c(j + 1) - c(j);
-    mu(j) = (c(j + 1) - u) / h;
-    mu(j + 1) = (u - c(j)) / h;
-  }
-  return mu;
-}
-
-// The segment slope at u; the outer segments' slopes beyond the outer cores.
-double direct_slope(const Eigen::VectorXd &c, const Eigen::VectorXd &d, double u) {
-  const Eigen::Index n = c.size();
-  Eigen::Index j = 0;
-  if (u >= c(n - 1)) {
-    j = n - 2;
-  } else if (u > c(0)) {
-    while (!(u >= c(j) && u < c(j + 1))) ++j;
-  }
-  return (d(j + 1) - d(j)) / (c(j + 1) - c(j));
-}
 
 void check_model(const Eigen::VectorXd &c, const Eigen::VectorXd &d, std::mt19937 &gen) {
   const std::size_t n = static_cast<std::size_t>(c.size());
@@ -62,7 +33,7 @@ void check_model(const Eigen::VectorXd &c, const Eigen::VectorXd &d, std::mt1993
   for (double u : points) {
     Eigen::VectorXd mu(n);
     CHECK(fhgpc_fuzzy_memberships(fz, u, mu.data(), n) == FHGPC_STATUS_OK);
-    const Eigen::VectorXd mu_ref = direct_memberships(c, u);
+    const Eigen::VectorXd mu_ref = eigen_pwl::memberships(c, u);
     worst_mu = std::max(worst_mu, (mu - mu_ref).cwiseAbs().maxCoeff());
     CHECK(std::fabs(mu.sum() - 1.0) <= 1e-14);
     CHECK((mu.array() >= 0.0).all());
@@ -73,8 +44,8 @@ void check_model(const Eigen::VectorXd &c, const Eigen::VectorXd &d, std::mt1993
     CHECK(fhgpc_fuzzy_slope(fz, u, &slope) == FHGPC_STATUS_OK);
     const double scale = 1.0 + d.cwiseAbs().maxCoeff();
     worst_f = std::max(worst_f, std::fabs(value - mu_ref.dot(d)) / scale);
-    worst_slope = std::max(worst_slope, std::fabs(slope - direct_slope(c, d, u)) /
-                                            (1.0 + std::fabs(direct_slope(c, d, u))));
+    const double slope_ref = eigen_pwl::slope(c, d, u);
+    worst_slope = std::max(worst_slope, std::fabs(slope - slope_ref) / (1.0 + std::fabs(slope_ref)));
   }
   // Exactly d_j at core c_j.
   for (Eigen::Index j = 0; j < c.size(); ++j) {

@@ -18,6 +18,7 @@
 #include <random>
 
 #include "check.hpp"
+#include "eigen_pwl.hpp"
 #include "fhgpc.h"
 
 namespace {
@@ -39,27 +40,6 @@ double direct_inverse(const Eigen::VectorXd &c, const Eigen::VectorXd &d, double
   return std::nan("");
 }
 
-double forward(const Eigen::VectorXd &c, const Eigen::VectorXd &d, double u) {
-  const Eigen::Index n = c.size();
-  if (u <= c(0)) return d(0);
-  if (u >= c(n - 1)) return d(n - 1);
-  Eigen::Index j = 0;
-  while (!(u >= c(j) && u < c(j + 1))) ++j;
-  const double t = (u - c(j)) / (c(j + 1) - c(j));
-  return (1.0 - t) * d(j) + t * d(j + 1);
-}
-
-double segment_slope(const Eigen::VectorXd &c, const Eigen::VectorXd &d, double u) {
-  const Eigen::Index n = c.size();
-  Eigen::Index j = 0;
-  if (u >= c(n - 1)) {
-    j = n - 2;
-  } else if (u > c(0)) {
-    while (!(u >= c(j) && u < c(j + 1))) ++j;
-  }
-  return (d(j + 1) - d(j)) / (c(j + 1) - c(j));
-}
-
 void exact_inverse(const Eigen::VectorXd &c, const Eigen::VectorXd &d, const char *what) {
   FhgpcInverse *inv = nullptr;
   CHECK(fhgpc_inverse_new(c.data(), d.data(), static_cast<size_t>(c.size()), 0.6, &inv) ==
@@ -79,7 +59,7 @@ void exact_inverse(const Eigen::VectorXd &c, const Eigen::VectorXd &d, const cha
     worst = std::max(worst, std::fabs(u - u_ref));
     worst_adaptive = std::max(worst_adaptive, std::fabs(u_ad - u_ref));
     if ((clipped != 0) != clipped_ref) ++flag_mismatch;
-    if (!clipped_ref && std::fabs(forward(c, d, u) - v) > 1e-12 * (1.0 + std::fabs(v)))
+    if (!clipped_ref && std::fabs(eigen_pwl::value(c, d, u) - v) > 1e-12 * (1.0 + std::fabs(v)))
       ++flag_mismatch;
   }
   std::printf("inverse (%s): max |u_exact - direct| %.2e, max |u_adaptive(new) - direct| %.2e, "
@@ -113,15 +93,15 @@ void adaptation() {
   double z_ref = 0.0, worst_z = 0.0, worst_u = 0.0, worst_theta = 0.0;
   for (int k = 0; k < 200; ++k) {
     const double u_a = U(gen);
-    const double v_model = forward(c, d, u_a);
+    const double v_model = eigen_pwl::value(c, d, u_a);
     const double v = v_model + E(gen);
     CHECK(fhgpc_inverse_adapt(inv, v, u_a, v_model) == FHGPC_STATUS_OK);
-    z_ref = std::clamp(z_ref + xi * (v - v_model) / segment_slope(c, d, u_a), -1.0, 1.0);
+    z_ref = std::clamp(z_ref + xi * (v - v_model) / eigen_pwl::slope(c, d, u_a), -1.0, 1.0);
     CHECK(fhgpc_inverse_state(inv, theta.data(), 6, &z) == FHGPC_STATUS_OK);
     worst_z = std::max(worst_z, std::fabs(z - z_ref));
     worst_theta = std::max(worst_theta, (theta - c).cwiseAbs().maxCoeff());
     // The adaptive inverse is the exact one shifted by z, saturated to the cores.
-    const double v_next = forward(c, d, U(gen));
+    const double v_next = eigen_pwl::value(c, d, U(gen));
     bool clipped = false;
     const double u_expect = std::clamp(direct_inverse(c, d, v_next, clipped) + z_ref, 0.0, 1.0);
     double u = std::nan("");
@@ -142,14 +122,14 @@ void adaptation() {
     FhgpcInverse *fresh = nullptr;
     CHECK(fhgpc_inverse_new(c.data(), d.data(), 6, xi, &fresh) == FHGPC_STATUS_OK);
     if (fresh) {
-      const double v_model = forward(c, d, 0.5);  // between d(2) and d(3)
+      const double v_model = eigen_pwl::value(c, d, 0.5);  // between d(2) and d(3)
       const double w2 = (d(3) - v_model) / (d(3) - d(2)), w3 = 1.0 - w2;
       const double u_a = 0.55;
       const double e_before = u_a - 0.5;  // g_θ(v_model) = 0.5 at θ = c
       CHECK(fhgpc_inverse_adapt(fresh, v_model, u_a, v_model) == FHGPC_STATUS_OK);
       CHECK(fhgpc_inverse_state(fresh, theta.data(), 6, nullptr) == FHGPC_STATUS_OK);
       const Eigen::VectorXd moved = theta - c;
-      const double e_after = u_a - forward(d, theta, v_model);  // sets cored at d, consequents θ
+      const double e_after = u_a - eigen_pwl::value(d, theta, v_model);  // sets cored at d, consequents θ
       int changed = 0;
       for (int j = 0; j < 6; ++j) changed += moved(j) != 0.0;
       std::printf("adaptive inverse, inconsistent pair from P = p0 I: error %.4f -> %.2e, "

@@ -96,7 +96,7 @@ void fuzzy() {
   CHECK(fhgpc_fuzzy_new(decreasing, d, 5, &f) == FHGPC_STATUS_INVALID_CONFIG && f == nullptr);
   CHECK(last_error().find("cores[2]") != std::string::npos);
   for (double bad : special_values()) {
-    if (!is_nan_bits(bad) && std::fabs(bad) <= 1e12) continue;
+    if (admissible(bad)) continue;
     double c2[5], d2[5];
     std::memcpy(c2, cores, sizeof c2);
     std::memcpy(d2, d, sizeof d2);
@@ -147,7 +147,7 @@ void fuzzy() {
   const double d_bad_len[] = {0, 1, 2, 3};
   CHECK(fhgpc_fuzzy_set_consequents(f, d_bad_len, 4) == FHGPC_STATUS_INVALID_INPUT);
   for (double bad : special_values()) {
-    if (!is_nan_bits(bad) && std::fabs(bad) <= 1e12) continue;
+    if (admissible(bad)) continue;
     double d2[5] = {0, 1, 2, 3, 4};
     d2[2] = bad;
     CHECK(fhgpc_fuzzy_set_consequents(f, d2, 5) == FHGPC_STATUS_INVALID_INPUT);
@@ -160,31 +160,6 @@ void fuzzy() {
   fhgpc_fuzzy_free(nullptr);
 }
 
-
-// min (x0-1)^2 + (x1-2.5)^2  s.t.  x0 + x1 <= 1, x >= 0: x = (0, 1).
-struct SmallQp {
-  double h[4] = {2, 0, 0, 2};
-  double f[2] = {-2, -5};
-  double a[2] = {1, 1};
-  double b[1] = {1};
-  double lb[2] = {0, 0};
-  double ub[2] = {inf(), inf()};
-  FhgpcQpProblem view() {
-    FhgpcQpProblem p;
-    std::memset(&p, 0, sizeof p);
-    p.struct_size = sizeof p;
-    p.n = 2;
-    p.m = 1;
-    p.m_eq = 0;
-    p.h = h;
-    p.f = f;
-    p.a = a;
-    p.b = b;
-    p.lb = lb;
-    p.ub = ub;
-    return p;
-  }
-};
 
 void qp() {
   FhgpcQp *q = reinterpret_cast<FhgpcQp *>(uintptr_t(0x10));
@@ -229,7 +204,7 @@ void qp() {
   // Every array with every non-admissible value.
   for (int k = 0; k < 6; ++k) {
     for (double bad : special_values()) {
-      const bool number = !is_nan_bits(bad) && std::fabs(bad) <= 1e12;
+      const bool number = admissible(bad);
       const bool allowed_inf = (bad == inf() && (k == 3 || k == 5)) || (bad == -inf() && k == 4);
       if (number || allowed_inf) continue;
       SmallQp e;
@@ -293,16 +268,12 @@ void miqp() {
   CHECK(fhgpc_miqp_new(2, 1, 0, 0, nullptr) == FHGPC_STATUS_NULL_POINTER);
   CHECK(fhgpc_miqp_new(2, 1, 0, 0, &s) == FHGPC_STATUS_OK && s != nullptr);
   // min (x0-0.6)^2 + (x1-0.4)^2, x binary, x0 + x1 <= 1: x = (1, 0).
-  double h[4] = {2, 0, 0, 2}, f[2] = {-1.2, -0.8}, a[2] = {1, 1}, b[1] = {1};
-  FhgpcQpProblem p;
-  std::memset(&p, 0, sizeof p);
-  p.struct_size = sizeof p;
-  p.n = 2;
-  p.m = 1;
-  p.h = h;
-  p.f = f;
-  p.a = a;
-  p.b = b;
+  SmallQp e;
+  e.f[0] = -1.2;
+  e.f[1] = -0.8;
+  FhgpcQpProblem p = e.view();
+  p.lb = nullptr;
+  p.ub = nullptr;
   const size_t bin[2] = {0, 1};
   double x[2] = {7, 7};
   uint32_t nodes = 0;
@@ -316,7 +287,7 @@ void miqp() {
   std::vector<size_t> many(65, 0);
   CHECK(fhgpc_miqp_solve(s, &p, many.data(), 65, nullptr, x, 2, &nodes) == FHGPC_STATUS_INVALID_INPUT);
   for (double bad : special_values()) {
-    if (!is_nan_bits(bad) && std::fabs(bad) <= 1e12) continue;
+    if (admissible(bad)) continue;
     const double inc[2] = {bad, 0.0};
     CHECK(fhgpc_miqp_solve(s, &p, bin, 2, inc, x, 2, &nodes) == FHGPC_STATUS_INVALID_INPUT);
   }
@@ -324,7 +295,7 @@ void miqp() {
   CHECK(fhgpc_miqp_solve(s, &p, bin, 2, nullptr, x, 2, &nodes) == FHGPC_STATUS_OK);
   CHECK(x[0] == 1.0 && x[1] == 0.0 && nodes >= 1);
   // Infeasible: x0 + x1 <= -0.5 over binaries.
-  b[0] = -0.5;
+  e.b[0] = -0.5;
   x[0] = x[1] = 7;
   CHECK(fhgpc_miqp_solve(s, &p, bin, 2, nullptr, x, 2, &nodes) == FHGPC_STATUS_INFEASIBLE);
   CHECK(x[0] == 7 && x[1] == 7);
@@ -482,11 +453,17 @@ double run_loop(FhgpcController *c, Plant &plant, int k0, int n) {
   return u;
 }
 
-FhgpcDiagnostics diagnostics_of(const FhgpcController *c) {
-  FhgpcDiagnostics d;
-  d.struct_size = sizeof d;
-  CHECK(fhgpc_controller_diagnostics(c, &d) == FHGPC_STATUS_OK);
-  return d;
+// Runs `n` samples of twin loops from sample k0, a on pa and b on pb: every
+// sample OK and the two inputs bit-identical.
+void run_twins(FhgpcController *a, Plant &pa, FhgpcController *b, Plant &pb, int k0, int n) {
+  for (int k = k0; k < k0 + n; ++k) {
+    double ua = 0, ub = 0;
+    CHECK(fhgpc_controller_step(a, setpoint_at(k), pa.y, &ua) == FHGPC_STATUS_OK);
+    CHECK(fhgpc_controller_step(b, setpoint_at(k), pb.y, &ub) == FHGPC_STATUS_OK);
+    CHECK(ua == ub);
+    pa.step(ua);
+    pb.step(ub);
+  }
 }
 
 void controller_per_sample() {
@@ -510,7 +487,7 @@ void controller_per_sample() {
   FhgpcDiagnostics before = diagnostics_of(a);
   const std::vector<double> model_before = model_of(a, cfg);
   for (double bad : special_values()) {
-    if (!is_nan_bits(bad) && std::fabs(bad) <= 1e12) continue;
+    if (admissible(bad)) continue;
     u = 42.0;
     CHECK(fhgpc_controller_step(a, setpoint_at(60), bad, &u) == FHGPC_STATUS_INVALID_INPUT);
     CHECK(u == before.u);
@@ -522,14 +499,7 @@ void controller_per_sample() {
   CHECK(diagnostics_of(a).steps == steps);
   CHECK(model_of(a, cfg) == model_before);
   // Kept its state: from here a and b run bit-identical loops.
-  for (int k = 60; k < 120; ++k) {
-    double ua = 0, ub = 0;
-    CHECK(fhgpc_controller_step(a, setpoint_at(k), pa.y, &ua) == FHGPC_STATUS_OK);
-    CHECK(fhgpc_controller_step(b, setpoint_at(k), pb.y, &ub) == FHGPC_STATUS_OK);
-    CHECK(ua == ub);
-    pa.step(ua);
-    pb.step(ub);
-  }
+  run_twins(a, pa, b, pb, 60, 60);
   CHECK(model_of(a, cfg) == model_of(b, cfg));
 
   // step_ex: NULL pointers, unknown struct sizes (nothing written), unknown
@@ -615,6 +585,39 @@ void controller_per_sample() {
   fhgpc_controller_free(b);
 }
 
+// Every status other than OK records its own message and OK leaves the
+// last one alone (ABI.md: a failed call sets the thread's message; after a
+// TIME_LIMIT, NUMERICAL or INFEASIBLE sample the host must not read a stale
+// one). A backlash loop with a node limit of 2 returns TIME_LIMIT on most
+// samples.
+void controller_statuses_have_messages() {
+  FhgpcConfig cfg = small_config();
+  cfg.backlash = 0.05;
+  FhgpcTuning t;
+  t.struct_size = sizeof t;
+  CHECK(fhgpc_tuning_default(&t) == FHGPC_STATUS_OK);
+  t.mip_max_nodes = 2;
+  FhgpcController *c = nullptr;
+  CHECK(fhgpc_controller_new_ex(&cfg, &t, &c) == FHGPC_STATUS_OK);
+  Plant plant;
+  int time_limit = 0, stale = 0, overwritten = 0;
+  for (int k = 0; k < 200; ++k) {
+    double x = 0, u = 0;
+    CHECK(fhgpc_fuzzy_eval(nullptr, 0.0, &x) == FHGPC_STATUS_NULL_POINTER);
+    const std::string before = last_error();
+    const FhgpcStatus s = fhgpc_controller_step(c, setpoint_at(k), plant.y, &u);
+    plant.step(u);
+    if (s == FHGPC_STATUS_TIME_LIMIT) ++time_limit;
+    if (s != FHGPC_STATUS_OK && last_error() == before) ++stale;
+    if (s == FHGPC_STATUS_OK && last_error() != before) ++overwritten;
+  }
+  std::printf("backlash loop, 2 nodes: %d of 200 samples TIME_LIMIT\n", time_limit);
+  CHECK(time_limit > 0);
+  CHECK(stale == 0);
+  CHECK(overwritten == 0);
+  fhgpc_controller_free(c);
+}
+
 void controller_save_load() {
   const FhgpcConfig cfg = small_config();
   FhgpcController *a = nullptr;
@@ -676,14 +679,7 @@ void controller_save_load() {
   CHECK(fhgpc_controller_load(buf.data(), buf.size(), &b) == FHGPC_STATUS_OK && b != nullptr);
   CHECK(diagnostics_of(b).steps == 80);
   Plant pb = pa;
-  for (int k = 80; k < 160; ++k) {
-    double ua = 0, ub = 0;
-    CHECK(fhgpc_controller_step(a, setpoint_at(k), pa.y, &ua) == FHGPC_STATUS_OK);
-    CHECK(fhgpc_controller_step(b, setpoint_at(k), pb.y, &ub) == FHGPC_STATUS_OK);
-    CHECK(ua == ub);
-    pa.step(ua);
-    pb.step(ub);
-  }
+  run_twins(a, pa, b, pb, 80, 80);
   fhgpc_controller_free(a);
   fhgpc_controller_free(b);
 }
@@ -875,7 +871,7 @@ void identifier() {
   // Misuse: nothing changes.
   CHECK(fhgpc_identifier_update(nullptr, 0.5, 0.5) == FHGPC_STATUS_NULL_POINTER);
   for (double v : special_values()) {
-    if (!is_nan_bits(v) && std::fabs(v) <= 1e12) continue;
+    if (admissible(v)) continue;
     CHECK(fhgpc_identifier_update(id, v, 0.5) == FHGPC_STATUS_INVALID_INPUT);
     CHECK(fhgpc_identifier_update(id, 0.5, v) == FHGPC_STATUS_INVALID_INPUT);
     CHECK(fhgpc_identifier_predict(id, v, &y_next) == FHGPC_STATUS_INVALID_INPUT);
@@ -934,7 +930,7 @@ void inverse() {
   CHECK(fhgpc_inverse_invert(nullptr, 0.5, &u, nullptr) == FHGPC_STATUS_NULL_POINTER);
   CHECK(fhgpc_inverse_invert(inv, 0.5, nullptr, nullptr) == FHGPC_STATUS_NULL_POINTER);
   for (double v : special_values()) {
-    if (!is_nan_bits(v) && std::fabs(v) <= 1e12) continue;
+    if (admissible(v)) continue;
     CHECK(fhgpc_inverse_invert(inv, v, &u, nullptr) == FHGPC_STATUS_INVALID_INPUT);
     CHECK(fhgpc_inverse_invert_exact(inv, v, &u, nullptr) == FHGPC_STATUS_INVALID_INPUT);
     CHECK(fhgpc_inverse_adapt(inv, v, 0.5, 0.3) == FHGPC_STATUS_INVALID_INPUT);
@@ -980,6 +976,7 @@ int main() {
   inverse();
   controller_construction();
   controller_per_sample();
+  controller_statuses_have_messages();
   controller_save_load();
   return finish("test_misuse");
 }

@@ -35,13 +35,6 @@ FhgpcStepOutput run(FhgpcController *c, const FhgpcStepInput &in, FhgpcStatus *s
   return out;
 }
 
-FhgpcDiagnostics diagnostics_of(const FhgpcController *c) {
-  FhgpcDiagnostics d;
-  d.struct_size = sizeof d;
-  CHECK(fhgpc_controller_diagnostics(c, &d) == FHGPC_STATUS_OK);
-  return d;
-}
-
 // step == step_ex(GOOD, AUTO, NaN), on twin controllers in twin loops.
 void step_is_step_ex() {
   const FhgpcConfig cfg = small_config();
