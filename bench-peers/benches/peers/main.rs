@@ -5,7 +5,7 @@
 //!
 //! Every solver solves the same QP per instance: min ½xᵀHx + fᵀx subject to
 //! `lb <= x <= ub` and `vmin − vprev <= L x <= vmax − vprev`, each in its
-//! own native form (the project's solver and `benches/gpc_qp.rs`: `2 Hc`
+//! own native form (the project's solver, as in `benches/gpc_qp.rs`: `2 Hc`
 //! one-sided rows `[L; −L]` and bounds; DAQP: `Hc` two-sided rows and bounds;
 //! OSQP: two-sided rows `[L; I]`; Clarabel: `4 Hc` one-sided rows). Each
 //! solver is set up once per size (`H` and the rows are fixed there; each
@@ -13,7 +13,8 @@
 //! from the solver's input buffers, so DAQP's, OSQP's and Clarabel's data
 //! updates are timed, as the project's solver's handling of `f` and `b` is.
 //!
-//! - project: `WarmStart::Cold` (empty working set before each solve).
+//! - project: `QpSolver::setup` once per size, then per instance
+//!   `solve_vectors` with `WarmStart::Cold` (empty working set).
 //! - DAQP cold: working set cleared, then `f` and the bounds updated.
 //! - DAQP warm: the previous instance's optimal working set is restored (and
 //!   factorised by DAQP) before each solve.
@@ -41,7 +42,7 @@ mod osqp_peer;
 use clarabel_peer::Clarabel;
 use common::{load, median_p99, time_per_call, Size};
 use daqp::{Daqp, EXIT_OPTIMAL};
-use miqp_actuator::{QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart};
+use miqp_actuator::{QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, QpVectors, WarmStart};
 use osqp_peer::Osqp;
 use std::hint::black_box;
 
@@ -105,6 +106,11 @@ fn sweep(s: &Size, count: usize, reps: [usize; 6]) -> Vec<Series> {
     let mut cl = Clarabel::new(s, None);
     let mut ct = Clarabel::new(s, Some(CLARABEL_REF_TOL));
     let mut b = vec![0.0; 2 * n];
+    s.rhs_to(0, &mut b);
+    let rows = QpProblem::new(&s.h, &s.inst[0].0)
+        .with_inequalities(&s.a, &b)
+        .with_bounds(&s.lb, &s.ub);
+    project.setup(&rows).expect("QpSolver::setup");
     let mut x_ref = vec![0.0; n];
     let mut out: Vec<Series> = reps
         .iter()
@@ -127,12 +133,16 @@ fn sweep(s: &Size, count: usize, reps: [usize; 6]) -> Vec<Series> {
         dq.save_working_set();
 
         s.rhs_to(k, &mut b);
-        let p = QpProblem::new(&s.h, &s.inst[k].0)
-            .with_inequalities(&s.a, &b)
-            .with_bounds(&s.lb, &s.ub);
+        let v = QpVectors {
+            f: &s.inst[k].0,
+            b: &b,
+            b_eq: &[],
+            lb: Some(&s.lb),
+            ub: Some(&s.ub),
+        };
         let mut status = Ok(QpStatus::IterationLimit);
         let t = time_per_call(reps[PROJECT], || {
-            status = black_box(project.solve(black_box(&p), WarmStart::Cold))
+            status = black_box(project.solve_vectors(black_box(&v), WarmStart::Cold))
         });
         let ok = status == Ok(QpStatus::Optimal);
         let x = if ok { project.solution().unwrap() } else { &[] };
