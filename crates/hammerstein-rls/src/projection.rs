@@ -350,9 +350,9 @@ impl Rank1Projection {
                 // Below the tolerance, g ≈ 0 and the iterate is converged.
                 self.gradient();
                 if self.solve_with_factor() {
-                    let (converged, full) = self.converged(settings);
+                    let (converged, short, full) = self.converged(settings);
                     if converged {
-                        self.try_final_step(theta_hat, w);
+                        self.finish(short, theta_hat, w);
                         return ProjectionStatus::Converged { iterations: it };
                     }
                     reuse = full <= CHORD_CONTRACTION * previous;
@@ -367,9 +367,9 @@ impl Rank1Projection {
                 }
                 self.factor_ready = true;
                 self.factor_age = 0;
-                let (converged, _) = self.converged(settings);
+                let (converged, short, _) = self.converged(settings);
                 if converged {
-                    self.try_final_step(theta_hat, w);
+                    self.finish(short, theta_hat, w);
                     return ProjectionStatus::Converged { iterations: it };
                 }
             }
@@ -409,8 +409,9 @@ impl Rank1Projection {
     /// Whether the step in `delta` is below the tolerance, or the cost
     /// decrease it predicts (the Gauss–Newton decrement gᵀδ) is below the
     /// resolution of the cost itself: in poorly excited directions (W small)
-    /// a step can be long yet change nothing. Also returns `|δ|∞`.
-    fn converged(&self, settings: &ProjectionSettings) -> (bool, f64) {
+    /// a step can be long yet change nothing. Returns whether converged,
+    /// whether by the step's length, and `|δ|∞`.
+    fn converged(&self, settings: &ProjectionSettings) -> (bool, bool, f64) {
         let xmax = self.x.iter().fold(0.0f64, |s, v| s.max(v.abs()));
         let full = self.delta.iter().fold(0.0f64, |s, v| s.max(v.abs()));
         let decrement: f64 = self.grad.iter().zip(&self.delta).map(|(g, d)| g * d).sum();
@@ -420,22 +421,29 @@ impl Rank1Projection {
             .zip(&self.wr)
             .map(|(r, w)| (r * w).abs())
             .sum();
-        let converged =
-            full <= settings.tolerance * (1.0 + xmax) || decrement <= COST_RESOLUTION * resolution;
-        (converged, full)
+        let short = full <= settings.tolerance * (1.0 + xmax);
+        (
+            short || decrement <= COST_RESOLUTION * resolution,
+            short,
+            full,
+        )
     }
 
-    /// Takes the (tiny) final step once if it does not increase the cost.
-    fn try_final_step(&mut self, theta_hat: &[f64], w: &[f64]) {
-        let m = self.m();
-        for i in 0..m {
+    /// Takes the final step of a converged iteration if it is not below the
+    /// tolerance (convergence by the decrement: long, but changing nothing)
+    /// and does not increase the cost; a step below the tolerance is left out.
+    fn finish(&mut self, short: bool, theta_hat: &[f64], w: &[f64]) {
+        self.warm = true;
+        if short {
+            return;
+        }
+        for i in 0..self.m() {
             self.trial[i] = self.x[i] + self.delta[i];
         }
         if self.cost_change_of_trial(w) <= 0.0 {
             self.accept_trial(theta_hat);
             balance(&mut self.x, self.na, self.nb);
         }
-        self.warm = true;
     }
 
     /// `g = JᵀW r` at the current iterate.
@@ -574,22 +582,22 @@ impl Rank1Projection {
         }
     }
 
-    /// Cholesky factorisation of `jwj` in place (lower triangle, row by
-    /// row); false if not positive definite.
+    /// Cholesky factorisation `L Lᵀ` of `jwj` in place (lower triangle, row
+    /// by row), with `1 / L_ii` stored on the diagonal so that the solves
+    /// multiply instead of divide; false if not positive definite.
     fn factorise(&mut self) -> bool {
         let m = self.m();
         for i in 0..m {
             let (done, rest) = self.jwj.split_at_mut(i * m);
             let row = &mut rest[..m];
             for (j, lj) in done.chunks_exact(m).enumerate() {
-                let t = row[j] - dot(&row[..j], &lj[..j]);
-                row[j] = t / lj[j];
+                row[j] = (row[j] - dot(&row[..j], &lj[..j])) * lj[j];
             }
             let s = row[i] - dot(&row[..i], &row[..i]);
             if !(s > 0.0 && s.is_finite()) {
                 return false;
             }
-            row[i] = s.sqrt();
+            row[i] = 1.0 / s.sqrt();
         }
         true
     }
@@ -600,10 +608,10 @@ impl Rank1Projection {
         let y = &mut self.delta;
         y.copy_from_slice(&self.grad);
         for (i, row) in self.jwj.chunks_exact(m).enumerate() {
-            y[i] = (y[i] - dot(&row[..i], &y[..i])) / row[i];
+            y[i] = (y[i] - dot(&row[..i], &y[..i])) * row[i];
         }
         for (i, row) in self.jwj.chunks_exact(m).enumerate().rev() {
-            let yi = y[i] / row[i];
+            let yi = y[i] * row[i];
             y[i] = yi;
             axpy(-yi, &row[..i], &mut y[..i]);
         }
@@ -644,8 +652,9 @@ fn balance(x: &mut [f64], na: usize, nb: usize) {
     let ndn = d.iter().map(|v| v * v).sum::<f64>().sqrt();
     if nbn > 0.0 && ndn > 0.0 && nbn.is_finite() && ndn.is_finite() {
         let t = (ndn / nbn).sqrt();
+        let inv = 1.0 / t;
         b.iter_mut().for_each(|v| *v *= t);
-        d.iter_mut().for_each(|v| *v /= t);
+        d.iter_mut().for_each(|v| *v *= inv);
     }
 }
 

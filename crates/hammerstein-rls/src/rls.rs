@@ -343,7 +343,14 @@ impl Rls {
         for (i, x) in self.w.iter_mut().enumerate() {
             *x = if i % (n + 1) == 0 { 1.0 / p } else { 0.0 };
         }
-        self.apply_bound();
+        if self.apply_bound() {
+            let t = &self.inv_scale;
+            for (row, ti) in self.w.chunks_exact_mut(n).zip(t) {
+                for (w, tj) in row.iter_mut().zip(t) {
+                    *w *= ti * tj;
+                }
+            }
+        }
         Ok(())
     }
 
@@ -449,17 +456,6 @@ impl Rls {
             }
             self.k[j] = gj;
         }
-        // W ← λ W + φφᵀ, the information form of (3.22); φφᵀ only over the
-        // non-zeros of φ.
-        for x in self.w.iter_mut() {
-            *x *= lambda;
-        }
-        for &i in &self.nz {
-            let row = &mut self.w[i * n..(i + 1) * n];
-            for &j in &self.nz {
-                row[j] += phi[i] * phi[j];
-            }
-        }
         let scale = eps / alpha;
         for (t, k) in self.theta.iter_mut().zip(&self.k) {
             *t += k * scale;
@@ -468,6 +464,14 @@ impl Rls {
         self.n_eff = lambda * self.n_eff + 1.0;
         self.lambda = lambda;
         let capped = self.apply_bound();
+        // W ← S⁻¹ (λ W + φφᵀ) S⁻¹: the information form of (3.22) and the
+        // congruence of the bound (S = I when nothing is capped) in one pass.
+        let t = &self.inv_scale;
+        for ((row, pi), ti) in self.w.chunks_exact_mut(n).zip(phi).zip(t) {
+            for ((w, pj), tj) in row.iter_mut().zip(phi).zip(t) {
+                *w = (lambda * *w + pi * pj) * (ti * tj);
+            }
+        }
         RlsStep {
             prior_error: eps,
             lambda,
@@ -493,16 +497,14 @@ impl Rls {
             };
         }
         if any {
-            // P ← S P S is U ← S U S⁻¹, D ← S² D, and W ← S⁻¹ W S⁻¹.
+            // P ← S P S is U ← S U S⁻¹ and D ← S² D (and W ← S⁻¹ W S⁻¹,
+            // left to the caller).
             let (s, t) = (&self.diag, &self.inv_scale);
             for i in 0..n {
                 self.d[i] *= s[i] * s[i];
                 let row = &mut self.u[i * n + i + 1..(i + 1) * n];
                 for (u, tj) in row.iter_mut().zip(&t[i + 1..]) {
                     *u *= s[i] * tj;
-                }
-                for (w, tj) in self.w[i * n..(i + 1) * n].iter_mut().zip(t) {
-                    *w *= t[i] * tj;
                 }
             }
         }
