@@ -35,26 +35,23 @@ pub(crate) fn factor_mut(s: &mut DMatrix<f64>) -> bool {
 /// triangular solves run down the columns of `L` (contiguous storage).
 pub(crate) fn solve_mut(l: &DMatrix<f64>, x: &mut [f64]) {
     let n = l.nrows();
-    let ls = l.as_slice();
+    let ls = &l.as_slice()[..n * n];
+    let x = &mut x[..n];
     // L y = x: y_k = x_k / L_kk, then x_i −= L_ik y_k below.
     for k in 0..n {
-        let col = &ls[k * n..(k + 1) * n];
-        let yk = x[k] / col[k];
+        let yk = x[k] / ls[k * n + k];
         x[k] = yk;
-        for (xi, &lik) in x[k + 1..].iter_mut().zip(&col[k + 1..]) {
-            *xi -= lik * yk;
+        for i in k + 1..n {
+            x[i] -= ls[k * n + i] * yk;
         }
     }
     // Lᵀ x = y: x_i = (y_i − Σ_{k>i} L_ki x_k) / L_ii.
     for i in (0..n).rev() {
-        let col = &ls[i * n..(i + 1) * n];
-        let (head, tail) = x.split_at_mut(i + 1);
-        let s: f64 = col[i + 1..]
-            .iter()
-            .zip(tail.iter())
-            .map(|(a, b)| a * b)
-            .sum();
-        head[i] = (head[i] - s) / col[i];
+        let mut v = x[i];
+        for k in i + 1..n {
+            v -= ls[i * n + k] * x[k];
+        }
+        x[i] = v / ls[i * n + i];
     }
 }
 

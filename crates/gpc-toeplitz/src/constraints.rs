@@ -210,31 +210,25 @@ impl Rows {
             }
             binding
         }
-        fn output(
-            out: &mut [f64],
-            free: &[f64],
-            h_abs: &[f64],
-            lim: f64,
-            sign: f64,
-            dv: f64,
-        ) -> bool {
-            let mut binding = false;
-            for ((o, &f), &ha) in out.iter_mut().zip(free).zip(h_abs) {
-                let room = sign * (lim - f);
-                let implied = ha * dv <= room;
-                binding |= !implied;
-                *o = if implied { f64::INFINITY } else { room };
-            }
-            binding
-        }
         let [r_vmax, r_vmin, r_ymax, r_ymin] = &mut self.rhs;
-        let f = &self.finite.0;
-        let h = &self.h_abs;
+        let f = self.finite.0;
+        let (mut up, mut lo) = (false, false);
+        // Both output blocks in one pass (an infinite limit gives +∞ rows).
+        let rows = r_ymax.iter_mut().zip(r_ymin.iter_mut());
+        for (((bu, bl), &fr), &ha) in rows.zip(free).zip(&self.h_abs) {
+            let reach = ha * dv;
+            let (room_u, room_l) = (limits.y_max - fr, fr - limits.y_min);
+            let (iu, il) = (reach <= room_u, reach <= room_l);
+            up |= !iu;
+            lo |= !il;
+            *bu = if iu { f64::INFINITY } else { room_u };
+            *bl = if il { f64::INFINITY } else { room_l };
+        }
         Blocks([
             f[V_MAX] && amplitude(r_vmax, limits.v_max - v, dv),
             f[V_MIN] && amplitude(r_vmin, v - limits.v_min, dv),
-            f[Y_MAX] && output(r_ymax, free, h, limits.y_max, 1.0, dv),
-            f[Y_MIN] && output(r_ymin, free, h, limits.y_min, -1.0, dv),
+            f[Y_MAX] && up,
+            f[Y_MIN] && lo,
         ])
     }
 
