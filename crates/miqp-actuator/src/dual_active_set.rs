@@ -950,7 +950,8 @@ impl QpSolver {
                 self.remove_at(block);
                 continue;
             }
-            self.lam[..k].copy_from_slice(&self.lam_star[..k]);
+            // λ ← λ* (the old λ is not needed again; λ* is rewritten next)
+            std::mem::swap(&mut self.lam, &mut self.lam_star);
             self.slacks(k);
             // at λ = 0 (the cold start) the slacks are d itself
             let slack = if k == 0 {
