@@ -98,6 +98,10 @@ pub(crate) struct Rows {
     hc: usize,
     hp: usize,
     blocks: Blocks,
+    /// Where each block starts in the rows (an absent one is empty), and
+    /// `m` at the end; `n`.
+    start: [usize; 5],
+    n: usize,
     a: Vec<f64>,
     h_abs: Vec<f64>,
     rhs: [Vec<f64>; 4],
@@ -111,6 +115,8 @@ impl Rows {
             hc,
             hp,
             blocks: Blocks::default(),
+            start: [0; 5],
+            n: hc,
             a: vec![0.0; (2 * hc + 2 * hp) * (hc + 1)],
             h_abs: vec![0.0; hp],
             rhs: std::array::from_fn(|b| vec![0.0; Blocks::len(b, hc, hp)]),
@@ -153,6 +159,15 @@ impl Rows {
         let (hc, hp) = (self.hc, self.hp);
         let (m, n) = (blocks.m(hc, hp), blocks.n(hc));
         self.blocks = blocks;
+        self.n = n;
+        for b in 0..4 {
+            let len = if blocks.0[b] {
+                Blocks::len(b, hc, hp)
+            } else {
+                0
+            };
+            self.start[b + 1] = self.start[b] + len;
+        }
         let a = &mut self.a[..m * n];
         a.fill(0.0);
         let hs = h.as_slice();
@@ -181,8 +196,7 @@ impl Rows {
 
     /// The matrix, column-major `m × n`.
     pub(crate) fn a(&self) -> &[f64] {
-        let (m, n) = (self.blocks.m(self.hc, self.hp), self.blocks.n(self.hc));
-        &self.a[..m * n]
+        &self.a[..self.start[4] * self.n]
     }
 
     /// The right-hand sides of every finite limit's rows for `limits`,
@@ -252,8 +266,7 @@ impl Rows {
     /// The constraint `j` of the QP numbering (`ConstraintIndex`, no
     /// equalities) of the present blocks.
     fn slot(&self, j: usize) -> Slot {
-        let (hc, hp) = (self.hc, self.hp);
-        let (m, n) = (self.blocks.m(hc, hp), self.blocks.n(hc));
+        let (m, n) = (self.start[4], self.n);
         if j >= m {
             let k = j - m;
             return if k < n {
@@ -262,33 +275,21 @@ impl Rows {
                 Slot::Upper(k - n)
             };
         }
-        let mut pos = j;
-        for block in (0..4).filter(|&k| self.blocks.0[k]) {
-            let len = Blocks::len(block, hc, hp);
-            if pos < len {
-                return Slot::Row { block, pos };
-            }
-            pos -= len;
+        let block = (0..4)
+            .find(|&b| j < self.start[b + 1])
+            .expect("a row index below m");
+        Slot::Row {
+            block,
+            pos: j - self.start[block],
         }
-        unreachable!("row {j} beyond the {m} rows")
     }
 
     /// The index of `slot` in the QP numbering of the present blocks, if
     /// it is present.
     pub(crate) fn index(&self, slot: Slot) -> Option<usize> {
-        let (hc, hp) = (self.hc, self.hp);
-        let (m, n) = (self.blocks.m(hc, hp), self.blocks.n(hc));
+        let (m, n) = (self.start[4], self.n);
         match slot {
-            Slot::Row { block, pos } => {
-                if !self.blocks.0[block] {
-                    return None;
-                }
-                let before: usize = (0..block)
-                    .filter(|&k| self.blocks.0[k])
-                    .map(|k| Blocks::len(k, hc, hp))
-                    .sum();
-                Some(before + pos)
-            }
+            Slot::Row { block, pos } => self.blocks.0[block].then_some(self.start[block] + pos),
             Slot::Lower(i) => (i < n).then_some(m + i),
             Slot::Upper(i) => (i < n).then_some(m + n + i),
         }
@@ -304,7 +305,7 @@ impl Rows {
     /// (no working set holds more), written to `out`; returns their count.
     pub(crate) fn shift_active_set(&self, active: &[usize], out: &mut [Slot]) -> usize {
         let (hc, hp) = (self.hc, self.hp);
-        let cap = self.blocks.n(hc).min(out.len());
+        let cap = self.n.min(out.len());
         let mut count = 0;
         for last in [false, true] {
             for &j in active {

@@ -257,8 +257,17 @@ impl Gpc {
             .free_response_to(past.dv, past.y, &mut self.free)?;
 
         // ½J: ½ Δv_fᵀ S Δv_f + Δv_fᵀ Hᵀ(f − w) + ½ρ_q s² + ½ρ_l s.
-        for (r, (e, &f)) in self.err.iter_mut().zip(&self.free).enumerate() {
-            *e = f - w.at(r);
+        match w {
+            Reference::Constant(w) => {
+                for (e, &f) in self.err.iter_mut().zip(&self.free) {
+                    *e = f - w;
+                }
+            }
+            Reference::Profile(w) => {
+                for ((e, &f), &wr) in self.err.iter_mut().zip(&self.free).zip(w) {
+                    *e = f - wr;
+                }
+            }
         }
         let h_cols = self.pred.h().as_slice().chunks_exact(hp);
         for (f, col) in self.f_qp.iter_mut().zip(h_cols) {

@@ -19,13 +19,6 @@ pub enum Reference<'a> {
 }
 
 impl Reference<'_> {
-    pub(crate) fn at(&self, i: usize) -> f64 {
-        match self {
-            Reference::Constant(w) => *w,
-            Reference::Profile(w) => w[i],
-        }
-    }
-
     pub(crate) fn validate(&self, hp: usize) -> Result<(), Error> {
         match self {
             Reference::Constant(w) if !w.is_finite() => Err(Error::NonFinite { what: "reference" }),
