@@ -60,7 +60,9 @@ const AMBIGUOUS_PIVOT: f64 = 1e-6;
 /// the rows.
 const GRAM_CACHE_MAX: usize = 512;
 
-use crate::qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
+use crate::qp::{
+    dim, ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart,
+};
 
 /// Settings of [`QpSolver`]; each default is given beside its field.
 ///
@@ -426,17 +428,6 @@ impl QpSolver {
         if self.n == 0 {
             return Err(QpError::Empty);
         }
-        let dim = |what, expected, got| {
-            if expected == got {
-                Ok(())
-            } else {
-                Err(QpError::Dimension {
-                    what,
-                    expected,
-                    got,
-                })
-            }
-        };
         dim("f", self.n, v.f.len())?;
         dim("b", self.m, v.b.len())?;
         dim("b_eq", self.m_eq, v.b_eq.len())?;

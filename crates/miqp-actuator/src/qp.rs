@@ -311,7 +311,8 @@ impl QpVectors<'_> {
     }
 }
 
-fn dim(what: &'static str, expected: usize, got: usize) -> Result<(), QpError> {
+/// `Err(Dimension)` unless `got == expected`.
+pub(crate) fn dim(what: &'static str, expected: usize, got: usize) -> Result<(), QpError> {
     if expected == got {
         Ok(())
     } else {

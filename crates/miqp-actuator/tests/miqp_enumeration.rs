@@ -11,20 +11,8 @@ use miqp_actuator::{
 };
 use proptest::prelude::*;
 
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (u, v) = (self.uniform().max(1e-300), self.uniform());
-        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-    }
-}
+mod support;
+use support::{random_spd, Rng};
 
 struct Miqp {
     n: usize,
@@ -50,15 +38,7 @@ impl Miqp {
 fn random_miqp(seed: u64, nb: usize, nc: usize, m: usize, infeasible: bool) -> Miqp {
     let mut r = Rng(seed ^ 0x2545f4914f6cdd1d);
     let n = nb + nc;
-    let k = n + 1;
-    let g: Vec<f64> = (0..k * n).map(|_| r.normal()).collect();
-    let mut h = vec![0.0; n * n];
-    for i in 0..n {
-        for j in 0..n {
-            let s: f64 = (0..k).map(|t| g[t + i * k] * g[t + j * k]).sum();
-            h[i + j * n] = s / k as f64 + if i == j { 0.05 } else { 0.0 };
-        }
-    }
+    let h = random_spd(&mut r, n, n + 1, 0.05);
     let f: Vec<f64> = (0..n).map(|_| 2.0 * r.normal()).collect();
     // binaries at a random subset of the positions
     let mut idx: Vec<usize> = (0..n).collect();

@@ -10,20 +10,8 @@ use miqp_actuator::{
 };
 use proptest::prelude::*;
 
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (u, v) = (self.uniform().max(1e-300), self.uniform());
-        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-    }
-}
+mod support;
+use support::{random_spd, Rng};
 
 /// Owned data of one random problem.
 struct Data {
@@ -57,15 +45,7 @@ impl Data {
 /// bounds against a row.
 fn random_qp(seed: u64, n: usize, m: usize, kind: u32) -> Data {
     let mut r = Rng(seed ^ 0x9e3779b97f4a7c15);
-    let nb = n + 2;
-    let bmat: Vec<f64> = (0..nb * n).map(|_| r.normal()).collect();
-    let mut h = vec![0.0; n * n];
-    for i in 0..n {
-        for j in 0..n {
-            let s: f64 = (0..nb).map(|k| bmat[k + i * nb] * bmat[k + j * nb]).sum();
-            h[i + j * n] = s / nb as f64 + if i == j { 0.1 } else { 0.0 };
-        }
-    }
+    let h = random_spd(&mut r, n, n + 2, 0.1);
     let f: Vec<f64> = (0..n).map(|_| 3.0 * r.normal()).collect();
     let x0: Vec<f64> = (0..n).map(|_| r.normal()).collect();
     let mut a: Vec<f64> = (0..m * n).map(|_| r.normal()).collect();
