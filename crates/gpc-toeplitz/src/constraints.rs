@@ -90,9 +90,9 @@ pub(crate) enum Slot {
     Upper(usize),
 }
 
-/// The rows of the present blocks for one model (column-major `m × n`),
-/// `Σ_j |H_rj|` for the screening of the output rows, and the screened
-/// right-hand sides of the last sample, block by block.
+/// The rows of the present blocks for one model (column-major `m × n`) and
+/// `Σ_j |H_rj|`, how far the rate bounds can move each prediction per unit
+/// of `dv_max`.
 #[derive(Debug, Clone)]
 pub(crate) struct Rows {
     hc: usize,
@@ -104,8 +104,6 @@ pub(crate) struct Rows {
     n: usize,
     a: Vec<f64>,
     h_abs: Vec<f64>,
-    rhs: [Vec<f64>; 4],
-    finite: Blocks,
 }
 
 impl Rows {
@@ -119,8 +117,6 @@ impl Rows {
             n: hc,
             a: vec![0.0; (2 * hc + 2 * hp) * (hc + 1)],
             h_abs: vec![0.0; hp],
-            rhs: std::array::from_fn(|b| vec![0.0; Blocks::len(b, hc, hp)]),
-            finite: Blocks::default(),
         }
     }
 
@@ -140,7 +136,7 @@ impl Rows {
         }
     }
 
-    /// The blocks the matrix must hold for the last [`Rows::screen`]: `None`
+    /// The blocks the matrix must hold for `binding` ([`Rows::binding`]): `None`
     /// if it already holds them (`valid`: built for the current model),
     /// else the new set (after a model change exactly the binding blocks,
     /// otherwise the present ones plus the binding).
@@ -199,67 +195,66 @@ impl Rows {
         &self.a[..self.start[4] * self.n]
     }
 
-    /// The right-hand sides of every finite limit's rows for `limits`,
-    /// `v(k−1) = v` and the free response `free`, rows implied by the rate
-    /// bounds set to `+∞`. Returns the blocks with a row that is not
-    /// implied. `O(hc + hp)`.
-    pub(crate) fn screen(&mut self, limits: &Limits, v: f64, free: &[f64]) -> Blocks {
+    /// The blocks of finite limits with a row that the rate bounds do not
+    /// imply, for `limits`, `v(k−1) = v` and the free response `free`.
+    /// `O(hp)`, no stores. With dv_max = ∞ the reach is ∞ (or NaN for a
+    /// zero row of H) and never implied, so nothing is dropped.
+    pub(crate) fn binding(&self, limits: &Limits, v: f64, free: &[f64]) -> Blocks {
         let dv = limits.dv_max;
-        self.finite = Blocks([
-            limits.v_max.is_finite(),
-            limits.v_min.is_finite(),
-            limits.y_max.is_finite(),
-            limits.y_min.is_finite(),
-        ]);
-        // Row by row: the room `b` left by the limit, and whether the
-        // farthest the rate bounds can reach stays inside it. With
-        // dv_max = ∞ the reach is ∞ (or NaN for a zero row of H): never
-        // inside, so nothing is dropped.
-        fn amplitude(out: &mut [f64], room: f64, dv: f64) -> bool {
-            let mut binding = false;
-            for (i, o) in out.iter_mut().enumerate() {
-                let implied = (i + 1) as f64 * dv <= room;
-                binding |= !implied;
-                *o = if implied { f64::INFINITY } else { room };
-            }
-            binding
-        }
-        let [r_vmax, r_vmin, r_ymax, r_ymin] = &mut self.rhs;
-        let f = self.finite.0;
+        // The amplitude rows reach (i+1)·dv_max: the last one binds first.
+        let reach_v = self.hc as f64 * dv;
         let (mut up, mut lo) = (false, false);
-        // Both output blocks in one pass (an infinite limit gives +∞ rows).
-        let rows = r_ymax.iter_mut().zip(r_ymin.iter_mut());
-        for (((bu, bl), &fr), &ha) in rows.zip(free).zip(&self.h_abs) {
+        for (&f, &ha) in free.iter().zip(&self.h_abs) {
             let reach = ha * dv;
-            let (room_u, room_l) = (limits.y_max - fr, fr - limits.y_min);
-            let (iu, il) = (reach <= room_u, reach <= room_l);
-            up |= !iu;
-            lo |= !il;
-            *bu = if iu { f64::INFINITY } else { room_u };
-            *bl = if il { f64::INFINITY } else { room_l };
+            up |= !implied(reach, limits.y_max - f);
+            lo |= !implied(reach, f - limits.y_min);
         }
         Blocks([
-            f[V_MAX] && amplitude(r_vmax, limits.v_max - v, dv),
-            f[V_MIN] && amplitude(r_vmin, v - limits.v_min, dv),
-            f[Y_MAX] && up,
-            f[Y_MIN] && lo,
+            limits.v_max.is_finite() && !implied(reach_v, limits.v_max - v),
+            limits.v_min.is_finite() && !implied(reach_v, v - limits.v_min),
+            limits.y_max.is_finite() && up,
+            limits.y_min.is_finite() && lo,
         ])
     }
 
-    /// The right-hand sides of the present blocks from the last
-    /// [`Rows::screen`] into `b` (length `m`); a present block of an
-    /// infinite limit gets `+∞`.
-    pub(crate) fn rhs_to(&self, b: &mut [f64]) {
-        let mut o = 0;
-        for block in (0..4).filter(|&k| self.blocks.0[k]) {
-            let len = Blocks::len(block, self.hc, self.hp);
-            let out = &mut b[o..o + len];
-            if self.finite.0[block] {
-                out.copy_from_slice(&self.rhs[block]);
+    /// The right-hand sides of the present blocks into `b` (length `m`):
+    /// the room each limit leaves, `+∞` for a row the rate bounds imply and
+    /// for every row of an infinite limit. `O(m)`.
+    pub(crate) fn rhs_to(&self, limits: &Limits, v: f64, free: &[f64], b: &mut [f64]) {
+        let dv = limits.dv_max;
+        let keep = |room: f64, reach: f64| {
+            if implied(reach, room) {
+                f64::INFINITY
             } else {
-                out.fill(f64::INFINITY);
+                room
             }
-            o += len;
+        };
+        for block in (0..4).filter(|&k| self.blocks.0[k]) {
+            let out = &mut b[self.start[block]..self.start[block + 1]];
+            match block {
+                V_MAX | V_MIN => {
+                    let room = if block == V_MAX {
+                        limits.v_max - v
+                    } else {
+                        v - limits.v_min
+                    };
+                    for (i, o) in out.iter_mut().enumerate() {
+                        *o = keep(room, (i + 1) as f64 * dv);
+                    }
+                }
+                _ => {
+                    let sign = if block == Y_MAX { 1.0 } else { -1.0 };
+                    let lim = if block == Y_MAX {
+                        limits.y_max
+                    } else {
+                        limits.y_min
+                    };
+                    let rows = out.iter_mut().zip(free).zip(&self.h_abs);
+                    for ((o, &f), &ha) in rows {
+                        *o = keep(sign * (lim - f), ha * dv);
+                    }
+                }
+            }
         }
     }
 
@@ -331,6 +326,12 @@ impl Rows {
         }
         count
     }
+}
+
+/// Whether a row whose farthest reach under the rate bounds is `reach`
+/// always holds with `room` left (false for a NaN reach).
+fn implied(reach: f64, room: f64) -> bool {
+    reach <= room
 }
 
 /// `slot` moved to position `pos` of its block (or variable `pos`).

@@ -289,7 +289,7 @@ impl Gpc {
             });
         }
 
-        let binding = self.rows.screen(limits, past.v, &self.free);
+        let binding = self.rows.binding(limits, past.v, &self.free);
         let new_rows = self.rows.needs(binding, self.rows_valid);
         if let Some(blocks) = new_rows {
             self.rows.build(blocks, self.pred.h());
@@ -299,7 +299,8 @@ impl Gpc {
         let with_slack = blocks.slack();
         let (n, m) = (blocks.n(hc), blocks.m(hc, hp));
         self.f_qp[hc] = 0.5 * self.settings.slack_linear;
-        self.rows.rhs_to(&mut self.b_qp[..m]);
+        self.rows
+            .rhs_to(limits, past.v, &self.free, &mut self.b_qp[..m]);
         self.lb[..hc].fill(-limits.dv_max);
         self.ub[..hc].fill(limits.dv_max);
         self.lb[hc] = 0.0;
