@@ -189,7 +189,8 @@ pub struct Rls {
     f: Vec<f64>,
     g: Vec<f64>,
     k: Vec<f64>,
-    diag: Vec<f64>,
+    /// The scale factors `s_i` of the covariance bound.
+    scale: Vec<f64>,
     /// Exponentially weighted mean square a-priori error (variable forgetting).
     err_ms: f64,
     /// Weighted least-squares loss `V(k) = λ V(k−1) + λ ε² / (λ + φᵀPφ)`.
@@ -226,7 +227,7 @@ impl Rls {
             f: vec![0.0; n],
             g: vec![0.0; n],
             k: vec![0.0; n],
-            diag: vec![0.0; n],
+            scale: vec![1.0; n],
             err_ms: 0.0,
             loss: 0.0,
             n_eff: 0.0,
@@ -479,49 +480,47 @@ impl Rls {
         }
     }
 
+    /// The covariance bound on the U-D factors: `P ← S P S` is
+    /// `U ← S U S⁻¹` and `D ← S² D` (`W ← S⁻¹ W S⁻¹` is left to the caller,
+    /// with `1 / s_i` in `inv_scale`). Rows from the last: `P_ii` needs row
+    /// `i` of `U` and the `D_j`, `j > i`, before scaling, and the scaling of
+    /// row `i` needs the `s_j`, `j > i`. Returns whether any entry was capped.
     fn apply_bound(&mut self) -> bool {
         let p_max = match self.settings.covariance_bound {
             CovarianceBound::None => return false,
             CovarianceBound::Diagonal { p_max } => p_max,
         };
         let n = self.n;
-        self.diagonal_to_internal();
         let mut any = false;
-        for (s, t) in self.diag.iter_mut().zip(self.inv_scale.iter_mut()) {
-            // diag now holds the scale factors s_i, inv_scale their reciprocals.
-            (*s, *t) = if *s > p_max {
+        for i in (0..n).rev() {
+            let row = &mut self.u[i * n + i + 1..(i + 1) * n];
+            let p_ii = self.d[i]
+                + row
+                    .iter()
+                    .zip(&self.d[i + 1..])
+                    .map(|(u, d)| u * u * d)
+                    .sum::<f64>();
+            let si = if p_ii > p_max {
                 any = true;
-                ((p_max / *s).sqrt(), (*s / p_max).sqrt())
+                self.inv_scale[i] = (p_ii / p_max).sqrt();
+                (p_max / p_ii).sqrt()
             } else {
-                (1.0, 1.0)
+                self.inv_scale[i] = 1.0;
+                1.0
             };
-        }
-        if any {
-            // P ← S P S is U ← S U S⁻¹ and D ← S² D (and W ← S⁻¹ W S⁻¹,
-            // left to the caller).
-            let (s, t) = (&self.diag, &self.inv_scale);
-            for i in 0..n {
-                self.d[i] *= s[i] * s[i];
-                let row = &mut self.u[i * n + i + 1..(i + 1) * n];
-                for (u, tj) in row.iter_mut().zip(&t[i + 1..]) {
-                    *u *= s[i] * tj;
+            self.scale[i] = si;
+            if any {
+                for (u, tj) in row.iter_mut().zip(&self.inv_scale[i + 1..]) {
+                    *u *= si * tj;
                 }
             }
         }
-        any
-    }
-
-    fn diagonal_to_internal(&mut self) {
-        let n = self.n;
-        for i in 0..n {
-            let row = &self.u[i * n + i + 1..(i + 1) * n];
-            let s: f64 = row
-                .iter()
-                .zip(&self.d[i + 1..])
-                .map(|(u, d)| u * u * d)
-                .sum();
-            self.diag[i] = self.d[i] + s;
+        if any {
+            for (d, s) in self.d.iter_mut().zip(&self.scale) {
+                *d *= s * s;
+            }
         }
+        any
     }
 
     /// The dense covariance `P = U D Uᵀ` into `out` (row-major `n × n`).
