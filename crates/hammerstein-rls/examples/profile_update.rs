@@ -48,11 +48,19 @@ fn tally(hist: &mut [usize; 52], r: &UpdateReport) {
 fn steady_identifier(id: &mut FhIdentifier, u: &[f64], y: &[f64], n: usize) -> [usize; 52] {
     let mut hist = [0; 52];
     let mut k = 3000;
+    let mut times = Vec::with_capacity(n);
     for _ in 0..n {
+        let start = std::time::Instant::now();
         let r = id.update(u[k - 1], y[k]).unwrap();
+        times.push(start.elapsed().as_nanos() as u64);
         tally(&mut hist, &r);
         k = if k + 1 < u.len() { k + 1 } else { 3000 };
     }
+    // Wall clock per update (with ~20 ns of clock reads); on a loaded
+    // machine only the comparison of two builds run alternately means much.
+    times.sort_unstable();
+    let mean = times.iter().sum::<u64>() as f64 / n.max(1) as f64;
+    println!("ns per update: median {} mean {mean:.0}", times[n / 2]);
     hist
 }
 

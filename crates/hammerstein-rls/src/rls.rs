@@ -449,8 +449,8 @@ impl Rls {
             self.d[j] *= alpha_prev / (alpha * lambda);
             let p = -fj / alpha_prev;
             // Column j of U above the diagonal: U_ij, i < j.
-            let column = self.u[j..].iter_mut().step_by(n);
-            for (uij, ki) in column.zip(&mut self.k[..j]) {
+            for (row, ki) in self.u.chunks_exact_mut(n).zip(&mut self.k[..j]) {
+                let uij = &mut row[j];
                 let old = *uij;
                 *uij = old + p * *ki;
                 *ki += old * gj;
