@@ -453,11 +453,7 @@ mod tests {
 
     impl Lcg {
         fn next(&mut self, lo: f64, hi: f64) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+            lo + (hi - lo) * 0.5 * (crate::toeplitz::tests::lcg(&mut self.0) + 1.0)
         }
     }
 

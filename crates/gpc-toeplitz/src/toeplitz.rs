@@ -154,11 +154,11 @@ pub fn toeplitz_solve_mut<R: Dim, C: Dim, S: StorageMut<f64, R, C>>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// Tiny deterministic generator for the seeded identity checks.
-    fn lcg(state: &mut u64) -> f64 {
+    pub(crate) fn lcg(state: &mut u64) -> f64 {
         *state = state
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
