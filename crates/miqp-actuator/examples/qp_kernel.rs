@@ -55,7 +55,7 @@ fn main() {
     let t0 = std::time::Instant::now();
     let opt = kernel_sweep(s, &mut das, &mut b, reps);
     let dt = t0.elapsed().as_secs_f64() / (reps * s.inst.len()) as f64;
-    let (mut it, mut act) = (0, 0);
+    let (mut it, mut act, mut it_max) = (0, 0, 0);
     for k in 0..s.inst.len() {
         s.rhs_to(k, &mut b);
         let p = QpProblem::new(&s.h, &s.inst[k].0)
@@ -63,11 +63,12 @@ fn main() {
             .with_bounds(&s.lb, &s.ub);
         das.solve(&p, WarmStart::Cold).unwrap();
         it += das.iterations();
+        it_max = it_max.max(das.iterations());
         act += das.active_set().len();
     }
     let per = |v: usize| v as f64 / s.inst.len() as f64;
     println!(
-        "Hp={hp} Hc={hc}: {opt} optimal, {:.1} ns per solve, {:.2} iterations, {:.2} active",
+        "Hp={hp} Hc={hc}: {opt} optimal, {:.1} ns per solve, {:.2} iterations (max {it_max}), {:.2} active",
         dt * 1e9,
         per(it),
         per(act)

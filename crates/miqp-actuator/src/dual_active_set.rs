@@ -34,10 +34,17 @@
 //! methods (Clarabel) pay a full factorisation per iteration.
 //!
 //! # Caching
-//! `R⁻¹` and the normalised rows `M` are recomputed only when `H`, `A` or
-//! `A_eq` differ (bitwise) from the previous solve; a GPC with a fixed model
-//! thus pays per sample only `O(n·(m+n))` for `d` plus the active-set
-//! iterations.
+//! `R⁻¹`, `H⁻¹`, the normalised rows `M` and their primal directions
+//! `P = M R⁻ᵀ` are recomputed only when `H`, `A` or `A_eq` differ (bitwise)
+//! from the previous solve, or when [`QpSolver::setup`] is given new ones; a
+//! GPC with a fixed model thus pays per sample only `O(n·(m+n))` for
+//! `d = b/‖·‖ + P f` plus the active-set iterations. The Gram matrix `M Mᵀ`
+//! of all constraints is cached column by column as rows first enter a
+//! working set, so an iteration costs `O((m+n)·k)` for the slacks of all
+//! rows (`k` working rows, no primal iterate until the end) plus `O(k²)` for
+//! the factor. A warm start from the last optimal active set
+//! ([`WarmStart::Previous`], or [`WarmStart::ActiveSet`] equal to
+//! [`QpSolver::active_set`]) keeps its factor instead of rebuilding it.
 
 use crate::blas1::{axpy, axpy_to, dot};
 use crate::gram_ldl::GramLdl;
@@ -752,8 +759,10 @@ impl QpSolver {
             axpy(d, fc, col);
         }
         // b = +∞ (an absent row) gives d = +∞
-        let rows = d[..lo].iter_mut().zip(&inv[..lo]);
-        for ((dj, ij), bj) in rows.zip(p.b_eq.iter().chain(p.b)) {
+        for ((dj, ij), bj) in d[..me].iter_mut().zip(&inv[..me]).zip(p.b_eq) {
+            *dj += bj * ij;
+        }
+        for ((dj, ij), bj) in d[me..lo].iter_mut().zip(&inv[me..lo]).zip(p.b) {
             *dj += bj * ij;
         }
         match p.lb {
