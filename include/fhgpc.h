@@ -96,6 +96,12 @@
 #define FHGPC_FLAG_ADAPTATION_FROZEN 64
 
 /**
+ * The direction probe holds the input: the sign of the plant is being
+ * learned (see `FhgpcTuning::probe_amplitude`).
+ */
+#define FHGPC_FLAG_PROBING 128
+
+/**
  * Measurement quality: good.
  */
 #define FHGPC_QUALITY_GOOD 0
@@ -346,6 +352,14 @@ typedef struct FhgpcTuning {
    * and the model unconfirmed, `>= 0`; 0 = off. Default 0.
    */
   double dither_amplitude;
+  /**
+   * The direction probe: while no model learned from data has been
+   * accepted, a command stuck at an actuator limit with the output still
+   * steps this fraction of the actuator range into the interior to learn
+   * the sign of the plant (flag `FHGPC_FLAG_PROBING`), in `[0, 1]`; 0 =
+   * off (the plant is then assumed increasing). Default 0.25.
+   */
+  double probe_amplitude;
 } FhgpcTuning;
 
 /**

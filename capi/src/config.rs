@@ -111,6 +111,12 @@ pub struct FhgpcTuning {
     /// Amplitude of an exciting dither added to `v` while the loop is settled
     /// and the model unconfirmed, `>= 0`; 0 = off. Default 0.
     pub dither_amplitude: f64,
+    /// The direction probe: while no model learned from data has been
+    /// accepted, a command stuck at an actuator limit with the output still
+    /// steps this fraction of the actuator range into the interior to learn
+    /// the sign of the plant (flag `FHGPC_FLAG_PROBING`), in `[0, 1]`; 0 =
+    /// off (the plant is then assumed increasing). Default 0.25.
+    pub probe_amplitude: f64,
 }
 
 impl From<&Config> for FhgpcConfig {
@@ -156,6 +162,7 @@ impl From<&Tuning> for FhgpcTuning {
             excitation_threshold: t.excitation_threshold,
             accept_window: to_u32(t.accept_window),
             dither_amplitude: t.dither_amplitude,
+            probe_amplitude: t.probe_amplitude,
         }
     }
 }
@@ -238,6 +245,7 @@ impl FhgpcTuning {
             ("noise_std", self.noise_std),
             ("excitation_threshold", self.excitation_threshold),
             ("dither_amplitude", self.dither_amplitude),
+            ("probe_amplitude", self.probe_amplitude),
         ])?;
         let t = Tuning {
             output_penalty: self.output_penalty,
@@ -250,6 +258,7 @@ impl FhgpcTuning {
             excitation_threshold: self.excitation_threshold,
             accept_window: size_field("accept_window", self.accept_window)?,
             dither_amplitude: self.dither_amplitude,
+            probe_amplitude: self.probe_amplitude,
         };
         t.validate(config)?;
         Ok(t)

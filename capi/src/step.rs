@@ -22,6 +22,9 @@ pub const FHGPC_FLAG_INVERSE_CLIPPED: u32 = 32;
 /// Learning was frozen at this sample (bad data, unknown input, too little
 /// excitation, or a new model rejected by the supervisor).
 pub const FHGPC_FLAG_ADAPTATION_FROZEN: u32 = 64;
+/// The direction probe holds the input: the sign of the plant is being
+/// learned (see `FhgpcTuning::probe_amplitude`).
+pub const FHGPC_FLAG_PROBING: u32 = 128;
 
 /// Measurement quality: good.
 pub const FHGPC_QUALITY_GOOD: u32 = 0;
@@ -54,6 +57,7 @@ const _: () = {
     assert!(FHGPC_FLAG_OUTPUT_SOFTENED == flags::OUTPUT_SOFTENED);
     assert!(FHGPC_FLAG_INVERSE_CLIPPED == flags::INVERSE_CLIPPED);
     assert!(FHGPC_FLAG_ADAPTATION_FROZEN == flags::ADAPTATION_FROZEN);
+    assert!(FHGPC_FLAG_PROBING == flags::PROBING);
     assert!(FHGPC_QUALITY_GOOD == Quality::Good as u32);
     assert!(FHGPC_QUALITY_UNCERTAIN == Quality::Uncertain as u32);
     assert!(FHGPC_QUALITY_BAD == Quality::Bad as u32);

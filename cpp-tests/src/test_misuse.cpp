@@ -428,6 +428,8 @@ void controller_construction() {
       {"excitation_threshold", [](FhgpcTuning &x) { x.excitation_threshold = -1; }},
       {"accept_window", [](FhgpcTuning &x) { x.accept_window = 0; }},
       {"dither_amplitude", [=](FhgpcTuning &x) { x.dither_amplitude = nan; }},
+      {"probe_amplitude", [=](FhgpcTuning &x) { x.probe_amplitude = nan; }},
+      {"probe_amplitude", [](FhgpcTuning &x) { x.probe_amplitude = 1.5; }},
   };
   for (auto &b : bad_t) {
     FhgpcTuning w = t;

@@ -269,6 +269,12 @@ pub struct Tuning {
     /// as a square wave of half period `2 (nd + hp)` samples, for plants
     /// where the set point alone excites too little; 0 = off. Default 0.
     pub dither_amplitude: f64,
+    /// The direction probe (supervisor rule 5): while no model learned from
+    /// data has been accepted, a command stuck at an actuator limit with
+    /// the output still steps this fraction of the actuator range into the
+    /// interior to learn the sign of the plant. In `[0, 1]`; 0 = off (the
+    /// plant is then assumed increasing, as the prior). Default 0.25.
+    pub probe_amplitude: f64,
 }
 
 impl Default for Tuning {
@@ -284,6 +290,7 @@ impl Default for Tuning {
             excitation_threshold: 6.0,
             accept_window: 50,
             dither_amplitude: 0.0,
+            probe_amplitude: 0.25,
         }
     }
 }
@@ -328,6 +335,10 @@ impl Tuning {
         check_f64("dither_amplitude", self.dither_amplitude, None)?;
         if self.dither_amplitude < 0.0 {
             return err("dither_amplitude", ">= 0");
+        }
+        check_f64("probe_amplitude", self.probe_amplitude, None)?;
+        if !(0.0..=1.0).contains(&self.probe_amplitude) {
+            return err("probe_amplitude", "in [0, 1]");
         }
         Ok(())
     }

@@ -16,6 +16,7 @@ use crate::backlash_plan::{BacklashPlan, PlanOutcome};
 use crate::history::History;
 use crate::measurement::{is_finite_bits, is_nan_bits, is_within};
 use crate::persist::{decode, encode, LoadError, Words};
+use crate::probe::{DirectionProbe, ProbeAction, ProbeInput, ProbePlan};
 use crate::supervisor::{is_schur_stable, range, ChangeDetector, NoiseEstimate, WindowedSse};
 use crate::{
     flags, Config, ConfigError, Diagnostics, InputError, Mode, Quality, StepInput, StepOutput,
@@ -75,7 +76,7 @@ impl Model {
 #[derive(Debug, Clone)]
 enum Identification {
     Fixed(Box<FhIdentifier>),
-    Bank(DeadTimeBank),
+    Bank(Box<DeadTimeBank>),
 }
 
 impl Identification {
@@ -128,6 +129,12 @@ pub struct Controller {
     tuning: Tuning,
     partition: Partition,
     ident: Identification,
+    /// The identifier started from the mirrored (decreasing) prior, swapped
+    /// in when the direction probe finds a reverse-acting plant (rule 5);
+    /// `None` with the probe off.
+    mirrored: Option<Box<Identification>>,
+    probe: DirectionProbe,
+    probe_plan: ProbePlan,
     /// The model in use and the one it replaced (the fallback model).
     active: Model,
     previous: Model,
@@ -154,6 +161,8 @@ pub struct Controller {
     freeze_left: usize,
     dv_past: Vec<f64>,
     y_past: Vec<f64>,
+    /// Whether a good measurement has been seen (the histories start at it).
+    started: bool,
     /// Whether the last sample passed the excitation test (for the dither).
     excited: bool,
     /// Samples the loop has been settled, the dither's clock.
@@ -211,35 +220,61 @@ impl Controller {
             ..Settings::default()
         };
         let prior = Prior::new(&cfg, &tuning, &partition);
-        let mut ident = if cfg.estimates_dead_time() {
-            let dt = DeadTimeSettings {
-                nd_min: cfg.nd,
-                nd_max: cfg.nd_max,
-                ..DeadTimeSettings::default()
-            };
-            Identification::Bank(
-                DeadTimeBank::new(partition.clone(), cfg.na, cfg.nb, settings, dt)
-                    .map_err(|_| config_err("nd_max", "a valid dead-time range"))?,
-            )
-        } else {
-            Identification::Fixed(Box::new(
-                FhIdentifier::new(
-                    partition.clone(),
-                    Structure {
-                        na: cfg.na,
-                        nb: cfg.nb,
-                        nd: cfg.nd,
-                    },
-                    settings,
-                )
-                .map_err(|_| config_err("forgetting", "accepted by the identifier"))?,
-            ))
+        // Built afresh, not cloned: a clone keeps the lengths of the
+        // identifier's workspace but not their capacity.
+        let build = || -> Result<Identification, ConfigError> {
+            Ok(if cfg.estimates_dead_time() {
+                let dt = DeadTimeSettings {
+                    nd_min: cfg.nd,
+                    nd_max: cfg.nd_max,
+                    ..DeadTimeSettings::default()
+                };
+                Identification::Bank(Box::new(
+                    DeadTimeBank::new(partition.clone(), cfg.na, cfg.nb, settings, dt)
+                        .map_err(|_| config_err("nd_max", "a valid dead-time range"))?,
+                ))
+            } else {
+                Identification::Fixed(Box::new(
+                    FhIdentifier::new(
+                        partition.clone(),
+                        Structure {
+                            na: cfg.na,
+                            nb: cfg.nb,
+                            nd: cfg.nd,
+                        },
+                        settings,
+                    )
+                    .map_err(|_| config_err("forgetting", "accepted by the identifier"))?,
+                ))
+            })
         };
-        match &mut ident {
-            Identification::Fixed(id) => id.set_prior(&prior.a, &prior.b, &prior.d),
-            Identification::Bank(bank) => bank.set_prior(&prior.a, &prior.b, &prior.d),
+        let mut ident = build()?;
+        let mut mirrored = if tuning.probe_amplitude > 0.0 {
+            Some(Box::new(build()?))
+        } else {
+            None
+        };
+        let mirror_d: Vec<f64> = prior.d.iter().rev().copied().collect();
+        for (id, d) in std::iter::once((&mut ident, &prior.d))
+            .chain(mirrored.as_deref_mut().map(|m| (m, &mirror_d)))
+        {
+            match id {
+                Identification::Fixed(id) => id.set_prior(&prior.a, &prior.b, d),
+                Identification::Bank(bank) => bank.set_prior(&prior.a, &prior.b, d),
+            }
+            .map_err(|_| config_err("prior_time_constant", "a valid prior"))?;
         }
-        .map_err(|_| config_err("prior_time_constant", "a valid prior"))?;
+        let settle = (3.0 * tuning.prior_time_constant / cfg.sample_time).ceil();
+        let probe_plan = ProbePlan {
+            patience: tuning.accept_window + nd_max + cfg.hp,
+            hold: nd_max
+                + (settle.min(10_000.0) as usize)
+                    .max(cfg.hp)
+                    .max(tuning.accept_window),
+            amplitude: tuning.probe_amplitude,
+            u_min: cfg.u_min,
+            u_max: cfg.u_max,
+        };
 
         let active = Model {
             a: prior.a.clone(),
@@ -295,6 +330,8 @@ impl Controller {
             .map_err(|_| config_err("backlash", "in [0, u_max - u_min)"))?;
 
         let n_hist = nd_max + cfg.nb + cfg.na + 2;
+        // The simulation test of rule 3 reaches a window further back.
+        let n_io = n_hist + tuning.accept_window;
         let v0 = inverse.antecedents().forward(cfg.u_init).unwrap_or(0.0);
         let held = StepOutput {
             u: cfg.u_init,
@@ -306,6 +343,9 @@ impl Controller {
             tuning,
             partition,
             ident,
+            mirrored,
+            probe: DirectionProbe::new(&probe_plan),
+            probe_plan,
             previous: active.clone(),
             active,
             inverse,
@@ -313,9 +353,9 @@ impl Controller {
             filter,
             backlash_plan: BacklashPlan::new(&cfg, &tuning),
             backlash,
-            u_hist: History::new(n_hist, cfg.u_init),
+            u_hist: History::new(n_io, cfg.u_init),
             v_hist: History::new(n_hist, v0),
-            y_hist: History::new(n_hist, 0.0),
+            y_hist: History::new(n_io, 0.0),
             y_window: History::new(tuning.accept_window, 0.0),
             noise: NoiseEstimate::new(),
             sse_active: WindowedSse::new(tuning.accept_window),
@@ -324,6 +364,7 @@ impl Controller {
             freeze_left: 0,
             dv_past: vec![0.0; dims.n_dv_past()],
             y_past: vec![0.0; dims.n_y_past()],
+            started: false,
             excited: false,
             settled_for: 0,
             mono_out: vec![0.0; cfg.n_sets],
@@ -441,6 +482,16 @@ impl Controller {
         }
 
         let good = input.quality == Quality::Good;
+        if good && !self.started {
+            // The plant is taken to be at rest at its first good
+            // measurement: the output histories start there, not at 0 (a
+            // jump from 0 would pass the excitation test and enter the
+            // model's predictions; the identifier waits for real history).
+            self.started = true;
+            for h in [&mut self.y_hist, &mut self.y_window] {
+                h.restore(std::iter::repeat(input.y));
+            }
+        }
         let y = if good {
             input.y
         } else {
@@ -496,15 +547,22 @@ impl Controller {
             self.ident.observe(u_plant_prev, y);
         }
         self.freeze_left = self.freeze_left.saturating_sub(1);
-        if learn && self.candidate_acceptable() {
+        if learn && self.candidate_acceptable(y) {
             let cand = self.ident.current();
             self.previous.assign(&self.active);
             self.active
                 .copy_from(cand.a(), cand.b(), cand.d(), cand.structure().nd);
             self.sse_active.copy_from(&self.sse_candidate);
             self.refresh_model();
+            if self.sse_candidate.is_full() {
+                // Accepted on a whole window of data, not by default.
+                self.probe.confirm();
+            }
         }
         self.y_hist.push(y);
+        if !(auto && good) {
+            self.probe.abort();
+        }
 
         let result = if !auto {
             self.track(applied.unwrap_or(self.last.u), y, out_flags)
@@ -525,8 +583,8 @@ impl Controller {
         Ok(result)
     }
 
-    /// Rule 2 and 3 of the supervisor: plausible and no worse.
-    fn candidate_acceptable(&mut self) -> bool {
+    /// Rule 2 and 3 of the supervisor: plausible and no worse; `y` is `y(k)`.
+    fn candidate_acceptable(&mut self, y: f64) -> bool {
         let cand = self.ident.current();
         if !cand.is_identified() {
             return false;
@@ -556,13 +614,44 @@ impl Controller {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
                 (l.min(x), h.max(x))
             });
-        if (d[d.len() - 1] - d[0]) * (a_last - a_first) < 0.0 && hi - lo < 0.5 * (a_hi - a_lo) {
+        let flips = (d[d.len() - 1] - d[0]) * (a_last - a_first) < 0.0;
+        if flips && hi - lo < 0.5 * (a_hi - a_lo) {
             return false;
         }
         if !self.sse_candidate.is_full() {
             return true;
         }
-        self.sse_candidate.sum() <= self.sse_active.sum()
+        let window = self.tuning.accept_window;
+        let sim = |a: &[f64], b: &[f64], d: &[f64], nd: usize, start: SimulationStart| {
+            simulation_sse(
+                a,
+                b,
+                d,
+                nd,
+                &self.partition,
+                &self.u_hist,
+                &self.y_hist,
+                y,
+                window,
+                start,
+            )
+        };
+        let needed = if flips {
+            1.0 / SIGN_CHANGE_EVIDENCE
+        } else {
+            1.0
+        };
+        let (c, m) = (cand, &self.active);
+        // From the measured start the candidate must follow the transients;
+        // from rest its static map must agree with the data (a slow model
+        // started from measured outputs barely moves within the window and
+        // would pass on a static map that is far off).
+        [SimulationStart::Measured, SimulationStart::Steady]
+            .into_iter()
+            .all(|start| {
+                sim(c.a(), c.b(), c.d(), c.structure().nd, start)
+                    <= needed * sim(&m.a, &m.b, &m.d, m.nd, start)
+            })
     }
 
     /// Hands the active model to the inverse and the GPC.
@@ -628,6 +717,30 @@ impl Controller {
             0.0
         };
         let w_gpc = w + dither;
+        // At a limit up to rounding: the inverse of v_min may land an ulp
+        // inside.
+        let edge = 1e-9 * (self.cfg.u_max - self.cfg.u_min);
+        let at_limit = if self.u_cmd <= self.cfg.u_min + edge {
+            Some(false)
+        } else if self.u_cmd >= self.cfg.u_max - edge {
+            Some(true)
+        } else {
+            None
+        };
+        let d = &self.active.d;
+        let probe_input = ProbeInput {
+            at_limit,
+            excited: self.excited,
+            y,
+            threshold: self.tuning.excitation_threshold
+                * self.noise.std().max(self.tuning.noise_std),
+            model_sign: if d[d.len() - 1] >= d[0] { 1.0 } else { -1.0 },
+        };
+        match self.probe.step(&self.probe_plan, &probe_input) {
+            ProbeAction::Hold(u) => return self.probe_move(u, out_flags),
+            ProbeAction::Reverse => self.reverse_direction(),
+            ProbeAction::None => {}
+        }
         self.fill_past(y);
         let v_prev = self.v_hist.get(0);
         let (mut v_min, mut v_max) = self.v_limits();
@@ -788,6 +901,55 @@ impl Controller {
         }
     }
 
+    /// The direction probe's sample: the command held at the probe's input
+    /// (within the rate limit), the GPC's history following what the plant
+    /// gets, as in TRACK.
+    fn probe_move(&mut self, u_probe: f64, out_flags: u32) -> StepOutput {
+        let mut out_flags = out_flags | flags::PROBING;
+        let u = self.clip_command(u_probe, &mut out_flags);
+        let u_plant = match &self.backlash {
+            Some(b) => backlash_output_for(b, u),
+            None => u,
+        };
+        let v_prev = self.v_hist.get(0);
+        let v = self
+            .inverse
+            .antecedents()
+            .forward(u_plant)
+            .unwrap_or(v_prev);
+        self.u_target = u_plant;
+        self.u_cmd = u;
+        self.v_hist.push(v);
+        self.diag.v = v;
+        self.diag.dv = v - v_prev;
+        self.diag.qp_iterations = 0;
+        self.diag.mip_nodes = 0;
+        StepOutput {
+            u,
+            fallback_level: 0,
+            flags: out_flags,
+            status: StepStatus::Ok,
+        }
+    }
+
+    /// Rule 5's verdict "reverse acting": identification restarts from the
+    /// mirrored prior, which becomes the model in use. Learning waits until
+    /// the new identifier's regressor holds real data again.
+    fn reverse_direction(&mut self) {
+        let Some(mirrored) = self.mirrored.as_mut() else {
+            return;
+        };
+        std::mem::swap(&mut self.ident, mirrored);
+        // No data-learned model was accepted (else the direction would be
+        // known): the active model is the prior; mirror its map.
+        self.active.d.reverse();
+        self.previous.assign(&self.active);
+        self.refresh_model();
+        self.sse_active.clear();
+        self.sse_candidate.clear();
+        self.freeze_left = self.cfg.nd_max.max(self.cfg.nd) + self.cfg.nb + self.cfg.na + 1;
+    }
+
     /// Clips a command to the amplitude and rate limits, flagging which bit.
     fn clip_command(&self, u: f64, out_flags: &mut u32) -> f64 {
         let mut u = u;
@@ -926,6 +1088,7 @@ impl Controller {
             t.excitation_threshold,
             t.accept_window as f64,
             t.dither_amplitude,
+            t.probe_amplitude,
         ];
         match &self.ident {
             Identification::Fixed(id) => id.save_state(&mut w),
@@ -948,8 +1111,10 @@ impl Controller {
         self.sse_candidate.save(&mut w);
         w.extend_from_slice(&self.change.words());
         w.push(self.freeze_left as f64);
+        w.extend_from_slice(&self.probe.words());
         w.push(self.settled_for as f64);
         w.push(if self.excited { 1.0 } else { 0.0 });
+        w.push(if self.started { 1.0 } else { 0.0 });
         w.extend_from_slice(&self.plan);
         w.push(self.plan_age.min(self.plan.len() + 1) as f64);
         let status = match self.last.status {
@@ -1038,6 +1203,7 @@ impl Controller {
             excitation_threshold: r.finite()?,
             accept_window: r.size(10_000)?,
             dither_amplitude: r.finite()?,
+            probe_amplitude: r.finite()?,
         };
         let mut c = Controller::with_tuning(cfg, tuning).map_err(bad)?;
         const CORRUPT: LoadError = LoadError::Corrupt("saved learned state is invalid");
@@ -1072,8 +1238,15 @@ impl Controller {
         c.sse_candidate.load(&mut r)?;
         c.change = ChangeDetector::from_words([r.finite()?, r.finite()?, r.finite()?]);
         c.freeze_left = r.size(nd_max + cfg.na + cfg.nb + 1)?;
+        let mut probe = [0.0; 7];
+        for x in probe.iter_mut() {
+            *x = r.any()?;
+        }
+        c.probe = DirectionProbe::from_words(probe, &c.probe_plan)
+            .ok_or(LoadError::Corrupt("saved direction probe is invalid"))?;
         c.settled_for = r.size(1 << 53)? as u64;
         c.excited = r.size(1)? == 1;
+        c.started = r.size(1)? == 1;
         for p in c.plan.iter_mut() {
             *p = r.finite()?;
         }
@@ -1152,6 +1325,13 @@ impl Prior {
     }
 }
 
+/// How many times smaller the simulation error of a candidate whose static
+/// gain has the other sign must be than the active model's (rule 3): a
+/// reversal turns the loop round, so noisy data that merely tolerate it are
+/// not enough (early, poorly determined candidates on noisy data were seen
+/// to flip a correct model and freeze the loop on the wrong branch).
+const SIGN_CHANGE_EVIDENCE: f64 = 4.0;
+
 /// Largest departure from monotone, as a fraction of the map's range, that a
 /// new static map may have: beyond it the inverse (of the monotone
 /// projection) and the v-domain limits `f(u_min)`, `f(u_max)` no longer
@@ -1195,6 +1375,76 @@ fn predict_with(
     ar + br
 }
 
+/// Output-error sum of squares of a model over the last `window` samples:
+/// the model simulated from the measured outputs before the window (or from
+/// rest at its own static output for the inputs then), driven by the
+/// measured inputs alone, against the measured outputs (rule 3).
+///
+/// One-step prediction cannot judge a model for a predictive controller: on
+/// noisy data least squares drifts towards `Σa → 1` with a vanishing input
+/// gain (`y(k) ≈ y(k−1)` predicts one step well), whose static map, at unity
+/// gain, explodes. Simulated over a window, such a model cannot follow the
+/// response to the input and loses. `u_hist(0) = u(k−1)`, `y_hist(0) =
+/// y(k−1)`, `y_now = y(k)`; the histories hold `window + nd + nb` and
+/// `window + na` samples. No allocation (`na <= 8`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SimulationStart {
+    /// From the measured outputs before the window.
+    Measured,
+    /// From the model's own static output for the inputs before the window.
+    Steady,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn simulation_sse(
+    a: &[f64],
+    b: &[f64],
+    d: &[f64],
+    nd: usize,
+    partition: &Partition,
+    u_hist: &History,
+    y_hist: &History,
+    y_now: f64,
+    window: usize,
+    start: SimulationStart,
+) -> f64 {
+    let static_at = |u: f64| {
+        let m = partition.membership(u);
+        m.weights[0] * d[m.index] + m.weights[1] * d[m.index + 1]
+    };
+    // ŷ(t) for the last few t of the window, t = k − window + 1 + s.
+    let mut ring = [0.0f64; 8];
+    let mut sse = 0.0;
+    for s in 0..window {
+        let y_hat = predict_with(
+            a,
+            b,
+            d,
+            nd,
+            partition,
+            |m| u_hist.get(window - 1 - s + m),
+            |i| {
+                if i < s {
+                    ring[(s - 1 - i) % 8]
+                } else if start == SimulationStart::Measured {
+                    y_hist.get(window - 1 - s + i)
+                } else {
+                    // y(τ) at rest for u(τ − nd − 1), τ = t − 1 − i.
+                    static_at(u_hist.get(window - s + i + nd))
+                }
+            },
+        );
+        ring[s % 8] = y_hat;
+        let y = if s + 1 == window {
+            y_now
+        } else {
+            y_hist.get(window - 2 - s)
+        };
+        sse += (y - y_hat) * (y - y_hat);
+    }
+    sse
+}
+
 /// The exact inverse of the backlash (dead band `w`) for an unlimited
 /// command rate: to move the actuator output to `target`, command
 /// `target ± w/2` in the direction of motion; to keep it, keep the command
@@ -1214,4 +1464,67 @@ fn backlash_command(b: &Backlash, target: f64, last_command: f64) -> f64 {
 fn backlash_output_for(b: &Backlash, u: f64) -> f64 {
     let mut probe = *b;
     probe.step(u)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `simulation_sse` against a plain simulation over absolute time.
+    #[test]
+    fn simulation_sse_is_the_output_error_over_the_window() {
+        let partition = Partition::uniform(0.0, 1.0, 6).unwrap();
+        let f = |u: f64| {
+            let m = partition.membership(u);
+            let d = [0.0, 0.3, 0.5, 0.6, 0.8, 1.1];
+            m.weights[0] * d[m.index] + m.weights[1] * d[m.index + 1]
+        };
+        // Data: any inputs and outputs (here a second-order plant the model
+        // does not match, plus a deterministic wobble).
+        let n = 120;
+        let u: Vec<f64> = (0..n).map(|t| ((t * 37) % 11) as f64 / 10.0).collect();
+        let mut y = vec![0.0; n];
+        for t in 2..n {
+            y[t] = 1.2 * y[t - 1] - 0.3 * y[t - 2]
+                + 0.1 * (u[t - 2] * u[t - 2])
+                + 0.01 * (t as f64).sin();
+        }
+        let (a, b, d, nd) = ([0.7, 0.1], [0.15, 0.05], [0.0, 0.3, 0.5, 0.6, 0.8, 1.1], 1);
+        let (window, k) = (40, n - 1);
+        let (mut u_hist, mut y_hist) = (History::new(60, 0.0), History::new(60, 0.0));
+        for t in 0..k {
+            u_hist.push(u[t]);
+            y_hist.push(y[t]);
+        }
+        let got = simulation_sse(
+            &a,
+            &b,
+            &d,
+            nd,
+            &partition,
+            &u_hist,
+            &y_hist,
+            y[k],
+            window,
+            SimulationStart::Measured,
+        );
+        // Independent: ŷ(t) = a1 Y(t−1) + a2 Y(t−2) + b0 f(u(t−2)) + b1 f(u(t−3)),
+        // Y = measured before the window, simulated inside it.
+        let start = k + 1 - window;
+        let mut yy = y.clone();
+        let mut want = 0.0;
+        for t in start..=k {
+            let y_hat = a[0] * yy[t - 1]
+                + a[1] * yy[t - 2]
+                + b[0] * f(u[t - 1 - nd])
+                + b[1] * f(u[t - 2 - nd]);
+            want += (y[t] - y_hat).powi(2);
+            yy[t] = y_hat;
+        }
+        assert!(
+            (got - want).abs() <= 1e-12 * want.max(1.0),
+            "{got} vs {want}"
+        );
+        assert!(want > 1e-3, "the check must not be trivially zero");
+    }
 }

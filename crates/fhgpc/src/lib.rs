@@ -33,9 +33,19 @@
 //!   `accept_window` samples (the noise level estimated online from `Δ²y`).
 //! - A new model is accepted only if it is finite, strictly stable (Jury
 //!   test), has a non-degenerate static map that is monotone up to a tenth
-//!   of its range, and predicts the last
-//!   `accept_window` samples no worse than the current one; the replaced
-//!   model is kept as the fallback.
+//!   of its range, and simulates the last `accept_window` samples (output
+//!   error: driven by the measured inputs alone, from the outputs before the
+//!   window and from rest on its own static map) no worse than the current
+//!   one — four times better if its static
+//!   gain has the other sign; the replaced model is kept as the fallback.
+//! - Direction probe: while no model learned from data has been accepted, a
+//!   command stuck at an actuator limit with the output still steps
+//!   `probe_amplitude` of the range into the interior for the dead time and
+//!   three prior time constants (flag `PROBING`); a response against the
+//!   model's sign restarts identification from the mirrored (decreasing)
+//!   prior. Reverse-acting plants need no configuration.
+//! - The output histories start at the first good measurement (the plant is
+//!   taken to be at rest there).
 //! - The covariance is bounded per parameter (never by scaling its trace:
 //!   unvisited fuzzy sets must not starve the visited ones) and the
 //!   forgetting factor rises from `forgetting` towards `forgetting_max` while
@@ -70,6 +80,7 @@ mod controller;
 mod history;
 mod measurement;
 mod persist;
+mod probe;
 pub mod sim;
 mod step;
 mod supervisor;

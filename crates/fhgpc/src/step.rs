@@ -96,6 +96,8 @@ pub mod flags {
     /// Learning was frozen at this sample (bad data, unknown input, too
     /// little excitation, or a new model rejected by the supervisor).
     pub const ADAPTATION_FROZEN: u32 = 64;
+    /// The direction probe holds the input (supervisor rule 5).
+    pub const PROBING: u32 = 128;
 }
 
 /// How the optimiser's outcome turned into the output (ABI.md).

@@ -14,9 +14,14 @@
 //!    monotone up to a tenth of its range (its least-squares monotone
 //!    projection is that close), and a step
 //!    response that ends the GPC window with the sign of its static gain.
-//! 3. **No worse.** Over the last `accept_window` samples the candidate's
-//!    one-step prediction errors must sum (in squares) to no more than the
-//!    current model's. The replaced model is kept as the fallback.
+//! 3. **No worse.** Over the last `accept_window` samples the candidate,
+//!    simulated from the measured inputs alone (output error), must fit the
+//!    measured outputs (in squares) no worse than the current model, both
+//!    started from the measured outputs before the window and started at
+//!    rest on its own static map; four times better when its static gain
+//!    has the other sign. One-step prediction is no test for a
+//!    predictive controller: on noisy data it favours `Σa → 1` models with a
+//!    vanishing input gain. The replaced model is kept as the fallback.
 //! 4. **Change.** When the current model's mean square prediction error over
 //!    the last `accept_window` samples stays above 10 times its own normal
 //!    level (a slow average, floored at the noise variance) for more than a
@@ -25,6 +30,9 @@
 //!    episode ([`ChangeDetector`]). The old information would otherwise pin
 //!    the well-determined parameters (the pole) to the old plant and push
 //!    the misfit into the static map.
+//! 5. **Direction.** While the sign of the plant is still the prior's guess,
+//!    a command stuck at a limit with the output still is probed
+//!    (`crate::probe`).
 
 use crate::history::History;
 
@@ -66,6 +74,12 @@ impl WindowedSse {
 
     pub(crate) fn is_full(&self) -> bool {
         self.count >= self.sq.capacity()
+    }
+
+    pub(crate) fn clear(&mut self) {
+        self.sq.restore(std::iter::repeat(0.0));
+        self.sum = 0.0;
+        self.count = 0;
     }
 
     pub(crate) fn copy_from(&mut self, other: &WindowedSse) {
@@ -126,7 +140,11 @@ impl NoiseEstimate {
             } else {
                 x
             };
-            self.var += Self::ALPHA * (x - self.var);
+            // The plain mean until the exponential memory is reached: an
+            // average started at 0 would call noise excitation for the first
+            // hundreds of samples.
+            let n = f64::from(self.seen - 1);
+            self.var += Self::ALPHA.max(1.0 / n) * (x - self.var);
         }
         self.y2 = self.y1;
         self.y1 = y;

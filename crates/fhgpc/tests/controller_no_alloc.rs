@@ -80,3 +80,35 @@ fn per_sample_calls_allocate_nothing() {
         assert_eq!(mip_nodes > 0, cfg.backlash > 0.0, "{cfg:?}");
     }
 }
+
+#[test]
+fn the_direction_probe_allocates_nothing() {
+    // A reverse-acting plant: the probe fires and the identifier is swapped
+    // for the one started from the mirrored prior, with a fixed and with an
+    // estimated dead time.
+    let base = Config {
+        nd: 2,
+        hp: 12,
+        dv_max: 0.1,
+        ..Config::default()
+    };
+    for cfg in [base, Config { nd_max: 6, ..base }] {
+        let mut c = Controller::new(cfg).unwrap();
+        let (mut x, a) = (1.0f64, (-1.0f64 / 20.0).exp());
+        let mut line = [0.0f64; 3];
+        let mut probed = false;
+        let n = allocations_in(|| {
+            for _ in 0..1500 {
+                let out = c.step(0.4, x).unwrap();
+                probed |= out.flags & fhgpc::flags::PROBING != 0;
+                line.rotate_right(1);
+                line[0] = out.u;
+                x = a * x + (1.0 - a) * (1.0 - line[2]);
+            }
+        });
+        assert_eq!(n, 0, "{n} allocations with {cfg:?}");
+        assert!(probed, "{cfg:?}");
+        let d = c.model().2;
+        assert!(d[d.len() - 1] < d[0], "{cfg:?}: {d:?}");
+    }
+}
