@@ -163,15 +163,10 @@ impl<'a> QpProblem<'a> {
     /// Objective `½xᵀHx + fᵀx` at `x` (length `n`).
     pub fn objective(&self, x: &[f64]) -> f64 {
         let n = self.n();
-        let mut q = 0.0;
-        for j in 0..n {
-            let mut hx = 0.0;
-            for i in 0..n {
-                hx += self.h[i + j * n] * x[i];
-            }
-            q += x[j] * (0.5 * hx + self.f[j]);
-        }
-        q
+        let cols = self.h[..n * n].chunks_exact(n);
+        cols.zip(x).zip(self.f).fold(0.0, |q, ((hj, xj), fj)| {
+            q + xj * (0.5 * crate::blas1::dot(hj, &x[..n]) + fj)
+        })
     }
 
     /// Largest constraint violation at `x` (0 when feasible): max over
