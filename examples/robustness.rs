@@ -4,7 +4,11 @@
 //!
 //! ```text
 //! cargo run --release -p fhgpc --example robustness [SEEDS]
+//! ROBUSTNESS_TRACE="sqrt, noise 0.01" cargo run --release -p fhgpc --example robustness 1
 //! ```
+//!
+//! The second form also prints, every 25 samples of seed 1 of the named
+//! case, the set point, output, input, `v`, the flags and the model in use.
 //!
 //! Every case is a Hammerstein plant `y = B(q)/A(q) q^-(1+delay) f(u) + noise`
 //! with unity static gain of the linear part, driven through a sequence of
@@ -34,6 +38,9 @@ struct Case {
     noise: f64,
     /// Probability per sample that the measurement is lost (NaN).
     dropout: f64,
+    /// Outages: every `.0` samples the measurement is lost for `.1` samples
+    /// (quality BAD).
+    outage: Option<(usize, usize)>,
     /// Gain multiplier of the plant at sample k over a run of n samples.
     drift: fn(usize, usize) -> f64,
     /// What the user tells the controller: `na`, `nb`, `nd`, `nd_max`.
@@ -48,6 +55,12 @@ fn gain_ramp(k: usize, n: usize) -> f64 {
     // The gain rises by 50 % over the run (a fall would take the upper set
     // points out of reach).
     1.0 + 0.5 * k as f64 / n as f64
+}
+
+fn gain_fall(k: usize, n: usize) -> f64 {
+    // The set points are scaled by the lowest gain of the run, so all stay
+    // within reach.
+    1.0 - 0.25 * k as f64 / n as f64
 }
 
 fn sqrt_map(u: f64) -> f64 {
@@ -90,6 +103,7 @@ fn cases() -> Vec<Case> {
         delay: 3,
         noise: 0.0,
         dropout: 0.0,
+        outage: None,
         drift: steady,
         orders: (1, 2, 3, 3),
     };
@@ -147,6 +161,17 @@ fn cases() -> Vec<Case> {
             ..base
         },
         Case {
+            name: "sqrt, dead time 5 not told (nd 0)",
+            delay: 5,
+            orders: (1, 2, 0, 0),
+            ..base
+        },
+        Case {
+            name: "sqrt, gain drifts -25 %",
+            drift: gain_fall,
+            ..base
+        },
+        Case {
             name: "sqrt, gain drifts +50 %",
             drift: gain_ramp,
             ..base
@@ -170,6 +195,11 @@ fn cases() -> Vec<Case> {
         Case {
             name: "sqrt, dropouts 5 %",
             dropout: 0.05,
+            ..base
+        },
+        Case {
+            name: "sqrt, outage 60 of every 700",
+            outage: Some((700, 60)),
             ..base
         },
         Case {
@@ -224,15 +254,17 @@ fn run(case: &Case, seed: u64) -> Outcome {
     let mut v_hist = vec![v0; case.delay + beta.len() + 1];
     // Start at rest at the output of u = 0.
     x_hist.iter_mut().for_each(|x| *x = v0);
+    let trace = std::env::var("ROBUSTNESS_TRACE").ok();
     let mut noise = GaussianNoise::new(case.noise, seed);
     let mut coin = GaussianNoise::new(1.0, seed ^ 0x9e37_79b9);
     let n = LEVELS.len() * LEVEL_SAMPLES;
+    let reach = (0..n).map(|k| (case.drift)(k, n)).fold(1.0, f64::min);
     let mut u = 0.0;
     let (mut settled, mut levels, mut sum_e, mut count) = (0, 0, 0.0, 0);
     let mut level_e = 0.0;
     for k in 0..n {
         let level = k / LEVEL_SAMPLES;
-        let r = lo + span * LEVELS[level];
+        let r = lo + span * reach * LEVELS[level];
         // Plant: v(k−1) enters; x(k) from the past.
         v_hist.rotate_right(1);
         v_hist[0] = (case.drift)(k, n) * (case.f)(u) + (1.0 - (case.drift)(k, n)) * v0;
@@ -249,7 +281,10 @@ fn run(case: &Case, seed: u64) -> Outcome {
                 .sum::<f64>();
         x_hist.rotate_right(1);
         x_hist[0] = x;
-        let lost = case.dropout > 0.0 && normal_cdf(coin.sample()) < case.dropout;
+        let lost = (case.dropout > 0.0 && normal_cdf(coin.sample()) < case.dropout)
+            || case
+                .outage
+                .is_some_and(|(every, length)| k % every >= every - length);
         let y = x + noise.sample();
         let input = StepInput {
             setpoint: r,
@@ -261,7 +296,7 @@ fn run(case: &Case, seed: u64) -> Outcome {
             Ok(out) => out.u,
             Err(e) => e.held.u,
         };
-        if std::env::var("TRACE").ok().as_deref() == Some(case.name) && seed == 1 && k % 25 == 0 {
+        if trace.as_deref() == Some(case.name) && seed == 1 && k % 25 == 0 {
             let (a, b, d) = c.model();
             let dg = c.diagnostics();
             eprintln!(
