@@ -216,7 +216,9 @@ pub struct MiqpSolver {
     ub: Vec<f64>,
     nodes: Vec<Node>,
     open: Vec<usize>,
+    // slots given back, and the first slot never used in this solve
     free: Vec<usize>,
+    fresh: usize,
     ws: Vec<usize>,
     x_best: Vec<f64>,
     obj_best: f64,
@@ -250,6 +252,7 @@ impl MiqpSolver {
             nodes: vec![Node::default(); cap],
             open: Vec::with_capacity(cap),
             free: Vec::with_capacity(cap),
+            fresh: 0,
             ws: vec![0; cap * (n_max + 1)],
             x_best: vec![0.0; n_max],
             obj_best: f64::INFINITY,
@@ -338,7 +341,7 @@ impl MiqpSolver {
         self.obj_best = f64::INFINITY;
         self.open.clear();
         self.free.clear();
-        self.free.extend((0..self.nodes.len()).rev());
+        self.fresh = 0;
         let start = Instant::now();
         let mut incomplete = false;
 
@@ -585,8 +588,13 @@ impl MiqpSolver {
     /// if the storage is full (cannot happen within the node limit, since
     /// each processed node opens at most one more than it closes).
     fn open_child(&mut self, fixed: u64, value: u64, depth: u32, bound: f64) -> bool {
-        let Some(slot) = self.free.pop() else {
-            return false;
+        let slot = match self.free.pop() {
+            Some(slot) => slot,
+            None if self.fresh < self.nodes.len() => {
+                self.fresh += 1;
+                self.fresh - 1
+            }
+            None => return false,
         };
         let act = self.qp.active_set();
         let base = slot * (self.n_max + 1);
