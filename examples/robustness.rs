@@ -7,8 +7,9 @@
 //! ROBUSTNESS_TRACE="sqrt, noise 0.01" cargo run --release -p fhgpc --example robustness 1
 //! ```
 //!
-//! The second form also prints, every 25 samples of seed 1 of the named
-//! case, the set point, output, input, `v`, the flags and the model in use.
+//! The second form also prints, every 25 samples of the named case (seed 1,
+//! or `ROBUSTNESS_SEED`), the set point, output, input, `v`, the flags and
+//! the model in use.
 //!
 //! Every case is a Hammerstein plant `y = B(q)/A(q) q^-(1+delay) f(u) + noise`
 //! with unity static gain of the linear part, driven through a sequence of
@@ -255,6 +256,10 @@ fn run(case: &Case, seed: u64) -> Outcome {
     // Start at rest at the output of u = 0.
     x_hist.iter_mut().for_each(|x| *x = v0);
     let trace = std::env::var("ROBUSTNESS_TRACE").ok();
+    let trace_seed: u64 = std::env::var("ROBUSTNESS_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
     let mut noise = GaussianNoise::new(case.noise, seed);
     let mut coin = GaussianNoise::new(1.0, seed ^ 0x9e37_79b9);
     let n = LEVELS.len() * LEVEL_SAMPLES;
@@ -296,7 +301,7 @@ fn run(case: &Case, seed: u64) -> Outcome {
             Ok(out) => out.u,
             Err(e) => e.held.u,
         };
-        if trace.as_deref() == Some(case.name) && seed == 1 && k % 25 == 0 {
+        if trace.as_deref() == Some(case.name) && seed == trace_seed && k % 25 == 0 {
             let (a, b, d) = c.model();
             let dg = c.diagnostics();
             eprintln!(
