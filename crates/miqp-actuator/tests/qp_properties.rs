@@ -332,6 +332,31 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
+    /// A solver too large for the Gram cache (m_max + 2 n_max > 512) forms
+    /// every product from the rows: same statuses and points.
+    #[test]
+    fn solver_without_gram_cache_agrees(
+        seed in any::<u64>(), n in 1usize..=20, m in 0usize..=80, kind in 0u32..5
+    ) {
+        let d = random_qp(seed, n, m, kind);
+        let p = d.problem();
+        let mut cached = QpSolver::new(20, 83, QpSettings::default()).unwrap();
+        let mut rows = QpSolver::new(20, 480, QpSettings::default()).unwrap();
+        let s1 = cached.solve(&p, WarmStart::Cold).unwrap();
+        prop_assert_eq!(rows.solve(&p, WarmStart::Cold).unwrap(), s1);
+        if s1 == QpStatus::Optimal {
+            let (x1, x2) = (cached.solution().unwrap(), rows.solution().unwrap());
+            for (a, b) in x1.iter().zip(x2) {
+                prop_assert!((a - b).abs() <= 1e-8 * (1.0 + b.abs()), "{} vs {}", a, b);
+            }
+            let kkt = kkt_residual(&d, x2, rows.multipliers().unwrap());
+            prop_assert!(kkt <= 1e-8, "KKT residual {}", kkt);
+        }
+    }
+}
+
 #[test]
 fn error_per_bad_argument() {
     use miqp_actuator::QpError;
