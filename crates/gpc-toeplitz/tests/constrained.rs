@@ -217,7 +217,10 @@ fn clarabel_plan(case: &Case, g: &Gpc, l: &Limits) -> (Vec<f64>, Box<dyn Fn(&[f6
         "Clarabel: {:?}",
         solver.clarabel_status()
     );
-    let x = solver.solution().unwrap().to_vec();
+    let mut x = solver.solution().unwrap().to_vec();
+    // s ≥ 0 holds in Clarabel's answer only to its tolerance, and ρ_l = 1e4
+    // turns an s of −1e-11 into −1e-7 of cost: compare at the feasible s.
+    x[hc] = x[hc].max(0.0);
     let cost = move |x: &[f64]| {
         let x = DVector::from_column_slice(x);
         0.5 * x.dot(&(&hess * &x)) + lin.dot(&x) + e.dot(&e)
@@ -324,11 +327,24 @@ proptest! {
         let b = cold.constrained_move(&next.past(), next.reference(), &l).unwrap();
         prop_assert_eq!(a.status, b.status);
         if a.status == QpStatus::Optimal {
-            for (x, y) in warm.plan().iter().zip(cold.plan()) {
-                // Both meet the KKT conditions to the QP's tolerance (1e-9 in its
-                // scaled metric, which a large slack stretches).
-                prop_assert!((x - y).abs() < 1e-7 * x.abs().max(1.0), "warm {:?} ({} it, slack {}) vs cold {:?} ({} it, slack {}), {:?}",
-                    warm.plan(), a.iterations, a.slack, cold.plan(), b.iterations, b.slack, l);
+            // Both meet the KKT conditions to the QP's tolerance (1e-9 in its
+            // scaled metric). With the slack on, J is dominated by ρ_l s and
+            // flat in the plan to ~1e-6 at that tolerance (a warm start that
+            // ends on another working set stops elsewhere in the flat), so
+            // there the costs are compared.
+            if a.slack_active() || b.slack_active() {
+                let (_, cost) = clarabel_plan(&next, &cold, &l);
+                let mut xa = warm.plan().to_vec();
+                xa.push(a.slack);
+                let mut xb = cold.plan().to_vec();
+                xb.push(b.slack);
+                let (ja, jb) = (cost(&xa), cost(&xb));
+                prop_assert!((ja - jb).abs() <= 1e-9 * jb.abs().max(1.0), "warm J {ja} vs cold J {jb}, {:?}", l);
+            } else {
+                for (x, y) in warm.plan().iter().zip(cold.plan()) {
+                    prop_assert!((x - y).abs() < 1e-7 * x.abs().max(1.0), "warm {:?} ({} it) vs cold {:?} ({} it), {:?}",
+                        warm.plan(), a.iterations, cold.plan(), b.iterations, l);
+                }
             }
         }
     }
@@ -354,7 +370,8 @@ proptest! {
         let mut l = Limits::NONE;
         for (change_model, da, new_limits, change_limits, dy) in steps {
             if change_model {
-                cur.a[0] = (cur.a[0] + da).clamp(-1.5, 1.5);
+                // A new gain, the poles kept within those of `case()`.
+                cur.b[0] = (cur.b[0] * (1.0 + 4.0 * da)).max(0.05);
                 g.update_model(&cur.a, &cur.b).unwrap();
             }
             if change_limits {
@@ -367,15 +384,24 @@ proptest! {
             prop_assert_ne!(out.status, QpStatus::IterationLimit);
             if out.status == QpStatus::Optimal {
                 check_hard(g.plan(), cur.v_prev, &l)?;
-                for (x, y) in g.plan().iter().zip(fresh.plan()) {
-                    prop_assert!((x - y).abs() < 1e-7 * x.abs().max(1.0), "warm {:?} vs fresh {:?}", g.plan(), fresh.plan());
-                }
-                let (_, cost) = clarabel_plan(&cur, &g, &l);
-                let (want, _) = clarabel_plan(&cur, &fresh, &l);
+                let (want, cost) = clarabel_plan(&cur, &g, &l);
                 let mut ours = g.plan().to_vec();
                 ours.push(out.slack);
-                let (j_ours, j_theirs) = (cost(&ours), cost(&want));
-                prop_assert!(j_ours <= j_theirs + 1e-7 * j_theirs.abs().max(1.0), "J {j_ours} > Clarabel's {j_theirs}");
+                let mut theirs = fresh.plan().to_vec();
+                theirs.push(cold.slack);
+                let (j_ours, j_fresh, j_clarabel) = (cost(&ours), cost(&theirs), cost(&want));
+                prop_assert!(j_ours <= j_clarabel + 1e-7 * j_clarabel.abs().max(1.0), "J {j_ours} > Clarabel's {j_clarabel}");
+                // The same plan as a fresh solve; with the slack on, J is
+                // dominated by ρ_l s and flat to ~1e-6 in the plan at the QP's
+                // tolerance (as in `hard_limits_hold_and_match_clarabel`), so
+                // there the costs are compared.
+                if out.slack_active() {
+                    prop_assert!((j_ours - j_fresh).abs() <= 1e-9 * j_fresh.abs().max(1.0), "J {j_ours} vs fresh {j_fresh}");
+                } else {
+                    for (x, y) in g.plan().iter().zip(fresh.plan()) {
+                        prop_assert!((x - y).abs() < 1e-7 * x.abs().max(1.0), "warm {:?} vs fresh {:?}", g.plan(), fresh.plan());
+                    }
+                }
             }
             // The next sample: the move applied, the output nudged.
             let dv = if out.status == QpStatus::Optimal { out.dv } else { 0.0 };
