@@ -165,6 +165,9 @@ pub struct Controller {
     started: bool,
     /// Whether the last sample passed the excitation test (for the dither).
     excited: bool,
+    /// Whether the output moved beyond the noise over the window (the first
+    /// half of the excitation test; recomputed every sample).
+    moving: bool,
     /// Samples the loop has been settled, the dither's clock.
     settled_for: u64,
     /// Workspace of the monotonicity test of new static maps.
@@ -264,7 +267,15 @@ impl Controller {
             }
             .map_err(|_| config_err("prior_time_constant", "a valid prior"))?;
         }
-        let settle = (3.0 * tuning.prior_time_constant / cfg.sample_time).ceil();
+        // Three prior time constants in samples, capped at 10⁴ without the
+        // division overflowing (a subnormal sample time would raise
+        // FE_OVERFLOW).
+        let three_tau = 3.0 * tuning.prior_time_constant;
+        let settle = if three_tau < 1e4 * cfg.sample_time {
+            (three_tau / cfg.sample_time).ceil()
+        } else {
+            1e4
+        };
         let probe_plan = ProbePlan {
             patience: tuning.accept_window + nd_max + cfg.hp,
             hold: nd_max
@@ -366,6 +377,7 @@ impl Controller {
             y_past: vec![0.0; dims.n_y_past()],
             started: false,
             excited: false,
+            moving: false,
             settled_for: 0,
             mono_out: vec![0.0; cfg.n_sets],
             mono_work: MonotoneWorkspace::new(cfg.n_sets),
@@ -523,8 +535,18 @@ impl Controller {
             self.sse_active.push(y - y_pred_active);
             self.sse_candidate.push(y - y_pred_cand);
         }
-        let excited = range(&self.y_window)
-            > self.tuning.excitation_threshold * self.noise.std() + 1e-9 * (1.0 + y.abs());
+        let floor = 1e-9 * (1.0 + y.abs());
+        let moved =
+            range(&self.y_window) > self.tuning.excitation_threshold * self.noise.std() + floor;
+        // Rule 1's second half: a persistent one-step bias of the model in use.
+        let sigma = self.noise.std().max(self.tuning.noise_std);
+        let biased = self.sse_active.is_full()
+            && self.sse_active.mean().abs()
+                > self.tuning.excitation_threshold * sigma
+                    / (self.tuning.accept_window as f64).sqrt()
+                    + floor;
+        let excited = moved || biased;
+        self.moving = moved;
         self.excited = excited;
         let learn = good && input_known && excited && self.freeze_left == 0;
         if learn {
@@ -533,7 +555,7 @@ impl Controller {
             let sigma = self.tuning.noise_std.max(self.noise.std());
             if self.change.push(
                 y - y_pred_active,
-                self.sse_active.sum(),
+                self.sse_active.sum_sq(),
                 self.sse_active.is_full(),
                 self.tuning.accept_window,
                 sigma * sigma,
@@ -554,8 +576,10 @@ impl Controller {
                 .copy_from(cand.a(), cand.b(), cand.d(), cand.structure().nd);
             self.sse_active.copy_from(&self.sse_candidate);
             self.refresh_model();
-            if self.sse_candidate.is_full() {
-                // Accepted on a whole window of data, not by default.
+            if self.sse_candidate.is_full() && moved {
+                // Accepted on a whole window of data that show a response
+                // (not by default, not from a bias at rest, which says
+                // nothing of the sign).
                 self.probe.confirm();
             }
         }
@@ -717,9 +741,9 @@ impl Controller {
             0.0
         };
         let w_gpc = w + dither;
-        // At a limit up to rounding: the inverse of v_min may land an ulp
-        // inside.
-        let edge = 1e-9 * (self.cfg.u_max - self.cfg.u_min);
+        // At a limit, or within 1 % of the range of it: the inverse of a
+        // map learned at rest (rule 1's bias) may hold the input just inside.
+        let edge = 0.01 * (self.cfg.u_max - self.cfg.u_min);
         let at_limit = if self.u_cmd <= self.cfg.u_min + edge {
             Some(false)
         } else if self.u_cmd >= self.cfg.u_max - edge {
@@ -730,7 +754,7 @@ impl Controller {
         let d = &self.active.d;
         let probe_input = ProbeInput {
             at_limit,
-            excited: self.excited,
+            moving: self.moving,
             y,
             threshold: self.tuning.excitation_threshold
                 * self.noise.std().max(self.tuning.noise_std),

@@ -30,7 +30,9 @@
 //!   prediction instead of a measurement), while the applied input is unknown
 //!   (MANUAL/TRACK without `u_applied`), and while the output moved by less
 //!   than `excitation_threshold` noise standard deviations over the last
-//!   `accept_window` samples (the noise level estimated online from `Δ²y`).
+//!   `accept_window` samples (the noise level estimated online from `Δ²y`)
+//!   unless the model in use mispredicts that still output persistently (its
+//!   mean one-step error beyond `excitation_threshold` standard errors).
 //! - A new model is accepted only if it is finite, strictly stable (Jury
 //!   test), has a non-degenerate static map that is monotone up to a tenth
 //!   of its range, and simulates the last `accept_window` samples (output

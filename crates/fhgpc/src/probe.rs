@@ -41,11 +41,11 @@ pub(crate) enum ProbeAction {
 /// What the controller tells the probe about the current sample.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ProbeInput {
-    /// The last command sat at `u_min` (`Some(false)`) or `u_max`
-    /// (`Some(true)`).
+    /// The last command sat at (within 1 % of the range of) `u_min`
+    /// (`Some(false)`) or `u_max` (`Some(true)`).
     pub at_limit: Option<bool>,
-    /// The excitation test (rule 1) passed.
-    pub excited: bool,
+    /// The output moved beyond the noise over the supervisor's window.
+    pub moving: bool,
     pub y: f64,
     /// Smallest output change that is a response (noise-based).
     pub threshold: f64,
@@ -129,7 +129,7 @@ impl DirectionProbe {
             };
         }
         match s.at_limit {
-            Some(_) if !s.excited => self.stuck_for += 1,
+            Some(_) if !s.moving => self.stuck_for += 1,
             _ => {
                 self.stuck_for = 0;
                 return ProbeAction::None;

@@ -4,7 +4,11 @@
 //! Rules (each also stated in the crate docs):
 //! 1. **Excitation.** Learning runs only while the output moved by more than
 //!    `excitation_threshold` noise standard deviations over the last
-//!    `accept_window` samples. The noise level is estimated online from the
+//!    `accept_window` samples, or while the model in use mispredicts a still
+//!    output persistently (the mean of its one-step errors over the window
+//!    beyond `excitation_threshold` standard errors of that mean): a model
+//!    whose static map disagrees with where the plant rests would otherwise
+//!    hold the loop there for ever, since nothing moves. The noise level is estimated online from the
 //!    second difference of `y` (for white noise `E[(Δ²y)²] = 6σ²`; a smooth
 //!    plant adds little to it), so a settled loop, which carries no
 //!    information about the plant, does not wind the estimator up.
@@ -36,61 +40,73 @@
 
 use crate::history::History;
 
-/// Sum of squares over a sliding window, O(1) per sample.
+/// Sum and sum of squares of errors over a sliding window, O(1) per sample.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct WindowedSse {
-    sq: History,
+    e: History,
     sum: f64,
+    sum_sq: f64,
     count: usize,
 }
 
 impl WindowedSse {
     pub(crate) fn new(window: usize) -> Self {
         WindowedSse {
-            sq: History::new(window, 0.0),
+            e: History::new(window, 0.0),
             sum: 0.0,
+            sum_sq: 0.0,
             count: 0,
         }
     }
 
     pub(crate) fn push(&mut self, e: f64) {
-        let oldest = self.sq.get(self.sq.capacity() - 1);
-        let e2 = e * e;
-        self.sq.push(e2);
+        let oldest = if self.count >= self.e.capacity() {
+            self.e.get(self.e.capacity() - 1)
+        } else {
+            0.0
+        };
+        self.e.push(e);
+        self.sum += e - oldest;
         // The subtraction cancels exactly only in exact arithmetic; clamp.
-        self.sum = (self.sum + e2
-            - if self.count >= self.sq.capacity() {
-                oldest
-            } else {
-                0.0
-            })
-        .max(0.0);
-        self.count = (self.count + 1).min(self.sq.capacity());
+        self.sum_sq = (self.sum_sq + e * e - oldest * oldest).max(0.0);
+        self.count = (self.count + 1).min(self.e.capacity());
     }
 
-    pub(crate) fn sum(&self) -> f64 {
-        self.sum
+    pub(crate) fn sum_sq(&self) -> f64 {
+        self.sum_sq
+    }
+
+    /// The mean error (0 while empty).
+    pub(crate) fn mean(&self) -> f64 {
+        if self.count == 0 {
+            0.0
+        } else {
+            self.sum / self.count as f64
+        }
     }
 
     pub(crate) fn is_full(&self) -> bool {
-        self.count >= self.sq.capacity()
+        self.count >= self.e.capacity()
     }
 
     pub(crate) fn clear(&mut self) {
-        self.sq.restore(std::iter::repeat(0.0));
+        self.e.restore(std::iter::repeat(0.0));
         self.sum = 0.0;
+        self.sum_sq = 0.0;
         self.count = 0;
     }
 
     pub(crate) fn copy_from(&mut self, other: &WindowedSse) {
-        self.sq.copy_from(&other.sq);
+        self.e.copy_from(&other.e);
         self.sum = other.sum;
+        self.sum_sq = other.sum_sq;
         self.count = other.count;
     }
 
     pub(crate) fn save(&self, w: &mut Vec<f64>) {
-        w.extend(self.sq.iter());
+        w.extend(self.e.iter());
         w.push(self.sum);
+        w.push(self.sum_sq);
         w.push(self.count as f64);
     }
 
@@ -98,10 +114,11 @@ impl WindowedSse {
         &mut self,
         r: &mut crate::persist::Words<'_>,
     ) -> Result<(), crate::LoadError> {
-        let n = self.sq.capacity();
+        let n = self.e.capacity();
         let values = (0..n).map(|_| r.finite()).collect::<Result<Vec<_>, _>>()?;
-        self.sq.restore(values.into_iter());
-        self.sum = r.finite()?.max(0.0);
+        self.e.restore(values.into_iter());
+        self.sum = r.finite()?;
+        self.sum_sq = r.finite()?.max(0.0);
         self.count = r.size(n)?;
         Ok(())
     }
@@ -336,7 +353,7 @@ mod tests {
         let mut sse = WindowedSse::new(window);
         let mut push = |det: &mut ChangeDetector, e: f64| {
             sse.push(e);
-            det.push(e, sse.sum(), sse.is_full(), window, 1e-6)
+            det.push(e, sse.sum_sq(), sse.is_full(), window, 1e-6)
         };
         // Noise-level errors, then one large outlier: no reset.
         for k in 0..2000 {
@@ -357,15 +374,17 @@ mod tests {
     }
 
     #[test]
-    fn windowed_sum_of_squares() {
+    fn windowed_sum_of_squares_and_mean() {
         let mut w = WindowedSse::new(3);
         for e in [1.0, 2.0, 3.0] {
             w.push(e);
         }
         assert!(w.is_full());
-        assert!((w.sum() - 14.0).abs() < 1e-12);
-        w.push(4.0);
-        assert!((w.sum() - 29.0).abs() < 1e-12);
+        assert!((w.sum_sq() - 14.0).abs() < 1e-12);
+        assert!((w.mean() - 2.0).abs() < 1e-12);
+        w.push(-4.0);
+        assert!((w.sum_sq() - 29.0).abs() < 1e-12);
+        assert!((w.mean() - 1.0 / 3.0).abs() < 1e-12);
     }
 
     #[test]

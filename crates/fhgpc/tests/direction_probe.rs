@@ -72,7 +72,7 @@ fn a_reverse_acting_plant_is_found_and_controlled() {
 
 #[test]
 fn an_unreachable_set_point_costs_one_probe_and_keeps_the_sign() {
-    let f = |u: f64| 0.2 + 0.8 * u.sqrt();
+    let f = |u: f64| 0.2 + 0.6 * u + 0.2 * u * u;
     // 0.1 is below f(0): the command rests at u_min, the output still.
     let (ys, probing, c) = run(f, &[(0, 0.1), (1500, 0.6)], 2500);
     assert!(probing > 0);
