@@ -324,14 +324,22 @@ impl Gpc {
         let warm = WarmStart::ActiveSet(&self.warm_ix[..n_ix]);
         // The QP factors H and the rows only here; otherwise it takes the
         // new vectors alone.
-        let valid = "the QP is built from validated data in preallocated storage";
-        if new_rows.is_some() {
-            self.solver.setup(&problem).expect(valid);
+        // The data are validated and the storage preallocated, so the QP
+        // can only refuse numbers that overflowed on the way (an explosive
+        // model driven by extreme signals): an error, and the rows are set
+        // up again on the next move.
+        let solved = if new_rows.is_some() {
+            self.solver.setup(&problem)
+        } else {
+            Ok(())
         }
-        let status = self
-            .solver
-            .solve_vectors(&problem.vectors(), warm)
-            .expect(valid);
+        .and_then(|()| self.solver.solve_vectors(&problem.vectors(), warm));
+        let Ok(status) = solved else {
+            self.rows_valid = false;
+            return Err(Error::NonFinite {
+                what: "QP data (the prediction overflowed)",
+            });
+        };
         let iterations = self.solver.iterations();
 
         let ix = problem.index();

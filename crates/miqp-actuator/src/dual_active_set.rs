@@ -851,7 +851,12 @@ impl QpSolver {
         }
         let count = warm.map_or(self.n_active, |w| w.len());
         for t in 0..count {
-            let j = warm.map_or(self.active[t], |w| w[t]);
+            // Not `map_or`: its default would index `active` even for a
+            // warm-start slice longer than it.
+            let j = match warm {
+                Some(w) => w[t],
+                None => self.active[t],
+            };
             if j < me || self.in_w[j] || self.d[j] == f64::INFINITY || self.ldl.len() >= self.n {
                 continue;
             }
@@ -1180,6 +1185,25 @@ mod tests {
         // stationarity: 2x + λ_eq [1,1] + μ_ub1 e1 = 0  ->  λ_eq = −3, μ = 2
         let y = s.multipliers().unwrap();
         assert!((y[0] + 3.0).abs() < 1e-12 && (y[4] - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_warm_start_longer_than_the_working_set_is_accepted() {
+        // Repeated indices, more of them than constraints: the extra ones are
+        // skipped (this indexed past the solver's own active set once).
+        let h = [2.0, 0.0, 0.0, 2.0];
+        let f = [-4.0, -4.0];
+        let (a, b) = ([1.0, 0.0], [1.0]);
+        let p = QpProblem::new(&h, &f).with_inequalities(&a, &b);
+        let mut s = QpSolver::new(2, 1, QpSettings::default()).unwrap();
+        let warm = [0usize; 9];
+        assert_eq!(
+            s.solve(&p, WarmStart::ActiveSet(&warm)).unwrap(),
+            QpStatus::Optimal
+        );
+        let x = s.solution().unwrap();
+        // min (x0 − 2)² + (x1 − 2)² s.t. x0 <= 1  ->  (1, 2)
+        assert!((x[0] - 1.0).abs() < 1e-12 && (x[1] - 2.0).abs() < 1e-12);
     }
 
     #[test]
