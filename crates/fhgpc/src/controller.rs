@@ -755,6 +755,7 @@ impl Controller {
         let probe_input = ProbeInput {
             at_limit,
             moving: self.moving,
+            error: w - y,
             y,
             threshold: self.tuning.excitation_threshold
                 * self.noise.std().max(self.tuning.noise_std),
@@ -930,17 +931,30 @@ impl Controller {
     /// gets, as in TRACK.
     fn probe_move(&mut self, u_probe: f64, out_flags: u32) -> StepOutput {
         let mut out_flags = out_flags | flags::PROBING;
-        let u = self.clip_command(u_probe, &mut out_flags);
+        // Towards the probe's input no faster than |Δv| <= dv_max allows
+        // through the model's local slope (4.85): the probe is an
+        // experiment, not an exemption from the limits.
+        let v_prev = self.v_hist.get(0);
+        let dv_max = self.cfg.dv_max;
+        let inv = self.inverse.antecedents();
+        let k = inv.local_gain(self.u_target).unwrap_or(1.0).abs();
+        let du = if k * (u_probe - self.u_cmd).abs() <= dv_max {
+            f64::INFINITY
+        } else {
+            dv_max / k
+        };
+        let u_step = self.u_cmd + (u_probe - self.u_cmd).clamp(-du, du);
+        let u = self.clip_command(u_step, &mut out_flags);
         let u_plant = match &self.backlash {
             Some(b) => backlash_output_for(b, u),
             None => u,
         };
-        let v_prev = self.v_hist.get(0);
-        let v = self
+        let v_plant = self
             .inverse
             .antecedents()
             .forward(u_plant)
             .unwrap_or(v_prev);
+        let v = v_prev + (v_plant - v_prev).clamp(-dv_max, dv_max);
         self.u_target = u_plant;
         self.u_cmd = u;
         self.v_hist.push(v);

@@ -10,8 +10,10 @@
 //!
 //! So, while no model learned from data has been accepted (the direction is
 //! still the prior's guess), a command held at an actuator limit for
-//! `patience` samples with the output not moving starts a probe: the input
-//! steps `amplitude` of the actuator range into the interior and is held for
+//! `patience` samples with the output not moving and away from the set point
+//! starts a probe: the input steps `amplitude` of the actuator range into
+//! the interior (as fast as `|Δv| <= dv_max` allows through the model in
+//! use) and is held for
 //! `hold` samples (the dead time and about three prior time constants), with
 //! learning running. The output's response then decides:
 //! - it moved against the model's static gain: the plant is reverse acting,
@@ -46,6 +48,9 @@ pub(crate) struct ProbeInput {
     pub at_limit: Option<bool>,
     /// The output moved beyond the noise over the supervisor's window.
     pub moving: bool,
+    /// Tracking error `w − y`: a loop resting at its set point is not stuck,
+    /// whatever its input.
+    pub error: f64,
     pub y: f64,
     /// Smallest output change that is a response (noise-based).
     pub threshold: f64,
@@ -129,7 +134,7 @@ impl DirectionProbe {
             };
         }
         match s.at_limit {
-            Some(_) if !s.moving => self.stuck_for += 1,
+            Some(_) if !s.moving && s.error.abs() > s.threshold => self.stuck_for += 1,
             _ => {
                 self.stuck_for = 0;
                 return ProbeAction::None;

@@ -41,6 +41,9 @@ fn run(
             .map_or(0.0, |s| s.1);
         let out = c.step(r, x + noise()).unwrap();
         assert!((0.0..=1.0).contains(&out.u));
+        // The probe, too, keeps |Δv| <= dv_max.
+        let dv = c.diagnostics().dv;
+        assert!(dv.abs() <= c.config().dv_max + 1e-12, "k {k}: dv {dv}");
         if out.flags & flags::PROBING != 0 {
             probing += 1;
         }
