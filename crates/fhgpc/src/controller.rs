@@ -114,7 +114,8 @@ impl Identification {
 /// layer of ABI.md.
 ///
 /// Everything is allocated in [`Controller::new`]; [`Controller::step_ex`]
-/// and the other per-sample calls allocate nothing and never panic.
+/// and the other per-sample calls allocate nothing and never panic, also on
+/// a controller made by [`Controller::load`] or `clone`.
 ///
 /// ```
 /// use fhgpc::{Config, Controller};

@@ -112,3 +112,45 @@ fn the_direction_probe_allocates_nothing() {
         assert!(d[d.len() - 1] < d[0], "{cfg:?}: {d:?}");
     }
 }
+
+#[test]
+fn a_loaded_or_cloned_controller_allocates_nothing_per_sample() {
+    // A warm restart (load) and a clone go through the estimator's clone;
+    // its scratch buffers must keep their lengths (a cleared, refilled one
+    // lost its capacity there and allocated on the next samples).
+    for nd_max in [0, 8] {
+        let cfg = Config {
+            nd: 3,
+            nd_max,
+            hp: 12,
+            dv_max: 0.1,
+            ..Config::default()
+        };
+        let mut c = Controller::new(cfg).unwrap();
+        let (mut x, mut line) = (0.0f64, [0.0f64; 4]);
+        let mut drive = |c: &mut Controller, n: usize| {
+            for k in 0..n {
+                let r = if (k / 200) % 2 == 0 { 0.2 } else { 0.7 };
+                let u = c.step(r, x).unwrap().u;
+                line.rotate_right(1);
+                line[0] = u;
+                x = 0.95 * x + 0.05 * line[3] * line[3];
+            }
+        };
+        drive(&mut c, 500);
+        let mut buf = vec![0u8; c.save_len()];
+        c.save_into(&mut buf).unwrap();
+        let mut loaded = Controller::load(&buf).unwrap();
+        let mut twin = c.clone();
+        assert_eq!(
+            allocations_in(|| drive(&mut loaded, 500)),
+            0,
+            "loaded, nd_max {nd_max}"
+        );
+        assert_eq!(
+            allocations_in(|| drive(&mut twin, 500)),
+            0,
+            "cloned, nd_max {nd_max}"
+        );
+    }
+}

@@ -182,8 +182,13 @@ pub struct Rls {
     d: Vec<f64>,
     /// The information matrix `W = P⁻¹`, row-major, propagated alongside.
     w: Vec<f64>,
-    /// Indices of the non-zero entries of φ (the gFH regressor is sparse).
+    /// Indices of the non-zero entries of φ (the gFH regressor is sparse),
+    /// the first `nz_len` of a buffer of length `n`: a full-length buffer,
+    /// not a cleared one refilled by `push`, because a clone (the estimator
+    /// is cloned when a state is loaded) keeps lengths, not capacities, and
+    /// its refill would allocate on the per-sample path.
     nz: Vec<usize>,
+    nz_len: usize,
     /// `1 / s_i` of the covariance bound's scaling.
     inv_scale: Vec<f64>,
     f: Vec<f64>,
@@ -222,7 +227,8 @@ impl Rls {
                     }
                 })
                 .collect(),
-            nz: Vec::with_capacity(n),
+            nz: vec![0; n],
+            nz_len: 0,
             inv_scale: vec![1.0; n],
             f: vec![0.0; n],
             g: vec![0.0; n],
@@ -390,9 +396,15 @@ impl Rls {
             });
         }
         // The gFH regressor has na + 2 nb non-zeros out of na + nb N.
-        self.nz.clear();
-        self.nz.extend((0..n).filter(|&i| phi[i] != 0.0));
-        let eps = y - self.nz.iter().map(|&i| phi[i] * self.theta[i]).sum::<f64>();
+        self.nz_len = 0;
+        for (i, &p) in phi.iter().take(n).enumerate() {
+            if p != 0.0 {
+                self.nz[self.nz_len] = i;
+                self.nz_len += 1;
+            }
+        }
+        let nz = &self.nz[..self.nz_len];
+        let eps = y - nz.iter().map(|&i| phi[i] * self.theta[i]).sum::<f64>();
         // Variable forgetting reacts to the a-priori error of this sample.
         let (lambda, err_ms) = match self.settings.variable_forgetting {
             Some(v) => {
@@ -410,7 +422,7 @@ impl Rls {
         };
         // f = Uᵀφ over the non-zeros of φ (rows of U), g = D f.
         self.f.copy_from_slice(phi);
-        for &i in &self.nz {
+        for &i in &self.nz[..self.nz_len] {
             axpy(
                 phi[i],
                 &self.u[i * n + i + 1..(i + 1) * n],
