@@ -12,28 +12,9 @@ use hammerstein_rls::{
 };
 use ts_fuzzy::Partition;
 
-/// The benchmark's record (benches/update.rs).
-fn record(n: usize, nd: usize) -> (Vec<f64>, Vec<f64>) {
-    let mut state = 12345u64;
-    let mut level = 0.5;
-    let mut u = Vec::with_capacity(n);
-    for k in 0..n {
-        if k % 37 == 0 {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            level = (state >> 11) as f64 / (1u64 << 53) as f64;
-        }
-        u.push(level);
-    }
-    let a: f64 = (-1.0f64 / 60.0).exp();
-    let mut y = vec![0.0; n];
-    for k in 1..n {
-        let ud = if k > nd { u[k - 1 - nd] } else { 0.0 };
-        y[k] = a * y[k - 1] + (1.0 - a) * (ud * ud + 0.5 * ud);
-    }
-    (u, y)
-}
+#[path = "../benches/record/mod.rs"]
+mod record;
+use record::record;
 
 fn tally(hist: &mut [usize; 52], r: &UpdateReport) {
     let slot = match r.projection {
