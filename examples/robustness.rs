@@ -261,7 +261,7 @@ fn run(case: &Case, seed: u64) -> Outcome {
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
     let mut noise = GaussianNoise::new(case.noise, seed);
-    let mut coin = GaussianNoise::new(1.0, seed ^ 0x9e37_79b9);
+    let mut coin = Coin(seed ^ 0x9e37_79b9_7f4a_7c15);
     let n = LEVELS.len() * LEVEL_SAMPLES;
     let reach = (0..n).map(|k| (case.drift)(k, n)).fold(1.0, f64::min);
     let mut u = 0.0;
@@ -286,7 +286,7 @@ fn run(case: &Case, seed: u64) -> Outcome {
                 .sum::<f64>();
         x_hist.rotate_right(1);
         x_hist[0] = x;
-        let lost = (case.dropout > 0.0 && normal_cdf(coin.sample()) < case.dropout)
+        let lost = (case.dropout > 0.0 && coin.next() < case.dropout)
             || case
                 .outage
                 .is_some_and(|(every, length)| k % every >= every - length);
@@ -335,16 +335,16 @@ fn run(case: &Case, seed: u64) -> Outcome {
     }
 }
 
-/// Φ(z), for a Bernoulli draw from a standard normal sample.
-fn normal_cdf(z: f64) -> f64 {
-    // Abramowitz–Stegun 7.1.26 on erf; enough for a coin.
-    let t = 1.0 / (1.0 + 0.327_591_1 * z.abs() / std::f64::consts::SQRT_2);
-    let poly = t
-        * (0.254_829_592
-            + t * (-0.284_496_736
-                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
-    let erf = 1.0 - poly * (-(z * z) / 2.0).exp();
-    0.5 * (1.0 + erf.copysign(z))
+/// Uniform draws on [0, 1) for the dropouts (xorshift64).
+struct Coin(u64);
+
+impl Coin {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
 }
 
 fn main() {
