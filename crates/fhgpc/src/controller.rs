@@ -900,10 +900,7 @@ impl Controller {
         }
         // What the plant will really get, for the inverse's learning and
         // the history (differs from the target when the command was clipped).
-        let u_plant = match &self.backlash {
-            Some(b) => backlash_output_for(b, u),
-            None => u,
-        };
+        let u_plant = self.plant_input(u);
         let v_plant = self.inverse.antecedents().forward(u_plant).unwrap_or(v);
         if planned {
             // The MIQP chose the actuator output; the GPC's history gets the
@@ -911,20 +908,32 @@ impl Controller {
             // moves f(u) itself; the inverse's feedback absorbs the rest).
             v = v_prev + (v_plant - v_prev).clamp(-self.cfg.dv_max, self.cfg.dv_max);
         }
-        let dv = v - v_prev;
         let _ = self.inverse.adapt(v, u_plant, v_plant);
-        let u_target = u_plant;
-        self.u_target = u_target;
-        self.u_cmd = u;
-        self.v_hist.push(v);
-        self.diag.v = v;
-        self.diag.dv = dv;
+        self.record_move(u, u_plant, v);
         StepOutput {
             u,
             fallback_level: level,
             flags: out_flags,
             status,
         }
+    }
+
+    /// What the plant's actuator output will be for the command `u`.
+    fn plant_input(&self, u: f64) -> f64 {
+        match &self.backlash {
+            Some(b) => backlash_output_for(b, u),
+            None => u,
+        }
+    }
+
+    /// The sample's move, in every mode: the command, the actuator output
+    /// it gives, and the `v` the GPC's history continues from.
+    fn record_move(&mut self, u: f64, u_plant: f64, v: f64) {
+        self.diag.dv = v - self.v_hist.get(0);
+        self.diag.v = v;
+        self.v_hist.push(v);
+        self.u_cmd = u;
+        self.u_target = u_plant;
     }
 
     /// The direction probe's sample: the command held at the probe's input
@@ -946,21 +955,17 @@ impl Controller {
         };
         let u_step = self.u_cmd + (u_probe - self.u_cmd).clamp(-du, du);
         let u = self.clip_command(u_step, &mut out_flags);
-        let u_plant = match &self.backlash {
-            Some(b) => backlash_output_for(b, u),
-            None => u,
-        };
+        let u_plant = self.plant_input(u);
         let v_plant = self
             .inverse
             .antecedents()
             .forward(u_plant)
             .unwrap_or(v_prev);
-        let v = v_prev + (v_plant - v_prev).clamp(-dv_max, dv_max);
-        self.u_target = u_plant;
-        self.u_cmd = u;
-        self.v_hist.push(v);
-        self.diag.v = v;
-        self.diag.dv = v - v_prev;
+        self.record_move(
+            u,
+            u_plant,
+            v_prev + (v_plant - v_prev).clamp(-dv_max, dv_max),
+        );
         self.diag.qp_iterations = 0;
         self.diag.mip_nodes = 0;
         StepOutput {
@@ -1029,20 +1034,13 @@ impl Controller {
         if u <= self.cfg.u_min || u >= self.cfg.u_max {
             out_flags |= flags::SATURATED;
         }
-        let u_plant = match &self.backlash {
-            Some(b) => backlash_output_for(b, u),
-            None => u,
-        };
+        let u_plant = self.plant_input(u);
         let v = self
             .inverse
             .antecedents()
             .forward(u_plant)
             .unwrap_or(self.v_hist.get(0));
-        self.v_hist.push(v);
-        self.diag.dv = v - self.diag.v;
-        self.diag.v = v;
-        self.u_cmd = u;
-        self.u_target = u_plant;
+        self.record_move(u, u_plant, v);
         self.plan_age = usize::MAX;
         self.fallback_count = 0;
         if let Some(p) = &mut self.backlash_plan {
