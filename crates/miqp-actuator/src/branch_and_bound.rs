@@ -29,6 +29,11 @@ use std::time::{Duration, Instant};
 /// Most binaries one problem may have (fixings are kept as 64-bit masks).
 pub const MAX_BINARIES: usize = 64;
 
+/// Open nodes keep their parent's factor (the `L D Lᵀ` of its active set's
+/// Gram matrix) when all of them fit in this many `f64` (2 MiB); otherwise a
+/// node returned to refactors its warm-start set row by row.
+const FACTOR_STORE_MAX: usize = 1 << 18;
+
 /// Settings of [`MiqpSolver`]; each default is given beside its field.
 ///
 /// ```
@@ -182,7 +187,8 @@ impl From<QpError> for MiqpError {
 }
 
 /// An open node: which binaries are fixed (bit `t` of `fixed` for
-/// `binaries[t]`) to which value, the parent's bound and its active set.
+/// `binaries[t]`) to which value, the parent's bound and its active set
+/// (with its factor when `factored`).
 #[derive(Clone, Copy, Debug, Default)]
 struct Node {
     fixed: u64,
@@ -190,6 +196,7 @@ struct Node {
     bound: f64,
     depth: u32,
     ws_len: usize,
+    factored: bool,
 }
 
 /// Branch-and-bound MIQP solver owning its QP solver and node storage.
@@ -220,6 +227,9 @@ pub struct MiqpSolver {
     free: Vec<usize>,
     fresh: usize,
     ws: Vec<usize>,
+    // the parents' factors, `fac_len` per slot (0: not kept)
+    fac: Vec<f64>,
+    fac_len: usize,
     x_best: Vec<f64>,
     obj_best: f64,
     have_best: bool,
@@ -241,6 +251,10 @@ impl MiqpSolver {
         settings.validate()?;
         let qp = QpSolver::new(n_max, m_max, settings.qp)?;
         let cap = settings.max_nodes + 1;
+        let fac_len = match qp.factor_record_len() {
+            len if cap.saturating_mul(len) <= FACTOR_STORE_MAX => len,
+            _ => 0,
+        };
         Ok(Self {
             settings,
             qp,
@@ -254,6 +268,8 @@ impl MiqpSolver {
             free: Vec::with_capacity(cap),
             fresh: 0,
             ws: vec![0; cap * (n_max + 1)],
+            fac: vec![0.0; cap * fac_len],
+            fac_len,
             x_best: vec![0.0; n_max],
             obj_best: f64::INFINITY,
             have_best: false,
@@ -347,7 +363,7 @@ impl MiqpSolver {
 
         // root relaxation (validates H and the rows)
         self.set_bounds(binaries, 0, 0);
-        let root = self.relax(p, WarmStart::Cold)?;
+        let root = self.relax(p, WarmStart::Cold);
         match root {
             Relaxation::Pruned => {
                 let s = if self.qp.status() == Some(QpStatus::NotConvex) {
@@ -392,11 +408,18 @@ impl MiqpSolver {
             }
             self.set_bounds(binaries, node.fixed, node.value);
             let base = slot * (self.n_max + 1);
-            // moved out for the duration of the solve (no allocation)
-            let ws = std::mem::take(&mut self.ws);
-            let r = self.relax(p, WarmStart::ActiveSet(&ws[base..base + node.ws_len]));
-            self.ws = ws;
-            let r = r?;
+            let set = &self.ws[base..base + node.ws_len];
+            let r = if node.factored {
+                let rec = &self.fac[slot * self.fac_len..(slot + 1) * self.fac_len];
+                self.qp.restore_factor(set, rec);
+                self.relax(p, WarmStart::Previous)
+            } else {
+                // moved out for the duration of the solve (no allocation)
+                let ws = std::mem::take(&mut self.ws);
+                let r = self.relax(p, WarmStart::ActiveSet(&ws[base..base + node.ws_len]));
+                self.ws = ws;
+                r
+            };
             let obj = match r {
                 Relaxation::Pruned => continue,
                 Relaxation::Unresolved => {
@@ -503,19 +526,24 @@ impl MiqpSolver {
 
     /// Solves the relaxation with the current bounds (one node) on the
     /// matrices set up at the start of the solve.
-    fn relax(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> Result<Relaxation, MiqpError> {
+    /// The bounds, derived from the validated ones of the problem, and the
+    /// warm starts, this solver's own active sets, need no checks.
+    /// Only the root forms the slacks of the general rows; the other nodes
+    /// change only bounds.
+    fn relax(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> Relaxation {
         let n = self.n;
         let v = QpVectors {
             lb: Some(&self.lb[..n]),
             ub: Some(&self.ub[..n]),
             ..p.vectors()
         };
+        let bounds_only = self.explored > 0;
         self.explored += 1;
-        Ok(match self.qp.solve_vectors(&v, warm)? {
+        match self.qp.solve_valid_vectors(&v, warm, bounds_only) {
             QpStatus::Optimal => Relaxation::Solved(self.qp.objective().unwrap_or(f64::INFINITY)),
             QpStatus::PrimalInfeasible | QpStatus::NotConvex => Relaxation::Pruned,
             QpStatus::IterationLimit => Relaxation::Unresolved,
-        })
+        }
     }
 
     /// Fixing masks of the current QP solution's binaries, rounded.
@@ -562,7 +590,7 @@ impl MiqpSolver {
             (1u64 << binaries.len()) - 1
         };
         self.set_bounds(binaries, all, value);
-        if let Relaxation::Solved(obj) = self.relax(p, WarmStart::Previous)? {
+        if let Relaxation::Solved(obj) = self.relax(p, WarmStart::Previous) {
             self.accept_current(binaries, obj);
         }
         Ok(())
@@ -600,12 +628,18 @@ impl MiqpSolver {
         let base = slot * (self.n_max + 1);
         let len = act.len().min(self.n_max + 1);
         self.ws[base..base + len].copy_from_slice(&act[..len]);
+        let fl = self.fac_len;
+        let factored = fl > 0
+            && self
+                .qp
+                .save_factor(&mut self.fac[slot * fl..(slot + 1) * fl]);
         self.nodes[slot] = Node {
             fixed,
             value,
             bound,
             depth,
             ws_len: len,
+            factored,
         };
         self.open.push(slot);
         true

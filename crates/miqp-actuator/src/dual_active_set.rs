@@ -218,6 +218,10 @@ pub struct QpSolver {
     // the factor `ldl` and `work`, `in_w` still describe `active` (the last
     // solve ended optimal and the matrices did not change since)
     factor_current: bool,
+    // `d` of the general rows and `pf_bounds` (the `P f` part of the bound
+    // rows) are those of the last solve's `f`, `b`, `b_eq`
+    d_rows_current: bool,
+    pf_bounds: Vec<f64>,
     last_r2: f64,
     status: Option<QpStatus>,
     iterations: usize,
@@ -275,6 +279,8 @@ impl QpSolver {
             active: vec![0; n_max + 1],
             n_active: 0,
             factor_current: false,
+            d_rows_current: false,
+            pf_bounds: vec![0.0; 2 * n_max],
             last_r2: 0.0,
             status: None,
             iterations: 0,
@@ -366,6 +372,7 @@ impl QpSolver {
         }
         check_warm_start(warm, p.index().total())?;
         // From here on nothing can fail.
+        self.d_rows_current = false;
         if !rows_same {
             self.factor_current = false;
         }
@@ -440,7 +447,21 @@ impl QpSolver {
         dim("b_eq", self.m_eq, v.b_eq.len())?;
         v.validate()?;
         check_warm_start(warm, self.nc())?;
+        Ok(self.solve_valid_vectors(v, warm, false))
+    }
+
+    /// [`QpSolver::solve_vectors`] for vectors and a warm start already known
+    /// to be valid for the set-up problem (branch-and-bound's node bounds,
+    /// derived from validated ones, and its own active sets); `bounds_only`
+    /// when `f`, `b`, `b_eq` are those of the last solve.
+    pub(crate) fn solve_valid_vectors(
+        &mut self,
+        v: &QpVectors<'_>,
+        warm: WarmStart<'_>,
+        bounds_only: bool,
+    ) -> QpStatus {
         if !(self.h_ok && self.rows_ok) {
+            self.d_rows_current = false;
             // after `invalidate`: refactor the matrices held
             self.convex = self.factor_hessian();
             self.h_ok = true;
@@ -449,9 +470,42 @@ impl QpSolver {
             }
             self.rows_ok = true;
         }
-        let status = self.run(v, warm);
+        let status = self.run(v, warm, bounds_only);
         self.status = Some(status);
-        Ok(status)
+        status
+    }
+
+    /// Length of a [`QpSolver::save_factor`] record.
+    pub(crate) fn factor_record_len(&self) -> usize {
+        GramLdl::record_len(self.n_max + 1)
+    }
+
+    /// After an optimal solve, the factor of its active set into `out`
+    /// (`factor_record_len` long); `false`, nothing written, when there is
+    /// no current factor.
+    pub(crate) fn save_factor(&self, out: &mut [f64]) -> bool {
+        if self.factor_current {
+            self.ldl.save_to(out);
+        }
+        self.factor_current
+    }
+
+    /// Makes `set`, an active set of an optimal solve since the last change
+    /// of the matrices, and its factor `rec` (from `save_factor` after that
+    /// solve) the current ones: a [`WarmStart::Previous`] solve then starts
+    /// from them without refactoring (branch-and-bound returning to an open
+    /// node whose parent was not the last solve).
+    pub(crate) fn restore_factor(&mut self, set: &[usize], rec: &[f64]) {
+        let (k, nc) = (set.len(), self.nc());
+        self.in_w[..nc].iter_mut().for_each(|b| *b = false);
+        for &j in set {
+            self.in_w[j] = true;
+        }
+        self.work[..k].copy_from_slice(set);
+        self.active[..k].copy_from_slice(set);
+        self.n_active = k;
+        self.ldl.restore_from(k, rec);
+        self.factor_current = true;
     }
 
     /// `H = RᵀR`, then `R⁻¹`; `false` when a pivot is not positive enough.
@@ -683,7 +737,9 @@ impl QpSolver {
         QpStatus::PrimalInfeasible
     }
 
-    fn run(&mut self, p: &QpVectors<'_>, warm: WarmStart<'_>) -> QpStatus {
+    /// One solve; `bounds_only`: `f`, `b`, `b_eq` are those of the last
+    /// solve on the same matrices, so only the bound rows of `d` are formed.
+    fn run(&mut self, p: &QpVectors<'_>, warm: WarmStart<'_>, bounds_only: bool) -> QpStatus {
         let n = self.n;
         self.iterations = 0;
         // a warm start from the last optimal active set keeps its factor
@@ -700,7 +756,9 @@ impl QpSolver {
             return QpStatus::NotConvex;
         }
         self.f_copy[..n].copy_from_slice(p.f);
-        if let Some(status) = self.scaled_slacks(p) {
+        if bounds_only && self.d_rows_current {
+            self.bound_slacks(p);
+        } else if let Some(status) = self.scaled_slacks(p) {
             return status;
         }
         let mut restarts = 0;
@@ -748,7 +806,8 @@ impl QpSolver {
         let n = self.n;
         let (me, m) = (self.m_eq, self.m);
         let nc = self.nc();
-        let (lo, up) = (me + m, me + m + n);
+        let lo = me + m;
+        self.d_rows_current = false;
         let d = &mut self.d[..nc];
         let inv = &self.inv_norm[..nc];
         let mut cols = self.pcol[..n * nc].chunks_exact(nc).zip(p.f);
@@ -758,6 +817,7 @@ impl QpSolver {
         for (col, &fc) in cols {
             axpy(d, fc, col);
         }
+        self.pf_bounds[..2 * n].copy_from_slice(&d[lo..]);
         // b = +∞ (an absent row) gives d = +∞
         for ((dj, ij), bj) in d[..me].iter_mut().zip(&inv[..me]).zip(p.b_eq) {
             *dj += bj * ij;
@@ -765,22 +825,7 @@ impl QpSolver {
         for ((dj, ij), bj) in d[me..lo].iter_mut().zip(&inv[me..lo]).zip(p.b) {
             *dj += bj * ij;
         }
-        match p.lb {
-            Some(lb) => {
-                for ((dj, ij), l) in d[lo..up].iter_mut().zip(&inv[lo..up]).zip(lb) {
-                    *dj -= l * ij;
-                }
-            }
-            None => d[lo..up].iter_mut().for_each(|v| *v = f64::INFINITY),
-        }
-        match p.ub {
-            Some(ub) => {
-                for ((dj, ij), u) in d[up..].iter_mut().zip(&inv[up..]).zip(ub) {
-                    *dj += u * ij;
-                }
-            }
-            None => d[up..].iter_mut().for_each(|v| *v = f64::INFINITY),
-        }
+        self.bound_slacks(p);
         if self.zero_rows {
             for j in 0..lo {
                 if self.inv_norm[j] != 0.0 {
@@ -802,7 +847,34 @@ impl QpSolver {
                 self.d[j] = f64::INFINITY;
             }
         }
+        self.d_rows_current = true;
         None
+    }
+
+    /// The bound rows of `d` (`lo..` of [`QpSolver::scaled_slacks`]) from
+    /// their stored `P f` part and the bounds of `p`.
+    fn bound_slacks(&mut self, p: &QpVectors<'_>) {
+        let n = self.n;
+        let lo = self.m_eq + self.m;
+        let nc = lo + 2 * n;
+        let (d, pf) = (&mut self.d[lo..nc], &self.pf_bounds[..2 * n]);
+        let inv = &self.inv_norm[lo..nc];
+        match p.lb {
+            Some(lb) => {
+                for (((dj, ij), l), pj) in d[..n].iter_mut().zip(&inv[..n]).zip(lb).zip(pf) {
+                    *dj = pj - l * ij;
+                }
+            }
+            None => d[..n].iter_mut().for_each(|v| *v = f64::INFINITY),
+        }
+        match p.ub {
+            Some(ub) => {
+                for (((dj, ij), u), pj) in d[n..].iter_mut().zip(&inv[n..]).zip(ub).zip(&pf[n..]) {
+                    *dj = pj + u * ij;
+                }
+            }
+            None => d[n..].iter_mut().for_each(|v| *v = f64::INFINITY),
+        }
     }
 
     /// Whether the kept working set (the last optimal one, factored) fits the
@@ -1125,7 +1197,7 @@ impl QpBackend for QpSolver {
     /// when `H`, `A`, `A_eq` are bitwise unchanged since the last solve.
     fn solve(&mut self, problem: &QpProblem<'_>, warm: WarmStart<'_>) -> Result<QpStatus, QpError> {
         self.prepare(problem, warm)?;
-        let status = self.run(&problem.vectors(), warm);
+        let status = self.run(&problem.vectors(), warm, false);
         self.status = Some(status);
         Ok(status)
     }

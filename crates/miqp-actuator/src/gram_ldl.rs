@@ -129,6 +129,36 @@ impl GramLdl {
     pub(crate) fn set_last_pivot(&mut self, d: f64) {
         self.d[self.k - 1] = d;
     }
+
+    /// Length of a [`GramLdl::save_to`] record for a factor of capacity
+    /// `cap`: the pivots and the strict lower triangle of `L`.
+    pub(crate) fn record_len(cap: usize) -> usize {
+        cap + cap * (cap - 1) / 2
+    }
+
+    /// Writes the factor (pivots, then the rows of `L`) into `out`
+    /// ([`GramLdl::record_len`] long or more).
+    pub(crate) fn save_to(&self, out: &mut [f64]) {
+        let (k, c) = (self.k, self.cap);
+        out[..k].copy_from_slice(&self.d[..k]);
+        let mut at = k;
+        for i in 1..k {
+            out[at..at + i].copy_from_slice(&self.l[i * c..i * c + i]);
+            at += i;
+        }
+    }
+
+    /// The factor of `k` rows written by [`GramLdl::save_to`].
+    pub(crate) fn restore_from(&mut self, k: usize, rec: &[f64]) {
+        let c = self.cap;
+        self.d[..k].copy_from_slice(&rec[..k]);
+        let mut at = k;
+        for i in 1..k {
+            self.l[i * c..i * c + i].copy_from_slice(&rec[at..at + i]);
+            at += i;
+        }
+        self.k = k;
+    }
 }
 
 #[cfg(test)]

@@ -144,6 +144,14 @@ fn check(seed: u64, nb: usize, nc: usize, m: usize, infeasible: bool) -> Result<
             assert_feasible(&d, &x)?;
             prop_assert!((d.problem().objective(&x) - o).abs() <= 1e-9 * o.abs().max(1.0));
             prop_assert!(bnb.nodes() <= MiqpSettings::default().max_nodes);
+            // Room for 40 variables makes the store of the open nodes' factors
+            // (1001 nodes × 861 numbers) exceed its 2^18 limit: this solver
+            // refactors every node it returns to from the node's active set.
+            let mut refactoring = MiqpSolver::new(40, m, MiqpSettings::default()).unwrap();
+            let st_r = refactoring.solve(&d.problem(), &d.binaries, None).unwrap();
+            prop_assert_eq!(st_r, MiqpStatus::Optimal);
+            let o_r = refactoring.objective().unwrap();
+            prop_assert!((o_r - best).abs() <= 1e-9 * best.abs().max(1.0));
             // the optimum as incumbent: still optimal, same value
             let st2 = bnb.solve(&d.problem(), &d.binaries, Some(&x)).unwrap();
             prop_assert_eq!(st2, MiqpStatus::Optimal);
