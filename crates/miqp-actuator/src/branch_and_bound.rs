@@ -539,9 +539,18 @@ impl MiqpSolver {
         };
         let bounds_only = self.explored > 0;
         self.explored += 1;
+        // the dual method's bound rises monotonically: a node that cannot beat
+        // the incumbent stops as soon as that is proven
+        let cutoff = if self.have_best {
+            self.cutoff()
+        } else {
+            f64::INFINITY
+        };
+        self.qp.set_cutoff(cutoff);
         match self.qp.solve_valid_vectors(&v, warm, bounds_only) {
             QpStatus::Optimal => Relaxation::Solved(self.qp.objective().unwrap_or(f64::INFINITY)),
             QpStatus::PrimalInfeasible | QpStatus::NotConvex => Relaxation::Pruned,
+            QpStatus::IterationLimit if self.qp.stopped_at_cutoff() => Relaxation::Pruned,
             QpStatus::IterationLimit => Relaxation::Unresolved,
         }
     }

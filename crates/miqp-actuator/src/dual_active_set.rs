@@ -222,6 +222,12 @@ pub struct QpSolver {
     // rows) are those of the last solve's `f`, `b`, `b_eq`
     d_rows_current: bool,
     pf_bounds: Vec<f64>,
+    // stop (as `IterationLimit`, with `cut_off` set) once the dual bound on
+    // the optimum reaches `cutoff`; `½fᵀH⁻¹f` of the current `f`
+    cutoff: f64,
+    cut_off: bool,
+    half_fhf: f64,
+    half_fhf_current: bool,
     last_r2: f64,
     status: Option<QpStatus>,
     iterations: usize,
@@ -281,6 +287,10 @@ impl QpSolver {
             factor_current: false,
             d_rows_current: false,
             pf_bounds: vec![0.0; 2 * n_max],
+            cutoff: f64::INFINITY,
+            cut_off: false,
+            half_fhf: 0.0,
+            half_fhf_current: false,
             last_r2: 0.0,
             status: None,
             iterations: 0,
@@ -373,6 +383,7 @@ impl QpSolver {
         check_warm_start(warm, p.index().total())?;
         // From here on nothing can fail.
         self.d_rows_current = false;
+        self.half_fhf_current = false;
         if !rows_same {
             self.factor_current = false;
         }
@@ -462,6 +473,7 @@ impl QpSolver {
     ) -> QpStatus {
         if !(self.h_ok && self.rows_ok) {
             self.d_rows_current = false;
+            self.half_fhf_current = false;
             // after `invalidate`: refactor the matrices held
             self.convex = self.factor_hessian();
             self.h_ok = true;
@@ -473,6 +485,19 @@ impl QpSolver {
         let status = self.run(v, warm, bounds_only);
         self.status = Some(status);
         status
+    }
+
+    /// Makes the next solves stop as soon as their optimum is proven to be at
+    /// least `cutoff` (`INFINITY`: never); such a solve reports
+    /// [`QpStatus::IterationLimit`] and [`QpSolver::stopped_at_cutoff`].
+    /// Branch-and-bound's pruning by the incumbent.
+    pub(crate) fn set_cutoff(&mut self, cutoff: f64) {
+        self.cutoff = cutoff;
+    }
+
+    /// Whether the last solve stopped at the cutoff.
+    pub(crate) fn stopped_at_cutoff(&self) -> bool {
+        self.cut_off
     }
 
     /// Length of a [`QpSolver::save_factor`] record.
@@ -742,6 +767,7 @@ impl QpSolver {
     fn run(&mut self, p: &QpVectors<'_>, warm: WarmStart<'_>, bounds_only: bool) -> QpStatus {
         let n = self.n;
         self.iterations = 0;
+        self.cut_off = false;
         // a warm start from the last optimal active set keeps its factor
         let active = &self.active[..self.n_active];
         let mut keep = self.factor_current
@@ -808,6 +834,7 @@ impl QpSolver {
         let nc = self.nc();
         let lo = me + m;
         self.d_rows_current = false;
+        self.half_fhf_current = false;
         let d = &mut self.d[..nc];
         let inv = &self.inv_norm[..nc];
         let mut cols = self.pcol[..n * nc].chunks_exact(nc).zip(p.f);
@@ -1029,6 +1056,11 @@ impl QpSolver {
             }
             // λ ← λ* (the old λ is not needed again; λ* is rewritten next)
             std::mem::swap(&mut self.lam, &mut self.lam_star);
+            if self.cutoff < f64::INFINITY && self.dual_bound(k) >= self.cutoff {
+                self.cut_off = true;
+                self.n_active = 0;
+                return Some(QpStatus::IterationLimit);
+            }
             self.slacks(k);
             // at λ = 0 (the cold start) the slacks are d itself
             let slack = if k == 0 {
@@ -1058,6 +1090,37 @@ impl QpSolver {
             singular = self.push_checked(jmin);
             self.in_w[jmin] = true;
         }
+    }
+
+    /// A lower bound on the optimum from the multipliers `λ` of the working
+    /// set, by weak duality: `J* >= q(λ) − ½fᵀH⁻¹f` with the dual function
+    /// `q(λ) = −½‖M_Wᵀλ‖² − d_Wᵀλ` of the least-distance problem, valid for
+    /// every `λ >= 0` (the inequality entries are clipped at 0, so it does not
+    /// rely on the accuracy of `λ`), less a margin for the rounding of the
+    /// difference. At the optimum it is the optimal value; the dual method
+    /// raises it monotonically.
+    fn dual_bound(&mut self, k: usize) -> f64 {
+        let (n, me) = (self.n, self.m_eq);
+        if !self.half_fhf_current {
+            let f = &self.f_copy[..n];
+            let mut s = 0.0;
+            for (col, &fj) in self.hinv[..n * n].chunks_exact(n).zip(f) {
+                s += fj * dot(col, f);
+            }
+            self.half_fhf = 0.5 * s;
+            self.half_fhf_current = true;
+        }
+        let z = &mut self.z[..n];
+        z.iter_mut().for_each(|v| *v = 0.0);
+        let mut dl = 0.0;
+        for (&w, &l) in self.work[..k].iter().zip(&self.lam[..k]) {
+            let l = if w < me { l } else { l.max(0.0) };
+            axpy(z, l, &self.mrow[w * n..(w + 1) * n]);
+            dl += l * self.d[w];
+        }
+        let q = -0.5 * dot(z, z) - dl;
+        let c = self.half_fhf;
+        q - c - 1e-12 * (q.abs() + c.abs())
     }
 
     /// The slacks `s = d − M z` of every constraint at the primal point
