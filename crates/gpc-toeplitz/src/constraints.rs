@@ -70,7 +70,8 @@ impl Blocks {
     }
 
     fn contains(&self, other: Blocks) -> bool {
-        (0..4).all(|b| self.0[b] || !other.0[b])
+        let [a, b] = [self.0, other.0];
+        (a[0] || !b[0]) && (a[1] || !b[1]) && (a[2] || !b[2]) && (a[3] || !b[3])
     }
 
     fn union(&self, other: Blocks) -> Blocks {
@@ -104,6 +105,9 @@ pub(crate) struct Rows {
     n: usize,
     a: Vec<f64>,
     h_abs: Vec<f64>,
+    /// Where [`Rows::rhs_and_binding_to`] writes the rows of an absent
+    /// output block.
+    spare: Vec<f64>,
 }
 
 impl Rows {
@@ -117,6 +121,7 @@ impl Rows {
             n: hc,
             a: vec![0.0; (2 * hc + 2 * hp) * (hc + 1)],
             h_abs: vec![0.0; hp],
+            spare: vec![0.0; 2 * hp],
         }
     }
 
@@ -136,7 +141,7 @@ impl Rows {
         }
     }
 
-    /// The blocks the matrix must hold for `binding` ([`Rows::binding`]): `None`
+    /// The blocks the matrix must hold for `binding` (from [`Rows::rhs_and_binding_to`]): `None`
     /// if it already holds them (`valid`: built for the current model),
     /// else the new set (after a model change exactly the binding blocks,
     /// otherwise the present ones plus the binding).
@@ -195,67 +200,66 @@ impl Rows {
         &self.a[..self.start[4] * self.n]
     }
 
-    /// The blocks of finite limits with a row that the rate bounds do not
-    /// imply, for `limits`, `v(k−1) = v` and the free response `free`.
-    /// `O(hp)`, no stores. With dv_max = ∞ the reach is ∞ (or NaN for a
-    /// zero row of H) and never implied, so nothing is dropped.
-    pub(crate) fn binding(&self, limits: &Limits, v: f64, free: &[f64]) -> Blocks {
-        let dv = limits.dv_max;
-        // The amplitude rows reach (i+1)·dv_max: the last one binds first.
-        let reach_v = self.hc as f64 * dv;
-        let (mut up, mut lo) = (false, false);
-        for (&f, &ha) in free.iter().zip(&self.h_abs) {
-            let reach = ha * dv;
-            up |= !implied(reach, limits.y_max - f);
-            lo |= !implied(reach, f - limits.y_min);
-        }
-        Blocks([
-            limits.v_max.is_finite() && !implied(reach_v, limits.v_max - v),
-            limits.v_min.is_finite() && !implied(reach_v, v - limits.v_min),
-            limits.y_max.is_finite() && up,
-            limits.y_min.is_finite() && lo,
-        ])
+    /// Number of general rows of the present blocks.
+    pub(crate) fn m(&self) -> usize {
+        self.start[4]
     }
 
-    /// The right-hand sides of the present blocks into `b` (length `m`):
-    /// the room each limit leaves, `+∞` for a row the rate bounds imply and
-    /// for every row of an infinite limit. `O(m)`.
-    pub(crate) fn rhs_to(&self, limits: &Limits, v: f64, free: &[f64], b: &mut [f64]) {
+    /// The right-hand sides of the present blocks into `b` (length at
+    /// least `m`) — the room each limit leaves, `+∞` for a row the rate
+    /// bounds imply and for every row of an infinite limit — and, from the
+    /// same pass over the free response `free`, the blocks of finite limits
+    /// with a row that the rate bounds do not imply, for `limits` and
+    /// `v(k−1) = v`. `O(hp)`. With dv_max = ∞ the reach is ∞ (or NaN for a
+    /// zero row of H) and never implied, so nothing is dropped.
+    pub(crate) fn rhs_and_binding_to(
+        &mut self,
+        limits: &Limits,
+        v: f64,
+        free: &[f64],
+        b: &mut [f64],
+    ) -> Blocks {
         let dv = limits.dv_max;
-        let keep = |room: f64, reach: f64| {
-            if implied(reach, room) {
-                f64::INFINITY
-            } else {
-                room
-            }
-        };
-        for block in (0..4).filter(|&k| self.blocks.0[k]) {
-            let out = &mut b[self.start[block]..self.start[block + 1]];
-            match block {
-                V_MAX | V_MIN => {
-                    let room = if block == V_MAX {
-                        limits.v_max - v
-                    } else {
-                        v - limits.v_min
-                    };
-                    for (i, o) in out.iter_mut().enumerate() {
-                        *o = keep(room, (i + 1) as f64 * dv);
-                    }
-                }
-                _ => {
-                    let sign = if block == Y_MAX { 1.0 } else { -1.0 };
-                    let lim = if block == Y_MAX {
-                        limits.y_max
-                    } else {
-                        limits.y_min
-                    };
-                    let rows = out.iter_mut().zip(free).zip(&self.h_abs);
-                    for ((o, &f), &ha) in rows {
-                        *o = keep(sign * (lim - f), ha * dv);
-                    }
+        let mut binding = [false; 4];
+        for (block, lim, room) in [
+            (V_MAX, limits.v_max, limits.v_max - v),
+            (V_MIN, limits.v_min, v - limits.v_min),
+        ] {
+            // Row i reaches (i+1)·dv_max: the last one binds first.
+            binding[block] = lim.is_finite() && !implied(self.hc as f64 * dv, room);
+            if self.blocks.0[block] {
+                let out = &mut b[self.start[block]..self.start[block + 1]];
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = keep(room, (i + 1) as f64 * dv);
                 }
             }
         }
+        // Both output blocks in one pass; an absent block's right-hand
+        // sides go to `spare`.
+        let (b_up, b_lo) = b.split_at_mut(self.start[Y_MIN]);
+        let (s_up, s_lo) = self.spare.split_at_mut(self.hp);
+        let out_up = if self.blocks.0[Y_MAX] {
+            &mut b_up[self.start[Y_MAX]..]
+        } else {
+            s_up
+        };
+        let out_lo = if self.blocks.0[Y_MIN] {
+            &mut b_lo[..self.hp]
+        } else {
+            s_lo
+        };
+        let (mut up, mut lo) = (false, false);
+        let rows = out_up.iter_mut().zip(out_lo.iter_mut());
+        for ((ou, ol), (&f, &ha)) in rows.zip(free.iter().zip(&self.h_abs)) {
+            let (room_up, room_lo, reach) = (limits.y_max - f, f - limits.y_min, ha * dv);
+            up |= !implied(reach, room_up);
+            lo |= !implied(reach, room_lo);
+            *ou = keep(room_up, reach);
+            *ol = keep(room_lo, reach);
+        }
+        binding[Y_MAX] = limits.y_max.is_finite() && up;
+        binding[Y_MIN] = limits.y_min.is_finite() && lo;
+        Blocks(binding)
     }
 
     /// The constraint `j` of the QP numbering (`ConstraintIndex`, no
@@ -332,6 +336,16 @@ impl Rows {
 /// always holds with `room` left (false for a NaN reach).
 fn implied(reach: f64, room: f64) -> bool {
     reach <= room
+}
+
+/// The right-hand side of a row: `room`, or `+∞` (skipped by the QP) when
+/// the rate bounds imply it.
+fn keep(room: f64, reach: f64) -> f64 {
+    if implied(reach, room) {
+        f64::INFINITY
+    } else {
+        room
+    }
 }
 
 /// `slot` moved to position `pos` of its block (or variable `pos`).

@@ -87,9 +87,11 @@ pub struct Gpc {
     pred: Prediction,
     gain: UnconstrainedGain,
     solver: QpSolver,
-    /// `S` (hc × hc) and `[S 0; 0 ρ_q]`, column-major.
+    /// `S` (hc × hc) and `[S 0; 0 ρ_q]`, column-major, and `S⁻¹` (zero
+    /// when `S` is singular).
     h_plain: Vec<f64>,
     h_slack: Vec<f64>,
+    s_inv: Vec<f64>,
     /// The general rows of the QP; valid for the current model, and set up
     /// in `solver`, only while `rows_valid`.
     rows: Rows,
@@ -128,6 +130,7 @@ impl Gpc {
             solver,
             h_plain: vec![0.0; hc * hc],
             h_slack: vec![0.0; (hc + 1) * (hc + 1)],
+            s_inv: vec![0.0; hc * hc],
             rows: Rows::new(hc, hp),
             rows_valid: false,
             f_qp: vec![0.0; hc + 1],
@@ -192,6 +195,15 @@ impl Gpc {
             self.h_slack[j + hc * n] = 0.0;
         }
         self.h_slack[hc + hc * n] = self.settings.slack_quadratic;
+        // The unconstrained plan of every move is S⁻¹ times a vector: hc²
+        // products instead of two triangular solves with their loops.
+        self.s_inv.fill(0.0);
+        for (j, col) in self.s_inv.chunks_exact_mut(hc).enumerate() {
+            col[j] = 1.0;
+            if !self.gain.solve_hessian_mut(col) {
+                col.fill(0.0);
+            }
+        }
         // The rows follow at the next move that needs the QP.
         self.rows.set_model(self.pred.h());
         self.rows_valid = false;
@@ -289,18 +301,21 @@ impl Gpc {
             });
         }
 
-        let binding = self.rows.binding(limits, past.v, &self.free);
+        // The right-hand sides for the rows the QP holds; when a block that
+        // can bind is missing, the rows are built anew and written again.
+        let binding = self
+            .rows
+            .rhs_and_binding_to(limits, past.v, &self.free, &mut self.b_qp);
         let new_rows = self.rows.needs(binding, self.rows_valid);
         if let Some(blocks) = new_rows {
             self.rows.build(blocks, self.pred.h());
             self.rows_valid = true;
+            self.rows
+                .rhs_and_binding_to(limits, past.v, &self.free, &mut self.b_qp);
         }
-        let blocks = self.rows.blocks();
-        let with_slack = blocks.slack();
-        let (n, m) = (blocks.n(hc), blocks.m(hc, hp));
+        let with_slack = self.rows.blocks().slack();
+        let (n, m) = (hc + usize::from(with_slack), self.rows.m());
         self.f_qp[hc] = 0.5 * self.settings.slack_linear;
-        self.rows
-            .rhs_to(limits, past.v, &self.free, &mut self.b_qp[..m]);
         self.lb[..hc].fill(-limits.dv_max);
         self.ub[..hc].fill(limits.dv_max);
         self.lb[hc] = 0.0;
@@ -384,14 +399,19 @@ impl Gpc {
     /// limits with `s = 0`), `O(hc·hp)`; otherwise leaves the plan alone.
     fn unconstrained_plan_is_feasible(&mut self, v_prev: f64, limits: &Limits) -> bool {
         let hc = self.plan.len();
-        // `err` is free once f_qp holds Hᵀ(f − w); its head holds the plan
-        // until it is known to be feasible.
-        let x = &mut self.err[..hc];
-        for (xi, &fi) in x.iter_mut().zip(&self.f_qp) {
-            *xi = -fi;
-        }
-        if !self.gain.solve_hessian_mut(x) {
+        if self.gain.status() != GainStatus::Ok {
             return false;
+        }
+        // `err` is free once f_qp holds Hᵀ(f − w); its head holds the plan
+        // until it is known to be feasible. S⁻¹ is symmetric: row i is
+        // column i.
+        let x = &mut self.err[..hc];
+        for (xi, row) in x.iter_mut().zip(self.s_inv.chunks_exact(hc)) {
+            let mut acc = 0.0;
+            for (s, f) in row.iter().zip(&self.f_qp) {
+                acc -= s * f;
+            }
+            *xi = acc;
         }
         let mut v = v_prev;
         for &dv in x.iter() {

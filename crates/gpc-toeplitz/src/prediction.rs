@@ -27,6 +27,13 @@ use crate::{Error, Horizons, ModelDims};
 /// predictions are exact for any `nd`. Past vectors are newest first:
 /// `Δv_p = (Δv(k−1), …)`, `y_p = (y(k), …, y(k−na))`.
 ///
+/// The free response `f = P Δv_p + Q y_p` is evaluated from the same rows
+/// at a fraction of the product's cost: once no past move reaches
+/// `ŷ(k+j)` (`j ≥ nd + nb`), the rows of `[P Q]` obey the model's own
+/// recursion `Ã f = 0` (every row of the stack (4.47) with `Δv_f = 0`), so
+/// only the first rows of the window are products with `Δv_p`, `y_p` and
+/// the rest is `f_r = −Σ_{t=1}^{na+1} ã_t f_{r−t}`.
+///
 /// All storage is allocated in [`Prediction::new`]; [`Prediction::update_model`]
 /// rebuilds in place without allocating.
 ///
@@ -54,6 +61,10 @@ pub struct Prediction {
     h: DMatrix<f64>,
     p: DMatrix<f64>,
     q: DMatrix<f64>,
+    /// The rows of the window before the recursion `Ã f = 0` holds, by
+    /// rows: `[P_r (first nd + nb − 1 columns) | Q_r]`.
+    head: usize,
+    pq_head: Vec<f64>,
 }
 
 impl Prediction {
@@ -77,6 +88,8 @@ impl Prediction {
             h: DMatrix::zeros(hp, horizons.hc),
             p: DMatrix::zeros(hp, dims.n_dv_past()),
             q: DMatrix::zeros(hp, dims.n_y_past()),
+            head: 0,
+            pq_head: vec![0.0; hp * (dims.n_dv_past() + dims.n_y_past())],
         };
         pred.rebuild();
         Ok(pred)
@@ -138,6 +151,24 @@ impl Prediction {
             col.fill(0.0);
             for t in 0..=c {
                 axpy(self.a_tilde[t], &s[n1 + c - t..n1 + c - t + hp], col);
+            }
+        }
+
+        // Row r predicts ŷ(k+N1+r); from N1 + r ≥ nd + nb on it involves no
+        // past move, and from r ≥ na + 1 its recursion stays in the window.
+        self.head = (ny.max((nd + self.dims.nb).saturating_sub(n1))).min(hp);
+        let width = np + ny;
+        let (p, q) = (self.p.as_slice(), self.q.as_slice());
+        for (r, row) in self.pq_head[..self.head * width]
+            .chunks_exact_mut(width)
+            .enumerate()
+        {
+            for (c, x) in row.iter_mut().enumerate() {
+                *x = if c < np {
+                    p[r + c * hp]
+                } else {
+                    q[r + (c - np) * hp]
+                };
             }
         }
     }
@@ -204,7 +235,41 @@ impl Prediction {
         check_len("dv_past", self.dims.n_dv_past(), dv_past.len())?;
         check_len("y_past", self.dims.n_y_past(), y_past.len())?;
         check_len("out", self.horizons.hp(), out.len())?;
-        gemv2_to(self.p.as_slice(), dv_past, self.q.as_slice(), y_past, out);
+        let np = self.nd + self.dims.nb - 1;
+        let (dv, y) = (&dv_past[..np], y_past);
+        let width = np + y.len();
+        for (o, row) in out[..self.head]
+            .iter_mut()
+            .zip(self.pq_head.chunks_exact(width))
+        {
+            let (p, q) = row.split_at(np);
+            let mut acc = 0.0;
+            for (pc, x) in p.iter().zip(dv) {
+                acc += pc * x;
+            }
+            for (qc, x) in q.iter().zip(y) {
+                acc += qc * x;
+            }
+            *o = acc;
+        }
+        // head ≥ na + 1 whenever a row follows it.
+        let a = &self.a_tilde[1..];
+        match a.len() {
+            1 => homogeneous_tail::<1>(a, self.head, out),
+            2 => homogeneous_tail::<2>(a, self.head, out),
+            3 => homogeneous_tail::<3>(a, self.head, out),
+            4 => homogeneous_tail::<4>(a, self.head, out),
+            5 => homogeneous_tail::<5>(a, self.head, out),
+            _ => {
+                for r in self.head..out.len() {
+                    let mut acc = 0.0;
+                    for (at, f) in a.iter().zip(out[r - a.len()..r].iter().rev()) {
+                        acc -= at * f;
+                    }
+                    out[r] = acc;
+                }
+            }
+        }
         Ok(())
     }
 
@@ -246,40 +311,29 @@ pub(crate) fn axpy_columns(m: &DMatrix<f64>, x: &[f64], out: &mut [f64]) {
     }
 }
 
-/// `out = A x + B y` for column-major `A`, `B` of `out.len()` rows, four
-/// rows at a time so that the partial sums stay in registers across the
-/// columns; the last four rows overlap the block before them when the rows
-/// are not a multiple of four (each row is summed over the columns in
-/// order either way, so the overlap writes the same values).
-pub(crate) fn gemv2_to(a: &[f64], x: &[f64], b: &[f64], y: &[f64], out: &mut [f64]) {
-    let rows = out.len();
-    if rows < 4 {
-        for (r, o) in out.iter_mut().enumerate() {
-            let mut acc = 0.0;
-            for (m, v) in [(a, x), (b, y)] {
-                for (col, &xc) in m.chunks_exact(rows).zip(v) {
-                    acc += col[r] * xc;
-                }
-            }
-            *o = acc;
-        }
+/// `f_r = −Σ_{t=1}^{K} ã_t f_{r−t}` for `r ≥ head` (`a = ã_1 … ã_K`,
+/// `K = na + 1 ≤ head`), the same sums as the general loop of
+/// [`Prediction::free_response_to`] with the last `K` values in registers
+/// (na ≤ 4 covers the models in use).
+fn homogeneous_tail<const K: usize>(a: &[f64], head: usize, out: &mut [f64]) {
+    if head >= out.len() {
         return;
     }
-    let starts = (0..rows - 3)
-        .step_by(4)
-        .chain((rows % 4 != 0).then_some(rows - 4));
-    for r in starts {
-        let mut acc = [0.0; 4];
-        for (m, v) in [(a, x), (b, y)] {
-            for (col, &xc) in m.chunks_exact(rows).zip(v) {
-                let c = &col[r..r + 4];
-                acc[0] += c[0] * xc;
-                acc[1] += c[1] * xc;
-                acc[2] += c[2] * xc;
-                acc[3] += c[3] * xc;
-            }
+    let mut c = [0.0; K];
+    c.copy_from_slice(a);
+    // last[t] = f_{r−1−t}
+    let mut last = [0.0; K];
+    for (t, l) in last.iter_mut().enumerate() {
+        *l = out[head - 1 - t];
+    }
+    for o in &mut out[head..] {
+        let mut acc = 0.0;
+        for (ct, l) in c.iter().zip(&last) {
+            acc -= ct * l;
         }
-        out[r..r + 4].copy_from_slice(&acc);
+        last.copy_within(..K - 1, 1);
+        last[0] = acc;
+        *o = acc;
     }
 }
 

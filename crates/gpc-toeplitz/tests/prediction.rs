@@ -1,5 +1,7 @@
 //! The Toeplitz/Hankel predictor against the Diophantine recursion and a
-//! brute-force forward simulation of the plant, over random models.
+//! brute-force forward simulation of the plant, over random models; its
+//! free response (a recursion past the head rows) against the products
+//! with P and Q.
 
 mod common;
 
@@ -68,6 +70,14 @@ proptest! {
         t.predict_to(&dv_f, &dv_p, &y_p, &mut yhat).unwrap();
         let y_true: Vec<f64> = (n1..=n2).map(|j| rec.y[k + j]).collect();
         prop_assert!(close(&yhat, &y_true, 1e-9), "Toeplitz {:?} vs simulation {:?}", yhat, y_true);
+
+        // The free response by the model's recursion equals the products
+        // with the Toeplitz/Hankel matrices P and Q.
+        let mut free = vec![0.0; hp];
+        t.free_response_to(&dv_p, &y_p, &mut free).unwrap();
+        let dense = t.p() * nalgebra::DVector::from_column_slice(&dv_p)
+            + t.q() * nalgebra::DVector::from_column_slice(&y_p);
+        prop_assert!(close(&free, dense.as_slice(), 1e-10), "recursion {:?} vs P, Q {:?}", free, dense);
 
         let mut ydio = nalgebra::DVector::zeros(hp);
         ydio += dio.h() * nalgebra::DVector::from_column_slice(&dv_f);
