@@ -1358,6 +1358,64 @@ mod tests {
         assert!(s.solution().is_none());
     }
 
+    /// Random strictly convex QPs with rows and bounds (some infeasible): a
+    /// cutoff above the optimum never stops the solve, one below it may stop
+    /// it only as `stopped_at_cutoff`, and the dual bound never exceeds the
+    /// optimum (so branch-and-bound prunes no node that could improve).
+    #[test]
+    fn the_cutoff_stops_only_solves_that_cannot_beat_it() {
+        let mut state = 11u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let (mut stopped, mut optimal) = (0, 0);
+        for trial in 0..300 {
+            let n = 1 + trial % 7;
+            let m = trial % 11;
+            let g: Vec<f64> = (0..n * n).map(|_| rnd()).collect();
+            let mut h = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    h[i + j * n] = (0..n).map(|t| g[t + i * n] * g[t + j * n]).sum::<f64>()
+                        + if i == j { 1e-3 } else { 0.0 };
+                }
+            }
+            let f: Vec<f64> = (0..n).map(|_| 3.0 * rnd()).collect();
+            let a: Vec<f64> = (0..m * n).map(|_| rnd()).collect();
+            let b: Vec<f64> = (0..m).map(|_| 0.5 * rnd()).collect();
+            let lb: Vec<f64> = (0..n).map(|_| -1.0 + 0.5 * rnd()).collect();
+            let ub: Vec<f64> = (0..n).map(|_| 1.0 + 0.5 * rnd()).collect();
+            let p = QpProblem::new(&h, &f)
+                .with_inequalities(&a, &b)
+                .with_bounds(&lb, &ub);
+            let mut s = QpSolver::new(n, m, QpSettings::default()).unwrap();
+            let st = s.solve(&p, WarmStart::Cold).unwrap();
+            if st != QpStatus::Optimal {
+                continue;
+            }
+            let opt = s.objective().unwrap();
+            let tol = 1e-9 * opt.abs().max(1.0);
+            for (cut, may_stop) in [(opt + tol, false), (opt - 0.1 * opt.abs() - 1e-3, true)] {
+                s.set_cutoff(cut);
+                let st = s.solve(&p, WarmStart::Cold).unwrap();
+                if s.stopped_at_cutoff() {
+                    assert!(may_stop, "trial {trial}: stopped above the optimum");
+                    assert_eq!(st, QpStatus::IterationLimit);
+                    stopped += 1;
+                } else {
+                    assert_eq!(st, QpStatus::Optimal, "trial {trial}");
+                    assert!((s.objective().unwrap() - opt).abs() <= tol);
+                    optimal += 1;
+                }
+            }
+        }
+        // both outcomes occurred
+        assert!(stopped > 20 && optimal > 100, "{stopped} {optimal}");
+    }
+
     #[test]
     fn indefinite_hessian_is_not_convex() {
         let h = [1.0, 2.0, 2.0, 1.0];
