@@ -1,6 +1,6 @@
 //! The adaptive inverse of section 4.6.1.3 (Fig 4.12–4.13).
 
-use ts_fuzzy::Partition;
+use ts_fuzzy::{monotone_projection_mut, Direction, MonotoneWorkspace, Partition};
 
 use crate::{Error, ExactInverse, InverseSettings, Inversion, Shape};
 
@@ -24,12 +24,25 @@ pub struct AdaptiveSettings {
     /// bounds how long data from before a model change is remembered.
     /// Default `0.98`.
     pub forgetting: f64,
-    /// Initial covariance `P(0) = p0 · I`, finite and positive. Default `100`.
+    /// Initial covariance `P(0) = p0 · I` (and of a re-anchored set),
+    /// finite and positive. The pairs are exact points of the inverse, so a
+    /// vague prior costs no variance, while a tight one biases a set that
+    /// has seen few, weakly weighted pairs towards its initial `θ_j`
+    /// (crate docs). Default `1e4` (`= p_max`).
     pub p0: f64,
-    /// Covariance bound: forgetting is suspended for a sample whenever a
-    /// diagonal entry of `P/λ` would exceed it (no wind-up without
-    /// excitation). Finite, `≥ p0`. Default `1e4`.
+    /// Covariance bound, per set: set `j` forgets (its row and column of
+    /// `P` are scaled by `1/√λ`) only as far as `P_jj ≤ p_max` allows, so
+    /// an unexcited set neither winds up nor stops the others forgetting
+    /// (crate docs). Finite, `≥ p0`. Default `1e4`.
     pub p_max: f64,
+    /// Re-anchoring tolerance, a fraction of the reachable `v`-range: when
+    /// [`AdaptiveInverse::set_forward`] has moved the core of set `j` by
+    /// more than this since `θ_j` was last anchored, `θ_j` is reset to the
+    /// new model's exact inverse `c_j` and its covariance to `p0` (crate
+    /// docs). Not NaN, `≥ 0`; `f64::INFINITY` never re-anchors. Default
+    /// `0`: any move of a core re-anchors its set, since what RLS learned
+    /// for set `j` was learned for the old core.
+    pub reanchor_tolerance: f64,
     /// Settings of the antecedent sets and the local gain.
     pub inverse: InverseSettings,
 }
@@ -39,8 +52,9 @@ impl Default for AdaptiveSettings {
         AdaptiveSettings {
             xi: 0.6,
             forgetting: 0.98,
-            p0: 100.0,
+            p0: 1e4,
             p_max: 1e4,
+            reanchor_tolerance: 0.0,
             inverse: InverseSettings::default(),
         }
     }
@@ -59,6 +73,11 @@ impl AdaptiveSettings {
         }
         if !(self.p_max.is_finite() && self.p_max >= self.p0) {
             return Err(Error::InvalidSetting { name: "p_max" });
+        }
+        if self.reanchor_tolerance.is_nan() || self.reanchor_tolerance < 0.0 {
+            return Err(Error::InvalidSetting {
+                name: "reanchor_tolerance",
+            });
         }
         Ok(())
     }
@@ -118,8 +137,14 @@ pub struct AdaptiveInverse {
     theta: Vec<f64>,
     /// The RLS covariance, `n × n` row-major.
     cov: Vec<f64>,
+    /// The antecedent core of each set when its `θ_j` was last anchored.
+    anchor: Vec<f64>,
     /// Workspace `P φ`.
     p_phi: Vec<f64>,
+    /// Workspace: the per-set forgetting factors `s_j` (`P ← S P S`), then
+    /// the weights `1/P_jj` of the order projection.
+    scale: Vec<f64>,
+    order_work: MonotoneWorkspace,
     /// The feedback correction `z` (u-units).
     z: f64,
 }
@@ -137,12 +162,16 @@ impl AdaptiveInverse {
         let antecedents = ExactInverse::new(partition, forward_consequents, settings.inverse)?;
         let n = antecedents.partition().len();
         let theta = antecedents.partition().cores().to_vec();
+        let anchor = antecedents.inverted_consequents().to_vec();
         let mut inv = AdaptiveInverse {
             settings,
             antecedents,
             theta,
             cov: vec![0.0; n * n],
+            anchor,
             p_phi: vec![0.0; n],
+            scale: vec![0.0; n],
+            order_work: MonotoneWorkspace::new(n),
             z: 0.0,
         };
         inv.reset_covariance();
@@ -150,10 +179,48 @@ impl AdaptiveInverse {
     }
 
     /// Moves the antecedent cores to new forward consequents (every sample,
-    /// from the identifier); `θ`, `P` and `z` are kept. No allocation; on
-    /// error nothing changes.
+    /// from the identifier). `z` is kept; so are `θ_j` and its covariance
+    /// unless core `j` has moved by more than
+    /// [`AdaptiveSettings::reanchor_tolerance`] of the range since `θ_j` was
+    /// last anchored: then `θ_j = c_j`, the exact inverse of the new model
+    /// there, with row and column `j` of `P` reset to `p0 e_j` (crate docs).
+    /// No allocation, `O(n)` plus `O(n)` per re-anchored set; on error
+    /// nothing changes.
     pub fn set_forward(&mut self, consequents: &[f64]) -> Result<Shape, Error> {
-        self.antecedents.update(consequents)
+        self.set_forward_counted(consequents)
+            .map(|(shape, _)| shape)
+    }
+
+    /// [`set_forward`](Self::set_forward), also returning the number of
+    /// re-anchored sets.
+    pub fn set_forward_counted(&mut self, consequents: &[f64]) -> Result<(Shape, usize), Error> {
+        let shape = self.antecedents.update(consequents)?;
+        Ok((shape, self.reanchor()))
+    }
+
+    /// Re-anchors every set whose core moved by more than the tolerance
+    /// since its anchor; returns how many.
+    fn reanchor(&mut self) -> usize {
+        let n = self.theta.len();
+        let (lo, hi) = self.antecedents.range();
+        let tol = self.settings.reanchor_tolerance * (hi - lo);
+        let (_, p, c) = self.antecedents.d_p_and_cores();
+        let mut count = 0;
+        for j in 0..n {
+            // False for a NaN tolerance (∞ · 0 on a constant model): an
+            // infinite tolerance never fires.
+            if (p[j] - self.anchor[j]).abs() > tol {
+                self.anchor[j] = p[j];
+                self.theta[j] = c[j];
+                for k in 0..n {
+                    self.cov[j * n + k] = 0.0;
+                    self.cov[k * n + j] = 0.0;
+                }
+                self.cov[j * n + j] = self.settings.p0;
+                count += 1;
+            }
+        }
+        count
     }
 
     /// Replaces `θ` (a prior or a cold start); resets neither `P` nor `z`.
@@ -183,7 +250,9 @@ impl AdaptiveInverse {
 
     /// Restores what [`save_state`](Self::save_state) wrote, taking
     /// `n + n² + 1` words from `words`. Everything is checked (count, finite,
-    /// `P` symmetric with a positive diagonal) before anything changes.
+    /// `P` symmetric with a positive diagonal) before anything changes. The
+    /// re-anchoring reference becomes the current antecedent cores (the
+    /// state holds no cores: restore after the forward model).
     pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
         let n = self.theta.len();
         let want = n + n * n + 1;
@@ -209,6 +278,8 @@ impl AdaptiveInverse {
         self.theta.copy_from_slice(theta);
         self.cov.copy_from_slice(cov);
         self.z = z[0];
+        self.anchor
+            .copy_from_slice(self.antecedents.inverted_consequents());
         Ok(())
     }
 
@@ -291,33 +362,54 @@ impl AdaptiveInverse {
             return false;
         }
         let inv_s = 1.0 / s;
-        // The diagonal of P − PφφᵀP/s decides the forgetting and the check.
-        let mut max_diag = 0.0_f64;
+        // The diagonal d_i of P − PφφᵀP/s gives set i's forgetting factor
+        // s_i² = min(1/λ, p_max/d_i) ≥ 1, so that (SPS)_ii ≤ p_max.
+        let forget = 1.0 / lambda;
         for i in 0..n {
             let d = p[i * n + i] - self.p_phi[i] * self.p_phi[i] * inv_s;
             if !(d > 0.0 && d.is_finite()) {
                 return false;
             }
-            max_diag = max_diag.max(d);
+            self.scale[i] = forget.min(self.settings.p_max / d).sqrt();
         }
         for i in 0..n {
             self.theta[i] += self.p_phi[i] * inv_s * e;
         }
-        let scale = if max_diag / lambda <= self.settings.p_max {
-            1.0 / lambda
-        } else {
-            1.0
-        };
         let root = inv_s.sqrt();
         self.p_phi.iter_mut().for_each(|x| *x *= root);
         for i in 0..n {
-            let a = self.p_phi[i];
+            let (a, si) = (self.p_phi[i], self.scale[i]);
             let row = &mut p[i * n..(i + 1) * n];
-            for (x, &b) in row.iter_mut().zip(&self.p_phi) {
-                *x = (*x - a * b) * scale;
+            // (x − a b)(s_i s_k) is the same product for (i, k) and (k, i):
+            // P stays bit-symmetric.
+            for ((x, &b), &sk) in row.iter_mut().zip(&self.p_phi).zip(&self.scale) {
+                *x = (*x - a * b) * (si * sk);
             }
         }
+        self.project_order();
         true
+    }
+
+    /// `θ ← clamp(argmin_{θ' non-decreasing} Σ_j (θ'_j − θ_j)² / P_jj, c_1, c_n)`:
+    /// the exact inverse of a monotone model maps core `j` to `c_j`, so its
+    /// consequents increase with `j` (for either direction of the model) and
+    /// lie in `[c_1, c_n]`. Weighted pool-adjacent-violators; the identity
+    /// when `θ` already is so.
+    fn project_order(&mut self) {
+        let n = self.theta.len();
+        for i in 0..n {
+            // Finite: P_ii > 0 was checked; a huge weight only pins θ_i.
+            self.scale[i] = (1.0 / self.cov[i * n + i]).min(f64::MAX);
+        }
+        let projected = monotone_projection_mut(
+            &mut self.theta,
+            Some(&self.scale),
+            Direction::Increasing,
+            &mut self.order_work,
+        );
+        debug_assert!(projected.is_ok(), "finite θ, positive weights");
+        let (lo, hi) = self.u_bounds();
+        self.theta.iter_mut().for_each(|t| *t = t.clamp(lo, hi));
     }
 
     fn reset_covariance(&mut self) {
@@ -453,6 +545,20 @@ mod tests {
                 },
                 "p_max",
             ),
+            (
+                AdaptiveSettings {
+                    reanchor_tolerance: -1e-3,
+                    ..Default::default()
+                },
+                "reanchor_tolerance",
+            ),
+            (
+                AdaptiveSettings {
+                    reanchor_tolerance: f64::NAN,
+                    ..Default::default()
+                },
+                "reanchor_tolerance",
+            ),
         ] {
             let (p, d) = setup();
             assert_eq!(
@@ -462,12 +568,19 @@ mod tests {
         }
     }
 
-    /// Exciting one set only: the other sets' covariance grows by 1/λ per
-    /// sample until the bound stops it, never past it.
+    /// Exciting one set only (φ = e_1): the other sets' covariance grows by
+    /// 1/λ per sample until their own bound stops it, never past it, while
+    /// the excited set keeps forgetting: its P_11 tends to the fixed point
+    /// of P ← (P − P²/(λ + P))/λ = P/(λ + P), which is 1 − λ. (With one
+    /// bound for all sets, forgetting stopped once any set reached p_max
+    /// and P_11 fell like 1/k.)
     #[test]
-    fn covariance_bound_holds_without_excitation() {
+    fn covariance_bound_is_per_set() {
         let (p, d) = setup();
-        let s = AdaptiveSettings::default();
+        let s = AdaptiveSettings {
+            p0: 100.0,
+            ..AdaptiveSettings::default()
+        };
         let mut inv = AdaptiveInverse::new(p, &d, s).unwrap();
         for _ in 0..2000 {
             inv.adapt(0.5, 1.0 / 3.0, 0.5).unwrap();
@@ -475,8 +588,91 @@ mod tests {
         let n = 4;
         let diag: Vec<f64> = (0..n).map(|i| inv.cov[i * n + i]).collect();
         assert!(diag.iter().all(|&x| x <= s.p_max), "{diag:?}");
-        assert!(diag[3] > 0.9 * s.p_max, "{diag:?}");
+        for i in [0, 2, 3] {
+            assert!((diag[i] - s.p_max).abs() < 1e-9 * s.p_max, "{diag:?}");
+        }
+        assert!((diag[1] - (1.0 - s.forgetting)).abs() < 1e-12, "{diag:?}");
         assert!(inv.theta.iter().all(|x| x.is_finite()));
+    }
+
+    /// After an RLS step θ is projected onto the non-decreasing sequences in
+    /// [c_1, c_n] in the metric diag(P)⁻¹; here by hand: the violating pair
+    /// (θ_2, θ_3) pools to its P-weighted mean and θ_0 is clamped to c_1.
+    #[test]
+    fn consequents_are_projected_onto_the_order_of_the_cores() {
+        let (p, d) = setup();
+        let mut inv = AdaptiveInverse::new(p, &d, AdaptiveSettings::default()).unwrap();
+        // Make set 2 (core 0.7) well determined first: P_22 small.
+        for _ in 0..20 {
+            inv.adapt(0.7, 2.0 / 3.0, 0.7).unwrap();
+        }
+        inv.set_consequents(&[-0.5, 1.0 / 3.0, 2.0 / 3.0, 0.2])
+            .unwrap();
+        // A pair on core 1 only: it moves θ_1 alone (P is diagonal here).
+        inv.adapt(0.5, 1.0 / 3.0, 0.5).unwrap();
+        let n = 4;
+        let (w2, w3) = (1.0 / inv.cov[2 * n + 2], 1.0 / inv.cov[3 * n + 3]);
+        let pooled = (w2 * 2.0 / 3.0 + w3 * 0.2) / (w2 + w3);
+        assert!(w2 > 100.0 * w3);
+        assert_eq!(inv.theta[0], 0.0);
+        assert!((inv.theta[1] - 1.0 / 3.0).abs() < 1e-15);
+        assert!((inv.theta[2] - pooled).abs() < 1e-15, "{:?}", inv.theta);
+        assert_eq!(inv.theta[2], inv.theta[3]);
+    }
+
+    /// A set is re-anchored (θ_j = c_j, row and column j of P = p0 e_j)
+    /// once its core has moved by more than the tolerance since its last
+    /// anchor — by accumulated small moves too; the others keep θ and P.
+    #[test]
+    fn a_moved_core_re_anchors_its_set() {
+        let (p, d) = setup();
+        let s = AdaptiveSettings {
+            reanchor_tolerance: 0.1,
+            ..AdaptiveSettings::default()
+        };
+        let mut inv = AdaptiveInverse::new(p.clone(), &d, s).unwrap();
+        for k in 0..40 {
+            let v = 0.05 + 0.9 * ((k * 7) % 10) as f64 / 9.0;
+            let u = inv.invert(v).unwrap().u;
+            // Pairs from a model off the antecedents: θ learns a residual.
+            inv.adapt(v, u, 0.9 * v + 0.05).unwrap();
+        }
+        let (theta, cov) = (inv.theta.clone(), inv.cov.clone());
+        let c = p.cores();
+        assert!((theta[2] - c[2]).abs() > 1e-3);
+        // Range 1: core 2 moves by 0.06 (kept), then 0.06 more (0.12 > 0.1).
+        assert_eq!(
+            inv.set_forward_counted(&[0.0, 0.5, 0.76, 1.0]).unwrap().1,
+            0
+        );
+        assert_eq!(inv.theta, theta);
+        assert_eq!(inv.cov, cov);
+        assert_eq!(
+            inv.set_forward_counted(&[0.0, 0.5, 0.82, 1.0]).unwrap().1,
+            1
+        );
+        let n = 4;
+        for j in 0..n {
+            let want = if j == 2 { c[2] } else { theta[j] };
+            assert_eq!(inv.theta[j], want);
+            for k in 0..n {
+                let want = match (j == 2, k == 2) {
+                    (true, true) => s.p0,
+                    (true, false) | (false, true) => 0.0,
+                    _ => cov[j * n + k],
+                };
+                assert_eq!(inv.cov[j * n + k], want, "P[{j}][{k}]");
+            }
+        }
+        let never = AdaptiveSettings {
+            reanchor_tolerance: f64::INFINITY,
+            ..AdaptiveSettings::default()
+        };
+        let mut inv = AdaptiveInverse::new(p, &d, never).unwrap();
+        inv.set_consequents(&[0.1, 0.2, 0.3, 0.4]).unwrap();
+        assert_eq!(inv.set_forward_counted(&[1.0, 0.7, 0.5, 0.0]).unwrap().1, 0);
+        assert_eq!(inv.set_forward_counted(&[0.3; 4]).unwrap().1, 0);
+        assert_eq!(inv.theta, [0.1, 0.2, 0.3, 0.4]);
     }
 
     /// An indefinite covariance (as rounding could leave it) is detected,
@@ -499,7 +695,11 @@ mod tests {
     #[test]
     fn rls_step_matches_the_dense_update() {
         let (p, d) = setup();
-        let mut inv = AdaptiveInverse::new(p, &d, AdaptiveSettings::default()).unwrap();
+        let s = AdaptiveSettings {
+            p0: 9.9e3,
+            ..AdaptiveSettings::default()
+        };
+        let mut inv = AdaptiveInverse::new(p, &d, s).unwrap();
         inv.adapt(0.6, 0.3, 0.55).unwrap();
         inv.adapt(0.2, 0.9, 0.95).unwrap();
         let (n, lam) = (4, 0.98);
@@ -515,10 +715,21 @@ mod tests {
         let s = lam + (0..n).map(|i| phi[i] * pphi[i]).sum::<f64>();
         let e = u_a - (0..n).map(|i| phi[i] * th0[i]).sum::<f64>();
         inv.adapt(0.6, u_a, v_m).unwrap();
+        let theta: Vec<f64> = (0..n).map(|i| th0[i] + pphi[i] / s * e).collect();
+        // Monotone inside [0, 1], so the order projection leaves it alone.
+        assert!(theta.windows(2).all(|w| w[0] <= w[1]) && theta[0] >= 0.0 && theta[3] <= 1.0);
+        let down = |i: usize, k: usize| p0[i * n + k] - pphi[i] * pphi[k] / s;
+        // Per-set forgetting: set i by 1/λ, or only up to p_max.
+        let f: Vec<f64> = (0..n)
+            .map(|i| (1.0 / lam).min(1e4 / down(i, i)).sqrt())
+            .collect();
+        // The bound binds for some sets and not for others.
+        assert!(f.iter().any(|&x| x * x < 1.0 / lam - 1e-9));
+        assert!(f.iter().any(|&x| (x * x - 1.0 / lam).abs() < 1e-12));
         for i in 0..n {
-            assert!((inv.theta[i] - (th0[i] + pphi[i] / s * e)).abs() < 1e-12);
+            assert!((inv.theta[i] - theta[i]).abs() < 1e-12);
             for k in 0..n {
-                let want = (p0[i * n + k] - pphi[i] * pphi[k] / s) / lam;
+                let want = down(i, k) * f[i] * f[k];
                 assert!((inv.cov[i * n + k] - want).abs() < 1e-9 * want.abs().max(1.0));
             }
         }

@@ -58,26 +58,88 @@
 //! ```text
 //! φ      = μ̃(v_m(k))                         (two non-zero entries)
 //! e      = u_a(k) − φᵀ θ                      (RLS error: applied input vs the inverse's output)
-//! θ     ← θ + P φ e / (λ + φᵀ P φ)
-//! P     ← (P − P φ φᵀ P / (λ + φᵀ P φ)) / λ    (the 1/λ is skipped while it would push diag P above p_max)
+//! θ'     = θ + P φ e / (λ + φᵀ P φ)
+//! P'     = P − P φ φᵀ P / (λ + φᵀ P φ)
+//! P     ← S P' S,   S = diag(s_j),   s_j² = min(1/λ, p_max / P'_jj)      (per-set forgetting)
+//! θ     ← clamp( argmin_{ϑ_1 ≤ … ≤ ϑ_n} Σ_j (ϑ_j − θ'_j)² / P_jj, c_1, c_n )  (order projection)
 //! ε      = v(k) − v_m(k)                      (fed-back error, v-domain)
 //! z     ← clamp( z + ξ ε / K(u_a(k)), ±(c_n − c_1) )
 //! ```
 //!
 //! with `K` the floored local gain above. The integration of `z` is held
 //! (anti-windup) while `v(k)` lies outside the reachable range or `u_a` sits at
-//! a bound that the step would push past.
+//! a bound that the step would push past. `P(0) = p0 I`. And
+//! [`AdaptiveInverse::set_forward`], after moving the antecedent cores to the
+//! new (projected) forward consequents `p_j`, re-anchors every set whose core
+//! has moved since its anchor `a_j` by more than the tolerance `τ`
+//! ([`AdaptiveSettings::reanchor_tolerance`], default 0) of the range:
+//!
+//! ```text
+//! |p_j − a_j| > τ (max p − min p)   ⇒   θ_j ← c_j,   P_j· = P_·j ← p0 e_jᵀ,   a_j ← p_j
+//! ```
+//!
+//! Why these three on top of plain RLS. The regressor `μ̃(v_m)` has at most
+//! two non-zero weights, on adjacent sets, so the estimation problem
+//! decouples nearly per set: set `j` learns only from pairs with `v_m`
+//! beside its core, and how often that happens depends on the demand and
+//! on where `u` lands, not on the law. Each change removes a way in which
+//! one set's lack of data held up the whole inverse (measured over demand
+//! seeds 1–50 in `tests/adaptive.rs`):
+//!
+//! - *Re-anchoring.* What RLS learned for set `j` is the residual
+//!   `θ_j − c_j` of the pairs against the antecedent model with the core
+//!   where it was. When the identifier moves that core, the new model's
+//!   exact inverse there is `c_j` again — the inverse knows this without
+//!   data — and the old residual is stale: it was largely the very error
+//!   the identifier has now corrected, and keeping it counts it twice.
+//!   Without re-anchoring the residual learned while the antecedents
+//!   lagged a 20 % jump had to be unlearned from data after they arrived,
+//!   which waited for the demand to revisit each segment: 124–670 samples
+//!   over the seeds for −20 % with the demand held 10 (up to 661 for
+//!   +20 %); with it 77–98 in every case (the lag's own decay). A positive `τ`
+//!   keeps residuals through small moves, but they go stale as the
+//!   antecedents creep on (`τ = 10⁻⁴`: worst 601, `10⁻³`: 667, at
+//!   `p0 = 10⁴`).
+//! - *Per-set forgetting.* Plain exponential forgetting inflates the
+//!   covariance of an unexcited set without bound; suspending the `1/λ`
+//!   for all sets once any diagonal would pass `p_max` (the previous law)
+//!   stops the excited sets forgetting too, so their gain decays like
+//!   `1/k` while one set waits for data. The congruence `S P' S` keeps `P`
+//!   symmetric positive definite, forgets set `j` at rate `λ` exactly while
+//!   `P_jj < p_max` and caps it there (for `φ = e_j` alone, `P_jj → 1 − λ`,
+//!   the fixed point of `P ← P/(λ + P)`).
+//! - *Order projection and a vague prior.* The exact inverse maps core `j`
+//!   to `c_j`, so its consequents increase with `j` for either direction
+//!   of the model, and lie in `[c_1, c_n]`. A set without data can violate
+//!   that and then block its own excitation: from a cold start
+//!   `θ = 0.5`, once `θ_5 ≈ c_5 = 0.8` the top set's `θ_6 = 0.5` kept
+//!   `g_θ < 0.8` on the whole top segment, so only `z` could push `u` into
+//!   the top set's support (745 samples at seed 1). The projection, in the
+//!   metric of the estimator's own information `1/P_jj` (weighted
+//!   pool-adjacent-violators), lifts the uncertain `θ_6` to the well
+//!   determined `θ_5` instead of dragging `θ_5` down; it is the identity
+//!   whenever `θ` is already ordered (the exact inverse included). With
+//!   `p0 = 100` a set that got few, weakly weighted pairs `(μ̃_j ≈ 0.1)`
+//!   kept an estimate halfway to its initial value — one such pair carries
+//!   information `μ̃_j² = 0.01 = 1/p0` — and kept it until the demand came
+//!   back (932 samples at seed 30, demand held 10). The pairs are exact
+//!   points of the inverse, so a vague prior `p0 = p_max = 10⁴` costs no
+//!   variance. Cold starts now take at most 188 (held 1) and 381 (held 10)
+//!   samples over the seeds.
 //!
 //! Properties that follow, and that the tests check:
 //!
 //! - Because the antecedent cores are the forward consequents, the exact
-//!   inverse `θ_j = c_j` is a fixed point of the RLS for any monotone forward
-//!   model (the pairs `(u_a, f̂(u_a))` lie on it). A jump of the forward
-//!   consequents that is passed on through `set_forward` therefore needs no
-//!   re-learning; RLS work is needed after a cold start (`θ` far from `c`),
-//!   while the antecedents lag the forward model, or for non-monotone
-//!   models, where `θ` tends to a least-squares inverse over the excited
-//!   region instead of the projection's inverse.
+//!   inverse `θ_j = c_j` is a fixed point of the whole update (RLS,
+//!   forgetting, projection, re-anchoring) for any monotone forward model
+//!   whose pairs `(u_a, f̂(u_a))` are the ones the antecedents describe —
+//!   as in the controller, which takes `v_m` from the same model. A jump
+//!   of the forward consequents passed on through `set_forward` therefore
+//!   needs no re-learning; RLS work is needed after a cold start (`θ` far
+//!   from `c`), while the pairs come from a model other than the
+//!   antecedents' (an identifier that lags), or on flat (pooled) segments
+//!   of a projected model, where a `v_m` on the plateau stands for any `u`
+//!   of it.
 //! - Near an exact `θ`, `ε ≈ −K z`, so `z(k+1) ≈ (1 − ξ) z(k)`: the
 //!   correction converges for `0 < ξ < 2`, fastest at `ξ = 1`, rings with
 //!   the slowly decaying factor `|1 − ξ|` as `ξ → 2` and is unstable beyond

@@ -91,45 +91,93 @@ fn settle_count(history: &[f64], tol: f64) -> Option<usize> {
     }
 }
 
-/// From θ = 0.5 everywhere. The feedback correction is what moves `u` at
-/// first (θ alone maps every demand near 0.5); it needs a demand held for
-/// a few samples to build up, so an i.i.d. demand (hold 1) reaches the top
-/// set late. Both figures are reported; held levels are asserted.
-///
-/// Why hold 1 is slow (745 samples): θ_1…θ_5 are right within ~50
-/// samples, but θ_6 = 0.5 < θ_5 keeps g_θ below c_5 = 0.8 on the top
-/// segment, so only z can push `u` into (0.8, 1], and z decays by 1 − ξ
-/// on every other demand. The top set first gets a pair at sample 742,
-/// when a demand in the top segment (6 % of the v-range for ln(30u+1)) is
-/// followed by one just below it; θ_6 is exact one sample later. It is
-/// excitation, not memory: λ = 0.9 or 1 gives 745 and 782 (the top set
-/// has no data to forget; its P is at p_max already). ξ = 1 (deadbeat z)
-/// gives 58; seeds 2–7 at the default: 172–326.
-#[test]
-fn cold_start_converges_to_the_exact_inverse() {
+/// The demand seeds every convergence figure is taken over: all must meet
+/// the target, none is singled out.
+const SEEDS: std::ops::RangeInclusive<u64> = 1..=50;
+
+/// The 500-sample target of the issue, and its tolerance: 1 % of the input
+/// range [0, 1].
+const TARGET_SAMPLES: usize = 500;
+const TOLERANCE: f64 = 0.01;
+
+/// Sample counts over [`SEEDS`]: prints min / median / max and the worst
+/// seed, returns the worst `(count, seed)` (`usize::MAX` if one never got
+/// within the tolerance).
+fn report(label: &str, counts: &[(u64, Option<usize>)]) -> (usize, u64) {
+    let mut sorted: Vec<usize> = counts.iter().map(|c| c.1.unwrap_or(usize::MAX)).collect();
+    sorted.sort_unstable();
+    let (worst, seed) = counts
+        .iter()
+        .map(|&(seed, n)| (n.unwrap_or(usize::MAX), seed))
+        .max()
+        .unwrap();
+    println!(
+        "{label}: samples to within 1 % over seeds {}..={}: min {} median {} max {} (seed {seed})",
+        SEEDS.start(),
+        SEEDS.end(),
+        sorted[0],
+        sorted[sorted.len() / 2],
+        worst
+    );
+    (worst, seed)
+}
+
+/// One cold start from θ = 0.5 everywhere: the sample count and the final
+/// distance.
+fn cold_start(seed: u64, hold: usize) -> (Option<usize>, f64, f64) {
     let d = sampled(log_a);
     let f = SingletonModel::new(partition(), d.clone()).unwrap();
     let exact = ExactInverse::new(partition(), &d, InverseSettings::default()).unwrap();
-    for hold in [1, 10] {
-        let mut inv = AdaptiveInverse::new(partition(), &d, AdaptiveSettings::default()).unwrap();
-        inv.set_consequents(&[0.5; 6]).unwrap();
-        let mut demand = Demand::new(1, hold);
-        let history: Vec<f64> = (0..3000)
-            .map(|_| {
-                sample(&mut inv, &f, &mut demand);
-                distance(&inv, &exact)
-            })
-            .collect();
-        let n = settle_count(&history, 0.01).expect("never converged");
-        println!("cold start (theta = 0.5), demand held {hold}: within 1 % of the input range after {n} samples, final distance {:.3e}", history[2999]);
-        assert!(history[0] > 0.1, "the cold start should start far away");
-        assert!(history[2999] < 1e-4, "hold {hold}: {}", history[2999]);
-        if hold == 10 {
-            assert!(n <= 500, "took {n} samples");
-        }
-    }
+    let mut inv = AdaptiveInverse::new(partition(), &d, AdaptiveSettings::default()).unwrap();
+    inv.set_consequents(&[0.5; 6]).unwrap();
+    let mut demand = Demand::new(seed, hold);
+    let history: Vec<f64> = (0..3000)
+        .map(|_| {
+            sample(&mut inv, &f, &mut demand);
+            distance(&inv, &exact)
+        })
+        .collect();
+    (settle_count(&history, TOLERANCE), history[0], history[2999])
 }
 
+/// From θ = 0.5 everywhere, for demands held 1 and 10 samples, over all
+/// seeds. The feedback correction is what moves `u` at first (θ alone maps
+/// every demand near 0.5).
+///
+/// What limited it before (worst 745 samples at hold 1, 932 at hold 10,
+/// seeds 1–50; the crate docs give the equations):
+/// - hold 1: θ_6 = 0.5 < θ_5 kept g_θ below c_5 on the top segment, so
+///   only z could push `u` into (0.8, 1] and the top set was first excited
+///   at sample 742. The order projection lifts θ_6 to θ_5 (P-weighted: θ_5
+///   is the better determined), so a top demand with z > 0 reaches it.
+/// - hold 10, seed 30: the few early pairs on the top set (small weight
+///   μ̃_6) were shrunk towards θ_6 = 0.5 by the prior precision 1/p0 = 0.01,
+///   and no demand reached the top segment again before sample 930. With
+///   p0 = 1e4 those pairs fix θ_6.
+#[test]
+fn cold_start_converges_to_the_exact_inverse() {
+    for hold in [1, 10] {
+        let counts: Vec<(u64, Option<usize>)> = SEEDS
+            .map(|seed| {
+                let (n, first, last) = cold_start(seed, hold);
+                assert!(first > 0.1, "the cold start should start far away");
+                assert!(
+                    last < 1e-4,
+                    "seed {seed} hold {hold}: final distance {last}"
+                );
+                (seed, n)
+            })
+            .collect();
+        let (worst, seed) = report(
+            &format!("cold start (theta = 0.5), demand held {hold}"),
+            &counts,
+        );
+        assert!(
+            worst <= TARGET_SAMPLES,
+            "hold {hold}, seed {seed}: {worst} samples"
+        );
+    }
+}
 /// Without feedback (ξ = 0) a cold start never learns: every demand maps
 /// to u = 0.5, so the RLS sees a single point.
 #[test]
@@ -150,63 +198,111 @@ fn cold_start_without_feedback_is_not_excited() {
     assert!(distance(&inv, &exact) > 0.4);
 }
 
+/// After 1000 samples from a cold start (demand held 10), the forward
+/// consequents jump by `scale`; the demand then goes on with `hold`. With
+/// `lagging` the antecedents follow the jumped model through a first-order
+/// lag of 20 samples, as an identifier would, while the pairs come from the
+/// jumped model at once; otherwise they get the new consequents at once.
+/// Returns the sample count and the largest distance after the jump.
+fn jump(
+    settings: AdaptiveSettings,
+    seed: u64,
+    hold: usize,
+    scale: f64,
+    lagging: bool,
+) -> (Option<usize>, f64) {
+    let d = sampled(log_a);
+    let mut f = SingletonModel::new(partition(), d.clone()).unwrap();
+    let mut inv = AdaptiveInverse::new(partition(), &d, settings).unwrap();
+    inv.set_consequents(&[0.5; 6]).unwrap();
+    let mut demand = Demand::new(seed, 10);
+    for _ in 0..1000 {
+        sample(&mut inv, &f, &mut demand);
+    }
+    demand.hold = hold;
+    let jumped: Vec<f64> = d.iter().map(|x| scale * x).collect();
+    f.set_consequents(&jumped).unwrap();
+    let exact = ExactInverse::new(partition(), &jumped, InverseSettings::default()).unwrap();
+    let mut d_id = d.clone();
+    let mut history = Vec::new();
+    for _ in 0..1500 {
+        if lagging {
+            for (x, y) in d_id.iter_mut().zip(&jumped) {
+                *x += (y - *x) / 20.0;
+            }
+        } else {
+            d_id.copy_from_slice(&jumped);
+        }
+        inv.set_forward(&d_id).unwrap();
+        sample(&mut inv, &f, &mut demand);
+        history.push(distance(&inv, &exact));
+    }
+    let worst = history.iter().cloned().fold(0.0, f64::max);
+    (settle_count(&history, TOLERANCE), worst)
+}
+
 /// The forward consequents jump by +20 % and −20 % after the adaptive
-/// inverse has converged. Case "refreshed": the antecedents get the new
-/// consequents at once (the seed's scheme, refreshed every sample). Case
-/// "lagging": they follow through a first-order lag of 20 samples, as an
-/// identifier would, while the pairs come from the jumped model at once.
+/// inverse has converged; antecedents refreshed at once or lagging, demand
+/// held 10 or 1 samples; every seed must re-converge within 500 samples.
 ///
-/// The lagging figures depend on when the demand next visits each segment:
-/// over demand seeds 1–7 (this test uses 7) they are 126–411 for x1.2 and
-/// 187–542 for x0.8 (seed 1), and with a new level every sample (hold 1)
-/// 243–437 and 177–207. Resetting P at the jump, λ = 0.9 or 0.95, or ξ = 1
-/// leave seed 1's 542 unchanged (540–542).
+/// With the default re-anchoring every moved core resets its θ_j to c_j,
+/// so while the antecedents lag, g_θ is the exact inverse of the lagging
+/// model plus the feedback correction, and it is within 1 % once the lag
+/// has decayed (≈ 80–100 samples for a lag of 20). RLS then only learns
+/// what the antecedents do not explain.
 #[test]
 fn re_converges_after_a_jump_of_the_forward_model() {
-    let d = sampled(log_a);
-    for scale in [1.2, 0.8] {
-        for lagging in [false, true] {
-            let mut f = SingletonModel::new(partition(), d.clone()).unwrap();
-            let mut inv =
-                AdaptiveInverse::new(partition(), &d, AdaptiveSettings::default()).unwrap();
-            inv.set_consequents(&[0.5; 6]).unwrap();
-            let mut demand = Demand::new(7, 10);
-            for _ in 0..1000 {
-                sample(&mut inv, &f, &mut demand);
-            }
-            let jumped: Vec<f64> = d.iter().map(|x| scale * x).collect();
-            f.set_consequents(&jumped).unwrap();
-            let exact =
-                ExactInverse::new(partition(), &jumped, InverseSettings::default()).unwrap();
-            let mut d_id = d.clone();
-            let mut history = Vec::new();
-            let mut worst = 0.0_f64;
-            for _ in 0..1500 {
+    for hold in [10, 1] {
+        for scale in [1.2, 0.8] {
+            for lagging in [false, true] {
+                let mut largest = 0.0_f64;
+                let counts: Vec<(u64, Option<usize>)> = SEEDS
+                    .map(|seed| {
+                        let (n, worst) =
+                            jump(AdaptiveSettings::default(), seed, hold, scale, lagging);
+                        largest = largest.max(worst);
+                        (seed, n)
+                    })
+                    .collect();
+                let label = format!(
+                    "jump x{scale}, antecedents {}, demand held {hold}",
+                    if lagging { "lagging" } else { "refreshed" }
+                );
+                let (worst, seed) = report(&label, &counts);
+                println!("  largest distance after the jump {largest:.3e}");
+                assert!(
+                    worst <= TARGET_SAMPLES,
+                    "{label}, seed {seed}: {worst} samples"
+                );
                 if lagging {
-                    for (x, y) in d_id.iter_mut().zip(&jumped) {
-                        *x += (y - *x) / 20.0;
-                    }
-                } else {
-                    d_id.copy_from_slice(&jumped);
+                    // The inverse really was far off after the jump.
+                    assert!(largest > 0.05, "{label}: {largest}");
                 }
-                inv.set_forward(&d_id).unwrap();
-                sample(&mut inv, &f, &mut demand);
-                let e = distance(&inv, &exact);
-                worst = worst.max(e);
-                history.push(e);
-            }
-            let n = settle_count(&history, 0.01).expect("never re-converged");
-            println!(
-                "jump x{scale}, antecedents {}: within 1 % after {n} samples (largest distance after the jump {worst:.3e})",
-                if lagging { "lagging" } else { "refreshed" }
-            );
-            assert!(n <= 500, "x{scale} lagging={lagging}: {n} samples");
-            if lagging {
-                // The RLS really had work to do.
-                assert!(worst > 0.01);
             }
         }
     }
+}
+
+/// The update law before re-anchoring (`reanchor_tolerance = ∞`): what RLS
+/// learned while the antecedents lagged has to be unlearned from data once
+/// they arrive, which waits for the demand to revisit each segment. Some
+/// seeds miss the target (seeds 1–50 before this crate's change: worst 670
+/// samples for x0.8, 661 for x1.2; with the rest of the current law still
+/// 670), which the test above therefore can detect.
+#[test]
+fn without_re_anchoring_a_lagging_jump_waits_for_excitation() {
+    let never = AdaptiveSettings {
+        reanchor_tolerance: f64::INFINITY,
+        ..AdaptiveSettings::default()
+    };
+    let counts: Vec<(u64, Option<usize>)> = SEEDS
+        .map(|seed| (seed, jump(never, seed, 10, 0.8, true).0))
+        .collect();
+    let (worst, _) = report(
+        "jump x0.8, lagging, demand held 10, never re-anchored",
+        &counts,
+    );
+    assert!(worst > TARGET_SAMPLES, "{worst}");
 }
 
 /// Near the exact inverse the correction obeys z(k+1) = (1 − ξ) z(k)
