@@ -29,7 +29,9 @@ const LINEAR_SEARCH_MAX: usize = 16;
 /// ```
 #[inline(always)]
 pub fn knot_segment(knots: &[f64], x: f64) -> usize {
-    let inner = knots.get(1..knots.len().saturating_sub(1)).unwrap_or(&[]);
+    let [_, inner @ .., _] = knots else {
+        return 0;
+    };
     if inner.len() <= LINEAR_SEARCH_MAX {
         // Independent compares, not a chain of dependent loads, and no
         // data-dependent jump. NaN compares false.
@@ -75,8 +77,19 @@ pub struct Partition {
     cores: Vec<f64>,
     /// `1 / (c_{i+1} - c_i)`: memberships without a division per call.
     inv_width: Vec<f64>,
-    /// `Some((c_1, 1/h))` when the cores are evenly spaced: O(1) lookup.
-    uniform: Option<(f64, f64)>,
+    /// Present when the cores are evenly spaced: O(1) lookup.
+    uniform: Option<UniformGrid>,
+}
+
+/// The O(1) segment lookup of evenly spaced cores `c_1 + i h`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct UniformGrid {
+    /// `1 / h`.
+    inv_h: f64,
+    /// `c_1 / h + 1e-6`: `x / h − offset` is the scaled position
+    /// `(x − c_1) / h` shifted down by 1e-6 segments, with one rounding
+    /// fewer than `(x − c_1) / h − 1e-6`.
+    offset: f64,
 }
 
 impl Partition {
@@ -107,10 +120,11 @@ impl Partition {
         }
         let n = cores.len();
         let h = (cores[n - 1] - cores[0]) / (n - 1) as f64;
-        // The O(1) lookup relies on the scaled position (x − c_1)/h being
-        // accurate to 1e-7 segments: cores within 1e-9 h of the grid, at
-        // most 2^24 sets and |c| <= 2^20 h keep every rounding error below
-        // 3e-8 segments. Anything else takes the binary search.
+        // The O(1) lookup relies on the scaled position x/h − c_1/h being
+        // accurate to 1e-7 segments between the outer cores: cores within
+        // 1e-9 h of the grid, at most 2^24 sets and |c| <= 2^20 h keep
+        // every rounding error below 3e-8 segments. Anything else takes the
+        // general search.
         let is_uniform = n <= 1 << 24
             && h > 0.0
             && h.is_finite()
@@ -119,7 +133,10 @@ impl Partition {
                 .iter()
                 .enumerate()
                 .all(|(i, &c)| (c - (cores[0] + i as f64 * h)).abs() <= 1e-9 * h);
-        let uniform = is_uniform.then(|| (cores[0], 1.0 / h));
+        let uniform = is_uniform.then(|| UniformGrid {
+            inv_h: 1.0 / h,
+            offset: cores[0] * (1.0 / h) + 1e-6,
+        });
         let inv_width = cores.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
         Ok(Partition {
             cores,
@@ -189,15 +206,28 @@ impl Partition {
         let c = &self.cores;
         let last = c.len() - 2;
         match self.uniform {
-            Some((lo, inv_h)) => {
-                // The scaled position is within 1e-7 segments of the truth
-                // (see `new`), so shifting it down by 1e-6 makes the guess
-                // the true segment or the one to its left; one comparison
-                // with the stored core then decides, without branches. `max`
-                // maps NaN to 0.
-                let t = (x - lo) * inv_h - 1e-6;
-                let i = t.max(0.0).min(last as f64) as u32 as usize;
-                i + usize::from((i < last) & (x >= c[i + 1]))
+            Some(UniformGrid { inv_h, offset }) => {
+                // t is the scaled position shifted down by 1e-6 segments,
+                // within 3e-8 of it (see `new`), so the guess ⌊t⌋ is the
+                // true segment or the one to its left. The saturating cast
+                // maps NaN and t < 0 to 0 and needs no second clamp (`last`
+                // fits: at most 2^24 sets).
+                let t = x * inv_h - offset;
+                let last = last as u32;
+                let guess = (t as u32).min(last);
+                // The guess is one short only if t lies within 1.03e-6
+                // below the next integer, that is within about 1e-6 h of a
+                // core; only there (at the cores themselves too) does one
+                // comparison with the stored core decide. A branch, not a
+                // select: the dependent load of that core stays off the path
+                // of the other points, and it is rarely taken.
+                let frac = t.max(0.0).min(f64::from(last)) - f64::from(guess);
+                let guess = guess as usize;
+                if frac < 1.0 - 2e-6 {
+                    guess
+                } else {
+                    guess + usize::from(x >= c[guess + 1])
+                }
             }
             None => knot_segment(c, x),
         }
@@ -380,6 +410,75 @@ mod tests {
                 assert_eq!(knot_segment(&k, x), want, "m = {m}, x = {x}");
             }
             assert_eq!(knot_segment(&k, f64::NAN), 0);
+        }
+    }
+
+    /// The neighbouring doubles of a finite `x` (the crate's MSRV predates
+    /// `f64::next_up`).
+    fn neighbours(x: f64) -> [f64; 2] {
+        let b = x.to_bits();
+        match x {
+            0.0 => [-f64::from_bits(1), f64::from_bits(1)],
+            _ if x > 0.0 => [f64::from_bits(b - 1), f64::from_bits(b + 1)],
+            _ => [f64::from_bits(b + 1), f64::from_bits(b - 1)],
+        }
+    }
+
+    #[test]
+    fn uniform_lookup_is_exact_at_and_around_the_cores() {
+        // Grids whose scaled cores round below and above the integers, off
+        // the origin, with 2, 6, 21 and 200 sets, and one that is uniform
+        // only to within 1e-9 h.
+        let jittered: Vec<f64> = (0..9)
+            .map(|i| 0.25 * (f64::from(i) + if i % 2 == 1 { 4e-10 } else { -4e-10 }))
+            .collect();
+        let grids = [
+            Partition::uniform(-1.0, 1.0, 21).unwrap(),
+            Partition::uniform(0.0, 1.0, 6).unwrap(),
+            Partition::uniform(0.3, 0.7, 2).unwrap(),
+            Partition::uniform(-3.7, 11.3, 200).unwrap(),
+            Partition::uniform(1e3, 1e3 + 0.7, 8).unwrap(),
+            Partition::new(vec![0.0, 0.1, 0.2, 0.3]).unwrap(),
+            Partition::new(jittered).unwrap(),
+        ];
+        for p in &grids {
+            assert!(p.is_uniform(), "{:?}", p.cores());
+            let general = Partition {
+                uniform: None,
+                ..p.clone()
+            };
+            let c = p.cores();
+            let n = c.len();
+            let h = (c[n - 1] - c[0]) / (n - 1) as f64;
+            let scan = |x: f64| c[..n - 1].iter().rposition(|&ci| ci <= x).unwrap_or(0);
+            let mut xs = vec![f64::NEG_INFINITY, f64::INFINITY, -1e300, 1e300];
+            for &ci in c {
+                xs.push(ci);
+                xs.extend(neighbours(ci));
+                // Either side of the band in which the guess is corrected.
+                for k in [0.5e-6, 1e-6, 1.5e-6, 2e-6, 3e-6, 1e-3, 0.5] {
+                    xs.extend([ci - k * h, ci + k * h]);
+                }
+            }
+            for x in xs {
+                assert_eq!(p.segment(x), scan(x), "x = {x:e}, cores {c:?}");
+                // Bit for bit the general lookup's memberships.
+                assert_eq!(p.membership(x), general.membership(x), "x = {x:e}");
+            }
+            // The documented values at the cores: [1, 0] on the right
+            // segment, [0, 1] on the last.
+            for (j, &cj) in c.iter().enumerate() {
+                let m = p.membership(cj);
+                let (index, weights) = if j < n - 1 {
+                    (j, [1.0, 0.0])
+                } else {
+                    (n - 2, [0.0, 1.0])
+                };
+                assert_eq!(m, Membership { index, weights }, "core {j}");
+            }
+            let m = p.membership(f64::NAN);
+            assert_eq!(p.segment(f64::NAN), 0);
+            assert!(m.index == 0 && m.weights.iter().all(|w| w.is_nan()));
         }
     }
 
