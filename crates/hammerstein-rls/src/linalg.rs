@@ -2,10 +2,26 @@
 //! so that the compiler drops the bounds checks (the vectors are short: a
 //! fuzzy set count, a parameter count).
 
-/// `aᵀb` over the common length, summed in order.
+/// `aᵀb` over the common length, in four interleaved partial sums (which
+/// the compiler keeps in vector registers; a single running sum cannot be
+/// vectorised without reassociating it).
 #[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).fold(0.0, |s, (x, y)| s + x * y)
+    let len = a.len().min(b.len());
+    let (a, b) = (&a[..len], &b[..len]);
+    let mut acc = [0.0; 4];
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail = a4
+        .remainder()
+        .iter()
+        .zip(b4.remainder())
+        .fold(0.0, |s, (x, y)| s + x * y);
+    for (x, y) in a4.zip(b4) {
+        for l in 0..4 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    ((acc[0] + acc[2]) + (acc[1] + acc[3])) + tail
 }
 
 /// `y ← y + α x` over the common length.
@@ -16,11 +32,13 @@ pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// `out = M v` for `M` row-major with `v.len()` columns.
+/// `out = M v` for `M` symmetric, row-major with `v.len()` columns, as the
+/// combination `Σ_k v_k M_k,:` of its rows (contiguous, so it vectorises).
 #[inline]
-pub(crate) fn matvec(m: &[f64], v: &[f64], out: &mut [f64]) {
-    for (row, o) in m.chunks_exact(v.len()).zip(out.iter_mut()) {
-        *o = dot(row, v);
+pub(crate) fn symv(m: &[f64], v: &[f64], out: &mut [f64]) {
+    out.fill(0.0);
+    for (row, vk) in m.chunks_exact(v.len()).zip(v) {
+        axpy(*vk, row, out);
     }
 }
 
@@ -41,9 +59,9 @@ mod tests {
                 assert_eq!(y[i], b[i] + 2.0 * a[i]);
             }
         }
-        let m = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
-        let mut out = [0.0; 2];
-        matvec(&m, &[1.0, 0.0, -1.0], &mut out);
-        assert_eq!(out, [-2.0, -2.0]);
+        let m = [2.0, 1.0, 3.0, 1.0, 5.0, 6.0, 3.0, 6.0, -1.0];
+        let mut out = [0.0; 3];
+        symv(&m, &[1.0, 0.0, -1.0], &mut out);
+        assert_eq!(out, [-1.0, -5.0, 4.0]);
     }
 }

@@ -10,19 +10,21 @@
 //!
 //! `min_{a, b, d} (θ(a, b, d) − θ̂)ᵀ W (θ(a, b, d) − θ̂)`,
 //!
-//! is solved by Gauss–Newton: each iteration linearises the constraints at
-//! the current `(b, d)` (the tangent space of the rank-one set) and projects
-//! onto it as in (3.25), with a backtracking step so the cost never
-//! increases. The scale gauge `b → t b, d → d / t` is fixed by keeping the
+//! is solved by Newton's method on `(a, b, d)`: each iteration linearises
+//! the constraints at the current `(b, d)` (the tangent space of the
+//! rank-one set) and projects onto it as in (3.25), with the curvature of
+//! the bilinear map added where that keeps the matrix positive definite
+//! (otherwise the Gauss–Newton matrix alone), and a backtracking step so
+//! the cost never increases. The scale gauge `b → t b, d → d / t` is fixed by keeping the
 //! step orthogonal to it and balancing `|b| = |d|` between iterations. The
 //! iteration is capped and its convergence reported.
 //!
 //! Online, θ̂ and `W` change little from one sample to the next, so each
 //! projection starts from the previous result and reuses the previous
-//! Cholesky factor of the Gauss–Newton matrix (a chord iteration) while its
-//! steps contract by a factor `CHORD_CONTRACTION` = 0.25 or better and need no
-//! backtracking;
-//! otherwise, and at least every `MAX_FACTOR_AGE` = 4 projections, the matrix
+//! factor of the Newton matrix (a chord iteration; the steps multiply by its
+//! inverse, kept beside the factor) while its steps contract by a factor
+//! `CHORD_CONTRACTION` = 0.25 or better and need no backtracking;
+//! otherwise, and at least every `MAX_FACTOR_AGE` = 8 projections, the matrix
 //! is rebuilt at the current iterate. Since `W(k) ≥ λ W(k−1)`, a factor from
 //! an earlier sample does not understate the curvature by more than the
 //! forgetting factor. A warm start can stay in a poor critical point of the
@@ -30,14 +32,14 @@
 //! [`ProjectionSettings::cold_start_interval`] projections the fit is also
 //! run from the cold start and the better of the two is kept.
 
-use crate::linalg::{axpy, dot, matvec};
+use crate::linalg::{axpy, dot, symv};
 use crate::Error;
 
 const MAX_HALVINGS: usize = 30;
 /// A reused factor's step must be at most this fraction of the previous step.
 const CHORD_CONTRACTION: f64 = 0.25;
 /// A factor is reused by at most this many later projections.
-const MAX_FACTOR_AGE: u32 = 4;
+const MAX_FACTOR_AGE: u32 = 8;
 /// Relative resolution of the cost `rᵀWr` (a few hundred ulps).
 const COST_RESOLUTION: f64 = 1e-13;
 
@@ -49,9 +51,9 @@ const COST_RESOLUTION: f64 = 1e-13;
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ProjectionSettings {
-    /// Cap on Gauss–Newton iterations per projection (≥ 1). Default 50.
+    /// Cap on Newton iterations per projection (≥ 1). Default 50.
     pub max_iterations: usize,
-    /// Converged when the Gauss–Newton step is below `tolerance · (1 + |x|∞)`
+    /// Converged when the Newton step is below `tolerance · (1 + |x|∞)`
     /// (> 0), or when the cost decrease it predicts is below the resolution
     /// of the cost (1e-13 relative). Default 1e-10.
     pub tolerance: f64,
@@ -95,11 +97,11 @@ impl ProjectionSettings {
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ProjectionStatus {
-    /// The Gauss–Newton step, or the decrease it predicts, fell below the tolerance.
+    /// The Newton step, or the decrease it predicts, fell below the tolerance.
     Converged { iterations: usize },
     /// The cap was reached; the iterate is the best found (never worse than the start).
     MaxIterations { iterations: usize, last_step: f64 },
-    /// No decrease along a Gauss–Newton step above the tolerance, even
+    /// No decrease along a Newton step above the tolerance, even
     /// after halving it 30 times; the iterate is the best found.
     Stalled { iterations: usize },
     /// The linearised problem was singular (e.g. `b = 0` or `d = 0`); the
@@ -135,8 +137,8 @@ pub struct Rank1Projection {
     x: Vec<f64>,
     /// Whether `x` holds a usable warm start.
     warm: bool,
-    /// Whether `jwj` holds the Cholesky factor of the Gauss–Newton matrix
-    /// at a recent iterate, and how many projections ago it was built.
+    /// Whether `jwj` holds the Cholesky factor of the Newton matrix
+    /// at a recent iterate (and `h_inv` its inverse), and how many projections ago it was built.
     factor_ready: bool,
     factor_age: u32,
     /// Warm-started projections since the last cold-start check.
@@ -147,8 +149,15 @@ pub struct Rank1Projection {
     theta: Vec<f64>,
     r: Vec<f64>,
     wr: Vec<f64>,
-    wj: Vec<f64>,
+    /// `JᵀW` (row-major `m × n`: row `p` is `W` times column `p` of `J`).
+    jw: Vec<f64>,
+    /// The Cholesky factor of the (Gauss–)Newton matrix (what is saved) and
+    /// its inverse `H⁻¹` (what the steps multiply by: one product of `m²`
+    /// instead of two triangular solves, on every step the factor serves).
     jwj: Vec<f64>,
+    h_inv: Vec<f64>,
+    /// `L⁻¹` on the way to `H⁻¹`.
+    l_inv: Vec<f64>,
     grad: Vec<f64>,
     delta: Vec<f64>,
     trial: Vec<f64>,
@@ -185,8 +194,10 @@ impl Rank1Projection {
             theta: vec![0.0; n],
             r: vec![0.0; n],
             wr: vec![0.0; n],
-            wj: vec![0.0; n * m],
+            jw: vec![0.0; m * n],
             jwj: vec![0.0; m * m],
+            h_inv: vec![0.0; m * m],
+            l_inv: vec![0.0; m * m],
             grad: vec![0.0; m],
             delta: vec![0.0; m],
             trial: vec![0.0; m],
@@ -270,6 +281,9 @@ impl Rank1Projection {
         self.factor_age = age as u32;
         self.since_cold = counters[3] as usize;
         self.jwj.copy_from_slice(&got[m + n + 4..]);
+        if self.factor_ready {
+            self.invert_factor();
+        }
         Ok(())
     }
 
@@ -327,7 +341,7 @@ impl Rank1Projection {
         dot(&self.r, &self.wr)
     }
 
-    /// Gauss–Newton with backtracking from the current `x`, reusing the
+    /// Newton (or Gauss–Newton) with backtracking from the current `x`, reusing the
     /// factor in `jwj` while it serves (the module documentation says when).
     fn iterate(
         &mut self,
@@ -359,8 +373,17 @@ impl Rank1Projection {
                 }
             }
             if !reuse {
-                self.normal_equations(w);
-                if !self.factorise() || !self.solve_with_factor() {
+                // Newton's matrix; where it is not positive definite (far
+                // from a minimum), Gauss–Newton's.
+                self.normal_equations(w, true);
+                let factored = self.factorise() || {
+                    self.normal_equations(w, false);
+                    self.factorise()
+                };
+                if factored {
+                    self.invert_factor();
+                }
+                if !factored || !self.solve_with_factor() {
                     self.warm = false;
                     self.factor_ready = false;
                     return ProjectionStatus::Degenerate;
@@ -407,7 +430,7 @@ impl Rank1Projection {
     }
 
     /// Whether the step in `delta` is below the tolerance, or the cost
-    /// decrease it predicts (the Gauss–Newton decrement gᵀδ) is below the
+    /// decrease it predicts (the Newton decrement gᵀδ) is below the
     /// resolution of the cost itself: in poorly excited directions (W small)
     /// a step can be long yet change nothing. Returns whether converged,
     /// whether by the step's length, and `|δ|∞`.
@@ -490,7 +513,7 @@ impl Rank1Projection {
         for ((r, t), th) in self.r.iter_mut().zip(theta_hat).zip(&self.theta) {
             *r = t - th;
         }
-        matvec(w, &self.r, &mut self.wr);
+        symv(w, &self.r, &mut self.wr);
     }
 
     /// The cost change of moving to `trial`, computed from the small
@@ -502,7 +525,7 @@ impl Rank1Projection {
         for ((dt, t), th) in self.dt.iter_mut().zip(&self.theta_t).zip(&self.theta) {
             *dt = t - th;
         }
-        matvec(w, &self.dt, &mut self.wdt);
+        symv(w, &self.dt, &mut self.wdt);
         let change: f64 = self
             .dt
             .iter()
@@ -534,34 +557,45 @@ impl Rank1Projection {
     }
 
     /// `JᵀWJ` and `JᵀW r`, with `J = ∂θ/∂x` sparse: `∂a = I`,
-    /// `∂θ_{j,s}/∂b_j = d_s`, `∂θ_{j,s}/∂d_s = b_j`.
-    fn normal_equations(&mut self, w: &[f64]) {
+    /// `∂θ_{j,s}/∂b_j = d_s`, `∂θ_{j,s}/∂d_s = b_j`. With `newton`, the
+    /// Hessian of `½ rᵀWr` instead: `JᵀWJ − Σ_i (W r)_i ∇²θ_i`, whose
+    /// second term is `(W r)_{j,s}` at `(b_j, d_s)` and `(d_s, b_j)`. Its
+    /// steps converge quadratically, where Gauss–Newton's only converge
+    /// linearly (at a rate set by the residual of the rank-one fit).
+    fn normal_equations(&mut self, w: &[f64], newton: bool) {
         let (na, nb, ns) = (self.na, self.nb, self.ns);
         let n = self.n();
         let m = self.m();
         let (b, d) = self.x[na..].split_at(nb);
-        // W J row by row (row-major n × m): row i of WJ is Jᵀ (row i of W).
-        for (wrow, out) in w.chunks_exact(n).zip(self.wj.chunks_exact_mut(m)) {
-            jt(na, b, d, ns, wrow, out);
-        }
-        // Jᵀ (WJ): the rows of JᵀWJ are combinations of the rows of WJ.
-        let (wj_a, wj_th) = self.wj.split_at(na * m);
-        let (h_a, h_bd) = self.jwj.split_at_mut(na * m);
-        h_a.copy_from_slice(wj_a);
-        let (h_b, h_d) = h_bd.split_at_mut(nb * m);
-        h_b.fill(0.0);
-        h_d.fill(0.0);
-        for ((blk, hb), bj) in wj_th
-            .chunks_exact(ns * m)
-            .zip(h_b.chunks_exact_mut(m))
-            .zip(b)
-        {
-            for ((row, hd), ds) in blk.chunks_exact(m).zip(h_d.chunks_exact_mut(m)).zip(d) {
-                axpy(*ds, row, hb);
-                axpy(*bj, row, hd);
+        // JᵀW row by row, each a combination of rows of W (W symmetric):
+        // row a_i is W_{a_i,:}, row b_j is Σ_s d_s W_{(j,s),:}, row d_s is
+        // Σ_j b_j W_{(j,s),:}.
+        let (jw_a, jw_bd) = self.jw.split_at_mut(na * n);
+        jw_a.copy_from_slice(&w[..na * n]);
+        let (jw_b, jw_d) = jw_bd.split_at_mut(nb * n);
+        jw_b.fill(0.0);
+        jw_d.fill(0.0);
+        let w_blocks = w[na * n..].chunks_exact(ns * n);
+        for ((blk, out_b), bj) in w_blocks.zip(jw_b.chunks_exact_mut(n)).zip(b) {
+            for ((row, out_d), ds) in blk.chunks_exact(n).zip(jw_d.chunks_exact_mut(n)).zip(d) {
+                axpy(*ds, row, out_b);
+                axpy(*bj, row, out_d);
             }
         }
+        // (JᵀW) J: row p of JᵀWJ is Jᵀ (row p of JᵀW), symmetric.
+        for (row, out) in self.jw.chunks_exact(n).zip(self.jwj.chunks_exact_mut(m)) {
+            jt(na, b, d, ns, row, out);
+        }
         jt(na, b, d, ns, &self.wr, &mut self.grad);
+        if newton {
+            for (j, qj) in self.wr[na..].chunks_exact(ns).enumerate() {
+                let (bj, ds) = (na + j, na + nb);
+                for (s, q) in qj.iter().enumerate() {
+                    self.jwj[bj * m + ds + s] -= q;
+                    self.jwj[(ds + s) * m + bj] -= q;
+                }
+            }
+        }
         // Gauge: J n₀ = 0 for n₀ = [0; b; −d]. Adding γ n₀n₀ᵀ makes the
         // matrix regular and selects the step orthogonal to n₀ (Jᵀ W r ⊥ n₀).
         let nn = dot(b, b) + dot(d, d);
@@ -602,20 +636,42 @@ impl Rank1Projection {
         true
     }
 
-    /// `δ = (L Lᵀ)⁻¹ g` with the factor in `jwj`; false if not finite.
-    fn solve_with_factor(&mut self) -> bool {
+    /// `H⁻¹ = L⁻ᵀ L⁻¹` into `h_inv` from the factor in `jwj`.
+    fn invert_factor(&mut self) {
         let m = self.m();
-        let y = &mut self.delta;
-        y.copy_from_slice(&self.grad);
-        for (i, row) in self.jwj.chunks_exact(m).enumerate() {
-            y[i] = (y[i] - dot(&row[..i], &y[..i])) * row[i];
+        // Row i of L⁻¹ (non-zero up to the diagonal) is
+        // (e_i − Σ_{k<i} L_ik (row k of L⁻¹)) / L_ii; 1 / L_ii is stored.
+        self.l_inv.fill(0.0);
+        for i in 0..m {
+            let (done, rest) = self.l_inv.split_at_mut(i * m);
+            let row = &mut rest[..m];
+            let l = &self.jwj[i * m..(i + 1) * m];
+            row[i] = 1.0;
+            for (k, lk) in done.chunks_exact(m).enumerate() {
+                axpy(-l[k], &lk[..=k], &mut row[..=k]);
+            }
+            let inv = l[i];
+            row[..=i].iter_mut().for_each(|v| *v *= inv);
         }
-        for (i, row) in self.jwj.chunks_exact(m).enumerate().rev() {
-            let yi = y[i] * row[i];
-            y[i] = yi;
-            axpy(-yi, &row[..i], &mut y[..i]);
+        // L⁻ᵀ L⁻¹ = Σ_i (row i)ᵀ (row i): the lower triangle, then mirrored.
+        self.h_inv.fill(0.0);
+        for (i, row) in self.l_inv.chunks_exact(m).enumerate() {
+            for p in 0..=i {
+                let h = &mut self.h_inv[p * m..p * m + p + 1];
+                axpy(row[p], &row[..=p], h);
+            }
         }
-        y.iter().all(|v| v.is_finite())
+        for p in 0..m {
+            for q in 0..p {
+                self.h_inv[q * m + p] = self.h_inv[p * m + q];
+            }
+        }
+    }
+
+    /// `δ = H⁻¹ g` with the inverse of the factor in hand; false if not finite.
+    fn solve_with_factor(&mut self) -> bool {
+        symv(&self.h_inv, &self.grad, &mut self.delta);
+        self.delta.iter().all(|v| v.is_finite())
     }
 }
 

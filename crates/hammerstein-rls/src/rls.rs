@@ -8,7 +8,6 @@
 //! definiteness after long runs with `λ < 1` on poorly exciting data; the
 //! test `rls_ud_million_updates` shows the UD form does not.
 
-use crate::linalg::axpy;
 use crate::Error;
 
 /// How the covariance is kept from winding up under poor excitation.
@@ -177,9 +176,13 @@ pub struct Rls {
     n: usize,
     settings: RlsSettings,
     theta: Vec<f64>,
-    /// `U`, row-major `n × n`; only the strict upper triangle is used.
+    /// `U` by columns: `u[j n + i] = U_ij` for `i < j` (the rest unused),
+    /// so that column `j`, which Bierman's update sweeps, is contiguous.
     u: Vec<f64>,
     d: Vec<f64>,
+    /// Workspace: the diagonal of `P = U D Uᵀ`, accumulated by Bierman's
+    /// sweep for the covariance bound (the sweep touches every `U_ij` anyway).
+    p_diag: Vec<f64>,
     /// The information matrix `W = P⁻¹`, row-major, propagated alongside.
     w: Vec<f64>,
     /// Indices of the non-zero entries of φ (the gFH regressor is sparse),
@@ -218,6 +221,7 @@ impl Rls {
             theta: vec![0.0; n],
             u: vec![0.0; n * n],
             d: vec![settings.p0; n],
+            p_diag: vec![settings.p0; n],
             w: (0..n * n)
                 .map(|i| {
                     if i % (n + 1) == 0 {
@@ -276,8 +280,8 @@ impl Rls {
         (self.loss, self.n_eff)
     }
 
-    /// The UD factors: `U` row-major `n × n` (unit diagonal implied, strict
-    /// upper triangle used) and `D`.
+    /// The UD factors: `U` column-major `n × n` (`U_ij` at `j n + i`; unit
+    /// diagonal implied, strict upper triangle used) and `D`.
     pub fn ud(&self) -> (&[f64], &[f64]) {
         (&self.u, &self.d)
     }
@@ -286,7 +290,9 @@ impl Rls {
     /// matrix, the error and loss averages, λ) to `out`, for persistence.
     pub fn save_state(&self, out: &mut Vec<f64>) {
         out.extend_from_slice(&self.theta);
-        out.extend_from_slice(&self.u);
+        // U row-major, the layout of states saved before U was kept by columns.
+        let n = self.n;
+        out.extend((0..n * n).map(|rc| self.u[(rc % n) * n + rc / n]));
         out.extend_from_slice(&self.d);
         out.extend_from_slice(&self.w);
         out.extend_from_slice(&[self.err_ms, self.loss, self.n_eff, self.lambda]);
@@ -322,7 +328,9 @@ impl Rls {
         }
         check_lambda(rest[3])?;
         self.theta.copy_from_slice(theta);
-        self.u.copy_from_slice(u);
+        for (rc, v) in u.iter().enumerate() {
+            self.u[(rc % n) * n + rc / n] = *v;
+        }
         self.d.copy_from_slice(d);
         self.w.copy_from_slice(w);
         self.err_ms = rest[0];
@@ -344,9 +352,8 @@ impl Rls {
         }
         let n = self.n;
         self.u.iter_mut().for_each(|x| *x = 0.0);
-        for x in self.d.iter_mut() {
-            *x = p;
-        }
+        self.d.fill(p);
+        self.p_diag.fill(p);
         for (i, x) in self.w.iter_mut().enumerate() {
             *x = if i % (n + 1) == 0 { 1.0 / p } else { 0.0 };
         }
@@ -420,20 +427,22 @@ impl Rls {
             }
             None => (self.settings.lambda, self.err_ms),
         };
-        // f = Uᵀφ over the non-zeros of φ (rows of U), g = D f.
-        self.f.copy_from_slice(phi);
-        for &i in &self.nz[..self.nz_len] {
-            axpy(
-                phi[i],
-                &self.u[i * n + i + 1..(i + 1) * n],
-                &mut self.f[i + 1..],
-            );
+        // f = Uᵀφ (f_j = φ_j + column j of U above the diagonal · φ), g = D f,
+        // α = λ + φᵀPφ = λ + fᵀg; the update divides by α and scales by ε / α.
+        // Only the non-zeros of φ (ascending) enter the products.
+        let nz = &self.nz[..self.nz_len];
+        let mut fg = 0.0;
+        for (j, col) in self.u.chunks_exact(n).enumerate() {
+            let mut fj = phi[j];
+            for &i in nz.iter().take_while(|&&i| i < j) {
+                fj += col[i] * phi[i];
+            }
+            let gj = self.d[j] * fj;
+            self.f[j] = fj;
+            self.g[j] = gj;
+            fg += fj * gj;
         }
-        for ((g, f), d) in self.g.iter_mut().zip(&self.f).zip(&self.d) {
-            *g = d * f;
-        }
-        // α = λ + φᵀPφ; the update divides by it and scales by ε / α.
-        let alpha = lambda + self.f.iter().zip(&self.g).map(|(f, g)| f * g).sum::<f64>();
+        let alpha = lambda + fg;
         if !alpha.is_finite() || !(eps * eps).is_finite() {
             return Err(Error::Overflow);
         }
@@ -454,20 +463,25 @@ impl Rls {
         let n = self.n;
         self.err_ms = err_ms;
         let mut alpha = lambda;
-        for j in 0..n {
+        for (j, col) in self.u.chunks_exact_mut(n).enumerate() {
             let (fj, gj) = (self.f[j], self.g[j]);
             let alpha_prev = alpha;
             alpha += fj * gj;
-            self.d[j] *= alpha_prev / (alpha * lambda);
+            let dj = self.d[j] * (alpha_prev / (alpha * lambda));
+            self.d[j] = dj;
             let p = -fj / alpha_prev;
-            // Column j of U above the diagonal: U_ij, i < j.
-            for (row, ki) in self.u.chunks_exact_mut(n).zip(&mut self.k[..j]) {
-                let uij = &mut row[j];
-                let old = *uij;
-                *uij = old + p * *ki;
-                *ki += old * gj;
+            // Column j of U above the diagonal, U_ij for i < j, is final
+            // after this sweep: it adds U_ij² D_j to P_ii (P_jj starts at D_j).
+            let (uj, kj, pj) = (&mut col[..j], &mut self.k[..j], &mut self.p_diag[..j]);
+            for i in 0..j {
+                let old = uj[i];
+                let new = old + p * kj[i];
+                uj[i] = new;
+                kj[i] += old * gj;
+                pj[i] += new * new * dj;
             }
             self.k[j] = gj;
+            self.p_diag[j] = dj;
         }
         let scale = eps / alpha;
         for (t, k) in self.theta.iter_mut().zip(&self.k) {
@@ -478,11 +492,23 @@ impl Rls {
         self.lambda = lambda;
         let capped = self.apply_bound();
         // W ← S⁻¹ (λ W + φφᵀ) S⁻¹: the information form of (3.22) and the
-        // congruence of the bound (S = I when nothing is capped) in one pass.
-        let t = &self.inv_scale;
-        for ((row, pi), ti) in self.w.chunks_exact_mut(n).zip(phi).zip(t) {
-            for ((w, pj), tj) in row.iter_mut().zip(phi).zip(t) {
-                *w = (lambda * *w + pi * pj) * (ti * tj);
+        // congruence of the bound. With S = I (nothing capped) the rank-one
+        // term touches only the non-zeros of φ.
+        if capped {
+            let t = &self.inv_scale;
+            for ((row, pi), ti) in self.w.chunks_exact_mut(n).zip(phi).zip(t) {
+                for ((w, pj), tj) in row.iter_mut().zip(phi).zip(t) {
+                    *w = (lambda * *w + pi * pj) * (ti * tj);
+                }
+            }
+        } else {
+            self.w.iter_mut().for_each(|w| *w *= lambda);
+            let nz = &self.nz[..self.nz_len];
+            for &i in nz {
+                let row = &mut self.w[i * n..(i + 1) * n];
+                for &j in nz {
+                    row[j] += phi[i] * phi[j];
+                }
             }
         }
         RlsStep {
@@ -494,45 +520,40 @@ impl Rls {
 
     /// The covariance bound on the U-D factors: `P ← S P S` is
     /// `U ← S U S⁻¹` and `D ← S² D` (`W ← S⁻¹ W S⁻¹` is left to the caller,
-    /// with `1 / s_i` in `inv_scale`). Rows from the last: `P_ii` needs row
-    /// `i` of `U` and the `D_j`, `j > i`, before scaling, and the scaling of
-    /// row `i` needs the `s_j`, `j > i`. Returns whether any entry was capped.
+    /// with `1 / s_i` in `inv_scale`), `s_i` from the diagonal of `P` in
+    /// `p_diag`. Returns whether any entry was capped.
     fn apply_bound(&mut self) -> bool {
         let p_max = match self.settings.covariance_bound {
             CovarianceBound::None => return false,
             CovarianceBound::Diagonal { p_max } => p_max,
         };
-        let n = self.n;
-        let mut any = false;
-        for i in (0..n).rev() {
-            let row = &mut self.u[i * n + i + 1..(i + 1) * n];
-            let p_ii = self.d[i]
-                + row
-                    .iter()
-                    .zip(&self.d[i + 1..])
-                    .map(|(u, d)| u * u * d)
-                    .sum::<f64>();
-            let si = if p_ii > p_max {
-                any = true;
-                self.inv_scale[i] = (p_ii / p_max).sqrt();
-                (p_max / p_ii).sqrt()
+        if self.p_diag.iter().all(|&p| p <= p_max) {
+            return false;
+        }
+        for ((s, t), &p) in self
+            .scale
+            .iter_mut()
+            .zip(&mut self.inv_scale)
+            .zip(&self.p_diag)
+        {
+            (*s, *t) = if p > p_max {
+                ((p_max / p).sqrt(), (p / p_max).sqrt())
             } else {
-                self.inv_scale[i] = 1.0;
-                1.0
+                (1.0, 1.0)
             };
-            self.scale[i] = si;
-            if any {
-                for (u, tj) in row.iter_mut().zip(&self.inv_scale[i + 1..]) {
-                    *u *= si * tj;
-                }
+        }
+        let n = self.n;
+        for (j, col) in self.u.chunks_exact_mut(n).enumerate() {
+            let tj = self.inv_scale[j];
+            let (uj, sj) = (&mut col[..j], &self.scale[..j]);
+            for i in 0..j {
+                uj[i] *= sj[i] * tj;
             }
         }
-        if any {
-            for (d, s) in self.d.iter_mut().zip(&self.scale) {
-                *d *= s * s;
-            }
+        for (d, s) in self.d.iter_mut().zip(&self.scale) {
+            *d *= s * s;
         }
-        any
+        true
     }
 
     /// The dense covariance `P = U D Uᵀ` into `out` (row-major `n × n`).
@@ -544,8 +565,8 @@ impl Rls {
                 // P_rc = Σ_{k ≥ max(r,c)} U_rk D_k U_ck.
                 let mut s = 0.0;
                 for k in c..n {
-                    let urk = if k == r { 1.0 } else { self.u[r * n + k] };
-                    let uck = if k == c { 1.0 } else { self.u[c * n + k] };
+                    let urk = if k == r { 1.0 } else { self.u[k * n + r] };
+                    let uck = if k == c { 1.0 } else { self.u[k * n + c] };
                     s += urk * self.d[k] * uck;
                 }
                 out[r * n + c] = s;
@@ -570,8 +591,8 @@ impl Rls {
         for (r, o) in out.iter_mut().enumerate() {
             let mut s = 0.0;
             for k in r.max(col)..n {
-                let urk = if k == r { 1.0 } else { self.u[r * n + k] };
-                let uck = if k == col { 1.0 } else { self.u[col * n + k] };
+                let urk = if k == r { 1.0 } else { self.u[k * n + r] };
+                let uck = if k == col { 1.0 } else { self.u[k * n + col] };
                 s += urk * self.d[k] * uck;
             }
             *o = s;
@@ -599,9 +620,9 @@ impl Rls {
         for j in 0..n {
             v[j * n + j] = 1.0;
             for i in (0..j).rev() {
-                let mut s = self.u[i * n + j];
+                let mut s = self.u[j * n + i];
                 for k in i + 1..j {
-                    s += self.u[i * n + k] * v[k * n + j];
+                    s += self.u[k * n + i] * v[k * n + j];
                 }
                 v[i * n + j] = -s;
             }
@@ -640,7 +661,7 @@ impl Rls {
         for j in (0..n).rev() {
             let mut s = p[j * n + j];
             for k in j + 1..n {
-                s -= d[k] * u[j * n + k] * u[j * n + k];
+                s -= d[k] * u[k * n + j] * u[k * n + j];
             }
             if !(s > 0.0 && s.is_finite()) {
                 return Err(Error::InvalidSetting {
@@ -651,9 +672,9 @@ impl Rls {
             for i in 0..j {
                 let mut t = p[i * n + j];
                 for k in j + 1..n {
-                    t -= d[k] * u[i * n + k] * u[j * n + k];
+                    t -= d[k] * u[k * n + i] * u[k * n + j];
                 }
-                u[i * n + j] = t / s;
+                u[j * n + i] = t / s;
             }
         }
         self.u = u;
