@@ -1,31 +1,30 @@
-//! Dense Cholesky factorisation in caller storage (the hc × hc Hessian).
+//! Dense Cholesky factorisation in caller storage (the hc × hc Hessian and
+//! its small principal blocks), column-major `n × n` slices.
 
-use nalgebra::DMatrix;
-
-/// Overwrites the lower triangle of the symmetric `s` with `L`, `s = L Lᵀ`.
-/// Returns `false` (leaving `s` partly overwritten) if `s` is not positive
-/// definite to working precision: a pivot `≤ n·ε·max diag`.
-pub(crate) fn factor_mut(s: &mut DMatrix<f64>) -> bool {
-    let n = s.nrows();
-    let scale = (0..n).map(|i| s[(i, i)].abs()).fold(0.0, f64::max);
+/// Overwrites the lower triangle of the symmetric `s` (`n × n`) with `L`,
+/// `s = L Lᵀ`. Returns `false` (leaving `s` partly overwritten) if `s` is not
+/// positive definite to working precision: a pivot `≤ n·ε·max diag`.
+pub(crate) fn factor_mut(s: &mut [f64], n: usize) -> bool {
+    let s = &mut s[..n * n];
+    let scale = (0..n).map(|i| s[i + i * n].abs()).fold(0.0, f64::max);
     let tol = (n as f64) * f64::EPSILON * scale;
     for j in 0..n {
-        let mut d = s[(j, j)];
+        let mut d = s[j + j * n];
         for k in 0..j {
-            d -= s[(j, k)] * s[(j, k)];
+            d -= s[j + k * n] * s[j + k * n];
         }
         // NaN pivots fail too.
         if d.is_nan() || d <= tol {
             return false;
         }
         let d = d.sqrt();
-        s[(j, j)] = d;
+        s[j + j * n] = d;
         for i in j + 1..n {
-            let mut v = s[(i, j)];
+            let mut v = s[i + j * n];
             for k in 0..j {
-                v -= s[(i, k)] * s[(j, k)];
+                v -= s[i + k * n] * s[j + k * n];
             }
-            s[(i, j)] = v / d;
+            s[i + j * n] = v / d;
         }
     }
     true
@@ -33,9 +32,8 @@ pub(crate) fn factor_mut(s: &mut DMatrix<f64>) -> bool {
 
 /// Solves `L Lᵀ x = x` in place with the factor from [`factor_mut`]; both
 /// triangular solves run down the columns of `L` (contiguous storage).
-pub(crate) fn solve_mut(l: &DMatrix<f64>, x: &mut [f64]) {
-    let n = l.nrows();
-    let ls = &l.as_slice()[..n * n];
+pub(crate) fn solve_mut(l: &[f64], n: usize, x: &mut [f64]) {
+    let ls = &l[..n * n];
     let x = &mut x[..n];
     // L y = x: y_k = x_k / L_kk, then x_i −= L_ik y_k below.
     for k in 0..n {
@@ -58,16 +56,17 @@ pub(crate) fn solve_mut(l: &DMatrix<f64>, x: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DMatrix;
 
     #[test]
     fn factor_and_solve_match_nalgebra() {
         let m = DMatrix::from_fn(5, 5, |i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
         let s = &m * m.transpose() + DMatrix::identity(5, 5) * 0.5;
         let mut l = s.clone();
-        assert!(factor_mut(&mut l));
+        assert!(factor_mut(l.as_mut_slice(), 5));
         let mut x = [1.0, -2.0, 0.5, 3.0, 0.0];
         let rhs = nalgebra::DVector::from_column_slice(&x);
-        solve_mut(&l, &mut x);
+        solve_mut(l.as_slice(), 5, &mut x);
         let want = s.lu().solve(&rhs).unwrap();
         for (a, b) in x.iter().zip(want.iter()) {
             assert!((a - b).abs() < 1e-12);
@@ -76,9 +75,9 @@ mod tests {
 
     #[test]
     fn singular_matrix_is_reported() {
-        let mut s = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
-        assert!(!factor_mut(&mut s));
-        let mut z = DMatrix::zeros(3, 3);
-        assert!(!factor_mut(&mut z));
+        let mut s = [1.0, 1.0, 1.0, 1.0];
+        assert!(!factor_mut(&mut s, 2));
+        let mut z = [0.0; 9];
+        assert!(!factor_mut(&mut z, 3));
     }
 }

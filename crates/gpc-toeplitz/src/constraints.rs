@@ -295,20 +295,28 @@ impl Rows {
     }
 
     /// The active set `active` (QP numbering) moved one sample on, as the
-    /// next sample's warm start: the constraint on move `i + 1` (rate
-    /// bound, amplitude row) or prediction `r + 1` (output row) becomes the
-    /// one on `i` (`r`); constraints on move 0 or prediction 0 are dropped;
-    /// the slack's bound is kept; then the constraints on the last move or
-    /// prediction are also kept where they are (the new last move continues
-    /// the old one: a saturated plan stays saturated). At most `n` slots
-    /// (no working set holds more), written to `out`; returns their count.
+    /// next sample's warm start ([`Rows::shift_slots`]).
     pub(crate) fn shift_active_set(&self, active: &[usize], out: &mut [Slot]) -> usize {
+        self.shift_slots(active.iter().map(|&j| self.slot(j)), out)
+    }
+
+    /// The constraints `slots` moved one sample on: the constraint on move
+    /// `i + 1` (rate bound, amplitude row) or prediction `r + 1` (output
+    /// row) becomes the one on `i` (`r`); constraints on move 0 or
+    /// prediction 0 are dropped; the slack's bound is kept; then the
+    /// constraints on the last move or prediction are also kept where they
+    /// are (the new last move continues the old one: a saturated plan stays
+    /// saturated). At most `n` slots (no working set holds more), written to
+    /// `out`; returns their count.
+    pub(crate) fn shift_slots<I>(&self, slots: I, out: &mut [Slot]) -> usize
+    where
+        I: Iterator<Item = Slot> + Clone,
+    {
         let (hc, hp) = (self.hc, self.hp);
         let cap = self.n.min(out.len());
         let mut count = 0;
         for last in [false, true] {
-            for &j in active {
-                let slot = self.slot(j);
+            for slot in slots.clone() {
                 let (pos, len) = match slot {
                     Slot::Row { block, pos } => (pos, Blocks::len(block, hc, hp)),
                     Slot::Lower(i) | Slot::Upper(i) if i == hc => (1, 0),

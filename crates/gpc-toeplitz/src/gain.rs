@@ -95,7 +95,8 @@ impl UnconstrainedGain {
             }
         }
         self.l.copy_from(&self.s);
-        self.status = if cholesky::factor_mut(&mut self.l) {
+        let hc = self.l.nrows();
+        self.status = if cholesky::factor_mut(self.l.as_mut_slice(), hc) {
             GainStatus::Ok
         } else {
             GainStatus::SingularHessian
@@ -103,7 +104,7 @@ impl UnconstrainedGain {
         self.z.fill(0.0);
         if self.status == GainStatus::Ok {
             self.z[0] = 1.0;
-            cholesky::solve_mut(&self.l, &mut self.z);
+            cholesky::solve_mut(self.l.as_slice(), hc, &mut self.z);
         }
         // k = H z, z = S⁻¹e₁ (S symmetric, so e₁ᵀS⁻¹Hᵀ = (H S⁻¹ e₁)ᵀ).
         self.k.fill(0.0);
@@ -167,7 +168,7 @@ impl UnconstrainedGain {
         if self.status != GainStatus::Ok {
             return false;
         }
-        cholesky::solve_mut(&self.l, x);
+        cholesky::solve_mut(self.l.as_slice(), self.l.nrows(), x);
         true
     }
 

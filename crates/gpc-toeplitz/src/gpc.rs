@@ -4,10 +4,10 @@
 use miqp_actuator::{QpBackend, QpProblem, QpSolver, QpStatus, WarmStart};
 
 use crate::constraints::{Rows, Slot};
-use crate::prediction::{axpy_columns, check_len, dot};
+use crate::prediction::{axpy, axpy_columns, check_len, dot};
 use crate::{
-    Error, GainStatus, GpcSettings, Horizons, Limits, ModelDims, Past, Prediction, Reference,
-    UnconstrainedGain,
+    cholesky, Error, GainStatus, GpcSettings, Horizons, Limits, ModelDims, Past, Prediction,
+    Reference, UnconstrainedGain,
 };
 
 /// What one constrained move produced. The planned sequence is
@@ -28,8 +28,9 @@ pub struct MoveOutcome {
     pub v: f64,
     /// The QP's numerical outcome.
     pub status: QpStatus,
-    /// Active-set iterations of the QP (0: the unconstrained minimiser met
-    /// every limit and no QP was solved).
+    /// Active-set iterations of the QP (0: no QP was solved, because the
+    /// unconstrained minimiser, or the minimiser with the warm start's rate
+    /// bounds held, met every limit and the KKT conditions).
     pub iterations: usize,
     /// The slack `s` of the soft output limits (0 without output limits or
     /// when the limits hold).
@@ -54,8 +55,11 @@ impl MoveOutcome {
 ///   and soft output rows `H Δv_f + f ∓ s`, solved by
 ///   [`miqp_actuator::QpSolver`] with the previous active set shifted by one
 ///   sample as warm start. When the unconstrained minimiser
-///   `Δv_f = S⁻¹Hᵀ(w − f)` meets every limit it is the QP's solution and is
-///   returned without the QP (`O(hc·hp)`, [`MoveOutcome::iterations`] 0).
+///   `Δv_f = S⁻¹Hᵀ(w − f)` meets every limit, or the minimiser with the
+///   warm start's rate bounds held (`Δv(k+i) = ±dv_max`, a ramp at its rate
+///   limit) meets every limit with multipliers of the right sign, it is the
+///   QP's solution (its KKT conditions hold) and is returned without the QP
+///   (`O(hc² + hc·hp)`, [`MoveOutcome::iterations`] 0).
 ///   The QP carries rows only for the limits that are finite and can bind
 ///   (a row the rate bounds imply is skipped); its matrices are built and
 ///   factored when the model or λ changed, or when a block of rows that can
@@ -105,10 +109,18 @@ pub struct Gpc {
     y_hat: Vec<f64>,
     plan: Vec<f64>,
     /// The last optimal move's active set shifted one sample on (`n_warm`
-    /// slots), and its indices in the next QP.
+    /// slots), and its indices in the next QP; `warm_next` receives the
+    /// shift of a move solved without the QP.
     warm: Vec<Slot>,
     n_warm: usize,
     warm_ix: Vec<usize>,
+    warm_next: Vec<Slot>,
+    /// The rate bounds a move without the QP holds (`held`, at `held_at`),
+    /// `(S⁻¹)_WW` over them and their multipliers.
+    held: Vec<usize>,
+    held_at: Vec<f64>,
+    held_block: Vec<f64>,
+    held_mult: Vec<f64>,
 }
 
 impl Gpc {
@@ -144,6 +156,11 @@ impl Gpc {
             warm: vec![Slot::Lower(0); 2 * (hc + 2)],
             n_warm: 0,
             warm_ix: vec![0; 2 * (hc + 2)],
+            warm_next: vec![Slot::Lower(0); 2 * (hc + 2)],
+            held: vec![0; hc],
+            held_at: vec![0.0; hc],
+            held_block: vec![0.0; hc * hc],
+            held_mult: vec![0.0; hc],
         };
         gpc.rebuild()?;
         Ok(gpc)
@@ -285,20 +302,32 @@ impl Gpc {
         for (f, col) in self.f_qp.iter_mut().zip(h_cols) {
             *f = dot(col, &self.err);
         }
-        if shortcut && self.unconstrained_plan_is_feasible(past.v, limits) {
-            // The unconstrained minimiser meets every limit with s = 0, so it
-            // satisfies the QP's KKT conditions with no active constraint
-            // (the slack's bound s ≥ 0 has multiplier ρ_l/2 > 0): it is the
-            // QP's solution, found without iterating.
-            self.n_warm = 0;
-            let dv = self.plan[0];
-            return Ok(MoveOutcome {
-                dv,
-                v: past.v + dv,
-                status: QpStatus::Optimal,
-                iterations: 0,
-                slack: 0.0,
-            });
+        if shortcut {
+            if let Some(held) = self.guessed_plan_is_optimal(past.v, limits) {
+                // The guess meets every limit with s = 0 and the KKT
+                // conditions of the QP with the held rate bounds as its
+                // only active constraints (the slack's bound s ≥ 0 has
+                // multiplier ρ_l/2 > 0): it is the QP's solution, found
+                // without iterating. The held bounds, shifted, are the next
+                // guess.
+                self.n_warm = if held {
+                    let slots = self.warm[..self.n_warm].iter().copied();
+                    let kept = slots.filter(|s| !matches!(s, Slot::Row { .. }));
+                    let n = self.rows.shift_slots(kept, &mut self.warm_next);
+                    std::mem::swap(&mut self.warm, &mut self.warm_next);
+                    n
+                } else {
+                    0
+                };
+                let dv = self.plan[0];
+                return Ok(MoveOutcome {
+                    dv,
+                    v: past.v + dv,
+                    status: QpStatus::Optimal,
+                    iterations: 0,
+                    slack: 0.0,
+                });
+            }
         }
 
         // The right-hand sides for the rows the QP holds; when a block that
@@ -394,16 +423,39 @@ impl Gpc {
         })
     }
 
-    /// Writes the unconstrained minimiser `Δv_f = −S⁻¹ Hᵀ(f − w)` (from
-    /// `f_qp`) into the plan if it meets every limit exactly (the soft output
-    /// limits with `s = 0`), `O(hc·hp)`; otherwise leaves the plan alone.
-    fn unconstrained_plan_is_feasible(&mut self, v_prev: f64, limits: &Limits) -> bool {
-        let hc = self.plan.len();
+    /// The minimiser of `½ Δv_fᵀ S Δv_f + gᵀΔv_f` (`g = Hᵀ(f − w)` from
+    /// `f_qp`) with the rate bounds of the warm start held active
+    /// (`Δv(k+i) = ±dv_max`; none after an unconstrained move) and no other
+    /// constraint, written into the plan if it is the
+    /// QP's solution: it meets every limit exactly (the soft output limits
+    /// with `s = 0`) and the multipliers of the held bounds have their sign.
+    /// These are the QP's KKT conditions, and its minimiser is unique.
+    /// With the unconstrained minimiser `x_u = −S⁻¹g` and the held set `W`
+    /// at `c`: `x = x_u + (S⁻¹)_{·W} μ`, `(S⁻¹)_WW μ = c − x_u,W`, where
+    /// `μ = (S x + g)_W` must be `≤ 0` on an upper and `≥ 0` on a lower bound.
+    /// `O(hc² + hc·hp + |W|³)`. Returns whether bounds were held, `None`
+    /// (plan unchanged) when the guess is not the solution.
+    fn guessed_plan_is_optimal(&mut self, v_prev: f64, limits: &Limits) -> Option<bool> {
         if self.gain.status() != GainStatus::Ok {
-            return false;
+            return None;
+        }
+        let hc = self.plan.len();
+        let mut k = 0;
+        for &slot in &self.warm[..self.n_warm] {
+            let (i, c) = match slot {
+                Slot::Upper(i) if i < hc => (i, limits.dv_max),
+                Slot::Lower(i) if i < hc => (i, -limits.dv_max),
+                _ => continue,
+            };
+            if self.held[..k].contains(&i) || !c.is_finite() {
+                return None;
+            }
+            self.held[k] = i;
+            self.held_at[k] = c;
+            k += 1;
         }
         // `err` is free once f_qp holds Hᵀ(f − w); its head holds the plan
-        // until it is known to be feasible. S⁻¹ is symmetric: row i is
+        // until it is known to be optimal. S⁻¹ is symmetric: row i is
         // column i.
         let x = &mut self.err[..hc];
         for (xi, row) in x.iter_mut().zip(self.s_inv.chunks_exact(hc)) {
@@ -413,12 +465,41 @@ impl Gpc {
             }
             *xi = acc;
         }
+        if k > 0 {
+            let (held, at) = (&self.held[..k], &self.held_at[..k]);
+            let block = &mut self.held_block[..k * k];
+            for (b, &j) in held.iter().enumerate() {
+                for (a, &i) in held.iter().enumerate() {
+                    block[a + b * k] = self.s_inv[i + j * hc];
+                }
+            }
+            let mu = &mut self.held_mult[..k];
+            for ((m, &i), &c) in mu.iter_mut().zip(held).zip(at) {
+                *m = c - x[i];
+            }
+            if !cholesky::factor_mut(block, k) {
+                return None;
+            }
+            cholesky::solve_mut(block, k, mu);
+            for (&m, &c) in mu.iter().zip(at) {
+                // NaN fails too.
+                if !(if c > 0.0 { m <= 0.0 } else { m >= 0.0 }) {
+                    return None;
+                }
+            }
+            for (&m, &j) in mu.iter().zip(held) {
+                axpy(m, &self.s_inv[j * hc..(j + 1) * hc], x);
+            }
+            for (&i, &c) in held.iter().zip(at) {
+                x[i] = c;
+            }
+        }
         let mut v = v_prev;
         for &dv in x.iter() {
             v += dv;
             // NaN from an overflowing model fails too.
             if !(dv.abs() <= limits.dv_max && v >= limits.v_min && v <= limits.v_max) {
-                return false;
+                return None;
             }
         }
         if limits.has_output_limits() {
@@ -426,11 +507,11 @@ impl Gpc {
             axpy_columns(self.pred.h(), x, &mut self.y_hat);
             let inside = |y: &f64| *y >= limits.y_min && *y <= limits.y_max;
             if !self.y_hat.iter().all(inside) {
-                return false;
+                return None;
             }
         }
         self.plan.copy_from_slice(x);
-        true
+        Some(k > 0)
     }
 
     /// The planned moves `Δv(k) … Δv(k+hc−1)` of the last constrained move
@@ -550,6 +631,79 @@ mod tests {
         assert!(
             shortcuts >= 50 && qps >= 50,
             "{shortcuts} shortcuts, {qps} QPs"
+        );
+    }
+
+    /// Along closed loops that ramp at the rate limit, the moves found
+    /// without the QP by holding the warm start's rate bounds equal the
+    /// QP's (solved, from the same state, on a twin that always calls it);
+    /// the held path, the unconstrained one and the QP are all taken often.
+    #[test]
+    fn held_rate_bounds_equal_the_qp() {
+        let mut rng = Lcg(29);
+        let (mut held, mut free, mut qps) = (0, 0, 0);
+        for case in 0..40 {
+            let (hc, nd) = (1 + case % 4, case % 3);
+            let hp = hc + rng.next(0.0, 15.0) as usize;
+            let dims = ModelDims {
+                na: 1,
+                nb: 1,
+                nd_max: nd,
+            };
+            let settings = GpcSettings {
+                lambda: rng.next(0.01, 1.0),
+                ..GpcSettings::default()
+            };
+            let mut g = Gpc::new(dims, Horizons::after_dead_time(hp, hc), settings).unwrap();
+            let (a, b) = (rng.next(0.5, 0.98), rng.next(0.05, 0.5));
+            g.update_model_and_dead_time(&[a], &[b], nd).unwrap();
+            let gain = b / (1.0 - a);
+            let limits = Limits {
+                v_min: -rng.next(0.5, 2.0) / gain,
+                v_max: rng.next(0.5, 2.0) / gain,
+                dv_max: rng.next(0.01, 0.1) / gain,
+                y_min: -rng.next(0.9, 3.0),
+                y_max: rng.next(0.9, 3.0),
+            };
+            let n = 80;
+            let (mut v, mut y) = (vec![0.0; n], vec![0.0; n]);
+            for k in nd + 2..n {
+                y[k] = a * y[k - 1] + b * v[k - 1 - nd];
+                let dv: Vec<f64> = (0..nd).map(|p| v[k - 1 - p] - v[k - 2 - p]).collect();
+                let yp = [y[k], y[k - 1]];
+                let past = Past {
+                    dv: &dv,
+                    y: &yp,
+                    v: v[k - 1],
+                };
+                let w = Reference::Constant(if k < n / 2 { 0.8 } else { -0.8 });
+                let mut twin = g.clone();
+                let fast = g.constrained_move(&past, w, &limits).unwrap();
+                let slow = twin.move_within(&past, w, &limits, false).unwrap();
+                assert_eq!(
+                    (fast.status, slow.status),
+                    (QpStatus::Optimal, QpStatus::Optimal)
+                );
+                let scale = slow.dv.abs().max(1.0);
+                for (x, y) in g.plan().iter().zip(twin.plan()) {
+                    assert!(
+                        (x - y).abs() < 1e-9 * scale,
+                        "case {case} k {k}: {:?} vs QP {:?}",
+                        g.plan(),
+                        twin.plan()
+                    );
+                }
+                match (fast.iterations, g.n_warm) {
+                    (0, 0) => free += 1,
+                    (0, _) => held += 1,
+                    _ => qps += 1,
+                }
+                v[k] = fast.v;
+            }
+        }
+        assert!(
+            held >= 1000 && free >= 200 && qps >= 200,
+            "{held} held, {free} unconstrained, {qps} QPs"
         );
     }
 }
