@@ -365,25 +365,43 @@ impl AdaptiveInverse {
         // The diagonal d_i of P − PφφᵀP/s gives set i's forgetting factor
         // s_i² = min(1/λ, p_max/d_i) ≥ 1, so that (SPS)_ii ≤ p_max.
         let forget = 1.0 / lambda;
+        let p_max = self.settings.p_max;
+        // Whether no set reaches its bound: then S = I/√λ, one scalar.
+        let mut free = true;
+        let (phi, diag) = (&self.p_phi[..n], &mut self.scale[..n]);
         for i in 0..n {
-            let d = p[i * n + i] - self.p_phi[i] * self.p_phi[i] * inv_s;
+            let d = p[i * n + i] - phi[i] * phi[i] * inv_s;
             if !(d > 0.0 && d.is_finite()) {
                 return false;
             }
-            self.scale[i] = forget.min(self.settings.p_max / d).sqrt();
+            free &= d * forget <= p_max;
+            diag[i] = d;
         }
         for i in 0..n {
             self.theta[i] += self.p_phi[i] * inv_s * e;
         }
         let root = inv_s.sqrt();
         self.p_phi.iter_mut().for_each(|x| *x *= root);
-        for i in 0..n {
-            let (a, si) = (self.p_phi[i], self.scale[i]);
-            let row = &mut p[i * n..(i + 1) * n];
-            // (x − a b)(s_i s_k) is the same product for (i, k) and (k, i):
-            // P stays bit-symmetric.
-            for ((x, &b), &sk) in row.iter_mut().zip(&self.p_phi).zip(&self.scale) {
-                *x = (*x - a * b) * (si * sk);
+        // (x − a b)·(s_i s_k) is the same product for (i, k) and (k, i):
+        // P stays bit-symmetric.
+        if free {
+            for i in 0..n {
+                let a = self.p_phi[i];
+                let row = &mut p[i * n..(i + 1) * n];
+                for (x, &b) in row.iter_mut().zip(&self.p_phi) {
+                    *x = (*x - a * b) * forget;
+                }
+            }
+        } else {
+            self.scale
+                .iter_mut()
+                .for_each(|s| *s = forget.min(p_max / *s).sqrt());
+            for i in 0..n {
+                let (a, si) = (self.p_phi[i], self.scale[i]);
+                let row = &mut p[i * n..(i + 1) * n];
+                for ((x, &b), &sk) in row.iter_mut().zip(&self.p_phi).zip(&self.scale) {
+                    *x = (*x - a * b) * (si * sk);
+                }
             }
         }
         self.project_order();
@@ -397,19 +415,26 @@ impl AdaptiveInverse {
     /// when `θ` already is so.
     fn project_order(&mut self) {
         let n = self.theta.len();
-        for i in 0..n {
-            // Finite: P_ii > 0 was checked; a huge weight only pins θ_i.
-            self.scale[i] = (1.0 / self.cov[i * n + i]).min(f64::MAX);
+        let theta = &self.theta[..n];
+        if !(1..n).all(|i| theta[i - 1] <= theta[i]) {
+            for i in 0..n {
+                // Finite: P_ii > 0 was checked; a huge weight only pins θ_i.
+                self.scale[i] = (1.0 / self.cov[i * n + i]).min(f64::MAX);
+            }
+            let projected = monotone_projection_mut(
+                &mut self.theta,
+                Some(&self.scale),
+                Direction::Increasing,
+                &mut self.order_work,
+            );
+            debug_assert!(projected.is_ok(), "finite θ, positive weights");
         }
-        let projected = monotone_projection_mut(
-            &mut self.theta,
-            Some(&self.scale),
-            Direction::Increasing,
-            &mut self.order_work,
-        );
-        debug_assert!(projected.is_ok(), "finite θ, positive weights");
+        // Ordered now, so only the ends can be out of bounds, and clamping
+        // keeps the order.
         let (lo, hi) = self.u_bounds();
-        self.theta.iter_mut().for_each(|t| *t = t.clamp(lo, hi));
+        if self.theta[0] < lo || self.theta[n - 1] > hi {
+            self.theta.iter_mut().for_each(|t| *t = t.clamp(lo, hi));
+        }
     }
 
     fn reset_covariance(&mut self) {
@@ -694,43 +719,45 @@ mod tests {
     /// One RLS step against the dense textbook formulas.
     #[test]
     fn rls_step_matches_the_dense_update() {
-        let (p, d) = setup();
-        let s = AdaptiveSettings {
-            p0: 9.9e3,
-            ..AdaptiveSettings::default()
-        };
-        let mut inv = AdaptiveInverse::new(p, &d, s).unwrap();
-        inv.adapt(0.6, 0.3, 0.55).unwrap();
-        inv.adapt(0.2, 0.9, 0.95).unwrap();
-        let (n, lam) = (4, 0.98);
-        let (p0, th0) = (inv.cov.clone(), inv.theta.clone());
-        let (u_a, v_m) = (0.45, 0.62);
-        let mut phi = [0.0; 4];
-        let (j, w) = inv.antecedents.antecedent(v_m);
-        phi[j[0]] += w[0];
-        phi[j[1]] += w[1];
-        let pphi: Vec<f64> = (0..n)
-            .map(|i| (0..n).map(|k| p0[i * n + k] * phi[k]).sum())
-            .collect();
-        let s = lam + (0..n).map(|i| phi[i] * pphi[i]).sum::<f64>();
-        let e = u_a - (0..n).map(|i| phi[i] * th0[i]).sum::<f64>();
-        inv.adapt(0.6, u_a, v_m).unwrap();
-        let theta: Vec<f64> = (0..n).map(|i| th0[i] + pphi[i] / s * e).collect();
-        // Monotone inside [0, 1], so the order projection leaves it alone.
-        assert!(theta.windows(2).all(|w| w[0] <= w[1]) && theta[0] >= 0.0 && theta[3] <= 1.0);
-        let down = |i: usize, k: usize| p0[i * n + k] - pphi[i] * pphi[k] / s;
-        // Per-set forgetting: set i by 1/λ, or only up to p_max.
-        let f: Vec<f64> = (0..n)
-            .map(|i| (1.0 / lam).min(1e4 / down(i, i)).sqrt())
-            .collect();
-        // The bound binds for some sets and not for others.
-        assert!(f.iter().any(|&x| x * x < 1.0 / lam - 1e-9));
-        assert!(f.iter().any(|&x| (x * x - 1.0 / lam).abs() < 1e-12));
-        for i in 0..n {
-            assert!((inv.theta[i] - theta[i]).abs() < 1e-12);
-            for k in 0..n {
-                let want = down(i, k) * f[i] * f[k];
-                assert!((inv.cov[i * n + k] - want).abs() < 1e-9 * want.abs().max(1.0));
+        // p0 = 100: no set reaches p_max; 9.9e3: some do on the third step.
+        for (p0, binds) in [(100.0, false), (9.9e3, true)] {
+            let (p, d) = setup();
+            let s = AdaptiveSettings {
+                p0,
+                ..AdaptiveSettings::default()
+            };
+            let mut inv = AdaptiveInverse::new(p, &d, s).unwrap();
+            inv.adapt(0.6, 0.3, 0.55).unwrap();
+            inv.adapt(0.2, 0.9, 0.95).unwrap();
+            let (n, lam) = (4, 0.98);
+            let (cov, th0) = (inv.cov.clone(), inv.theta.clone());
+            let (u_a, v_m) = (0.45, 0.62);
+            let mut phi = [0.0; 4];
+            let (j, w) = inv.antecedents.antecedent(v_m);
+            phi[j[0]] += w[0];
+            phi[j[1]] += w[1];
+            let pphi: Vec<f64> = (0..n)
+                .map(|i| (0..n).map(|k| cov[i * n + k] * phi[k]).sum())
+                .collect();
+            let s = lam + (0..n).map(|i| phi[i] * pphi[i]).sum::<f64>();
+            let e = u_a - (0..n).map(|i| phi[i] * th0[i]).sum::<f64>();
+            inv.adapt(0.6, u_a, v_m).unwrap();
+            let theta: Vec<f64> = (0..n).map(|i| th0[i] + pphi[i] / s * e).collect();
+            // Monotone inside [0, 1], so the order projection leaves it alone.
+            assert!(theta.windows(2).all(|w| w[0] <= w[1]) && theta[0] >= 0.0 && theta[3] <= 1.0);
+            let down = |i: usize, k: usize| cov[i * n + k] - pphi[i] * pphi[k] / s;
+            // Per-set forgetting: set i by 1/λ, or only up to p_max.
+            let f: Vec<f64> = (0..n)
+                .map(|i| (1.0 / lam).min(1e4 / down(i, i)).sqrt())
+                .collect();
+            assert_eq!(f.iter().any(|&x| x * x < 1.0 / lam - 1e-9), binds);
+            assert!(f.iter().any(|&x| (x * x - 1.0 / lam).abs() < 1e-12));
+            for i in 0..n {
+                assert!((inv.theta[i] - theta[i]).abs() < 1e-12);
+                for k in 0..n {
+                    let want = down(i, k) * f[i] * f[k];
+                    assert!((inv.cov[i * n + k] - want).abs() < 1e-9 * want.abs().max(1.0));
+                }
             }
         }
     }
