@@ -32,8 +32,9 @@ fn unit_points(n: usize, mut state: u64) -> Vec<f64> {
         .collect()
 }
 
-/// `n` cores on [0, 1]: evenly spaced, or with gaps growing quadratically
-/// (not uniform, so the lookup is the binary search).
+/// `n` cores on [0, 1]: evenly spaced (the O(1) lookup), or with gaps growing
+/// linearly (not uniform, so the lookup is `knot_segment`: the count up to 18
+/// sets, the binary search beyond).
 fn partition(n: usize, uniform: bool) -> Partition {
     if uniform {
         Partition::uniform(0.0, 1.0, n).unwrap()
