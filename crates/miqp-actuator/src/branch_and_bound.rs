@@ -21,7 +21,7 @@
 //! processed node opens at most one more than it closes), so a solve
 //! allocates nothing.
 
-use crate::dual_active_set::{QpSettings, QpSolver};
+use crate::dual_active_set::{QpSettings, QpSolver, RhsChange};
 use crate::qp::{QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
 use std::fmt;
 use std::time::{Duration, Instant};
@@ -537,7 +537,11 @@ impl MiqpSolver {
             ub: Some(&self.ub[..n]),
             ..p.vectors()
         };
-        let bounds_only = self.explored > 0;
+        let change = if self.explored == 0 {
+            RhsChange::AllKeep
+        } else {
+            RhsChange::BoundsOnly
+        };
         self.explored += 1;
         // the dual method's bound rises monotonically: a node that cannot beat
         // the incumbent stops as soon as that is proven
@@ -547,7 +551,7 @@ impl MiqpSolver {
             f64::INFINITY
         };
         self.qp.set_cutoff(cutoff);
-        match self.qp.solve_valid_vectors(&v, warm, bounds_only) {
+        match self.qp.solve_valid_vectors(&v, warm, change) {
             QpStatus::Optimal => Relaxation::Solved(self.qp.objective().unwrap_or(f64::INFINITY)),
             QpStatus::PrimalInfeasible | QpStatus::NotConvex => Relaxation::Pruned,
             QpStatus::IterationLimit if self.qp.stopped_at_cutoff() => Relaxation::Pruned,

@@ -71,6 +71,19 @@ use crate::qp::{
     dim, ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart,
 };
 
+/// What changed in the vectors of a solve since the last one on the same
+/// matrices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum RhsChange {
+    /// `f`, `b`, `b_eq` and the bounds may all be new.
+    All,
+    /// As `All`, and the parts of the solve that depend on `f`, `b`, `b_eq`
+    /// are kept for later `BoundsOnly` solves (branch-and-bound's root).
+    AllKeep,
+    /// Only the bounds differ from the last `AllKeep` solve.
+    BoundsOnly,
+}
+
 /// Settings of [`QpSolver`]; each default is given beside its field.
 ///
 /// ```
@@ -181,7 +194,8 @@ pub struct QpSolver {
     convex: bool,
     h_key: Vec<f64>,
     a_key: Vec<f64>,
-    // factorisation: R⁻¹ row-major upper (stride n), H⁻¹ (n×n), normalised
+    // factorisation: R (then, in `build_rows`, the columns of R⁻¹ with
+    // stride n), R⁻¹ row-major upper (stride n), H⁻¹ (n×n), normalised
     // rows M (stride n), their primal directions P = M R⁻ᵀ by rows (stride n)
     // and by columns (stride nc), whether some general row is zero
     r: Vec<f64>,
@@ -458,18 +472,17 @@ impl QpSolver {
         dim("b_eq", self.m_eq, v.b_eq.len())?;
         v.validate()?;
         check_warm_start(warm, self.nc())?;
-        Ok(self.solve_valid_vectors(v, warm, false))
+        Ok(self.solve_valid_vectors(v, warm, RhsChange::All))
     }
 
     /// [`QpSolver::solve_vectors`] for vectors and a warm start already known
     /// to be valid for the set-up problem (branch-and-bound's node bounds,
-    /// derived from validated ones, and its own active sets); `bounds_only`
-    /// when `f`, `b`, `b_eq` are those of the last solve.
+    /// derived from validated ones, and its own active sets).
     pub(crate) fn solve_valid_vectors(
         &mut self,
         v: &QpVectors<'_>,
         warm: WarmStart<'_>,
-        bounds_only: bool,
+        change: RhsChange,
     ) -> QpStatus {
         if !(self.h_ok && self.rows_ok) {
             self.d_rows_current = false;
@@ -482,7 +495,7 @@ impl QpSolver {
             }
             self.rows_ok = true;
         }
-        let status = self.run(v, warm, bounds_only);
+        let status = self.run(v, warm, change);
         self.status = Some(status);
         status
     }
@@ -579,16 +592,16 @@ impl QpSolver {
                 (me * n, m, j - me)
             };
             let row = &mut self.mrow[j * n..(j + 1) * n];
-            let mut nrm = 0.0;
-            for k in 0..n {
-                let mut s = 0.0;
-                for i in 0..=k {
-                    s += ri[i * n + k] * self.a_key[base + r + i * stride];
+            row.iter_mut().for_each(|v| *v = 0.0);
+            // (R⁻ᵀa)_k = Σ_{i<=k} (R⁻¹)_ik a_i, accumulated over the rows of
+            // R⁻¹ in the order of i; the zeros of sparse rows cost nothing
+            for i in 0..n {
+                let ai = self.a_key[base + r + i * stride];
+                if ai != 0.0 {
+                    axpy(&mut row[i..], ai, &ri[i * n + i..(i + 1) * n]);
                 }
-                row[k] = s;
-                nrm += s * s;
             }
-            let nrm = nrm.sqrt();
+            let nrm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
             if nrm > 0.0 {
                 let inv = 1.0 / nrm;
                 row.iter_mut().for_each(|v| *v *= inv);
@@ -611,13 +624,24 @@ impl QpSolver {
             self.inv_norm[up] = inv;
         }
         self.zero_rows = self.inv_norm[..me + m].contains(&0.0);
-        // P_j = R⁻¹ m_j = H⁻¹ a_j / ‖R⁻ᵀa_j‖: d = b/‖·‖ + P f, x = −H⁻¹f − Pᵀλ
+        // P_j = R⁻¹ m_j = H⁻¹ a_j / ‖R⁻ᵀa_j‖: d = b/‖·‖ + P f, x = −H⁻¹f − Pᵀλ;
+        // R⁻¹ m_j = Σ_k m_jk (column k of R⁻¹, entries 0..=k), the columns
+        // first copied out of the row-major R⁻¹ (into `r`, no longer needed)
         let nc = self.nc();
+        for k in 0..n {
+            for i in 0..=k {
+                self.r[k * n + i] = self.rinv[i * n + k];
+            }
+        }
         for j in 0..nc {
-            let mj = &self.mrow[j * n..(j + 1) * n];
-            for i in 0..n {
-                let pji = dot(&self.rinv[i * n + i..(i + 1) * n], &mj[i..]);
-                self.prow[j * n + i] = pji;
+            let pj = &mut self.prow[j * n..(j + 1) * n];
+            pj.iter_mut().for_each(|v| *v = 0.0);
+            for (k, &mjk) in self.mrow[j * n..(j + 1) * n].iter().enumerate() {
+                if mjk != 0.0 {
+                    axpy(&mut pj[..=k], mjk, &self.r[k * n..k * n + k + 1]);
+                }
+            }
+            for (i, &pji) in pj.iter().enumerate() {
                 self.pcol[j + i * nc] = pji;
             }
         }
@@ -629,13 +653,18 @@ impl QpSolver {
     }
 
     /// Column `j` of the Gram matrix `M Mᵀ` (all constraints), computed on
-    /// first use after the rows changed.
+    /// first use after the rows changed; entries of columns already formed
+    /// are taken from them (symmetry).
     fn gram_column(&mut self, j: usize) -> &[f64] {
         let nc = self.nc();
         let s = self.gs;
         if !self.gram_ok[j] {
             for i in 0..nc {
-                self.gram[i + j * s] = self.dot_row(i, &self.mrow[j * self.n..(j + 1) * self.n]);
+                self.gram[i + j * s] = if self.gram_ok[i] {
+                    self.gram[j + i * s]
+                } else {
+                    self.dot_row(i, &self.mrow[j * self.n..(j + 1) * self.n])
+                };
             }
             self.gram_ok[j] = true;
         }
@@ -762,9 +791,7 @@ impl QpSolver {
         QpStatus::PrimalInfeasible
     }
 
-    /// One solve; `bounds_only`: `f`, `b`, `b_eq` are those of the last
-    /// solve on the same matrices, so only the bound rows of `d` are formed.
-    fn run(&mut self, p: &QpVectors<'_>, warm: WarmStart<'_>, bounds_only: bool) -> QpStatus {
+    fn run(&mut self, p: &QpVectors<'_>, warm: WarmStart<'_>, change: RhsChange) -> QpStatus {
         let n = self.n;
         self.iterations = 0;
         self.cut_off = false;
@@ -782,9 +809,9 @@ impl QpSolver {
             return QpStatus::NotConvex;
         }
         self.f_copy[..n].copy_from_slice(p.f);
-        if bounds_only && self.d_rows_current {
+        if change == RhsChange::BoundsOnly && self.d_rows_current {
             self.bound_slacks(p);
-        } else if let Some(status) = self.scaled_slacks(p) {
+        } else if let Some(status) = self.scaled_slacks(p, change == RhsChange::AllKeep) {
             return status;
         }
         let mut restarts = 0;
@@ -828,11 +855,13 @@ impl QpSolver {
     /// unconstrained minimiser `x_u = −H⁻¹f`, scaled by the rows' norms,
     /// `d_j = (b_j − a_jᵀx_u)/‖R⁻ᵀa_j‖`. Returns a status only when a zero row
     /// is infeasible on its own.
-    fn scaled_slacks(&mut self, p: &QpVectors<'_>) -> Option<QpStatus> {
+    /// `keep`: the `P f` part of the bound rows is kept for
+    /// [`RhsChange::BoundsOnly`] solves.
+    fn scaled_slacks(&mut self, p: &QpVectors<'_>, keep: bool) -> Option<QpStatus> {
         let n = self.n;
         let (me, m) = (self.m_eq, self.m);
         let nc = self.nc();
-        let lo = me + m;
+        let (lo, up) = (me + m, me + m + n);
         self.d_rows_current = false;
         self.half_fhf_current = false;
         let d = &mut self.d[..nc];
@@ -844,7 +873,9 @@ impl QpSolver {
         for (col, &fc) in cols {
             axpy(d, fc, col);
         }
-        self.pf_bounds[..2 * n].copy_from_slice(&d[lo..]);
+        if keep {
+            self.pf_bounds[..2 * n].copy_from_slice(&d[lo..]);
+        }
         // b = +∞ (an absent row) gives d = +∞
         for ((dj, ij), bj) in d[..me].iter_mut().zip(&inv[..me]).zip(p.b_eq) {
             *dj += bj * ij;
@@ -852,7 +883,22 @@ impl QpSolver {
         for ((dj, ij), bj) in d[me..lo].iter_mut().zip(&inv[me..lo]).zip(p.b) {
             *dj += bj * ij;
         }
-        self.bound_slacks(p);
+        match p.lb {
+            Some(lb) => {
+                for ((dj, ij), l) in d[lo..up].iter_mut().zip(&inv[lo..up]).zip(lb) {
+                    *dj -= l * ij;
+                }
+            }
+            None => d[lo..up].iter_mut().for_each(|v| *v = f64::INFINITY),
+        }
+        match p.ub {
+            Some(ub) => {
+                for ((dj, ij), u) in d[up..].iter_mut().zip(&inv[up..]).zip(ub) {
+                    *dj += u * ij;
+                }
+            }
+            None => d[up..].iter_mut().for_each(|v| *v = f64::INFINITY),
+        }
         if self.zero_rows {
             for j in 0..lo {
                 if self.inv_norm[j] != 0.0 {
@@ -874,33 +920,39 @@ impl QpSolver {
                 self.d[j] = f64::INFINITY;
             }
         }
-        self.d_rows_current = true;
+        self.d_rows_current = keep;
         None
     }
 
     /// The bound rows of `d` (`lo..` of [`QpSolver::scaled_slacks`]) from
-    /// their stored `P f` part and the bounds of `p`.
+    /// their stored `P f` part and the bounds of `p`, for a solve that
+    /// changes only bounds.
+    // out of line: only branch-and-bound takes this path
+    #[inline(never)]
     fn bound_slacks(&mut self, p: &QpVectors<'_>) {
         let n = self.n;
         let lo = self.m_eq + self.m;
-        let nc = lo + 2 * n;
-        let (d, pf) = (&mut self.d[lo..nc], &self.pf_bounds[..2 * n]);
-        let inv = &self.inv_norm[lo..nc];
+        let (dl, du) = self.d[lo..lo + 2 * n].split_at_mut(n);
+        let (pl, pu) = self.pf_bounds[..2 * n].split_at(n);
+        let inv = &self.inv_norm[lo..lo + n];
         match p.lb {
             Some(lb) => {
-                for (((dj, ij), l), pj) in d[..n].iter_mut().zip(&inv[..n]).zip(lb).zip(pf) {
-                    *dj = pj - l * ij;
+                let lb = &lb[..n];
+                for i in 0..n {
+                    dl[i] = pl[i] - lb[i] * inv[i];
                 }
             }
-            None => d[..n].iter_mut().for_each(|v| *v = f64::INFINITY),
+            None => dl.iter_mut().for_each(|v| *v = f64::INFINITY),
         }
+        // the lower and upper rows of a variable have the same norm
         match p.ub {
             Some(ub) => {
-                for (((dj, ij), u), pj) in d[n..].iter_mut().zip(&inv[n..]).zip(ub).zip(&pf[n..]) {
-                    *dj = pj + u * ij;
+                let ub = &ub[..n];
+                for i in 0..n {
+                    du[i] = pu[i] + ub[i] * inv[i];
                 }
             }
-            None => d[n..].iter_mut().for_each(|v| *v = f64::INFINITY),
+            None => du.iter_mut().for_each(|v| *v = f64::INFINITY),
         }
     }
 
@@ -1056,7 +1108,7 @@ impl QpSolver {
             }
             // λ ← λ* (the old λ is not needed again; λ* is rewritten next)
             std::mem::swap(&mut self.lam, &mut self.lam_star);
-            if self.cutoff < f64::INFINITY && self.dual_bound(k) >= self.cutoff {
+            if self.cutoff < f64::INFINITY && self.reaches_cutoff(k) {
                 self.cut_off = true;
                 self.n_active = 0;
                 return Some(QpStatus::IterationLimit);
@@ -1092,14 +1144,18 @@ impl QpSolver {
         }
     }
 
-    /// A lower bound on the optimum from the multipliers `λ` of the working
-    /// set, by weak duality: `J* >= q(λ) − ½fᵀH⁻¹f` with the dual function
-    /// `q(λ) = −½‖M_Wᵀλ‖² − d_Wᵀλ` of the least-distance problem, valid for
-    /// every `λ >= 0` (the inequality entries are clipped at 0, so it does not
-    /// rely on the accuracy of `λ`), less a margin for the rounding of the
-    /// difference. At the optimum it is the optimal value; the dual method
-    /// raises it monotonically.
-    fn dual_bound(&mut self, k: usize) -> f64 {
+    /// Whether the optimum is proven to be at least the cutoff, from the
+    /// multipliers `λ` of the working set by weak duality: `J* >= q(λ) −
+    /// ½fᵀH⁻¹f` with the dual function `q(λ) = −½‖M_Wᵀλ‖² − d_Wᵀλ` of the
+    /// least-distance problem, valid for every `λ >= 0` (the inequality
+    /// entries are clipped at 0, so it does not rely on the accuracy of `λ`),
+    /// less a margin for the rounding of the difference. At the optimum it is
+    /// the optimal value; the dual method raises it monotonically. The
+    /// `O(k·n)` bound is formed only when its stationary value `−½d_Wᵀλ`
+    /// (`G λ = −d_W`, `O(k)`) comes near the cutoff.
+    // out of line: only branch-and-bound takes this path
+    #[inline(never)]
+    fn reaches_cutoff(&mut self, k: usize) -> bool {
         let (n, me) = (self.n, self.m_eq);
         if !self.half_fhf_current {
             let f = &self.f_copy[..n];
@@ -1110,6 +1166,12 @@ impl QpSolver {
             self.half_fhf = 0.5 * s;
             self.half_fhf_current = true;
         }
+        let (c, cut) = (self.half_fhf, self.cutoff);
+        let dl: f64 = (0..k).map(|t| self.lam[t] * self.d[self.work[t]]).sum();
+        let stationary = -0.5 * dl - c;
+        if stationary < cut - 1e-6 * (stationary.abs() + c.abs() + cut.abs()) {
+            return false;
+        }
         let z = &mut self.z[..n];
         z.iter_mut().for_each(|v| *v = 0.0);
         let mut dl = 0.0;
@@ -1119,8 +1181,7 @@ impl QpSolver {
             dl += l * self.d[w];
         }
         let q = -0.5 * dot(z, z) - dl;
-        let c = self.half_fhf;
-        q - c - 1e-12 * (q.abs() + c.abs())
+        q - c - 1e-12 * (q.abs() + c.abs()) >= cut
     }
 
     /// The slacks `s = d − M z` of every constraint at the primal point
@@ -1260,7 +1321,7 @@ impl QpBackend for QpSolver {
     /// when `H`, `A`, `A_eq` are bitwise unchanged since the last solve.
     fn solve(&mut self, problem: &QpProblem<'_>, warm: WarmStart<'_>) -> Result<QpStatus, QpError> {
         self.prepare(problem, warm)?;
-        let status = self.run(&problem.vectors(), warm, false);
+        let status = self.run(&problem.vectors(), warm, RhsChange::All);
         self.status = Some(status);
         Ok(status)
     }
