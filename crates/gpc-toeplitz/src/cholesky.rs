@@ -8,23 +8,27 @@ pub(crate) fn factor_mut(s: &mut [f64], n: usize) -> bool {
     let s = &mut s[..n * n];
     let scale = (0..n).map(|i| s[i + i * n].abs()).fold(0.0, f64::max);
     let tol = (n as f64) * f64::EPSILON * scale;
+    // Column j of L from the columns before it (left-looking): each update
+    // runs down a contiguous column; the sums are taken in the order of k.
     for j in 0..n {
-        let mut d = s[j + j * n];
+        let (done, rest) = s.split_at_mut(j * n);
+        let col = &mut rest[j..n];
         for k in 0..j {
-            d -= s[j + k * n] * s[j + k * n];
+            let lk = &done[k * n + j..(k + 1) * n];
+            let ljk = lk[0];
+            for (c, &l) in col.iter_mut().zip(lk) {
+                *c -= l * ljk;
+            }
         }
+        let d = col[0];
         // NaN pivots fail too.
         if d.is_nan() || d <= tol {
             return false;
         }
         let d = d.sqrt();
-        s[j + j * n] = d;
-        for i in j + 1..n {
-            let mut v = s[i + j * n];
-            for k in 0..j {
-                v -= s[i + k * n] * s[j + k * n];
-            }
-            s[i + j * n] = v / d;
+        col[0] = d;
+        for c in &mut col[1..] {
+            *c /= d;
         }
     }
     true

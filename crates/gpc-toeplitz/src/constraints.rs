@@ -33,8 +33,8 @@ use nalgebra::DMatrix;
 
 use crate::Limits;
 
-const V_MAX: usize = 0;
-const V_MIN: usize = 1;
+pub(crate) const V_MAX: usize = 0;
+pub(crate) const V_MIN: usize = 1;
 const Y_MAX: usize = 2;
 const Y_MIN: usize = 3;
 

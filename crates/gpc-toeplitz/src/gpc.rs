@@ -3,7 +3,7 @@
 
 use miqp_actuator::{QpBackend, QpProblem, QpSolver, QpStatus, WarmStart};
 
-use crate::constraints::{Rows, Slot};
+use crate::constraints::{Rows, Slot, V_MAX, V_MIN};
 use crate::prediction::{axpy, axpy_columns, check_len, dot};
 use crate::{
     cholesky, Error, GainStatus, GpcSettings, Horizons, Limits, ModelDims, Past, Prediction,
@@ -30,7 +30,8 @@ pub struct MoveOutcome {
     pub status: QpStatus,
     /// Active-set iterations of the QP (0: no QP was solved, because the
     /// unconstrained minimiser, or the minimiser with the warm start's rate
-    /// bounds held, met every limit and the KKT conditions).
+    /// bounds and amplitude rows held, met every limit and the KKT
+    /// conditions).
     pub iterations: usize,
     /// The slack `s` of the soft output limits (0 without output limits or
     /// when the limits hold).
@@ -56,10 +57,11 @@ impl MoveOutcome {
 ///   [`miqp_actuator::QpSolver`] with the previous active set shifted by one
 ///   sample as warm start. When the unconstrained minimiser
 ///   `Δv_f = S⁻¹Hᵀ(w − f)` meets every limit, or the minimiser with the
-///   warm start's rate bounds held (`Δv(k+i) = ±dv_max`, a ramp at its rate
-///   limit) meets every limit with multipliers of the right sign, it is the
-///   QP's solution (its KKT conditions hold) and is returned without the QP
-///   (`O(hc² + hc·hp)`, [`MoveOutcome::iterations`] 0).
+///   warm start's rate bounds and amplitude rows held (a ramp at its rate
+///   limit, an input resting at a limit) meets every limit with
+///   multipliers of the right sign, it is the QP's solution (its KKT
+///   conditions hold) and is returned without the QP (`O(hc² + hc·hp)` for
+///   a few held constraints, [`MoveOutcome::iterations`] 0).
 ///   The QP carries rows only for the limits that are finite and can bind
 ///   (a row the rate bounds imply is skipped); its matrices are built and
 ///   factored when the model or λ changed, or when a block of rows that can
@@ -115,12 +117,57 @@ pub struct Gpc {
     n_warm: usize,
     warm_ix: Vec<usize>,
     warm_next: Vec<Slot>,
-    /// The rate bounds a move without the QP holds (`held`, at `held_at`),
-    /// `(S⁻¹)_WW` over them and their multipliers.
-    held: Vec<usize>,
-    held_at: Vec<f64>,
+    /// `S⁻¹C_{1/Δ}ᵀ` (column i: `S⁻¹` applied to the amplitude row of move
+    /// i) and `C_{1/Δ} S⁻¹ C_{1/Δ}ᵀ`, the blocks of `E S⁻¹ Eᵀ` for held
+    /// constraints.
+    s_inv_sum: Vec<f64>,
+    c_s_inv_ct: Vec<f64>,
+    /// The constraints a move without the QP holds, the Cholesky factor of
+    /// `G = E S⁻¹ Eᵀ` over them (valid for the `held_factored` first ones,
+    /// in this order, and the current S) and their multipliers.
+    held: Vec<Held>,
     held_block: Vec<f64>,
+    held_factored: usize,
     held_mult: Vec<f64>,
+}
+
+/// A constraint on the moves alone, `sign · x_i ≤ b` (a rate bound) or
+/// `sign · Σ_{l ≤ i} x_l ≤ b` (an amplitude row, `sum`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Held {
+    i: usize,
+    sum: bool,
+    sign: f64,
+    b: f64,
+}
+
+impl Held {
+    /// Whether `other` is the same row (`b` aside).
+    fn same_row(&self, other: &Held) -> bool {
+        (self.i, self.sum, self.sign) == (other.i, other.sum, other.sign)
+    }
+
+    /// `aᵀy`.
+    fn apply(&self, y: &[f64]) -> f64 {
+        self.sign
+            * if self.sum {
+                y[..=self.i].iter().sum()
+            } else {
+                y[self.i]
+            }
+    }
+}
+
+/// Projects the moves `x` from `v(k−1) = v` onto the hard limits, move by
+/// move: a plan that meets them to the QP's tolerance (~1e-9) then meets
+/// them exactly up to rounding and moves by no more than that.
+fn project_mut(x: &mut [f64], mut v: f64, limits: &Limits) {
+    for xi in x.iter_mut() {
+        let v_next =
+            (v + xi.clamp(-limits.dv_max, limits.dv_max)).clamp(limits.v_min, limits.v_max);
+        *xi = v_next - v;
+        v = v_next;
+    }
 }
 
 impl Gpc {
@@ -157,10 +204,20 @@ impl Gpc {
             n_warm: 0,
             warm_ix: vec![0; 2 * (hc + 2)],
             warm_next: vec![Slot::Lower(0); 2 * (hc + 2)],
-            held: vec![0; hc],
-            held_at: vec![0.0; hc],
-            held_block: vec![0.0; hc * hc],
-            held_mult: vec![0.0; hc],
+            s_inv_sum: vec![0.0; hc * hc],
+            c_s_inv_ct: vec![0.0; hc * hc],
+            held: vec![
+                Held {
+                    i: 0,
+                    sum: false,
+                    sign: 1.0,
+                    b: 0.0
+                };
+                hc + 1
+            ],
+            held_block: vec![0.0; (hc + 1) * (hc + 1)],
+            held_factored: 0,
+            held_mult: vec![0.0; hc + 1],
         };
         gpc.rebuild()?;
         Ok(gpc)
@@ -219,6 +276,22 @@ impl Gpc {
             col[j] = 1.0;
             if !self.gain.solve_hessian_mut(col) {
                 col.fill(0.0);
+            }
+        }
+        for i in 0..hc {
+            let (done, rest) = self.s_inv_sum.split_at_mut(i * hc);
+            let col = &mut rest[..hc];
+            col.copy_from_slice(&self.s_inv[i * hc..(i + 1) * hc]);
+            if i > 0 {
+                axpy(1.0, &done[(i - 1) * hc..], col);
+            }
+        }
+        self.held_factored = 0;
+        for (j, col) in self.c_s_inv_ct.chunks_exact_mut(hc).enumerate() {
+            let mut acc = 0.0;
+            for (c, &u) in col.iter_mut().zip(&self.s_inv_sum[j * hc..(j + 1) * hc]) {
+                acc += u;
+                *c = acc;
             }
         }
         // The rows follow at the next move that needs the QP.
@@ -312,8 +385,7 @@ impl Gpc {
                 // guess.
                 self.n_warm = if held {
                     let slots = self.warm[..self.n_warm].iter().copied();
-                    let kept = slots.filter(|s| !matches!(s, Slot::Row { .. }));
-                    let n = self.rows.shift_slots(kept, &mut self.warm_next);
+                    let n = self.rows.shift_slots(slots, &mut self.warm_next);
                     std::mem::swap(&mut self.warm, &mut self.warm_next);
                     n
                 } else {
@@ -390,16 +462,8 @@ impl Gpc {
         let mut slack = 0.0;
         match (status, self.solver.solution()) {
             (QpStatus::Optimal, Some(x)) => {
-                // The QP meets the hard limits to its tolerance (~1e-9);
-                // projecting onto them, move by move, makes them exact up
-                // to rounding and moves the plan by no more than that.
-                let mut v = past.v;
-                for (p, &xi) in self.plan.iter_mut().zip(&x[..hc]) {
-                    let v_next = (v + xi.clamp(-limits.dv_max, limits.dv_max))
-                        .clamp(limits.v_min, limits.v_max);
-                    *p = v_next - v;
-                    v = v_next;
-                }
+                self.plan.copy_from_slice(&x[..hc]);
+                project_mut(&mut self.plan, past.v, limits);
                 if with_slack && !self.solver.active_set().contains(&ix.lower(hc)) {
                     slack = x[hc].max(0.0);
                 }
@@ -424,36 +488,50 @@ impl Gpc {
     }
 
     /// The minimiser of `½ Δv_fᵀ S Δv_f + gᵀΔv_f` (`g = Hᵀ(f − w)` from
-    /// `f_qp`) with the rate bounds of the warm start held active
-    /// (`Δv(k+i) = ±dv_max`; none after an unconstrained move) and no other
-    /// constraint, written into the plan if it is the
-    /// QP's solution: it meets every limit exactly (the soft output limits
-    /// with `s = 0`) and the multipliers of the held bounds have their sign.
-    /// These are the QP's KKT conditions, and its minimiser is unique.
-    /// With the unconstrained minimiser `x_u = −S⁻¹g` and the held set `W`
-    /// at `c`: `x = x_u + (S⁻¹)_{·W} μ`, `(S⁻¹)_WW μ = c − x_u,W`, where
-    /// `μ = (S x + g)_W` must be `≤ 0` on an upper and `≥ 0` on a lower bound.
-    /// `O(hc² + hc·hp + |W|³)`. Returns whether bounds were held, `None`
-    /// (plan unchanged) when the guess is not the solution.
+    /// `f_qp`) with the rate bounds and amplitude rows of the warm start
+    /// held active (none after an unconstrained move) and no other
+    /// constraint, written into the plan if it is the QP's solution: it
+    /// meets every limit (the hard ones to the QP's tolerance, then
+    /// projected onto them as a QP's plan; the soft output limits with
+    /// `s = 0` exactly), and the multipliers of the held constraints have
+    /// their sign. These are the QP's KKT conditions, and its minimiser is
+    /// unique. With the unconstrained minimiser `x_u = −S⁻¹g` and the held
+    /// rows `E x ≤ c` (each `a_jᵀx ≤ c_j`): `x = x_u + S⁻¹Eᵀμ`,
+    /// `(E S⁻¹ Eᵀ) μ = c − E x_u`, and `μ = −λ ≤ 0`.
+    /// `O(hc² + hc·hp + |E|²·hc + |E|³)`. Returns whether constraints were
+    /// held, `None` (plan unchanged) when the guess is not the solution or
+    /// the warm start holds an output row.
     fn guessed_plan_is_optimal(&mut self, v_prev: f64, limits: &Limits) -> Option<bool> {
         if self.gain.status() != GainStatus::Ok {
             return None;
         }
         let hc = self.plan.len();
+        let dv = limits.dv_max;
         let mut k = 0;
         for &slot in &self.warm[..self.n_warm] {
-            let (i, c) = match slot {
-                Slot::Upper(i) if i < hc => (i, limits.dv_max),
-                Slot::Lower(i) if i < hc => (i, -limits.dv_max),
+            let (i, sum, sign, b) = match slot {
+                Slot::Upper(i) if i < hc => (i, false, 1.0, dv),
+                Slot::Lower(i) if i < hc => (i, false, -1.0, dv),
+                Slot::Row { block: V_MAX, pos } => (pos, true, 1.0, limits.v_max - v_prev),
+                Slot::Row { block: V_MIN, pos } => (pos, true, -1.0, v_prev - limits.v_min),
+                Slot::Row { .. } => return None,
+                // the slack's bound, s = 0 here
                 _ => continue,
             };
-            if self.held[..k].contains(&i) || !c.is_finite() {
+            if k == self.held.len() || !b.is_finite() {
                 return None;
             }
-            self.held[k] = i;
-            self.held_at[k] = c;
+            let h = Held { i, sum, sign, b };
+            if k < self.held_factored && !self.held[k].same_row(&h) {
+                self.held_factored = 0;
+            }
+            self.held[k] = h;
             k += 1;
         }
+        // The factor of the last held set serves while the rows are the
+        // same (a steady ramp or saturation), whatever their right-hand
+        // sides.
+        let factored = self.held_factored == k;
         // `err` is free once f_qp holds Hᵀ(f − w); its head holds the plan
         // until it is known to be optimal. S⁻¹ is symmetric: row i is
         // column i.
@@ -466,42 +544,51 @@ impl Gpc {
             *xi = acc;
         }
         if k > 0 {
-            let (held, at) = (&self.held[..k], &self.held_at[..k]);
-            let block = &mut self.held_block[..k * k];
-            for (b, &j) in held.iter().enumerate() {
-                for (a, &i) in held.iter().enumerate() {
-                    block[a + b * k] = self.s_inv[i + j * hc];
-                }
-            }
+            let held = &self.held[..k];
+            let g = &mut self.held_block[..k * k];
             let mu = &mut self.held_mult[..k];
-            for ((m, &i), &c) in mu.iter_mut().zip(held).zip(at) {
-                *m = c - x[i];
+            for (m, h) in mu.iter_mut().zip(held) {
+                *m = h.b - h.apply(x);
             }
-            if !cholesky::factor_mut(block, k) {
-                return None;
-            }
-            cholesky::solve_mut(block, k, mu);
-            for (&m, &c) in mu.iter().zip(at) {
-                // NaN fails too.
-                if !(if c > 0.0 { m <= 0.0 } else { m >= 0.0 }) {
+            if !factored {
+                self.held_factored = 0;
+                for (a, ha) in held.iter().enumerate() {
+                    for (b, hb) in held.iter().enumerate() {
+                        let (i, j) = (ha.i, hb.i);
+                        let aub = match (ha.sum, hb.sum) {
+                            (false, false) => self.s_inv[i + j * hc],
+                            (false, true) => self.s_inv_sum[i + j * hc],
+                            (true, false) => self.s_inv_sum[j + i * hc],
+                            (true, true) => self.c_s_inv_ct[i + j * hc],
+                        };
+                        g[a + b * k] = ha.sign * hb.sign * aub;
+                    }
+                }
+                if !cholesky::factor_mut(g, k) {
                     return None;
                 }
+                self.held_factored = k;
             }
-            for (&m, &j) in mu.iter().zip(held) {
-                axpy(m, &self.s_inv[j * hc..(j + 1) * hc], x);
+            cholesky::solve_mut(g, k, mu);
+            // NaN fails too.
+            if !mu.iter().all(|&m| m <= 0.0) {
+                return None;
             }
-            for (&i, &c) in held.iter().zip(at) {
-                x[i] = c;
+            for (&m, h) in mu.iter().zip(held) {
+                let s = if h.sum { &self.s_inv_sum } else { &self.s_inv };
+                axpy(h.sign * m, &s[h.i * hc..(h.i + 1) * hc], x);
             }
         }
+        let tol = self.settings.qp.primal_tol;
         let mut v = v_prev;
-        for &dv in x.iter() {
-            v += dv;
+        for &d in x.iter() {
+            v += d;
             // NaN from an overflowing model fails too.
-            if !(dv.abs() <= limits.dv_max && v >= limits.v_min && v <= limits.v_max) {
+            if !(d.abs() <= dv + tol && v >= limits.v_min - tol && v <= limits.v_max + tol) {
                 return None;
             }
         }
+        project_mut(x, v_prev, limits);
         if limits.has_output_limits() {
             self.y_hat.copy_from_slice(&self.free);
             axpy_columns(self.pred.h(), x, &mut self.y_hat);
@@ -634,14 +721,15 @@ mod tests {
         );
     }
 
-    /// Along closed loops that ramp at the rate limit, the moves found
-    /// without the QP by holding the warm start's rate bounds equal the
-    /// QP's (solved, from the same state, on a twin that always calls it);
-    /// the held path, the unconstrained one and the QP are all taken often.
+    /// Along closed loops that ramp at the rate limit and rest at the
+    /// amplitude limits, the moves found without the QP by holding the warm
+    /// start's constraints equal the QP's (solved, from the same state, on
+    /// a twin that always calls it); the held path, the unconstrained one
+    /// and the QP are all taken often.
     #[test]
-    fn held_rate_bounds_equal_the_qp() {
+    fn held_constraints_equal_the_qp() {
         let mut rng = Lcg(29);
-        let (mut held, mut free, mut qps) = (0, 0, 0);
+        let (mut held, mut held_rows, mut free, mut qps) = (0, 0, 0, 0);
         for case in 0..40 {
             let (hc, nd) = (1 + case % 4, case % 3);
             let hp = hc + rng.next(0.0, 15.0) as usize;
@@ -693,17 +781,21 @@ mod tests {
                         twin.plan()
                     );
                 }
-                match (fast.iterations, g.n_warm) {
-                    (0, 0) => free += 1,
-                    (0, _) => held += 1,
+                let rows = g.warm[..g.n_warm]
+                    .iter()
+                    .any(|s| matches!(s, Slot::Row { .. }));
+                match (fast.iterations, g.n_warm, rows) {
+                    (0, 0, _) => free += 1,
+                    (0, _, false) => held += 1,
+                    (0, _, true) => held_rows += 1,
                     _ => qps += 1,
                 }
                 v[k] = fast.v;
             }
         }
         assert!(
-            held >= 1000 && free >= 200 && qps >= 200,
-            "{held} held, {free} unconstrained, {qps} QPs"
+            held >= 1000 && held_rows >= 200 && free >= 200 && qps >= 150,
+            "{held} bounds held, {held_rows} with amplitude rows, {free} unconstrained, {qps} QPs"
         );
     }
 }
