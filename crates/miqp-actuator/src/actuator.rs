@@ -57,6 +57,35 @@ fn check_limits(u_min: f64, u_max: f64) -> Result<(), ActuatorError> {
     }
 }
 
+/// The state every simulator shares: the output `u_a`, kept in
+/// `[u_min, u_max]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct ClippedOutput {
+    u_min: f64,
+    u_max: f64,
+    u_a: f64,
+}
+
+impl ClippedOutput {
+    /// Limits `[u_min, u_max]` (finite, `u_min < u_max`); output at `u_min`.
+    fn new(u_min: f64, u_max: f64) -> Result<Self, ActuatorError> {
+        check_limits(u_min, u_max)?;
+        Ok(Self {
+            u_min,
+            u_max,
+            u_a: u_min,
+        })
+    }
+
+    /// Sets the output to `u` clipped to the limits; a non-finite `u` holds it.
+    fn set(&mut self, u: f64) -> f64 {
+        if u.is_finite() {
+            self.u_a = u.clamp(self.u_min, self.u_max);
+        }
+        self.u_a
+    }
+}
+
 /// Saturation `u_a = clip(u, u_min, u_max)`.
 ///
 /// ```
@@ -67,37 +96,27 @@ fn check_limits(u_min: f64, u_max: f64) -> Result<(), ActuatorError> {
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Saturation {
-    u_min: f64,
-    u_max: f64,
-    u_a: f64,
+    out: ClippedOutput,
 }
 
 impl Saturation {
     /// Limits `[u_min, u_max]`; output starts at `u_min`.
     pub fn new(u_min: f64, u_max: f64) -> Result<Self, ActuatorError> {
-        check_limits(u_min, u_max)?;
         Ok(Self {
-            u_min,
-            u_max,
-            u_a: u_min,
+            out: ClippedOutput::new(u_min, u_max)?,
         })
     }
 }
 
 impl Actuator for Saturation {
     fn step(&mut self, u: f64) -> f64 {
-        if u.is_finite() {
-            self.u_a = u.clamp(self.u_min, self.u_max);
-        }
-        self.u_a
+        self.out.set(u)
     }
     fn output(&self) -> f64 {
-        self.u_a
+        self.out.u_a
     }
     fn reset(&mut self, u_a: f64) {
-        if u_a.is_finite() {
-            self.u_a = u_a.clamp(self.u_min, self.u_max);
-        }
+        self.out.set(u_a);
     }
 }
 
@@ -112,43 +131,35 @@ impl Actuator for Saturation {
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RateLimit {
-    u_min: f64,
-    u_max: f64,
+    out: ClippedOutput,
     du_max: f64,
-    u_a: f64,
 }
 
 impl RateLimit {
     /// Limits `[u_min, u_max]`, `|Δu_a| <= du_max`; output starts at `u_min`.
     pub fn new(u_min: f64, u_max: f64, du_max: f64) -> Result<Self, ActuatorError> {
-        check_limits(u_min, u_max)?;
+        let out = ClippedOutput::new(u_min, u_max)?;
         if !(du_max.is_finite() && du_max > 0.0) {
             return Err(ActuatorError::Parameter { what: "du_max" });
         }
-        Ok(Self {
-            u_min,
-            u_max,
-            du_max,
-            u_a: u_min,
-        })
+        Ok(Self { out, du_max })
     }
 }
 
 impl Actuator for RateLimit {
     fn step(&mut self, u: f64) -> f64 {
-        if u.is_finite() {
-            let du = (u - self.u_a).clamp(-self.du_max, self.du_max);
-            self.u_a = (self.u_a + du).clamp(self.u_min, self.u_max);
+        let u_a = self.out.u_a;
+        if !u.is_finite() {
+            return u_a;
         }
-        self.u_a
+        self.out
+            .set(u_a + (u - u_a).clamp(-self.du_max, self.du_max))
     }
     fn output(&self) -> f64 {
-        self.u_a
+        self.out.u_a
     }
     fn reset(&mut self, u_a: f64) {
-        if u_a.is_finite() {
-            self.u_a = u_a.clamp(self.u_min, self.u_max);
-        }
+        self.out.set(u_a);
     }
 }
 
@@ -170,26 +181,19 @@ impl Actuator for RateLimit {
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Backlash {
-    u_min: f64,
-    u_max: f64,
+    out: ClippedOutput,
     w: f64,
-    u_a: f64,
 }
 
 impl Backlash {
     /// Limits `[u_min, u_max]`, dead band `0 <= w < u_max − u_min`; output
     /// starts at `u_min`.
     pub fn new(u_min: f64, u_max: f64, w: f64) -> Result<Self, ActuatorError> {
-        check_limits(u_min, u_max)?;
+        let out = ClippedOutput::new(u_min, u_max)?;
         if !(w.is_finite() && w >= 0.0 && w < u_max - u_min) {
             return Err(ActuatorError::Parameter { what: "w" });
         }
-        Ok(Self {
-            u_min,
-            u_max,
-            w,
-            u_a: u_min,
-        })
+        Ok(Self { out, w })
     }
 
     /// Dead-band width.
@@ -199,32 +203,29 @@ impl Backlash {
 
     /// Limits `(u_min, u_max)`.
     pub fn limits(&self) -> (f64, f64) {
-        (self.u_min, self.u_max)
+        (self.out.u_min, self.out.u_max)
     }
 }
 
 impl Actuator for Backlash {
     fn step(&mut self, u: f64) -> f64 {
-        if u.is_finite() {
-            let h = 0.5 * self.w;
-            let next = if u - h > self.u_a {
-                u - h
-            } else if u + h < self.u_a {
-                u + h
-            } else {
-                self.u_a
-            };
-            self.u_a = next.clamp(self.u_min, self.u_max);
-        }
-        self.u_a
+        let (h, u_a) = (0.5 * self.w, self.out.u_a);
+        // a non-finite command gives a non-finite `next` (NaN: the held
+        // output), which `set` ignores
+        let next = if u - h > u_a {
+            u - h
+        } else if u + h < u_a {
+            u + h
+        } else {
+            u_a
+        };
+        self.out.set(next)
     }
     fn output(&self) -> f64 {
-        self.u_a
+        self.out.u_a
     }
     fn reset(&mut self, u_a: f64) {
-        if u_a.is_finite() {
-            self.u_a = u_a.clamp(self.u_min, self.u_max);
-        }
+        self.out.set(u_a);
     }
 }
 
@@ -284,6 +285,26 @@ pub fn amplitude_rate_rows_to(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_non_finite_command_holds_every_actuator() {
+        let mut acts: [Box<dyn Actuator>; 3] = [
+            Box::new(Saturation::new(0.0, 1.0).unwrap()),
+            Box::new(RateLimit::new(0.0, 1.0, 0.1).unwrap()),
+            Box::new(Backlash::new(0.0, 1.0, 0.04).unwrap()),
+        ];
+        for a in acts.iter_mut() {
+            a.reset(0.5);
+            for u in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                assert_eq!(a.step(u), 0.5);
+                assert_eq!(a.output(), 0.5);
+            }
+            a.reset(f64::NAN);
+            assert_eq!(a.output(), 0.5);
+            a.reset(7.0);
+            assert_eq!(a.output(), 1.0);
+        }
+    }
 
     #[test]
     fn rate_limit_rows_match_the_simulator_on_feasible_sequences() {

@@ -144,77 +144,40 @@ impl BacklashMld {
         let r = self.u_max - self.u_min;
         let m1 = r + h;
         let m3 = (r - h).max(0.0);
+        // per row: coefficients of u_c(i), u_a(i), δ↑(i), δ↓(i), u_a(i−1),
+        // u_c(i−1), and the right-hand side (the rows of the module doc)
+        #[rustfmt::skip]
+        let rows: [[f64; 7]; ROWS_PER_MOVE] = [
+            [ 0.0,  0.0,  1.0,  1.0,  0.0,  0.0, 1.0],
+            [-1.0,  1.0,  m1,   0.0,  0.0,  0.0, m1 - h],
+            [ 1.0, -1.0,  m1,   0.0,  0.0,  0.0, m1 + h],
+            [ 0.0, -1.0,  r,    0.0,  1.0,  0.0, r],
+            [-1.0,  1.0,  0.0,  m1,   0.0,  0.0, m1 + h],
+            [ 1.0, -1.0,  0.0,  m1,   0.0,  0.0, m1 - h],
+            [ 0.0,  1.0,  0.0,  r,   -1.0,  0.0, r],
+            [ 0.0,  1.0, -r,   -r,   -1.0,  0.0, 0.0],
+            [ 0.0, -1.0, -r,   -r,    1.0,  0.0, 0.0],
+            [ 1.0,  0.0, -m3,  -m3,  -1.0,  0.0, h],
+            [-1.0,  0.0, -m3,  -m3,   1.0,  0.0, h],
+            [ 1.0,  0.0,  0.0,  0.0,  0.0, -1.0, self.du_max],
+            [-1.0,  0.0,  0.0,  0.0,  0.0,  1.0, self.du_max],
+        ];
         for i in 0..self.hc {
-            let (uc, ua, up, dn) = (self.command(i), self.output(i), self.up(i), self.down(i));
-            let row0 = ROWS_PER_MOVE * i;
-            let mut put = |row: usize, col: usize, v: f64| a[row0 + row + col * m] += v;
-            // terms in u_a(i−1) and u_c(i−1): variables, or constants for i = 0
-            let mut prev_a = [0.0; ROWS_PER_MOVE];
-            let mut prev_c = [0.0; ROWS_PER_MOVE];
-            let rhs: [f64; ROWS_PER_MOVE] = [
-                1.0,
-                m1 - h,
-                m1 + h,
-                r,
-                m1 + h,
-                m1 - h,
-                r,
-                0.0,
-                0.0,
-                h,
-                h,
-                self.du_max,
-                self.du_max,
-            ];
-            put(0, up, 1.0);
-            put(0, dn, 1.0);
-            put(1, ua, 1.0);
-            put(1, uc, -1.0);
-            put(1, up, m1);
-            put(2, ua, -1.0);
-            put(2, uc, 1.0);
-            put(2, up, m1);
-            put(3, ua, -1.0);
-            put(3, up, r);
-            prev_a[3] = 1.0;
-            put(4, ua, 1.0);
-            put(4, uc, -1.0);
-            put(4, dn, m1);
-            put(5, ua, -1.0);
-            put(5, uc, 1.0);
-            put(5, dn, m1);
-            put(6, ua, 1.0);
-            put(6, dn, r);
-            prev_a[6] = -1.0;
-            put(7, ua, 1.0);
-            put(7, up, -r);
-            put(7, dn, -r);
-            prev_a[7] = -1.0;
-            put(8, ua, -1.0);
-            put(8, up, -r);
-            put(8, dn, -r);
-            prev_a[8] = 1.0;
-            put(9, uc, 1.0);
-            put(9, up, -m3);
-            put(9, dn, -m3);
-            prev_a[9] = -1.0;
-            put(10, uc, -1.0);
-            put(10, up, -m3);
-            put(10, dn, -m3);
-            prev_a[10] = 1.0;
-            put(11, uc, 1.0);
-            prev_c[11] = -1.0;
-            put(12, uc, -1.0);
-            prev_c[12] = 1.0;
-            for row in 0..ROWS_PER_MOVE {
-                let mut rhs_row = rhs[row];
-                if i == 0 {
-                    rhs_row -= prev_a[row] * u_a_prev + prev_c[row] * u_c_prev;
-                } else {
-                    put(row, self.output(i - 1), prev_a[row]);
-                    put(row, self.command(i - 1), prev_c[row]);
+            let cols = [self.command(i), self.output(i), self.up(i), self.down(i)];
+            for (row, c) in rows.iter().enumerate() {
+                let at = ROWS_PER_MOVE * i + row;
+                for (&col, &v) in cols.iter().zip(c) {
+                    a[at + col * m] += v;
                 }
-                b[row0 + row] = rhs_row;
+                let (prev_a, prev_c) = (c[4], c[5]);
+                // terms in u_a(i−1) and u_c(i−1): variables, or constants for i = 0
+                b[at] = if i == 0 {
+                    c[6] - (prev_a * u_a_prev + prev_c * u_c_prev)
+                } else {
+                    a[at + self.output(i - 1) * m] += prev_a;
+                    a[at + self.command(i - 1) * m] += prev_c;
+                    c[6]
+                };
             }
         }
         Ok(())

@@ -22,7 +22,7 @@
 //! allocates nothing.
 
 use crate::dual_active_set::{QpSettings, QpSolver, RhsChange};
-use crate::qp::{QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
+use crate::qp::{capacity, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
 use std::fmt;
 use std::time::{Duration, Instant};
 
@@ -313,14 +313,7 @@ impl MiqpSolver {
         incumbent: Option<&[f64]>,
     ) -> Result<MiqpStatus, MiqpError> {
         let n = p.n();
-        if n > self.n_max {
-            return Err(QpError::Capacity {
-                what: "n",
-                max: self.n_max,
-                got: n,
-            }
-            .into());
-        }
+        capacity("n", self.n_max, n)?;
         p.validate_vectors()?;
         if binaries.len() > MAX_BINARIES {
             return Err(MiqpError::TooManyBinaries {

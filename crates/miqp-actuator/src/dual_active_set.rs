@@ -68,7 +68,7 @@ const AMBIGUOUS_PIVOT: f64 = 1e-6;
 const GRAM_CACHE_MAX: usize = 512;
 
 use crate::qp::{
-    dim, ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart,
+    capacity, dim, ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart,
 };
 
 /// What changed in the vectors of a solve since the last one on the same
@@ -366,20 +366,8 @@ impl QpSolver {
     /// Validates `problem` and refreshes the cache; nothing changes on `Err`.
     fn prepare(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> Result<(), QpError> {
         let n = p.n();
-        if n > self.n_max {
-            return Err(QpError::Capacity {
-                what: "n",
-                max: self.n_max,
-                got: n,
-            });
-        }
-        if p.m() + p.m_eq() > self.m_max {
-            return Err(QpError::Capacity {
-                what: "m",
-                max: self.m_max,
-                got: p.m() + p.m_eq(),
-            });
-        }
+        capacity("n", self.n_max, n)?;
+        capacity("m", self.m_max, p.m() + p.m_eq())?;
         p.validate_vectors()?;
         let same_dims = n == self.n && p.m() == self.m && p.m_eq() == self.m_eq;
         let h_same = same_dims && self.h_ok && bits_eq(&self.h_key[..n * n], p.h);

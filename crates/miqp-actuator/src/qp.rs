@@ -306,6 +306,15 @@ impl QpVectors<'_> {
     }
 }
 
+/// `Err(Capacity)` when `got > max`.
+pub(crate) fn capacity(what: &'static str, max: usize, got: usize) -> Result<(), QpError> {
+    if got <= max {
+        Ok(())
+    } else {
+        Err(QpError::Capacity { what, max, got })
+    }
+}
+
 /// `Err(Dimension)` unless `got == expected`.
 pub(crate) fn dim(what: &'static str, expected: usize, got: usize) -> Result<(), QpError> {
     if expected == got {
