@@ -97,7 +97,7 @@ impl AdaptiveSettings {
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Adaptation {
-    /// `e = u_a − g_θ(v_m)`, the RLS prediction error before the update.
+    /// `e = u_a − φ(v_m)ᵀθ`, the RLS prediction error before the update.
     pub rls_error: f64,
     /// `ε = v − v_m`, the v-domain error fed back.
     pub feedback_error: f64,
@@ -111,11 +111,12 @@ pub struct Adaptation {
 /// The adaptive fuzzy inverse with feedback-error correction (seed section
 /// 4.6.1.3, Fig 4.12; after Tan & Lo's feedback-error learning).
 ///
-/// `u = sat( g_θ(v) + z )`, `g_θ(v) = Σ_j μ̃_j(v) θ_j`, a 0th-order TS model
+/// `u = sat( g(v) + z )`, `g(v) = Σ_j μ̃_j(v) θ̄_j`, a 0th-order TS model
 /// whose sets `μ̃_j` are those of [`ExactInverse`] (cores at the forward
 /// consequents, refreshed by [`set_forward`](Self::set_forward)), whose
-/// consequents `θ` are estimated by RLS and whose correction `z` integrates
-/// the fed-back error with gain `ξ`. The update law is in the crate docs.
+/// consequents `θ` are estimated by RLS and applied as their order
+/// projection `θ̄`, and whose correction `z` integrates the fed-back error
+/// with gain `ξ`. The update law is in the crate docs.
 ///
 /// ```
 /// use fuzzy_inverse::{AdaptiveInverse, AdaptiveSettings};
@@ -133,8 +134,11 @@ pub struct Adaptation {
 pub struct AdaptiveInverse {
     settings: AdaptiveSettings,
     antecedents: ExactInverse,
-    /// `θ_j`, the consequent of the set cored at forward consequent `j`.
+    /// `θ_j`, the RLS estimate of the consequent of the set cored at
+    /// forward consequent `j`.
     theta: Vec<f64>,
+    /// `θ̄`, the order projection of `θ`: the consequents `g` applies.
+    applied: Vec<f64>,
     /// The RLS covariance, `n × n` row-major.
     cov: Vec<f64>,
     /// The antecedent core of each set when its `θ_j` was last anchored.
@@ -166,6 +170,7 @@ impl AdaptiveInverse {
         let mut inv = AdaptiveInverse {
             settings,
             antecedents,
+            applied: theta.clone(),
             theta,
             cov: vec![0.0; n * n],
             anchor,
@@ -195,7 +200,11 @@ impl AdaptiveInverse {
     /// re-anchored sets.
     pub fn set_forward_counted(&mut self, consequents: &[f64]) -> Result<(Shape, usize), Error> {
         let shape = self.antecedents.update(consequents)?;
-        Ok((shape, self.reanchor()))
+        let count = self.reanchor();
+        if count > 0 {
+            self.project_order();
+        }
+        Ok((shape, count))
     }
 
     /// Re-anchors every set whose core moved by more than the tolerance
@@ -237,6 +246,7 @@ impl AdaptiveInverse {
             return Err(Error::NonFiniteConsequent { index });
         }
         self.theta.copy_from_slice(theta);
+        self.project_order();
         Ok(())
     }
 
@@ -280,20 +290,22 @@ impl AdaptiveInverse {
         self.z = z[0];
         self.anchor
             .copy_from_slice(self.antecedents.inverted_consequents());
+        self.project_order();
         Ok(())
     }
 
-    /// The feed-forward part `g_θ(v) = Σ_j μ̃_j(v) θ_j`.
+    /// The feed-forward part `g(v) = Σ_j μ̃_j(v) θ̄_j`, with `θ̄` the order
+    /// projection of the estimate (crate docs).
     #[inline]
     pub fn feedforward(&self, v: f64) -> Result<f64, Error> {
         if !v.is_finite() {
             return Err(Error::NonFiniteInput);
         }
         let (j, w) = self.antecedents.antecedent(v);
-        Ok(w[0] * self.theta[j[0]] + w[1] * self.theta[j[1]])
+        Ok(w[0] * self.applied[j[0]] + w[1] * self.applied[j[1]])
     }
 
-    /// The plant input `u = sat(g_θ(v) + z)`, saturated to `[c_1, c_n]`;
+    /// The plant input `u = sat(g(v) + z)`, saturated to `[c_1, c_n]`;
     /// `clipped` when `v` is outside the reachable range or `u` saturated.
     /// Pure (the state changes only in [`adapt`](Self::adapt)).
     #[inline]
@@ -408,13 +420,15 @@ impl AdaptiveInverse {
         true
     }
 
-    /// `θ ← clamp(argmin_{θ' non-decreasing} Σ_j (θ'_j − θ_j)² / P_jj, c_1, c_n)`:
+    /// `θ̄ = clamp(argmin_{ϑ non-decreasing} Σ_j (ϑ_j − θ_j)² / P_jj, c_1, c_n)`:
     /// the exact inverse of a monotone model maps core `j` to `c_j`, so its
     /// consequents increase with `j` (for either direction of the model) and
-    /// lie in `[c_1, c_n]`. Weighted pool-adjacent-violators; the identity
-    /// when `θ` already is so.
+    /// lie in `[c_1, c_n]`. Weighted pool-adjacent-violators; `θ̄ = θ`
+    /// whenever `θ` already is so. `θ` itself is left to the RLS (crate
+    /// docs: projecting the estimate fought the RLS).
     fn project_order(&mut self) {
         let n = self.theta.len();
+        self.applied.copy_from_slice(&self.theta);
         let theta = &self.theta[..n];
         if !(1..n).all(|i| theta[i - 1] <= theta[i]) {
             for i in 0..n {
@@ -422,7 +436,7 @@ impl AdaptiveInverse {
                 self.scale[i] = (1.0 / self.cov[i * n + i]).min(f64::MAX);
             }
             let projected = monotone_projection_mut(
-                &mut self.theta,
+                &mut self.applied,
                 Some(&self.scale),
                 Direction::Increasing,
                 &mut self.order_work,
@@ -432,8 +446,8 @@ impl AdaptiveInverse {
         // Ordered now, so only the ends can be out of bounds, and clamping
         // keeps the order.
         let (lo, hi) = self.u_bounds();
-        if self.theta[0] < lo || self.theta[n - 1] > hi {
-            self.theta.iter_mut().for_each(|t| *t = t.clamp(lo, hi));
+        if self.applied[0] < lo || self.applied[n - 1] > hi {
+            self.applied.iter_mut().for_each(|t| *t = t.clamp(lo, hi));
         }
     }
 
@@ -470,8 +484,16 @@ impl AdaptiveInverse {
         (c[0], c[c.len() - 1])
     }
 
-    /// The inverse consequents `θ_j` (core order of the forward model).
+    /// The consequents the inverse applies, `θ̄_j` (core order of the
+    /// forward model): the order projection of the estimate.
     pub fn consequents(&self) -> &[f64] {
+        &self.applied
+    }
+
+    /// The RLS estimate `θ_j` before the order projection (what
+    /// [`set_consequents`](Self::set_consequents) sets and
+    /// [`save_state`](Self::save_state) saves).
+    pub fn estimate(&self) -> &[f64] {
         &self.theta
     }
 
@@ -620,9 +642,10 @@ mod tests {
         assert!(inv.theta.iter().all(|x| x.is_finite()));
     }
 
-    /// After an RLS step θ is projected onto the non-decreasing sequences in
-    /// [c_1, c_n] in the metric diag(P)⁻¹; here by hand: the violating pair
-    /// (θ_2, θ_3) pools to its P-weighted mean and θ_0 is clamped to c_1.
+    /// The applied consequents θ̄ are the projection of the estimate θ onto
+    /// the non-decreasing sequences in [c_1, c_n] in the metric diag(P)⁻¹;
+    /// here by hand: the violating pair (θ_2, θ_3) pools to its P-weighted
+    /// mean and θ_0 is clamped to c_1. The estimate itself is the RLS's.
     #[test]
     fn consequents_are_projected_onto_the_order_of_the_cores() {
         let (p, d) = setup();
@@ -635,14 +658,18 @@ mod tests {
             .unwrap();
         // A pair on core 1 only: it moves θ_1 alone (P is diagonal here).
         inv.adapt(0.5, 1.0 / 3.0, 0.5).unwrap();
+        assert_eq!(inv.estimate(), [-0.5, 1.0 / 3.0, 2.0 / 3.0, 0.2]);
         let n = 4;
         let (w2, w3) = (1.0 / inv.cov[2 * n + 2], 1.0 / inv.cov[3 * n + 3]);
         let pooled = (w2 * 2.0 / 3.0 + w3 * 0.2) / (w2 + w3);
         assert!(w2 > 100.0 * w3);
-        assert_eq!(inv.theta[0], 0.0);
-        assert!((inv.theta[1] - 1.0 / 3.0).abs() < 1e-15);
-        assert!((inv.theta[2] - pooled).abs() < 1e-15, "{:?}", inv.theta);
-        assert_eq!(inv.theta[2], inv.theta[3]);
+        let applied = inv.consequents();
+        assert_eq!(applied[0], 0.0);
+        assert!((applied[1] - 1.0 / 3.0).abs() < 1e-15);
+        assert!((applied[2] - pooled).abs() < 1e-15, "{applied:?}");
+        assert_eq!(applied[2], applied[3]);
+        // g uses θ̄: on core 3 (v = 1) it gives the pooled value.
+        assert!((inv.feedforward(1.0).unwrap() - pooled).abs() < 1e-15);
     }
 
     /// A set is re-anchored (θ_j = c_j, row and column j of P = p0 e_j)

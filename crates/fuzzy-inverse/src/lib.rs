@@ -48,7 +48,7 @@
 //! with demand `v(k)`:
 //!
 //! ```text
-//! u(k)   = sat( g_θ(v(k)) + z(k) ),   g_θ(v) = Σ_j μ̃_j(v) θ_j,   sat to [c_1, c_n]
+//! u(k)   = sat( g(v(k)) + z(k) ),   g(v) = Σ_j μ̃_j(v) θ̄_j,   sat to [c_1, c_n]
 //! ```
 //!
 //! The actuator applies `u_a(k)` (= `u(k)` unless it saturates or lags),
@@ -58,10 +58,10 @@
 //! ```text
 //! φ      = μ̃(v_m(k))                         (two non-zero entries)
 //! e      = u_a(k) − φᵀ θ                      (RLS error: applied input vs the inverse's output)
-//! θ'     = θ + P φ e / (λ + φᵀ P φ)
+//! θ     ← θ + P φ e / (λ + φᵀ P φ)
 //! P'     = P − P φ φᵀ P / (λ + φᵀ P φ)
 //! P     ← S P' S,   S = diag(s_j),   s_j² = min(1/λ, p_max / P'_jj)      (per-set forgetting)
-//! θ     ← clamp( argmin_{ϑ_1 ≤ … ≤ ϑ_n} Σ_j (ϑ_j − θ'_j)² / P_jj, c_1, c_n )  (order projection)
+//! θ̄      = clamp( argmin_{ϑ_1 ≤ … ≤ ϑ_n} Σ_j (ϑ_j − θ_j)² / P_jj, c_1, c_n )  (order projection, what g applies)
 //! ε      = v(k) − v_m(k)                      (fed-back error, v-domain)
 //! z     ← clamp( z + ξ ε / K(u_a(k)), ±(c_n − c_1) )
 //! ```
@@ -113,18 +113,25 @@
 //!   of the model, and lie in `[c_1, c_n]`. A set without data can violate
 //!   that and then block its own excitation: from a cold start
 //!   `θ = 0.5`, once `θ_5 ≈ c_5 = 0.8` the top set's `θ_6 = 0.5` kept
-//!   `g_θ < 0.8` on the whole top segment, so only `z` could push `u` into
+//!   `g < 0.8` on the whole top segment, so only `z` could push `u` into
 //!   the top set's support (745 samples at seed 1). The projection, in the
 //!   metric of the estimator's own information `1/P_jj` (weighted
-//!   pool-adjacent-violators), lifts the uncertain `θ_6` to the well
-//!   determined `θ_5` instead of dragging `θ_5` down; it is the identity
-//!   whenever `θ` is already ordered (the exact inverse included). With
+//!   pool-adjacent-violators), lifts the uncertain `θ̄_6` to the well
+//!   determined `θ_5` instead of dragging it down, so a top demand now
+//!   reaches the top set and its pairs correct `θ_6`; `θ̄ = θ` whenever
+//!   `θ` is already ordered (the exact inverse included). The projection
+//!   shapes what is *applied*, not the estimate: projecting `θ` itself
+//!   fought the RLS, whose correlated step the diagonal projection undoes
+//!   (in the controller's chapter 5 run of system_a_backlash `θ` stuck at
+//!   `[0, 1, 1, 1, 1, 1]` with a persistent error, as the clamp pinned
+//!   `θ_1` at `c_1` every sample, and `max |Δu|` rose from 0.24 to 0.92).
+//!   With
 //!   `p0 = 100` a set that got few, weakly weighted pairs `(μ̃_j ≈ 0.1)`
 //!   kept an estimate halfway to its initial value — one such pair carries
 //!   information `μ̃_j² = 0.01 = 1/p0` — and kept it until the demand came
 //!   back (932 samples at seed 30, demand held 10). The pairs are exact
 //!   points of the inverse, so a vague prior `p0 = p_max = 10⁴` costs no
-//!   variance. Cold starts now take at most 188 (held 1) and 381 (held 10)
+//!   variance. Cold starts now take at most 438 (held 1) and 382 (held 10)
 //!   samples over the seeds.
 //!
 //! Properties that follow, and that the tests check:

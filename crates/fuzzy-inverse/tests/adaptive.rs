@@ -29,7 +29,7 @@ fn sampled(f: fn(f64) -> f64) -> Vec<f64> {
     partition().cores().iter().map(|&c| f(c)).collect()
 }
 
-/// max over a v-grid of the forward range of |g_θ(v) − f⁻¹(v)|, plus |z|:
+/// max over a v-grid of the forward range of |g(v) − f⁻¹(v)|, plus |z|:
 /// the distance of the whole adaptive inverse from the exact one.
 fn distance(inv: &AdaptiveInverse, exact: &ExactInverse) -> f64 {
     let (lo, hi) = exact.range();
@@ -146,10 +146,11 @@ fn cold_start(seed: u64, hold: usize) -> (Option<usize>, f64, f64) {
 ///
 /// What limited it before (worst 745 samples at hold 1, 932 at hold 10,
 /// seeds 1–50; the crate docs give the equations):
-/// - hold 1: θ_6 = 0.5 < θ_5 kept g_θ below c_5 on the top segment, so
+/// - hold 1: θ_6 = 0.5 < θ_5 kept g below c_5 on the top segment, so
 ///   only z could push `u` into (0.8, 1] and the top set was first excited
-///   at sample 742. The order projection lifts θ_6 to θ_5 (P-weighted: θ_5
-///   is the better determined), so a top demand with z > 0 reaches it.
+///   at sample 742. The order projection applies θ̄_6 ≈ θ_5 (P-weighted:
+///   θ_5 is the better determined), so a top demand with z > 0 reaches the
+///   top set and its pairs correct θ_6.
 /// - hold 10, seed 30: the few early pairs on the top set (small weight
 ///   μ̃_6) were shrunk towards θ_6 = 0.5 by the prior precision 1/p0 = 0.01,
 ///   and no demand reached the top segment again before sample 930. With
@@ -246,7 +247,7 @@ fn jump(
 /// held 10 or 1 samples; every seed must re-converge within 500 samples.
 ///
 /// With the default re-anchoring every moved core resets its θ_j to c_j,
-/// so while the antecedents lag, g_θ is the exact inverse of the lagging
+/// so while the antecedents lag, g is the exact inverse of the lagging
 /// model plus the feedback correction, and it is within 1 % once the lag
 /// has decayed (≈ 80–100 samples for a lag of 20). RLS then only learns
 /// what the antecedents do not explain.
