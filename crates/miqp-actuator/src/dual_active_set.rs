@@ -240,6 +240,9 @@ pub struct QpSolver {
     // the optimum reaches `cutoff`; `½fᵀH⁻¹f` of the current `f`
     cutoff: f64,
     cut_off: bool,
+    // multipliers restored with a factor (in `lam`) and the d_W they solve
+    lam_given: bool,
+    given_dw: Vec<f64>,
     half_fhf: f64,
     half_fhf_current: bool,
     last_r2: f64,
@@ -303,6 +306,8 @@ impl QpSolver {
             pf_bounds: vec![0.0; 2 * n_max],
             cutoff: f64::INFINITY,
             cut_off: false,
+            lam_given: false,
+            given_dw: vec![0.0; n_max + 1],
             half_fhf: 0.0,
             half_fhf_current: false,
             last_r2: 0.0,
@@ -503,15 +508,21 @@ impl QpSolver {
 
     /// Length of a [`QpSolver::save_factor`] record.
     pub(crate) fn factor_record_len(&self) -> usize {
-        GramLdl::record_len(self.n_max + 1)
+        GramLdl::record_len(self.n_max + 1) + 2 * (self.n_max + 1)
     }
 
-    /// After an optimal solve, the factor of its active set into `out`
-    /// (`factor_record_len` long); `false`, nothing written, when there is
-    /// no current factor.
+    /// After an optimal solve, the factor of its active set, its multipliers
+    /// and their right-hand sides `d_W` into `out` (`factor_record_len`
+    /// long); `false`, nothing written, when there is no current factor.
     pub(crate) fn save_factor(&self, out: &mut [f64]) -> bool {
         if self.factor_current {
-            self.ldl.save_to(out);
+            let (k, cap) = (self.ldl.len(), self.n_max + 1);
+            let (fac, rest) = out.split_at_mut(GramLdl::record_len(cap));
+            self.ldl.save_to(fac);
+            rest[..k].copy_from_slice(&self.lam[..k]);
+            for (dw, &w) in rest[cap..cap + k].iter_mut().zip(&self.work[..k]) {
+                *dw = self.d[w];
+            }
         }
         self.factor_current
     }
@@ -530,8 +541,14 @@ impl QpSolver {
         self.work[..k].copy_from_slice(set);
         self.active[..k].copy_from_slice(set);
         self.n_active = k;
-        self.ldl.restore_from(k, rec);
+        let cap = self.n_max + 1;
+        let (fac, rest) = rec.split_at(GramLdl::record_len(cap));
+        self.ldl.restore_from(k, fac);
         self.factor_current = true;
+        // the multipliers, used if the rows of the set keep their d
+        self.lam[..k].copy_from_slice(&rest[..k]);
+        self.given_dw[..k].copy_from_slice(&rest[cap..cap + k]);
+        self.lam_given = true;
     }
 
     /// `H = RᵀR`, then `R⁻¹`; `false` when a pivot is not positive enough.
@@ -783,6 +800,8 @@ impl QpSolver {
         let n = self.n;
         self.iterations = 0;
         self.cut_off = false;
+        // a restored λ holds while the rows of its set keep their d
+        let mut given = std::mem::take(&mut self.lam_given);
         // a warm start from the last optimal active set keeps its factor
         let active = &self.active[..self.n_active];
         let mut keep = self.factor_current
@@ -809,7 +828,11 @@ impl QpSolver {
             _ => &[],
         };
         loop {
-            if !(keep && self.working_set_still_valid()) {
+            if keep && self.working_set_still_valid() {
+                let k = self.ldl.len();
+                given &= (0..k).all(|t| self.d[self.work[t]] == self.given_dw[t]);
+            } else {
+                given = false;
                 if let Some(status) =
                     self.load_working_set(if from_active { None } else { Some(warm_set) })
                 {
@@ -817,7 +840,7 @@ impl QpSolver {
                 }
             }
             keep = false;
-            match self.iterate() {
+            match self.iterate(std::mem::take(&mut given)) {
                 Some(status) => return status,
                 None => {
                     // The factor drifted: an active row is violated at the
@@ -1008,15 +1031,19 @@ impl QpSolver {
         None
     }
 
-    /// The active-set iterations from `λ = 0` on the loaded working set.
-    /// `None` when the accepted point violates an active row or an
-    /// infeasibility direction is not clear of rounding (refactor).
-    fn iterate(&mut self) -> Option<QpStatus> {
+    /// The active-set iterations from `λ = 0` on the loaded working set, or,
+    /// when `given`, from the `λ` in `lam` (the stationary multipliers of
+    /// the loaded set for the current `d`). `None` when the accepted point
+    /// violates an active row or an infeasibility direction is not clear of
+    /// rounding (refactor).
+    fn iterate(&mut self, mut given: bool) -> Option<QpStatus> {
         let me = self.m_eq;
         let nc = self.nc();
         let st = self.settings;
         let k0 = self.ldl.len();
-        self.lam[..k0].iter_mut().for_each(|l| *l = 0.0);
+        if !given {
+            self.lam[..k0].iter_mut().for_each(|l| *l = 0.0);
+        }
         let mut singular = false;
         loop {
             if self.iterations >= st.max_iter {
@@ -1067,35 +1094,38 @@ impl QpSolver {
                 singular = false;
                 continue;
             }
-            for t in 0..k {
-                self.lam_star[t] = -self.d[self.work[t]];
-            }
-            self.ldl.solve_mut(&mut self.lam_star[..k]);
-            if k >= 2 && self.ldl.min_pivot() < REFINE_BELOW {
-                self.refine_multipliers(k);
-            }
-            let mut block = usize::MAX;
-            let mut tmin = f64::INFINITY;
-            for t in 0..k {
-                let ls = self.lam_star[t];
-                if self.work[t] >= me && ls < -st.dual_tol {
-                    let l = self.lam[t];
-                    let tt = l / (l - ls);
-                    if tt < tmin {
-                        tmin = tt;
-                        block = t;
+            // a given λ is already λ* of the loaded set
+            if !std::mem::take(&mut given) {
+                for t in 0..k {
+                    self.lam_star[t] = -self.d[self.work[t]];
+                }
+                self.ldl.solve_mut(&mut self.lam_star[..k]);
+                if k >= 2 && self.ldl.min_pivot() < REFINE_BELOW {
+                    self.refine_multipliers(k);
+                }
+                let mut block = usize::MAX;
+                let mut tmin = f64::INFINITY;
+                for t in 0..k {
+                    let ls = self.lam_star[t];
+                    if self.work[t] >= me && ls < -st.dual_tol {
+                        let l = self.lam[t];
+                        let tt = l / (l - ls);
+                        if tt < tmin {
+                            tmin = tt;
+                            block = t;
+                        }
                     }
                 }
-            }
-            if block != usize::MAX {
-                for t in 0..k {
-                    self.lam[t] += tmin * (self.lam_star[t] - self.lam[t]);
+                if block != usize::MAX {
+                    for t in 0..k {
+                        self.lam[t] += tmin * (self.lam_star[t] - self.lam[t]);
+                    }
+                    self.remove_at(block);
+                    continue;
                 }
-                self.remove_at(block);
-                continue;
+                // λ ← λ* (the old λ is not needed again; λ* is rewritten next)
+                std::mem::swap(&mut self.lam, &mut self.lam_star);
             }
-            // λ ← λ* (the old λ is not needed again; λ* is rewritten next)
-            std::mem::swap(&mut self.lam, &mut self.lam_star);
             if self.cutoff < f64::INFINITY && self.reaches_cutoff(k) {
                 self.cut_off = true;
                 self.n_active = 0;
