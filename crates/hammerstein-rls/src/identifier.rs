@@ -357,6 +357,9 @@ impl FhIdentifier {
                 .projected
                 .then(|| y - dot(&self.phi, self.projection.theta()));
             let rls = self.rls.commit(&self.phi, step);
+            let scaling = rls.capped.then(|| self.rls.bound_scaling());
+            self.projection
+                .follow_information(&self.phi, rls.lambda, scaling);
             report.regressed = true;
             report.lambda = rls.lambda;
             report.bias = compensate(

@@ -20,14 +20,15 @@
 //! iteration is capped and its convergence reported.
 //!
 //! Online, θ̂ and `W` change little from one sample to the next, so each
-//! projection starts from the previous result and reuses the previous
-//! factor of the Newton matrix (a chord iteration; the steps multiply by its
-//! inverse, kept beside the factor) while its steps contract by a factor
-//! `CHORD_CONTRACTION` = 0.25 or better and need no backtracking;
-//! otherwise, and at least every `MAX_FACTOR_AGE` = 8 projections, the matrix
-//! is rebuilt at the current iterate. Since `W(k) ≥ λ W(k−1)`, a factor from
-//! an earlier sample does not understate the curvature by more than the
-//! forgetting factor. A warm start can stay in a poor critical point of the
+//! projection starts from the previous result and reuses the inverse of an
+//! earlier Newton matrix (a chord iteration) while its steps contract by a
+//! factor `CHORD_CONTRACTION` = 0.25 or better and need no backtracking;
+//! otherwise, and at least every `MAX_FACTOR_AGE` = 16 projections, the matrix
+//! is rebuilt at the current iterate. Between rebuilds the identifier hands
+//! each RLS step's change of `W` (λ, the rank-one `φφᵀ`, the bound's
+//! scaling) to the kept inverse (`follow_information`, Sherman–Morrison), so
+//! the chord steps see the current data and mostly one step converges. A
+//! warm start can stay in a poor critical point of the
 //! (non-convex) rank-one fit forever, so every
 //! [`ProjectionSettings::cold_start_interval`] projections the fit is also
 //! run from the cold start and the better of the two is kept.
@@ -39,7 +40,7 @@ const MAX_HALVINGS: usize = 30;
 /// A reused factor's step must be at most this fraction of the previous step.
 const CHORD_CONTRACTION: f64 = 0.25;
 /// A factor is reused by at most this many later projections.
-const MAX_FACTOR_AGE: u32 = 8;
+const MAX_FACTOR_AGE: u32 = 16;
 /// Relative resolution of the cost `rᵀWr` (a few hundred ulps).
 const COST_RESOLUTION: f64 = 1e-13;
 
@@ -137,8 +138,8 @@ pub struct Rank1Projection {
     x: Vec<f64>,
     /// Whether `x` holds a usable warm start.
     warm: bool,
-    /// Whether `jwj` holds the Cholesky factor of the Newton matrix
-    /// at a recent iterate (and `h_inv` its inverse), and how many projections ago it was built.
+    /// Whether `h_inv` holds the inverse of the Newton matrix at a recent
+    /// iterate, and how many projections ago it was built.
     factor_ready: bool,
     factor_age: u32,
     /// Warm-started projections since the last cold-start check.
@@ -151,11 +152,15 @@ pub struct Rank1Projection {
     wr: Vec<f64>,
     /// `JᵀW` (row-major `m × n`: row `p` is `W` times column `p` of `J`).
     jw: Vec<f64>,
-    /// The Cholesky factor of the (Gauss–)Newton matrix (what is saved) and
-    /// its inverse `H⁻¹` (what the steps multiply by: one product of `m²`
-    /// instead of two triangular solves, on every step the factor serves).
+    /// The (Gauss–)Newton matrix, factorised in place (Cholesky).
     jwj: Vec<f64>,
+    /// Its inverse `H⁻¹`, what the steps multiply by (one product of `m²`
+    /// instead of two triangular solves, on every step it serves) and what
+    /// [`Rank1Projection::follow_information`] keeps up with the data.
     h_inv: Vec<f64>,
+    /// `v = Jᵀφ` and `H⁻¹ v` of that update.
+    jt_phi: Vec<f64>,
+    h_jt_phi: Vec<f64>,
     /// `L⁻¹` on the way to `H⁻¹`.
     l_inv: Vec<f64>,
     grad: Vec<f64>,
@@ -197,6 +202,8 @@ impl Rank1Projection {
             jw: vec![0.0; m * n],
             jwj: vec![0.0; m * m],
             h_inv: vec![0.0; m * m],
+            jt_phi: vec![0.0; m],
+            h_jt_phi: vec![0.0; m],
             l_inv: vec![0.0; m * m],
             grad: vec![0.0; m],
             delta: vec![0.0; m],
@@ -236,8 +243,8 @@ impl Rank1Projection {
         self.since_cold = 0;
     }
 
-    /// Appends the warm start: the iterate, the reusable factor and the
-    /// counters (persistence of the identifier; a restored projection
+    /// Appends the warm start: the iterate, θ, the counters and the kept
+    /// inverse of the Newton matrix (persistence of the identifier; a restored projection
     /// continues bit for bit).
     pub fn save_state(&self, out: &mut Vec<f64>) {
         out.extend_from_slice(&self.x);
@@ -246,7 +253,7 @@ impl Rank1Projection {
         out.push(if self.factor_ready { 1.0 } else { 0.0 });
         out.push(f64::from(self.factor_age));
         out.push(self.since_cold.min(1 << 52) as f64);
-        out.extend_from_slice(&self.jwj);
+        out.extend_from_slice(&self.h_inv);
     }
 
     /// Restores what [`Rank1Projection::save_state`] wrote; checked first.
@@ -280,11 +287,64 @@ impl Rank1Projection {
         self.factor_ready = counters[1] != 0.0;
         self.factor_age = age as u32;
         self.since_cold = counters[3] as usize;
-        self.jwj.copy_from_slice(&got[m + n + 4..]);
-        if self.factor_ready {
-            self.invert_factor();
-        }
+        self.h_inv.copy_from_slice(&got[m + n + 4..]);
         Ok(())
+    }
+
+    /// Follows the RLS step's update of the metric, `W ← T (λ W + φφᵀ) T`
+    /// (3.22 in information form; `T` the covariance bound's congruence,
+    /// `None` for the identity), in the kept `H⁻¹`, so that the next
+    /// projection's chord steps see this sample's data: with `v = Jᵀφ` at
+    /// the current iterate, `H ← λ H + v vᵀ` (Sherman–Morrison on `H⁻¹`), then
+    /// `H ← D H D` with `D` the mean of `T` over the entries each of
+    /// `a, b, d` moves (exact when `T` is uniform over the `b ⊗ d` block).
+    /// The approximation only affects how fast the steps contract, never
+    /// where they converge; the matrix is still rebuilt when they stop
+    /// contracting, and at least every `MAX_FACTOR_AGE` projections.
+    /// Allocates nothing.
+    pub(crate) fn follow_information(&mut self, phi: &[f64], lambda: f64, t: Option<&[f64]>) {
+        if !self.factor_ready {
+            return;
+        }
+        let (na, nb, ns, m) = (self.na, self.nb, self.ns, self.m());
+        let (b, d) = self.x[na..].split_at(nb);
+        jt(na, b, d, ns, phi, &mut self.jt_phi);
+        symv(&self.h_inv, &self.jt_phi, &mut self.h_jt_phi);
+        let c = lambda + dot(&self.jt_phi, &self.h_jt_phi);
+        if !(c > 0.0 && c.is_finite()) {
+            self.factor_ready = false;
+            return;
+        }
+        // 1 / D into jt_phi (v is used up): the mean of T over the entries
+        // of θ that a_i, b_j and d_s move.
+        let inv_d = &mut self.jt_phi;
+        match t {
+            None => inv_d.fill(1.0),
+            Some(t) => {
+                let (ta, tb) = t.split_at(na);
+                inv_d[..na].copy_from_slice(ta);
+                let (db, dd) = inv_d[na..].split_at_mut(nb);
+                dd.fill(0.0);
+                for (blk, dbj) in tb.chunks_exact(ns).zip(db.iter_mut()) {
+                    *dbj = blk.iter().sum::<f64>() / ns as f64;
+                    axpy(1.0 / nb as f64, blk, dd);
+                }
+                inv_d.iter_mut().for_each(|x| *x = 1.0 / *x);
+            }
+        }
+        // H⁻¹ ← D⁻¹ (H⁻¹ − u uᵀ / c) D⁻¹ / λ, u = H⁻¹ v, in one pass.
+        let inv_c = 1.0 / c;
+        for ((row, up), dp) in self
+            .h_inv
+            .chunks_exact_mut(m)
+            .zip(&self.h_jt_phi)
+            .zip(inv_d.iter())
+        {
+            let (up, sp) = (up * inv_c, dp / lambda);
+            for ((h, uq), dq) in row.iter_mut().zip(&self.h_jt_phi).zip(inv_d.iter()) {
+                *h = (*h - up * uq) * (sp * dq);
+            }
+        }
     }
 
     /// Projects `θ̂` onto the rank-one set in the metric `W` (row-major,
@@ -359,6 +419,8 @@ impl Rank1Projection {
         for it in 1..=settings.max_iterations {
             // Residual r and W r at the current iterate are in place.
             let mut reuse = false;
+            // |δ|∞ of the step about to be taken.
+            let mut step = 0.0;
             if self.factor_ready {
                 // The step with the factor at hand, without a new matrix.
                 // Below the tolerance, g ≈ 0 and the iterate is converged.
@@ -369,6 +431,7 @@ impl Rank1Projection {
                         self.finish(short, theta_hat, w);
                         return ProjectionStatus::Converged { iterations: it };
                     }
+                    step = full;
                     reuse = full <= CHORD_CONTRACTION * previous;
                 }
             }
@@ -390,13 +453,14 @@ impl Rank1Projection {
                 }
                 self.factor_ready = true;
                 self.factor_age = 0;
-                let (converged, short, _) = self.converged(settings);
+                let (converged, short, full) = self.converged(settings);
                 if converged {
                     self.finish(short, theta_hat, w);
                     return ProjectionStatus::Converged { iterations: it };
                 }
+                step = full;
             }
-            let full = self.delta.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            let full = step;
             // Backtracking: never accept a step that increases the cost.
             let mut t = 1.0;
             let mut accepted = false;
@@ -435,21 +499,29 @@ impl Rank1Projection {
     /// a step can be long yet change nothing. Returns whether converged,
     /// whether by the step's length, and `|δ|∞`.
     fn converged(&self, settings: &ProjectionSettings) -> (bool, bool, f64) {
-        let xmax = self.x.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-        let full = self.delta.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-        let decrement: f64 = self.grad.iter().zip(&self.delta).map(|(g, d)| g * d).sum();
+        // One pass over x, δ and g (all finite here: x is checked on entry,
+        // δ by the solve).
+        let (mut xmax, mut full, mut decrement) = (0.0f64, 0.0f64, 0.0);
+        for ((x, d), g) in self.x.iter().zip(&self.delta).zip(&self.grad) {
+            let (xa, da) = (x.abs(), d.abs());
+            if xa > xmax {
+                xmax = xa;
+            }
+            if da > full {
+                full = da;
+            }
+            decrement += g * d;
+        }
+        if full <= settings.tolerance * (1.0 + xmax) {
+            return (true, true, full);
+        }
         let resolution: f64 = self
             .r
             .iter()
             .zip(&self.wr)
             .map(|(r, w)| (r * w).abs())
             .sum();
-        let short = full <= settings.tolerance * (1.0 + xmax);
-        (
-            short || decrement <= COST_RESOLUTION * resolution,
-            short,
-            full,
-        )
+        (decrement <= COST_RESOLUTION * resolution, false, full)
     }
 
     /// Takes the final step of a converged iteration if it is not below the

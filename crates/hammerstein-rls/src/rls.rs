@@ -280,6 +280,12 @@ impl Rls {
         (self.loss, self.n_eff)
     }
 
+    /// `1 / s_i` of the last step's covariance bound, when it capped
+    /// ([`RlsStep::capped`]): the information matrix was scaled by it on both sides.
+    pub(crate) fn bound_scaling(&self) -> &[f64] {
+        &self.inv_scale
+    }
+
     /// The UD factors: `U` column-major `n × n` (`U_ij` at `j n + i`; unit
     /// diagonal implied, strict upper triangle used) and `D`.
     pub fn ud(&self) -> (&[f64], &[f64]) {
