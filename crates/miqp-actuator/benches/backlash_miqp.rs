@@ -7,7 +7,11 @@
 //! `K = f'(u_a(−1))` of System A's `f(u) = ln(30u + 1)/3.43`.
 //!
 //! Prints median and p99 per solve and checks each optimum against the
-//! enumeration of all 16 binary fixings; then criterion over the sweep. Run:
+//! enumeration of all 16 binary fixings; then criterion over the sweep. Two
+//! timings per instance: repeated solves of the same instance (`H` and the
+//! rows factored by the first, reused by the others), and one solve right
+//! after a different instance (factored afresh, as in the controller, whose
+//! `K` and so `H` change every sample). Run:
 //! `cargo bench -p miqp-actuator --bench backlash_miqp -- --warm-up-time 1 --measurement-time 3`
 
 mod common;
@@ -28,12 +32,17 @@ fn main() {
     let mut s = MiqpSolver::new(n, m, MiqpSettings::default()).unwrap();
     let mut qp = QpSolver::new(n, m, QpSettings::default()).unwrap();
     let mut times = Vec::new();
+    let mut fresh = Vec::new();
     let mut nodes = Vec::new();
     let mut worst = 0.0f64;
     for d in &inst {
         let p = QpProblem::new(&d.h, &d.f)
             .with_inequalities(&d.a, &d.b)
             .with_bounds(&lb, &ub);
+        // the solver holds the previous instance's matrices here
+        fresh.push(time_per_call(1, || {
+            black_box(s.solve(black_box(&p), &bins, None).unwrap());
+        }));
         times.push(time_per_call(20, || {
             black_box(s.solve(black_box(&p), &bins, None).unwrap());
         }));
@@ -58,12 +67,15 @@ fn main() {
         worst = worst.max((o - best).abs() / best.abs().max(1e-12));
     }
     let (tm, t99) = median_p99(&mut times);
+    let (fm, f99) = median_p99(&mut fresh);
     let (nm, n99) = median_p99(&mut nodes);
     println!(
-        "backlash MIQP hc=2 (4 binaries), {} instances: median {:.2} us, p99 {:.2} us; nodes median {} p99 {}; max rel. objective difference to enumeration {:.1e}",
+        "backlash MIQP hc=2 (4 binaries), {} instances: median {:.2} us, p99 {:.2} us (matrices factored by an earlier solve); median {:.2} us, p99 {:.2} us (factored in the solve); nodes median {} p99 {}; max rel. objective difference to enumeration {:.1e}",
         inst.len(),
         tm * 1e6,
         t99 * 1e6,
+        fm * 1e6,
+        f99 * 1e6,
         nm,
         n99,
         worst
