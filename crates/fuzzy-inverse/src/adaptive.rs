@@ -83,6 +83,11 @@ impl AdaptiveSettings {
     }
 }
 
+/// A residual `|θ_j − c_j|` up to this fraction of the input span is
+/// rounding (a long run at the exact inverse stays within 1e-15), not
+/// something RLS learned.
+const AT_CORE: f64 = 1e-12;
+
 /// What one [`AdaptiveInverse::adapt`] did.
 ///
 /// ```
@@ -188,7 +193,8 @@ impl AdaptiveInverse {
     /// unless core `j` has moved by more than
     /// [`AdaptiveSettings::reanchor_tolerance`] of the range since `θ_j` was
     /// last anchored: then `θ_j = c_j`, the exact inverse of the new model
-    /// there, with row and column `j` of `P` reset to `p0 e_j` (crate docs).
+    /// there (kept bit for bit if already so to rounding), with row and
+    /// column `j` of `P` reset to `p0 e_j` (crate docs).
     /// No allocation, `O(n)` plus `O(n)` per re-anchored set; on error
     /// nothing changes.
     pub fn set_forward(&mut self, consequents: &[f64]) -> Result<Shape, Error> {
@@ -208,19 +214,25 @@ impl AdaptiveInverse {
     }
 
     /// Re-anchors every set whose core moved by more than the tolerance
-    /// since its anchor; returns how many.
+    /// since its anchor; returns how many. A set whose estimate already is
+    /// the exact inverse `c_j` to rounding ([`AT_CORE`] of the input span)
+    /// keeps its `θ_j` bit for bit (the C API promises θ kept when nothing
+    /// was learned); its covariance is reset all the same.
     fn reanchor(&mut self) -> usize {
         let n = self.theta.len();
         let (lo, hi) = self.antecedents.range();
         let tol = self.settings.reanchor_tolerance * (hi - lo);
         let (_, p, c) = self.antecedents.d_p_and_cores();
+        let at_core = AT_CORE * (c[n - 1] - c[0]);
         let mut count = 0;
         for j in 0..n {
             // False for a NaN tolerance (∞ · 0 on a constant model): an
             // infinite tolerance never fires.
             if (p[j] - self.anchor[j]).abs() > tol {
                 self.anchor[j] = p[j];
-                self.theta[j] = c[j];
+                if (self.theta[j] - c[j]).abs() > at_core {
+                    self.theta[j] = c[j];
+                }
                 for k in 0..n {
                     self.cov[j * n + k] = 0.0;
                     self.cov[k * n + j] = 0.0;
@@ -716,6 +728,19 @@ mod tests {
                 assert_eq!(inv.cov[j * n + k], want, "P[{j}][{k}]");
             }
         }
+        // At the exact inverse (to rounding, after consistent pairs) there
+        // is no residual to drop: every core moves, θ stays bit for bit.
+        let mut inv = AdaptiveInverse::new(p.clone(), &d, AdaptiveSettings::default()).unwrap();
+        for k in 0..200 {
+            let u = 0.05 + 0.9 * ((k * 37) % 101) as f64 / 100.0;
+            inv.adapt(0.5, u, inv.antecedents().forward(u).unwrap())
+                .unwrap();
+        }
+        let theta = inv.theta.clone();
+        assert!(theta.iter().zip(c).any(|(t, c)| t != c), "rounding drift");
+        assert!(theta.iter().zip(c).all(|(t, c)| (t - c).abs() < 1e-14));
+        assert_eq!(inv.set_forward_counted(&[0.0, 0.1, 0.4, 1.0]).unwrap().1, 2);
+        assert_eq!(inv.theta, theta);
         let never = AdaptiveSettings {
             reanchor_tolerance: f64::INFINITY,
             ..AdaptiveSettings::default()

@@ -78,6 +78,9 @@
 //! |p_j − a_j| > τ (max p − min p)   ⇒   θ_j ← c_j,   P_j· = P_·j ← p0 e_jᵀ,   a_j ← p_j
 //! ```
 //!
+//! (a `θ_j` within `10⁻¹² (c_n − c_1)` of `c_j` is rounding, not a residual,
+//! and is kept bit for bit).
+//!
 //! Why these three on top of plain RLS. The regressor `μ̃(v_m)` has at most
 //! two non-zero weights, on adjacent sets, so the estimation problem
 //! decouples nearly per set: set `j` learns only from pairs with `v_m`
