@@ -376,7 +376,7 @@ impl MiqpSolver {
                 if let Some(x) = incumbent {
                     self.try_rounded(p, binaries, x)?;
                 }
-                if frac != 0 {
+                if frac != 0 && !self.violates_binary_rows(p, binaries, value) {
                     self.try_fixed(p, binaries, value)?;
                 }
             }
@@ -580,7 +580,36 @@ impl MiqpSolver {
                 value |= 1 << t;
             }
         }
+        if self.violates_binary_rows(p, binaries, value) {
+            return Ok(());
+        }
         self.try_fixed(p, binaries, value)
+    }
+
+    /// Whether fixing the binaries to `value` violates a row (inequality or
+    /// equality) whose nonzeros all lie on binaries, beyond the QP's primal
+    /// tolerance: such a candidate is infeasible whatever the continuous
+    /// part, and needs no QP (rounding `δ↑ = δ↓ = ½` of a backlash
+    /// relaxation to 1 breaks `δ↑ + δ↓ <= 1`, for one).
+    fn violates_binary_rows(&mut self, p: &QpProblem<'_>, binaries: &[usize], value: u64) -> bool {
+        let n = self.n;
+        // value of each column: 0/1 on binaries, NaN on continuous ones
+        self.lb[..n].iter_mut().for_each(|v| *v = f64::NAN);
+        for (t, &i) in binaries.iter().enumerate() {
+            self.lb[i] = (value >> t & 1) as f64;
+        }
+        let tol = self.settings.qp.primal_tol;
+        let activity = |a: &[f64], rows: usize, j: usize| -> f64 {
+            (0..n)
+                .filter(|&i| a[j + i * rows] != 0.0)
+                .map(|i| a[j + i * rows] * self.lb[i])
+                .sum()
+        };
+        // a NaN activity (a continuous column in the row) compares false
+        (0..p.m()).any(|j| activity(p.a, p.m(), j) > p.b[j] + tol * (1.0 + p.b[j].abs()))
+            || (0..p.m_eq()).any(|j| {
+                (activity(p.a_eq, p.m_eq(), j) - p.b_eq[j]).abs() > tol * (1.0 + p.b_eq[j].abs())
+            })
     }
 
     /// Solves with every binary fixed to `value`; keeps the point if better.
