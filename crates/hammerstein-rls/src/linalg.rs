@@ -36,8 +36,20 @@ pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
 /// combination `Σ_k v_k M_k,:` of its rows (contiguous, so it vectorises).
 #[inline]
 pub(crate) fn symv(m: &[f64], v: &[f64], out: &mut [f64]) {
+    let n = v.len();
     out.fill(0.0);
-    for (row, vk) in m.chunks_exact(v.len()).zip(v) {
+    // Four rows per pass over `out`: a quarter of its loads and stores.
+    let mut blocks = m.chunks_exact(4 * n);
+    let mut vs = v.chunks_exact(4);
+    for (blk, v4) in (&mut blocks).zip(&mut vs) {
+        let (r0, rest) = blk.split_at(n);
+        let (r1, rest) = rest.split_at(n);
+        let (r2, r3) = rest.split_at(n);
+        for ((((o, a), b), c), d) in out.iter_mut().zip(r0).zip(r1).zip(r2).zip(r3) {
+            *o += (v4[0] * a + v4[1] * b) + (v4[2] * c + v4[3] * d);
+        }
+    }
+    for (row, vk) in blocks.remainder().chunks_exact(n).zip(vs.remainder()) {
         axpy(*vk, row, out);
     }
 }
@@ -63,5 +75,21 @@ mod tests {
         let mut out = [0.0; 3];
         symv(&m, &[1.0, 0.0, -1.0], &mut out);
         assert_eq!(out, [-1.0, -5.0, 4.0]);
+        // Sizes with and without whole blocks of four rows.
+        for n in 1..11 {
+            let m: Vec<f64> = (0..n * n)
+                .map(|k| {
+                    let (i, j) = (k / n, k % n);
+                    1.0 / (1.0 + i as f64 + j as f64)
+                })
+                .collect();
+            let v: Vec<f64> = (0..n).map(|i| 0.5 - i as f64).collect();
+            let mut out = vec![0.0; n];
+            symv(&m, &v, &mut out);
+            for i in 0..n {
+                let plain: f64 = (0..n).map(|j| m[i * n + j] * v[j]).sum();
+                assert!((out[i] - plain).abs() < 1e-13, "n = {n}");
+            }
+        }
     }
 }
