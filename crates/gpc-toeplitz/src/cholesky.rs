@@ -37,23 +37,27 @@ pub(crate) fn factor_mut(s: &mut [f64], n: usize) -> bool {
 /// Solves `L Lᵀ x = x` in place with the factor from [`factor_mut`]; both
 /// triangular solves run down the columns of `L` (contiguous storage).
 pub(crate) fn solve_mut(l: &[f64], n: usize, x: &mut [f64]) {
-    let ls = &l[..n * n];
-    let x = &mut x[..n];
+    let (l, x) = (&l[..n * n], &mut x[..n]);
     // L y = x: y_k = x_k / L_kk, then x_i −= L_ik y_k below.
+    // Columns by index, not `chunks_exact` (a division per call).
     for k in 0..n {
-        let yk = x[k] / ls[k * n + k];
-        x[k] = yk;
-        for i in k + 1..n {
-            x[i] -= ls[k * n + i] * yk;
+        let col = &l[k * n..(k + 1) * n];
+        let (head, below) = x.split_at_mut(k + 1);
+        let yk = head[k] / col[k];
+        head[k] = yk;
+        for (xi, &lik) in below.iter_mut().zip(&col[k + 1..]) {
+            *xi -= lik * yk;
         }
     }
     // Lᵀ x = y: x_i = (y_i − Σ_{k>i} L_ki x_k) / L_ii.
     for i in (0..n).rev() {
-        let mut v = x[i];
-        for k in i + 1..n {
-            v -= ls[i * n + k] * x[k];
+        let col = &l[i * n..(i + 1) * n];
+        let (head, after) = x.split_at_mut(i + 1);
+        let mut v = head[i];
+        for (&xk, &lki) in after.iter().zip(&col[i + 1..]) {
+            v -= lki * xk;
         }
-        x[i] = v / ls[i * n + i];
+        head[i] = v / col[i];
     }
 }
 

@@ -304,10 +304,12 @@ impl Gpc {
         let dims = self.pred.dims();
         check_len("past.dv", dims.n_dv_past(), past.dv.len())?;
         check_len("past.y", dims.n_y_past(), past.y.len())?;
-        if past.dv.iter().any(|x| !x.is_finite()) {
+        // One pass without early exit each (vectorised).
+        let finite = |x: &[f64]| x.iter().fold(true, |ok, v| ok & v.is_finite());
+        if !finite(past.dv) {
             return Err(Error::NonFinite { what: "past.dv" });
         }
-        if past.y.iter().any(|x| !x.is_finite()) {
+        if !finite(past.y) {
             return Err(Error::NonFinite { what: "past.y" });
         }
         if !past.v.is_finite() {
@@ -371,9 +373,10 @@ impl Gpc {
                 }
             }
         }
-        let h_cols = self.pred.h().as_slice().chunks_exact(hp);
-        for (f, col) in self.f_qp.iter_mut().zip(h_cols) {
-            *f = dot(col, &self.err);
+        // Columns by index, not `chunks_exact` (a division per call).
+        let h = self.pred.h().as_slice();
+        for (j, f) in self.f_qp[..hc].iter_mut().enumerate() {
+            *f = dot(&h[j * hp..(j + 1) * hp], &self.err);
         }
         if shortcut {
             if let Some(held) = self.guessed_plan_is_optimal(past.v, limits) {
@@ -536,7 +539,8 @@ impl Gpc {
         // until it is known to be optimal. S⁻¹ is symmetric: row i is
         // column i.
         let x = &mut self.err[..hc];
-        for (xi, row) in x.iter_mut().zip(self.s_inv.chunks_exact(hc)) {
+        for (i, xi) in x.iter_mut().enumerate() {
+            let row = &self.s_inv[i * hc..(i + 1) * hc];
             let mut acc = 0.0;
             for (s, f) in row.iter().zip(&self.f_qp) {
                 acc -= s * f;
@@ -545,13 +549,9 @@ impl Gpc {
         }
         if k > 0 {
             let held = &self.held[..k];
-            let g = &mut self.held_block[..k * k];
-            let mu = &mut self.held_mult[..k];
-            for (m, h) in mu.iter_mut().zip(held) {
-                *m = h.b - h.apply(x);
-            }
             if !factored {
                 self.held_factored = 0;
+                let g = &mut self.held_block[..k * k];
                 for (a, ha) in held.iter().enumerate() {
                     for (b, hb) in held.iter().enumerate() {
                         let (i, j) = (ha.i, hb.i);
@@ -569,7 +569,11 @@ impl Gpc {
                 }
                 self.held_factored = k;
             }
-            cholesky::solve_mut(g, k, mu);
+            let mu = &mut self.held_mult[..k];
+            for (m, h) in mu.iter_mut().zip(held) {
+                *m = h.b - h.apply(x);
+            }
+            cholesky::solve_mut(&self.held_block[..k * k], k, mu);
             // NaN fails too.
             if !mu.iter().all(|&m| m <= 0.0) {
                 return None;
@@ -592,8 +596,9 @@ impl Gpc {
         if limits.has_output_limits() {
             self.y_hat.copy_from_slice(&self.free);
             axpy_columns(self.pred.h(), x, &mut self.y_hat);
-            let inside = |y: &f64| *y >= limits.y_min && *y <= limits.y_max;
-            if !self.y_hat.iter().all(inside) {
+            // One pass without early exit (vectorised); NaN fails too.
+            let inside = |ok: bool, &y: &f64| ok & (y >= limits.y_min) & (y <= limits.y_max);
+            if !self.y_hat.iter().fold(true, inside) {
                 return None;
             }
         }

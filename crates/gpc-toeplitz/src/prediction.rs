@@ -238,11 +238,8 @@ impl Prediction {
         let np = self.nd + self.dims.nb - 1;
         let (dv, y) = (&dv_past[..np], y_past);
         let width = np + y.len();
-        for (o, row) in out[..self.head]
-            .iter_mut()
-            .zip(self.pq_head.chunks_exact(width))
-        {
-            let (p, q) = row.split_at(np);
+        for (r, o) in out[..self.head].iter_mut().enumerate() {
+            let (p, q) = self.pq_head[r * width..(r + 1) * width].split_at(np);
             let mut acc = 0.0;
             for (pc, x) in p.iter().zip(dv) {
                 acc += pc * x;
@@ -306,8 +303,10 @@ pub(crate) fn axpy_columns(m: &DMatrix<f64>, x: &[f64], out: &mut [f64]) {
     if m.nrows() == 0 {
         return;
     }
-    for (col, &xc) in m.as_slice().chunks_exact(m.nrows()).zip(x) {
-        axpy(xc, col, out);
+    // Columns by index, not `chunks_exact` (a division per call).
+    let (rows, ms) = (m.nrows(), m.as_slice());
+    for (c, &xc) in x.iter().enumerate().take(m.ncols()) {
+        axpy(xc, &ms[c * rows..(c + 1) * rows], out);
     }
 }
 
