@@ -356,7 +356,7 @@ impl MiqpSolver {
 
         // root relaxation (validates H and the rows)
         self.set_bounds(binaries, 0, 0);
-        let root = self.relax(p, WarmStart::Cold);
+        let root = self.relax(p, WarmStart::Cold, f64::INFINITY);
         match root {
             Relaxation::Pruned => {
                 let s = if self.qp.status() == Some(QpStatus::NotConvex) {
@@ -405,11 +405,12 @@ impl MiqpSolver {
             let r = if node.factored {
                 let rec = &self.fac[slot * self.fac_len..(slot + 1) * self.fac_len];
                 self.qp.restore_factor(set, rec);
-                self.relax(p, WarmStart::Previous)
+                self.relax(p, WarmStart::Previous, self.node_cutoff())
             } else {
                 // moved out for the duration of the solve (no allocation)
                 let ws = std::mem::take(&mut self.ws);
-                let r = self.relax(p, WarmStart::ActiveSet(&ws[base..base + node.ws_len]));
+                let cut = self.node_cutoff();
+                let r = self.relax(p, WarmStart::ActiveSet(&ws[base..base + node.ws_len]), cut);
                 self.ws = ws;
                 r
             };
@@ -483,6 +484,15 @@ impl MiqpSolver {
         Ok(!(a && b))
     }
 
+    /// A node needs solving only while it may beat the incumbent by the gap.
+    fn node_cutoff(&self) -> f64 {
+        if self.have_best {
+            self.cutoff()
+        } else {
+            f64::INFINITY
+        }
+    }
+
     fn cutoff(&self) -> f64 {
         self.obj_best - self.settings.gap_abs - self.settings.gap_rel * self.obj_best.abs()
     }
@@ -522,8 +532,10 @@ impl MiqpSolver {
     /// The bounds, derived from the validated ones of the problem, and the
     /// warm starts, this solver's own active sets, need no checks.
     /// Only the root forms the slacks of the general rows; the other nodes
-    /// change only bounds.
-    fn relax(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> Relaxation {
+    /// change only bounds. The solve stops (`Pruned`) once its optimum is
+    /// proven to be at least `cutoff`: the dual method's bound rises
+    /// monotonically.
+    fn relax(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>, cutoff: f64) -> Relaxation {
         let n = self.n;
         let v = QpVectors {
             lb: Some(&self.lb[..n]),
@@ -536,13 +548,6 @@ impl MiqpSolver {
             RhsChange::BoundsOnly
         };
         self.explored += 1;
-        // the dual method's bound rises monotonically: a node that cannot beat
-        // the incumbent stops as soon as that is proven
-        let cutoff = if self.have_best {
-            self.cutoff()
-        } else {
-            f64::INFINITY
-        };
         self.qp.set_cutoff(cutoff);
         match self.qp.solve_valid_vectors(&v, warm, change) {
             QpStatus::Optimal => Relaxation::Solved(self.qp.objective().unwrap_or(f64::INFINITY)),
@@ -625,7 +630,13 @@ impl MiqpSolver {
             (1u64 << binaries.len()) - 1
         };
         self.set_bounds(binaries, all, value);
-        if let Relaxation::Solved(obj) = self.relax(p, WarmStart::Previous) {
+        // a candidate is kept only if strictly better than the incumbent
+        let cut = if self.have_best {
+            self.obj_best
+        } else {
+            f64::INFINITY
+        };
+        if let Relaxation::Solved(obj) = self.relax(p, WarmStart::Previous, cut) {
             self.accept_current(binaries, obj);
         }
         Ok(())

@@ -1,0 +1,927 @@
+//! The backlash MIQP of [`crate::BacklashMld`] solved exactly over its mode
+//! sequences (DESIGN.md "Backlash compensation as a mixed-integer QP"; seed
+//! section 1.4, Zabiri & Samyudia's MIQP-based MPC under backlash).
+//!
+//! Each move `i = 0 … hc−1` of the actuator is in one of three modes (the
+//! binaries `δᵢ↑, δᵢ↓` with `δᵢ↑ + δᵢ↓ <= 1`):
+//!
+//! ```text
+//! up:    u_a(i) = u_c(i) − w/2,  u_a(i) >= u_a(i−1)
+//! down:  u_a(i) = u_c(i) + w/2,  u_a(i) <= u_a(i−1)
+//! stay:  u_a(i) = u_a(i−1),      |u_c(i) − u_a(i−1)| <= w/2
+//! ```
+//!
+//! For a fixed mode sequence every output is affine in the commands,
+//! `u_a(i) = u_c(s(i)) + o(i)` with `s(i)` the last move up to `i` that was
+//! not "stay" and `o(i) = ∓w/2`, or `u_a(i) = u_a(−1)` when there is none. So
+//! with `z = u_c(0..hc)`, `x = [u_c, u_a, δ↑, δ↓] = T z + t` (each row of `T`
+//! a unit row or zero) and the MIQP's cost `½xᵀHx + fᵀx` becomes a QP in the
+//! `hc` commands alone (one leaf per sequence, `3^hc` leaves):
+//!
+//! ```text
+//! min ½ zᵀ (TᵀHT) z + (Tᵀ(f + Ht))ᵀ z + ½tᵀHt + fᵀt
+//! s.t.  u_min <= z_i <= u_max,   |z_i − z_{i−1}| <= du_max   (z_{−1} = u_c(−1))
+//!       the mode rows above, u_a(i) ∈ [u_min, u_max], optionally |Δu_a(i)| <= du_a_max
+//! ```
+//!
+//! Every constraint is a bound on one command or on a difference of two
+//! (`z_i − z_j ∈ [l, u]`). Where the output is still `u_a(−1)` the leaf also
+//! keeps the MLD's big-M rows `|u_a(i) − u_a(−1)| <= R`,
+//! `|u_c(i) − u_a(−1)| <= R` (`R = u_max − u_min`), which bind only for an
+//! output state outside the limits; elsewhere they follow from the bounds. At
+//! binary points the rows of [`crate::BacklashMld::rows_to`] are exactly
+//! these, so the minimum over the leaves is the MIQP's optimum.
+//!
+//! # Leaves
+//!
+//! With `hc <= 2` a leaf is solved in closed form: the unconstrained
+//! minimiser if it is feasible, else the best of the minimisers along the
+//! (at most six) edges of the feasible polygon — the optimum of a convex
+//! quadratic over a polygon lies in its interior only where the gradient
+//! vanishes. This holds for a semidefinite leaf too (a `ρ = 0` cost with a
+//! "stay" move, whose command the cost no longer sees): a minimiser over the
+//! polygon then lies on its boundary, and the first edge in the fixed order
+//! (`z₀ = lo, z₀ = hi, z₁ = lo, z₁ = hi, z₁ − z₀ = l, z₁ − z₀ = u`) that
+//! attains the minimum gives it, a deterministic choice. With a cost of
+//! [`crate::BacklashMld::cost_to`] (`ρ > 0`) every leaf is strictly convex and
+//! its minimiser unique. With `3 <= hc <= MAX_MODE_MOVES` a leaf whose
+//! unconstrained minimiser (by Cholesky) is infeasible goes to the crate's
+//! [`QpSolver`], which needs the leaf positive definite.
+//!
+//! # Search
+//!
+//! The incumbent sequence (the previous sample's, shifted) is solved first;
+//! then every other leaf in a fixed order, each pruned without solving when
+//! its unconstrained minimum (a lower bound) is no better than the best so
+//! far, or when its bounds are empty. The result is proven optimal: every
+//! leaf is either solved, empty or bounded below by the incumbent.
+
+use std::fmt;
+
+use crate::{QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart};
+
+/// Most moves [`BacklashModes`] accepts (`3⁴ = 81` leaves); longer horizons
+/// belong to the generic [`crate::MiqpSolver`].
+pub const MAX_MODE_MOVES: usize = 4;
+
+const K: usize = MAX_MODE_MOVES;
+const N: usize = 4 * K;
+/// `x` index with no command behind it (`T`'s zero rows).
+const NONE: usize = usize::MAX;
+
+/// The mode of one move: the output follows the command up, down, or stays.
+///
+/// ```
+/// use miqp_actuator::Mode;
+/// assert_eq!(Mode::Up.binaries(), (1.0, 0.0));
+/// assert_eq!(Mode::from_binaries(0.0, 1.0), Some(Mode::Down));
+/// assert_eq!(Mode::from_binaries(1.0, 1.0), None);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// `δ↑ = δ↓ = 0`: `u_a(i) = u_a(i−1)`, the command inside the band.
+    Stay,
+    /// `δ↑ = 1`: `u_a(i) = u_c(i) − w/2 >= u_a(i−1)`.
+    Up,
+    /// `δ↓ = 1`: `u_a(i) = u_c(i) + w/2 <= u_a(i−1)`.
+    Down,
+}
+
+impl Mode {
+    /// The three modes, in the order of the leaf enumeration.
+    pub const ALL: [Mode; 3] = [Mode::Stay, Mode::Up, Mode::Down];
+
+    /// `(δ↑, δ↓)`.
+    pub fn binaries(self) -> (f64, f64) {
+        match self {
+            Mode::Stay => (0.0, 0.0),
+            Mode::Up => (1.0, 0.0),
+            Mode::Down => (0.0, 1.0),
+        }
+    }
+
+    /// The mode of binaries rounded at `1/2`; `None` for `δ↑ = δ↓ = 1` or a
+    /// NaN.
+    pub fn from_binaries(up: f64, down: f64) -> Option<Mode> {
+        if up.is_nan() || down.is_nan() {
+            return None;
+        }
+        match (up > 0.5, down > 0.5) {
+            (false, false) => Some(Mode::Stay),
+            (true, false) => Some(Mode::Up),
+            (false, true) => Some(Mode::Down),
+            (true, true) => None,
+        }
+    }
+}
+
+/// Invalid use of [`BacklashModes`], detected before any work.
+///
+/// ```
+/// use miqp_actuator::{BacklashModes, ModesError};
+/// assert_eq!(
+///     BacklashModes::new(5, 0.0, 1.0, 0.04, 0.05).unwrap_err(),
+///     ModesError::Horizon { hc: 5 }
+/// );
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModesError {
+    /// `hc` must be in `1 ..= MAX_MODE_MOVES`.
+    Horizon {
+        /// The horizon given.
+        hc: usize,
+    },
+    /// `u_min < u_max` must hold, both finite.
+    Limits,
+    /// `w` must be finite, `>= 0` and below `u_max − u_min`; `du_max` and
+    /// `du_a_max` positive (may be `INFINITY`).
+    Parameter {
+        /// Which parameter.
+        what: &'static str,
+    },
+    /// A slice has the wrong length.
+    Dimension {
+        /// Which argument.
+        what: &'static str,
+        /// Required length.
+        expected: usize,
+        /// Given length.
+        got: usize,
+    },
+    /// A NaN or infinity in `h`, `f` or the actuator state.
+    NonFinite {
+        /// Which argument.
+        what: &'static str,
+    },
+    /// `H_ij` and `H_ji` differ by more than `1e-10 · max|H|`.
+    NotSymmetric {
+        /// Row of the offending entry.
+        row: usize,
+        /// Column of the offending entry.
+        col: usize,
+    },
+}
+
+impl fmt::Display for ModesError {
+    fn fmt(&self, fm: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ModesError::Horizon { hc } => {
+                write!(fm, "hc = {hc} outside 1..={MAX_MODE_MOVES}")
+            }
+            ModesError::Limits => write!(fm, "need finite u_min < u_max"),
+            ModesError::Parameter { what } => write!(fm, "invalid parameter `{what}`"),
+            ModesError::Dimension {
+                what,
+                expected,
+                got,
+            } => write!(fm, "`{what}` has length {got}, expected {expected}"),
+            ModesError::NonFinite { what } => write!(fm, "`{what}` is not finite"),
+            ModesError::NotSymmetric { row, col } => {
+                write!(fm, "H is not symmetric at ({row}, {col})")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ModesError {}
+
+/// The numerical outcome of [`BacklashModes::solve`].
+///
+/// ```
+/// use miqp_actuator::ModeStatus;
+/// assert!(ModeStatus::Optimal.is_optimal() && !ModeStatus::Infeasible.is_optimal());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModeStatus {
+    /// The minimum over all mode sequences, proven (every leaf solved, empty
+    /// or bounded below by the result).
+    Optimal,
+    /// No mode sequence is feasible (proven).
+    Infeasible,
+    /// A leaf's reduced Hessian `TᵀHT` is not positive semidefinite (with
+    /// `hc >= 3`: not positive definite).
+    NotConvex,
+    /// A leaf's data overflowed, or its QP (`hc >= 3`) hit the iteration
+    /// limit.
+    Numerical,
+}
+
+impl ModeStatus {
+    /// `true` for [`ModeStatus::Optimal`], the only status with a solution.
+    pub fn is_optimal(self) -> bool {
+        self == ModeStatus::Optimal
+    }
+}
+
+/// One sample's backlash MIQP: the cost over `x = [u_c, u_a, δ↑, δ↓]`
+/// (`4hc` variables, as [`crate::BacklashMld::cost_to`] writes it), the
+/// last command `u_c(−1)` and output `u_a(−1)`, and an optional limit on
+/// the output's moves `|u_a(i) − u_a(i−1)| <= du_a_max` (a v-domain rate
+/// limit through the local slope).
+///
+/// ```
+/// use miqp_actuator::ModeProblem;
+/// let (h, f) = ([0.0; 16], [0.0; 4]);
+/// let p = ModeProblem::new(&h, &f, 0.52, 0.5).with_output_rate(0.1);
+/// assert_eq!(p.du_a_max, 0.1);
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct ModeProblem<'a> {
+    /// `H`, `4hc × 4hc`, column-major, symmetric.
+    pub h: &'a [f64],
+    /// `f`, `4hc`.
+    pub f: &'a [f64],
+    /// Last command `u_c(−1)`.
+    pub u_c_prev: f64,
+    /// Last actuator output `u_a(−1)`.
+    pub u_a_prev: f64,
+    /// Limit on `|u_a(i) − u_a(i−1)|`; `INFINITY` (the default of
+    /// [`ModeProblem::new`]) for none.
+    pub du_a_max: f64,
+}
+
+impl<'a> ModeProblem<'a> {
+    /// The problem without an output rate limit.
+    pub fn new(h: &'a [f64], f: &'a [f64], u_c_prev: f64, u_a_prev: f64) -> Self {
+        Self {
+            h,
+            f,
+            u_c_prev,
+            u_a_prev,
+            du_a_max: f64::INFINITY,
+        }
+    }
+
+    /// Adds `|u_a(i) − u_a(i−1)| <= du_a_max`.
+    pub fn with_output_rate(mut self, du_a_max: f64) -> Self {
+        self.du_a_max = du_a_max;
+        self
+    }
+}
+
+/// One leaf: the commands' bounds, the bounds on their differences, where
+/// each output comes from, and the reduced QP.
+#[derive(Clone, Copy)]
+struct Leaf {
+    lo: [f64; K],
+    hi: [f64; K],
+    /// `dl[i][j] <= z_i − z_j <= du[i][j]` for `j < i`.
+    dl: [[f64; K]; K],
+    du: [[f64; K]; K],
+    /// `u_a(i) = z[src[i]] + off[i]`, or `off[i]` when `src[i] == NONE`.
+    src: [usize; K],
+    off: [f64; K],
+    /// `x = T z + t`: `col[k]` the command behind `x_k` (or `NONE`), `t`.
+    col: [usize; N],
+    t: [f64; N],
+    g_h: [[f64; K]; K],
+    g_f: [f64; K],
+    c0: f64,
+}
+
+impl Leaf {
+    const EMPTY: Leaf = Leaf {
+        lo: [0.0; K],
+        hi: [0.0; K],
+        dl: [[f64::NEG_INFINITY; K]; K],
+        du: [[f64::INFINITY; K]; K],
+        src: [NONE; K],
+        off: [0.0; K],
+        col: [NONE; N],
+        t: [0.0; N],
+        g_h: [[0.0; K]; K],
+        g_f: [0.0; K],
+        c0: 0.0,
+    };
+
+    fn bound(&mut self, i: usize, l: f64, u: f64) {
+        self.lo[i] = self.lo[i].max(l);
+        self.hi[i] = self.hi[i].min(u);
+    }
+
+    fn pair(&mut self, i: usize, j: usize, l: f64, u: f64) {
+        self.dl[i][j] = self.dl[i][j].max(l);
+        self.du[i][j] = self.du[i][j].min(u);
+    }
+
+    /// `l <= z_i − u_a(i−1) <= u`, `u_a(i−1)` from `(src, off)`.
+    fn relative(&mut self, i: usize, (src, off): (usize, f64), l: f64, u: f64) {
+        if src == NONE {
+            self.bound(i, off + l, off + u);
+        } else {
+            self.pair(i, src, off + l, off + u);
+        }
+    }
+
+    /// `½zᵀGz + gᵀz + c0`.
+    fn value(&self, k: usize, z: &[f64; K]) -> f64 {
+        let mut v = self.c0;
+        for p in 0..k {
+            let gz: f64 = (0..k).map(|q| self.g_h[p][q] * z[q]).sum();
+            v += z[p] * (0.5 * gz + self.g_f[p]);
+        }
+        v
+    }
+
+    fn feasible(&self, k: usize, z: &[f64; K]) -> bool {
+        for i in 0..k {
+            if !(z[i] >= self.lo[i] && z[i] <= self.hi[i]) {
+                return false;
+            }
+            for j in 0..i {
+                let d = z[i] - z[j];
+                if !(d >= self.dl[i][j] && d <= self.du[i][j]) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+}
+
+/// What one leaf gave.
+enum LeafOutcome {
+    /// Its minimiser and value.
+    Solved([f64; K], f64),
+    /// Empty, or bounded below by the incumbent.
+    Skipped,
+    Status(ModeStatus),
+}
+
+/// The exact backlash MIQP solver over mode sequences (module doc), all
+/// workspace preallocated: [`BacklashModes::solve`] allocates nothing.
+///
+/// ```
+/// use miqp_actuator::{BacklashMld, BacklashModes, Mode, ModeProblem, ModeStatus};
+/// let (hc, w, du) = (2, 0.04, 0.05);
+/// let mld = BacklashMld::new(hc, 0.0, 1.0, w, du).unwrap();
+/// let (n, m) = (mld.n(), mld.m());
+/// // at rest after moving up (command at the band's top edge), aim higher
+/// let (u_c, u_a) = (0.52, 0.5);
+/// let (mut h, mut f) = (vec![0.0; n * n], vec![0.0; n]);
+/// let h_g = [2.0, 0.5, 0.5, 1.0];
+/// let f_g = [-0.2, -0.1];
+/// mld.cost_to(&h_g, &f_g, 1.0, u_c, u_a, 1e-3, 1e-6, &mut h, &mut f).unwrap();
+/// let mut s = BacklashModes::new(hc, 0.0, 1.0, w, du).unwrap();
+/// let p = ModeProblem::new(&h, &f, u_c, u_a);
+/// assert_eq!(s.solve(&p, Some(&[Mode::Up, Mode::Stay])).unwrap(), ModeStatus::Optimal);
+/// assert_eq!(s.modes().unwrap()[0], Mode::Up);
+/// // x = [u_c, u_a, δ↑, δ↓] satisfies the MLD rows
+/// let (mut a, mut b) = (vec![0.0; m * n], vec![0.0; m]);
+/// mld.rows_to(u_c, u_a, &mut a, &mut b).unwrap();
+/// let x = s.x().unwrap();
+/// for r in 0..m {
+///     let ax: f64 = (0..n).map(|j| a[r + j * m] * x[j]).sum();
+///     assert!(ax <= b[r] + 1e-12);
+/// }
+/// assert!(s.leaves() >= 1 && s.leaves() <= 9);
+/// ```
+#[derive(Clone, Debug)]
+pub struct BacklashModes {
+    hc: usize,
+    u_min: f64,
+    u_max: f64,
+    w: f64,
+    du_max: f64,
+    /// The leaves' QP for `hc >= 3` and its data (reduced `H`, `f`, the
+    /// difference rows, bounds).
+    qp: Option<QpSolver>,
+    qp_h: Vec<f64>,
+    qp_f: Vec<f64>,
+    qp_a: Vec<f64>,
+    qp_b: Vec<f64>,
+    qp_lb: Vec<f64>,
+    qp_ub: Vec<f64>,
+    x: [f64; N],
+    modes: [Mode; K],
+    objective: f64,
+    solved: bool,
+    leaves: usize,
+    pruned: usize,
+}
+
+impl BacklashModes {
+    /// `hc ∈ 1 ..= MAX_MODE_MOVES` moves, limits `[u_min, u_max]`, dead band
+    /// `w ∈ [0, u_max − u_min)`, command rate limit `du_max > 0` (may be
+    /// `INFINITY`) — the parameters of [`crate::BacklashMld::new`].
+    pub fn new(
+        hc: usize,
+        u_min: f64,
+        u_max: f64,
+        w: f64,
+        du_max: f64,
+    ) -> Result<Self, ModesError> {
+        if hc == 0 || hc > MAX_MODE_MOVES {
+            return Err(ModesError::Horizon { hc });
+        }
+        if !(u_min.is_finite() && u_max.is_finite() && u_min < u_max) {
+            return Err(ModesError::Limits);
+        }
+        if !(w.is_finite() && w >= 0.0 && w < u_max - u_min) {
+            return Err(ModesError::Parameter { what: "w" });
+        }
+        if du_max.is_nan() || du_max <= 0.0 {
+            return Err(ModesError::Parameter { what: "du_max" });
+        }
+        let m = hc * (hc - 1);
+        let qp = if hc > 2 {
+            Some(QpSolver::new(hc, m, QpSettings::default()).map_err(|_| {
+                ModesError::Parameter { what: "hc" }
+            })?)
+        } else {
+            None
+        };
+        Ok(Self {
+            hc,
+            u_min,
+            u_max,
+            w,
+            du_max,
+            qp,
+            qp_h: vec![0.0; hc * hc],
+            qp_f: vec![0.0; hc],
+            qp_a: vec![0.0; m * hc],
+            qp_b: vec![0.0; m],
+            qp_lb: vec![0.0; hc],
+            qp_ub: vec![0.0; hc],
+            x: [0.0; N],
+            modes: [Mode::Stay; K],
+            objective: f64::NAN,
+            solved: false,
+            leaves: 0,
+            pruned: 0,
+        })
+    }
+
+    /// Number of moves `hc`.
+    pub fn hc(&self) -> usize {
+        self.hc
+    }
+
+    /// Number of MIQP variables `4hc`.
+    pub fn n(&self) -> usize {
+        4 * self.hc
+    }
+
+    /// The MIQP optimum over every mode sequence (module doc), starting from
+    /// the `incumbent` sequence (`hc` modes, e.g. the previous sample's
+    /// shifted by one move) when given. `Err` for wrong lengths, non-finite
+    /// data, an asymmetric `H`, or a NaN / non-positive `du_a_max`, before
+    /// any work. Allocates nothing.
+    pub fn solve(
+        &mut self,
+        p: &ModeProblem<'_>,
+        incumbent: Option<&[Mode]>,
+    ) -> Result<ModeStatus, ModesError> {
+        self.validate(p, incumbent)?;
+        self.solved = false;
+        self.leaves = 0;
+        self.pruned = 0;
+        let hc = self.hc;
+        let count = 3usize.pow(hc as u32);
+        let first = incumbent.map(|seq| {
+            seq.iter().rev().fold(0, |code, m| {
+                3 * code + Mode::ALL.iter().position(|a| a == m).unwrap_or(0)
+            })
+        });
+        let mut best = f64::INFINITY;
+        let mut best_code = 0;
+        let mut best_z = [0.0; K];
+        let mut leaf = Leaf::EMPTY;
+        for step in 0..=count {
+            let code = match (step, first) {
+                (0, Some(c)) => c,
+                (0, None) => continue,
+                (s, Some(c)) if s - 1 == c => continue,
+                (s, _) => s - 1,
+            };
+            match self.leaf(p, code, best, &mut leaf) {
+                LeafOutcome::Solved(z, v) => {
+                    self.leaves += 1;
+                    if v < best {
+                        (best, best_code, best_z) = (v, code, z);
+                    }
+                }
+                LeafOutcome::Skipped => self.pruned += 1,
+                LeafOutcome::Status(s) => return Ok(s),
+            }
+        }
+        if best == f64::INFINITY {
+            return Ok(ModeStatus::Infeasible);
+        }
+        self.write_solution(p, best_code, &best_z);
+        Ok(ModeStatus::Optimal)
+    }
+
+    /// `x = [u_c, u_a, δ↑, δ↓]` after [`ModeStatus::Optimal`].
+    pub fn x(&self) -> Option<&[f64]> {
+        self.solved.then(|| &self.x[..self.n()])
+    }
+
+    /// The commands `u_c(0..hc)` after [`ModeStatus::Optimal`].
+    pub fn commands(&self) -> Option<&[f64]> {
+        self.solved.then(|| &self.x[..self.hc])
+    }
+
+    /// The outputs `u_a(0..hc)` after [`ModeStatus::Optimal`].
+    pub fn outputs(&self) -> Option<&[f64]> {
+        self.solved.then(|| &self.x[self.hc..2 * self.hc])
+    }
+
+    /// The optimal mode sequence after [`ModeStatus::Optimal`].
+    pub fn modes(&self) -> Option<&[Mode]> {
+        self.solved.then(|| &self.modes[..self.hc])
+    }
+
+    /// `½xᵀHx + fᵀx` at [`BacklashModes::x`] after [`ModeStatus::Optimal`].
+    pub fn objective(&self) -> Option<f64> {
+        self.solved.then_some(self.objective)
+    }
+
+    /// Leaves whose QP the last solve solved.
+    pub fn leaves(&self) -> usize {
+        self.leaves
+    }
+
+    /// Leaves the last solve skipped: empty, or bounded below by the best.
+    pub fn pruned(&self) -> usize {
+        self.pruned
+    }
+
+    fn validate(&self, p: &ModeProblem<'_>, incumbent: Option<&[Mode]>) -> Result<(), ModesError> {
+        let n = self.n();
+        let dim = |what, expected, got| {
+            if expected == got {
+                Ok(())
+            } else {
+                Err(ModesError::Dimension {
+                    what,
+                    expected,
+                    got,
+                })
+            }
+        };
+        dim("h", n * n, p.h.len())?;
+        dim("f", n, p.f.len())?;
+        if let Some(seq) = incumbent {
+            dim("incumbent", self.hc, seq.len())?;
+        }
+        if !p.h.iter().all(|v| v.is_finite()) {
+            return Err(ModesError::NonFinite { what: "h" });
+        }
+        if !p.f.iter().all(|v| v.is_finite()) {
+            return Err(ModesError::NonFinite { what: "f" });
+        }
+        if !(p.u_c_prev.is_finite() && p.u_a_prev.is_finite()) {
+            return Err(ModesError::NonFinite { what: "u_prev" });
+        }
+        if p.du_a_max.is_nan() || p.du_a_max <= 0.0 {
+            return Err(ModesError::Parameter { what: "du_a_max" });
+        }
+        let scale = p.h.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        for i in 0..n {
+            for j in 0..i {
+                if (p.h[i + j * n] - p.h[j + i * n]).abs() > 1e-10 * scale {
+                    return Err(ModesError::NotSymmetric { row: i, col: j });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The leaf of sequence `code` (base 3, move 0 least significant, digits
+    /// in [`Mode::ALL`] order): its constraints, its reduced QP, pruned
+    /// against `best` or solved.
+    fn leaf(&mut self, p: &ModeProblem<'_>, code: usize, best: f64, leaf: &mut Leaf) -> LeafOutcome {
+        if !self.constraints_to(p, code, leaf) {
+            return LeafOutcome::Skipped;
+        }
+        self.reduce(p, code, leaf);
+        if !leaf.c0.is_finite()
+            || !leaf.g_f[..self.hc].iter().all(|v| v.is_finite())
+            || !leaf.g_h[..self.hc]
+                .iter()
+                .all(|r| r[..self.hc].iter().all(|v| v.is_finite()))
+        {
+            return LeafOutcome::Status(ModeStatus::Numerical);
+        }
+        if self.hc <= 2 {
+            planar(self.hc, leaf, best)
+        } else {
+            self.general(leaf, best)
+        }
+    }
+
+    /// The bounds of leaf `code` into `leaf`; `false` when they are empty
+    /// on their face (a bound interval, or a "stay" from an output outside
+    /// the limits).
+    fn constraints_to(&self, p: &ModeProblem<'_>, code: usize, leaf: &mut Leaf) -> bool {
+        let (h, r) = (0.5 * self.w, self.u_max - self.u_min);
+        let du_a = p.du_a_max;
+        *leaf = Leaf::EMPTY;
+        let mut c = code;
+        for i in 0..self.hc {
+            let mode = Mode::ALL[c % 3];
+            c /= 3;
+            leaf.lo[i] = self.u_min;
+            leaf.hi[i] = self.u_max;
+            if i == 0 {
+                leaf.bound(0, p.u_c_prev - self.du_max, p.u_c_prev + self.du_max);
+            } else {
+                leaf.pair(i, i - 1, -self.du_max, self.du_max);
+            }
+            let prev = if i == 0 {
+                (NONE, p.u_a_prev)
+            } else {
+                (leaf.src[i - 1], leaf.off[i - 1])
+            };
+            match mode {
+                Mode::Stay => {
+                    leaf.relative(i, prev, -h, h);
+                    (leaf.src[i], leaf.off[i]) = prev;
+                    if prev.0 == NONE && !(prev.1 >= self.u_min && prev.1 <= self.u_max) {
+                        return false;
+                    }
+                }
+                Mode::Up | Mode::Down => {
+                    let s = if mode == Mode::Up { 1.0 } else { -1.0 };
+                    // u_a(i) = z_i − s·h in the limits, moved by 0 … du_a
+                    leaf.bound(i, self.u_min + s * h, self.u_max + s * h);
+                    if s > 0.0 {
+                        leaf.relative(i, prev, h, h + du_a);
+                    } else {
+                        leaf.relative(i, prev, -h - du_a, -h);
+                    }
+                    if prev.0 == NONE {
+                        // the MLD's big-M rows |u_c − u_a(i−1)|, |Δu_a| <= R
+                        let ua = prev.1;
+                        leaf.bound(i, ua - r, ua + r);
+                        leaf.bound(i, ua - r + s * h, ua + r + s * h);
+                    }
+                    (leaf.src[i], leaf.off[i]) = (i, -s * h);
+                }
+            }
+            if !(leaf.lo[i] <= leaf.hi[i]) {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// `x = T z + t` of leaf `code` and its QP `G = TᵀHT`, `g = Tᵀ(f + Ht)`,
+    /// `c0 = ½tᵀHt + fᵀt`.
+    fn reduce(&self, p: &ModeProblem<'_>, code: usize, leaf: &mut Leaf) {
+        let (hc, n) = (self.hc, self.n());
+        let mut c = code;
+        for i in 0..hc {
+            leaf.col[i] = i;
+            leaf.t[i] = 0.0;
+            leaf.col[hc + i] = leaf.src[i];
+            leaf.t[hc + i] = leaf.off[i];
+            let (up, down) = Mode::ALL[c % 3].binaries();
+            c /= 3;
+            leaf.t[2 * hc + i] = up;
+            leaf.t[3 * hc + i] = down;
+        }
+        let mut ht = [0.0; N];
+        for (l, &tl) in leaf.t[..n].iter().enumerate() {
+            if tl != 0.0 {
+                let hl = &p.h[l * n..(l + 1) * n];
+                for k in 0..n {
+                    ht[k] += hl[k] * tl;
+                }
+            }
+        }
+        leaf.c0 = (0..n).map(|k| leaf.t[k] * (0.5 * ht[k] + p.f[k])).sum();
+        leaf.g_h = [[0.0; K]; K];
+        leaf.g_f = [0.0; K];
+        for l in 0..2 * hc {
+            let q = leaf.col[l];
+            if q == NONE {
+                continue;
+            }
+            leaf.g_f[q] += p.f[l] + ht[l];
+            let hl = &p.h[l * n..(l + 1) * n];
+            for k in 0..2 * hc {
+                let pk = leaf.col[k];
+                if pk != NONE && pk <= q {
+                    leaf.g_h[pk][q] += hl[k];
+                }
+            }
+        }
+        for q in 0..hc {
+            for pk in 0..q {
+                leaf.g_h[q][pk] = leaf.g_h[pk][q];
+            }
+        }
+    }
+
+    /// A leaf with `3 <= hc`: the unconstrained minimiser by Cholesky, else
+    /// the QP over the bounds and difference rows.
+    fn general(&mut self, leaf: &Leaf, best: f64) -> LeafOutcome {
+        let k = self.hc;
+        let mut l = [[0.0; K]; K];
+        let tol = 1e-13 * (0..k).fold(0.0f64, |s, i| s.max(leaf.g_h[i][i].abs()));
+        for j in 0..k {
+            let d = leaf.g_h[j][j] - (0..j).map(|t| l[j][t] * l[j][t]).sum::<f64>();
+            if !(d > tol) {
+                return LeafOutcome::Status(ModeStatus::NotConvex);
+            }
+            l[j][j] = d.sqrt();
+            for i in j + 1..k {
+                let s = leaf.g_h[i][j] - (0..j).map(|t| l[i][t] * l[j][t]).sum::<f64>();
+                l[i][j] = s / l[j][j];
+            }
+        }
+        // z = −G⁻¹g: L y = −g, Lᵀ z = y
+        let mut z = [0.0; K];
+        for i in 0..k {
+            let s = -leaf.g_f[i] - (0..i).map(|t| l[i][t] * z[t]).sum::<f64>();
+            z[i] = s / l[i][i];
+        }
+        for i in (0..k).rev() {
+            let s = z[i] - (i + 1..k).map(|t| l[t][i] * z[t]).sum::<f64>();
+            z[i] = s / l[i][i];
+        }
+        let v = leaf.value(k, &z);
+        if v >= best {
+            return LeafOutcome::Skipped;
+        }
+        if leaf.feasible(k, &z) {
+            return LeafOutcome::Solved(z, v);
+        }
+        let mut m = 0;
+        for i in 0..k {
+            for j in 0..i {
+                m += usize::from(leaf.du[i][j].is_finite()) + usize::from(leaf.dl[i][j].is_finite());
+            }
+        }
+        self.qp_a[..m * k].fill(0.0);
+        let mut r = 0;
+        for i in 0..k {
+            self.qp_f[i] = leaf.g_f[i];
+            self.qp_lb[i] = leaf.lo[i];
+            self.qp_ub[i] = leaf.hi[i];
+            for j in 0..k {
+                self.qp_h[i + j * k] = leaf.g_h[i][j];
+            }
+            for j in 0..i {
+                if leaf.du[i][j].is_finite() {
+                    self.qp_a[r + i * m] = 1.0;
+                    self.qp_a[r + j * m] = -1.0;
+                    self.qp_b[r] = leaf.du[i][j];
+                    r += 1;
+                }
+                if leaf.dl[i][j].is_finite() {
+                    self.qp_a[r + i * m] = -1.0;
+                    self.qp_a[r + j * m] = 1.0;
+                    self.qp_b[r] = -leaf.dl[i][j];
+                    r += 1;
+                }
+            }
+        }
+        let problem = QpProblem::new(&self.qp_h, &self.qp_f)
+            .with_inequalities(&self.qp_a[..m * k], &self.qp_b[..m])
+            .with_bounds(&self.qp_lb, &self.qp_ub);
+        let Some(qp) = self.qp.as_mut() else {
+            return LeafOutcome::Status(ModeStatus::Numerical);
+        };
+        match qp.solve(&problem, WarmStart::Cold) {
+            Ok(QpStatus::Optimal) => match qp.solution() {
+                Some(sol) => {
+                    z[..k].copy_from_slice(sol);
+                    let v = leaf.value(k, &z);
+                    LeafOutcome::Solved(z, v)
+                }
+                None => LeafOutcome::Status(ModeStatus::Numerical),
+            },
+            Ok(QpStatus::PrimalInfeasible) => LeafOutcome::Skipped,
+            Ok(QpStatus::NotConvex) => LeafOutcome::Status(ModeStatus::NotConvex),
+            Ok(QpStatus::IterationLimit) | Err(_) => LeafOutcome::Status(ModeStatus::Numerical),
+        }
+    }
+
+    /// `x` of sequence `code` at commands `z`, its modes and objective.
+    fn write_solution(&mut self, p: &ModeProblem<'_>, code: usize, z: &[f64; K]) {
+        let (hc, n) = (self.hc, self.n());
+        let (h, mut c) = (0.5 * self.w, code);
+        let mut ua = p.u_a_prev;
+        for i in 0..hc {
+            let mode = Mode::ALL[c % 3];
+            c /= 3;
+            self.modes[i] = mode;
+            ua = match mode {
+                Mode::Stay => ua,
+                Mode::Up => z[i] - h,
+                Mode::Down => z[i] + h,
+            };
+            let (up, down) = mode.binaries();
+            self.x[i] = z[i];
+            self.x[hc + i] = ua;
+            self.x[2 * hc + i] = up;
+            self.x[3 * hc + i] = down;
+        }
+        self.objective = (0..n)
+            .map(|k| {
+                let hx: f64 = (0..n).map(|l| p.h[k + l * n] * self.x[l]).sum();
+                self.x[k] * (0.5 * hx + p.f[k])
+            })
+            .sum();
+        self.solved = true;
+    }
+}
+
+/// A leaf with `hc <= 2` in closed form (module doc): the unconstrained
+/// minimiser when it is feasible, else the best edge minimiser.
+fn planar(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
+    let g = &leaf.g_h;
+    let (a, b, c) = (g[0][0], g[0][1], g[1][1]);
+    let scale = a.abs() + c.abs();
+    let det = a * c - b * b;
+    if a < -1e-14 * scale || c < -1e-14 * scale || det < -1e-10 * (a * c).abs().max(b * b) {
+        return LeafOutcome::Status(ModeStatus::NotConvex);
+    }
+    if k == 2 {
+        if !(leaf.dl[1][0] <= leaf.du[1][0]
+            && leaf.dl[1][0] <= leaf.hi[1] - leaf.lo[0]
+            && leaf.lo[1] - leaf.hi[0] <= leaf.du[1][0])
+        {
+            return LeafOutcome::Skipped;
+        }
+        if a > 0.0 && det > 0.0 {
+            let (g0, g1) = (leaf.g_f[0], leaf.g_f[1]);
+            let z = pad([(b * g1 - c * g0) / det, (b * g0 - a * g1) / det]);
+            let v = leaf.value(2, &z);
+            if v >= best {
+                return LeafOutcome::Skipped;
+            }
+            if leaf.feasible(2, &z) {
+                return LeafOutcome::Solved(z, v);
+            }
+        }
+    } else {
+        // one command: the segment [lo, hi] is its own edge
+        let (z, v) = edge(leaf, 1, [0.0, 0.0], [1.0, 0.0], leaf.lo[0], leaf.hi[0]);
+        return if v < best {
+            LeafOutcome::Solved(z, v)
+        } else {
+            LeafOutcome::Skipped
+        };
+    }
+    let (lo, hi, dl, du) = (leaf.lo, leaf.hi, leaf.dl[1][0], leaf.du[1][0]);
+    let mut out = ([0.0; K], f64::INFINITY);
+    let mut consider = |p0: [f64; 2], dir: [f64; 2], tl: f64, tu: f64| {
+        if tl <= tu && p0.iter().all(|v| v.is_finite()) {
+            let (z, v) = edge(leaf, 2, p0, dir, tl, tu);
+            if v < out.1 {
+                out = (z, v);
+            }
+        }
+    };
+    for v in [lo[0], hi[0]] {
+        consider([v, 0.0], [0.0, 1.0], lo[1].max(v + dl), hi[1].min(v + du));
+    }
+    for v in [lo[1], hi[1]] {
+        consider([0.0, v], [1.0, 0.0], lo[0].max(v - du), hi[0].min(v - dl));
+    }
+    for d in [dl, du] {
+        consider([0.0, d], [1.0, 1.0], lo[0].max(lo[1] - d), hi[0].min(hi[1] - d));
+    }
+    if out.1 < best {
+        LeafOutcome::Solved(out.0, out.1)
+    } else {
+        LeafOutcome::Skipped
+    }
+}
+
+fn pad(z: [f64; 2]) -> [f64; K] {
+    let mut out = [0.0; K];
+    out[..2].copy_from_slice(&z);
+    out
+}
+
+/// The minimiser of the leaf's QP on `z = p0 + s·dir`, `s ∈ [tl, tu]`
+/// (finite, `tl <= tu`), and its value; on a flat edge the lower end.
+fn edge(leaf: &Leaf, k: usize, p0: [f64; 2], dir: [f64; 2], tl: f64, tu: f64) -> ([f64; K], f64) {
+    let g = &leaf.g_h;
+    let gd = |r: usize| g[r][0] * dir[0] + g[r][1] * dir[1];
+    let gp = |r: usize| g[r][0] * p0[0] + g[r][1] * p0[1] + leaf.g_f[r];
+    let (mut aa, mut bb) = (0.0, 0.0);
+    for r in 0..k {
+        aa += dir[r] * gd(r);
+        bb += dir[r] * gp(r);
+    }
+    let at = |s: f64| pad([p0[0] + s * dir[0], p0[1] + s * dir[1]]);
+    let s = if aa > 0.0 {
+        (-bb / aa).clamp(tl, tu)
+    } else {
+        let (zl, zu) = (at(tl), at(tu));
+        if leaf.value(k, &zu) < leaf.value(k, &zl) {
+            tu
+        } else {
+            tl
+        }
+    };
+    let z = at(s);
+    (z, leaf.value(k, &z))
+}
