@@ -469,9 +469,9 @@ impl Rank1Projection {
                     self.trial[i] = self.x[i] + t * self.delta[i];
                 }
                 if self.cost_change_of_trial(w) <= 0.0 {
+                    // Not balanced between steps: the steps are orthogonal
+                    // to the gauge, so |b| / |d| drifts only to second order.
                     self.accept_trial(theta_hat);
-                    // Balancing leaves θ, r and W r unchanged.
-                    balance(&mut self.x, self.na, self.nb);
                     accepted = true;
                     break;
                 }
@@ -480,6 +480,7 @@ impl Rank1Projection {
             last_step = t * full;
             self.warm = true;
             if !accepted && !reuse {
+                balance(&mut self.x, self.na, self.nb);
                 return ProjectionStatus::Stalled { iterations: it };
             }
             // A reused factor that needed backtracking models the cost
@@ -487,6 +488,7 @@ impl Rank1Projection {
             previous = if reuse && t < 1.0 { 0.0 } else { last_step };
         }
         self.warm = true;
+        balance(&mut self.x, self.na, self.nb);
         ProjectionStatus::MaxIterations {
             iterations: settings.max_iterations,
             last_step,
@@ -529,16 +531,16 @@ impl Rank1Projection {
     /// and does not increase the cost; a step below the tolerance is left out.
     fn finish(&mut self, short: bool, theta_hat: &[f64], w: &[f64]) {
         self.warm = true;
-        if short {
-            return;
+        if !short {
+            for i in 0..self.m() {
+                self.trial[i] = self.x[i] + self.delta[i];
+            }
+            if self.cost_change_of_trial(w) <= 0.0 {
+                self.accept_trial(theta_hat);
+            }
         }
-        for i in 0..self.m() {
-            self.trial[i] = self.x[i] + self.delta[i];
-        }
-        if self.cost_change_of_trial(w) <= 0.0 {
-            self.accept_trial(theta_hat);
-            balance(&mut self.x, self.na, self.nb);
-        }
+        // Balancing leaves θ, r and W r unchanged.
+        balance(&mut self.x, self.na, self.nb);
     }
 
     /// `g = JᵀW r` at the current iterate.
