@@ -404,13 +404,7 @@ impl BacklashModes {
     /// `hc ∈ 1 ..= MAX_MODE_MOVES` moves, limits `[u_min, u_max]`, dead band
     /// `w ∈ [0, u_max − u_min)`, command rate limit `du_max > 0` (may be
     /// `INFINITY`) — the parameters of [`crate::BacklashMld::new`].
-    pub fn new(
-        hc: usize,
-        u_min: f64,
-        u_max: f64,
-        w: f64,
-        du_max: f64,
-    ) -> Result<Self, ModesError> {
+    pub fn new(hc: usize, u_min: f64, u_max: f64, w: f64, du_max: f64) -> Result<Self, ModesError> {
         if hc == 0 || hc > MAX_MODE_MOVES {
             return Err(ModesError::Horizon { hc });
         }
@@ -425,9 +419,10 @@ impl BacklashModes {
         }
         let m = hc * (hc - 1);
         let qp = if hc > 2 {
-            Some(QpSolver::new(hc, m, QpSettings::default()).map_err(|_| {
-                ModesError::Parameter { what: "hc" }
-            })?)
+            Some(
+                QpSolver::new(hc, m, QpSettings::default())
+                    .map_err(|_| ModesError::Parameter { what: "hc" })?,
+            )
         } else {
             None
         };
@@ -592,7 +587,13 @@ impl BacklashModes {
     /// The leaf of sequence `code` (base 3, move 0 least significant, digits
     /// in [`Mode::ALL`] order): its constraints, its reduced QP, pruned
     /// against `best` or solved.
-    fn leaf(&mut self, p: &ModeProblem<'_>, code: usize, best: f64, leaf: &mut Leaf) -> LeafOutcome {
+    fn leaf(
+        &mut self,
+        p: &ModeProblem<'_>,
+        code: usize,
+        best: f64,
+        leaf: &mut Leaf,
+    ) -> LeafOutcome {
         if !self.constraints_to(p, code, leaf) {
             return LeafOutcome::Skipped;
         }
@@ -661,7 +662,7 @@ impl BacklashModes {
                     (leaf.src[i], leaf.off[i]) = (i, -s * h);
                 }
             }
-            if !(leaf.lo[i] <= leaf.hi[i]) {
+            if leaf.lo[i] > leaf.hi[i] {
                 return false;
             }
         }
@@ -724,7 +725,7 @@ impl BacklashModes {
         let tol = 1e-13 * (0..k).fold(0.0f64, |s, i| s.max(leaf.g_h[i][i].abs()));
         for j in 0..k {
             let d = leaf.g_h[j][j] - (0..j).map(|t| l[j][t] * l[j][t]).sum::<f64>();
-            if !(d > tol) {
+            if d.is_nan() || d <= tol {
                 return LeafOutcome::Status(ModeStatus::NotConvex);
             }
             l[j][j] = d.sqrt();
@@ -753,7 +754,8 @@ impl BacklashModes {
         let mut m = 0;
         for i in 0..k {
             for j in 0..i {
-                m += usize::from(leaf.du[i][j].is_finite()) + usize::from(leaf.dl[i][j].is_finite());
+                m +=
+                    usize::from(leaf.du[i][j].is_finite()) + usize::from(leaf.dl[i][j].is_finite());
             }
         }
         self.qp_a[..m * k].fill(0.0);
@@ -885,7 +887,12 @@ fn planar(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
         consider([0.0, v], [1.0, 0.0], lo[0].max(v - du), hi[0].min(v - dl));
     }
     for d in [dl, du] {
-        consider([0.0, d], [1.0, 1.0], lo[0].max(lo[1] - d), hi[0].min(hi[1] - d));
+        consider(
+            [0.0, d],
+            [1.0, 1.0],
+            lo[0].max(lo[1] - d),
+            hi[0].min(hi[1] - d),
+        );
     }
     if out.1 < best {
         LeafOutcome::Solved(out.0, out.1)

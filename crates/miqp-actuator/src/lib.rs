@@ -73,7 +73,9 @@ pub use actuator::{
     amplitude_rate_rows_to, Actuator, ActuatorError, Backlash, RateLimit, Saturation,
 };
 pub use backlash_mld::{BacklashMld, ROWS_PER_MOVE};
-pub use backlash_modes::{BacklashModes, Mode, ModeProblem, ModeStatus, ModesError, MAX_MODE_MOVES};
+pub use backlash_modes::{
+    BacklashModes, Mode, ModeProblem, ModeStatus, ModesError, MAX_MODE_MOVES,
+};
 pub use branch_and_bound::{MiqpError, MiqpSettings, MiqpSolver, MiqpStatus, MAX_BINARIES};
 pub use clarabel_backend::{ClarabelQp, ClarabelSettings};
 pub use dual_active_set::{QpSettings, QpSolver};

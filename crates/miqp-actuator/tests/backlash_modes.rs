@@ -9,13 +9,15 @@
 #![allow(clippy::needless_range_loop)]
 
 use miqp_actuator::{
-    BacklashMld, BacklashModes, ClarabelQp, ClarabelSettings, MiqpSettings, MiqpSolver,
-    MiqpStatus, Mode, ModeProblem, ModeStatus, ModesError, QpBackend, QpProblem, QpSettings,
-    QpSolver, QpStatus, WarmStart,
+    BacklashMld, BacklashModes, MiqpSettings, MiqpSolver, MiqpStatus, Mode, ModeProblem,
+    ModeStatus, ModesError, QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart,
 };
 use proptest::prelude::*;
 
 mod support;
+
+#[global_allocator]
+static GLOBAL: alloc_count::Counting = alloc_count::Counting;
 use support::{random_spd, Rng};
 
 struct Instance {
@@ -87,10 +89,12 @@ fn instance(seed: u64, hc: usize, consistent: bool, rho: Option<f64>) -> Instanc
     let (n, m) = (mld.n(), mld.m());
     let h_g = random_spd(&mut r, hc, hc + 2, 0.2);
     let f_g: Vec<f64> = (0..hc).map(|_| 2.0 * r.normal()).collect();
-    let k = if r.uniform() < 0.1 {
+    // K = 0 leaves the u_a block of H zero, which the generic QP refuses
+    // (not positive definite); only the ρ = 0 instances (Clarabel) have it
+    let k = if rho.is_none() && r.uniform() < 0.2 {
         0.0
     } else {
-        3.0 * (2.0 * r.uniform() - 1.0)
+        (0.05 + 2.95 * r.uniform()) * if r.uniform() < 0.5 { -1.0 } else { 1.0 }
     };
     let eps = 1e-6;
     let (mut h, mut f) = (vec![0.0; n * n], vec![0.0; n]);
@@ -102,8 +106,10 @@ fn instance(seed: u64, hc: usize, consistent: bool, rho: Option<f64>) -> Instanc
             let (mut h2, mut f2) = (vec![0.0; n * n], vec![0.0; n]);
             mld.cost_to(&h_g, &f_g, k, u_c_prev, u_a_prev, 1.0, eps, &mut h, &mut f)
                 .unwrap();
-            mld.cost_to(&h_g, &f_g, k, u_c_prev, u_a_prev, 2.0, eps, &mut h2, &mut f2)
-                .unwrap();
+            mld.cost_to(
+                &h_g, &f_g, k, u_c_prev, u_a_prev, 2.0, eps, &mut h2, &mut f2,
+            )
+            .unwrap();
             for (a, b) in h.iter_mut().zip(&h2).chain(f.iter_mut().zip(&f2)) {
                 *a = 2.0 * *a - b;
             }
@@ -255,19 +261,91 @@ fn arbitrary_states_include_infeasible_ones() {
     assert!(seen.0 > 20 && seen.1 > 20, "{seen:?}");
 }
 
+/// The minimum over the `4^hc` fixings by Clarabel directly (the crate's
+/// Clarabel backend, like the dense QP, refuses a semidefinite `H`).
+fn enumerate_clarabel(d: &Instance) -> Option<f64> {
+    use clarabel::algebra::CscMatrix;
+    use clarabel::solver::{
+        DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
+    };
+    let (n, m) = (d.mld.n(), d.mld.m());
+    let mut bins = vec![0; 2 * d.hc];
+    d.mld.binaries_to(&mut bins);
+    let (mut pi, mut pj, mut pv) = (vec![], vec![], vec![]);
+    for j in 0..n {
+        for i in 0..=j {
+            if d.h[i + j * n] != 0.0 {
+                pi.push(i);
+                pj.push(j);
+                pv.push(d.h[i + j * n]);
+            }
+        }
+    }
+    let pm = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+    let mut best: Option<f64> = None;
+    for mask in 0..1u32 << bins.len() {
+        // rows: the fixed binaries (zero cone), then A x <= b and the bounds
+        let (mut ti, mut tj, mut tv, mut rhs) = (vec![], vec![], vec![], vec![]);
+        for (t, &i) in bins.iter().enumerate() {
+            ti.push(rhs.len());
+            tj.push(i);
+            tv.push(1.0);
+            rhs.push((mask >> t & 1) as f64);
+        }
+        let me = rhs.len();
+        for r in 0..m {
+            for j in 0..n {
+                if d.a[r + j * m] != 0.0 {
+                    ti.push(rhs.len());
+                    tj.push(j);
+                    tv.push(d.a[r + j * m]);
+                }
+            }
+            rhs.push(d.b[r]);
+        }
+        for i in 0..2 * d.hc {
+            for (sign, v) in [(-1.0, -d.lb[i]), (1.0, d.ub[i])] {
+                ti.push(rhs.len());
+                tj.push(i);
+                tv.push(sign);
+                rhs.push(v);
+            }
+        }
+        let rows = rhs.len();
+        let a = CscMatrix::new_from_triplets(rows, n, ti, tj, tv);
+        let cones = [ZeroConeT(me), NonnegativeConeT(rows - me)];
+        let settings = DefaultSettings {
+            verbose: false,
+            ..DefaultSettings::default()
+        };
+        let mut solver = DefaultSolver::new(&pm, &d.f, &a, &rhs, &cones, settings).unwrap();
+        solver.solve();
+        if solver.solution.status == SolverStatus::Solved {
+            let o = solver.solution.obj_val;
+            best = Some(best.map_or(o, |b: f64| b.min(o)));
+        }
+    }
+    best
+}
+
 #[test]
 fn semidefinite_cost_agrees_with_clarabel_enumeration() {
     // ρ = 0: a "stay" move leaves its command out of the cost; the leaf is
-    // only semidefinite and the generic QP refuses it, Clarabel does not
-    let mut cla = ClarabelQp::new(ClarabelSettings::default());
+    // only semidefinite (and with K = 0 so is every leaf)
     for seed in 0..40 {
         let d = instance(seed, 2, true, None);
-        let best = enumerate(&d, &mut cla).unwrap();
+        let best = enumerate_clarabel(&d).unwrap();
         let mut s = d.modes();
-        assert_eq!(s.solve(&d.mode_problem(), None).unwrap(), ModeStatus::Optimal);
+        assert_eq!(
+            s.solve(&d.mode_problem(), None).unwrap(),
+            ModeStatus::Optimal
+        );
         check_point(&d, &s);
         let o = s.objective().unwrap();
-        assert!((o - best).abs() <= 1e-7 * (1.0 + d.scale()), "{o} {best}");
+        assert!(
+            (o - best).abs() <= 1e-7 * (1.0 + d.scale()),
+            "{seed}: {o} {best}"
+        );
     }
 }
 
@@ -278,13 +356,30 @@ fn stay_stay_is_optimal_at_the_set_point() {
     let (n, m) = (mld.n(), mld.m());
     let (u_c, u_a) = (0.52, 0.5);
     let (mut h, mut f) = (vec![0.0; n * n], vec![0.0; n]);
-    mld.cost_to(&[2.0, 0.5, 0.5, 1.0], &[0.0, 0.0], 1.0, u_c, u_a, 1e-3, 1e-6, &mut h, &mut f)
-        .unwrap();
+    mld.cost_to(
+        &[2.0, 0.5, 0.5, 1.0],
+        &[0.0, 0.0],
+        1.0,
+        u_c,
+        u_a,
+        1e-3,
+        1e-6,
+        &mut h,
+        &mut f,
+    )
+    .unwrap();
     let mut s = BacklashModes::new(2, 0.0, 1.0, 0.04, 0.05).unwrap();
     let p = ModeProblem::new(&h, &f, u_c, u_a);
-    assert_eq!(s.solve(&p, Some(&[Mode::Stay, Mode::Stay])).unwrap(), ModeStatus::Optimal);
+    assert_eq!(
+        s.solve(&p, Some(&[Mode::Stay, Mode::Stay])).unwrap(),
+        ModeStatus::Optimal
+    );
     assert_eq!(s.modes().unwrap(), &[Mode::Stay, Mode::Stay]);
-    assert!(s.commands().unwrap().iter().all(|&c| (c - u_c).abs() < 1e-12));
+    assert!(s
+        .commands()
+        .unwrap()
+        .iter()
+        .all(|&c| (c - u_c).abs() < 1e-12));
     assert!(s.outputs().unwrap().iter().all(|&a| a == u_a));
     // the other eight leaves are bounded below by the incumbent (J = 0) or empty
     assert_eq!((s.leaves(), s.pruned()), (1, 8));
@@ -292,7 +387,9 @@ fn stay_stay_is_optimal_at_the_set_point() {
     mld.rows_to(u_c, u_a, &mut a, &mut b).unwrap();
     let (mut lb, mut ub) = (vec![0.0; n], vec![0.0; n]);
     mld.bounds_to(&mut lb, &mut ub).unwrap();
-    let q = QpProblem::new(&h, &f).with_inequalities(&a, &b).with_bounds(&lb, &ub);
+    let q = QpProblem::new(&h, &f)
+        .with_inequalities(&a, &b)
+        .with_bounds(&lb, &ub);
     assert!(q.max_violation(s.x().unwrap()) <= 1e-15);
 }
 
@@ -326,14 +423,21 @@ fn output_rate_limit_agrees_with_the_rows_added_to_the_mld() {
                 b[r_dn] = du_a;
             }
         }
-        let q = QpProblem::new(&d.h, &d.f).with_inequalities(&a, &b).with_bounds(&d.lb, &d.ub);
+        let q = QpProblem::new(&d.h, &d.f)
+            .with_inequalities(&a, &b)
+            .with_bounds(&d.lb, &d.ub);
         let mut bins = [0; 4];
         d.mld.binaries_to(&mut bins);
         let mut bb = tight_miqp(n, m2);
         let generic = bb.solve(&q, &bins, None).unwrap();
         let mut s = d.modes();
-        let status = s.solve(&d.mode_problem().with_output_rate(du_a), None).unwrap();
-        assert_eq!(generic == MiqpStatus::Optimal, status == ModeStatus::Optimal);
+        let status = s
+            .solve(&d.mode_problem().with_output_rate(du_a), None)
+            .unwrap();
+        assert_eq!(
+            generic == MiqpStatus::Optimal,
+            status == ModeStatus::Optimal
+        );
         if status == ModeStatus::Optimal {
             assert!(q.max_violation(s.x().unwrap()) <= 1e-12);
             let (o, g) = (s.objective().unwrap(), bb.objective().unwrap());
@@ -366,47 +470,115 @@ fn an_indefinite_leaf_is_reported_not_convex() {
 #[test]
 fn bad_input_is_an_error_before_any_work() {
     use ModesError::*;
-    assert_eq!(BacklashModes::new(0, 0.0, 1.0, 0.1, 0.1).unwrap_err(), Horizon { hc: 0 });
-    assert_eq!(BacklashModes::new(5, 0.0, 1.0, 0.1, 0.1).unwrap_err(), Horizon { hc: 5 });
-    assert_eq!(BacklashModes::new(2, 1.0, 1.0, 0.1, 0.1).unwrap_err(), Limits);
-    assert_eq!(BacklashModes::new(2, 0.0, f64::NAN, 0.1, 0.1).unwrap_err(), Limits);
-    assert_eq!(BacklashModes::new(2, 0.0, 1.0, 1.0, 0.1).unwrap_err(), Parameter { what: "w" });
-    assert_eq!(BacklashModes::new(2, 0.0, 1.0, -0.1, 0.1).unwrap_err(), Parameter { what: "w" });
-    assert_eq!(BacklashModes::new(2, 0.0, 1.0, 0.1, 0.0).unwrap_err(), Parameter { what: "du_max" });
-    assert_eq!(BacklashModes::new(2, 0.0, 1.0, 0.1, f64::NAN).unwrap_err(), Parameter { what: "du_max" });
+    assert_eq!(
+        BacklashModes::new(0, 0.0, 1.0, 0.1, 0.1).unwrap_err(),
+        Horizon { hc: 0 }
+    );
+    assert_eq!(
+        BacklashModes::new(5, 0.0, 1.0, 0.1, 0.1).unwrap_err(),
+        Horizon { hc: 5 }
+    );
+    assert_eq!(
+        BacklashModes::new(2, 1.0, 1.0, 0.1, 0.1).unwrap_err(),
+        Limits
+    );
+    assert_eq!(
+        BacklashModes::new(2, 0.0, f64::NAN, 0.1, 0.1).unwrap_err(),
+        Limits
+    );
+    assert_eq!(
+        BacklashModes::new(2, 0.0, 1.0, 1.0, 0.1).unwrap_err(),
+        Parameter { what: "w" }
+    );
+    assert_eq!(
+        BacklashModes::new(2, 0.0, 1.0, -0.1, 0.1).unwrap_err(),
+        Parameter { what: "w" }
+    );
+    assert_eq!(
+        BacklashModes::new(2, 0.0, 1.0, 0.1, 0.0).unwrap_err(),
+        Parameter { what: "du_max" }
+    );
+    assert_eq!(
+        BacklashModes::new(2, 0.0, 1.0, 0.1, f64::NAN).unwrap_err(),
+        Parameter { what: "du_max" }
+    );
     let mut s = BacklashModes::new(2, 0.0, 1.0, 0.04, 0.05).unwrap();
     let mut h = vec![0.0; 64];
     for i in 0..8 {
         h[i + 8 * i] = 1.0;
     }
     let f = vec![0.0; 8];
-    assert_eq!(s.solve(&ModeProblem::new(&h, &f, 0.5, 0.5), None).unwrap(), ModeStatus::Optimal);
+    assert_eq!(
+        s.solve(&ModeProblem::new(&h, &f, 0.5, 0.5), None).unwrap(),
+        ModeStatus::Optimal
+    );
     let e = |s: &mut BacklashModes, p: ModeProblem<'_>, inc: Option<&[Mode]>| {
         s.solve(&p, inc).unwrap_err()
     };
-    assert_eq!(e(&mut s, ModeProblem::new(&h[..63], &f, 0.5, 0.5), None), Dimension { what: "h", expected: 64, got: 63 });
-    assert_eq!(e(&mut s, ModeProblem::new(&h, &f[..7], 0.5, 0.5), None), Dimension { what: "f", expected: 8, got: 7 });
     assert_eq!(
-        e(&mut s, ModeProblem::new(&h, &f, 0.5, 0.5), Some(&[Mode::Up])),
-        Dimension { what: "incumbent", expected: 2, got: 1 }
+        e(&mut s, ModeProblem::new(&h[..63], &f, 0.5, 0.5), None),
+        Dimension {
+            what: "h",
+            expected: 64,
+            got: 63
+        }
+    );
+    assert_eq!(
+        e(&mut s, ModeProblem::new(&h, &f[..7], 0.5, 0.5), None),
+        Dimension {
+            what: "f",
+            expected: 8,
+            got: 7
+        }
+    );
+    assert_eq!(
+        e(
+            &mut s,
+            ModeProblem::new(&h, &f, 0.5, 0.5),
+            Some(&[Mode::Up])
+        ),
+        Dimension {
+            what: "incumbent",
+            expected: 2,
+            got: 1
+        }
     );
     let mut hn = h.clone();
     hn[9] = f64::INFINITY;
-    assert_eq!(e(&mut s, ModeProblem::new(&hn, &f, 0.5, 0.5), None), NonFinite { what: "h" });
+    assert_eq!(
+        e(&mut s, ModeProblem::new(&hn, &f, 0.5, 0.5), None),
+        NonFinite { what: "h" }
+    );
     let mut fnan = f.clone();
     fnan[3] = f64::NAN;
-    assert_eq!(e(&mut s, ModeProblem::new(&h, &fnan, 0.5, 0.5), None), NonFinite { what: "f" });
-    assert_eq!(e(&mut s, ModeProblem::new(&h, &f, f64::NAN, 0.5), None), NonFinite { what: "u_prev" });
-    assert_eq!(e(&mut s, ModeProblem::new(&h, &f, 0.5, f64::INFINITY), None), NonFinite { what: "u_prev" });
+    assert_eq!(
+        e(&mut s, ModeProblem::new(&h, &fnan, 0.5, 0.5), None),
+        NonFinite { what: "f" }
+    );
+    assert_eq!(
+        e(&mut s, ModeProblem::new(&h, &f, f64::NAN, 0.5), None),
+        NonFinite { what: "u_prev" }
+    );
+    assert_eq!(
+        e(&mut s, ModeProblem::new(&h, &f, 0.5, f64::INFINITY), None),
+        NonFinite { what: "u_prev" }
+    );
     for bad in [0.0, -1.0, f64::NAN] {
         assert_eq!(
-            e(&mut s, ModeProblem::new(&h, &f, 0.5, 0.5).with_output_rate(bad), None),
+            e(
+                &mut s,
+                ModeProblem::new(&h, &f, 0.5, 0.5).with_output_rate(bad),
+                None
+            ),
             Parameter { what: "du_a_max" }
         );
     }
     let mut ha = h.clone();
     ha[1] = 0.5; // H_10 without H_01
-    assert_eq!(e(&mut s, ModeProblem::new(&ha, &f, 0.5, 0.5), None), NotSymmetric { row: 1, col: 0 });
+    assert_eq!(
+        e(&mut s, ModeProblem::new(&ha, &f, 0.5, 0.5), None),
+        NotSymmetric { row: 1, col: 0 }
+    );
     // the solution of the last successful solve is untouched by the errors
     assert!(s.objective().is_some());
 }
@@ -419,13 +591,51 @@ fn incumbent_first_prunes_leaves() {
     for seed in 0..100 {
         let d = instance(seed, 2, true, Some(1e-3));
         let mut s = d.modes();
-        assert_eq!(s.solve(&d.mode_problem(), None).unwrap(), ModeStatus::Optimal);
-        let (o, leaves, seq) = (s.objective().unwrap(), s.leaves(), s.modes().unwrap().to_vec());
-        assert_eq!(s.solve(&d.mode_problem(), Some(&seq)).unwrap(), ModeStatus::Optimal);
+        assert_eq!(
+            s.solve(&d.mode_problem(), None).unwrap(),
+            ModeStatus::Optimal
+        );
+        let (o, leaves, seq) = (
+            s.objective().unwrap(),
+            s.leaves(),
+            s.modes().unwrap().to_vec(),
+        );
+        assert_eq!(
+            s.solve(&d.mode_problem(), Some(&seq)).unwrap(),
+            ModeStatus::Optimal
+        );
         assert_eq!(s.objective().unwrap(), o);
         assert!(s.leaves() <= leaves);
         totals.0 += leaves;
         totals.1 += s.leaves();
     }
     assert!(totals.1 < totals.0, "{totals:?}");
+}
+
+#[test]
+fn solves_do_not_allocate() {
+    assert!(
+        alloc_count::allocations_in(|| {
+            std::hint::black_box(vec![1u8; 10]);
+        }) >= 1
+    );
+    for (hc, consistent) in [(2, true), (2, false), (3, true), (3, false), (1, true)] {
+        let data: Vec<Instance> = (0..20)
+            .map(|s| instance(s, hc, consistent, Some(1e-3)))
+            .collect();
+        let mut s = data[0].modes();
+        let seq = vec![Mode::Up; hc];
+        let mut statuses = Vec::with_capacity(2 * data.len());
+        let count = alloc_count::allocations_in(|| {
+            for d in &data {
+                statuses.push(s.solve(&d.mode_problem(), None).unwrap());
+                statuses.push(s.solve(&d.mode_problem(), Some(&seq)).unwrap());
+                // an error, too
+                let _ = s.solve(&d.mode_problem().with_output_rate(-1.0), None);
+            }
+        });
+        assert_eq!(count, 0, "hc = {hc}");
+        // the 3 leaves of hc = 3 that need the QP were among them
+        assert!(statuses.contains(&ModeStatus::Optimal));
+    }
 }
