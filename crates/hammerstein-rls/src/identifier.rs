@@ -291,7 +291,10 @@ impl FhIdentifier {
     /// [`Rls::reset_covariance`]: `P ← p I`, the estimate kept (the model in
     /// use does not change until the next update).
     pub fn reset_covariance(&mut self, p: f64) -> Result<(), Error> {
-        self.rls.reset_covariance(p)
+        self.rls.reset_covariance(p)?;
+        // The projection's kept Newton matrix belongs to the old metric.
+        self.projection.drop_matrix();
+        Ok(())
     }
 
     /// The RLS state (covariance, loss).

@@ -243,6 +243,12 @@ impl Rank1Projection {
         self.since_cold = 0;
     }
 
+    /// Forgets the kept Newton matrix (the metric changed by more than
+    /// [`Rank1Projection::follow_information`] follows); the warm start stays.
+    pub(crate) fn drop_matrix(&mut self) {
+        self.factor_ready = false;
+    }
+
     /// Appends the warm start: the iterate, θ, the counters and the kept
     /// inverse of the Newton matrix (persistence of the identifier; a restored projection
     /// continues bit for bit).

@@ -438,9 +438,14 @@ impl Rls {
         // Only the non-zeros of φ (ascending) enter the products.
         let nz = &self.nz[..self.nz_len];
         let mut fg = 0.0;
+        // The non-zeros above row j: the first `above` of nz.
+        let mut above = 0;
         for (j, col) in self.u.chunks_exact(n).enumerate() {
+            if above < nz.len() && nz[above] < j {
+                above += 1;
+            }
             let mut fj = phi[j];
-            for &i in nz.iter().take_while(|&&i| i < j) {
+            for &i in &nz[..above] {
                 fj += col[i] * phi[i];
             }
             let gj = self.d[j] * fj;

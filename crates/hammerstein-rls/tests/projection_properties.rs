@@ -351,3 +351,67 @@ fn periodic_cold_start_leaves_a_poor_warm_start() {
     }
     assert!((cost(&q, &target) - 4.0).abs() < 1e-9);
 }
+
+/// The projection that follows the RLS with its kept Newton matrix (updated
+/// by each step's change of the metric, dropped at a covariance reset)
+/// against projections from scratch (the cold start) of the same θ̂ in the
+/// same `W` on every sample, with λ < 1 (the bound capping the unexcited
+/// direction of the memberships every step) and across a reset: its cost is
+/// never above theirs, and where both find the same minimum, θ agrees to
+/// the 1e-6 of the property (the cost is flat to its resolution
+/// along poorly excited directions, so two converged answers may differ by
+/// 1e-8 there).
+#[test]
+fn kept_matrix_projection_agrees_with_fresh_projections() {
+    let (p, s, u, y) = noisy_case(11, 1, 2);
+    let settings = Settings {
+        rls: RlsSettings {
+            lambda: 0.98,
+            ..RlsSettings::default()
+        },
+        ..Settings::default()
+    };
+    let mut id = FhIdentifier::new(p.clone(), s, settings).unwrap();
+    let (ns, n) = (p.len(), s.n_params(p.len()));
+    let cost = |th: &[f64], target: &[f64], w: &[f64]| -> f64 {
+        let r: Vec<f64> = th.iter().zip(target).map(|(a, b)| a - b).collect();
+        (0..n)
+            .map(|i| r[i] * (0..n).map(|j| w[i * n + j] * r[j]).sum::<f64>())
+            .sum()
+    };
+    let (mut checked, mut same) = (0, 0);
+    for k in 1..y.len() {
+        if k == 700 {
+            id.reset_covariance(1000.0).unwrap();
+        }
+        let report = id.update(u[k - 1], y[k]).unwrap();
+        if k < 300 || !report.projection.unwrap().is_converged() {
+            continue;
+        }
+        let (target, w) = (id.theta_compensated(), id.rls().information());
+        let mut fresh = Rank1Projection::new(s.na, s.nb, ns).unwrap();
+        let status = fresh.project(target, w, &ProjectionSettings::default());
+        assert!(status.is_converged(), "k {k}: {status:?}");
+        let (kept_cost, fresh_cost) = (
+            cost(id.theta_constrained(), target, w),
+            cost(fresh.theta(), target, w),
+        );
+        assert!(
+            kept_cost <= fresh_cost * (1.0 + 1e-9),
+            "k {k}: cost kept {kept_cost} vs fresh {fresh_cost}"
+        );
+        if (kept_cost - fresh_cost).abs() <= 1e-9 * fresh_cost {
+            for (i, (x, z)) in id.theta_constrained().iter().zip(fresh.theta()).enumerate() {
+                assert!(
+                    (x - z).abs() <= 1e-6,
+                    "k {k}, θ[{i}]: kept {x} vs fresh {z}"
+                );
+            }
+            same += 1;
+        }
+        checked += 1;
+    }
+    // 432 of 900 here: on the others the cold start stops at a worse
+    // critical point than the kept one (the cost check above holds on all).
+    assert!(checked > 800 && same > checked / 4, "{same} of {checked}");
+}
