@@ -381,10 +381,10 @@ impl Gpc {
         if shortcut {
             if let Some(held) = self.guessed_plan_is_optimal(past.v, limits) {
                 // The guess meets every limit with s = 0 and the KKT
-                // conditions of the QP with the held rate bounds as its
-                // only active constraints (the slack's bound s ≥ 0 has
-                // multiplier ρ_l/2 > 0): it is the QP's solution, found
-                // without iterating. The held bounds, shifted, are the next
+                // conditions of the QP with the held constraints as its
+                // only active ones (the slack's bound s ≥ 0 has multiplier
+                // ρ_l/2 > 0): it is the QP's solution, found without
+                // iterating. The held constraints, shifted, are the next
                 // guess.
                 self.n_warm = if held {
                     let slots = self.warm[..self.n_warm].iter().copied();

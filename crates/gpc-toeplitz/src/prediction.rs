@@ -260,7 +260,9 @@ impl Prediction {
             _ => {
                 for r in self.head..out.len() {
                     let mut acc = 0.0;
-                    for (at, f) in a.iter().zip(out[r - a.len()..r].iter().rev()) {
+                    // Oldest term first: only the newest, f_{r−1}, is on
+                    // the chain from row to row.
+                    for (at, f) in a.iter().zip(out[r - a.len()..r].iter().rev()).rev() {
                         acc -= at * f;
                     }
                     out[r] = acc;
@@ -327,7 +329,7 @@ fn homogeneous_tail<const K: usize>(a: &[f64], head: usize, out: &mut [f64]) {
     }
     for o in &mut out[head..] {
         let mut acc = 0.0;
-        for (ct, l) in c.iter().zip(&last) {
+        for (ct, l) in c.iter().zip(&last).rev() {
             acc -= ct * l;
         }
         last.copy_within(..K - 1, 1);
