@@ -401,8 +401,16 @@ impl AdaptiveInverse {
             free &= d * forget <= p_max;
             diag[i] = d;
         }
+        // θ and its copy θ̄ in one pass, noting whether θ is ordered.
+        let (theta, applied) = (&mut self.theta[..n], &mut self.applied[..n]);
+        let mut ordered = true;
+        let mut prev = f64::NEG_INFINITY;
         for i in 0..n {
-            self.theta[i] += self.p_phi[i] * inv_s * e;
+            let t = theta[i] + self.p_phi[i] * inv_s * e;
+            theta[i] = t;
+            applied[i] = t;
+            ordered &= prev <= t;
+            prev = t;
         }
         let root = inv_s.sqrt();
         self.p_phi.iter_mut().for_each(|x| *x *= root);
@@ -428,7 +436,7 @@ impl AdaptiveInverse {
                 }
             }
         }
-        self.project_order();
+        self.project_copied(ordered);
         true
     }
 
@@ -439,10 +447,16 @@ impl AdaptiveInverse {
     /// whenever `θ` already is so. `θ` itself is left to the RLS (crate
     /// docs: projecting the estimate fought the RLS).
     fn project_order(&mut self) {
-        let n = self.theta.len();
         self.applied.copy_from_slice(&self.theta);
-        let theta = &self.theta[..n];
-        if !(1..n).all(|i| theta[i - 1] <= theta[i]) {
+        let ordered = self.theta.windows(2).all(|w| w[0] <= w[1]);
+        self.project_copied(ordered);
+    }
+
+    /// [`project_order`](Self::project_order) once `θ̄ = θ` has been copied
+    /// and whether `θ` is non-decreasing is known.
+    fn project_copied(&mut self, ordered: bool) {
+        let n = self.theta.len();
+        if !ordered {
             for i in 0..n {
                 // Finite: P_ii > 0 was checked; a huge weight only pins θ_i.
                 self.scale[i] = (1.0 / self.cov[i * n + i]).min(f64::MAX);
