@@ -7,15 +7,26 @@
 //! Each node fixes some binaries (`lb_i = ub_i = 0 or 1`) and solves the QP
 //! relaxation of the rest, warm-started from its parent's active set (a child
 //! differs from its parent by one bound, so the dual method typically needs
-//! one or two iterations). Branching is on the most fractional binary; the
-//! child on the rounding side is explored first.
+//! a few iterations). Branching is on the most fractional binary; the child
+//! on the rounding side is explored first.
+//!
+//! What a node costs (in the manner of Arnström et al.'s BnB-DAQP): `H` and
+//! the rows are factored once per solve ([`QpSolver::setup`]), and a node
+//! changes only the bound rows of the least-distance problem's `d`. Each
+//! open node keeps its parent's `L D Lᵀ` factor, multipliers and `d_W`
+//! (while all fit in 2 MiB), so a node returned to after other nodes starts
+//! from its parent's solution, not from a refactored warm-start set. A
+//! node's solve stops as soon as its dual bound (weak duality, rising
+//! monotonically in the dual method) proves that it cannot beat the
+//! incumbent by the gap.
 //!
 //! Node selection: depth-first until an incumbent exists (it finds feasible
 //! points fast and keeps warm starts local), then the open node with the
 //! lowest bound, ties to the deepest (best-bound proves optimality with the
 //! fewest nodes, and along ties it still dives). Incumbents come from the
 //! caller (e.g. the previous sample's shifted solution, checked by one QP with
-//! its binaries fixed) and from rounding the root relaxation.
+//! its binaries fixed) and from rounding the root relaxation; a rounding that
+//! breaks a row on binaries alone is dropped without a QP.
 //!
 //! All node storage is preallocated for `max_nodes + 1` open nodes (every
 //! processed node opens at most one more than it closes), so a solve

@@ -659,16 +659,22 @@ impl QpSolver {
 
     /// Column `j` of the Gram matrix `M Mᵀ` (all constraints), computed on
     /// first use after the rows changed; entries of columns already formed
-    /// are taken from them (symmetry).
+    /// are taken from them (symmetry), and those of the bound rows
+    /// `m = ∓R⁻ᵀe_i/‖R⁻ᵀe_i‖` from `P_j = R⁻¹m_j`: `mᵀm_j = ∓P_ji/‖R⁻ᵀe_i‖`.
     fn gram_column(&mut self, j: usize) -> &[f64] {
-        let nc = self.nc();
+        let (n, nc) = (self.n, self.nc());
+        let lo = self.m_eq + self.m;
         let s = self.gs;
         if !self.gram_ok[j] {
             for i in 0..nc {
                 self.gram[i + j * s] = if self.gram_ok[i] {
                     self.gram[j + i * s]
+                } else if i < lo {
+                    self.dot_row(i, &self.mrow[j * n..(j + 1) * n])
+                } else if i < lo + n {
+                    -self.inv_norm[i] * self.prow[j * n + i - lo]
                 } else {
-                    self.dot_row(i, &self.mrow[j * self.n..(j + 1) * self.n])
+                    self.inv_norm[i] * self.prow[j * n + i - lo - n]
                 };
             }
             self.gram_ok[j] = true;
