@@ -171,6 +171,12 @@ pub struct Controller {
     moving: bool,
     /// Samples the loop has been settled, the dither's clock.
     settled_for: u64,
+    /// Whether a model learned from moving data fixed the sign of the
+    /// plant's static gain (rule 2: no later candidate may reverse it).
+    direction_confirmed: bool,
+    /// Consecutive samples the GPC's move has sat at one end of the
+    /// reachable range (+ top, − bottom), for [`Controller::reach_end`].
+    at_end_for: i64,
     /// Workspace of the monotonicity test of new static maps.
     mono_out: Vec<f64>,
     mono_work: MonotoneWorkspace,
@@ -380,6 +386,8 @@ impl Controller {
             excited: false,
             moving: false,
             settled_for: 0,
+            direction_confirmed: false,
+            at_end_for: 0,
             mono_out: vec![0.0; cfg.n_sets],
             mono_work: MonotoneWorkspace::new(cfg.n_sets),
             plan: vec![0.0; cfg.hc],
@@ -577,11 +585,12 @@ impl Controller {
                 .copy_from(cand.a(), cand.b(), cand.d(), cand.structure().nd);
             self.sse_active.copy_from(&self.sse_candidate);
             self.refresh_model();
-            if self.sse_candidate.is_full() && moved {
+            if self.sse_candidate.is_full() && moved && self.sign_is_evident(y) {
                 // Accepted on a whole window of data that show a response
                 // (not by default, not from a bias at rest, which says
-                // nothing of the sign).
+                // nothing of the sign) and show its sign.
                 self.probe.confirm();
+                self.direction_confirmed = true;
             }
         }
         self.y_hist.push(y);
@@ -631,7 +640,12 @@ impl Controller {
         // A change of the sign of the static gain needs a map at least half
         // as pronounced as the one in use: a noisy, nearly flat map of the
         // other sign is no evidence that the plant reversed (it would turn
-        // the loop round and freeze it on a wrong branch).
+        // the loop round and freeze it on a wrong branch). Once a model
+        // learned from moving data has fixed the sign, none may: a process
+        // gain does not change sign in operation, while a closed-loop fit of
+        // a slow plant under noise can, and a loop turned round by it drives
+        // the input to a limit where the output rests and learning stays
+        // frozen for good.
         let active = &self.active.d;
         let (a_first, a_last) = (active[0], active[active.len() - 1]);
         let (a_lo, a_hi) = active
@@ -640,7 +654,7 @@ impl Controller {
                 (l.min(x), h.max(x))
             });
         let flips = (d[d.len() - 1] - d[0]) * (a_last - a_first) < 0.0;
-        if flips && hi - lo < 0.5 * (a_hi - a_lo) {
+        if flips && (self.direction_confirmed || hi - lo < 0.5 * (a_hi - a_lo)) {
             return false;
         }
         if !self.sse_candidate.is_full() {
@@ -677,6 +691,45 @@ impl Controller {
                 sim(c.a(), c.b(), c.d(), c.structure().nd, start)
                     <= needed * sim(&m.a, &m.b, &m.d, m.nd, start)
             })
+    }
+
+    /// Whether the data of the window show the sign of the active model's
+    /// static gain: the same model with its map mirrored about its value at
+    /// the window's mean input `ū` (`d_j → 2 f(ū) − d_j`: the other sign,
+    /// equal at `ū`) simulates at least `SIGN_CHANGE_EVIDENCE` times worse,
+    /// from both starts. A window whose input hardly moves (the output
+    /// settling from its initial state, say) fits either sign; a model
+    /// still close to the prior is accepted on it with the prior's guess of
+    /// the sign, which must not fix the direction (rule 2 would lock it in).
+    fn sign_is_evident(&mut self, y: f64) -> bool {
+        let m = &self.active;
+        let window = self.tuning.accept_window;
+        let u_mean = (m.nd..m.nd + window)
+            .map(|i| self.u_hist.get(i))
+            .sum::<f64>()
+            / window as f64;
+        let mu = self.partition.membership(u_mean);
+        let level = mu.weights[0] * m.d[mu.index] + mu.weights[1] * m.d[mu.index + 1];
+        for (o, d) in self.mono_out.iter_mut().zip(&m.d) {
+            *o = 2.0 * level - d;
+        }
+        let sim = |d: &[f64], start| {
+            simulation_sse(
+                &m.a,
+                &m.b,
+                d,
+                m.nd,
+                &self.partition,
+                &self.u_hist,
+                &self.y_hist,
+                y,
+                self.tuning.accept_window,
+                start,
+            )
+        };
+        [SimulationStart::Measured, SimulationStart::Steady]
+            .into_iter()
+            .all(|start| sim(&self.mono_out, start) >= SIGN_CHANGE_EVIDENCE * sim(&m.d, start))
     }
 
     /// Hands the active model to the inverse and the GPC.
@@ -717,6 +770,53 @@ impl Controller {
             .unwrap_or(f64::NEG_INFINITY);
         let hi = inv.forward(self.cfg.u_max - half).unwrap_or(f64::INFINITY);
         (lo.min(hi), lo.max(hi))
+    }
+
+    /// The input for the GPC's `v`, given the inverse's `u`, when `v` has
+    /// sat at one end of the reachable range for `hp + nd_max` samples.
+    /// Where the model's map is flat up to that end (a non-monotone end
+    /// pooled by the projection, typically a set seldom visited), every
+    /// input of the flat segment gives that `v`, and the inverse returns the
+    /// one nearest the interior. A loop held there learns nothing and keeps
+    /// its offset if the flat end is an identification error. Once the GPC
+    /// has asked for the end for a whole window (a persistent demand, not a
+    /// transient), the end of the input range is the better choice: the
+    /// model says it costs nothing, it is the ORACLE's `u = f⁻¹(v)` at the
+    /// bound, and it is the only input that shows the truth. Not at once:
+    /// a transient at the bound with a wrong flat end (an unknown dead
+    /// time, say) would jump the input across the whole segment.
+    fn reach_end(&mut self, v: f64, u: f64) -> f64 {
+        let inv = self.inverse.antecedents();
+        let half = self.cfg.backlash / 2.0;
+        let (u_lo, u_hi) = (self.cfg.u_min + half, self.cfg.u_max - half);
+        let (Ok(v_lo), Ok(v_hi)) = (inv.forward(u_lo), inv.forward(u_hi)) else {
+            self.at_end_for = 0;
+            return u;
+        };
+        let tol = 1e-9 * (v_hi - v_lo).abs().max(f64::MIN_POSITIVE);
+        let (v_top, u_top, v_bottom, u_bottom) = if v_hi >= v_lo {
+            (v_hi, u_hi, v_lo, u_lo)
+        } else {
+            (v_lo, u_lo, v_hi, u_hi)
+        };
+        let (side, u_end) = if v >= v_top - tol {
+            (1, u_top)
+        } else if v <= v_bottom + tol {
+            (-1, u_bottom)
+        } else {
+            (0, u)
+        };
+        self.at_end_for = if side == 0 || self.at_end_for.signum() != side {
+            side
+        } else {
+            (self.at_end_for + side).clamp(-(1 << 53), 1 << 53)
+        };
+        let window = (self.cfg.hp + self.cfg.nd_max) as i64;
+        if self.at_end_for.abs() >= window {
+            u_end
+        } else {
+            u
+        }
     }
 
     fn auto_move(&mut self, setpoint: f64, y: f64, mut out_flags: u32) -> StepOutput {
@@ -852,7 +952,9 @@ impl Controller {
         if inv.clipped {
             simple_flags |= flags::INVERSE_CLIPPED;
         }
-        let u_target = inv.u.clamp(self.cfg.u_min, self.cfg.u_max);
+        let u_target = self
+            .reach_end(v, inv.u)
+            .clamp(self.cfg.u_min, self.cfg.u_max);
         let u_cmd = match &self.backlash {
             Some(b) => backlash_command(b, u_target, self.u_cmd),
             None => u_target,
@@ -1150,6 +1252,8 @@ impl Controller {
         w.push(self.freeze_left as f64);
         w.extend_from_slice(&self.probe.words());
         w.push(self.settled_for as f64);
+        w.push(if self.direction_confirmed { 1.0 } else { 0.0 });
+        w.push(self.at_end_for as f64);
         w.push(if self.excited { 1.0 } else { 0.0 });
         w.push(if self.started { 1.0 } else { 0.0 });
         w.extend_from_slice(&self.plan);
@@ -1282,6 +1386,8 @@ impl Controller {
         c.probe = DirectionProbe::from_words(probe, &c.probe_plan)
             .ok_or(LoadError::Corrupt("saved direction probe is invalid"))?;
         c.settled_for = r.size(1 << 53)? as u64;
+        c.direction_confirmed = r.size(1)? == 1;
+        c.at_end_for = r.signed(1 << 53)?;
         c.excited = r.size(1)? == 1;
         c.started = r.size(1)? == 1;
         for p in c.plan.iter_mut() {
@@ -1506,6 +1612,45 @@ fn backlash_output_for(b: &Backlash, u: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A flat end of the map (the last two consequents out of order, as
+    /// identified on a set seldom visited, pooled by the monotone
+    /// projection; the same at the bottom): the inverse's input until the GPC has asked for that end for `hp + nd_max`
+    /// samples in a row, then the end of the input range; any other `v`
+    /// restarts the count.
+    #[test]
+    fn reach_end_goes_to_the_range_end_after_a_window_at_a_flat_end() {
+        let cfg = Config {
+            nd: 2,
+            hp: 12,
+            ..Config::default()
+        };
+        let mut c = Controller::new(cfg).unwrap();
+        let n = cfg.n_sets;
+        let mut d: Vec<f64> = (0..n).map(|j| j as f64 / (n - 1) as f64).collect();
+        d[n - 1] = d[n - 2] - 0.02;
+        d[0] = d[1] + 0.02;
+        c.active.d.copy_from_slice(&d);
+        c.refresh_model();
+        let window = cfg.hp + cfg.nd_max;
+        let (v_lo, v_hi) = c.v_limits();
+        // The QP's v at an active bound, within rounding: the inverse is
+        // discontinuous there (the exact end maps to the range end, a hair
+        // inside to the flat segment's start).
+        let ends = [(v_hi - 1e-12, cfg.u_max), (v_lo + 1e-12, cfg.u_min)];
+        for (v_end, u_range_end) in ends {
+            let u_inv = c.inverse.invert(v_end).unwrap().u;
+            // The inverse stays off the range end on a flat end.
+            assert!((u_inv - u_range_end).abs() > 0.1, "{u_inv}");
+            for _ in 1..window {
+                assert_eq!(c.reach_end(v_end, u_inv), u_inv);
+            }
+            assert_eq!(c.reach_end(v_end, u_inv), u_range_end);
+            assert_eq!(c.reach_end(v_end, u_inv), u_range_end);
+            assert_eq!(c.reach_end(0.5, 0.37), 0.37);
+            assert_eq!(c.reach_end(v_end, u_inv), u_inv);
+        }
+    }
 
     /// `simulation_sse` against a plain simulation over absolute time.
     #[test]

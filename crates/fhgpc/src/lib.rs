@@ -40,6 +40,12 @@
 //!   window and from rest on its own static map) no worse than the current
 //!   one — four times better if its static
 //!   gain has the other sign; the replaced model is kept as the fallback.
+//! - The sign of the static gain is fixed by the first model accepted on a
+//!   whole window of moving data that shows it (its map mirrored about its
+//!   value at the window's mean input simulates at least four times worse);
+//!   after that no candidate of the other sign is accepted. A process gain
+//!   does not reverse in operation; a closed-loop fit of a slow plant under
+//!   noise can, and a loop turned round by it rests at a limit for good.
 //! - Direction probe: while no model learned from data has been accepted, a
 //!   command stuck at an actuator limit with the output still steps
 //!   `probe_amplitude` of the range into the interior for the dead time and
@@ -48,6 +54,12 @@
 //!   prior. Reverse-acting plants need no configuration.
 //! - The output histories start at the first good measurement (the plant is
 //!   taken to be at rest there).
+//! - Flat ends: when the GPC's `v` has sat at an end of the reachable range
+//!   for `hp + nd_max` samples and the map is flat up to that end (a
+//!   non-monotone end pooled by the projection), the input goes to the end
+//!   of its range instead of the flat segment's start: the model says it
+//!   costs nothing, and it is the only input that shows whether the flat
+//!   end is true.
 //! - The covariance is bounded per parameter (never by scaling its trace:
 //!   unvisited fuzzy sets must not starve the visited ones) and the
 //!   forgetting factor rises from `forgetting` towards `forgetting_max` while

@@ -10,7 +10,7 @@ use core::fmt;
 
 const MAGIC: &[u8; 8] = b"FHGPCST\0";
 /// Bumped whenever the payload's order or meaning changes.
-pub(crate) const FORMAT_VERSION: u32 = 2;
+pub(crate) const FORMAT_VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 8;
 const TRAILER: usize = 4;
 
@@ -148,6 +148,16 @@ impl<'a> Words<'a> {
         let x = self.finite()?;
         if x >= 0.0 && x <= max as f64 && x.fract() == 0.0 {
             Ok(x as usize)
+        } else {
+            Err(LoadError::Corrupt("count out of range in saved state"))
+        }
+    }
+
+    /// A whole number in `-max ..= max`.
+    pub(crate) fn signed(&mut self, max: i64) -> Result<i64, LoadError> {
+        let x = self.finite()?;
+        if x.abs() <= max as f64 && x.fract() == 0.0 {
+            Ok(x as i64)
         } else {
             Err(LoadError::Corrupt("count out of range in saved state"))
         }

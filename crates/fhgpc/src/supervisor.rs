@@ -36,7 +36,11 @@
 //!    the misfit into the static map.
 //! 5. **Direction.** While the sign of the plant is still the prior's guess,
 //!    a command stuck at a limit with the output still is probed
-//!    (`crate::probe`).
+//!    (`crate::probe`). The first model accepted on a whole window of
+//!    moving data that shows its sign (the same model with its map mirrored
+//!    about its value at the window's mean input simulates four times
+//!    worse) fixes the sign; from then on rule 2 rejects every candidate of
+//!    the other sign.
 
 use crate::history::History;
 

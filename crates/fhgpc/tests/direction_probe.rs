@@ -2,7 +2,7 @@
 //! increasing prior cannot see, and confirms a plant of the prior's sign
 //! whose set point is out of reach, each with one probe.
 
-use fhgpc::{flags, Config, Controller};
+use fhgpc::{flags, Config, Controller, Mode, StepInput};
 
 /// First-order plant `x(k+1) = a x(k) + (1 − a) f(u(k − 2))`, at rest at
 /// `f(0)`, measured with uniform noise of standard deviation 0.002 (without
@@ -87,4 +87,62 @@ fn an_unreachable_set_point_costs_one_probe_and_keeps_the_sign() {
     assert!(d[d.len() - 1] > d[0], "map not increasing: {d:?}");
     let e = mean_abs_error(&ys[2300..2500], 0.6);
     assert!(e < 0.01, "mean |e| {e}");
+}
+
+/// A static map of a plant.
+type Map = fn(f64) -> f64;
+
+/// Rule 2: once a model learned from moving data has fixed the sign of the
+/// static gain, no candidate reverses it, however well it fits. The data
+/// come from an operator's exciting input in MANUAL (the controller learns
+/// from what is applied), first on an increasing plant, then on one that
+/// reverses: the strongest evidence a candidate can bring, and something no
+/// process does in operation. The map stays increasing; the same data
+/// reverse it when the direction was never confirmed (the check that the
+/// test can fail).
+#[test]
+fn a_confirmed_direction_is_never_reversed_by_a_candidate() {
+    let cfg = Config {
+        nd: 2,
+        hp: 12,
+        dv_max: 0.1,
+        ..Config::default()
+    };
+    let a = (-1.0f64 / 20.0).exp();
+    let increasing = |u: f64| 0.2 + 0.6 * u;
+    let decreasing = |u: f64| 0.8 - 0.6 * u;
+    // Levels held 150 samples (7 time constants), in a fixed order over
+    // the range.
+    let level = |k: usize| [0.5, 0.1, 0.9, 0.3, 0.7, 0.2, 0.8, 0.4][(k / 150) % 8];
+    let run = |phases: &[(usize, Map)]| {
+        let mut c = Controller::new(cfg).unwrap();
+        let (mut x, mut line) = (0.2, [0.0f64; 3]);
+        let mut signs = Vec::new();
+        let mut k = 0;
+        for &(samples, f) in phases {
+            for _ in 0..samples {
+                let u = level(k);
+                let input = StepInput {
+                    setpoint: 0.5,
+                    y: x,
+                    mode: Mode::Manual,
+                    u_applied: u,
+                    ..StepInput::default()
+                };
+                c.step_ex(&input).unwrap();
+                line.rotate_right(1);
+                line[0] = u;
+                x = a * x + (1.0 - a) * f(line[2]);
+                k += 1;
+            }
+            let d = c.model().2;
+            signs.push((d[d.len() - 1] - d[0]).signum());
+        }
+        signs
+    };
+    // Confirmed increasing, then the plant reverses: kept.
+    assert_eq!(run(&[(2400, increasing), (2400, decreasing)]), [1.0, 1.0]);
+    // Never confirmed (the plant reverses from the first sample, a prior
+    // is no confirmation): the same decreasing data reverse the map.
+    assert_eq!(run(&[(2400, decreasing)]), [-1.0]);
 }
