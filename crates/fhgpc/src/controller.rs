@@ -18,6 +18,7 @@ use crate::measurement::{is_finite_bits, is_nan_bits, is_within};
 use crate::persist::{decode, encode, LoadError, Words};
 use crate::probe::{DirectionProbe, ProbeAction, ProbeInput, ProbePlan};
 use crate::supervisor::{is_schur_stable, range, ChangeDetector, NoiseEstimate, WindowedSse};
+use crate::window::{SimulationStart, Window};
 use crate::{
     flags, Config, ConfigError, Diagnostics, InputError, Mode, Quality, StepInput, StepOutput,
     StepStatus, Tuning, MAX_MAGNITUDE,
@@ -179,6 +180,8 @@ pub struct Controller {
     at_end_for: i64,
     /// Workspace of the monotonicity test of new static maps.
     mono_out: Vec<f64>,
+    /// The acceptance window's data, for the output-error simulations.
+    window: Window,
     mono_work: MonotoneWorkspace,
     /// The previous plan `Δv(k−1+i)` for the level-1 fallback.
     plan: Vec<f64>,
@@ -389,6 +392,7 @@ impl Controller {
             direction_confirmed: false,
             at_end_for: 0,
             mono_out: vec![0.0; cfg.n_sets],
+            window: Window::new(tuning.accept_window, cfg.na, cfg.nb, nd_max),
             mono_work: MonotoneWorkspace::new(cfg.n_sets),
             plan: vec![0.0; cfg.hc],
             plan_age: usize::MAX,
@@ -660,27 +664,14 @@ impl Controller {
         if !self.sse_candidate.is_full() {
             return true;
         }
-        let window = self.tuning.accept_window;
-        let sim = |a: &[f64], b: &[f64], d: &[f64], nd: usize, start: SimulationStart| {
-            simulation_sse(
-                a,
-                b,
-                d,
-                nd,
-                &self.partition,
-                &self.u_hist,
-                &self.y_hist,
-                y,
-                window,
-                start,
-            )
-        };
+        self.window
+            .load(&self.partition, &self.u_hist, &self.y_hist);
         let needed = if flips {
             1.0 / SIGN_CHANGE_EVIDENCE
         } else {
             1.0
         };
-        let (c, m) = (cand, &self.active);
+        let (c, m, w) = (cand, &self.active, &mut self.window);
         // From the measured start the candidate must follow the transients;
         // from rest its static map must agree with the data (a slow model
         // started from measured outputs barely moves within the window and
@@ -688,8 +679,8 @@ impl Controller {
         [SimulationStart::Measured, SimulationStart::Steady]
             .into_iter()
             .all(|start| {
-                sim(c.a(), c.b(), c.d(), c.structure().nd, start)
-                    <= needed * sim(&m.a, &m.b, &m.d, m.nd, start)
+                w.sse(c.a(), c.b(), c.d(), c.structure().nd, y, start)
+                    <= needed * w.sse(&m.a, &m.b, &m.d, m.nd, y, start)
             })
     }
 
@@ -713,23 +704,14 @@ impl Controller {
         for (o, d) in self.mono_out.iter_mut().zip(&m.d) {
             *o = 2.0 * level - d;
         }
-        let sim = |d: &[f64], start| {
-            simulation_sse(
-                &m.a,
-                &m.b,
-                d,
-                m.nd,
-                &self.partition,
-                &self.u_hist,
-                &self.y_hist,
-                y,
-                self.tuning.accept_window,
-                start,
-            )
-        };
+        let w = &mut self.window;
+        w.load(&self.partition, &self.u_hist, &self.y_hist);
         [SimulationStart::Measured, SimulationStart::Steady]
             .into_iter()
-            .all(|start| sim(&self.mono_out, start) >= SIGN_CHANGE_EVIDENCE * sim(&m.d, start))
+            .all(|start| {
+                w.sse(&m.a, &m.b, &self.mono_out, m.nd, y, start)
+                    >= SIGN_CHANGE_EVIDENCE * w.sse(&m.a, &m.b, &m.d, m.nd, y, start)
+            })
     }
 
     /// Hands the active model to the inverse and the GPC.
@@ -811,7 +793,7 @@ impl Controller {
         } else {
             (self.at_end_for + side).clamp(-(1 << 53), 1 << 53)
         };
-        let window = (self.cfg.hp + self.cfg.nd_max) as i64;
+        let window = (self.cfg.hp + self.cfg.nd_max.max(self.cfg.nd)) as i64;
         if self.at_end_for.abs() >= window {
             u_end
         } else {
@@ -1518,76 +1500,6 @@ fn predict_with(
     ar + br
 }
 
-/// Output-error sum of squares of a model over the last `window` samples:
-/// the model simulated from the measured outputs before the window (or from
-/// rest at its own static output for the inputs then), driven by the
-/// measured inputs alone, against the measured outputs (rule 3).
-///
-/// One-step prediction cannot judge a model for a predictive controller: on
-/// noisy data least squares drifts towards `Σa → 1` with a vanishing input
-/// gain (`y(k) ≈ y(k−1)` predicts one step well), whose static map, at unity
-/// gain, explodes. Simulated over a window, such a model cannot follow the
-/// response to the input and loses. `u_hist(0) = u(k−1)`, `y_hist(0) =
-/// y(k−1)`, `y_now = y(k)`; the histories hold `window + nd + nb` and
-/// `window + na` samples. No allocation (`na <= 8`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum SimulationStart {
-    /// From the measured outputs before the window.
-    Measured,
-    /// From the model's own static output for the inputs before the window.
-    Steady,
-}
-
-#[allow(clippy::too_many_arguments)]
-fn simulation_sse(
-    a: &[f64],
-    b: &[f64],
-    d: &[f64],
-    nd: usize,
-    partition: &Partition,
-    u_hist: &History,
-    y_hist: &History,
-    y_now: f64,
-    window: usize,
-    start: SimulationStart,
-) -> f64 {
-    let static_at = |u: f64| {
-        let m = partition.membership(u);
-        m.weights[0] * d[m.index] + m.weights[1] * d[m.index + 1]
-    };
-    // ŷ(t) for the last few t of the window, t = k − window + 1 + s.
-    let mut ring = [0.0f64; 8];
-    let mut sse = 0.0;
-    for s in 0..window {
-        let y_hat = predict_with(
-            a,
-            b,
-            d,
-            nd,
-            partition,
-            |m| u_hist.get(window - 1 - s + m),
-            |i| {
-                if i < s {
-                    ring[(s - 1 - i) % 8]
-                } else if start == SimulationStart::Measured {
-                    y_hist.get(window - 1 - s + i)
-                } else {
-                    // y(τ) at rest for u(τ − nd − 1), τ = t − 1 − i.
-                    static_at(u_hist.get(window - s + i + nd))
-                }
-            },
-        );
-        ring[s % 8] = y_hat;
-        let y = if s + 1 == window {
-            y_now
-        } else {
-            y_hist.get(window - 2 - s)
-        };
-        sse += (y - y_hat) * (y - y_hat);
-    }
-    sse
-}
-
 /// The exact inverse of the backlash (dead band `w`) for an unlimited
 /// command rate: to move the actuator output to `target`, command
 /// `target ± w/2` in the direction of motion; to keep it, keep the command
@@ -1615,9 +1527,9 @@ mod tests {
 
     /// A flat end of the map (the last two consequents out of order, as
     /// identified on a set seldom visited, pooled by the monotone
-    /// projection; the same at the bottom): the inverse's input until the GPC has asked for that end for `hp + nd_max`
-    /// samples in a row, then the end of the input range; any other `v`
-    /// restarts the count.
+    /// projection; the same at the bottom): the inverse's input until the
+    /// GPC has asked for that end for `hp + nd_max` samples in a row, then
+    /// the end of the input range; any other `v` restarts the count.
     #[test]
     fn reach_end_goes_to_the_range_end_after_a_window_at_a_flat_end() {
         let cfg = Config {
@@ -1632,7 +1544,7 @@ mod tests {
         d[0] = d[1] + 0.02;
         c.active.d.copy_from_slice(&d);
         c.refresh_model();
-        let window = cfg.hp + cfg.nd_max;
+        let window = cfg.hp + cfg.nd_max.max(cfg.nd);
         let (v_lo, v_hi) = c.v_limits();
         // The QP's v at an active bound, within rounding: the inverse is
         // discontinuous there (the exact end maps to the range end, a hair
@@ -1650,63 +1562,5 @@ mod tests {
             assert_eq!(c.reach_end(0.5, 0.37), 0.37);
             assert_eq!(c.reach_end(v_end, u_inv), u_inv);
         }
-    }
-
-    /// `simulation_sse` against a plain simulation over absolute time.
-    #[test]
-    fn simulation_sse_is_the_output_error_over_the_window() {
-        let partition = Partition::uniform(0.0, 1.0, 6).unwrap();
-        let f = |u: f64| {
-            let m = partition.membership(u);
-            let d = [0.0, 0.3, 0.5, 0.6, 0.8, 1.1];
-            m.weights[0] * d[m.index] + m.weights[1] * d[m.index + 1]
-        };
-        // Data: any inputs and outputs (here a second-order plant the model
-        // does not match, plus a deterministic wobble).
-        let n = 120;
-        let u: Vec<f64> = (0..n).map(|t| ((t * 37) % 11) as f64 / 10.0).collect();
-        let mut y = vec![0.0; n];
-        for t in 2..n {
-            y[t] = 1.2 * y[t - 1] - 0.3 * y[t - 2]
-                + 0.1 * (u[t - 2] * u[t - 2])
-                + 0.01 * (t as f64).sin();
-        }
-        let (a, b, d, nd) = ([0.7, 0.1], [0.15, 0.05], [0.0, 0.3, 0.5, 0.6, 0.8, 1.1], 1);
-        let (window, k) = (40, n - 1);
-        let (mut u_hist, mut y_hist) = (History::new(60, 0.0), History::new(60, 0.0));
-        for t in 0..k {
-            u_hist.push(u[t]);
-            y_hist.push(y[t]);
-        }
-        let got = simulation_sse(
-            &a,
-            &b,
-            &d,
-            nd,
-            &partition,
-            &u_hist,
-            &y_hist,
-            y[k],
-            window,
-            SimulationStart::Measured,
-        );
-        // Independent: ŷ(t) = a1 Y(t−1) + a2 Y(t−2) + b0 f(u(t−2)) + b1 f(u(t−3)),
-        // Y = measured before the window, simulated inside it.
-        let start = k + 1 - window;
-        let mut yy = y.clone();
-        let mut want = 0.0;
-        for t in start..=k {
-            let y_hat = a[0] * yy[t - 1]
-                + a[1] * yy[t - 2]
-                + b[0] * f(u[t - 1 - nd])
-                + b[1] * f(u[t - 2 - nd]);
-            want += (y[t] - y_hat).powi(2);
-            yy[t] = y_hat;
-        }
-        assert!(
-            (got - want).abs() <= 1e-12 * want.max(1.0),
-            "{got} vs {want}"
-        );
-        assert!(want > 1e-3, "the check must not be trivially zero");
     }
 }

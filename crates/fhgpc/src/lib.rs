@@ -98,6 +98,7 @@ mod probe;
 pub mod sim;
 mod step;
 mod supervisor;
+mod window;
 
 pub use config::{Config, ConfigError, Tuning, MAX_MAGNITUDE};
 pub use controller::{Controller, FALLBACK_MANUAL_AFTER};

@@ -1,0 +1,77 @@
+//! One sample of the whole controller in closed loop: measurement check,
+//! identification, supervisor, constrained GPC (MIQP with backlash),
+//! inverse, clipping. The plant's own update is in the figure (a few ns).
+//!
+//! `cargo bench -p fhgpc --bench step -- --warm-up-time 1 --measurement-time 3`
+//!
+//! First prints, per scenario, the distribution of single-sample times over
+//! one whole run (median, p99, max; wall clock, so a loaded machine shows in
+//! the tail); then criterion's median under `wall/` and `cpu/` (this
+//! thread's CPU time, `cpu_clock::ThreadCpuTime`). Instruction counts of
+//! the same loop: `examples/profile_step.rs`.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use cpu_clock::ThreadCpuTime;
+use criterion::measurement::Measurement;
+use criterion::{criterion_group, criterion_main, Criterion};
+use fhgpc::sim::{chapter5, Scenario};
+
+mod closed_loop;
+use closed_loop::ClosedLoop;
+
+/// Fixed dead time; the dead-time bank over nd 5..=20; the backlash MIQP
+/// under a command rate limit.
+const SCENARIOS: [&str; 3] = ["system_a", "system_c_deadtime", "system_a_backlash_rate"];
+
+fn distribution(scenario: &Scenario) {
+    let mut lp = ClosedLoop::new(scenario);
+    let mut t: Vec<f64> = (0..scenario.samples)
+        .map(|_| {
+            let start = Instant::now();
+            black_box(lp.sample());
+            start.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    let at = |q: f64| t[((t.len() - 1) as f64 * q) as usize] * 1e6;
+    println!(
+        "{}: {} samples, single-sample wall time median {:.2} us, p99 {:.2} us, max {:.2} us",
+        scenario.name,
+        t.len(),
+        at(0.5),
+        at(0.99),
+        at(1.0)
+    );
+}
+
+fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
+    let set = chapter5().expect("embedded scenarios");
+    for name in SCENARIOS {
+        let scenario = set.get(name).expect("known scenario");
+        if clock == "wall" {
+            distribution(scenario);
+        }
+        let mut lp = ClosedLoop::new(scenario);
+        c.bench_function(&format!("{clock}/step/{name}"), |b| {
+            b.iter(|| black_box(lp.sample()))
+        });
+    }
+}
+
+fn wall(c: &mut Criterion) {
+    bench(c, "wall");
+}
+
+fn cpu(c: &mut Criterion<ThreadCpuTime>) {
+    bench(c, "cpu");
+}
+
+criterion_group!(wall_time, wall);
+criterion_group! {
+    name = cpu_time;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
+    targets = cpu
+}
+criterion_main!(wall_time, cpu_time);
