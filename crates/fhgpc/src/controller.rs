@@ -17,7 +17,9 @@ use crate::history::History;
 use crate::measurement::{is_finite_bits, is_nan_bits, is_within};
 use crate::persist::{decode, encode, LoadError, Words};
 use crate::probe::{DirectionProbe, ProbeAction, ProbeInput, ProbePlan};
-use crate::supervisor::{is_schur_stable, range, ChangeDetector, NoiseEstimate, WindowedSse};
+use crate::supervisor::{
+    is_schur_stable, range, taps_nearly_cancel, ChangeDetector, NoiseEstimate, WindowedSse,
+};
 use crate::window::{SimulationStart, Window};
 use crate::{
     flags, Config, ConfigError, Diagnostics, InputError, Mode, Quality, StepInput, StepOutput,
@@ -628,7 +630,10 @@ impl Controller {
             return false;
         }
         let (a, b, d) = (cand.a(), cand.b(), cand.d());
-        if !a.iter().chain(b).chain(d).all(|x| x.is_finite()) || !is_schur_stable(a) {
+        if !a.iter().chain(b).chain(d).all(|x| x.is_finite())
+            || !is_schur_stable(a)
+            || taps_nearly_cancel(b)
+        {
             return false;
         }
         let (lo, hi) = d

@@ -16,7 +16,8 @@
 //!    (Jury test on `A(z)`), have a non-degenerate static map (its
 //!    consequents span more than a millionth of their scale) that is
 //!    monotone up to a tenth of its range (its least-squares monotone
-//!    projection is that close), and a step
+//!    projection is that close), input taps that do not nearly cancel
+//!    (`Σ|bⱼ| ≤ 10 |Σbⱼ|`), and a step
 //!    response that ends the GPC window with the sign of its static gain.
 //! 3. **No worse.** Over the last `accept_window` samples the candidate,
 //!    simulated from the measured inputs alone (output error), must fit the
@@ -284,6 +285,22 @@ pub(crate) fn range(h: &History) -> f64 {
     hi - lo
 }
 
+/// Largest `Σ|bⱼ| / |Σbⱼ|` of a plausible model (rule 2): input taps that
+/// nearly cancel, large against the static gain they sum to, describe an
+/// undershoot over four times the final response. Plants like that are
+/// rare; least squares on noisy closed-loop data of a slow second-order
+/// plant drifts into them (a flat static map at the output's current level,
+/// taps like `[0.08, −0.32, 0.25]`), which fit a window at rest well and
+/// leave the GPC with no gain. The inverse-response plants of the
+/// robustness run have a ratio of 4.
+const MAX_TAP_CANCELLATION: f64 = 10.0;
+
+/// Whether the input taps nearly cancel: `Σ|bⱼ| > MAX_TAP_CANCELLATION ·
+/// |Σbⱼ|` (rule 2).
+pub(crate) fn taps_nearly_cancel(b: &[f64]) -> bool {
+    b.iter().map(|x| x.abs()).sum::<f64>() > MAX_TAP_CANCELLATION * b.iter().sum::<f64>().abs()
+}
+
 /// Whether `A(z) = z^na − a₁ z^(na−1) − … − a_na` has every root strictly
 /// inside the unit circle, by the Schur–Cohn (Jury) recursion: reduce the
 /// polynomial degree by one while every reflection coefficient is below 1 in
@@ -315,6 +332,23 @@ pub(crate) fn is_schur_stable(a: &[f64]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn nearly_cancelling_taps_are_told_from_an_inverse_response() {
+        // The degenerate fit seen on a noisy second-order plant: ratio 65.
+        assert!(taps_nearly_cancel(&[0.08, -0.32, 0.25]));
+        // Inverse response with an undershoot of 1.5 times the final value
+        // (ratio 4), a lag, a pure gain, a negative gain: plausible.
+        assert!(!taps_nearly_cancel(&[-0.015, 0.025]));
+        assert!(!taps_nearly_cancel(&[0.04, 0.02]));
+        assert!(!taps_nearly_cancel(&[0.0083, 0.0]));
+        assert!(!taps_nearly_cancel(&[-0.01, -0.005]));
+        // The boundary: [−x, 1 + x] has ratio 1 + 2x, 10 at x = 4.5.
+        assert!(!taps_nearly_cancel(&[-4.4, 5.4]));
+        assert!(taps_nearly_cancel(&[-4.6, 5.6]));
+        // No gain at all is cancellation, whatever the scale.
+        assert!(taps_nearly_cancel(&[1e-3, -1e-3]));
+    }
 
     /// Roots of z² − a₁ z − a₂ by the quadratic formula, for comparison.
     fn quadratic_stable(a1: f64, a2: f64) -> bool {
