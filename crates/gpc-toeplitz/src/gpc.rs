@@ -3,11 +3,11 @@
 
 use miqp_actuator::{QpBackend, QpProblem, QpSolver, QpStatus, WarmStart};
 
-use crate::constraints::{Rows, Slot};
-use crate::prediction::{axpy_columns, check_len, dot};
+use crate::constraints::{Rows, Slot, V_MAX, V_MIN};
+use crate::prediction::{axpy, axpy_columns, check_len, dot};
 use crate::{
-    Error, GainStatus, GpcSettings, Horizons, Limits, ModelDims, Past, Prediction, Reference,
-    UnconstrainedGain,
+    cholesky, Error, GainStatus, GpcSettings, Horizons, Limits, ModelDims, Past, Prediction,
+    Reference, UnconstrainedGain,
 };
 
 /// What one constrained move produced. The planned sequence is
@@ -28,8 +28,10 @@ pub struct MoveOutcome {
     pub v: f64,
     /// The QP's numerical outcome.
     pub status: QpStatus,
-    /// Active-set iterations of the QP (0: the unconstrained minimiser met
-    /// every limit and no QP was solved).
+    /// Active-set iterations of the QP (0: no QP was solved, because the
+    /// unconstrained minimiser, or the minimiser with the warm start's rate
+    /// bounds and amplitude rows held, met every limit and the KKT
+    /// conditions).
     pub iterations: usize,
     /// The slack `s` of the soft output limits (0 without output limits or
     /// when the limits hold).
@@ -54,8 +56,12 @@ impl MoveOutcome {
 ///   and soft output rows `H Δv_f + f ∓ s`, solved by
 ///   [`miqp_actuator::QpSolver`] with the previous active set shifted by one
 ///   sample as warm start. When the unconstrained minimiser
-///   `Δv_f = S⁻¹Hᵀ(w − f)` meets every limit it is the QP's solution and is
-///   returned without the QP (`O(hc·hp)`, [`MoveOutcome::iterations`] 0).
+///   `Δv_f = S⁻¹Hᵀ(w − f)` meets every limit, or the minimiser with the
+///   warm start's rate bounds and amplitude rows held (a ramp at its rate
+///   limit, an input resting at a limit) meets every limit with
+///   multipliers of the right sign, it is the QP's solution (its KKT
+///   conditions hold) and is returned without the QP (`O(hc² + hc·hp)` for
+///   a few held constraints, [`MoveOutcome::iterations`] 0).
 ///   The QP carries rows only for the limits that are finite and can bind
 ///   (a row the rate bounds imply is skipped); its matrices are built and
 ///   factored when the model or λ changed, or when a block of rows that can
@@ -87,9 +93,11 @@ pub struct Gpc {
     pred: Prediction,
     gain: UnconstrainedGain,
     solver: QpSolver,
-    /// `S` (hc × hc) and `[S 0; 0 ρ_q]`, column-major.
+    /// `S` (hc × hc) and `[S 0; 0 ρ_q]`, column-major, and `S⁻¹` (zero
+    /// when `S` is singular).
     h_plain: Vec<f64>,
     h_slack: Vec<f64>,
+    s_inv: Vec<f64>,
     /// The general rows of the QP; valid for the current model, and set up
     /// in `solver`, only while `rows_valid`.
     rows: Rows,
@@ -103,10 +111,63 @@ pub struct Gpc {
     y_hat: Vec<f64>,
     plan: Vec<f64>,
     /// The last optimal move's active set shifted one sample on (`n_warm`
-    /// slots), and its indices in the next QP.
+    /// slots), and its indices in the next QP; `warm_next` receives the
+    /// shift of a move solved without the QP.
     warm: Vec<Slot>,
     n_warm: usize,
     warm_ix: Vec<usize>,
+    warm_next: Vec<Slot>,
+    /// `S⁻¹C_{1/Δ}ᵀ` (column i: `S⁻¹` applied to the amplitude row of move
+    /// i) and `C_{1/Δ} S⁻¹ C_{1/Δ}ᵀ`, the blocks of `E S⁻¹ Eᵀ` for held
+    /// constraints.
+    s_inv_sum: Vec<f64>,
+    c_s_inv_ct: Vec<f64>,
+    /// The constraints a move without the QP holds, the Cholesky factor of
+    /// `G = E S⁻¹ Eᵀ` over them (valid for the `held_factored` first ones,
+    /// in this order, and the current S) and their multipliers.
+    held: Vec<Held>,
+    held_block: Vec<f64>,
+    held_factored: usize,
+    held_mult: Vec<f64>,
+}
+
+/// A constraint on the moves alone, `sign · x_i ≤ b` (a rate bound) or
+/// `sign · Σ_{l ≤ i} x_l ≤ b` (an amplitude row, `sum`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Held {
+    i: usize,
+    sum: bool,
+    sign: f64,
+    b: f64,
+}
+
+impl Held {
+    /// Whether `other` is the same row (`b` aside).
+    fn same_row(&self, other: &Held) -> bool {
+        (self.i, self.sum, self.sign) == (other.i, other.sum, other.sign)
+    }
+
+    /// `aᵀy`.
+    fn apply(&self, y: &[f64]) -> f64 {
+        self.sign
+            * if self.sum {
+                y[..=self.i].iter().sum()
+            } else {
+                y[self.i]
+            }
+    }
+}
+
+/// Projects the moves `x` from `v(k−1) = v` onto the hard limits, move by
+/// move: a plan that meets them to the QP's tolerance (~1e-9) then meets
+/// them exactly up to rounding and moves by no more than that.
+fn project_mut(x: &mut [f64], mut v: f64, limits: &Limits) {
+    for xi in x.iter_mut() {
+        let v_next =
+            (v + xi.clamp(-limits.dv_max, limits.dv_max)).clamp(limits.v_min, limits.v_max);
+        *xi = v_next - v;
+        v = v_next;
+    }
 }
 
 impl Gpc {
@@ -128,6 +189,7 @@ impl Gpc {
             solver,
             h_plain: vec![0.0; hc * hc],
             h_slack: vec![0.0; (hc + 1) * (hc + 1)],
+            s_inv: vec![0.0; hc * hc],
             rows: Rows::new(hc, hp),
             rows_valid: false,
             f_qp: vec![0.0; hc + 1],
@@ -141,6 +203,21 @@ impl Gpc {
             warm: vec![Slot::Lower(0); 2 * (hc + 2)],
             n_warm: 0,
             warm_ix: vec![0; 2 * (hc + 2)],
+            warm_next: vec![Slot::Lower(0); 2 * (hc + 2)],
+            s_inv_sum: vec![0.0; hc * hc],
+            c_s_inv_ct: vec![0.0; hc * hc],
+            held: vec![
+                Held {
+                    i: 0,
+                    sum: false,
+                    sign: 1.0,
+                    b: 0.0
+                };
+                hc + 1
+            ],
+            held_block: vec![0.0; (hc + 1) * (hc + 1)],
+            held_factored: 0,
+            held_mult: vec![0.0; hc + 1],
         };
         gpc.rebuild()?;
         Ok(gpc)
@@ -192,6 +269,31 @@ impl Gpc {
             self.h_slack[j + hc * n] = 0.0;
         }
         self.h_slack[hc + hc * n] = self.settings.slack_quadratic;
+        // The unconstrained plan of every move is S⁻¹ times a vector: hc²
+        // products instead of two triangular solves with their loops.
+        self.s_inv.fill(0.0);
+        for (j, col) in self.s_inv.chunks_exact_mut(hc).enumerate() {
+            col[j] = 1.0;
+            if !self.gain.solve_hessian_mut(col) {
+                col.fill(0.0);
+            }
+        }
+        for i in 0..hc {
+            let (done, rest) = self.s_inv_sum.split_at_mut(i * hc);
+            let col = &mut rest[..hc];
+            col.copy_from_slice(&self.s_inv[i * hc..(i + 1) * hc]);
+            if i > 0 {
+                axpy(1.0, &done[(i - 1) * hc..], col);
+            }
+        }
+        self.held_factored = 0;
+        for (j, col) in self.c_s_inv_ct.chunks_exact_mut(hc).enumerate() {
+            let mut acc = 0.0;
+            for (c, &u) in col.iter_mut().zip(&self.s_inv_sum[j * hc..(j + 1) * hc]) {
+                acc += u;
+                *c = acc;
+            }
+        }
         // The rows follow at the next move that needs the QP.
         self.rows.set_model(self.pred.h());
         self.rows_valid = false;
@@ -273,34 +375,48 @@ impl Gpc {
         for (f, col) in self.f_qp.iter_mut().zip(h_cols) {
             *f = dot(col, &self.err);
         }
-        if shortcut && self.unconstrained_plan_is_feasible(past.v, limits) {
-            // The unconstrained minimiser meets every limit with s = 0, so it
-            // satisfies the QP's KKT conditions with no active constraint
-            // (the slack's bound s ≥ 0 has multiplier ρ_l/2 > 0): it is the
-            // QP's solution, found without iterating.
-            self.n_warm = 0;
-            let dv = self.plan[0];
-            return Ok(MoveOutcome {
-                dv,
-                v: past.v + dv,
-                status: QpStatus::Optimal,
-                iterations: 0,
-                slack: 0.0,
-            });
+        if shortcut {
+            if let Some(held) = self.guessed_plan_is_optimal(past.v, limits) {
+                // The guess meets every limit with s = 0 and the KKT
+                // conditions of the QP with the held rate bounds as its
+                // only active constraints (the slack's bound s ≥ 0 has
+                // multiplier ρ_l/2 > 0): it is the QP's solution, found
+                // without iterating. The held bounds, shifted, are the next
+                // guess.
+                self.n_warm = if held {
+                    let slots = self.warm[..self.n_warm].iter().copied();
+                    let n = self.rows.shift_slots(slots, &mut self.warm_next);
+                    std::mem::swap(&mut self.warm, &mut self.warm_next);
+                    n
+                } else {
+                    0
+                };
+                let dv = self.plan[0];
+                return Ok(MoveOutcome {
+                    dv,
+                    v: past.v + dv,
+                    status: QpStatus::Optimal,
+                    iterations: 0,
+                    slack: 0.0,
+                });
+            }
         }
 
-        let binding = self.rows.binding(limits, past.v, &self.free);
+        // The right-hand sides for the rows the QP holds; when a block that
+        // can bind is missing, the rows are built anew and written again.
+        let binding = self
+            .rows
+            .rhs_and_binding_to(limits, past.v, &self.free, &mut self.b_qp);
         let new_rows = self.rows.needs(binding, self.rows_valid);
         if let Some(blocks) = new_rows {
             self.rows.build(blocks, self.pred.h());
             self.rows_valid = true;
+            self.rows
+                .rhs_and_binding_to(limits, past.v, &self.free, &mut self.b_qp);
         }
-        let blocks = self.rows.blocks();
-        let with_slack = blocks.slack();
-        let (n, m) = (blocks.n(hc), blocks.m(hc, hp));
+        let with_slack = self.rows.blocks().slack();
+        let (n, m) = (hc + usize::from(with_slack), self.rows.m());
         self.f_qp[hc] = 0.5 * self.settings.slack_linear;
-        self.rows
-            .rhs_to(limits, past.v, &self.free, &mut self.b_qp[..m]);
         self.lb[..hc].fill(-limits.dv_max);
         self.ub[..hc].fill(limits.dv_max);
         self.lb[hc] = 0.0;
@@ -346,16 +462,8 @@ impl Gpc {
         let mut slack = 0.0;
         match (status, self.solver.solution()) {
             (QpStatus::Optimal, Some(x)) => {
-                // The QP meets the hard limits to its tolerance (~1e-9);
-                // projecting onto them, move by move, makes them exact up
-                // to rounding and moves the plan by no more than that.
-                let mut v = past.v;
-                for (p, &xi) in self.plan.iter_mut().zip(&x[..hc]) {
-                    let v_next = (v + xi.clamp(-limits.dv_max, limits.dv_max))
-                        .clamp(limits.v_min, limits.v_max);
-                    *p = v_next - v;
-                    v = v_next;
-                }
+                self.plan.copy_from_slice(&x[..hc]);
+                project_mut(&mut self.plan, past.v, limits);
                 if with_slack && !self.solver.active_set().contains(&ix.lower(hc)) {
                     slack = x[hc].max(0.0);
                 }
@@ -379,38 +487,118 @@ impl Gpc {
         })
     }
 
-    /// Writes the unconstrained minimiser `Δv_f = −S⁻¹ Hᵀ(f − w)` (from
-    /// `f_qp`) into the plan if it meets every limit exactly (the soft output
-    /// limits with `s = 0`), `O(hc·hp)`; otherwise leaves the plan alone.
-    fn unconstrained_plan_is_feasible(&mut self, v_prev: f64, limits: &Limits) -> bool {
+    /// The minimiser of `½ Δv_fᵀ S Δv_f + gᵀΔv_f` (`g = Hᵀ(f − w)` from
+    /// `f_qp`) with the rate bounds and amplitude rows of the warm start
+    /// held active (none after an unconstrained move) and no other
+    /// constraint, written into the plan if it is the QP's solution: it
+    /// meets every limit (the hard ones to the QP's tolerance, then
+    /// projected onto them as a QP's plan; the soft output limits with
+    /// `s = 0` exactly), and the multipliers of the held constraints have
+    /// their sign. These are the QP's KKT conditions, and its minimiser is
+    /// unique. With the unconstrained minimiser `x_u = −S⁻¹g` and the held
+    /// rows `E x ≤ c` (each `a_jᵀx ≤ c_j`): `x = x_u + S⁻¹Eᵀμ`,
+    /// `(E S⁻¹ Eᵀ) μ = c − E x_u`, and `μ = −λ ≤ 0`.
+    /// `O(hc² + hc·hp + |E|²·hc + |E|³)`. Returns whether constraints were
+    /// held, `None` (plan unchanged) when the guess is not the solution or
+    /// the warm start holds an output row.
+    fn guessed_plan_is_optimal(&mut self, v_prev: f64, limits: &Limits) -> Option<bool> {
+        if self.gain.status() != GainStatus::Ok {
+            return None;
+        }
         let hc = self.plan.len();
+        let dv = limits.dv_max;
+        let mut k = 0;
+        for &slot in &self.warm[..self.n_warm] {
+            let (i, sum, sign, b) = match slot {
+                Slot::Upper(i) if i < hc => (i, false, 1.0, dv),
+                Slot::Lower(i) if i < hc => (i, false, -1.0, dv),
+                Slot::Row { block: V_MAX, pos } => (pos, true, 1.0, limits.v_max - v_prev),
+                Slot::Row { block: V_MIN, pos } => (pos, true, -1.0, v_prev - limits.v_min),
+                Slot::Row { .. } => return None,
+                // the slack's bound, s = 0 here
+                _ => continue,
+            };
+            if k == self.held.len() || !b.is_finite() {
+                return None;
+            }
+            let h = Held { i, sum, sign, b };
+            if k < self.held_factored && !self.held[k].same_row(&h) {
+                self.held_factored = 0;
+            }
+            self.held[k] = h;
+            k += 1;
+        }
+        // The factor of the last held set serves while the rows are the
+        // same (a steady ramp or saturation), whatever their right-hand
+        // sides.
+        let factored = self.held_factored == k;
         // `err` is free once f_qp holds Hᵀ(f − w); its head holds the plan
-        // until it is known to be feasible.
+        // until it is known to be optimal. S⁻¹ is symmetric: row i is
+        // column i.
         let x = &mut self.err[..hc];
-        for (xi, &fi) in x.iter_mut().zip(&self.f_qp) {
-            *xi = -fi;
+        for (xi, row) in x.iter_mut().zip(self.s_inv.chunks_exact(hc)) {
+            let mut acc = 0.0;
+            for (s, f) in row.iter().zip(&self.f_qp) {
+                acc -= s * f;
+            }
+            *xi = acc;
         }
-        if !self.gain.solve_hessian_mut(x) {
-            return false;
-        }
-        let mut v = v_prev;
-        for &dv in x.iter() {
-            v += dv;
-            // NaN from an overflowing model fails too.
-            if !(dv.abs() <= limits.dv_max && v >= limits.v_min && v <= limits.v_max) {
-                return false;
+        if k > 0 {
+            let held = &self.held[..k];
+            let g = &mut self.held_block[..k * k];
+            let mu = &mut self.held_mult[..k];
+            for (m, h) in mu.iter_mut().zip(held) {
+                *m = h.b - h.apply(x);
+            }
+            if !factored {
+                self.held_factored = 0;
+                for (a, ha) in held.iter().enumerate() {
+                    for (b, hb) in held.iter().enumerate() {
+                        let (i, j) = (ha.i, hb.i);
+                        let aub = match (ha.sum, hb.sum) {
+                            (false, false) => self.s_inv[i + j * hc],
+                            (false, true) => self.s_inv_sum[i + j * hc],
+                            (true, false) => self.s_inv_sum[j + i * hc],
+                            (true, true) => self.c_s_inv_ct[i + j * hc],
+                        };
+                        g[a + b * k] = ha.sign * hb.sign * aub;
+                    }
+                }
+                if !cholesky::factor_mut(g, k) {
+                    return None;
+                }
+                self.held_factored = k;
+            }
+            cholesky::solve_mut(g, k, mu);
+            // NaN fails too.
+            if !mu.iter().all(|&m| m <= 0.0) {
+                return None;
+            }
+            for (&m, h) in mu.iter().zip(held) {
+                let s = if h.sum { &self.s_inv_sum } else { &self.s_inv };
+                axpy(h.sign * m, &s[h.i * hc..(h.i + 1) * hc], x);
             }
         }
+        let tol = self.settings.qp.primal_tol;
+        let mut v = v_prev;
+        for &d in x.iter() {
+            v += d;
+            // NaN from an overflowing model fails too.
+            if !(d.abs() <= dv + tol && v >= limits.v_min - tol && v <= limits.v_max + tol) {
+                return None;
+            }
+        }
+        project_mut(x, v_prev, limits);
         if limits.has_output_limits() {
             self.y_hat.copy_from_slice(&self.free);
             axpy_columns(self.pred.h(), x, &mut self.y_hat);
             let inside = |y: &f64| *y >= limits.y_min && *y <= limits.y_max;
             if !self.y_hat.iter().all(inside) {
-                return false;
+                return None;
             }
         }
         self.plan.copy_from_slice(x);
-        true
+        Some(k > 0)
     }
 
     /// The planned moves `Δv(k) … Δv(k+hc−1)` of the last constrained move
@@ -530,6 +718,84 @@ mod tests {
         assert!(
             shortcuts >= 50 && qps >= 50,
             "{shortcuts} shortcuts, {qps} QPs"
+        );
+    }
+
+    /// Along closed loops that ramp at the rate limit and rest at the
+    /// amplitude limits, the moves found without the QP by holding the warm
+    /// start's constraints equal the QP's (solved, from the same state, on
+    /// a twin that always calls it); the held path, the unconstrained one
+    /// and the QP are all taken often.
+    #[test]
+    fn held_constraints_equal_the_qp() {
+        let mut rng = Lcg(29);
+        let (mut held, mut held_rows, mut free, mut qps) = (0, 0, 0, 0);
+        for case in 0..40 {
+            let (hc, nd) = (1 + case % 4, case % 3);
+            let hp = hc + rng.next(0.0, 15.0) as usize;
+            let dims = ModelDims {
+                na: 1,
+                nb: 1,
+                nd_max: nd,
+            };
+            let settings = GpcSettings {
+                lambda: rng.next(0.01, 1.0),
+                ..GpcSettings::default()
+            };
+            let mut g = Gpc::new(dims, Horizons::after_dead_time(hp, hc), settings).unwrap();
+            let (a, b) = (rng.next(0.5, 0.98), rng.next(0.05, 0.5));
+            g.update_model_and_dead_time(&[a], &[b], nd).unwrap();
+            let gain = b / (1.0 - a);
+            let limits = Limits {
+                v_min: -rng.next(0.5, 2.0) / gain,
+                v_max: rng.next(0.5, 2.0) / gain,
+                dv_max: rng.next(0.01, 0.1) / gain,
+                y_min: -rng.next(0.9, 3.0),
+                y_max: rng.next(0.9, 3.0),
+            };
+            let n = 80;
+            let (mut v, mut y) = (vec![0.0; n], vec![0.0; n]);
+            for k in nd + 2..n {
+                y[k] = a * y[k - 1] + b * v[k - 1 - nd];
+                let dv: Vec<f64> = (0..nd).map(|p| v[k - 1 - p] - v[k - 2 - p]).collect();
+                let yp = [y[k], y[k - 1]];
+                let past = Past {
+                    dv: &dv,
+                    y: &yp,
+                    v: v[k - 1],
+                };
+                let w = Reference::Constant(if k < n / 2 { 0.8 } else { -0.8 });
+                let mut twin = g.clone();
+                let fast = g.constrained_move(&past, w, &limits).unwrap();
+                let slow = twin.move_within(&past, w, &limits, false).unwrap();
+                assert_eq!(
+                    (fast.status, slow.status),
+                    (QpStatus::Optimal, QpStatus::Optimal)
+                );
+                let scale = slow.dv.abs().max(1.0);
+                for (x, y) in g.plan().iter().zip(twin.plan()) {
+                    assert!(
+                        (x - y).abs() < 1e-9 * scale,
+                        "case {case} k {k}: {:?} vs QP {:?}",
+                        g.plan(),
+                        twin.plan()
+                    );
+                }
+                let rows = g.warm[..g.n_warm]
+                    .iter()
+                    .any(|s| matches!(s, Slot::Row { .. }));
+                match (fast.iterations, g.n_warm, rows) {
+                    (0, 0, _) => free += 1,
+                    (0, _, false) => held += 1,
+                    (0, _, true) => held_rows += 1,
+                    _ => qps += 1,
+                }
+                v[k] = fast.v;
+            }
+        }
+        assert!(
+            held >= 1000 && held_rows >= 200 && free >= 200 && qps >= 150,
+            "{held} bounds held, {held_rows} with amplitude rows, {free} unconstrained, {qps} QPs"
         );
     }
 }

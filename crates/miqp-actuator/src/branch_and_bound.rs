@@ -21,13 +21,18 @@
 //! processed node opens at most one more than it closes), so a solve
 //! allocates nothing.
 
-use crate::dual_active_set::{QpSettings, QpSolver};
-use crate::qp::{QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
+use crate::dual_active_set::{QpSettings, QpSolver, RhsChange};
+use crate::qp::{capacity, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
 use std::fmt;
 use std::time::{Duration, Instant};
 
 /// Most binaries one problem may have (fixings are kept as 64-bit masks).
 pub const MAX_BINARIES: usize = 64;
+
+/// Open nodes keep their parent's factor (the `L D Lᵀ` of its active set's
+/// Gram matrix) when all of them fit in this many `f64` (2 MiB); otherwise a
+/// node returned to refactors its warm-start set row by row.
+const FACTOR_STORE_MAX: usize = 1 << 18;
 
 /// Settings of [`MiqpSolver`]; each default is given beside its field.
 ///
@@ -182,7 +187,8 @@ impl From<QpError> for MiqpError {
 }
 
 /// An open node: which binaries are fixed (bit `t` of `fixed` for
-/// `binaries[t]`) to which value, the parent's bound and its active set.
+/// `binaries[t]`) to which value, the parent's bound and its active set
+/// (with its factor when `factored`).
 #[derive(Clone, Copy, Debug, Default)]
 struct Node {
     fixed: u64,
@@ -190,6 +196,7 @@ struct Node {
     bound: f64,
     depth: u32,
     ws_len: usize,
+    factored: bool,
 }
 
 /// Branch-and-bound MIQP solver owning its QP solver and node storage.
@@ -220,6 +227,9 @@ pub struct MiqpSolver {
     free: Vec<usize>,
     fresh: usize,
     ws: Vec<usize>,
+    // the parents' factors, `fac_len` per slot (0: not kept)
+    fac: Vec<f64>,
+    fac_len: usize,
     x_best: Vec<f64>,
     obj_best: f64,
     have_best: bool,
@@ -241,6 +251,10 @@ impl MiqpSolver {
         settings.validate()?;
         let qp = QpSolver::new(n_max, m_max, settings.qp)?;
         let cap = settings.max_nodes + 1;
+        let fac_len = match qp.factor_record_len() {
+            len if cap.saturating_mul(len) <= FACTOR_STORE_MAX => len,
+            _ => 0,
+        };
         Ok(Self {
             settings,
             qp,
@@ -254,6 +268,8 @@ impl MiqpSolver {
             free: Vec::with_capacity(cap),
             fresh: 0,
             ws: vec![0; cap * (n_max + 1)],
+            fac: vec![0.0; cap * fac_len],
+            fac_len,
             x_best: vec![0.0; n_max],
             obj_best: f64::INFINITY,
             have_best: false,
@@ -297,14 +313,7 @@ impl MiqpSolver {
         incumbent: Option<&[f64]>,
     ) -> Result<MiqpStatus, MiqpError> {
         let n = p.n();
-        if n > self.n_max {
-            return Err(QpError::Capacity {
-                what: "n",
-                max: self.n_max,
-                got: n,
-            }
-            .into());
-        }
+        capacity("n", self.n_max, n)?;
         p.validate_vectors()?;
         if binaries.len() > MAX_BINARIES {
             return Err(MiqpError::TooManyBinaries {
@@ -347,7 +356,7 @@ impl MiqpSolver {
 
         // root relaxation (validates H and the rows)
         self.set_bounds(binaries, 0, 0);
-        let root = self.relax(p, WarmStart::Cold)?;
+        let root = self.relax(p, WarmStart::Cold);
         match root {
             Relaxation::Pruned => {
                 let s = if self.qp.status() == Some(QpStatus::NotConvex) {
@@ -367,7 +376,7 @@ impl MiqpSolver {
                 if let Some(x) = incumbent {
                     self.try_rounded(p, binaries, x)?;
                 }
-                if frac != 0 {
+                if frac != 0 && !self.violates_binary_rows(p, binaries, value) {
                     self.try_fixed(p, binaries, value)?;
                 }
             }
@@ -392,11 +401,18 @@ impl MiqpSolver {
             }
             self.set_bounds(binaries, node.fixed, node.value);
             let base = slot * (self.n_max + 1);
-            // moved out for the duration of the solve (no allocation)
-            let ws = std::mem::take(&mut self.ws);
-            let r = self.relax(p, WarmStart::ActiveSet(&ws[base..base + node.ws_len]));
-            self.ws = ws;
-            let r = r?;
+            let set = &self.ws[base..base + node.ws_len];
+            let r = if node.factored {
+                let rec = &self.fac[slot * self.fac_len..(slot + 1) * self.fac_len];
+                self.qp.restore_factor(set, rec);
+                self.relax(p, WarmStart::Previous)
+            } else {
+                // moved out for the duration of the solve (no allocation)
+                let ws = std::mem::take(&mut self.ws);
+                let r = self.relax(p, WarmStart::ActiveSet(&ws[base..base + node.ws_len]));
+                self.ws = ws;
+                r
+            };
             let obj = match r {
                 Relaxation::Pruned => continue,
                 Relaxation::Unresolved => {
@@ -503,19 +519,37 @@ impl MiqpSolver {
 
     /// Solves the relaxation with the current bounds (one node) on the
     /// matrices set up at the start of the solve.
-    fn relax(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> Result<Relaxation, MiqpError> {
+    /// The bounds, derived from the validated ones of the problem, and the
+    /// warm starts, this solver's own active sets, need no checks.
+    /// Only the root forms the slacks of the general rows; the other nodes
+    /// change only bounds.
+    fn relax(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> Relaxation {
         let n = self.n;
         let v = QpVectors {
             lb: Some(&self.lb[..n]),
             ub: Some(&self.ub[..n]),
             ..p.vectors()
         };
+        let change = if self.explored == 0 {
+            RhsChange::AllKeep
+        } else {
+            RhsChange::BoundsOnly
+        };
         self.explored += 1;
-        Ok(match self.qp.solve_vectors(&v, warm)? {
+        // the dual method's bound rises monotonically: a node that cannot beat
+        // the incumbent stops as soon as that is proven
+        let cutoff = if self.have_best {
+            self.cutoff()
+        } else {
+            f64::INFINITY
+        };
+        self.qp.set_cutoff(cutoff);
+        match self.qp.solve_valid_vectors(&v, warm, change) {
             QpStatus::Optimal => Relaxation::Solved(self.qp.objective().unwrap_or(f64::INFINITY)),
             QpStatus::PrimalInfeasible | QpStatus::NotConvex => Relaxation::Pruned,
+            QpStatus::IterationLimit if self.qp.stopped_at_cutoff() => Relaxation::Pruned,
             QpStatus::IterationLimit => Relaxation::Unresolved,
-        })
+        }
     }
 
     /// Fixing masks of the current QP solution's binaries, rounded.
@@ -546,7 +580,36 @@ impl MiqpSolver {
                 value |= 1 << t;
             }
         }
+        if self.violates_binary_rows(p, binaries, value) {
+            return Ok(());
+        }
         self.try_fixed(p, binaries, value)
+    }
+
+    /// Whether fixing the binaries to `value` violates a row (inequality or
+    /// equality) whose nonzeros all lie on binaries, beyond the QP's primal
+    /// tolerance: such a candidate is infeasible whatever the continuous
+    /// part, and needs no QP (rounding `δ↑ = δ↓ = ½` of a backlash
+    /// relaxation to 1 breaks `δ↑ + δ↓ <= 1`, for one).
+    fn violates_binary_rows(&mut self, p: &QpProblem<'_>, binaries: &[usize], value: u64) -> bool {
+        let n = self.n;
+        // value of each column: 0/1 on binaries, NaN on continuous ones
+        self.lb[..n].iter_mut().for_each(|v| *v = f64::NAN);
+        for (t, &i) in binaries.iter().enumerate() {
+            self.lb[i] = (value >> t & 1) as f64;
+        }
+        let tol = self.settings.qp.primal_tol;
+        let activity = |a: &[f64], rows: usize, j: usize| -> f64 {
+            (0..n)
+                .filter(|&i| a[j + i * rows] != 0.0)
+                .map(|i| a[j + i * rows] * self.lb[i])
+                .sum()
+        };
+        // a NaN activity (a continuous column in the row) compares false
+        (0..p.m()).any(|j| activity(p.a, p.m(), j) > p.b[j] + tol * (1.0 + p.b[j].abs()))
+            || (0..p.m_eq()).any(|j| {
+                (activity(p.a_eq, p.m_eq(), j) - p.b_eq[j]).abs() > tol * (1.0 + p.b_eq[j].abs())
+            })
     }
 
     /// Solves with every binary fixed to `value`; keeps the point if better.
@@ -562,7 +625,7 @@ impl MiqpSolver {
             (1u64 << binaries.len()) - 1
         };
         self.set_bounds(binaries, all, value);
-        if let Relaxation::Solved(obj) = self.relax(p, WarmStart::Previous)? {
+        if let Relaxation::Solved(obj) = self.relax(p, WarmStart::Previous) {
             self.accept_current(binaries, obj);
         }
         Ok(())
@@ -600,12 +663,18 @@ impl MiqpSolver {
         let base = slot * (self.n_max + 1);
         let len = act.len().min(self.n_max + 1);
         self.ws[base..base + len].copy_from_slice(&act[..len]);
+        let fl = self.fac_len;
+        let factored = fl > 0
+            && self
+                .qp
+                .save_factor(&mut self.fac[slot * fl..(slot + 1) * fl]);
         self.nodes[slot] = Node {
             fixed,
             value,
             bound,
             depth,
             ws_len: len,
+            factored,
         };
         self.open.push(slot);
         true

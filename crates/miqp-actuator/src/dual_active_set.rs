@@ -68,8 +68,21 @@ const AMBIGUOUS_PIVOT: f64 = 1e-6;
 const GRAM_CACHE_MAX: usize = 512;
 
 use crate::qp::{
-    dim, ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart,
+    capacity, dim, ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart,
 };
+
+/// What changed in the vectors of a solve since the last one on the same
+/// matrices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum RhsChange {
+    /// `f`, `b`, `b_eq` and the bounds may all be new.
+    All,
+    /// As `All`, and the parts of the solve that depend on `f`, `b`, `b_eq`
+    /// are kept for later `BoundsOnly` solves (branch-and-bound's root).
+    AllKeep,
+    /// Only the bounds differ from the last `AllKeep` solve.
+    BoundsOnly,
+}
 
 /// Settings of [`QpSolver`]; each default is given beside its field.
 ///
@@ -181,7 +194,8 @@ pub struct QpSolver {
     convex: bool,
     h_key: Vec<f64>,
     a_key: Vec<f64>,
-    // factorisation: R⁻¹ row-major upper (stride n), H⁻¹ (n×n), normalised
+    // factorisation: R (then, in `build_rows`, the columns of R⁻¹ with
+    // stride n), R⁻¹ row-major upper (stride n), H⁻¹ (n×n), normalised
     // rows M (stride n), their primal directions P = M R⁻ᵀ by rows (stride n)
     // and by columns (stride nc), whether some general row is zero
     r: Vec<f64>,
@@ -218,6 +232,19 @@ pub struct QpSolver {
     // the factor `ldl` and `work`, `in_w` still describe `active` (the last
     // solve ended optimal and the matrices did not change since)
     factor_current: bool,
+    // `d` of the general rows and `pf_bounds` (the `P f` part of the bound
+    // rows) are those of the last solve's `f`, `b`, `b_eq`
+    d_rows_current: bool,
+    pf_bounds: Vec<f64>,
+    // stop (as `IterationLimit`, with `cut_off` set) once the dual bound on
+    // the optimum reaches `cutoff`; `½fᵀH⁻¹f` of the current `f`
+    cutoff: f64,
+    cut_off: bool,
+    // multipliers restored with a factor (in `lam`) and the d_W they solve
+    lam_given: bool,
+    given_dw: Vec<f64>,
+    half_fhf: f64,
+    half_fhf_current: bool,
     last_r2: f64,
     status: Option<QpStatus>,
     iterations: usize,
@@ -275,6 +302,14 @@ impl QpSolver {
             active: vec![0; n_max + 1],
             n_active: 0,
             factor_current: false,
+            d_rows_current: false,
+            pf_bounds: vec![0.0; 2 * n_max],
+            cutoff: f64::INFINITY,
+            cut_off: false,
+            lam_given: false,
+            given_dw: vec![0.0; n_max + 1],
+            half_fhf: 0.0,
+            half_fhf_current: false,
             last_r2: 0.0,
             status: None,
             iterations: 0,
@@ -336,20 +371,8 @@ impl QpSolver {
     /// Validates `problem` and refreshes the cache; nothing changes on `Err`.
     fn prepare(&mut self, p: &QpProblem<'_>, warm: WarmStart<'_>) -> Result<(), QpError> {
         let n = p.n();
-        if n > self.n_max {
-            return Err(QpError::Capacity {
-                what: "n",
-                max: self.n_max,
-                got: n,
-            });
-        }
-        if p.m() + p.m_eq() > self.m_max {
-            return Err(QpError::Capacity {
-                what: "m",
-                max: self.m_max,
-                got: p.m() + p.m_eq(),
-            });
-        }
+        capacity("n", self.n_max, n)?;
+        capacity("m", self.m_max, p.m() + p.m_eq())?;
         p.validate_vectors()?;
         let same_dims = n == self.n && p.m() == self.m && p.m_eq() == self.m_eq;
         let h_same = same_dims && self.h_ok && bits_eq(&self.h_key[..n * n], p.h);
@@ -366,6 +389,8 @@ impl QpSolver {
         }
         check_warm_start(warm, p.index().total())?;
         // From here on nothing can fail.
+        self.d_rows_current = false;
+        self.half_fhf_current = false;
         if !rows_same {
             self.factor_current = false;
         }
@@ -440,7 +465,21 @@ impl QpSolver {
         dim("b_eq", self.m_eq, v.b_eq.len())?;
         v.validate()?;
         check_warm_start(warm, self.nc())?;
+        Ok(self.solve_valid_vectors(v, warm, RhsChange::All))
+    }
+
+    /// [`QpSolver::solve_vectors`] for vectors and a warm start already known
+    /// to be valid for the set-up problem (branch-and-bound's node bounds,
+    /// derived from validated ones, and its own active sets).
+    pub(crate) fn solve_valid_vectors(
+        &mut self,
+        v: &QpVectors<'_>,
+        warm: WarmStart<'_>,
+        change: RhsChange,
+    ) -> QpStatus {
         if !(self.h_ok && self.rows_ok) {
+            self.d_rows_current = false;
+            self.half_fhf_current = false;
             // after `invalidate`: refactor the matrices held
             self.convex = self.factor_hessian();
             self.h_ok = true;
@@ -449,9 +488,67 @@ impl QpSolver {
             }
             self.rows_ok = true;
         }
-        let status = self.run(v, warm);
+        let status = self.run(v, warm, change);
         self.status = Some(status);
-        Ok(status)
+        status
+    }
+
+    /// Makes the next solves stop as soon as their optimum is proven to be at
+    /// least `cutoff` (`INFINITY`: never); such a solve reports
+    /// [`QpStatus::IterationLimit`] and [`QpSolver::stopped_at_cutoff`].
+    /// Branch-and-bound's pruning by the incumbent.
+    pub(crate) fn set_cutoff(&mut self, cutoff: f64) {
+        self.cutoff = cutoff;
+    }
+
+    /// Whether the last solve stopped at the cutoff.
+    pub(crate) fn stopped_at_cutoff(&self) -> bool {
+        self.cut_off
+    }
+
+    /// Length of a [`QpSolver::save_factor`] record.
+    pub(crate) fn factor_record_len(&self) -> usize {
+        GramLdl::record_len(self.n_max + 1) + 2 * (self.n_max + 1)
+    }
+
+    /// After an optimal solve, the factor of its active set, its multipliers
+    /// and their right-hand sides `d_W` into `out` (`factor_record_len`
+    /// long); `false`, nothing written, when there is no current factor.
+    pub(crate) fn save_factor(&self, out: &mut [f64]) -> bool {
+        if self.factor_current {
+            let (k, cap) = (self.ldl.len(), self.n_max + 1);
+            let (fac, rest) = out.split_at_mut(GramLdl::record_len(cap));
+            self.ldl.save_to(fac);
+            rest[..k].copy_from_slice(&self.lam[..k]);
+            for (dw, &w) in rest[cap..cap + k].iter_mut().zip(&self.work[..k]) {
+                *dw = self.d[w];
+            }
+        }
+        self.factor_current
+    }
+
+    /// Makes `set`, an active set of an optimal solve since the last change
+    /// of the matrices, and its factor `rec` (from `save_factor` after that
+    /// solve) the current ones: a [`WarmStart::Previous`] solve then starts
+    /// from them without refactoring (branch-and-bound returning to an open
+    /// node whose parent was not the last solve).
+    pub(crate) fn restore_factor(&mut self, set: &[usize], rec: &[f64]) {
+        let (k, nc) = (set.len(), self.nc());
+        self.in_w[..nc].iter_mut().for_each(|b| *b = false);
+        for &j in set {
+            self.in_w[j] = true;
+        }
+        self.work[..k].copy_from_slice(set);
+        self.active[..k].copy_from_slice(set);
+        self.n_active = k;
+        let cap = self.n_max + 1;
+        let (fac, rest) = rec.split_at(GramLdl::record_len(cap));
+        self.ldl.restore_from(k, fac);
+        self.factor_current = true;
+        // the multipliers, used if the rows of the set keep their d
+        self.lam[..k].copy_from_slice(&rest[..k]);
+        self.given_dw[..k].copy_from_slice(&rest[cap..cap + k]);
+        self.lam_given = true;
     }
 
     /// `H = RᵀR`, then `R⁻¹`; `false` when a pivot is not positive enough.
@@ -500,16 +597,16 @@ impl QpSolver {
                 (me * n, m, j - me)
             };
             let row = &mut self.mrow[j * n..(j + 1) * n];
-            let mut nrm = 0.0;
-            for k in 0..n {
-                let mut s = 0.0;
-                for i in 0..=k {
-                    s += ri[i * n + k] * self.a_key[base + r + i * stride];
+            row.iter_mut().for_each(|v| *v = 0.0);
+            // (R⁻ᵀa)_k = Σ_{i<=k} (R⁻¹)_ik a_i, accumulated over the rows of
+            // R⁻¹ in the order of i; the zeros of sparse rows cost nothing
+            for i in 0..n {
+                let ai = self.a_key[base + r + i * stride];
+                if ai != 0.0 {
+                    axpy(&mut row[i..], ai, &ri[i * n + i..(i + 1) * n]);
                 }
-                row[k] = s;
-                nrm += s * s;
             }
-            let nrm = nrm.sqrt();
+            let nrm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
             if nrm > 0.0 {
                 let inv = 1.0 / nrm;
                 row.iter_mut().for_each(|v| *v *= inv);
@@ -532,13 +629,24 @@ impl QpSolver {
             self.inv_norm[up] = inv;
         }
         self.zero_rows = self.inv_norm[..me + m].contains(&0.0);
-        // P_j = R⁻¹ m_j = H⁻¹ a_j / ‖R⁻ᵀa_j‖: d = b/‖·‖ + P f, x = −H⁻¹f − Pᵀλ
+        // P_j = R⁻¹ m_j = H⁻¹ a_j / ‖R⁻ᵀa_j‖: d = b/‖·‖ + P f, x = −H⁻¹f − Pᵀλ;
+        // R⁻¹ m_j = Σ_k m_jk (column k of R⁻¹, entries 0..=k), the columns
+        // first copied out of the row-major R⁻¹ (into `r`, no longer needed)
         let nc = self.nc();
+        for k in 0..n {
+            for i in 0..=k {
+                self.r[k * n + i] = self.rinv[i * n + k];
+            }
+        }
         for j in 0..nc {
-            let mj = &self.mrow[j * n..(j + 1) * n];
-            for i in 0..n {
-                let pji = dot(&self.rinv[i * n + i..(i + 1) * n], &mj[i..]);
-                self.prow[j * n + i] = pji;
+            let pj = &mut self.prow[j * n..(j + 1) * n];
+            pj.iter_mut().for_each(|v| *v = 0.0);
+            for (k, &mjk) in self.mrow[j * n..(j + 1) * n].iter().enumerate() {
+                if mjk != 0.0 {
+                    axpy(&mut pj[..=k], mjk, &self.r[k * n..k * n + k + 1]);
+                }
+            }
+            for (i, &pji) in pj.iter().enumerate() {
                 self.pcol[j + i * nc] = pji;
             }
         }
@@ -550,13 +658,18 @@ impl QpSolver {
     }
 
     /// Column `j` of the Gram matrix `M Mᵀ` (all constraints), computed on
-    /// first use after the rows changed.
+    /// first use after the rows changed; entries of columns already formed
+    /// are taken from them (symmetry).
     fn gram_column(&mut self, j: usize) -> &[f64] {
         let nc = self.nc();
         let s = self.gs;
         if !self.gram_ok[j] {
             for i in 0..nc {
-                self.gram[i + j * s] = self.dot_row(i, &self.mrow[j * self.n..(j + 1) * self.n]);
+                self.gram[i + j * s] = if self.gram_ok[i] {
+                    self.gram[j + i * s]
+                } else {
+                    self.dot_row(i, &self.mrow[j * self.n..(j + 1) * self.n])
+                };
             }
             self.gram_ok[j] = true;
         }
@@ -683,9 +796,12 @@ impl QpSolver {
         QpStatus::PrimalInfeasible
     }
 
-    fn run(&mut self, p: &QpVectors<'_>, warm: WarmStart<'_>) -> QpStatus {
+    fn run(&mut self, p: &QpVectors<'_>, warm: WarmStart<'_>, change: RhsChange) -> QpStatus {
         let n = self.n;
         self.iterations = 0;
+        self.cut_off = false;
+        // a restored λ holds while the rows of its set keep their d
+        let mut given = std::mem::take(&mut self.lam_given);
         // a warm start from the last optimal active set keeps its factor
         let active = &self.active[..self.n_active];
         let mut keep = self.factor_current
@@ -700,7 +816,9 @@ impl QpSolver {
             return QpStatus::NotConvex;
         }
         self.f_copy[..n].copy_from_slice(p.f);
-        if let Some(status) = self.scaled_slacks(p) {
+        if change == RhsChange::BoundsOnly && self.d_rows_current {
+            self.bound_slacks(p);
+        } else if let Some(status) = self.scaled_slacks(p, change == RhsChange::AllKeep) {
             return status;
         }
         let mut restarts = 0;
@@ -710,7 +828,11 @@ impl QpSolver {
             _ => &[],
         };
         loop {
-            if !(keep && self.working_set_still_valid()) {
+            if keep && self.working_set_still_valid() {
+                let k = self.ldl.len();
+                given &= (0..k).all(|t| self.d[self.work[t]] == self.given_dw[t]);
+            } else {
+                given = false;
                 if let Some(status) =
                     self.load_working_set(if from_active { None } else { Some(warm_set) })
                 {
@@ -718,7 +840,7 @@ impl QpSolver {
                 }
             }
             keep = false;
-            match self.iterate() {
+            match self.iterate(std::mem::take(&mut given)) {
                 Some(status) => return status,
                 None => {
                     // The factor drifted: an active row is violated at the
@@ -744,11 +866,15 @@ impl QpSolver {
     /// unconstrained minimiser `x_u = −H⁻¹f`, scaled by the rows' norms,
     /// `d_j = (b_j − a_jᵀx_u)/‖R⁻ᵀa_j‖`. Returns a status only when a zero row
     /// is infeasible on its own.
-    fn scaled_slacks(&mut self, p: &QpVectors<'_>) -> Option<QpStatus> {
+    /// `keep`: the `P f` part of the bound rows is kept for
+    /// [`RhsChange::BoundsOnly`] solves.
+    fn scaled_slacks(&mut self, p: &QpVectors<'_>, keep: bool) -> Option<QpStatus> {
         let n = self.n;
         let (me, m) = (self.m_eq, self.m);
         let nc = self.nc();
         let (lo, up) = (me + m, me + m + n);
+        self.d_rows_current = false;
+        self.half_fhf_current = false;
         let d = &mut self.d[..nc];
         let inv = &self.inv_norm[..nc];
         let mut cols = self.pcol[..n * nc].chunks_exact(nc).zip(p.f);
@@ -757,6 +883,9 @@ impl QpSolver {
         }
         for (col, &fc) in cols {
             axpy(d, fc, col);
+        }
+        if keep {
+            self.pf_bounds[..2 * n].copy_from_slice(&d[lo..]);
         }
         // b = +∞ (an absent row) gives d = +∞
         for ((dj, ij), bj) in d[..me].iter_mut().zip(&inv[..me]).zip(p.b_eq) {
@@ -802,7 +931,40 @@ impl QpSolver {
                 self.d[j] = f64::INFINITY;
             }
         }
+        self.d_rows_current = keep;
         None
+    }
+
+    /// The bound rows of `d` (`lo..` of [`QpSolver::scaled_slacks`]) from
+    /// their stored `P f` part and the bounds of `p`, for a solve that
+    /// changes only bounds.
+    // out of line: only branch-and-bound takes this path
+    #[inline(never)]
+    fn bound_slacks(&mut self, p: &QpVectors<'_>) {
+        let n = self.n;
+        let lo = self.m_eq + self.m;
+        let (dl, du) = self.d[lo..lo + 2 * n].split_at_mut(n);
+        let (pl, pu) = self.pf_bounds[..2 * n].split_at(n);
+        let inv = &self.inv_norm[lo..lo + n];
+        match p.lb {
+            Some(lb) => {
+                let lb = &lb[..n];
+                for i in 0..n {
+                    dl[i] = pl[i] - lb[i] * inv[i];
+                }
+            }
+            None => dl.iter_mut().for_each(|v| *v = f64::INFINITY),
+        }
+        // the lower and upper rows of a variable have the same norm
+        match p.ub {
+            Some(ub) => {
+                let ub = &ub[..n];
+                for i in 0..n {
+                    du[i] = pu[i] + ub[i] * inv[i];
+                }
+            }
+            None => du.iter_mut().for_each(|v| *v = f64::INFINITY),
+        }
     }
 
     /// Whether the kept working set (the last optimal one, factored) fits the
@@ -869,15 +1031,19 @@ impl QpSolver {
         None
     }
 
-    /// The active-set iterations from `λ = 0` on the loaded working set.
-    /// `None` when the accepted point violates an active row or an
-    /// infeasibility direction is not clear of rounding (refactor).
-    fn iterate(&mut self) -> Option<QpStatus> {
+    /// The active-set iterations from `λ = 0` on the loaded working set, or,
+    /// when `given`, from the `λ` in `lam` (the stationary multipliers of
+    /// the loaded set for the current `d`). `None` when the accepted point
+    /// violates an active row or an infeasibility direction is not clear of
+    /// rounding (refactor).
+    fn iterate(&mut self, mut given: bool) -> Option<QpStatus> {
         let me = self.m_eq;
         let nc = self.nc();
         let st = self.settings;
         let k0 = self.ldl.len();
-        self.lam[..k0].iter_mut().for_each(|l| *l = 0.0);
+        if !given {
+            self.lam[..k0].iter_mut().for_each(|l| *l = 0.0);
+        }
         let mut singular = false;
         loop {
             if self.iterations >= st.max_iter {
@@ -928,35 +1094,43 @@ impl QpSolver {
                 singular = false;
                 continue;
             }
-            for t in 0..k {
-                self.lam_star[t] = -self.d[self.work[t]];
-            }
-            self.ldl.solve_mut(&mut self.lam_star[..k]);
-            if k >= 2 && self.ldl.min_pivot() < REFINE_BELOW {
-                self.refine_multipliers(k);
-            }
-            let mut block = usize::MAX;
-            let mut tmin = f64::INFINITY;
-            for t in 0..k {
-                let ls = self.lam_star[t];
-                if self.work[t] >= me && ls < -st.dual_tol {
-                    let l = self.lam[t];
-                    let tt = l / (l - ls);
-                    if tt < tmin {
-                        tmin = tt;
-                        block = t;
+            // a given λ is already λ* of the loaded set
+            if !std::mem::take(&mut given) {
+                for t in 0..k {
+                    self.lam_star[t] = -self.d[self.work[t]];
+                }
+                self.ldl.solve_mut(&mut self.lam_star[..k]);
+                if k >= 2 && self.ldl.min_pivot() < REFINE_BELOW {
+                    self.refine_multipliers(k);
+                }
+                let mut block = usize::MAX;
+                let mut tmin = f64::INFINITY;
+                for t in 0..k {
+                    let ls = self.lam_star[t];
+                    if self.work[t] >= me && ls < -st.dual_tol {
+                        let l = self.lam[t];
+                        let tt = l / (l - ls);
+                        if tt < tmin {
+                            tmin = tt;
+                            block = t;
+                        }
                     }
                 }
-            }
-            if block != usize::MAX {
-                for t in 0..k {
-                    self.lam[t] += tmin * (self.lam_star[t] - self.lam[t]);
+                if block != usize::MAX {
+                    for t in 0..k {
+                        self.lam[t] += tmin * (self.lam_star[t] - self.lam[t]);
+                    }
+                    self.remove_at(block);
+                    continue;
                 }
-                self.remove_at(block);
-                continue;
+                // λ ← λ* (the old λ is not needed again; λ* is rewritten next)
+                std::mem::swap(&mut self.lam, &mut self.lam_star);
             }
-            // λ ← λ* (the old λ is not needed again; λ* is rewritten next)
-            std::mem::swap(&mut self.lam, &mut self.lam_star);
+            if self.cutoff < f64::INFINITY && self.reaches_cutoff(k) {
+                self.cut_off = true;
+                self.n_active = 0;
+                return Some(QpStatus::IterationLimit);
+            }
             self.slacks(k);
             // at λ = 0 (the cold start) the slacks are d itself
             let slack = if k == 0 {
@@ -986,6 +1160,46 @@ impl QpSolver {
             singular = self.push_checked(jmin);
             self.in_w[jmin] = true;
         }
+    }
+
+    /// Whether the optimum is proven to be at least the cutoff, from the
+    /// multipliers `λ` of the working set by weak duality: `J* >= q(λ) −
+    /// ½fᵀH⁻¹f` with the dual function `q(λ) = −½‖M_Wᵀλ‖² − d_Wᵀλ` of the
+    /// least-distance problem, valid for every `λ >= 0` (the inequality
+    /// entries are clipped at 0, so it does not rely on the accuracy of `λ`),
+    /// less a margin for the rounding of the difference. At the optimum it is
+    /// the optimal value; the dual method raises it monotonically. The
+    /// `O(k·n)` bound is formed only when its stationary value `−½d_Wᵀλ`
+    /// (`G λ = −d_W`, `O(k)`) comes near the cutoff.
+    // out of line: only branch-and-bound takes this path
+    #[inline(never)]
+    fn reaches_cutoff(&mut self, k: usize) -> bool {
+        let (n, me) = (self.n, self.m_eq);
+        if !self.half_fhf_current {
+            let f = &self.f_copy[..n];
+            let mut s = 0.0;
+            for (col, &fj) in self.hinv[..n * n].chunks_exact(n).zip(f) {
+                s += fj * dot(col, f);
+            }
+            self.half_fhf = 0.5 * s;
+            self.half_fhf_current = true;
+        }
+        let (c, cut) = (self.half_fhf, self.cutoff);
+        let dl: f64 = (0..k).map(|t| self.lam[t] * self.d[self.work[t]]).sum();
+        let stationary = -0.5 * dl - c;
+        if stationary < cut - 1e-6 * (stationary.abs() + c.abs() + cut.abs()) {
+            return false;
+        }
+        let z = &mut self.z[..n];
+        z.iter_mut().for_each(|v| *v = 0.0);
+        let mut dl = 0.0;
+        for (&w, &l) in self.work[..k].iter().zip(&self.lam[..k]) {
+            let l = if w < me { l } else { l.max(0.0) };
+            axpy(z, l, &self.mrow[w * n..(w + 1) * n]);
+            dl += l * self.d[w];
+        }
+        let q = -0.5 * dot(z, z) - dl;
+        q - c - 1e-12 * (q.abs() + c.abs()) >= cut
     }
 
     /// The slacks `s = d − M z` of every constraint at the primal point
@@ -1125,7 +1339,7 @@ impl QpBackend for QpSolver {
     /// when `H`, `A`, `A_eq` are bitwise unchanged since the last solve.
     fn solve(&mut self, problem: &QpProblem<'_>, warm: WarmStart<'_>) -> Result<QpStatus, QpError> {
         self.prepare(problem, warm)?;
-        let status = self.run(&problem.vectors(), warm);
+        let status = self.run(&problem.vectors(), warm, RhsChange::All);
         self.status = Some(status);
         Ok(status)
     }
@@ -1221,6 +1435,64 @@ mod tests {
         // −y_lb + y_ub = 0, −lb y_lb + ub y_ub = −1
         assert!((y[1] - y[0]).abs() < 1e-12 && (-y[0] + 0.0 * y[1] + 1.0).abs() < 1e-12);
         assert!(s.solution().is_none());
+    }
+
+    /// Random strictly convex QPs with rows and bounds (some infeasible): a
+    /// cutoff above the optimum never stops the solve, one below it may stop
+    /// it only as `stopped_at_cutoff`, and the dual bound never exceeds the
+    /// optimum (so branch-and-bound prunes no node that could improve).
+    #[test]
+    fn the_cutoff_stops_only_solves_that_cannot_beat_it() {
+        let mut state = 11u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let (mut stopped, mut optimal) = (0, 0);
+        for trial in 0..300 {
+            let n = 1 + trial % 7;
+            let m = trial % 11;
+            let g: Vec<f64> = (0..n * n).map(|_| rnd()).collect();
+            let mut h = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    h[i + j * n] = (0..n).map(|t| g[t + i * n] * g[t + j * n]).sum::<f64>()
+                        + if i == j { 1e-3 } else { 0.0 };
+                }
+            }
+            let f: Vec<f64> = (0..n).map(|_| 3.0 * rnd()).collect();
+            let a: Vec<f64> = (0..m * n).map(|_| rnd()).collect();
+            let b: Vec<f64> = (0..m).map(|_| 0.5 * rnd()).collect();
+            let lb: Vec<f64> = (0..n).map(|_| -1.0 + 0.5 * rnd()).collect();
+            let ub: Vec<f64> = (0..n).map(|_| 1.0 + 0.5 * rnd()).collect();
+            let p = QpProblem::new(&h, &f)
+                .with_inequalities(&a, &b)
+                .with_bounds(&lb, &ub);
+            let mut s = QpSolver::new(n, m, QpSettings::default()).unwrap();
+            let st = s.solve(&p, WarmStart::Cold).unwrap();
+            if st != QpStatus::Optimal {
+                continue;
+            }
+            let opt = s.objective().unwrap();
+            let tol = 1e-9 * opt.abs().max(1.0);
+            for (cut, may_stop) in [(opt + tol, false), (opt - 0.1 * opt.abs() - 1e-3, true)] {
+                s.set_cutoff(cut);
+                let st = s.solve(&p, WarmStart::Cold).unwrap();
+                if s.stopped_at_cutoff() {
+                    assert!(may_stop, "trial {trial}: stopped above the optimum");
+                    assert_eq!(st, QpStatus::IterationLimit);
+                    stopped += 1;
+                } else {
+                    assert_eq!(st, QpStatus::Optimal, "trial {trial}");
+                    assert!((s.objective().unwrap() - opt).abs() <= tol);
+                    optimal += 1;
+                }
+            }
+        }
+        // both outcomes occurred
+        assert!(stopped > 20 && optimal > 100, "{stopped} {optimal}");
     }
 
     #[test]
