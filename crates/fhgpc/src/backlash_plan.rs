@@ -553,11 +553,22 @@ mod tests {
             assert!((x[plan.mld.output(i)] - u_a).abs() < 1e-7);
         }
         assert!(x[plan.mld.output(5)] < u_a - 0.015);
-        // at the set point nothing moves
+        // At the set point the actuator does not move: the output plan holds
+        // and the command stays in the band around it. Where in the band is
+        // a tie the MIQP does not resolve: moving the command costs only the
+        // tie-break ½ρΣΔu_c² (2e-10 here), far below the search's absolute
+        // gap (1e-6), so a plan that walks the command inside the band is as
+        // optimal as holding it.
         let gpc = gpc_at(0.5, 0.5);
         match plan.solve(&gpc, 0.5, 1.0, u_c, u_a, u_c) {
-            PlanOutcome::Planned { u_c: first, .. } => assert!((first - u_c).abs() < 1e-7),
+            PlanOutcome::Planned { u_c: first, .. } => {
+                assert!((first - u_a).abs() <= 0.02 + 1e-12, "{first}");
+            }
             other => panic!("{other:?}"),
+        }
+        let x = plan.solver.solution().unwrap();
+        for i in 0..plan.moves {
+            assert!((x[plan.mld.output(i)] - u_a).abs() < 1e-6, "move {i}");
         }
     }
 }
