@@ -262,22 +262,26 @@ impl AdaptiveInverse {
         Ok(())
     }
 
-    /// Appends the learned state — `θ` (n), `P` (n², row-major) and `z` — to
-    /// `out`, for persisting a controller (not a per-sample call).
+    /// Appends the learned state — `θ` (n), `P` (n², row-major), `z` and the
+    /// re-anchoring reference (n) — to `out`, for persisting a controller
+    /// (not a per-sample call). The reference is state too: it lags the
+    /// antecedent cores by up to the tolerance, and the next
+    /// [`set_forward`](Self::set_forward) re-anchors against it.
     pub fn save_state(&self, out: &mut Vec<f64>) {
         out.extend_from_slice(&self.theta);
         out.extend_from_slice(&self.cov);
         out.push(self.z);
+        out.extend_from_slice(&self.anchor);
     }
 
     /// Restores what [`save_state`](Self::save_state) wrote, taking
-    /// `n + n² + 1` words from `words`. Everything is checked (count, finite,
-    /// `P` symmetric with a positive diagonal) before anything changes. The
-    /// re-anchoring reference becomes the current antecedent cores (the
-    /// state holds no cores: restore after the forward model).
+    /// `2n + n² + 1` words from `words`. Everything is checked (count,
+    /// finite, `P` symmetric with a positive diagonal) before anything
+    /// changes. The antecedents are not part of the state: set the forward
+    /// model again after loading (it re-anchors as it would have live).
     pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
         let n = self.theta.len();
-        let want = n + n * n + 1;
+        let want = 2 * n + n * n + 1;
         let got: Vec<f64> = words.take(want).collect();
         if got.len() != want {
             return Err(Error::LengthMismatch {
@@ -289,7 +293,8 @@ impl AdaptiveInverse {
             return Err(Error::NonFiniteConsequent { index });
         }
         let (theta, rest) = got.split_at(n);
-        let (cov, z) = rest.split_at(n * n);
+        let (cov, rest) = rest.split_at(n * n);
+        let (z, anchor) = rest.split_at(1);
         let symmetric = (0..n)
             .all(|i| cov[i * n + i] > 0.0 && (0..n).all(|j| cov[i * n + j] == cov[j * n + i]));
         if !symmetric {
@@ -300,8 +305,7 @@ impl AdaptiveInverse {
         self.theta.copy_from_slice(theta);
         self.cov.copy_from_slice(cov);
         self.z = z[0];
-        self.anchor
-            .copy_from_slice(self.antecedents.inverted_consequents());
+        self.anchor.copy_from_slice(anchor);
         self.project_order();
         Ok(())
     }
@@ -832,9 +836,16 @@ mod state_tests {
         }
         let mut words = Vec::new();
         a.save_state(&mut words);
-        let mut b = AdaptiveInverse::new(p, &d, AdaptiveSettings::default()).unwrap();
+        // Restored into an inverse built on another forward model (a
+        // controller restarts from its prior), then given a's forward model:
+        // the re-anchoring reference comes from the state, so nothing
+        // re-anchors that would not have live.
+        let prior = [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0];
+        let mut b = AdaptiveInverse::new(p, &prior, AdaptiveSettings::default()).unwrap();
         b.load_state(&mut words.iter().copied()).unwrap();
+        b.set_forward(&d).unwrap();
         assert_eq!(a.consequents(), b.consequents());
+        assert_eq!(a.estimate(), b.estimate());
         assert_eq!(a.correction(), b.correction());
         // The continuation is identical (P included): one more step each.
         let (ra, rb) = (
