@@ -17,7 +17,10 @@ use crate::history::History;
 use crate::measurement::{is_finite_bits, is_nan_bits, is_within};
 use crate::persist::{decode, encode, LoadError, Words};
 use crate::probe::{DirectionProbe, ProbeAction, ProbeInput, ProbePlan};
-use crate::supervisor::{is_schur_stable, range, ChangeDetector, NoiseEstimate, WindowedSse};
+use crate::supervisor::{
+    is_schur_stable, range, taps_nearly_cancel, ChangeDetector, NoiseEstimate, WindowedSse,
+};
+use crate::window::{SimulationStart, Window};
 use crate::{
     flags, Config, ConfigError, Diagnostics, InputError, Mode, Quality, StepInput, StepOutput,
     StepStatus, Tuning, MAX_MAGNITUDE,
@@ -171,8 +174,16 @@ pub struct Controller {
     moving: bool,
     /// Samples the loop has been settled, the dither's clock.
     settled_for: u64,
+    /// Whether a model learned from moving data fixed the sign of the
+    /// plant's static gain (rule 2: no later candidate may reverse it).
+    direction_confirmed: bool,
+    /// Consecutive samples the GPC's move has sat at one end of the
+    /// reachable range (+ top, − bottom), for [`Controller::reach_end`].
+    at_end_for: i64,
     /// Workspace of the monotonicity test of new static maps.
     mono_out: Vec<f64>,
+    /// The acceptance window's data, for the output-error simulations.
+    window: Window,
     mono_work: MonotoneWorkspace,
     /// The previous plan `Δv(k−1+i)` for the level-1 fallback.
     plan: Vec<f64>,
@@ -380,7 +391,10 @@ impl Controller {
             excited: false,
             moving: false,
             settled_for: 0,
+            direction_confirmed: false,
+            at_end_for: 0,
             mono_out: vec![0.0; cfg.n_sets],
+            window: Window::new(tuning.accept_window, cfg.na, cfg.nb, nd_max),
             mono_work: MonotoneWorkspace::new(cfg.n_sets),
             plan: vec![0.0; cfg.hc],
             plan_age: usize::MAX,
@@ -577,11 +591,12 @@ impl Controller {
                 .copy_from(cand.a(), cand.b(), cand.d(), cand.structure().nd);
             self.sse_active.copy_from(&self.sse_candidate);
             self.refresh_model();
-            if self.sse_candidate.is_full() && moved {
+            if self.sse_candidate.is_full() && moved && self.sign_is_evident(y) {
                 // Accepted on a whole window of data that show a response
                 // (not by default, not from a bias at rest, which says
-                // nothing of the sign).
+                // nothing of the sign) and show its sign.
                 self.probe.confirm();
+                self.direction_confirmed = true;
             }
         }
         self.y_hist.push(y);
@@ -615,7 +630,10 @@ impl Controller {
             return false;
         }
         let (a, b, d) = (cand.a(), cand.b(), cand.d());
-        if !a.iter().chain(b).chain(d).all(|x| x.is_finite()) || !is_schur_stable(a) {
+        if !a.iter().chain(b).chain(d).all(|x| x.is_finite())
+            || !is_schur_stable(a)
+            || taps_nearly_cancel(b)
+        {
             return false;
         }
         let (lo, hi) = d
@@ -631,7 +649,12 @@ impl Controller {
         // A change of the sign of the static gain needs a map at least half
         // as pronounced as the one in use: a noisy, nearly flat map of the
         // other sign is no evidence that the plant reversed (it would turn
-        // the loop round and freeze it on a wrong branch).
+        // the loop round and freeze it on a wrong branch). Once a model
+        // learned from moving data has fixed the sign, none may: a process
+        // gain does not change sign in operation, while a closed-loop fit of
+        // a slow plant under noise can, and a loop turned round by it drives
+        // the input to a limit where the output rests and learning stays
+        // frozen for good.
         let active = &self.active.d;
         let (a_first, a_last) = (active[0], active[active.len() - 1]);
         let (a_lo, a_hi) = active
@@ -640,33 +663,20 @@ impl Controller {
                 (l.min(x), h.max(x))
             });
         let flips = (d[d.len() - 1] - d[0]) * (a_last - a_first) < 0.0;
-        if flips && hi - lo < 0.5 * (a_hi - a_lo) {
+        if flips && (self.direction_confirmed || hi - lo < 0.5 * (a_hi - a_lo)) {
             return false;
         }
         if !self.sse_candidate.is_full() {
             return true;
         }
-        let window = self.tuning.accept_window;
-        let sim = |a: &[f64], b: &[f64], d: &[f64], nd: usize, start: SimulationStart| {
-            simulation_sse(
-                a,
-                b,
-                d,
-                nd,
-                &self.partition,
-                &self.u_hist,
-                &self.y_hist,
-                y,
-                window,
-                start,
-            )
-        };
+        self.window
+            .load(&self.partition, &self.u_hist, &self.y_hist);
         let needed = if flips {
             1.0 / SIGN_CHANGE_EVIDENCE
         } else {
             1.0
         };
-        let (c, m) = (cand, &self.active);
+        let (c, m, w) = (cand, &self.active, &mut self.window);
         // From the measured start the candidate must follow the transients;
         // from rest its static map must agree with the data (a slow model
         // started from measured outputs barely moves within the window and
@@ -674,8 +684,38 @@ impl Controller {
         [SimulationStart::Measured, SimulationStart::Steady]
             .into_iter()
             .all(|start| {
-                sim(c.a(), c.b(), c.d(), c.structure().nd, start)
-                    <= needed * sim(&m.a, &m.b, &m.d, m.nd, start)
+                w.sse(c.a(), c.b(), c.d(), c.structure().nd, y, start)
+                    <= needed * w.sse(&m.a, &m.b, &m.d, m.nd, y, start)
+            })
+    }
+
+    /// Whether the data of the window show the sign of the active model's
+    /// static gain: the same model with its map mirrored about its value at
+    /// the window's mean input `ū` (`d_j → 2 f(ū) − d_j`: the other sign,
+    /// equal at `ū`) simulates at least `SIGN_CHANGE_EVIDENCE` times worse,
+    /// from both starts. A window whose input hardly moves (the output
+    /// settling from its initial state, say) fits either sign; a model
+    /// still close to the prior is accepted on it with the prior's guess of
+    /// the sign, which must not fix the direction (rule 2 would lock it in).
+    fn sign_is_evident(&mut self, y: f64) -> bool {
+        let m = &self.active;
+        let window = self.tuning.accept_window;
+        let u_mean = (m.nd..m.nd + window)
+            .map(|i| self.u_hist.get(i))
+            .sum::<f64>()
+            / window as f64;
+        let mu = self.partition.membership(u_mean);
+        let level = mu.weights[0] * m.d[mu.index] + mu.weights[1] * m.d[mu.index + 1];
+        for (o, d) in self.mono_out.iter_mut().zip(&m.d) {
+            *o = 2.0 * level - d;
+        }
+        let w = &mut self.window;
+        w.load(&self.partition, &self.u_hist, &self.y_hist);
+        [SimulationStart::Measured, SimulationStart::Steady]
+            .into_iter()
+            .all(|start| {
+                w.sse(&m.a, &m.b, &self.mono_out, m.nd, y, start)
+                    >= SIGN_CHANGE_EVIDENCE * w.sse(&m.a, &m.b, &m.d, m.nd, y, start)
             })
     }
 
@@ -717,6 +757,53 @@ impl Controller {
             .unwrap_or(f64::NEG_INFINITY);
         let hi = inv.forward(self.cfg.u_max - half).unwrap_or(f64::INFINITY);
         (lo.min(hi), lo.max(hi))
+    }
+
+    /// The input for the GPC's `v`, given the inverse's `u`, when `v` has
+    /// sat at one end of the reachable range for `hp + nd_max` samples.
+    /// Where the model's map is flat up to that end (a non-monotone end
+    /// pooled by the projection, typically a set seldom visited), every
+    /// input of the flat segment gives that `v`, and the inverse returns the
+    /// one nearest the interior. A loop held there learns nothing and keeps
+    /// its offset if the flat end is an identification error. Once the GPC
+    /// has asked for the end for a whole window (a persistent demand, not a
+    /// transient), the end of the input range is the better choice: the
+    /// model says it costs nothing, it is the ORACLE's `u = f⁻¹(v)` at the
+    /// bound, and it is the only input that shows the truth. Not at once:
+    /// a transient at the bound with a wrong flat end (an unknown dead
+    /// time, say) would jump the input across the whole segment.
+    fn reach_end(&mut self, v: f64, u: f64) -> f64 {
+        let inv = self.inverse.antecedents();
+        let half = self.cfg.backlash / 2.0;
+        let (u_lo, u_hi) = (self.cfg.u_min + half, self.cfg.u_max - half);
+        let (Ok(v_lo), Ok(v_hi)) = (inv.forward(u_lo), inv.forward(u_hi)) else {
+            self.at_end_for = 0;
+            return u;
+        };
+        let tol = 1e-9 * (v_hi - v_lo).abs().max(f64::MIN_POSITIVE);
+        let (v_top, u_top, v_bottom, u_bottom) = if v_hi >= v_lo {
+            (v_hi, u_hi, v_lo, u_lo)
+        } else {
+            (v_lo, u_lo, v_hi, u_hi)
+        };
+        let (side, u_end) = if v >= v_top - tol {
+            (1, u_top)
+        } else if v <= v_bottom + tol {
+            (-1, u_bottom)
+        } else {
+            (0, u)
+        };
+        self.at_end_for = if side == 0 || self.at_end_for.signum() != side {
+            side
+        } else {
+            (self.at_end_for + side).clamp(-(1 << 53), 1 << 53)
+        };
+        let window = (self.cfg.hp + self.cfg.nd_max.max(self.cfg.nd)) as i64;
+        if self.at_end_for.abs() >= window {
+            u_end
+        } else {
+            u
+        }
     }
 
     fn auto_move(&mut self, setpoint: f64, y: f64, mut out_flags: u32) -> StepOutput {
@@ -852,7 +939,9 @@ impl Controller {
         if inv.clipped {
             simple_flags |= flags::INVERSE_CLIPPED;
         }
-        let u_target = inv.u.clamp(self.cfg.u_min, self.cfg.u_max);
+        let u_target = self
+            .reach_end(v, inv.u)
+            .clamp(self.cfg.u_min, self.cfg.u_max);
         let u_cmd = match &self.backlash {
             Some(b) => backlash_command(b, u_target, self.u_cmd),
             None => u_target,
@@ -1150,6 +1239,8 @@ impl Controller {
         w.push(self.freeze_left as f64);
         w.extend_from_slice(&self.probe.words());
         w.push(self.settled_for as f64);
+        w.push(if self.direction_confirmed { 1.0 } else { 0.0 });
+        w.push(self.at_end_for as f64);
         w.push(if self.excited { 1.0 } else { 0.0 });
         w.push(if self.started { 1.0 } else { 0.0 });
         w.extend_from_slice(&self.plan);
@@ -1282,6 +1373,8 @@ impl Controller {
         c.probe = DirectionProbe::from_words(probe, &c.probe_plan)
             .ok_or(LoadError::Corrupt("saved direction probe is invalid"))?;
         c.settled_for = r.size(1 << 53)? as u64;
+        c.direction_confirmed = r.size(1)? == 1;
+        c.at_end_for = r.signed(1 << 53)?;
         c.excited = r.size(1)? == 1;
         c.started = r.size(1)? == 1;
         for p in c.plan.iter_mut() {
@@ -1412,76 +1505,6 @@ fn predict_with(
     ar + br
 }
 
-/// Output-error sum of squares of a model over the last `window` samples:
-/// the model simulated from the measured outputs before the window (or from
-/// rest at its own static output for the inputs then), driven by the
-/// measured inputs alone, against the measured outputs (rule 3).
-///
-/// One-step prediction cannot judge a model for a predictive controller: on
-/// noisy data least squares drifts towards `Σa → 1` with a vanishing input
-/// gain (`y(k) ≈ y(k−1)` predicts one step well), whose static map, at unity
-/// gain, explodes. Simulated over a window, such a model cannot follow the
-/// response to the input and loses. `u_hist(0) = u(k−1)`, `y_hist(0) =
-/// y(k−1)`, `y_now = y(k)`; the histories hold `window + nd + nb` and
-/// `window + na` samples. No allocation (`na <= 8`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum SimulationStart {
-    /// From the measured outputs before the window.
-    Measured,
-    /// From the model's own static output for the inputs before the window.
-    Steady,
-}
-
-#[allow(clippy::too_many_arguments)]
-fn simulation_sse(
-    a: &[f64],
-    b: &[f64],
-    d: &[f64],
-    nd: usize,
-    partition: &Partition,
-    u_hist: &History,
-    y_hist: &History,
-    y_now: f64,
-    window: usize,
-    start: SimulationStart,
-) -> f64 {
-    let static_at = |u: f64| {
-        let m = partition.membership(u);
-        m.weights[0] * d[m.index] + m.weights[1] * d[m.index + 1]
-    };
-    // ŷ(t) for the last few t of the window, t = k − window + 1 + s.
-    let mut ring = [0.0f64; 8];
-    let mut sse = 0.0;
-    for s in 0..window {
-        let y_hat = predict_with(
-            a,
-            b,
-            d,
-            nd,
-            partition,
-            |m| u_hist.get(window - 1 - s + m),
-            |i| {
-                if i < s {
-                    ring[(s - 1 - i) % 8]
-                } else if start == SimulationStart::Measured {
-                    y_hist.get(window - 1 - s + i)
-                } else {
-                    // y(τ) at rest for u(τ − nd − 1), τ = t − 1 − i.
-                    static_at(u_hist.get(window - s + i + nd))
-                }
-            },
-        );
-        ring[s % 8] = y_hat;
-        let y = if s + 1 == window {
-            y_now
-        } else {
-            y_hist.get(window - 2 - s)
-        };
-        sse += (y - y_hat) * (y - y_hat);
-    }
-    sse
-}
-
 /// The exact inverse of the backlash (dead band `w`) for an unlimited
 /// command rate: to move the actuator output to `target`, command
 /// `target ± w/2` in the direction of motion; to keep it, keep the command
@@ -1507,61 +1530,42 @@ fn backlash_output_for(b: &Backlash, u: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// `simulation_sse` against a plain simulation over absolute time.
+    /// A flat end of the map (the last two consequents out of order, as
+    /// identified on a set seldom visited, pooled by the monotone
+    /// projection; the same at the bottom): the inverse's input until the
+    /// GPC has asked for that end for `hp + nd_max` samples in a row, then
+    /// the end of the input range; any other `v` restarts the count.
     #[test]
-    fn simulation_sse_is_the_output_error_over_the_window() {
-        let partition = Partition::uniform(0.0, 1.0, 6).unwrap();
-        let f = |u: f64| {
-            let m = partition.membership(u);
-            let d = [0.0, 0.3, 0.5, 0.6, 0.8, 1.1];
-            m.weights[0] * d[m.index] + m.weights[1] * d[m.index + 1]
+    fn reach_end_goes_to_the_range_end_after_a_window_at_a_flat_end() {
+        let cfg = Config {
+            nd: 2,
+            hp: 12,
+            ..Config::default()
         };
-        // Data: any inputs and outputs (here a second-order plant the model
-        // does not match, plus a deterministic wobble).
-        let n = 120;
-        let u: Vec<f64> = (0..n).map(|t| ((t * 37) % 11) as f64 / 10.0).collect();
-        let mut y = vec![0.0; n];
-        for t in 2..n {
-            y[t] = 1.2 * y[t - 1] - 0.3 * y[t - 2]
-                + 0.1 * (u[t - 2] * u[t - 2])
-                + 0.01 * (t as f64).sin();
+        let mut c = Controller::new(cfg).unwrap();
+        let n = cfg.n_sets;
+        let mut d: Vec<f64> = (0..n).map(|j| j as f64 / (n - 1) as f64).collect();
+        d[n - 1] = d[n - 2] - 0.02;
+        d[0] = d[1] + 0.02;
+        c.active.d.copy_from_slice(&d);
+        c.refresh_model();
+        let window = cfg.hp + cfg.nd_max.max(cfg.nd);
+        let (v_lo, v_hi) = c.v_limits();
+        // The QP's v at an active bound, within rounding: the inverse is
+        // discontinuous there (the exact end maps to the range end, a hair
+        // inside to the flat segment's start).
+        let ends = [(v_hi - 1e-12, cfg.u_max), (v_lo + 1e-12, cfg.u_min)];
+        for (v_end, u_range_end) in ends {
+            let u_inv = c.inverse.invert(v_end).unwrap().u;
+            // The inverse stays off the range end on a flat end.
+            assert!((u_inv - u_range_end).abs() > 0.1, "{u_inv}");
+            for _ in 1..window {
+                assert_eq!(c.reach_end(v_end, u_inv), u_inv);
+            }
+            assert_eq!(c.reach_end(v_end, u_inv), u_range_end);
+            assert_eq!(c.reach_end(v_end, u_inv), u_range_end);
+            assert_eq!(c.reach_end(0.5, 0.37), 0.37);
+            assert_eq!(c.reach_end(v_end, u_inv), u_inv);
         }
-        let (a, b, d, nd) = ([0.7, 0.1], [0.15, 0.05], [0.0, 0.3, 0.5, 0.6, 0.8, 1.1], 1);
-        let (window, k) = (40, n - 1);
-        let (mut u_hist, mut y_hist) = (History::new(60, 0.0), History::new(60, 0.0));
-        for t in 0..k {
-            u_hist.push(u[t]);
-            y_hist.push(y[t]);
-        }
-        let got = simulation_sse(
-            &a,
-            &b,
-            &d,
-            nd,
-            &partition,
-            &u_hist,
-            &y_hist,
-            y[k],
-            window,
-            SimulationStart::Measured,
-        );
-        // Independent: ŷ(t) = a1 Y(t−1) + a2 Y(t−2) + b0 f(u(t−2)) + b1 f(u(t−3)),
-        // Y = measured before the window, simulated inside it.
-        let start = k + 1 - window;
-        let mut yy = y.clone();
-        let mut want = 0.0;
-        for t in start..=k {
-            let y_hat = a[0] * yy[t - 1]
-                + a[1] * yy[t - 2]
-                + b[0] * f(u[t - 1 - nd])
-                + b[1] * f(u[t - 2 - nd]);
-            want += (y[t] - y_hat).powi(2);
-            yy[t] = y_hat;
-        }
-        assert!(
-            (got - want).abs() <= 1e-12 * want.max(1.0),
-            "{got} vs {want}"
-        );
-        assert!(want > 1e-3, "the check must not be trivially zero");
     }
 }
