@@ -9,7 +9,8 @@
 //!
 //! The second form also prints, every 25 samples of the named case (seed 1,
 //! or `ROBUSTNESS_SEED`), the set point, output, input, `v`, the flags and
-//! the model in use.
+//! the model in use. `ROBUSTNESS_CASE="<part of a name>"` runs only the
+//! cases whose name contains it.
 //!
 //! Every case is a Hammerstein plant `y = B(q)/A(q) q^-(1+delay) f(u) + noise`
 //! with unity static gain of the linear part, driven through a sequence of
@@ -194,6 +195,20 @@ fn cases() -> Vec<Case> {
             ..second("", sqrt_map)
         },
         Case {
+            name: "linear, inverse response, noise 0.005",
+            f: linear,
+            beta_shape: INVERSE,
+            noise: 0.005,
+            ..second("", linear)
+        },
+        Case {
+            name: "sigmoid, 2nd order, dead time 4 in 0..10, noise 0.005",
+            delay: 4,
+            noise: 0.005,
+            orders: (2, 3, 0, 10),
+            ..second("", sigmoid)
+        },
+        Case {
             name: "sqrt, dropouts 5 %",
             dropout: 0.05,
             ..base
@@ -355,7 +370,11 @@ fn main() {
     println!(
         "| case | settled (2nd half) | mean abs(e)/range | worst seed: settled, mean |\n|---|---|---|---|"
     );
-    for case in cases() {
+    let only = std::env::var("ROBUSTNESS_CASE").ok();
+    for case in cases()
+        .into_iter()
+        .filter(|c| only.as_deref().map_or(true, |o| c.name.contains(o)))
+    {
         let outcomes: Vec<Outcome> = (1..=seeds).map(|s| run(&case, s)).collect();
         let settled: usize = outcomes.iter().map(|o| o.settled).sum();
         let levels: usize = outcomes.iter().map(|o| o.levels).sum();

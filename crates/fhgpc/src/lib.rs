@@ -36,7 +36,7 @@
 //! - A new model is accepted only if it is finite, strictly stable (Jury
 //!   test), has a non-degenerate static map that is monotone up to a tenth
 //!   of its range and input taps that do not nearly cancel
-//!   (`Σ|bⱼ| ≤ 10 |Σbⱼ|`), and simulates the last `accept_window` samples (output
+//!   (`Σ|bⱼ| ≤ 6 |Σbⱼ|`), and simulates the last `accept_window` samples (output
 //!   error: driven by the measured inputs alone, from the outputs before the
 //!   window and from rest on its own static map) no worse than the current
 //!   one — four times better if its static

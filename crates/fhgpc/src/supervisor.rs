@@ -17,7 +17,7 @@
 //!    consequents span more than a millionth of their scale) that is
 //!    monotone up to a tenth of its range (its least-squares monotone
 //!    projection is that close), input taps that do not nearly cancel
-//!    (`Σ|bⱼ| ≤ 10 |Σbⱼ|`), and a step
+//!    (`Σ|bⱼ| ≤ 6 |Σbⱼ|`), and a step
 //!    response that ends the GPC window with the sign of its static gain.
 //! 3. **No worse.** Over the last `accept_window` samples the candidate,
 //!    simulated from the measured inputs alone (output error), must fit the
@@ -287,13 +287,16 @@ pub(crate) fn range(h: &History) -> f64 {
 
 /// Largest `Σ|bⱼ| / |Σbⱼ|` of a plausible model (rule 2): input taps that
 /// nearly cancel, large against the static gain they sum to, describe an
-/// undershoot over four times the final response. Plants like that are
-/// rare; least squares on noisy closed-loop data of a slow second-order
-/// plant drifts into them (a flat static map at the output's current level,
-/// taps like `[0.08, −0.32, 0.25]`), which fit a window at rest well and
-/// leave the GPC with no gain. The inverse-response plants of the
-/// robustness run have a ratio of 4.
-const MAX_TAP_CANCELLATION: f64 = 10.0;
+/// undershoot over 2.5 times the final response (`[−x, 1 + x]` has the
+/// ratio `1 + 2x`). Process plants like that are rare; least squares on
+/// noisy closed-loop data drifts into them (a flat static map at the
+/// output's current level and taps like `[0.08, −0.32, 0.25]` on a slow
+/// second-order plant, `[−0.16, 0.08, 0.13]` on an inverse-response one:
+/// the lifted regressor's sets sum to one, so a constant map acts as an
+/// intercept), which fit a window at rest well and leave the GPC with
+/// almost no gain. The inverse-response plants of the robustness run have
+/// a ratio of 4.
+const MAX_TAP_CANCELLATION: f64 = 6.0;
 
 /// Whether the input taps nearly cancel: `Σ|bⱼ| > MAX_TAP_CANCELLATION ·
 /// |Σbⱼ|` (rule 2).
@@ -343,9 +346,9 @@ mod tests {
         assert!(!taps_nearly_cancel(&[0.04, 0.02]));
         assert!(!taps_nearly_cancel(&[0.0083, 0.0]));
         assert!(!taps_nearly_cancel(&[-0.01, -0.005]));
-        // The boundary: [−x, 1 + x] has ratio 1 + 2x, 10 at x = 4.5.
-        assert!(!taps_nearly_cancel(&[-4.4, 5.4]));
-        assert!(taps_nearly_cancel(&[-4.6, 5.6]));
+        // The boundary: [−x, 1 + x] has ratio 1 + 2x, 6 at x = 2.5.
+        assert!(!taps_nearly_cancel(&[-2.4, 3.4]));
+        assert!(taps_nearly_cancel(&[-2.6, 3.6]));
         // No gain at all is cancellation, whatever the scale.
         assert!(taps_nearly_cancel(&[1e-3, -1e-3]));
     }
