@@ -101,8 +101,8 @@
 //!   over the seeds for −20 % with the demand held 10 (up to 661 for
 //!   +20 %); with it 77–98 in every case (the lag's own decay). A positive `τ`
 //!   keeps residuals through small moves, but they go stale as the
-//!   antecedents creep on (`τ = 10⁻⁴`: worst 601, `10⁻³`: 667, at
-//!   `p0 = 10⁴`).
+//!   antecedents creep on (worst over the same cases: 129 samples at
+//!   `τ = 10⁻⁴`, 481 at `10⁻³`).
 //! - *Per-set forgetting.* Plain exponential forgetting inflates the
 //!   covariance of an unexcited set without bound; suspending the `1/λ`
 //!   for all sets once any diagonal would pass `p_max` (the previous law)
