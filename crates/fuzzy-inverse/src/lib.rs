@@ -81,7 +81,7 @@
 //! (a `θ_j` within `10⁻¹² (c_n − c_1)` of `c_j` is rounding, not a residual,
 //! and is kept bit for bit).
 //!
-//! Why these three on top of plain RLS. The regressor `μ̃(v_m)` has at most
+//! Why these changes to plain RLS. The regressor `μ̃(v_m)` has at most
 //! two non-zero weights, on adjacent sets, so the estimation problem
 //! decouples nearly per set: set `j` learns only from pairs with `v_m`
 //! beside its core, and how often that happens depends on the demand and
@@ -126,10 +126,10 @@
 //!   shapes what is *applied*, not the estimate: projecting `θ` itself
 //!   fought the RLS, whose correlated step the diagonal projection undoes
 //!   (in the controller's chapter 5 run of system_a_backlash `θ` stuck at
-//!   `[0, 1, 1, 1, 1, 1]` with a persistent error, as the clamp pinned
-//!   `θ_1` at `c_1` every sample, and `max |Δu|` rose from 0.24 to 0.92).
-//!   With
-//!   `p0 = 100` a set that got few, weakly weighted pairs `(μ̃_j ≈ 0.1)`
+//!   `[0, 1, 1, 1, 1, 1]` with a persistent RLS error of −0.08 that the
+//!   clamped steps no longer removed, and `max |Δu|` rose from 0.24 to
+//!   0.92). With `p0 = 100` a set that got few, weakly weighted pairs
+//!   `(μ̃_j ≈ 0.1)`
 //!   kept an estimate halfway to its initial value — one such pair carries
 //!   information `μ̃_j² = 0.01 = 1/p0` — and kept it until the demand came
 //!   back (932 samples at seed 30, demand held 10). The pairs are exact
