@@ -35,10 +35,12 @@
 //! # Leaves
 //!
 //! With `hc <= 2` a leaf is solved in closed form: the unconstrained
-//! minimiser if it is feasible, else the best of the minimisers along the
-//! (at most six) edges of the feasible polygon — the optimum of a convex
-//! quadratic over a polygon lies in its interior only where the gradient
-//! vanishes. This holds for a semidefinite leaf too (a `ρ = 0` cost with a
+//! minimiser if it is feasible, else the best of the minimisers along those
+//! edges of the feasible polygon (at most six) whose constraint the
+//! unconstrained minimiser violates — an optimum has one of them active:
+//! were all its active constraints met at the unconstrained minimiser, the
+//! cost would decrease along the segment towards it. Without a minimiser
+//! (semidefinite) all six edges are searched. This holds for a semidefinite leaf too (a `ρ = 0` cost with a
 //! "stay" move, whose command the cost no longer sees): a minimiser over the
 //! polygon then lies on its boundary, and the first edge in the fixed order
 //! (`z₀ = lo, z₀ = hi, z₁ = lo, z₁ = hi, z₁ − z₀ = l, z₁ − z₀ = u`) that
@@ -50,11 +52,13 @@
 //!
 //! # Search
 //!
-//! The incumbent sequence (the previous sample's, shifted) is solved first;
-//! then every other leaf in a fixed order, each pruned without solving when
-//! its unconstrained minimum (a lower bound) is no better than the best so
-//! far, or when its bounds are empty. The result is proven optimal: every
-//! leaf is either solved, empty or bounded below by the incumbent.
+//! The incumbent sequence (the previous sample's, shifted) is solved first.
+//! Then every other leaf gets its bounds (an empty one is dropped), its
+//! reduced QP (`TᵀHT` depends only on which moves are not "stay", so it is
+//! formed once per such pattern) and its unconstrained minimiser: a solution
+//! when feasible, else a lower bound. The leaves left are solved best bound
+//! first until the bound reaches the best value found. The result is proven
+//! optimal: every leaf is solved, empty, or bounded below by the result.
 
 use std::fmt;
 
@@ -261,8 +265,10 @@ impl<'a> ModeProblem<'a> {
 
 /// One leaf: the commands' bounds, the bounds on their differences, where
 /// each output comes from, and the reduced QP.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 struct Leaf {
+    /// The sequence (base 3, move 0 least significant, [`Mode::ALL`] digits).
+    code: usize,
     lo: [f64; K],
     hi: [f64; K],
     /// `dl[i][j] <= z_i − z_j <= du[i][j]` for `j < i`.
@@ -271,9 +277,6 @@ struct Leaf {
     /// `u_a(i) = z[src[i]] + off[i]`, or `off[i]` when `src[i] == NONE`.
     src: [usize; K],
     off: [f64; K],
-    /// `x = T z + t`: `col[k]` the command behind `x_k` (or `NONE`), `t`.
-    col: [usize; N],
-    t: [f64; N],
     g_h: [[f64; K]; K],
     g_f: [f64; K],
     c0: f64,
@@ -281,14 +284,13 @@ struct Leaf {
 
 impl Leaf {
     const EMPTY: Leaf = Leaf {
+        code: 0,
         lo: [0.0; K],
         hi: [0.0; K],
         dl: [[f64::NEG_INFINITY; K]; K],
         du: [[f64::INFINITY; K]; K],
         src: [NONE; K],
         off: [0.0; K],
-        col: [NONE; N],
-        t: [0.0; N],
         g_h: [[0.0; K]; K],
         g_f: [0.0; K],
         c0: 0.0,
@@ -343,6 +345,9 @@ impl Leaf {
 enum LeafOutcome {
     /// Its minimiser and value.
     Solved([f64; K], f64),
+    /// Its unconstrained minimiser is infeasible: the leaf needs its edges or
+    /// its QP; its unconstrained minimum (a lower bound).
+    Pending(f64),
     /// Empty, or bounded below by the incumbent.
     Skipped,
     Status(ModeStatus),
@@ -392,6 +397,13 @@ pub struct BacklashModes {
     qp_b: Vec<f64>,
     qp_lb: Vec<f64>,
     qp_ub: Vec<f64>,
+    /// The leaves waiting for their edges or QP, and (bound, index) in them.
+    pending: Vec<Leaf>,
+    order: Vec<(f64, usize)>,
+    /// `TᵀHT` depends only on which moves are not "stay" (bit `i` of the
+    /// index); the ones formed in this solve (bits of `g_have`).
+    g_cache: [[[f64; K]; K]; 1 << K],
+    g_have: u32,
     x: [f64; N],
     modes: [Mode; K],
     objective: f64,
@@ -439,6 +451,10 @@ impl BacklashModes {
             qp_b: vec![0.0; m],
             qp_lb: vec![0.0; hc],
             qp_ub: vec![0.0; hc],
+            pending: vec![Leaf::EMPTY; 3usize.pow(hc as u32)],
+            order: Vec::with_capacity(3usize.pow(hc as u32)),
+            g_cache: [[[0.0; K]; K]; 1 << K],
+            g_have: 0,
             x: [0.0; N],
             modes: [Mode::Stay; K],
             objective: f64::NAN,
@@ -472,17 +488,31 @@ impl BacklashModes {
         self.solved = false;
         self.leaves = 0;
         self.pruned = 0;
-        let hc = self.hc;
-        let count = 3usize.pow(hc as u32);
         let first = incumbent.map(|seq| {
             seq.iter().rev().fold(0, |code, m| {
                 3 * code + Mode::ALL.iter().position(|a| a == m).unwrap_or(0)
             })
         });
-        let mut best = f64::INFINITY;
-        let mut best_code = 0;
-        let mut best_z = [0.0; K];
-        let mut leaf = Leaf::EMPTY;
+        // the leaves are formed in place (taking the Vec out allocates nothing)
+        let mut pending = std::mem::take(&mut self.pending);
+        let status = self.search(p, first, &mut pending);
+        self.pending = pending;
+        status
+    }
+
+    /// [`BacklashModes::solve`] after validation, with the leaf storage.
+    fn search(
+        &mut self,
+        p: &ModeProblem<'_>,
+        first: Option<usize>,
+        pending: &mut [Leaf],
+    ) -> Result<ModeStatus, ModesError> {
+        let count = pending.len();
+        let (mut best, mut best_code, mut best_z) = (f64::INFINITY, 0, [0.0; K]);
+        self.order.clear();
+        self.g_have = 0;
+        // every leaf's bound (and the solution where its unconstrained
+        // minimiser is feasible); the incumbent first and solved at once
         for step in 0..=count {
             let code = match (step, first) {
                 (0, Some(c)) => c,
@@ -490,14 +520,43 @@ impl BacklashModes {
                 (s, Some(c)) if s - 1 == c => continue,
                 (s, _) => s - 1,
             };
-            match self.leaf(p, code, best, &mut leaf) {
+            let slot = self.order.len();
+            let leaf = &mut pending[slot];
+            let mut outcome = self.bound_stage(p, code, best, leaf);
+            if step == 0 {
+                if let LeafOutcome::Pending(_) = outcome {
+                    outcome = self.solve_stage(leaf, best);
+                }
+            }
+            match outcome {
                 LeafOutcome::Solved(z, v) => {
                     self.leaves += 1;
                     if v < best {
                         (best, best_code, best_z) = (v, code, z);
                     }
                 }
+                LeafOutcome::Pending(bound) => self.order.push((bound, slot)),
                 LeafOutcome::Skipped => self.pruned += 1,
+                LeafOutcome::Status(s) => return Ok(s),
+            }
+        }
+        // then the others best bound first, until the bound reaches the best
+        self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        for t in 0..self.order.len() {
+            let (bound, at) = self.order[t];
+            if bound >= best {
+                self.pruned += self.order.len() - t;
+                break;
+            }
+            let leaf = &pending[at];
+            match self.solve_stage(leaf, best) {
+                LeafOutcome::Solved(z, v) => {
+                    self.leaves += 1;
+                    if v < best {
+                        (best, best_code, best_z) = (v, leaf.code, z);
+                    }
+                }
+                LeafOutcome::Pending(_) | LeafOutcome::Skipped => self.pruned += 1,
                 LeafOutcome::Status(s) => return Ok(s),
             }
         }
@@ -585,9 +644,10 @@ impl BacklashModes {
     }
 
     /// The leaf of sequence `code` (base 3, move 0 least significant, digits
-    /// in [`Mode::ALL`] order): its constraints, its reduced QP, pruned
-    /// against `best` or solved.
-    fn leaf(
+    /// in [`Mode::ALL`] order): its constraints and reduced QP into `leaf`,
+    /// then pruned against `best`, solved at its unconstrained minimiser, or
+    /// pending with its bound.
+    fn bound_stage(
         &mut self,
         p: &ModeProblem<'_>,
         code: usize,
@@ -607,9 +667,18 @@ impl BacklashModes {
             return LeafOutcome::Status(ModeStatus::Numerical);
         }
         if self.hc <= 2 {
-            planar(self.hc, leaf, best)
+            planar_bound(self.hc, leaf, best)
         } else {
-            self.general(leaf, best)
+            general_bound(self.hc, leaf, best)
+        }
+    }
+
+    /// A pending leaf: its edges (`hc = 2`) or its QP (`hc >= 3`).
+    fn solve_stage(&mut self, leaf: &Leaf, best: f64) -> LeafOutcome {
+        if self.hc <= 2 {
+            planar_edges(leaf, best)
+        } else {
+            self.general_qp(leaf)
         }
     }
 
@@ -619,7 +688,11 @@ impl BacklashModes {
     fn constraints_to(&self, p: &ModeProblem<'_>, code: usize, leaf: &mut Leaf) -> bool {
         let (h, r) = (0.5 * self.w, self.u_max - self.u_min);
         let du_a = p.du_a_max;
-        *leaf = Leaf::EMPTY;
+        leaf.code = code;
+        for i in 0..self.hc {
+            leaf.dl[i][..i].fill(f64::NEG_INFINITY);
+            leaf.du[i][..i].fill(f64::INFINITY);
+        }
         let mut c = code;
         for i in 0..self.hc {
             let mode = Mode::ALL[c % 3];
@@ -670,87 +743,72 @@ impl BacklashModes {
     }
 
     /// `x = T z + t` of leaf `code` and its QP `G = TᵀHT`, `g = Tᵀ(f + Ht)`,
-    /// `c0 = ½tᵀHt + fᵀt`.
-    fn reduce(&self, p: &ModeProblem<'_>, code: usize, leaf: &mut Leaf) {
+    /// `c0 = ½tᵀHt + fᵀt`, over the entries of `x` driven by a command (the
+    /// rows of `T` that are not zero) and the nonzero entries of `t`.
+    fn reduce(&mut self, p: &ModeProblem<'_>, code: usize, leaf: &mut Leaf) {
         let (hc, n) = (self.hc, self.n());
-        let mut c = code;
+        // (index in x, command): u_c(i) ← z_i, u_a(i) ← z_src(i)
+        let mut driven = [(0, 0); 2 * K];
+        // (index in x, t): the outputs' offsets and the binaries set to 1
+        let mut fixed = [(0, 0.0); 3 * K];
+        let (mut nd, mut nf) = (0, 0);
+        let (mut c, mut moving) = (code, 0);
         for i in 0..hc {
-            leaf.col[i] = i;
-            leaf.t[i] = 0.0;
-            leaf.col[hc + i] = leaf.src[i];
-            leaf.t[hc + i] = leaf.off[i];
-            let (up, down) = Mode::ALL[c % 3].binaries();
+            driven[nd] = (i, i);
+            nd += 1;
+            if leaf.src[i] != NONE {
+                driven[nd] = (hc + i, leaf.src[i]);
+                nd += 1;
+            }
+            if leaf.src[i] == i {
+                moving |= 1 << i;
+            }
+            if leaf.off[i] != 0.0 {
+                fixed[nf] = (hc + i, leaf.off[i]);
+                nf += 1;
+            }
+            match Mode::ALL[c % 3] {
+                Mode::Stay => {}
+                Mode::Up => {
+                    fixed[nf] = (2 * hc + i, 1.0);
+                    nf += 1;
+                }
+                Mode::Down => {
+                    fixed[nf] = (3 * hc + i, 1.0);
+                    nf += 1;
+                }
+            }
             c /= 3;
-            leaf.t[2 * hc + i] = up;
-            leaf.t[3 * hc + i] = down;
         }
-        let mut ht = [0.0; N];
-        for (l, &tl) in leaf.t[..n].iter().enumerate() {
-            if tl != 0.0 {
-                let hl = &p.h[l * n..(l + 1) * n];
-                for k in 0..n {
-                    ht[k] += hl[k] * tl;
-                }
-            }
-        }
-        leaf.c0 = (0..n).map(|k| leaf.t[k] * (0.5 * ht[k] + p.f[k])).sum();
-        leaf.g_h = [[0.0; K]; K];
+        let (driven, fixed) = (&driven[..nd], &fixed[..nf]);
+        // (H t)_k = Σ_l H_kl t_l, for k in `fixed` then in `driven`
+        let ht = |k: usize| -> f64 { fixed.iter().map(|&(l, tl)| p.h[k + l * n] * tl).sum() };
+        leaf.c0 = fixed
+            .iter()
+            .map(|&(k, tk)| tk * (0.5 * ht(k) + p.f[k]))
+            .sum();
         leaf.g_f = [0.0; K];
-        for l in 0..2 * hc {
-            let q = leaf.col[l];
-            if q == NONE {
-                continue;
-            }
-            leaf.g_f[q] += p.f[l] + ht[l];
-            let hl = &p.h[l * n..(l + 1) * n];
-            for k in 0..2 * hc {
-                let pk = leaf.col[k];
-                if pk != NONE && pk <= q {
-                    leaf.g_h[pk][q] += hl[k];
+        for &(l, q) in driven {
+            leaf.g_f[q] += p.f[l] + ht(l);
+        }
+        if self.g_have & 1 << moving == 0 {
+            let g_h = &mut self.g_cache[moving];
+            *g_h = [[0.0; K]; K];
+            for &(l, q) in driven {
+                let hl = &p.h[l * n..(l + 1) * n];
+                for &(k, pk) in driven {
+                    g_h[pk][q] += hl[k];
                 }
             }
+            self.g_have |= 1 << moving;
         }
-        for q in 0..hc {
-            for pk in 0..q {
-                leaf.g_h[q][pk] = leaf.g_h[pk][q];
-            }
-        }
+        leaf.g_h = self.g_cache[moving];
     }
 
-    /// A leaf with `3 <= hc`: the unconstrained minimiser by Cholesky, else
-    /// the QP over the bounds and difference rows.
-    fn general(&mut self, leaf: &Leaf, best: f64) -> LeafOutcome {
+    /// A pending leaf with `3 <= hc`: the QP over its bounds and difference
+    /// rows.
+    fn general_qp(&mut self, leaf: &Leaf) -> LeafOutcome {
         let k = self.hc;
-        let mut l = [[0.0; K]; K];
-        let tol = 1e-13 * (0..k).fold(0.0f64, |s, i| s.max(leaf.g_h[i][i].abs()));
-        for j in 0..k {
-            let d = leaf.g_h[j][j] - (0..j).map(|t| l[j][t] * l[j][t]).sum::<f64>();
-            if d.is_nan() || d <= tol {
-                return LeafOutcome::Status(ModeStatus::NotConvex);
-            }
-            l[j][j] = d.sqrt();
-            for i in j + 1..k {
-                let s = leaf.g_h[i][j] - (0..j).map(|t| l[i][t] * l[j][t]).sum::<f64>();
-                l[i][j] = s / l[j][j];
-            }
-        }
-        // z = −G⁻¹g: L y = −g, Lᵀ z = y
-        let mut z = [0.0; K];
-        for i in 0..k {
-            let s = -leaf.g_f[i] - (0..i).map(|t| l[i][t] * z[t]).sum::<f64>();
-            z[i] = s / l[i][i];
-        }
-        for i in (0..k).rev() {
-            let s = z[i] - (i + 1..k).map(|t| l[t][i] * z[t]).sum::<f64>();
-            z[i] = s / l[i][i];
-        }
-        let v = leaf.value(k, &z);
-        if v >= best {
-            return LeafOutcome::Skipped;
-        }
-        if leaf.feasible(k, &z) {
-            return LeafOutcome::Solved(z, v);
-        }
         let mut m = 0;
         for i in 0..k {
             for j in 0..i {
@@ -791,6 +849,7 @@ impl BacklashModes {
         match qp.solve(&problem, WarmStart::Cold) {
             Ok(QpStatus::Optimal) => match qp.solution() {
                 Some(sol) => {
+                    let mut z = [0.0; K];
                     z[..k].copy_from_slice(sol);
                     let v = leaf.value(k, &z);
                     LeafOutcome::Solved(z, v)
@@ -833,9 +892,46 @@ impl BacklashModes {
     }
 }
 
-/// A leaf with `hc <= 2` in closed form (module doc): the unconstrained
-/// minimiser when it is feasible, else the best edge minimiser.
-fn planar(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
+/// A leaf with `3 <= hc`: its unconstrained minimiser by Cholesky (a
+/// solution when feasible, else a bound).
+fn general_bound(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
+    let mut l = [[0.0; K]; K];
+    let tol = 1e-13 * (0..k).fold(0.0f64, |s, i| s.max(leaf.g_h[i][i].abs()));
+    for j in 0..k {
+        let d = leaf.g_h[j][j] - (0..j).map(|t| l[j][t] * l[j][t]).sum::<f64>();
+        if d.is_nan() || d <= tol {
+            return LeafOutcome::Status(ModeStatus::NotConvex);
+        }
+        l[j][j] = d.sqrt();
+        for i in j + 1..k {
+            let s = leaf.g_h[i][j] - (0..j).map(|t| l[i][t] * l[j][t]).sum::<f64>();
+            l[i][j] = s / l[j][j];
+        }
+    }
+    // z = −G⁻¹g: L y = −g, Lᵀ z = y
+    let mut z = [0.0; K];
+    for i in 0..k {
+        let s = -leaf.g_f[i] - (0..i).map(|t| l[i][t] * z[t]).sum::<f64>();
+        z[i] = s / l[i][i];
+    }
+    for i in (0..k).rev() {
+        let s = z[i] - (i + 1..k).map(|t| l[t][i] * z[t]).sum::<f64>();
+        z[i] = s / l[i][i];
+    }
+    let v = leaf.value(k, &z);
+    if v >= best {
+        LeafOutcome::Skipped
+    } else if leaf.feasible(k, &z) {
+        LeafOutcome::Solved(z, v)
+    } else {
+        LeafOutcome::Pending(v)
+    }
+}
+
+/// A leaf with `hc <= 2` (module doc): one command in closed form; two by
+/// the unconstrained minimiser (a solution when feasible, else a bound;
+/// `−∞` for a semidefinite leaf).
+fn planar_bound(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
     let g = &leaf.g_h;
     let (a, b, c) = (g[0][0], g[0][1], g[1][1]);
     let scale = a.abs() + c.abs();
@@ -843,92 +939,134 @@ fn planar(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
     if a < -1e-14 * scale || c < -1e-14 * scale || det < -1e-10 * (a * c).abs().max(b * b) {
         return LeafOutcome::Status(ModeStatus::NotConvex);
     }
-    if k == 2 {
-        if !(leaf.dl[1][0] <= leaf.du[1][0]
-            && leaf.dl[1][0] <= leaf.hi[1] - leaf.lo[0]
-            && leaf.lo[1] - leaf.hi[0] <= leaf.du[1][0])
-        {
-            return LeafOutcome::Skipped;
-        }
-        if a > 0.0 && det > 0.0 {
-            let (g0, g1) = (leaf.g_f[0], leaf.g_f[1]);
-            let z = pad([(b * g1 - c * g0) / det, (b * g0 - a * g1) / det]);
-            let v = leaf.value(2, &z);
-            if v >= best {
-                return LeafOutcome::Skipped;
-            }
-            if leaf.feasible(2, &z) {
-                return LeafOutcome::Solved(z, v);
-            }
-        }
-    } else {
-        // one command: the segment [lo, hi] is its own edge
-        let (z, v) = edge(leaf, 1, [0.0, 0.0], [1.0, 0.0], leaf.lo[0], leaf.hi[0]);
-        return if v < best {
+    let v_of = |z: [f64; K]| {
+        let v = leaf.value(k, &z);
+        if v < best {
             LeafOutcome::Solved(z, v)
         } else {
             LeafOutcome::Skipped
+        }
+    };
+    let (lo, hi) = (leaf.lo, leaf.hi);
+    if k == 1 {
+        let g0 = leaf.g_f[0];
+        let z0 = if a > 0.0 {
+            (-g0 / a).clamp(lo[0], hi[0])
+        } else if g0 < 0.0 {
+            hi[0]
+        } else {
+            lo[0]
         };
+        return v_of([z0, 0.0, 0.0, 0.0]);
     }
+    let (dl, du) = (leaf.dl[1][0], leaf.du[1][0]);
+    if !(dl <= du && dl <= hi[1] - lo[0] && lo[1] - hi[0] <= du) {
+        return LeafOutcome::Skipped;
+    }
+    match newton(leaf) {
+        None => LeafOutcome::Pending(f64::NEG_INFINITY),
+        Some(z) => {
+            let v = leaf.value(2, &z);
+            if v >= best {
+                LeafOutcome::Skipped
+            } else if leaf.feasible(2, &z) {
+                LeafOutcome::Solved(z, v)
+            } else {
+                LeafOutcome::Pending(v)
+            }
+        }
+    }
+}
+
+/// `z = −G⁻¹g` of a two-command leaf, `None` unless `G` is positive
+/// definite.
+fn newton(leaf: &Leaf) -> Option<[f64; K]> {
+    let g = &leaf.g_h;
+    let (a, b, c) = (g[0][0], g[0][1], g[1][1]);
+    let det = a * c - b * b;
+    let (g0, g1) = (leaf.g_f[0], leaf.g_f[1]);
+    (a > 0.0 && det > 0.0).then(|| [(b * g1 - c * g0) / det, (b * g0 - a * g1) / det, 0.0, 0.0])
+}
+
+/// A pending two-command leaf: the best minimiser along the edges of its
+/// polygon whose constraint the unconstrained minimiser violates (an
+/// optimum has one of them active: were all its active constraints met at
+/// the unconstrained minimiser, the cost would decrease towards it), all
+/// six edges for a semidefinite leaf.
+fn planar_edges(leaf: &Leaf, best: f64) -> LeafOutcome {
     let (lo, hi, dl, du) = (leaf.lo, leaf.hi, leaf.dl[1][0], leaf.du[1][0]);
-    let mut out = ([0.0; K], f64::INFINITY);
+    // which sides the unconstrained minimiser is outside of
+    let out = match newton(leaf) {
+        Some(z) => {
+            let d = z[1] - z[0];
+            [
+                z[0] < lo[0],
+                z[0] > hi[0],
+                z[1] < lo[1],
+                z[1] > hi[1],
+                d < dl,
+                d > du,
+            ]
+        }
+        None => [true; 6],
+    };
+    let mut found = ([0.0; K], f64::INFINITY);
     let mut consider = |p0: [f64; 2], dir: [f64; 2], tl: f64, tu: f64| {
         if tl <= tu && p0.iter().all(|v| v.is_finite()) {
-            let (z, v) = edge(leaf, 2, p0, dir, tl, tu);
-            if v < out.1 {
-                out = (z, v);
+            let (z, v) = edge(leaf, p0, dir, tl, tu);
+            if v < found.1 {
+                found = (z, v);
             }
         }
     };
-    for v in [lo[0], hi[0]] {
-        consider([v, 0.0], [0.0, 1.0], lo[1].max(v + dl), hi[1].min(v + du));
+    for (side, v) in [lo[0], hi[0]].into_iter().enumerate() {
+        if out[side] {
+            consider([v, 0.0], [0.0, 1.0], lo[1].max(v + dl), hi[1].min(v + du));
+        }
     }
-    for v in [lo[1], hi[1]] {
-        consider([0.0, v], [1.0, 0.0], lo[0].max(v - du), hi[0].min(v - dl));
+    for (side, v) in [lo[1], hi[1]].into_iter().enumerate() {
+        if out[2 + side] {
+            consider([0.0, v], [1.0, 0.0], lo[0].max(v - du), hi[0].min(v - dl));
+        }
     }
-    for d in [dl, du] {
-        consider(
-            [0.0, d],
-            [1.0, 1.0],
-            lo[0].max(lo[1] - d),
-            hi[0].min(hi[1] - d),
-        );
+    for (side, d) in [dl, du].into_iter().enumerate() {
+        if out[4 + side] {
+            consider(
+                [0.0, d],
+                [1.0, 1.0],
+                lo[0].max(lo[1] - d),
+                hi[0].min(hi[1] - d),
+            );
+        }
     }
-    if out.1 < best {
-        LeafOutcome::Solved(out.0, out.1)
+    if found.1 < best {
+        LeafOutcome::Solved(found.0, found.1)
     } else {
         LeafOutcome::Skipped
     }
 }
 
-fn pad(z: [f64; 2]) -> [f64; K] {
-    let mut out = [0.0; K];
-    out[..2].copy_from_slice(&z);
-    out
-}
-
-/// The minimiser of the leaf's QP on `z = p0 + s·dir`, `s ∈ [tl, tu]`
-/// (finite, `tl <= tu`), and its value; on a flat edge the lower end.
-fn edge(leaf: &Leaf, k: usize, p0: [f64; 2], dir: [f64; 2], tl: f64, tu: f64) -> ([f64; K], f64) {
+/// The minimiser of a two-command leaf's QP on `z = p0 + s·dir`,
+/// `s ∈ [tl, tu]` (finite, `tl <= tu`), and its value; on a flat edge the
+/// lower end unless the upper is lower.
+fn edge(leaf: &Leaf, p0: [f64; 2], dir: [f64; 2], tl: f64, tu: f64) -> ([f64; K], f64) {
     let g = &leaf.g_h;
-    let gd = |r: usize| g[r][0] * dir[0] + g[r][1] * dir[1];
-    let gp = |r: usize| g[r][0] * p0[0] + g[r][1] * p0[1] + leaf.g_f[r];
-    let (mut aa, mut bb) = (0.0, 0.0);
-    for r in 0..k {
-        aa += dir[r] * gd(r);
-        bb += dir[r] * gp(r);
-    }
-    let at = |s: f64| pad([p0[0] + s * dir[0], p0[1] + s * dir[1]]);
+    let gd = [
+        g[0][0] * dir[0] + g[0][1] * dir[1],
+        g[1][0] * dir[0] + g[1][1] * dir[1],
+    ];
+    // q(p0 + s dir) = q(p0) + s·bb + ½s²·aa
+    let aa = dir[0] * gd[0] + dir[1] * gd[1];
+    let gp0 = g[0][0] * p0[0] + g[0][1] * p0[1] + leaf.g_f[0];
+    let gp1 = g[1][0] * p0[0] + g[1][1] * p0[1] + leaf.g_f[1];
+    let bb = dir[0] * gp0 + dir[1] * gp1;
     let s = if aa > 0.0 {
         (-bb / aa).clamp(tl, tu)
+    } else if tu * (bb + 0.5 * aa * tu) < tl * (bb + 0.5 * aa * tl) {
+        tu
     } else {
-        let (zl, zu) = (at(tl), at(tu));
-        if leaf.value(k, &zu) < leaf.value(k, &zl) {
-            tu
-        } else {
-            tl
-        }
+        tl
     };
-    let z = at(s);
-    (z, leaf.value(k, &z))
+    let z = [p0[0] + s * dir[0], p0[1] + s * dir[1], 0.0, 0.0];
+    (z, leaf.value(2, &z))
 }

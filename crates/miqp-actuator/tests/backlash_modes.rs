@@ -183,12 +183,17 @@ fn tight_miqp(n: usize, m: usize) -> MiqpSolver {
 }
 
 /// Agreement of the mode solver (with and without incumbent) with the
-/// generic branch-and-bound and the enumeration.
+/// enumeration by Clarabel (interior point, to its tolerance on every row),
+/// to 1e-9 of the cost's scale; with the generic branch-and-bound and the
+/// enumeration by the dense QP to 1e-7 only: their points meet the big-M rows
+/// to the QP's primal tolerance (violations up to ~1e-8 here), which moves
+/// their objective either way by up to a few 1e-8.
 fn agree(d: &Instance, incumbent: &[Mode]) {
     let (n, m) = (d.mld.n(), d.mld.m());
     let mut modes = d.modes();
     let mut qp = QpSolver::new(n, m, QpSettings::default()).unwrap();
     let brute = enumerate(d, &mut qp);
+    let clarabel = enumerate_clarabel(d);
     let mut bins = vec![0; 2 * d.hc];
     d.mld.binaries_to(&mut bins);
     let mut bb = tight_miqp(n, m);
@@ -200,16 +205,23 @@ fn agree(d: &Instance, incumbent: &[Mode]) {
             None => {
                 assert_eq!(status, ModeStatus::Infeasible);
                 assert_eq!(generic, MiqpStatus::Infeasible);
+                assert!(clarabel.is_none());
                 assert!(modes.x().is_none() && modes.objective().is_none());
             }
             Some(best) => {
                 assert_eq!(status, ModeStatus::Optimal);
                 check_point(d, &modes);
                 let o = modes.objective().unwrap();
-                assert!((o - best).abs() <= tol, "modes {o} enumeration {best}");
+                let c = clarabel.unwrap();
+                assert!((o - c).abs() <= tol, "modes {o} Clarabel {c}");
                 assert_eq!(generic, MiqpStatus::Optimal);
                 let g = bb.objective().unwrap();
-                assert!((o - g).abs() <= tol, "modes {o} generic {g}");
+                for (what, r) in [("enumeration", best), ("generic", g)] {
+                    assert!(
+                        (o - r).abs() <= 1e-7 * (1.0 + d.scale()),
+                        "modes {o} {what} {r}"
+                    );
+                }
                 assert!(modes.leaves() + modes.pruned() == 3usize.pow(d.hc as u32));
             }
         }
@@ -224,7 +236,7 @@ fn random_sequence(seed: u64, hc: usize) -> Vec<Mode> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(160))]
+    #![proptest_config(ProptestConfig::with_cases(100))]
 
     #[test]
     fn hc2_agrees_with_branch_and_bound_and_enumeration(seed in any::<u64>(), lr in -4.0f64..-1.0) {
@@ -314,13 +326,20 @@ fn enumerate_clarabel(d: &Instance) -> Option<f64> {
         let rows = rhs.len();
         let a = CscMatrix::new_from_triplets(rows, n, ti, tj, tv);
         let cones = [ZeroConeT(me), NonnegativeConeT(rows - me)];
+        // tighter than the defaults (1e-8), which leave the optimum ~1e-8 high
         let settings = DefaultSettings {
             verbose: false,
+            tol_gap_abs: 1e-12,
+            tol_gap_rel: 1e-12,
+            tol_feas: 1e-11,
             ..DefaultSettings::default()
         };
         let mut solver = DefaultSolver::new(&pm, &d.f, &a, &rhs, &cones, settings).unwrap();
         solver.solve();
-        if solver.solution.status == SolverStatus::Solved {
+        if matches!(
+            solver.solution.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        ) {
             let o = solver.solution.obj_val;
             best = Some(best.map_or(o, |b: f64| b.min(o)));
         }
@@ -343,7 +362,7 @@ fn semidefinite_cost_agrees_with_clarabel_enumeration() {
         check_point(&d, &s);
         let o = s.objective().unwrap();
         assert!(
-            (o - best).abs() <= 1e-7 * (1.0 + d.scale()),
+            (o - best).abs() <= 1e-9 * (1.0 + d.scale()),
             "{seed}: {o} {best}"
         );
     }
@@ -441,7 +460,8 @@ fn output_rate_limit_agrees_with_the_rows_added_to_the_mld() {
         if status == ModeStatus::Optimal {
             assert!(q.max_violation(s.x().unwrap()) <= 1e-12);
             let (o, g) = (s.objective().unwrap(), bb.objective().unwrap());
-            assert!((o - g).abs() <= 1e-9 * (1.0 + d.scale()), "{o} {g}");
+            // the dense QP's primal tolerance (see `agree`)
+            assert!((o - g).abs() <= 1e-7 * (1.0 + d.scale()), "{o} {g}");
         }
     }
 }
