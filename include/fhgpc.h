@@ -1277,20 +1277,27 @@ FhgpcStatus fhgpc_inverse_adapt(struct FhgpcInverse *inverse,
 
 /**
  * Moves the inverse's antecedent sets to new forward consequents
- * `d[0 .. n_sets]` (every sample, from the identifier); the learned
- * consequents and the correction are kept.
+ * `d[0 .. n_sets]` (every sample, from the identifier). The correction is
+ * kept, and so is every learned consequent whose set has not moved since
+ * it was last anchored; a set whose core moved (by more than the
+ * re-anchoring tolerance, 0 by default) is re-anchored: its consequent
+ * becomes its forward core `c_j`, the exact inverse of the new model, and
+ * its covariance restarts, since what was learned belongs to the old core.
  *
  * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (`len != n_sets`, a value
  * NaN, infinite or beyond `1e12`; nothing changed); `NULL_POINTER`;
  * `INTERNAL`.
  *
- * Real-time safe: no allocation, `O(n_sets)`.
+ * Real-time safe: no allocation, `O(n_sets)` plus `O(n_sets)` per
+ * re-anchored set.
  */
 FhgpcStatus fhgpc_inverse_set_forward(struct FhgpcInverse *inverse, const double *d, size_t len);
 
 /**
- * Copies the learned inverse consequents `theta_j` (`n_sets` values, in the
- * core order of the forward model) into `theta[0 .. len]` and, when
+ * Copies the applied inverse consequents `theta_j` (`n_sets` values, in the
+ * core order of the forward model: the learned estimate, projected onto
+ * non-decreasing values within the input range, so equal to it unless it
+ * is out of order or out of range) into `theta[0 .. len]` and, when
  * `z_out` is not NULL, the feedback correction `z` into `*z_out`.
  *
  * Returns `FHGPC_STATUS_OK`; `BUFFER_TOO_SMALL` (nothing written);
