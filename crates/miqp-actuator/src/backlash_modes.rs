@@ -296,14 +296,23 @@ impl Leaf {
         c0: 0.0,
     };
 
+    // (plain comparisons: no operand is NaN, the data being finite)
     fn bound(&mut self, i: usize, l: f64, u: f64) {
-        self.lo[i] = self.lo[i].max(l);
-        self.hi[i] = self.hi[i].min(u);
+        if l > self.lo[i] {
+            self.lo[i] = l;
+        }
+        if u < self.hi[i] {
+            self.hi[i] = u;
+        }
     }
 
     fn pair(&mut self, i: usize, j: usize, l: f64, u: f64) {
-        self.dl[i][j] = self.dl[i][j].max(l);
-        self.du[i][j] = self.du[i][j].min(u);
+        if l > self.dl[i][j] {
+            self.dl[i][j] = l;
+        }
+        if u < self.du[i][j] {
+            self.du[i][j] = u;
+        }
     }
 
     /// `l <= z_i − u_a(i−1) <= u`, `u_a(i−1)` from `(src, off)`.
@@ -495,13 +504,19 @@ impl BacklashModes {
         });
         // the leaves are formed in place (taking the Vec out allocates nothing)
         let mut pending = std::mem::take(&mut self.pending);
-        let status = self.search(p, first, &mut pending);
+        // the leaf loops unrolled for each horizon
+        let status = match self.hc {
+            1 => self.search::<1>(p, first, &mut pending),
+            2 => self.search::<2>(p, first, &mut pending),
+            3 => self.search::<3>(p, first, &mut pending),
+            _ => self.search::<4>(p, first, &mut pending),
+        };
         self.pending = pending;
         status
     }
 
     /// [`BacklashModes::solve`] after validation, with the leaf storage.
-    fn search(
+    fn search<const HC: usize>(
         &mut self,
         p: &ModeProblem<'_>,
         first: Option<usize>,
@@ -522,10 +537,10 @@ impl BacklashModes {
             };
             let slot = self.order.len();
             let leaf = &mut pending[slot];
-            let mut outcome = self.bound_stage(p, code, best, leaf);
+            let mut outcome = self.bound_stage::<HC>(p, code, best, leaf);
             if step == 0 {
                 if let LeafOutcome::Pending(_) = outcome {
-                    outcome = self.solve_stage(leaf, best);
+                    outcome = self.solve_stage::<HC>(leaf, best);
                 }
             }
             match outcome {
@@ -549,7 +564,7 @@ impl BacklashModes {
                 break;
             }
             let leaf = &pending[at];
-            match self.solve_stage(leaf, best) {
+            match self.solve_stage::<HC>(leaf, best) {
                 LeafOutcome::Solved(z, v) => {
                     self.leaves += 1;
                     if v < best {
@@ -563,7 +578,7 @@ impl BacklashModes {
         if best == f64::INFINITY {
             return Ok(ModeStatus::Infeasible);
         }
-        self.write_solution(p, best_code, &best_z);
+        self.write_solution::<HC>(p, best_code, &best_z);
         Ok(ModeStatus::Optimal)
     }
 
@@ -602,80 +617,39 @@ impl BacklashModes {
         self.pruned
     }
 
-    fn validate(&self, p: &ModeProblem<'_>, incumbent: Option<&[Mode]>) -> Result<(), ModesError> {
-        let n = self.n();
-        let dim = |what, expected, got| {
-            if expected == got {
-                Ok(())
-            } else {
-                Err(ModesError::Dimension {
-                    what,
-                    expected,
-                    got,
-                })
-            }
-        };
-        dim("h", n * n, p.h.len())?;
-        dim("f", n, p.f.len())?;
-        if let Some(seq) = incumbent {
-            dim("incumbent", self.hc, seq.len())?;
-        }
-        if !p.h.iter().all(|v| v.is_finite()) {
-            return Err(ModesError::NonFinite { what: "h" });
-        }
-        if !p.f.iter().all(|v| v.is_finite()) {
-            return Err(ModesError::NonFinite { what: "f" });
-        }
-        if !(p.u_c_prev.is_finite() && p.u_a_prev.is_finite()) {
-            return Err(ModesError::NonFinite { what: "u_prev" });
-        }
-        if p.du_a_max.is_nan() || p.du_a_max <= 0.0 {
-            return Err(ModesError::Parameter { what: "du_a_max" });
-        }
-        let scale = p.h.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-        for i in 0..n {
-            for j in 0..i {
-                if (p.h[i + j * n] - p.h[j + i * n]).abs() > 1e-10 * scale {
-                    return Err(ModesError::NotSymmetric { row: i, col: j });
-                }
-            }
-        }
-        Ok(())
-    }
-
     /// The leaf of sequence `code` (base 3, move 0 least significant, digits
     /// in [`Mode::ALL`] order): its constraints and reduced QP into `leaf`,
     /// then pruned against `best`, solved at its unconstrained minimiser, or
     /// pending with its bound.
-    fn bound_stage(
+    fn bound_stage<const HC: usize>(
         &mut self,
         p: &ModeProblem<'_>,
         code: usize,
         best: f64,
         leaf: &mut Leaf,
     ) -> LeafOutcome {
-        if !self.constraints_to(p, code, leaf) {
+        if !self.constraints_to::<HC>(p, code, leaf) {
             return LeafOutcome::Skipped;
         }
-        self.reduce(p, code, leaf);
+        self.reduce::<HC>(p, code, leaf);
         if !leaf.c0.is_finite()
-            || !leaf.g_f[..self.hc].iter().all(|v| v.is_finite())
-            || !leaf.g_h[..self.hc]
+            || !leaf.g_f[..HC].iter().all(|v| v.is_finite())
+            || !leaf.g_h[..HC]
                 .iter()
-                .all(|r| r[..self.hc].iter().all(|v| v.is_finite()))
+                .all(|r| r[..HC].iter().all(|v| v.is_finite()))
         {
             return LeafOutcome::Status(ModeStatus::Numerical);
         }
-        if self.hc <= 2 {
-            planar_bound(self.hc, leaf, best)
+        if HC <= 2 {
+            planar_bound(HC, leaf, best)
         } else {
-            general_bound(self.hc, leaf, best)
+            general_bound(HC, leaf, best)
         }
     }
 
     /// A pending leaf: its edges (`hc = 2`) or its QP (`hc >= 3`).
-    fn solve_stage(&mut self, leaf: &Leaf, best: f64) -> LeafOutcome {
-        if self.hc <= 2 {
+    fn solve_stage<const HC: usize>(&mut self, leaf: &Leaf, best: f64) -> LeafOutcome {
+        if HC <= 2 {
             planar_edges(leaf, best)
         } else {
             self.general_qp(leaf)
@@ -685,16 +659,21 @@ impl BacklashModes {
     /// The bounds of leaf `code` into `leaf`; `false` when they are empty
     /// on their face (a bound interval, or a "stay" from an output outside
     /// the limits).
-    fn constraints_to(&self, p: &ModeProblem<'_>, code: usize, leaf: &mut Leaf) -> bool {
+    fn constraints_to<const HC: usize>(
+        &self,
+        p: &ModeProblem<'_>,
+        code: usize,
+        leaf: &mut Leaf,
+    ) -> bool {
         let (h, r) = (0.5 * self.w, self.u_max - self.u_min);
         let du_a = p.du_a_max;
         leaf.code = code;
-        for i in 0..self.hc {
+        for i in 0..HC {
             leaf.dl[i][..i].fill(f64::NEG_INFINITY);
             leaf.du[i][..i].fill(f64::INFINITY);
         }
         let mut c = code;
-        for i in 0..self.hc {
+        for i in 0..HC {
             let mode = Mode::ALL[c % 3];
             c /= 3;
             leaf.lo[i] = self.u_min;
@@ -745,64 +724,98 @@ impl BacklashModes {
     /// `x = T z + t` of leaf `code` and its QP `G = TᵀHT`, `g = Tᵀ(f + Ht)`,
     /// `c0 = ½tᵀHt + fᵀt`, over the entries of `x` driven by a command (the
     /// rows of `T` that are not zero) and the nonzero entries of `t`.
-    fn reduce(&mut self, p: &ModeProblem<'_>, code: usize, leaf: &mut Leaf) {
-        let (hc, n) = (self.hc, self.n());
-        // (index in x, command): u_c(i) ← z_i, u_a(i) ← z_src(i)
-        let mut driven = [(0, 0); 2 * K];
-        // (index in x, t): the outputs' offsets and the binaries set to 1
-        let mut fixed = [(0, 0.0); 3 * K];
-        let (mut nd, mut nf) = (0, 0);
+    fn reduce<const HC: usize>(&mut self, p: &ModeProblem<'_>, code: usize, leaf: &mut Leaf) {
+        let n = 4 * HC;
+        // t: the outputs' offsets and the binaries (u_c's entries are 0)
+        let mut t = [0.0; N];
         let (mut c, mut moving) = (code, 0);
-        for i in 0..hc {
-            driven[nd] = (i, i);
-            nd += 1;
-            if leaf.src[i] != NONE {
-                driven[nd] = (hc + i, leaf.src[i]);
-                nd += 1;
-            }
+        for i in 0..HC {
+            t[HC + i] = leaf.off[i];
+            (t[2 * HC + i], t[3 * HC + i]) = Mode::ALL[c % 3].binaries();
+            c /= 3;
             if leaf.src[i] == i {
                 moving |= 1 << i;
             }
-            if leaf.off[i] != 0.0 {
-                fixed[nf] = (hc + i, leaf.off[i]);
-                nf += 1;
-            }
-            match Mode::ALL[c % 3] {
-                Mode::Stay => {}
-                Mode::Up => {
-                    fixed[nf] = (2 * hc + i, 1.0);
-                    nf += 1;
-                }
-                Mode::Down => {
-                    fixed[nf] = (3 * hc + i, 1.0);
-                    nf += 1;
-                }
-            }
-            c /= 3;
         }
-        let (driven, fixed) = (&driven[..nd], &fixed[..nf]);
-        // (H t)_k = Σ_l H_kl t_l, for k in `fixed` then in `driven`
-        let ht = |k: usize| -> f64 { fixed.iter().map(|&(l, tl)| p.h[k + l * n] * tl).sum() };
-        leaf.c0 = fixed
-            .iter()
-            .map(|&(k, tk)| tk * (0.5 * ht(k) + p.f[k]))
-            .sum();
+        let h = &p.h[..n * n];
+        let mut ht = [0.0; N];
+        for l in HC..n {
+            let col = &h[l * n..(l + 1) * n];
+            for k in 0..n {
+                ht[k] += col[k] * t[l];
+            }
+        }
+        leaf.c0 = (HC..n).map(|k| t[k] * (0.5 * ht[k] + p.f[k])).sum();
+        // rows of T: u_c(i) ← z_i, u_a(i) ← z_src(i)
         leaf.g_f = [0.0; K];
-        for &(l, q) in driven {
-            leaf.g_f[q] += p.f[l] + ht(l);
+        for i in 0..HC {
+            leaf.g_f[i] += p.f[i] + ht[i];
+            if leaf.src[i] != NONE {
+                leaf.g_f[leaf.src[i]] += p.f[HC + i] + ht[HC + i];
+            }
         }
         if self.g_have & 1 << moving == 0 {
+            let mut driven = [(0, 0); 2 * K];
+            let mut nd = 0;
+            for i in 0..HC {
+                driven[nd] = (i, i);
+                nd += 1;
+                if leaf.src[i] != NONE {
+                    driven[nd] = (HC + i, leaf.src[i]);
+                    nd += 1;
+                }
+            }
             let g_h = &mut self.g_cache[moving];
             *g_h = [[0.0; K]; K];
-            for &(l, q) in driven {
-                let hl = &p.h[l * n..(l + 1) * n];
-                for &(k, pk) in driven {
-                    g_h[pk][q] += hl[k];
+            for &(l, q) in &driven[..nd] {
+                for &(k, pk) in &driven[..nd] {
+                    g_h[pk][q] += h[k + l * n];
                 }
             }
             self.g_have |= 1 << moving;
         }
         leaf.g_h = self.g_cache[moving];
+    }
+
+    fn validate(&self, p: &ModeProblem<'_>, incumbent: Option<&[Mode]>) -> Result<(), ModesError> {
+        let n = self.n();
+        let dim = |what, expected, got| {
+            if expected == got {
+                Ok(())
+            } else {
+                Err(ModesError::Dimension {
+                    what,
+                    expected,
+                    got,
+                })
+            }
+        };
+        dim("h", n * n, p.h.len())?;
+        dim("f", n, p.f.len())?;
+        if let Some(seq) = incumbent {
+            dim("incumbent", self.hc, seq.len())?;
+        }
+        if !p.h.iter().all(|v| v.is_finite()) {
+            return Err(ModesError::NonFinite { what: "h" });
+        }
+        if !p.f.iter().all(|v| v.is_finite()) {
+            return Err(ModesError::NonFinite { what: "f" });
+        }
+        if !(p.u_c_prev.is_finite() && p.u_a_prev.is_finite()) {
+            return Err(ModesError::NonFinite { what: "u_prev" });
+        }
+        if p.du_a_max.is_nan() || p.du_a_max <= 0.0 {
+            return Err(ModesError::Parameter { what: "du_a_max" });
+        }
+        let scale = p.h.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        for i in 0..n {
+            for j in 0..i {
+                if (p.h[i + j * n] - p.h[j + i * n]).abs() > 1e-10 * scale {
+                    return Err(ModesError::NotSymmetric { row: i, col: j });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// A pending leaf with `3 <= hc`: the QP over its bounds and difference
@@ -863,8 +876,8 @@ impl BacklashModes {
     }
 
     /// `x` of sequence `code` at commands `z`, its modes and objective.
-    fn write_solution(&mut self, p: &ModeProblem<'_>, code: usize, z: &[f64; K]) {
-        let (hc, n) = (self.hc, self.n());
+    fn write_solution<const HC: usize>(&mut self, p: &ModeProblem<'_>, code: usize, z: &[f64; K]) {
+        let (hc, n) = (HC, 4 * HC);
         let (h, mut c) = (0.5 * self.w, code);
         let mut ua = p.u_a_prev;
         for i in 0..hc {
@@ -882,12 +895,14 @@ impl BacklashModes {
             self.x[2 * hc + i] = up;
             self.x[3 * hc + i] = down;
         }
-        self.objective = (0..n)
-            .map(|k| {
-                let hx: f64 = (0..n).map(|l| p.h[k + l * n] * self.x[l]).sum();
-                self.x[k] * (0.5 * hx + p.f[k])
-            })
-            .sum();
+        let mut hx = [0.0; N];
+        for l in 0..n {
+            let col = &p.h[l * n..(l + 1) * n];
+            for k in 0..n {
+                hx[k] += col[k] * self.x[l];
+            }
+        }
+        self.objective = (0..n).map(|k| self.x[k] * (0.5 * hx[k] + p.f[k])).sum();
         self.solved = true;
     }
 }
@@ -1021,12 +1036,22 @@ fn planar_edges(leaf: &Leaf, best: f64) -> LeafOutcome {
     };
     for (side, v) in [lo[0], hi[0]].into_iter().enumerate() {
         if out[side] {
-            consider([v, 0.0], [0.0, 1.0], lo[1].max(v + dl), hi[1].min(v + du));
+            consider(
+                [v, 0.0],
+                [0.0, 1.0],
+                larger(lo[1], v + dl),
+                smaller(hi[1], v + du),
+            );
         }
     }
     for (side, v) in [lo[1], hi[1]].into_iter().enumerate() {
         if out[2 + side] {
-            consider([0.0, v], [1.0, 0.0], lo[0].max(v - du), hi[0].min(v - dl));
+            consider(
+                [0.0, v],
+                [1.0, 0.0],
+                larger(lo[0], v - du),
+                smaller(hi[0], v - dl),
+            );
         }
     }
     for (side, d) in [dl, du].into_iter().enumerate() {
@@ -1034,8 +1059,8 @@ fn planar_edges(leaf: &Leaf, best: f64) -> LeafOutcome {
             consider(
                 [0.0, d],
                 [1.0, 1.0],
-                lo[0].max(lo[1] - d),
-                hi[0].min(hi[1] - d),
+                larger(lo[0], lo[1] - d),
+                smaller(hi[0], hi[1] - d),
             );
         }
     }
@@ -1043,6 +1068,23 @@ fn planar_edges(leaf: &Leaf, best: f64) -> LeafOutcome {
         LeafOutcome::Solved(found.0, found.1)
     } else {
         LeafOutcome::Skipped
+    }
+}
+
+// max / min without NaN handling (the leaves' data are finite or ±∞)
+fn larger(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+fn smaller(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
     }
 }
 
