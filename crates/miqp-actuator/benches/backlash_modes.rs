@@ -14,10 +14,11 @@
 //! `cargo bench -p miqp-actuator --bench backlash_modes -- --warm-up-time 1 --measurement-time 3`
 //!
 //! Instruction counts (repeatable under load): with `BACKLASH_MODES_KERNEL=r`
-//! the binary only runs `r` sweeps of both `BacklashModes` variants and exits;
-//! per solve = the difference of the `Ir` of `r = 3` and `r = 1` over
-//! `2·2·instances` solves:
-//! `BACKLASH_MODES_KERNEL=1 valgrind --tool=callgrind --callgrind-out-file=/tmp/m1.out <bench binary>`.
+//! (or `r:none`, `r:shifted` for one variant) the binary only runs `r`
+//! sweeps of both `BacklashModes` variants and exits; per solve = the
+//! difference of the `Ir` of `r = 3` and `r = 1` over the solves it prints
+//! (the two runs' difference):
+//! `BACKLASH_MODES_KERNEL=1:none valgrind --tool=callgrind --callgrind-out-file=/tmp/m1.out <bench binary>`.
 
 // Instance k, its state and its incumbent go together by index.
 #![allow(clippy::needless_range_loop)]
@@ -89,20 +90,26 @@ fn main() {
         shifted[k] = [modes.modes().unwrap()[1], Mode::Stay];
     }
 
-    if let Ok(reps) = std::env::var("BACKLASH_MODES_KERNEL") {
-        let reps: usize = reps.parse().expect("BACKLASH_MODES_KERNEL=<sweeps>");
-        let mut optimal = 0;
+    if let Ok(arg) = std::env::var("BACKLASH_MODES_KERNEL") {
+        let (reps, which) = arg.split_once(':').unwrap_or((&arg, "both"));
+        let reps: usize = reps
+            .parse()
+            .expect("BACKLASH_MODES_KERNEL=<sweeps>[:none|:shifted]");
+        let (mut optimal, mut solves) = (0, 0);
         for _ in 0..reps {
             for k in 0..inst.len() {
                 let p = mode_problem(k);
                 for inc in [None, Some(&shifted[k][..])] {
-                    if modes.solve(black_box(&p), inc).unwrap() == ModeStatus::Optimal {
-                        optimal += 1;
+                    if which == "both" || (which == "none") == inc.is_none() {
+                        solves += 1;
+                        if modes.solve(black_box(&p), inc).unwrap() == ModeStatus::Optimal {
+                            optimal += 1;
+                        }
                     }
                 }
             }
         }
-        println!("{optimal} of {} optimal", 2 * reps * inst.len());
+        println!("{optimal} of {solves} optimal");
         return;
     }
 
