@@ -205,8 +205,8 @@ pub enum ModeStatus {
     /// A leaf's reduced Hessian `TᵀHT` is not positive semidefinite (with
     /// `hc >= 3`: not positive definite).
     NotConvex,
-    /// A leaf's data overflowed, or its QP (`hc >= 3`) hit the iteration
-    /// limit.
+    /// A leaf's data or the objective of `x` overflowed, or a leaf's QP
+    /// (`hc >= 3`) hit the iteration limit.
     Numerical,
 }
 
@@ -579,7 +579,11 @@ impl BacklashModes {
             return Ok(ModeStatus::Infeasible);
         }
         self.write_solution::<HC>(p, best_code, &best_z);
-        Ok(ModeStatus::Optimal)
+        Ok(if self.solved {
+            ModeStatus::Optimal
+        } else {
+            ModeStatus::Numerical
+        })
     }
 
     /// `x = [u_c, u_a, δ↑, δ↓]` after [`ModeStatus::Optimal`].
@@ -903,7 +907,8 @@ impl BacklashModes {
             }
         }
         self.objective = (0..n).map(|k| self.x[k] * (0.5 * hx[k] + p.f[k])).sum();
-        self.solved = true;
+        // (the leaf's value was finite; the same sum in another order may not be)
+        self.solved = self.objective.is_finite();
     }
 }
 

@@ -659,3 +659,41 @@ fn solves_do_not_allocate() {
         assert!(statuses.contains(&ModeStatus::Optimal));
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// Any finite data, however extreme (overflowing products, states far
+    /// outside the limits, ±∞ rate limits): an `Ok` status, never a panic,
+    /// and a solution only with `Optimal`, finite and within the bounds.
+    #[test]
+    fn extreme_data_never_panics(
+        seed in any::<u64>(),
+        hc in 1usize..=3,
+        exp_h in -300i32..300,
+        exp_u in -300i32..300,
+        du_inf in any::<bool>(),
+    ) {
+        let mut r = Rng(seed);
+        let n = 4 * hc;
+        let mut h = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..=i {
+                let v = r.normal() * 10f64.powi(exp_h);
+                h[i + j * n] = v;
+                h[j + i * n] = v;
+            }
+        }
+        let f: Vec<f64> = (0..n).map(|_| r.normal() * 10f64.powi(exp_h)).collect();
+        let du = if du_inf { f64::INFINITY } else { 0.05 };
+        let mut s = BacklashModes::new(hc, 0.0, 1.0, 0.04, du).unwrap();
+        let (uc, ua) = (r.normal() * 10f64.powi(exp_u), r.normal() * 10f64.powi(exp_u));
+        let p = ModeProblem::new(&h, &f, uc, ua).with_output_rate(0.5 + r.uniform());
+        let status = s.solve(&p, Some(&vec![Mode::Down; hc])).unwrap();
+        prop_assert_eq!(status == ModeStatus::Optimal, s.x().is_some());
+        if let Some(x) = s.x() {
+            prop_assert!(x[..2 * hc].iter().all(|v| (-1e-12..=1.0 + 1e-12).contains(v)));
+            prop_assert!(s.objective().unwrap().is_finite());
+        }
+    }
+}
