@@ -72,12 +72,16 @@ proptest! {
         prop_assert!(close(&yhat, &y_true, 1e-9), "Toeplitz {:?} vs simulation {:?}", yhat, y_true);
 
         // The free response by the model's recursion equals the products
-        // with the Toeplitz/Hankel matrices P and Q.
+        // with the Toeplitz/Hankel matrices P and Q, to the tolerance of the
+        // other predictions here: the recursion carries its rounding through
+        // the poles for hp steps, and the products sum large terms of both
+        // signs (the saved case: three poles at 0.85–0.94, outputs near
+        // 1000, hp 32; they part by 1.0e-10 of the scale at the end).
         let mut free = vec![0.0; hp];
         t.free_response_to(&dv_p, &y_p, &mut free).unwrap();
         let dense = t.p() * nalgebra::DVector::from_column_slice(&dv_p)
             + t.q() * nalgebra::DVector::from_column_slice(&y_p);
-        prop_assert!(close(&free, dense.as_slice(), 1e-10), "recursion {:?} vs P, Q {:?}", free, dense);
+        prop_assert!(close(&free, dense.as_slice(), 1e-9), "recursion {:?} vs P, Q {:?}", free, dense);
 
         let mut ydio = nalgebra::DVector::zeros(hp);
         ydio += dio.h() * nalgebra::DVector::from_column_slice(&dv_f);
