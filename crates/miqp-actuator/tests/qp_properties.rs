@@ -195,6 +195,39 @@ fn kkt_residual(d: &Data, x: &[f64], y: &[f64]) -> f64 {
     worst
 }
 
+/// How far below the optimum `J*` a point `x` that misses the constraints
+/// may lie: `Σ yₖ gₖ(x)⁺` over inequality rows and bounds plus `Σ |yₖ gₖ(x)|`
+/// over equalities, `y` the optimal multipliers (weak duality:
+/// `J(x) + yᵀ g(x) >= J*`). An interior-point reference meets the rows only
+/// to its tolerance; with multipliers in the thousands that moves its
+/// objective by more than 1e-8.
+fn duality_allowance(d: &Data, x: &[f64], y: &[f64]) -> f64 {
+    let n = d.n;
+    let (m, me) = (d.b.len(), d.b_eq.len());
+    let mut total = 0.0;
+    for i in 0..me {
+        let g: f64 = (0..n).map(|j| d.a_eq[i + j * me] * x[j]).sum::<f64>() - d.b_eq[i];
+        total += (y[i] * g).abs();
+    }
+    for i in 0..m {
+        if d.b[i].is_finite() {
+            let g: f64 = (0..n).map(|j| d.a[i + j * m] * x[j]).sum::<f64>() - d.b[i];
+            total += y[me + i].max(0.0) * g.max(0.0);
+        }
+    }
+    if d.bounds {
+        for i in 0..n {
+            if d.lb[i].is_finite() {
+                total += y[me + m + i].max(0.0) * (d.lb[i] - x[i]).max(0.0);
+            }
+            if d.ub[i].is_finite() {
+                total += y[me + m + n + i].max(0.0) * (x[i] - d.ub[i]).max(0.0);
+            }
+        }
+    }
+    total
+}
+
 /// Farkas certificate check: `y >= 0` on inequalities, `Aᵀy = 0` relative to
 /// `|A|ᵀ|y|`, and `rhsᵀy < 0` clearly.
 fn check_certificate(d: &Data, y: &[f64]) -> Result<(), String> {
@@ -263,11 +296,17 @@ fn check(seed: u64, n: usize, m: usize, kind: u32) -> Result<(), TestCaseError> 
     match s1 {
         QpStatus::Optimal => {
             let (o1, o2) = (das.objective().unwrap(), cla.objective().unwrap());
+            // Ours may exceed Clarabel's by what Clarabel's own misses of
+            // the rows allow, priced at our multipliers; nothing else.
+            let allowance =
+                duality_allowance(&d, cla.solution().unwrap(), das.multipliers().unwrap());
             prop_assert!(
-                (o1 - o2).abs() <= 1e-8 * o2.abs().max(1.0),
-                "objective {} vs Clarabel {}",
+                o1 - o2 <= 1e-8 * o2.abs().max(1.0) + allowance
+                    && o2 - o1 <= 1e-8 * o2.abs().max(1.0),
+                "objective {} vs Clarabel {} (allowance {:e})",
                 o1,
-                o2
+                o2,
+                allowance
             );
             let x = das.solution().unwrap().to_vec();
             let kkt = kkt_residual(&d, &x, das.multipliers().unwrap());
