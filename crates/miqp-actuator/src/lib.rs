@@ -41,6 +41,14 @@
 //! [`MiqpStatus`]: proven `Optimal`, `Feasible` (a limit stopped it),
 //! `Infeasible`, `LimitNoSolution`, `NotConvex`.
 //!
+//! The backlash MIQP over a short horizon (up to [`MAX_MODE_MOVES`] moves)
+//! also has an exact solver of its own, [`BacklashModes`]: a fixed mode
+//! sequence (up, down or stay per move) makes the actuator output affine in
+//! the commands, so each of the `3^hc` leaves is a small QP in the commands
+//! alone, solved in closed form for `hc <= 2` and visited best bound first.
+//! Same optimum as [`MiqpSolver`] on the MLD rows, about 20 times faster at
+//! `hc = 2`.
+//!
 //! # Actuators
 //!
 //! Simulators [`Saturation`], [`RateLimit`], [`Backlash`] ([`Actuator`]
@@ -53,8 +61,11 @@
 //!
 //! `cargo bench -p miqp-actuator --bench gpc_qp -- --warm-up-time 1 --measurement-time 3`
 //! (the GPC QP instances of `benches/data/`, this solver and Clarabel, medians
-//! and p99 per solve, answer differences) and
-//! `cargo bench -p miqp-actuator --bench backlash_miqp -- --warm-up-time 1 --measurement-time 3`.
+//! and p99 per solve, answer differences),
+//! `cargo bench -p miqp-actuator --bench backlash_miqp -- --warm-up-time 1 --measurement-time 3`
+//! (the generic branch-and-bound on the backlash MIQP of `hc = 2`) and
+//! `cargo bench -p miqp-actuator --bench backlash_modes -- --warm-up-time 1 --measurement-time 3`
+//! (the same instances by [`BacklashModes`], against [`MiqpSolver`]).
 #![allow(non_snake_case)]
 // Index loops mirror the subscripts of the factorisation formulas.
 #![allow(clippy::needless_range_loop)]
