@@ -17,12 +17,10 @@
 mod common;
 
 use common::backlash::build;
+use common::fixings::min_over_fixings;
 use common::{median_p99, time_per_call};
 use criterion::{black_box, Criterion};
-use miqp_actuator::{
-    MiqpSettings, MiqpSolver, MiqpStatus, QpBackend, QpProblem, QpSettings, QpSolver, QpStatus,
-    WarmStart,
-};
+use miqp_actuator::{MiqpSettings, MiqpSolver, MiqpStatus, QpProblem, QpSettings, QpSolver};
 
 fn main() {
     let (mld, lb, ub, inst) = build();
@@ -49,20 +47,8 @@ fn main() {
         assert_eq!(s.solve(&p, &bins, None).unwrap(), MiqpStatus::Optimal);
         nodes.push(s.nodes() as f64);
         // enumeration of the 16 fixings
-        let mut best = f64::INFINITY;
-        for mask in 0..16u32 {
-            let (mut l, mut u) = (lb.clone(), ub.clone());
-            for (t, &i) in bins.iter().enumerate() {
-                l[i] = (mask >> t & 1) as f64;
-                u[i] = l[i];
-            }
-            let q = QpProblem::new(&d.h, &d.f)
-                .with_inequalities(&d.a, &d.b)
-                .with_bounds(&l, &u);
-            if qp.solve(&q, WarmStart::Cold).unwrap() == QpStatus::Optimal {
-                best = best.min(qp.objective().unwrap());
-            }
-        }
+        let best = min_over_fixings(&d.h, &d.f, &d.a, &d.b, &lb, &ub, &bins, &mut qp)
+            .unwrap_or(f64::INFINITY);
         let o = s.objective().unwrap();
         worst = worst.max((o - best).abs() / best.abs().max(1e-12));
     }

@@ -26,11 +26,12 @@
 mod common;
 
 use common::backlash::build;
+use common::fixings::min_over_fixings;
 use common::{median_p99, time_per_call};
 use criterion::{black_box, Criterion};
 use miqp_actuator::{
     BacklashMld, BacklashModes, MiqpSettings, MiqpSolver, MiqpStatus, Mode, ModeProblem,
-    ModeStatus, QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart,
+    ModeStatus, QpProblem, QpSettings, QpSolver,
 };
 
 /// One instance's actuator state, read back from its rows.
@@ -136,20 +137,8 @@ fn main() {
         );
         let g = generic.objective().unwrap();
         // enumeration of the 16 fixings
-        let mut best = f64::INFINITY;
-        for mask in 0..16u32 {
-            let (mut l, mut u) = (lb.clone(), ub.clone());
-            for (t, &i) in bins.iter().enumerate() {
-                l[i] = (mask >> t & 1) as f64;
-                u[i] = l[i];
-            }
-            let q = QpProblem::new(&d.h, &d.f)
-                .with_inequalities(&d.a, &d.b)
-                .with_bounds(&l, &u);
-            if qp.solve(&q, WarmStart::Cold).unwrap() == QpStatus::Optimal {
-                best = best.min(qp.objective().unwrap());
-            }
-        }
+        let best = min_over_fixings(&d.h, &d.f, &d.a, &d.b, &lb, &ub, &bins, &mut qp)
+            .unwrap_or(f64::INFINITY);
         for (inc, times, leaves) in [
             (None, &mut t_none, &mut l_none),
             (Some(&shifted[k][..]), &mut t_inc, &mut l_inc),

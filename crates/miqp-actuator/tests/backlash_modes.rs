@@ -10,11 +10,14 @@
 
 use miqp_actuator::{
     BacklashMld, BacklashModes, MiqpSettings, MiqpSolver, MiqpStatus, Mode, ModeProblem,
-    ModeStatus, ModesError, QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart,
+    ModeStatus, ModesError, QpBackend, QpProblem, QpSettings, QpSolver,
 };
 use proptest::prelude::*;
 
+#[path = "../benches/common/fixings.rs"]
+mod fixings;
 mod support;
+use fixings::min_over_fixings;
 
 #[global_allocator]
 static GLOBAL: alloc_count::Counting = alloc_count::Counting;
@@ -138,22 +141,7 @@ fn instance(seed: u64, hc: usize, consistent: bool, rho: Option<f64>) -> Instanc
 fn enumerate(d: &Instance, backend: &mut dyn QpBackend) -> Option<f64> {
     let mut bins = vec![0; 2 * d.hc];
     d.mld.binaries_to(&mut bins);
-    let mut best: Option<f64> = None;
-    for mask in 0..1u32 << bins.len() {
-        let (mut l, mut u) = (d.lb.clone(), d.ub.clone());
-        for (t, &i) in bins.iter().enumerate() {
-            l[i] = (mask >> t & 1) as f64;
-            u[i] = l[i];
-        }
-        let q = QpProblem::new(&d.h, &d.f)
-            .with_inequalities(&d.a, &d.b)
-            .with_bounds(&l, &u);
-        if backend.solve(&q, WarmStart::Cold).unwrap() == QpStatus::Optimal {
-            let o = backend.objective().unwrap();
-            best = Some(best.map_or(o, |b: f64| b.min(o)));
-        }
-    }
-    best
+    min_over_fixings(&d.h, &d.f, &d.a, &d.b, &d.lb, &d.ub, &bins, backend)
 }
 
 /// `x` meets the MLD rows and bounds, its binaries are 0/1 in the returned

@@ -5,6 +5,7 @@
 #![allow(dead_code)]
 
 pub mod backlash;
+pub mod fixings;
 
 use std::time::Instant;
 
