@@ -59,6 +59,11 @@
 //!
 //! # Search
 //!
+//! Plans of at most [`miqp_actuator::MAX_MODE_MOVES`] moves:
+//! [`miqp_actuator::BacklashModes`], exact over the mode sequences (each a
+//! QP in the commands alone), on the MLD rows themselves (which, at binary
+//! points, the cuts below only restate). Longer plans, or a mode search
+//! that does not end optimal:
 //! [`miqp_actuator::MiqpSolver`] (branch-and-bound over the dual active-set
 //! QP, node limit `Tuning::mip_max_nodes`, everything preallocated). The
 //! incumbent is the previous sample's mode sequence shifted by one move
@@ -76,7 +81,8 @@
 
 use gpc_toeplitz::Gpc;
 use miqp_actuator::{
-    BacklashMld, MiqpSettings, MiqpSolver, MiqpStatus, QpProblem, QpSettings, ROWS_PER_MOVE,
+    BacklashMld, BacklashModes, MiqpSettings, MiqpSolver, MiqpStatus, Mode, ModeProblem, QpProblem,
+    QpSettings, MAX_MODE_MOVES, ROWS_PER_MOVE,
 };
 
 use crate::{Config, Tuning};
@@ -131,6 +137,11 @@ pub(crate) struct BacklashPlan {
     du_max: f64,
     dv_max: f64,
     solver: MiqpSolver,
+    /// The exact mode-sequence search, for plans of at most
+    /// `MAX_MODE_MOVES` moves.
+    modes_solver: Option<BacklashModes>,
+    /// Its incumbent: the last plan's modes shifted by one move.
+    mode_incumbent: [Mode; MAX_MODE_MOVES],
     /// GPC cost over `N` moves in Δv: `S_N` (N×N) and gradient.
     h_g: Vec<f64>,
     f_g: Vec<f64>,
@@ -179,6 +190,11 @@ impl BacklashPlan {
             ..MiqpSettings::default()
         };
         let solver = MiqpSolver::new(n, m, settings).ok()?;
+        let modes_solver = if moves <= MAX_MODE_MOVES {
+            BacklashModes::new(moves, cfg.u_min, cfg.u_max, cfg.backlash, cfg.du_max).ok()
+        } else {
+            None
+        };
         let mut binaries = vec![0; 2 * moves];
         mld.binaries_to(&mut binaries);
         let mut lb = vec![0.0; n];
@@ -193,6 +209,8 @@ impl BacklashPlan {
             du_max: cfg.du_max,
             dv_max: cfg.dv_max,
             solver,
+            modes_solver,
+            mode_incumbent: [Mode::Stay; MAX_MODE_MOVES],
             h_g: vec![0.0; moves * moves],
             f_g: vec![0.0; moves],
             h_n: vec![0.0; cfg.hp * moves],
@@ -265,6 +283,9 @@ impl BacklashPlan {
             .iter_mut()
             .chain(self.f.iter_mut())
             .for_each(|v| *v /= scale);
+        if let Some(planned) = self.solve_by_modes(k, u_c_prev, u_a_prev) {
+            return planned;
+        }
         // Of the MLD rows, δ↑ + δ↓ <= 1 and the rate rows; then the MLD's
         // mode rows with their big-M tightened from ~(u_max − u_min) to w and
         // du_max, valid at every binary point because the output always lies
@@ -390,6 +411,50 @@ impl BacklashPlan {
             return PlanOutcome::Failed { nodes };
         }
         PlanOutcome::Planned { u_c, proven, nodes }
+    }
+
+    /// The plan by [`BacklashModes`] on the cost in `h`, `f`; `None` (the
+    /// branch-and-bound runs instead) for a long plan or when the search
+    /// does not end optimal.
+    fn solve_by_modes(&mut self, k: f64, u_c_prev: f64, u_a_prev: f64) -> Option<PlanOutcome> {
+        let solver = self.modes_solver.as_mut()?;
+        let nm = self.moves;
+        let mut p = ModeProblem::new(&self.h, &self.f, u_c_prev, u_a_prev);
+        if self.dv_max.is_finite() {
+            p = p.with_output_rate(self.dv_max / k.abs().max(1e-12));
+        }
+        let incumbent = if self.have_modes {
+            for i in 0..nm {
+                self.mode_incumbent[i] = if i + 1 < nm {
+                    Mode::from_binaries(self.modes[i + 1], self.modes[nm + i + 1])
+                        .unwrap_or(Mode::Stay)
+                } else {
+                    Mode::Stay
+                };
+            }
+            Some(&self.mode_incumbent[..nm])
+        } else {
+            None
+        };
+        if !solver.solve(&p, incumbent).ok()?.is_optimal() {
+            return None;
+        }
+        let u_c = solver.x()?[self.mld.command(0)];
+        let modes = solver.modes()?;
+        if !u_c.is_finite() {
+            return None;
+        }
+        for (i, m) in modes.iter().enumerate() {
+            let (up, down) = m.binaries();
+            self.modes[i] = up;
+            self.modes[nm + i] = down;
+        }
+        self.have_modes = true;
+        Some(PlanOutcome::Planned {
+            u_c,
+            proven: true,
+            nodes: solver.leaves(),
+        })
     }
 
     /// `S_N = H_Nᵀ H_N + λI` and `H_Nᵀ (f − w)` over `N` moves, `H_N` from
@@ -570,5 +635,69 @@ mod tests {
         for i in 0..plan.moves {
             assert!((x[plan.mld.output(i)] - u_a).abs() < 1e-6, "move {i}");
         }
+    }
+
+    /// A plan of at most `MAX_MODE_MOVES` moves goes to the exact mode
+    /// search, and never costs more than the branch-and-bound's plan (which
+    /// may stop within its 1 % gap); both start the same way where the
+    /// optimum is clear, and keep the limits.
+    #[test]
+    fn a_short_plan_is_solved_exactly_by_the_mode_search() {
+        // w = 0.04 at du_max = 0.02: N = hc + 2 = 4 moves.
+        let cfg = Config {
+            du_max: 0.02,
+            ..config()
+        };
+        let mut exact = BacklashPlan::new(&cfg, &Tuning::default()).unwrap();
+        assert_eq!(exact.moves, 4);
+        assert!(exact.modes_solver.is_some());
+        let mut generic = BacklashPlan::new(&cfg, &Tuning::default()).unwrap();
+        generic.modes_solver = None;
+        let cost = |plan: &BacklashPlan, x: &[f64]| {
+            let n = plan.mld.n();
+            (0..n)
+                .map(|r| {
+                    let hx: f64 = (0..n).map(|c| plan.h[r + c * n] * x[c]).sum();
+                    x[r] * (0.5 * hx + plan.f[r])
+                })
+                .sum::<f64>()
+        };
+        let mut compared = 0;
+        for (y, w) in [(0.5, 0.2), (0.5, 0.8), (0.3, 0.35), (0.6, 0.58), (0.5, 0.5)] {
+            for (u_a, u_c) in [(0.5, 0.52), (0.5, 0.48), (0.5, 0.5), (0.3, 0.31)] {
+                let gpc = gpc_at(y, w);
+                exact.forget();
+                generic.forget();
+                let a = exact.solve(&gpc, w, 1.0, u_c, u_a, u_c);
+                let b = generic.solve(&gpc, w, 1.0, u_c, u_a, u_c);
+                let (
+                    PlanOutcome::Planned {
+                        u_c: first_a,
+                        proven: true,
+                        ..
+                    },
+                    PlanOutcome::Planned { u_c: first_b, .. },
+                ) = (a, b)
+                else {
+                    panic!("{a:?} {b:?}");
+                };
+                for first in [first_a, first_b] {
+                    assert!((first - u_c).abs() <= cfg.du_max + 1e-9, "{first}");
+                }
+                let x_a = exact.modes_solver.as_ref().unwrap().x().unwrap().to_vec();
+                let x_b = generic.solver.solution().unwrap().to_vec();
+                let (j_a, j_b) = (cost(&exact, &x_a), cost(&generic, &x_b));
+                // the same cost in both (the same data were written)
+                assert_eq!(exact.h, generic.h);
+                let scale = 1.0 + j_a.abs();
+                assert!(j_a <= j_b + 1e-7 * scale, "exact {j_a} vs B&B {j_b}");
+                assert!(
+                    j_b - j_a <= GAP_REL * j_a.abs() + 2.0 * GAP_ABS,
+                    "{j_a} {j_b}"
+                );
+                compared += 1;
+            }
+        }
+        assert_eq!(compared, 20);
     }
 }

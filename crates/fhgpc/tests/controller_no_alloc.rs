@@ -27,11 +27,18 @@ fn per_sample_calls_allocate_nothing() {
     for cfg in [
         base,
         Config { nd_max: 8, ..base },
+        // a plan of 3 moves: the exact mode search in closed form
         Config {
             backlash: 0.04,
             ..base
         },
-        // rate limit comparable to the dead band: the backlash MIQP
+        // 4 moves: the mode search with its QP leaves
+        Config {
+            backlash: 0.04,
+            du_max: 0.02,
+            ..base
+        },
+        // rate limit comparable to the dead band, 6 moves: branch-and-bound
         Config {
             backlash: 0.04,
             du_max: 0.01,
