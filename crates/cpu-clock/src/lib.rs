@@ -9,27 +9,14 @@
 //! clock and a second group under [`ThreadCpuTime`]:
 //!
 //! ```no_run
-//! use cpu_clock::ThreadCpuTime;
 //! use criterion::measurement::Measurement;
-//! use criterion::{criterion_group, criterion_main, Criterion};
+//! use criterion::Criterion;
 //!
 //! fn benches<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
 //!     c.bench_function(&format!("{clock}/sum"), |b| b.iter(|| (0..100u64).sum::<u64>()));
 //! }
-//! fn wall(c: &mut Criterion) {
-//!     benches(c, "wall");
-//! }
-//! fn cpu(c: &mut Criterion<ThreadCpuTime>) {
-//!     benches(c, "cpu");
-//! }
 //!
-//! criterion_group!(wall_time, wall);
-//! criterion_group! {
-//!     name = cpu_time;
-//!     config = Criterion::default().with_measurement(ThreadCpuTime);
-//!     targets = cpu
-//! }
-//! criterion_main!(wall_time, cpu_time);
+//! cpu_clock::wall_and_cpu_main!(benches);
 //! ```
 //!
 //! Values are nanoseconds, like criterion's `WallTime`, and are printed with
@@ -112,6 +99,28 @@ impl Measurement for ThreadCpuTime {
         // (ns/µs/ms/s and per-second throughputs) fits unchanged.
         WallTime.formatter()
     }
+}
+
+/// The `main` of a bench whose functions
+/// `fn f<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str)` run
+/// twice, with `clock` `"wall"` under criterion's wall clock and `"cpu"`
+/// under [`ThreadCpuTime`] (what `criterion_group!` twice and
+/// `criterion_main!` would write; command-line filters apply to both).
+#[macro_export]
+macro_rules! wall_and_cpu_main {
+    ($($bench:path),+ $(,)?) => {
+        fn main() {
+            let mut wall = ::criterion::Criterion::default().configure_from_args();
+            $( $bench(&mut wall, "wall"); )+
+            let mut cpu = ::criterion::Criterion::default()
+                .with_measurement($crate::ThreadCpuTime)
+                .configure_from_args();
+            $( $bench(&mut cpu, "cpu"); )+
+            ::criterion::Criterion::default()
+                .configure_from_args()
+                .final_summary();
+        }
+    };
 }
 
 #[cfg(test)]

@@ -13,9 +13,8 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use cpu_clock::ThreadCpuTime;
 use criterion::measurement::Measurement;
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::Criterion;
 use fhgpc::sim::{chapter5, Scenario};
 
 mod closed_loop;
@@ -60,18 +59,4 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
     }
 }
 
-fn wall(c: &mut Criterion) {
-    bench(c, "wall");
-}
-
-fn cpu(c: &mut Criterion<ThreadCpuTime>) {
-    bench(c, "cpu");
-}
-
-criterion_group!(wall_time, wall);
-criterion_group! {
-    name = cpu_time;
-    config = Criterion::default().with_measurement(ThreadCpuTime);
-    targets = cpu
-}
-criterion_main!(wall_time, cpu_time);
+cpu_clock::wall_and_cpu_main!(bench);

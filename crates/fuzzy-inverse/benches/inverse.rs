@@ -8,9 +8,8 @@
 //! which does not count the time the thread waits for a core, so a loaded
 //! machine inflates it much less. Filter with `-- cpu/` or `-- wall/`.
 
-use cpu_clock::ThreadCpuTime;
 use criterion::measurement::Measurement;
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{black_box, Criterion};
 use fuzzy_inverse::{AdaptiveInverse, AdaptiveSettings, ExactInverse, InverseSettings};
 use ts_fuzzy::{Partition, SingletonModel};
 
@@ -61,18 +60,4 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
     }
 }
 
-fn wall(c: &mut Criterion) {
-    bench(c, "wall");
-}
-
-fn cpu(c: &mut Criterion<ThreadCpuTime>) {
-    bench(c, "cpu");
-}
-
-criterion_group!(wall_time, wall);
-criterion_group! {
-    name = cpu_time;
-    config = Criterion::default().with_measurement(ThreadCpuTime);
-    targets = cpu
-}
-criterion_main!(wall_time, cpu_time);
+cpu_clock::wall_and_cpu_main!(bench);

@@ -11,9 +11,8 @@
 
 use std::hint::black_box;
 
-use cpu_clock::ThreadCpuTime;
-use criterion::measurement::{Measurement, WallTime};
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::measurement::Measurement;
+use criterion::Criterion;
 use gpc_toeplitz::{
     DiophantinePredictor, Gpc, GpcSettings, Horizons, ModelDims, Prediction, Reference,
 };
@@ -112,18 +111,4 @@ fn benches<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
     );
 }
 
-fn wall(c: &mut Criterion<WallTime>) {
-    benches(c, "wall");
-}
-
-fn cpu(c: &mut Criterion<ThreadCpuTime>) {
-    benches(c, "cpu");
-}
-
-criterion_group!(wall_clock, wall);
-criterion_group! {
-    name = cpu_clock_group;
-    config = Criterion::default().with_measurement(ThreadCpuTime);
-    targets = cpu
-}
-criterion_main!(wall_clock, cpu_clock_group);
+cpu_clock::wall_and_cpu_main!(benches);

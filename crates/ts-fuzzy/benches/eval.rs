@@ -13,9 +13,8 @@
 //! over (and a little beyond) the cores, so branch prediction cannot learn a
 //! single segment. Models and points are built outside the timing.
 
-use cpu_clock::ThreadCpuTime;
 use criterion::measurement::Measurement;
-use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{black_box, BenchmarkId, Criterion};
 use ts_fuzzy::{
     monotone_projection_into, Direction, GridModel, MonotoneWorkspace, Partition, SingletonModel,
 };
@@ -129,22 +128,4 @@ fn grid<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
     });
 }
 
-fn wall(c: &mut Criterion) {
-    siso(c, "wall");
-    projection(c, "wall");
-    grid(c, "wall");
-}
-
-fn cpu(c: &mut Criterion<ThreadCpuTime>) {
-    siso(c, "cpu");
-    projection(c, "cpu");
-    grid(c, "cpu");
-}
-
-criterion_group!(wall_time, wall);
-criterion_group! {
-    name = cpu_time;
-    config = Criterion::default().with_measurement(ThreadCpuTime);
-    targets = cpu
-}
-criterion_main!(wall_time, cpu_time);
+cpu_clock::wall_and_cpu_main!(siso, projection, grid);
