@@ -697,6 +697,8 @@ impl Controller {
     /// settling from its initial state, say) fits either sign; a model
     /// still close to the prior is accepted on it with the prior's guess of
     /// the sign, which must not fix the direction (rule 2 would lock it in).
+    /// Called right after [`Controller::candidate_acceptable`] accepted on a
+    /// full window, which loaded `self.window` with this sample's data.
     fn sign_is_evident(&mut self, y: f64) -> bool {
         let m = &self.active;
         let window = self.tuning.accept_window;
@@ -710,7 +712,6 @@ impl Controller {
             *o = 2.0 * level - d;
         }
         let w = &mut self.window;
-        w.load(&self.partition, &self.u_hist, &self.y_hist);
         [SimulationStart::Measured, SimulationStart::Steady]
             .into_iter()
             .all(|start| {
@@ -747,16 +748,21 @@ impl Controller {
         }
     }
 
-    fn v_limits(&self) -> (f64, f64) {
+    /// The two ends of the reachable range, `(u, f(u))` at the bottom and
+    /// at the top of the model's `v` (the v-limits of the GPC, and where
+    /// [`Controller::reach_end`] sends the input). With backlash the
+    /// actuator output cannot leave `[u_min + w/2, u_max − w/2]` once it has
+    /// moved; the ends follow. `None` if the map is not finite there.
+    fn reachable_ends(&self) -> Option<[(f64, f64); 2]> {
         let inv = self.inverse.antecedents();
-        // With backlash the actuator output cannot leave [u_min + w/2, u_max − w/2]
-        // once it has moved; the limits follow.
         let half = self.cfg.backlash / 2.0;
-        let lo = inv
-            .forward(self.cfg.u_min + half)
-            .unwrap_or(f64::NEG_INFINITY);
-        let hi = inv.forward(self.cfg.u_max - half).unwrap_or(f64::INFINITY);
-        (lo.min(hi), lo.max(hi))
+        let (u_lo, u_hi) = (self.cfg.u_min + half, self.cfg.u_max - half);
+        let (v_lo, v_hi) = (inv.forward(u_lo).ok()?, inv.forward(u_hi).ok()?);
+        Some(if v_hi >= v_lo {
+            [(u_lo, v_lo), (u_hi, v_hi)]
+        } else {
+            [(u_hi, v_hi), (u_lo, v_lo)]
+        })
     }
 
     /// The input for the GPC's `v`, given the inverse's `u`, when `v` has
@@ -772,20 +778,13 @@ impl Controller {
     /// bound, and it is the only input that shows the truth. Not at once:
     /// a transient at the bound with a wrong flat end (an unknown dead
     /// time, say) would jump the input across the whole segment.
-    fn reach_end(&mut self, v: f64, u: f64) -> f64 {
-        let inv = self.inverse.antecedents();
-        let half = self.cfg.backlash / 2.0;
-        let (u_lo, u_hi) = (self.cfg.u_min + half, self.cfg.u_max - half);
-        let (Ok(v_lo), Ok(v_hi)) = (inv.forward(u_lo), inv.forward(u_hi)) else {
+    /// `ends` as [`Controller::reachable_ends`] gives them.
+    fn reach_end(&mut self, v: f64, u: f64, ends: Option<[(f64, f64); 2]>) -> f64 {
+        let Some([(u_bottom, v_bottom), (u_top, v_top)]) = ends else {
             self.at_end_for = 0;
             return u;
         };
-        let tol = 1e-9 * (v_hi - v_lo).abs().max(f64::MIN_POSITIVE);
-        let (v_top, u_top, v_bottom, u_bottom) = if v_hi >= v_lo {
-            (v_hi, u_hi, v_lo, u_lo)
-        } else {
-            (v_lo, u_lo, v_hi, u_hi)
-        };
+        let tol = 1e-9 * (v_top - v_bottom).max(f64::MIN_POSITIVE);
         let (side, u_end) = if v >= v_top - tol {
             (1, u_top)
         } else if v <= v_bottom + tol {
@@ -856,7 +855,9 @@ impl Controller {
         }
         self.fill_past(y);
         let v_prev = self.v_hist.get(0);
-        let (mut v_min, mut v_max) = self.v_limits();
+        let ends = self.reachable_ends();
+        let (mut v_min, mut v_max) =
+            ends.map_or((f64::NEG_INFINITY, f64::INFINITY), |[b, t]| (b.1, t.1));
         // The actuator rate limit mapped through the local slope (4.85).
         let k_signed = self
             .inverse
@@ -940,7 +941,7 @@ impl Controller {
             simple_flags |= flags::INVERSE_CLIPPED;
         }
         let u_target = self
-            .reach_end(v, inv.u)
+            .reach_end(v, inv.u, ends)
             .clamp(self.cfg.u_min, self.cfg.u_max);
         let u_cmd = match &self.backlash {
             Some(b) => backlash_command(b, u_target, self.u_cmd),
@@ -1550,22 +1551,22 @@ mod tests {
         c.active.d.copy_from_slice(&d);
         c.refresh_model();
         let window = cfg.hp + cfg.nd_max.max(cfg.nd);
-        let (v_lo, v_hi) = c.v_limits();
+        let range = c.reachable_ends();
+        let [(_, v_lo), (_, v_hi)] = range.unwrap();
         // The QP's v at an active bound, within rounding: the inverse is
         // discontinuous there (the exact end maps to the range end, a hair
         // inside to the flat segment's start).
-        let ends = [(v_hi - 1e-12, cfg.u_max), (v_lo + 1e-12, cfg.u_min)];
-        for (v_end, u_range_end) in ends {
+        for (v_end, u_range_end) in [(v_hi - 1e-12, cfg.u_max), (v_lo + 1e-12, cfg.u_min)] {
             let u_inv = c.inverse.invert(v_end).unwrap().u;
             // The inverse stays off the range end on a flat end.
             assert!((u_inv - u_range_end).abs() > 0.1, "{u_inv}");
             for _ in 1..window {
-                assert_eq!(c.reach_end(v_end, u_inv), u_inv);
+                assert_eq!(c.reach_end(v_end, u_inv, range), u_inv);
             }
-            assert_eq!(c.reach_end(v_end, u_inv), u_range_end);
-            assert_eq!(c.reach_end(v_end, u_inv), u_range_end);
-            assert_eq!(c.reach_end(0.5, 0.37), 0.37);
-            assert_eq!(c.reach_end(v_end, u_inv), u_inv);
+            assert_eq!(c.reach_end(v_end, u_inv, range), u_range_end);
+            assert_eq!(c.reach_end(v_end, u_inv, range), u_range_end);
+            assert_eq!(c.reach_end(0.5, 0.37, range), 0.37);
+            assert_eq!(c.reach_end(v_end, u_inv, range), u_inv);
         }
     }
 }
