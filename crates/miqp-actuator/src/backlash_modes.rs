@@ -62,7 +62,7 @@
 
 use std::fmt;
 
-use crate::{QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart};
+use crate::{QpBackend, QpError, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart};
 
 /// Most moves [`BacklashModes`] accepts (`3⁴ = 81` leaves); longer horizons
 /// belong to the generic [`crate::MiqpSolver`].
@@ -799,9 +799,14 @@ impl BacklashModes {
         if let Some(seq) = incumbent {
             dim("incumbent", self.hc, seq.len())?;
         }
-        if !p.h.iter().all(|v| v.is_finite()) {
-            return Err(ModesError::NonFinite { what: "h" });
-        }
+        // The dense QP's own check of H (finite, symmetric to 1e-10 of
+        // max|H|), on the lengths just checked.
+        QpProblem::new(p.h, p.f)
+            .validate_hessian(1e-10)
+            .map_err(|e| match e {
+                QpError::NotSymmetric { row, col } => ModesError::NotSymmetric { row, col },
+                _ => ModesError::NonFinite { what: "h" },
+            })?;
         if !p.f.iter().all(|v| v.is_finite()) {
             return Err(ModesError::NonFinite { what: "f" });
         }
@@ -810,14 +815,6 @@ impl BacklashModes {
         }
         if p.du_a_max.is_nan() || p.du_a_max <= 0.0 {
             return Err(ModesError::Parameter { what: "du_a_max" });
-        }
-        let scale = p.h.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-        for i in 0..n {
-            for j in 0..i {
-                if (p.h[i + j * n] - p.h[j + i * n]).abs() > 1e-10 * scale {
-                    return Err(ModesError::NotSymmetric { row: i, col: j });
-                }
-            }
         }
         Ok(())
     }

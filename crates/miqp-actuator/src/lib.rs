@@ -46,8 +46,8 @@
 //! sequence (up, down or stay per move) makes the actuator output affine in
 //! the commands, so each of the `3^hc` leaves is a small QP in the commands
 //! alone, solved in closed form for `hc <= 2` and visited best bound first.
-//! Same optimum as [`MiqpSolver`] on the MLD rows, about 20 times faster at
-//! `hc = 2`.
+//! Same optimum as [`MiqpSolver`] on the MLD rows, 18 times faster at
+//! `hc = 2` on the instances of `benches/backlash_modes.rs`.
 //!
 //! # Actuators
 //!

@@ -585,7 +585,7 @@ fn bad_input_is_an_error_before_any_work() {
     ha[1] = 0.5; // H_10 without H_01
     assert_eq!(
         e(&mut s, ModeProblem::new(&ha, &f, 0.5, 0.5), None),
-        NotSymmetric { row: 1, col: 0 }
+        NotSymmetric { row: 0, col: 1 }
     );
     // the solution of the last successful solve is untouched by the errors
     assert!(s.objective().is_some());
