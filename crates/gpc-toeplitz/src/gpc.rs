@@ -649,6 +649,19 @@ mod tests {
     use super::*;
     use crate::{Horizons, ModelDims};
 
+    /// The shortcut's plan equals the QP's to 1e-9 of the move's size.
+    fn assert_same_plan(fast: &Gpc, qp: &Gpc, dv: f64, context: &str) {
+        let scale = dv.abs().max(1.0);
+        for (x, y) in fast.plan().iter().zip(qp.plan()) {
+            assert!(
+                (x - y).abs() < 1e-9 * scale,
+                "{context}: {:?} vs QP {:?}",
+                fast.plan(),
+                qp.plan()
+            );
+        }
+    }
+
     /// Deterministic uniform numbers in `[lo, hi)`.
     struct Lcg(u64);
 
@@ -706,15 +719,7 @@ mod tests {
             if fast.iterations == 0 {
                 shortcuts += 1;
                 assert_eq!(slow.slack, 0.0);
-                let scale = slow.dv.abs().max(1.0);
-                for (x, y) in g.plan().iter().zip(qp.plan()) {
-                    assert!(
-                        (x - y).abs() < 1e-9 * scale,
-                        "{:?} vs QP {:?}",
-                        g.plan(),
-                        qp.plan()
-                    );
-                }
+                assert_same_plan(&g, &qp, slow.dv, "");
             } else {
                 qps += 1;
                 assert_eq!(g.plan(), qp.plan());
@@ -777,15 +782,7 @@ mod tests {
                     (fast.status, slow.status),
                     (QpStatus::Optimal, QpStatus::Optimal)
                 );
-                let scale = slow.dv.abs().max(1.0);
-                for (x, y) in g.plan().iter().zip(twin.plan()) {
-                    assert!(
-                        (x - y).abs() < 1e-9 * scale,
-                        "case {case} k {k}: {:?} vs QP {:?}",
-                        g.plan(),
-                        twin.plan()
-                    );
-                }
+                assert_same_plan(&g, &twin, slow.dv, &format!("case {case} k {k}"));
                 let rows = g.warm[..g.n_warm]
                     .iter()
                     .any(|s| matches!(s, Slot::Row { .. }));
