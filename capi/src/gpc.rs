@@ -14,7 +14,7 @@
 //! different handles may be used from different threads at once.
 
 use gpc_toeplitz::{
-    Error, GainStatus, Gpc, GpcSettings, Horizons, Limits, ModelDims, Past, QpStatus, Reference,
+    Error, Gpc, GpcSettings, HessianStatus, Horizons, Limits, ModelDims, Past, QpStatus, Reference,
 };
 
 use crate::ffi::{
@@ -309,10 +309,10 @@ pub unsafe extern "C" fn fhgpc_gpc_set_model(
     }
 }
 
-fn gain_status(r: Result<GainStatus, Error>) -> FhgpcStatus {
+fn gain_status(r: Result<HessianStatus, Error>) -> FhgpcStatus {
     match r {
-        Ok(GainStatus::Ok) => FHGPC_STATUS_OK,
-        Ok(GainStatus::SingularHessian) => fail(
+        Ok(HessianStatus::Ok) => FHGPC_STATUS_OK,
+        Ok(HessianStatus::SingularHessian) => fail(
             FHGPC_STATUS_NUMERICAL,
             "H'H + lambda I is singular: the moves are 0",
         ),

@@ -8,7 +8,9 @@
 //! Handles are not shared between threads without external locking;
 //! different handles may be used from different threads at once.
 
-use hammerstein_rls::{CovarianceBound, Error, FhIdentifier, RlsSettings, Settings, Structure};
+use hammerstein_rls::{
+    CovarianceBound, Error, FhIdentifier, IdentifierSettings, RlsSettings, Structure,
+};
 
 use crate::ffi::{checked, copy_out, is_bounded};
 use crate::fuzzy::{onto_cores, partition_from_c};
@@ -80,14 +82,14 @@ pub unsafe extern "C" fn fhgpc_identifier_new(
                     "forgetting must be in [0.9, 1] and p0 in [1e-12, 1e12]",
                 ));
             }
-            let settings = Settings {
+            let settings = IdentifierSettings {
                 rls: RlsSettings {
                     lambda: forgetting,
                     p0,
                     covariance_bound: CovarianceBound::Diagonal { p_max: p0 },
                     variable_forgetting: None,
                 },
-                ..Settings::default()
+                ..IdentifierSettings::default()
             };
             FhIdentifier::new(partition, Structure { na, nb, nd }, settings)
                 .map_err(|e| invalid_config(WHAT, e))

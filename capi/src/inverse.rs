@@ -173,7 +173,7 @@ pub unsafe extern "C" fn fhgpc_inverse_invert_exact(
             v,
             u_out,
             clipped,
-            |inv, v| inv.antecedents().invert(v),
+            |inv, v| inv.forward_model().invert(v),
             [
                 "inverse_invert_exact: u_out is NULL",
                 "inverse_invert_exact: v is NaN, infinite or beyond 1e12",
@@ -210,7 +210,7 @@ pub unsafe extern "C" fn fhgpc_inverse_adapt(
                     "inverse_adapt: a value is NaN, infinite or beyond 1e12",
                 );
             }
-            let c = inv.antecedents().partition().cores();
+            let c = inv.forward_model().partition().cores();
             if !(c[0]..=c[c.len() - 1]).contains(&checked(u_applied)) {
                 return fail(
                     FHGPC_STATUS_INVALID_INPUT,

@@ -6,7 +6,7 @@ use gpc_toeplitz::{
     ReferenceFilter,
 };
 use hammerstein_rls::{
-    CovarianceBound, DeadTimeBank, DeadTimeSettings, FhIdentifier, RlsSettings, Settings,
+    CovarianceBound, DeadTimeBank, DeadTimeSettings, FhIdentifier, IdentifierSettings, RlsSettings,
     Structure, UpdateReport, VariableForgetting,
 };
 use miqp_actuator::{Actuator, Backlash};
@@ -230,9 +230,9 @@ impl Controller {
                 },
             ),
         };
-        let settings = Settings {
+        let settings = IdentifierSettings {
             rls,
-            ..Settings::default()
+            ..IdentifierSettings::default()
         };
         let prior = Prior::new(&cfg, &tuning, &partition);
         // Built afresh, not cloned: a clone keeps the lengths of the
@@ -355,7 +355,7 @@ impl Controller {
         let n_hist = nd_max + cfg.nb + cfg.na + 2;
         // The simulation test of rule 3 reaches a window further back.
         let n_io = n_hist + tuning.accept_window;
-        let v0 = inverse.antecedents().forward(cfg.u_init).unwrap_or(0.0);
+        let v0 = inverse.forward_model().forward(cfg.u_init).unwrap_or(0.0);
         let held = StepOutput {
             u: cfg.u_init,
             fallback_level: 0,
@@ -502,7 +502,7 @@ impl Controller {
             // The GPC's history is rebuilt from what the plant really got.
             let v = self
                 .inverse
-                .antecedents()
+                .forward_model()
                 .forward(u_plant_prev)
                 .unwrap_or(self.v_hist.get(0));
             self.v_hist.set_newest(v);
@@ -754,7 +754,7 @@ impl Controller {
     /// actuator output cannot leave `[u_min + w/2, u_max − w/2]` once it has
     /// moved; the ends follow. `None` if the map is not finite there.
     fn reachable_ends(&self) -> Option<[(f64, f64); 2]> {
-        let inv = self.inverse.antecedents();
+        let inv = self.inverse.forward_model();
         let half = self.cfg.backlash / 2.0;
         let (u_lo, u_hi) = (self.cfg.u_min + half, self.cfg.u_max - half);
         let (v_lo, v_hi) = (inv.forward(u_lo).ok()?, inv.forward(u_hi).ok()?);
@@ -861,7 +861,7 @@ impl Controller {
         // The actuator rate limit mapped through the local slope (4.85).
         let k_signed = self
             .inverse
-            .antecedents()
+            .forward_model()
             .local_gain(self.u_hist.get(0))
             .unwrap_or(1.0);
         let k = k_signed.abs();
@@ -991,7 +991,7 @@ impl Controller {
         // What the plant will really get, for the inverse's learning and
         // the history (differs from the target when the command was clipped).
         let u_plant = self.plant_input(u);
-        let v_plant = self.inverse.antecedents().forward(u_plant).unwrap_or(v);
+        let v_plant = self.inverse.forward_model().forward(u_plant).unwrap_or(v);
         if planned {
             // The MIQP chose the actuator output; the GPC's history gets the
             // model's v of it, within dv_max of the last (a model change
@@ -1036,7 +1036,7 @@ impl Controller {
         // experiment, not an exemption from the limits.
         let v_prev = self.v_hist.get(0);
         let dv_max = self.cfg.dv_max;
-        let inv = self.inverse.antecedents();
+        let inv = self.inverse.forward_model();
         let k = inv.local_gain(self.u_target).unwrap_or(1.0).abs();
         let du = if k * (u_probe - self.u_cmd).abs() <= dv_max {
             f64::INFINITY
@@ -1048,7 +1048,7 @@ impl Controller {
         let u_plant = self.plant_input(u);
         let v_plant = self
             .inverse
-            .antecedents()
+            .forward_model()
             .forward(u_plant)
             .unwrap_or(v_prev);
         self.record_move(
@@ -1127,7 +1127,7 @@ impl Controller {
         let u_plant = self.plant_input(u);
         let v = self
             .inverse
-            .antecedents()
+            .forward_model()
             .forward(u_plant)
             .unwrap_or(self.v_hist.get(0));
         self.record_move(u, u_plant, v);

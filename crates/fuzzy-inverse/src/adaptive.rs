@@ -532,8 +532,10 @@ impl AdaptiveInverse {
         self.z
     }
 
-    /// The antecedent sets (an exact inverse of the forward consequents).
-    pub fn antecedents(&self) -> &ExactInverse {
+    /// The forward static map `f(u) = Σ d_j μ_j(u)` this inverse cancels,
+    /// with its exact inverse (the consequents it was last given by
+    /// [`set_forward`](Self::set_forward)).
+    pub fn forward_model(&self) -> &ExactInverse {
         &self.antecedents
     }
 
@@ -751,7 +753,7 @@ mod tests {
         let mut inv = AdaptiveInverse::new(p.clone(), &d, AdaptiveSettings::default()).unwrap();
         for k in 0..200 {
             let u = 0.05 + 0.9 * ((k * 37) % 101) as f64 / 100.0;
-            inv.adapt(0.5, u, inv.antecedents().forward(u).unwrap())
+            inv.adapt(0.5, u, inv.forward_model().forward(u).unwrap())
                 .unwrap();
         }
         let theta = inv.theta.clone();

@@ -7,7 +7,7 @@ use core::fmt;
 /// A rejected call changes nothing: the object keeps its previous model,
 /// tuning and plan. Numerical outcomes of a valid call (a singular Hessian,
 /// an infeasible constraint set, an iteration limit) are not errors; they are
-/// reported in [`crate::QpStatus`] / [`crate::GainStatus`].
+/// reported in [`crate::QpStatus`] / [`crate::HessianStatus`].
 ///
 /// ```
 /// use gpc_toeplitz::{Error, Gpc, GpcSettings, Horizons, ModelDims};

@@ -8,11 +8,11 @@ use crate::{cholesky, Error, Prediction, Reference};
 /// Whether the Hessian `HᵀH + λI` could be factored.
 ///
 /// ```
-/// use gpc_toeplitz::GainStatus;
-/// assert_ne!(GainStatus::Ok, GainStatus::SingularHessian);
+/// use gpc_toeplitz::HessianStatus;
+/// assert_ne!(HessianStatus::Ok, HessianStatus::SingularHessian);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum GainStatus {
+pub enum HessianStatus {
     /// Positive definite; the gain is valid.
     Ok,
     /// Not positive definite to working precision (only possible with
@@ -30,12 +30,12 @@ pub enum GainStatus {
 /// Recomputed only by [`UnconstrainedGain::update`] (model or λ changed).
 ///
 /// ```
-/// use gpc_toeplitz::{GainStatus, Horizons, ModelDims, Prediction, Reference, UnconstrainedGain};
+/// use gpc_toeplitz::{HessianStatus, Horizons, ModelDims, Prediction, Reference, UnconstrainedGain};
 /// let dims = ModelDims { na: 1, nb: 1, nd_max: 0 };
 /// let mut pred = Prediction::new(dims, Horizons::after_dead_time(1, 1)).unwrap();
 /// pred.update_model(&[0.5], &[2.0], 0).unwrap();
 /// let mut k = UnconstrainedGain::new(&pred);
-/// assert_eq!(k.update(&pred, 0.0).unwrap(), GainStatus::Ok);
+/// assert_eq!(k.update(&pred, 0.0).unwrap(), HessianStatus::Ok);
 /// // Deadbeat: at rest at y = 0, a unit set point needs Δv = 1/b.
 /// let dv = k.first_move(Reference::Constant(1.0), &[], &[0.0, 0.0]).unwrap();
 /// assert!((dv - 0.5).abs() < 1e-15);
@@ -43,7 +43,7 @@ pub enum GainStatus {
 #[derive(Debug, Clone)]
 pub struct UnconstrainedGain {
     lambda: f64,
-    status: GainStatus,
+    status: HessianStatus,
     s: DMatrix<f64>,
     l: DMatrix<f64>,
     z: Vec<f64>,
@@ -61,7 +61,7 @@ impl UnconstrainedGain {
         let dims = pred.dims();
         UnconstrainedGain {
             lambda: 0.0,
-            status: GainStatus::SingularHessian,
+            status: HessianStatus::SingularHessian,
             s: DMatrix::zeros(hz.hc, hz.hc),
             l: DMatrix::zeros(hz.hc, hz.hc),
             z: vec![0.0; hz.hc],
@@ -75,7 +75,7 @@ impl UnconstrainedGain {
     /// Recomputes `S = HᵀH + λI`, its Cholesky factor and the gain row from
     /// `pred` (which must have the sizes given to `new`). λ must be finite
     /// and `≥ 0`; on `Err` nothing changes. Does not allocate.
-    pub fn update(&mut self, pred: &Prediction, lambda: f64) -> Result<GainStatus, Error> {
+    pub fn update(&mut self, pred: &Prediction, lambda: f64) -> Result<HessianStatus, Error> {
         if !lambda.is_finite() {
             return Err(Error::NonFinite { what: "lambda" });
         }
@@ -97,12 +97,12 @@ impl UnconstrainedGain {
         self.l.copy_from(&self.s);
         let hc = self.l.nrows();
         self.status = if cholesky::factor_mut(self.l.as_mut_slice(), hc) {
-            GainStatus::Ok
+            HessianStatus::Ok
         } else {
-            GainStatus::SingularHessian
+            HessianStatus::SingularHessian
         };
         self.z.fill(0.0);
-        if self.status == GainStatus::Ok {
+        if self.status == HessianStatus::Ok {
             self.z[0] = 1.0;
             cholesky::solve_mut(self.l.as_slice(), hc, &mut self.z);
         }
@@ -165,7 +165,7 @@ impl UnconstrainedGain {
     /// Overwrites `x` (length hc) with `S⁻¹x`; `false` (and `x` unchanged)
     /// when `S` is singular.
     pub(crate) fn solve_hessian_mut(&self, x: &mut [f64]) -> bool {
-        if self.status != GainStatus::Ok {
+        if self.status != HessianStatus::Ok {
             return false;
         }
         cholesky::solve_mut(self.l.as_slice(), self.l.nrows(), x);
@@ -178,7 +178,7 @@ impl UnconstrainedGain {
     }
 
     /// Outcome of the last update.
-    pub fn status(&self) -> GainStatus {
+    pub fn status(&self) -> HessianStatus {
         self.status
     }
 }

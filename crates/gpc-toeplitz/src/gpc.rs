@@ -6,7 +6,7 @@ use miqp_actuator::{QpBackend, QpProblem, QpSolver, QpStatus, WarmStart};
 use crate::constraints::{Rows, Slot, V_MAX, V_MIN};
 use crate::prediction::{axpy, axpy_columns, check_len, dot};
 use crate::{
-    cholesky, Error, GainStatus, GpcSettings, Horizons, Limits, ModelDims, Past, Prediction,
+    cholesky, Error, GpcSettings, HessianStatus, Horizons, Limits, ModelDims, Past, Prediction,
     Reference, UnconstrainedGain,
 };
 
@@ -225,7 +225,7 @@ impl Gpc {
 
     /// New `a`, `b` with the dead time kept; see
     /// [`Gpc::update_model_and_dead_time`].
-    pub fn update_model(&mut self, a: &[f64], b: &[f64]) -> Result<GainStatus, Error> {
+    pub fn update_model(&mut self, a: &[f64], b: &[f64]) -> Result<HessianStatus, Error> {
         let nd = self.pred.dead_time();
         self.update_model_and_dead_time(a, b, nd)
     }
@@ -238,14 +238,14 @@ impl Gpc {
         a: &[f64],
         b: &[f64],
         nd: usize,
-    ) -> Result<GainStatus, Error> {
+    ) -> Result<HessianStatus, Error> {
         self.pred.update_model(a, b, nd)?;
         self.rebuild()
     }
 
     /// Changes λ (finite, `≥ 0`) and recomputes the gain. On `Err` nothing
     /// changes. Does not allocate.
-    pub fn set_lambda(&mut self, lambda: f64) -> Result<GainStatus, Error> {
+    pub fn set_lambda(&mut self, lambda: f64) -> Result<HessianStatus, Error> {
         GpcSettings {
             lambda,
             ..self.settings
@@ -255,7 +255,7 @@ impl Gpc {
         self.rebuild()
     }
 
-    fn rebuild(&mut self) -> Result<GainStatus, Error> {
+    fn rebuild(&mut self) -> Result<HessianStatus, Error> {
         let status = self.gain.update(&self.pred, self.settings.lambda)?;
         let hc = self.pred.horizons().hc;
         let s = self.gain.hessian();
@@ -505,7 +505,7 @@ impl Gpc {
     /// held, `None` (plan unchanged) when the guess is not the solution or
     /// the warm start holds an output row.
     fn guessed_plan_is_optimal(&mut self, v_prev: f64, limits: &Limits) -> Option<bool> {
-        if self.gain.status() != GainStatus::Ok {
+        if self.gain.status() != HessianStatus::Ok {
             return None;
         }
         let hc = self.plan.len();
@@ -628,7 +628,7 @@ impl Gpc {
     }
 
     /// Whether `HᵀH + λI` is positive definite for the current model and λ.
-    pub fn gain_status(&self) -> GainStatus {
+    pub fn gain_status(&self) -> HessianStatus {
         self.gain.status()
     }
 

@@ -32,7 +32,7 @@ pub mod toeplitz;
 
 pub use diophantine::DiophantinePredictor;
 pub use error::Error;
-pub use gain::{GainStatus, UnconstrainedGain};
+pub use gain::{HessianStatus, UnconstrainedGain};
 pub use gpc::{Gpc, MoveOutcome};
 pub use miqp_actuator::{QpSettings, QpStatus};
 pub use model::{Horizons, ModelDims, Window};

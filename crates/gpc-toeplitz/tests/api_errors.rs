@@ -1,8 +1,8 @@
 //! One bad argument at a time: each is a typed error and changes nothing.
 
 use gpc_toeplitz::{
-    DiophantinePredictor, Error, GainStatus, Gpc, GpcSettings, Horizons, Limits, ModelDims, Past,
-    Prediction, QpStatus, Reference, ReferenceFilter, UnconstrainedGain,
+    DiophantinePredictor, Error, Gpc, GpcSettings, HessianStatus, Horizons, Limits, ModelDims,
+    Past, Prediction, QpStatus, Reference, ReferenceFilter, UnconstrainedGain,
 };
 
 const DIMS: ModelDims = ModelDims {
@@ -150,7 +150,7 @@ fn unstable_models_are_accepted() {
     let mut g = gpc();
     assert_eq!(
         g.update_model(&[2.5, -0.2], &[0.1, 0.2]),
-        Ok(GainStatus::Ok)
+        Ok(HessianStatus::Ok)
     );
     let out = g
         .constrained_move(&past(), Reference::Constant(1.0), &Limits::NONE)
@@ -164,7 +164,7 @@ fn singular_hessian_is_a_status_not_an_error() {
     g.set_lambda(0.0).unwrap();
     assert_eq!(
         g.update_model(&[0.5, 0.1], &[0.0, 0.0]),
-        Ok(GainStatus::SingularHessian)
+        Ok(HessianStatus::SingularHessian)
     );
     assert_eq!(
         g.unconstrained_move(&past(), Reference::Constant(1.0)),

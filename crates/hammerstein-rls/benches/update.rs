@@ -2,7 +2,9 @@
 //! the dead-time bank, on a chapter 5-like record.
 
 use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion};
-use hammerstein_rls::{DeadTimeBank, DeadTimeSettings, FhIdentifier, Settings, Structure};
+use hammerstein_rls::{
+    DeadTimeBank, DeadTimeSettings, FhIdentifier, IdentifierSettings, Structure,
+};
 use ts_fuzzy::Partition;
 
 mod record;
@@ -13,7 +15,7 @@ fn bench_update(c: &mut Criterion) {
         let (u, y) = record(4000, 10);
         let p = Partition::uniform(0.0, 1.0, ns).unwrap();
         let structure = Structure { na, nb, nd: 10 };
-        let mut id = FhIdentifier::new(p, structure, Settings::default()).unwrap();
+        let mut id = FhIdentifier::new(p, structure, IdentifierSettings::default()).unwrap();
         // Warm: the steady-state cost, not the first projections from scratch.
         for k in 1..3000 {
             id.update(u[k - 1], y[k]).unwrap();
@@ -37,7 +39,7 @@ fn bench_bank(c: &mut Criterion) {
         nd_max: 15,
         ..DeadTimeSettings::default()
     };
-    let mut bank = DeadTimeBank::new(p, 1, 2, Settings::default(), dt).unwrap();
+    let mut bank = DeadTimeBank::new(p, 1, 2, IdentifierSettings::default(), dt).unwrap();
     for k in 1..3000 {
         bank.update(u[k - 1], y[k]).unwrap();
     }
@@ -64,7 +66,7 @@ fn bench_construction(c: &mut Criterion) {
                         nb: 2,
                         nd: 10,
                     },
-                    Settings::default(),
+                    IdentifierSettings::default(),
                 )
             },
             BatchSize::SmallInput,

@@ -7,7 +7,7 @@
 //! `bank` (16 candidates); prints the projection's iteration histogram.
 
 use hammerstein_rls::{
-    DeadTimeBank, DeadTimeSettings, FhIdentifier, ProjectionStatus, Settings, Structure,
+    DeadTimeBank, DeadTimeSettings, FhIdentifier, IdentifierSettings, ProjectionStatus, Structure,
     UpdateReport,
 };
 use ts_fuzzy::Partition;
@@ -70,7 +70,7 @@ fn main() {
                 nd_max: 15,
                 ..DeadTimeSettings::default()
             };
-            let mut bank = DeadTimeBank::new(p, 1, 2, Settings::default(), dt).unwrap();
+            let mut bank = DeadTimeBank::new(p, 1, 2, IdentifierSettings::default(), dt).unwrap();
             for k in 1..3000 {
                 bank.update(u[k - 1], y[k]).unwrap();
             }
@@ -93,7 +93,7 @@ fn main() {
             };
             let p = Partition::uniform(0.0, 1.0, ns).unwrap();
             let s = Structure { na, nb, nd: 10 };
-            let mut id = FhIdentifier::new(p, s, Settings::default()).unwrap();
+            let mut id = FhIdentifier::new(p, s, IdentifierSettings::default()).unwrap();
             for k in 1..3000 {
                 id.update(u[k - 1], y[k]).unwrap();
             }

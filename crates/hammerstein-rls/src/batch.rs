@@ -5,7 +5,7 @@
 use nalgebra::{DMatrix, DVector};
 use ts_fuzzy::Partition;
 
-use crate::identifier::{unity_gain, GainStatus, Structure};
+use crate::identifier::{unity_gain, Structure, UnityGain};
 use crate::projection::{ProjectionSettings, ProjectionStatus, Rank1Projection};
 use crate::Error;
 
@@ -24,7 +24,7 @@ pub struct BatchSettings {
     pub p0: f64,
     /// The projection. Default [`ProjectionSettings::default`] with 200 iterations.
     pub projection: ProjectionSettings,
-    /// As [`crate::Settings::gain_tolerance`]. Default 1e-6.
+    /// As [`crate::IdentifierSettings::gain_tolerance`]. Default 1e-6.
     pub gain_tolerance: f64,
 }
 
@@ -77,7 +77,7 @@ pub struct BatchFit {
     pub b: Vec<f64>,
     pub d: Vec<f64>,
     pub projection: ProjectionStatus,
-    pub gain: GainStatus,
+    pub gain: UnityGain,
 }
 
 /// Fits the gFH model to the record `u[k]`, `y[k]` (same sample `k`; `y(k)`

@@ -24,7 +24,7 @@
 use ts_fuzzy::Partition;
 
 use crate::identifier::check_sample;
-use crate::identifier::{FhIdentifier, Settings, Structure, UpdateReport};
+use crate::identifier::{FhIdentifier, IdentifierSettings, Structure, UpdateReport};
 use crate::rls::Prepared;
 use crate::Error;
 
@@ -106,11 +106,11 @@ pub struct BankReport {
 /// Allocates only in [`DeadTimeBank::new`].
 ///
 /// ```
-/// use hammerstein_rls::{DeadTimeBank, DeadTimeSettings, Settings};
+/// use hammerstein_rls::{DeadTimeBank, DeadTimeSettings, IdentifierSettings};
 /// use ts_fuzzy::Partition;
 /// let p = Partition::uniform(0.0, 1.0, 3).unwrap();
 /// let dt = DeadTimeSettings { nd_min: 0, nd_max: 4, ..Default::default() };
-/// let mut bank = DeadTimeBank::new(p, 1, 1, Settings::default(), dt).unwrap();
+/// let mut bank = DeadTimeBank::new(p, 1, 1, IdentifierSettings::default(), dt).unwrap();
 /// // y(k+1) = 0.7 y(k) + 0.3 u(k−3)², i.e. y(k) depends on u(k−nd−1) with nd = 3.
 /// let mut u_hist = [0.0f64; 3];
 /// let mut y = 0.0;
@@ -144,7 +144,7 @@ impl DeadTimeBank {
         partition: Partition,
         na: usize,
         nb: usize,
-        settings: Settings,
+        settings: IdentifierSettings,
         dead_time: DeadTimeSettings,
     ) -> Result<Self, Error> {
         dead_time.validate()?;

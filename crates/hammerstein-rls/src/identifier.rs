@@ -55,12 +55,12 @@ impl Structure {
 /// Settings of [`FhIdentifier`].
 ///
 /// ```
-/// use hammerstein_rls::{BiasCompensation, Settings};
-/// let s = Settings { bias_compensation: BiasCompensation::EstimatedNoise, ..Settings::default() };
+/// use hammerstein_rls::{BiasCompensation, IdentifierSettings};
+/// let s = IdentifierSettings { bias_compensation: BiasCompensation::EstimatedNoise, ..IdentifierSettings::default() };
 /// assert!(s.validate().is_ok());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Settings {
+pub struct IdentifierSettings {
     /// The RLS step. Default [`RlsSettings::default`].
     pub rls: RlsSettings,
     /// The projection. Default [`ProjectionSettings::default`].
@@ -72,9 +72,9 @@ pub struct Settings {
     pub gain_tolerance: f64,
 }
 
-impl Default for Settings {
+impl Default for IdentifierSettings {
     fn default() -> Self {
-        Settings {
+        IdentifierSettings {
             rls: RlsSettings::default(),
             projection: ProjectionSettings::default(),
             bias_compensation: BiasCompensation::Off,
@@ -83,7 +83,7 @@ impl Default for Settings {
     }
 }
 
-impl Settings {
+impl IdentifierSettings {
     pub fn validate(&self) -> Result<(), Error> {
         self.rls.validate()?;
         self.projection.validate()?;
@@ -106,11 +106,11 @@ impl Settings {
 /// Whether the last update could impose unity gain (3.15).
 ///
 /// ```
-/// use hammerstein_rls::GainStatus;
-/// assert_ne!(GainStatus::Normalised, GainStatus::Held);
+/// use hammerstein_rls::UnityGain;
+/// assert_ne!(UnityGain::Normalised, UnityGain::Held);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum GainStatus {
+pub enum UnityGain {
     /// `a, b, d` were extracted at unity gain from this update.
     Normalised,
     /// `1 − Σa ≈ 0` (integrating or not yet identified) or `Σb ≈ 0`: the
@@ -130,7 +130,7 @@ pub struct UpdateReport {
     pub lambda: f64,
     pub projection: Option<ProjectionStatus>,
     pub bias: BiasStatus,
-    pub gain: GainStatus,
+    pub gain: UnityGain,
 }
 
 impl UpdateReport {
@@ -141,7 +141,7 @@ impl UpdateReport {
         lambda: f64::NAN,
         projection: None,
         bias: BiasStatus::Waiting,
-        gain: GainStatus::Held,
+        gain: UnityGain::Held,
     };
 }
 
@@ -153,14 +153,14 @@ impl UpdateReport {
 /// `u = u(k−1)`, the input applied over the interval that ended at `k`.
 ///
 /// ```
-/// use hammerstein_rls::{CovarianceBound, FhIdentifier, RlsSettings, Settings, Structure};
+/// use hammerstein_rls::{CovarianceBound, FhIdentifier, RlsSettings, IdentifierSettings, Structure};
 /// use ts_fuzzy::Partition;
 /// let p = Partition::uniform(0.0, 1.0, 3).unwrap();
 /// let s = Structure { na: 1, nb: 1, nd: 0 };
 /// // A vague prior, so that its bias is below the 1e-6 checked here.
 /// let bound = CovarianceBound::Diagonal { p_max: 1e6 };
 /// let rls = RlsSettings { p0: 1e6, covariance_bound: bound, ..RlsSettings::default() };
-/// let mut id = FhIdentifier::new(p, s, Settings { rls, ..Settings::default() }).unwrap();
+/// let mut id = FhIdentifier::new(p, s, IdentifierSettings { rls, ..IdentifierSettings::default() }).unwrap();
 /// // Plant y(k) = 0.8 y(k−1) + 0.2 f(u(k−1)), f piecewise linear through
 /// // (0, 0), (0.5, 0.25), (1, 1): exactly representable by the model.
 /// let f = |u: f64| if u < 0.5 { 0.5 * u } else { 1.5 * u - 0.5 };
@@ -184,7 +184,7 @@ impl UpdateReport {
 pub struct FhIdentifier {
     partition: Partition,
     structure: Structure,
-    settings: Settings,
+    settings: IdentifierSettings,
     rls: Rls,
     projection: Rank1Projection,
     phi: Vec<f64>,
@@ -207,7 +207,7 @@ impl FhIdentifier {
     pub fn new(
         partition: Partition,
         structure: Structure,
-        settings: Settings,
+        settings: IdentifierSettings,
     ) -> Result<Self, Error> {
         structure.validate()?;
         settings.validate()?;
@@ -240,7 +240,7 @@ impl FhIdentifier {
     pub fn with_cores(
         cores: &[f64],
         structure: Structure,
-        settings: Settings,
+        settings: IdentifierSettings,
     ) -> Result<Self, Error> {
         let partition = Partition::new(cores.to_vec())?;
         FhIdentifier::new(partition, structure, settings)
@@ -254,7 +254,7 @@ impl FhIdentifier {
         self.structure
     }
 
-    pub fn settings(&self) -> &Settings {
+    pub fn settings(&self) -> &IdentifierSettings {
         &self.settings
     }
 
@@ -390,7 +390,7 @@ impl FhIdentifier {
         status
     }
 
-    fn extract(&mut self) -> GainStatus {
+    fn extract(&mut self) -> UnityGain {
         let (a, b, d) = self.projection.factors();
         unity_gain(
             (a, b, d),
@@ -596,17 +596,17 @@ impl FhIdentifier {
 
 /// (3.15) and (3.27): rescales the factors `(a, b, d)` of a rank-one θ so
 /// that `Σb = 1 − Σa`; then `d_s = Σ_j θ_{j,s} / (1 − Σa)` exactly. Writes
-/// the outputs only when the gain is defined (see [`GainStatus::Held`]).
+/// the outputs only when the gain is defined (see [`UnityGain::Held`]).
 pub(crate) fn unity_gain(
     (a, b, d): (&[f64], &[f64], &[f64]),
     tol: f64,
     (a_out, b_out, d_out): (&mut [f64], &mut [f64], &mut [f64]),
-) -> GainStatus {
+) -> UnityGain {
     let gain = 1.0 - a.iter().sum::<f64>();
     let sb: f64 = b.iter().sum();
     let sb_abs: f64 = b.iter().map(|v| v.abs()).sum();
     if !(gain.abs() > tol && sb.abs() > tol * sb_abs && sb_abs > 0.0 && gain.is_finite()) {
-        return GainStatus::Held;
+        return UnityGain::Held;
     }
     let t = gain / sb;
     a_out.copy_from_slice(a);
@@ -616,7 +616,7 @@ pub(crate) fn unity_gain(
     for (o, v) in d_out.iter_mut().zip(d) {
         *o = v / t;
     }
-    GainStatus::Normalised
+    UnityGain::Normalised
 }
 
 /// Rejects a NaN or infinite sample before anything is touched.

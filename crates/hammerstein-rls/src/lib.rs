@@ -31,6 +31,6 @@ pub use batch::{batch_fit, BatchFit, BatchSettings};
 pub use bias::{BiasCompensation, BiasStatus};
 pub use deadtime::{BankReport, DeadTimeBank, DeadTimeSettings};
 pub use error::Error;
-pub use identifier::{FhIdentifier, GainStatus, Settings, Structure, UpdateReport};
+pub use identifier::{FhIdentifier, IdentifierSettings, Structure, UnityGain, UpdateReport};
 pub use projection::{ProjectionSettings, ProjectionStatus, Rank1Projection};
 pub use rls::{CovarianceBound, Rls, RlsSettings, RlsStep, VariableForgetting};

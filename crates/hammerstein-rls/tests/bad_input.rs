@@ -5,7 +5,7 @@ mod support;
 
 use hammerstein_rls::{
     batch_fit, BatchSettings, BiasCompensation, CovarianceBound, DeadTimeBank, DeadTimeSettings,
-    Error, FhIdentifier, GainStatus, ProjectionSettings, RlsSettings, Settings, Structure,
+    Error, FhIdentifier, IdentifierSettings, ProjectionSettings, RlsSettings, Structure, UnityGain,
     VariableForgetting,
 };
 use support::{multilevel, simulate, Nonlinearity, Rng};
@@ -21,10 +21,10 @@ fn part() -> Partition {
     Partition::uniform(0.0, 1.0, 6).unwrap()
 }
 
-fn with_rls(rls: RlsSettings) -> Settings {
-    Settings {
+fn with_rls(rls: RlsSettings) -> IdentifierSettings {
+    IdentifierSettings {
         rls,
-        ..Settings::default()
+        ..IdentifierSettings::default()
     }
 }
 
@@ -65,7 +65,7 @@ fn constructor_rejects_non_positive_p0() {
 
 #[test]
 fn constructor_rejects_zero_orders() {
-    let s = Settings::default();
+    let s = IdentifierSettings::default();
     assert!(matches!(
         FhIdentifier::new(part(), Structure { na: 0, ..S }, s),
         Err(Error::ZeroOrder { name: "na" })
@@ -78,7 +78,7 @@ fn constructor_rejects_zero_orders() {
 
 #[test]
 fn constructor_rejects_inconsistent_cores() {
-    let s = Settings::default();
+    let s = IdentifierSettings::default();
     for cores in [
         vec![0.0, 0.5, 0.5, 1.0],
         vec![0.0, 1.0, 0.5],
@@ -122,20 +122,20 @@ fn constructor_rejects_other_bad_settings() {
             }),
             ..RlsSettings::default()
         }),
-        Settings {
+        IdentifierSettings {
             projection: ProjectionSettings {
                 max_iterations: 0,
                 ..Default::default()
             },
-            ..Settings::default()
+            ..IdentifierSettings::default()
         },
-        Settings {
+        IdentifierSettings {
             bias_compensation: BiasCompensation::KnownNoise { std: -1.0 },
-            ..Settings::default()
+            ..IdentifierSettings::default()
         },
-        Settings {
+        IdentifierSettings {
             gain_tolerance: 0.0,
-            ..Settings::default()
+            ..IdentifierSettings::default()
         },
     ];
     for s in bad {
@@ -147,7 +147,7 @@ fn constructor_rejects_other_bad_settings() {
         ..Default::default()
     };
     assert!(matches!(
-        DeadTimeBank::new(part(), 1, 2, Settings::default(), dt),
+        DeadTimeBank::new(part(), 1, 2, IdentifierSettings::default(), dt),
         Err(Error::EmptyDeadTimeRange { .. })
     ));
 }
@@ -157,9 +157,9 @@ fn non_finite_samples_are_rejected_and_change_nothing() {
     let mut rng = Rng(2);
     let u = multilevel(500, &mut rng);
     let y = simulate(Nonlinearity::ExpB, 20.0, &u, 0.0, &mut rng);
-    let settings = Settings {
+    let settings = IdentifierSettings {
         bias_compensation: BiasCompensation::EstimatedNoise,
-        ..Settings::default()
+        ..IdentifierSettings::default()
     };
     let mut id = FhIdentifier::new(part(), S, settings).unwrap();
     let dt = DeadTimeSettings {
@@ -200,7 +200,7 @@ fn non_finite_samples_are_rejected_and_change_nothing() {
 
 #[test]
 fn prediction_rejects_bad_arguments() {
-    let id = FhIdentifier::new(part(), S, Settings::default()).unwrap();
+    let id = FhIdentifier::new(part(), S, IdentifierSettings::default()).unwrap();
     let mut out = [0.0; 10];
     // nd = 3: ŷ(k+1) … ŷ(k+10) need u(k) … u(k+6).
     assert!(matches!(
@@ -257,7 +257,7 @@ fn integrating_plant_holds_the_extraction_without_nan() {
         nd: 0,
     };
     let tol = 1e-3;
-    let settings = Settings {
+    let settings = IdentifierSettings {
         gain_tolerance: tol,
         ..with_rls(RlsSettings {
             lambda: 1.0,
@@ -282,10 +282,10 @@ fn integrating_plant_holds_the_extraction_without_nan() {
         if r.regressed {
             let gain = 1.0 - id.theta_constrained()[0];
             if gain.abs() <= tol {
-                assert_eq!(r.gain, GainStatus::Held, "gain {gain}");
+                assert_eq!(r.gain, UnityGain::Held, "gain {gain}");
                 assert_eq!((id.a().to_vec(), id.b().to_vec(), id.d().to_vec()), before);
                 held += 1;
-            } else if r.gain == GainStatus::Normalised {
+            } else if r.gain == UnityGain::Normalised {
                 assert!((id.b()[0] - (1.0 - id.a()[0])).abs() <= 1e-12);
                 normalised += 1;
             }
@@ -309,7 +309,7 @@ fn dead_time_bank_update_is_all_or_nothing() {
         nd_max: 5,
         ..Default::default()
     };
-    let mut bank = DeadTimeBank::new(part(), 1, 2, Settings::default(), dt).unwrap();
+    let mut bank = DeadTimeBank::new(part(), 1, 2, IdentifierSettings::default(), dt).unwrap();
     for k in 1..300 {
         bank.update(u[k - 1], y[k]).unwrap();
     }

@@ -6,20 +6,20 @@
 mod support;
 
 use hammerstein_rls::{
-    BiasCompensation, DeadTimeBank, DeadTimeSettings, FhIdentifier, RlsSettings, Settings,
-    Structure,
+    BiasCompensation, DeadTimeBank, DeadTimeSettings, FhIdentifier, IdentifierSettings,
+    RlsSettings, Structure,
 };
 use support::{best_fit, multilevel, simulate, Rng, Scenario, DELAY, SAMPLE_TIME, SCENARIOS};
 use ts_fuzzy::Partition;
 
-fn settings(bias: BiasCompensation) -> Settings {
-    Settings {
+fn settings(bias: BiasCompensation) -> IdentifierSettings {
+    IdentifierSettings {
         rls: RlsSettings {
             lambda: 1.0,
             ..RlsSettings::default()
         },
         bias_compensation: bias,
-        ..Settings::default()
+        ..IdentifierSettings::default()
     }
 }
 

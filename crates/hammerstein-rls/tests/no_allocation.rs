@@ -4,8 +4,8 @@
 mod support;
 
 use hammerstein_rls::{
-    BiasCompensation, DeadTimeBank, DeadTimeSettings, FhIdentifier, RlsSettings, Settings,
-    Structure, VariableForgetting,
+    BiasCompensation, DeadTimeBank, DeadTimeSettings, FhIdentifier, IdentifierSettings,
+    RlsSettings, Structure, VariableForgetting,
 };
 use support::{multilevel, simulate, Nonlinearity, Rng};
 use ts_fuzzy::Partition;
@@ -18,7 +18,7 @@ fn updates_and_predictions_do_not_allocate() {
     let mut rng = Rng(5);
     let u = multilevel(1500, &mut rng);
     let y = simulate(Nonlinearity::SquareC, 60.0, &u, 0.005, &mut rng);
-    let settings = Settings {
+    let settings = IdentifierSettings {
         rls: RlsSettings {
             lambda: 0.95,
             variable_forgetting: Some(VariableForgetting {
@@ -28,7 +28,7 @@ fn updates_and_predictions_do_not_allocate() {
             ..RlsSettings::default()
         },
         bias_compensation: BiasCompensation::EstimatedNoise,
-        ..Settings::default()
+        ..IdentifierSettings::default()
     };
     let p = Partition::uniform(0.0, 1.0, 6).unwrap();
     let mut id = FhIdentifier::new(

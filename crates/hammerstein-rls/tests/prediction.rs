@@ -3,7 +3,7 @@
 
 mod support;
 
-use hammerstein_rls::{CovarianceBound, FhIdentifier, RlsSettings, Settings, Structure};
+use hammerstein_rls::{CovarianceBound, FhIdentifier, IdentifierSettings, RlsSettings, Structure};
 use support::{multilevel, Rng};
 use ts_fuzzy::Partition;
 
@@ -39,14 +39,14 @@ fn multi_step_prediction_matches_the_plant_and_the_model() {
         }
         y[k] = s;
     }
-    let settings = Settings {
+    let settings = IdentifierSettings {
         rls: RlsSettings {
             lambda: 1.0,
             p0: 1e8,
             covariance_bound: CovarianceBound::Diagonal { p_max: 1e8 },
             variable_forgetting: None,
         },
-        ..Settings::default()
+        ..IdentifierSettings::default()
     };
     let mut id = FhIdentifier::new(p.clone(), Structure { na, nb, nd }, settings).unwrap();
     let k_now = n_past - 1;

@@ -6,8 +6,8 @@
 mod support;
 
 use hammerstein_rls::{
-    batch_fit, BatchSettings, CovarianceBound, FhIdentifier, ProjectionSettings, Rank1Projection,
-    RlsSettings, Settings, Structure,
+    batch_fit, BatchSettings, CovarianceBound, FhIdentifier, IdentifierSettings,
+    ProjectionSettings, Rank1Projection, RlsSettings, Structure,
 };
 use proptest::prelude::*;
 use support::{multilevel, Rng};
@@ -15,15 +15,15 @@ use ts_fuzzy::Partition;
 
 const P0: f64 = 1000.0;
 
-fn exact_settings() -> Settings {
-    Settings {
+fn exact_settings() -> IdentifierSettings {
+    IdentifierSettings {
         rls: RlsSettings {
             lambda: 1.0,
             p0: P0,
             covariance_bound: CovarianceBound::Diagonal { p_max: P0 },
             variable_forgetting: None,
         },
-        ..Settings::default()
+        ..IdentifierSettings::default()
     }
 }
 
@@ -243,14 +243,14 @@ proptest! {
         let u = multilevel(2000, &mut rng);
         let y = simulate_fh(&a, &b, nd, f, &u, 0.0, &mut rng);
         let s = Structure { na, nb, nd };
-        let settings = Settings {
+        let settings = IdentifierSettings {
             rls: RlsSettings {
                 lambda: 1.0,
                 p0: 1e8,
                 covariance_bound: CovarianceBound::Diagonal { p_max: 1e8 },
                 variable_forgetting: None,
             },
-            ..Settings::default()
+            ..IdentifierSettings::default()
         };
         let mut id = FhIdentifier::new(p.clone(), s, settings).unwrap();
         for k in 1..y.len() {
@@ -364,12 +364,12 @@ fn periodic_cold_start_leaves_a_poor_warm_start() {
 #[test]
 fn kept_matrix_projection_agrees_with_fresh_projections() {
     let (p, s, u, y) = noisy_case(11, 1, 2);
-    let settings = Settings {
+    let settings = IdentifierSettings {
         rls: RlsSettings {
             lambda: 0.98,
             ..RlsSettings::default()
         },
-        ..Settings::default()
+        ..IdentifierSettings::default()
     };
     let mut id = FhIdentifier::new(p.clone(), s, settings).unwrap();
     let (ns, n) = (p.len(), s.n_params(p.len()));

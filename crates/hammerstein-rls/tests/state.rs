@@ -2,7 +2,9 @@
 //! continues bit for bit, a prior is in use before the first regression, and
 //! `observe` keeps the regressor aligned while learning is frozen.
 
-use hammerstein_rls::{DeadTimeBank, DeadTimeSettings, FhIdentifier, Settings, Structure};
+use hammerstein_rls::{
+    DeadTimeBank, DeadTimeSettings, FhIdentifier, IdentifierSettings, Structure,
+};
 use ts_fuzzy::Partition;
 
 fn input(k: usize) -> f64 {
@@ -28,7 +30,7 @@ fn identifier() -> FhIdentifier {
             nb: 1,
             nd: 2,
         },
-        Settings::default(),
+        IdentifierSettings::default(),
     )
     .unwrap()
 }
@@ -76,13 +78,13 @@ fn bank_state_round_trips() {
         nd_max: 4,
         ..DeadTimeSettings::default()
     };
-    let mut bank = DeadTimeBank::new(p.clone(), 1, 1, Settings::default(), dt).unwrap();
+    let mut bank = DeadTimeBank::new(p.clone(), 1, 1, IdentifierSettings::default(), dt).unwrap();
     for k in 1..300 {
         bank.update(u[k - 1], y[k]).unwrap();
     }
     let mut words = Vec::new();
     bank.save_state(&mut words);
-    let mut restored = DeadTimeBank::new(p, 1, 1, Settings::default(), dt).unwrap();
+    let mut restored = DeadTimeBank::new(p, 1, 1, IdentifierSettings::default(), dt).unwrap();
     restored.load_state(&mut words.iter().copied()).unwrap();
     for k in 300..600 {
         assert_eq!(
