@@ -118,7 +118,11 @@ impl fmt::Display for ConfigError {
 impl std::error::Error for ConfigError {}
 
 fn err(field: &'static str, requirement: &'static str) -> Result<(), ConfigError> {
-    Err(ConfigError { field, requirement })
+    Err(config_err(field, requirement))
+}
+
+pub(crate) fn config_err(field: &'static str, requirement: &'static str) -> ConfigError {
+    ConfigError { field, requirement }
 }
 
 /// `x` is finite and within ±1e12, or is the infinity `inf_ok` allows.

@@ -89,19 +89,24 @@
 //! assert!((y - 0.5).abs() < 1e-3);
 //! ```
 
-mod backlash_plan;
+// The components, in the order one sample passes through them.
+mod actuation;
 mod config;
 mod controller;
-mod history;
+mod fallback;
+mod identification;
 mod measurement;
+mod model;
 mod persist;
-mod probe;
+mod regulator;
+mod ring;
+mod signals;
 pub mod sim;
 mod step;
 mod supervisor;
-mod window;
 
 pub use config::{Config, ConfigError, Tuning, MAX_MAGNITUDE};
-pub use controller::{Controller, FALLBACK_MANUAL_AFTER};
+pub use controller::Controller;
+pub use fallback::FALLBACK_MANUAL_AFTER;
 pub use persist::LoadError;
 pub use step::{flags, Diagnostics, InputError, Mode, Quality, StepInput, StepOutput, StepStatus};

@@ -2,15 +2,19 @@
 //!
 //! Layout: magic `b"FHGPCST\0"`, format version (u32 LE), payload length
 //! (u64 LE), payload, CRC-32 (IEEE, u32 LE) of everything before it. The
-//! payload is a sequence of little-endian `u64`/`f64` words written and read
-//! in one fixed order by [`Writer`] and [`Reader`]; a reader that runs out of
-//! words, or finds words left over, reports a corrupt buffer.
+//! payload is a sequence of little-endian `f64` words in one fixed order:
+//! the configuration and tuning, then each component's own part, read back
+//! through [`Words`]; a reader that runs out of words, or finds words left
+//! over, reports a corrupt buffer.
 
 use core::fmt;
 
+use crate::supervisor::probe::DirectionProbe;
+use crate::{Config, Controller, StepStatus, Tuning};
+
 const MAGIC: &[u8; 8] = b"FHGPCST\0";
 /// Bumped whenever the payload's order or meaning changes.
-pub(crate) const FORMAT_VERSION: u32 = 3;
+pub(crate) const FORMAT_VERSION: u32 = 4;
 const HEADER: usize = 8 + 4 + 8;
 const TRAILER: usize = 4;
 
@@ -145,12 +149,24 @@ impl<'a> Words<'a> {
 
     /// A whole number in `0 ..= max`.
     pub(crate) fn size(&mut self, max: usize) -> Result<usize, LoadError> {
+        // x <= max, so the cast back to usize is exact.
+        self.count(max as u64).map(|x| x as usize)
+    }
+
+    /// A whole number in `0 ..= max` of up to 53 bits (a sample counter),
+    /// whatever the width of `usize`.
+    pub(crate) fn count(&mut self, max: u64) -> Result<u64, LoadError> {
         let x = self.finite()?;
         if x >= 0.0 && x <= max as f64 && x.fract() == 0.0 {
-            Ok(x as usize)
+            Ok(x as u64)
         } else {
             Err(LoadError::Corrupt("count out of range in saved state"))
         }
+    }
+
+    /// A flag saved as 0 or 1.
+    pub(crate) fn flag(&mut self) -> Result<bool, LoadError> {
+        Ok(self.size(1)? == 1)
     }
 
     /// A whole number in `-max ..= max`.
@@ -174,6 +190,198 @@ impl<'a> Words<'a> {
             None => Ok(()),
             Some(_) => Err(LoadError::Corrupt("trailing data in saved state")),
         }
+    }
+}
+
+/// The controller's state, in the order of its components: configuration
+/// and tuning first (so a loader can rebuild the structure), then the
+/// learned state, the histories, the supervisor and the actuator.
+impl Controller {
+    fn state_words(&self) -> Vec<f64> {
+        let c = &self.cfg;
+        let t = &self.tuning;
+        let mut w = vec![
+            c.sample_time,
+            c.n_sets as f64,
+            c.u_min,
+            c.u_max,
+            c.du_max,
+            c.na as f64,
+            c.nb as f64,
+            c.nd as f64,
+            c.nd_max as f64,
+            c.forgetting,
+            c.p0,
+            c.hp as f64,
+            c.hc as f64,
+            c.lambda,
+            c.dv_max,
+            c.y_min,
+            c.y_max,
+            c.xi,
+            c.ref_filter_pole,
+            c.backlash,
+            c.u_init,
+            t.output_penalty,
+            t.qp_max_iter as f64,
+            t.mip_max_nodes as f64,
+            t.prior_time_constant,
+            t.covariance_max,
+            t.forgetting_max,
+            t.noise_std,
+            t.excitation_threshold,
+            t.accept_window as f64,
+            t.dither_amplitude,
+            t.probe_amplitude,
+        ];
+        self.identification.save(&mut w);
+        for m in [&self.models.active, &self.models.previous] {
+            w.extend_from_slice(&m.a);
+            w.extend_from_slice(&m.b);
+            w.extend_from_slice(&m.d);
+            w.push(m.nd as f64);
+        }
+        self.inverse.save_state(&mut w);
+        self.regulator.save(&mut w);
+        self.signals.save(&mut w);
+        self.supervisor.save(&mut w);
+        w.extend_from_slice(&self.probe.words());
+        self.fallback.save(&mut w);
+        self.actuation.save(&mut w);
+        let status = match self.last.status {
+            StepStatus::Ok => 0.0,
+            StepStatus::TimeLimit => 1.0,
+            StepStatus::Numerical => 2.0,
+            StepStatus::Infeasible => 3.0,
+        };
+        let d = &self.diag;
+        w.extend_from_slice(&[
+            self.last.u,
+            f64::from(self.last.fallback_level),
+            f64::from(self.last.flags),
+            status,
+            self.y_pred_next,
+            d.steps as f64,
+            d.w,
+            d.v,
+            d.dv,
+            d.u,
+            d.y_pred,
+            d.prediction_error,
+            d.nd_estimate as f64,
+            f64::from(d.qp_iterations),
+            f64::from(d.mip_nodes),
+            f64::from(d.flags),
+        ]);
+        w
+    }
+
+    /// Bytes [`Controller::save_into`] writes.
+    pub fn save_len(&self) -> usize {
+        encoded_len(self.state_words().len())
+    }
+
+    /// Writes the versioned, checksummed state into `buf` and returns the
+    /// bytes written; `Err(needed)` writes nothing when `buf` is too short.
+    /// Allocates (it is not a per-sample call).
+    pub fn save_into(&self, buf: &mut [u8]) -> Result<usize, usize> {
+        encode(&self.state_words(), buf)
+    }
+
+    /// Rebuilds a controller from [`Controller::save_into`]'s bytes. A
+    /// truncated, altered or foreign buffer is an error, never a panic.
+    pub fn load(buf: &[u8]) -> Result<Controller, LoadError> {
+        let words = decode(buf)?;
+        let mut r = Words::new(&words);
+        let bad = |_| LoadError::Corrupt("saved configuration is invalid");
+        let cfg = Config {
+            sample_time: r.finite()?,
+            n_sets: r.size(64)?,
+            u_min: r.finite()?,
+            u_max: r.finite()?,
+            du_max: r.any()?,
+            na: r.size(8)?,
+            nb: r.size(8)?,
+            nd: r.size(255)?,
+            nd_max: r.size(255)?,
+            forgetting: r.finite()?,
+            p0: r.finite()?,
+            hp: r.size(1000)?,
+            hc: r.size(100)?,
+            lambda: r.finite()?,
+            dv_max: r.any()?,
+            y_min: r.any()?,
+            y_max: r.any()?,
+            xi: r.finite()?,
+            ref_filter_pole: r.finite()?,
+            backlash: r.finite()?,
+            u_init: r.finite()?,
+        };
+        let tuning = Tuning {
+            output_penalty: r.finite()?,
+            qp_max_iter: r.size(10_000)?,
+            mip_max_nodes: r.size(4096)?,
+            prior_time_constant: r.finite()?,
+            covariance_max: r.finite()?,
+            forgetting_max: r.finite()?,
+            noise_std: r.finite()?,
+            excitation_threshold: r.finite()?,
+            accept_window: r.size(10_000)?,
+            dither_amplitude: r.finite()?,
+            probe_amplitude: r.finite()?,
+        };
+        let mut c = Controller::with_tuning(cfg, tuning).map_err(bad)?;
+        const CORRUPT: LoadError = LoadError::Corrupt("saved learned state is invalid");
+        c.identification.load(&mut r)?;
+        let nd_max = cfg.nd_max.max(cfg.nd);
+        for m in [&mut c.models.active, &mut c.models.previous] {
+            for x in m.a.iter_mut().chain(m.b.iter_mut()).chain(m.d.iter_mut()) {
+                *x = r.finite()?;
+            }
+            m.nd = r.size(nd_max)?;
+            if m.nd < cfg.nd {
+                return Err(LoadError::Corrupt("saved dead time below the minimum"));
+            }
+        }
+        c.inverse.load_state(r.rest()).map_err(|_| CORRUPT)?;
+        c.regulator.load(&mut r)?;
+        c.signals.load(&mut r)?;
+        c.supervisor.load(&mut r, nd_max + cfg.na + cfg.nb + 1)?;
+        let mut probe = [0.0; 7];
+        for x in probe.iter_mut() {
+            *x = r.any()?;
+        }
+        c.probe = DirectionProbe::from_words(probe, &c.probe_plan)
+            .ok_or(LoadError::Corrupt("saved direction probe is invalid"))?;
+        c.fallback.load(&mut r)?;
+        c.actuation.load(&mut r)?;
+        c.last.u = r.finite()?;
+        c.last.fallback_level = r.size(3)? as u32;
+        c.last.flags = r.count(u64::from(u32::MAX))? as u32;
+        c.last.status = match r.size(3)? {
+            0 => StepStatus::Ok,
+            1 => StepStatus::TimeLimit,
+            2 => StepStatus::Numerical,
+            _ => StepStatus::Infeasible,
+        };
+        c.y_pred_next = r.any()?;
+        c.diag.steps = r.count(1 << 53)?;
+        c.diag.w = r.any()?;
+        c.diag.v = r.any()?;
+        c.diag.dv = r.any()?;
+        c.diag.u = r.any()?;
+        c.diag.y_pred = r.any()?;
+        c.diag.prediction_error = r.any()?;
+        c.diag.nd_estimate = r.size(nd_max)?;
+        c.diag.qp_iterations = r.count(u64::from(u32::MAX))? as u32;
+        c.diag.mip_nodes = r.count(u64::from(u32::MAX))? as u32;
+        c.diag.flags = r.count(u64::from(u32::MAX))? as u32;
+        r.end()?;
+        if !(cfg.u_min..=cfg.u_max).contains(&c.last.u) {
+            return Err(LoadError::Corrupt("saved input outside [u_min, u_max]"));
+        }
+        c.refresh_model();
+        Ok(c)
     }
 }
 

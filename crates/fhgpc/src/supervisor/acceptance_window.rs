@@ -8,14 +8,14 @@
 //! alone, such a model cannot follow the response to the input and loses.
 //!
 //! Every sample simulates several models (candidate and model in use, from
-//! two starts) on the same data, so [`Window::load`] takes the memberships
+//! two starts) on the same data, so [`AcceptanceWindow::load`] takes the memberships
 //! of the window's inputs and its outputs out of the histories once, and
-//! [`Window::sse`] reads them: per model, one static value per input
+//! [`AcceptanceWindow::sse`] reads them: per model, one static value per input
 //! (3.12) and `na + nb` products per simulated sample.
 
 use ts_fuzzy::{Membership, Partition};
 
-use crate::history::History;
+use crate::ring::Ring;
 
 /// Where a simulation over the window starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,7 +30,7 @@ pub(crate) enum SimulationStart {
 /// The measured data of the last `len` samples, as the simulations read
 /// them; all buffers sized at construction.
 #[derive(Debug, Clone)]
-pub(crate) struct Window {
+pub(crate) struct AcceptanceWindow {
     len: usize,
     /// `μ(u(k−1−m))`.
     mu: Vec<Membership>,
@@ -42,12 +42,12 @@ pub(crate) struct Window {
     y_sim: Vec<f64>,
 }
 
-impl Window {
+impl AcceptanceWindow {
     /// For windows of `len` samples and models with up to `na` output and
     /// `nb` input taps and a dead time up to `nd_max`.
     pub(crate) fn new(len: usize, na: usize, nb: usize, nd_max: usize) -> Self {
         let inputs = len + nd_max + nb.max(na + 1);
-        Window {
+        AcceptanceWindow {
             len,
             mu: vec![
                 Membership {
@@ -63,7 +63,7 @@ impl Window {
     }
 
     /// Reads the window from `u_hist(0) = u(k−1)` and `y_hist(0) = y(k−1)`.
-    pub(crate) fn load(&mut self, partition: &Partition, u_hist: &History, y_hist: &History) {
+    pub(crate) fn load(&mut self, partition: &Partition, u_hist: &Ring, y_hist: &Ring) {
         for (m, mu) in self.mu.iter_mut().enumerate() {
             *mu = partition.membership(u_hist.get(m));
         }
@@ -148,12 +148,12 @@ mod tests {
         }
         let (a, b, nd) = ([0.7, 0.1], [0.15, 0.05], 1);
         let (len, k) = (40, n - 1);
-        let (mut u_hist, mut y_hist) = (History::new(60, 0.0), History::new(60, 0.0));
+        let (mut u_hist, mut y_hist) = (Ring::new(60, 0.0), Ring::new(60, 0.0));
         for t in 0..k {
             u_hist.push(u[t]);
             y_hist.push(y[t]);
         }
-        let mut window = Window::new(len, a.len(), b.len(), 3);
+        let mut window = AcceptanceWindow::new(len, a.len(), b.len(), 3);
         window.load(&partition, &u_hist, &y_hist);
         for start in [SimulationStart::Measured, SimulationStart::Steady] {
             let got = window.sse(&a, &b, &d, nd, y[k], start);

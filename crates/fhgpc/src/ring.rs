@@ -1,18 +1,21 @@
-//! A fixed-capacity history of past samples, newest first, allocated once.
+//! A fixed-capacity ring of past samples, newest first, allocated once.
+
+use crate::persist::Words;
+use crate::LoadError;
 
 /// `get(0)` is the newest value, `get(i)` the one pushed `i` pushes earlier.
 /// Before enough pushes, the missing past reads as the initial value.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct History {
+pub(crate) struct Ring {
     buf: Vec<f64>,
     /// Index of the newest value.
     head: usize,
 }
 
-impl History {
+impl Ring {
     /// A history of `capacity >= 1` values, all `init`.
     pub(crate) fn new(capacity: usize, init: f64) -> Self {
-        History {
+        Ring {
             buf: vec![init; capacity.max(1)],
             head: 0,
         }
@@ -47,7 +50,7 @@ impl History {
     }
 
     /// Copies `other` (same capacity) without allocating.
-    pub(crate) fn copy_from(&mut self, other: &History) {
+    pub(crate) fn copy_from(&mut self, other: &Ring) {
         self.buf.copy_from_slice(&other.buf);
         self.head = other.head;
     }
@@ -57,22 +60,32 @@ impl History {
         (0..self.buf.len()).map(move |i| self.get(i))
     }
 
-    /// Restores from values newest first (as [`History::iter`] gave them).
+    /// Restores from values newest first (as [`Ring::iter`] gave them).
     pub(crate) fn restore(&mut self, newest_first: impl Iterator<Item = f64>) {
         self.head = 0;
         for (slot, x) in self.buf.iter_mut().zip(newest_first) {
             *slot = x;
         }
     }
+
+    /// Restores from saved words, newest first (as [`Ring::iter`] gave
+    /// them), each finite.
+    pub(crate) fn load(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {
+        self.head = 0;
+        for slot in self.buf.iter_mut() {
+            *slot = r.finite()?;
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::History;
+    use super::Ring;
 
     #[test]
     fn newest_first_with_initial_past() {
-        let mut h = History::new(3, -1.0);
+        let mut h = Ring::new(3, -1.0);
         assert_eq!(h.get(0), -1.0);
         h.push(1.0);
         h.push(2.0);
@@ -84,7 +97,7 @@ mod tests {
             (4.0, 3.0, 2.0, 2.0)
         );
         let saved: Vec<f64> = h.iter().collect();
-        let mut r = History::new(3, 0.0);
+        let mut r = Ring::new(3, 0.0);
         r.restore(saved.iter().copied());
         assert_eq!(r.iter().collect::<Vec<_>>(), saved);
         r.push(5.0);

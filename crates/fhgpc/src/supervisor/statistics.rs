@@ -1,54 +1,12 @@
-//! The adaptation supervisor: when to learn, and when a newly identified
-//! model may replace the one the controller uses.
-//!
-//! Rules (each also stated in the crate docs):
-//! 1. **Excitation.** Learning runs only while the output moved by more than
-//!    `excitation_threshold` noise standard deviations over the last
-//!    `accept_window` samples, or while the model in use mispredicts a still
-//!    output persistently (the mean of its one-step errors over the window
-//!    beyond `excitation_threshold` standard errors of that mean): a model
-//!    whose static map disagrees with where the plant rests would otherwise
-//!    hold the loop there for ever, since nothing moves. The noise level is estimated online from the
-//!    second difference of `y` (for white noise `E[(Δ²y)²] = 6σ²`; a smooth
-//!    plant adds little to it), so a settled loop, which carries no
-//!    information about the plant, does not wind the estimator up.
-//! 2. **Plausibility.** A candidate model must be finite, strictly stable
-//!    (Jury test on `A(z)`), have a non-degenerate static map (its
-//!    consequents span more than a millionth of their scale) that is
-//!    monotone up to a tenth of its range (its least-squares monotone
-//!    projection is that close), input taps that do not nearly cancel
-//!    (`Σ|bⱼ| ≤ 6 |Σbⱼ|`), and a step
-//!    response that ends the GPC window with the sign of its static gain.
-//! 3. **No worse.** Over the last `accept_window` samples the candidate,
-//!    simulated from the measured inputs alone (output error), must fit the
-//!    measured outputs (in squares) no worse than the current model, both
-//!    started from the measured outputs before the window and started at
-//!    rest on its own static map; four times better when its static gain
-//!    has the other sign. One-step prediction is no test for a
-//!    predictive controller: on noisy data it favours `Σa → 1` models with a
-//!    vanishing input gain. The replaced model is kept as the fallback.
-//! 4. **Change.** When the current model's mean square prediction error over
-//!    the last `accept_window` samples stays above 10 times its own normal
-//!    level (a slow average, floored at the noise variance) for more than a
-//!    whole window, the plant has changed: the estimator's covariance is
-//!    reset to its bound `covariance_max` (the estimate is kept), once per
-//!    episode ([`ChangeDetector`]). The old information would otherwise pin
-//!    the well-determined parameters (the pole) to the old plant and push
-//!    the misfit into the static map.
-//! 5. **Direction.** While the sign of the plant is still the prior's guess,
-//!    a command stuck at a limit with the output still is probed
-//!    (`crate::probe`). The first model accepted on a whole window of
-//!    moving data that shows its sign (the same model with its map mirrored
-//!    about its value at the window's mean input simulates four times
-//!    worse) fixes the sign; from then on rule 2 rejects every candidate of
-//!    the other sign.
+//! The running statistics the supervisor's rules read: windowed error
+//! sums, the noise level, the change detector (rule 4).
 
-use crate::history::History;
+use crate::ring::Ring;
 
 /// Sum and sum of squares of errors over a sliding window, O(1) per sample.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct WindowedSse {
-    e: History,
+    e: Ring,
     sum: f64,
     sum_sq: f64,
     count: usize,
@@ -57,7 +15,7 @@ pub(crate) struct WindowedSse {
 impl WindowedSse {
     pub(crate) fn new(window: usize) -> Self {
         WindowedSse {
-            e: History::new(window, 0.0),
+            e: Ring::new(window, 0.0),
             sum: 0.0,
             sum_sq: 0.0,
             count: 0,
@@ -120,8 +78,7 @@ impl WindowedSse {
         r: &mut crate::persist::Words<'_>,
     ) -> Result<(), crate::LoadError> {
         let n = self.e.capacity();
-        let values = (0..n).map(|_| r.finite()).collect::<Result<Vec<_>, _>>()?;
-        self.e.restore(values.into_iter());
+        self.e.load(r)?;
         self.sum = r.finite()?;
         self.sum_sq = r.finite()?.max(0.0);
         self.count = r.size(n)?;
@@ -275,8 +232,8 @@ impl ChangeDetector {
     }
 }
 
-/// Range (max − min) of the values in a history.
-pub(crate) fn range(h: &History) -> f64 {
+/// Range (max − min) of the values in a ring.
+pub(crate) fn range(h: &Ring) -> f64 {
     let (lo, hi) = h
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
@@ -285,107 +242,9 @@ pub(crate) fn range(h: &History) -> f64 {
     hi - lo
 }
 
-/// Largest `Σ|bⱼ| / |Σbⱼ|` of a plausible model (rule 2): input taps that
-/// nearly cancel, large against the static gain they sum to, describe an
-/// undershoot over 2.5 times the final response (`[−x, 1 + x]` has the
-/// ratio `1 + 2x`). Process plants like that are rare; least squares on
-/// noisy closed-loop data drifts into them (a flat static map at the
-/// output's current level and taps like `[0.08, −0.32, 0.25]` on a slow
-/// second-order plant, `[−0.16, 0.08, 0.13]` on an inverse-response one:
-/// the lifted regressor's sets sum to one, so a constant map acts as an
-/// intercept), which fit a window at rest well and leave the GPC with
-/// almost no gain. The inverse-response plants of the robustness run have
-/// a ratio of 4.
-const MAX_TAP_CANCELLATION: f64 = 6.0;
-
-/// Whether the input taps nearly cancel: `Σ|bⱼ| > MAX_TAP_CANCELLATION ·
-/// |Σbⱼ|` (rule 2).
-pub(crate) fn taps_nearly_cancel(b: &[f64]) -> bool {
-    b.iter().map(|x| x.abs()).sum::<f64>() > MAX_TAP_CANCELLATION * b.iter().sum::<f64>().abs()
-}
-
-/// Whether `A(z) = z^na − a₁ z^(na−1) − … − a_na` has every root strictly
-/// inside the unit circle, by the Schur–Cohn (Jury) recursion: reduce the
-/// polynomial degree by one while every reflection coefficient is below 1 in
-/// magnitude. `a.len() <= 8`.
-pub(crate) fn is_schur_stable(a: &[f64]) -> bool {
-    let n = a.len();
-    // Coefficients of A(q⁻¹) = 1 − Σ aᵢ q⁻ⁱ, highest power first in z.
-    let mut p = [0.0f64; 9];
-    p[0] = 1.0;
-    for (i, &ai) in a.iter().enumerate() {
-        p[i + 1] = -ai;
-    }
-    let mut deg = n;
-    while deg > 0 {
-        let k = p[deg] / p[0];
-        if !k.is_finite() || k.abs() >= 1.0 {
-            return false;
-        }
-        let mut q = [0.0f64; 9];
-        for i in 0..deg {
-            q[i] = (p[i] - k * p[deg - i]) / (1.0 - k * k);
-        }
-        p = q;
-        deg -= 1;
-    }
-    true
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn nearly_cancelling_taps_are_told_from_an_inverse_response() {
-        // The degenerate fit seen on a noisy second-order plant: ratio 65.
-        assert!(taps_nearly_cancel(&[0.08, -0.32, 0.25]));
-        // Inverse response with an undershoot of 1.5 times the final value
-        // (ratio 4), a lag, a pure gain, a negative gain: plausible.
-        assert!(!taps_nearly_cancel(&[-0.015, 0.025]));
-        assert!(!taps_nearly_cancel(&[0.04, 0.02]));
-        assert!(!taps_nearly_cancel(&[0.0083, 0.0]));
-        assert!(!taps_nearly_cancel(&[-0.01, -0.005]));
-        // The boundary: [−x, 1 + x] has ratio 1 + 2x, 6 at x = 2.5.
-        assert!(!taps_nearly_cancel(&[-2.4, 3.4]));
-        assert!(taps_nearly_cancel(&[-2.6, 3.6]));
-        // No gain at all is cancellation, whatever the scale.
-        assert!(taps_nearly_cancel(&[1e-3, -1e-3]));
-    }
-
-    /// Roots of z² − a₁ z − a₂ by the quadratic formula, for comparison.
-    fn quadratic_stable(a1: f64, a2: f64) -> bool {
-        let disc = a1 * a1 + 4.0 * a2;
-        if disc >= 0.0 {
-            let r1 = (a1 + disc.sqrt()) / 2.0;
-            let r2 = (a1 - disc.sqrt()) / 2.0;
-            r1.abs() < 1.0 && r2.abs() < 1.0
-        } else {
-            // |r|² = product of the roots = −a₂.
-            -a2 < 1.0
-        }
-    }
-
-    #[test]
-    fn jury_test_matches_the_roots() {
-        assert!(is_schur_stable(&[0.99]));
-        assert!(!is_schur_stable(&[1.0]));
-        assert!(!is_schur_stable(&[-1.2]));
-        let mut mismatches = 0;
-        for i in 0..81 {
-            for j in 0..81 {
-                let a1 = -2.05 + 0.0517 * i as f64;
-                let a2 = -1.05 + 0.0263 * j as f64;
-                if is_schur_stable(&[a1, a2]) != quadratic_stable(a1, a2) {
-                    mismatches += 1;
-                }
-            }
-        }
-        assert_eq!(mismatches, 0);
-        // (z − 0.5)³ is stable, (z − 0.5)²(z − 1.1) is not.
-        assert!(is_schur_stable(&[1.5, -0.75, 0.125]));
-        assert!(!is_schur_stable(&[2.1, -1.35, 0.275]));
-    }
 
     #[test]
     fn change_detector_fires_once_on_a_persistent_error_not_on_an_outlier() {

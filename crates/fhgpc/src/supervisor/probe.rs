@@ -28,6 +28,8 @@
 //! A probe costs one excursion of the output, once, and only where the
 //! controller cannot know better; `Tuning::probe_amplitude = 0` turns it off.
 
+use crate::{Config, Tuning};
+
 /// What the probe asks of the current sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum ProbeAction {
@@ -80,6 +82,34 @@ pub(crate) struct ProbePlan {
     pub amplitude: f64,
     pub u_min: f64,
     pub u_max: f64,
+}
+
+impl ProbePlan {
+    /// Patience: the acceptance window, the dead time and the horizon (a
+    /// loop that has had the time to respond); hold: the dead time and
+    /// three prior time constants, at least the horizon and the window.
+    pub(crate) fn new(cfg: &Config, tuning: &Tuning) -> Self {
+        let nd_max = cfg.nd_max.max(cfg.nd);
+        // Three prior time constants in samples, capped at 10⁴ without the
+        // division overflowing (a subnormal sample time would raise
+        // FE_OVERFLOW).
+        let three_tau = 3.0 * tuning.prior_time_constant;
+        let settle = if three_tau < 1e4 * cfg.sample_time {
+            (three_tau / cfg.sample_time).ceil()
+        } else {
+            1e4
+        };
+        ProbePlan {
+            patience: tuning.accept_window + nd_max + cfg.hp,
+            hold: nd_max
+                + (settle.min(10_000.0) as usize)
+                    .max(cfg.hp)
+                    .max(tuning.accept_window),
+            amplitude: tuning.probe_amplitude,
+            u_min: cfg.u_min,
+            u_max: cfg.u_max,
+        }
+    }
 }
 
 impl DirectionProbe {

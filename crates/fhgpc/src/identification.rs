@@ -1,0 +1,180 @@
+//! Online identification (seed section 3.4–3.5): the fuzzy Hammerstein
+//! identifier with a fixed or an estimated dead time, and its twin started
+//! from the mirrored prior for a reverse-acting plant (supervisor rule 5).
+
+use hammerstein_rls::{
+    CovarianceBound, DeadTimeBank, DeadTimeSettings, FhIdentifier, IdentifierSettings, RlsSettings,
+    Structure, VariableForgetting,
+};
+use ts_fuzzy::Partition;
+
+use crate::config::config_err;
+use crate::model::Prior;
+use crate::persist::Words;
+use crate::{Config, ConfigError, LoadError, Tuning};
+
+/// One identifier: a fixed dead time, or a bank over `nd ..= nd_max`.
+#[derive(Debug, Clone)]
+enum Identifier {
+    Fixed(Box<FhIdentifier>),
+    Bank(Box<DeadTimeBank>),
+}
+
+impl Identifier {
+    /// Built afresh, not cloned: a clone keeps the lengths of the
+    /// identifier's workspace but not their capacity.
+    fn new(
+        cfg: &Config,
+        partition: &Partition,
+        settings: IdentifierSettings,
+    ) -> Result<Self, ConfigError> {
+        Ok(if cfg.estimates_dead_time() {
+            let dt = DeadTimeSettings {
+                nd_min: cfg.nd,
+                nd_max: cfg.nd_max,
+                ..DeadTimeSettings::default()
+            };
+            Identifier::Bank(Box::new(
+                DeadTimeBank::new(partition.clone(), cfg.na, cfg.nb, settings, dt)
+                    .map_err(|_| config_err("nd_max", "a valid dead-time range"))?,
+            ))
+        } else {
+            Identifier::Fixed(Box::new(
+                FhIdentifier::new(
+                    partition.clone(),
+                    Structure {
+                        na: cfg.na,
+                        nb: cfg.nb,
+                        nd: cfg.nd,
+                    },
+                    settings,
+                )
+                .map_err(|_| config_err("forgetting", "accepted by the identifier"))?,
+            ))
+        })
+    }
+
+    fn current(&self) -> &FhIdentifier {
+        match self {
+            Identifier::Fixed(id) => id,
+            Identifier::Bank(bank) => bank.chosen(),
+        }
+    }
+
+    fn set_prior(&mut self, prior: &Prior, d: &[f64]) -> Result<(), ConfigError> {
+        match self {
+            Identifier::Fixed(id) => id.set_prior(&prior.a, &prior.b, d),
+            Identifier::Bank(bank) => bank.set_prior(&prior.a, &prior.b, d),
+        }
+        .map_err(|_| config_err("prior_time_constant", "a valid prior"))
+    }
+}
+
+/// The identifier in use and, with the direction probe on, the one started
+/// from the mirrored (decreasing) prior, swapped in when the probe finds a
+/// reverse-acting plant.
+#[derive(Debug, Clone)]
+pub(crate) struct Identification {
+    id: Identifier,
+    mirrored: Option<Identifier>,
+}
+
+impl Identification {
+    pub(crate) fn new(
+        cfg: &Config,
+        tuning: &Tuning,
+        partition: &Partition,
+        prior: &Prior,
+    ) -> Result<Self, ConfigError> {
+        let rls = RlsSettings {
+            lambda: cfg.forgetting,
+            p0: cfg.p0,
+            covariance_bound: CovarianceBound::Diagonal {
+                p_max: tuning.covariance_max.max(cfg.p0),
+            },
+            variable_forgetting: (tuning.forgetting_max > cfg.forgetting).then_some(
+                VariableForgetting {
+                    lambda_max: tuning.forgetting_max,
+                    noise_std: tuning.noise_std,
+                    window: tuning.accept_window as f64,
+                },
+            ),
+        };
+        let settings = IdentifierSettings {
+            rls,
+            ..IdentifierSettings::default()
+        };
+        let mut id = Identifier::new(cfg, partition, settings)?;
+        id.set_prior(prior, &prior.d)?;
+        let mirrored = if tuning.probe_amplitude > 0.0 {
+            let mirror_d: Vec<f64> = prior.d.iter().rev().copied().collect();
+            let mut m = Identifier::new(cfg, partition, settings)?;
+            m.set_prior(prior, &mirror_d)?;
+            Some(m)
+        } else {
+            None
+        };
+        Ok(Identification { id, mirrored })
+    }
+
+    /// The current estimate (the bank's chosen dead time).
+    pub(crate) fn current(&self) -> &FhIdentifier {
+        self.id.current()
+    }
+
+    /// Learns from `(u(k−1), y(k))`; `plant_changed` first resets the
+    /// covariance to `p` (supervisor rule 4; the estimate is kept).
+    pub(crate) fn learn(&mut self, u: f64, y: f64, plant_changed: bool, p: f64) {
+        // A refused sample (non-finite data cannot reach here) leaves the
+        // estimate as it was, which is what the supervisor then judges.
+        match &mut self.id {
+            Identifier::Fixed(id) => {
+                if plant_changed {
+                    let _ = id.reset_covariance(p);
+                }
+                let _ = id.update(u, y);
+            }
+            Identifier::Bank(bank) => {
+                if plant_changed {
+                    let _ = bank.reset_covariance(p);
+                }
+                let _ = bank.update(u, y);
+            }
+        }
+    }
+
+    /// Advances the regressor without learning.
+    pub(crate) fn observe(&mut self, u: f64, y: f64) {
+        let _ = match &mut self.id {
+            Identifier::Fixed(id) => id.observe(u, y),
+            Identifier::Bank(bank) => bank.observe(u, y),
+        };
+    }
+
+    /// Rule 5's verdict "reverse acting": identification continues from the
+    /// mirrored prior. False (nothing done) with the probe off.
+    pub(crate) fn reverse(&mut self) -> bool {
+        match self.mirrored.as_mut() {
+            Some(m) => {
+                std::mem::swap(&mut self.id, m);
+                true
+            }
+            None => false,
+        }
+    }
+
+    pub(crate) fn save(&self, w: &mut Vec<f64>) {
+        match &self.id {
+            Identifier::Fixed(id) => id.save_state(w),
+            Identifier::Bank(bank) => bank.save_state(w),
+        }
+    }
+
+    pub(crate) fn load(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {
+        match &mut self.id {
+            Identifier::Fixed(id) => id.load_state(r.rest()),
+            Identifier::Bank(bank) => bank.load_state(r.rest()),
+        }
+        .map_err(|_| LoadError::Corrupt("saved learned state is invalid"))
+    }
+}

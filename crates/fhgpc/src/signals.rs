@@ -1,0 +1,81 @@
+//! The loop's signal histories: what the plant got, the GPC's `v`, and the
+//! measured output, newest first.
+
+use crate::persist::Words;
+use crate::ring::Ring;
+use crate::LoadError;
+
+/// `u(k−1), u(k−2), …` (plant side: the actuator's output), `v(k−1), …`
+/// and `y(k−1), …`; all storage allocated at construction.
+#[derive(Debug, Clone)]
+pub(crate) struct Signals {
+    /// Plant-side input (actuator output) `u(k−1), u(k−2), …`.
+    pub(crate) u: Ring,
+    /// Virtual input `v(k−1), v(k−2), …`.
+    pub(crate) v: Ring,
+    /// Output `y(k−1), y(k−2), …` (before the push of the current sample).
+    pub(crate) y: Ring,
+    /// Whether a good measurement has been seen (the histories start at it).
+    started: bool,
+}
+
+impl Signals {
+    /// `n_io` inputs and outputs (the acceptance window reaches that far
+    /// back), `n_v` values of `v`; at rest at `u_init`, `v0 = f(u_init)`.
+    pub(crate) fn new(n_io: usize, n_v: usize, u_init: f64, v0: f64) -> Self {
+        Signals {
+            u: Ring::new(n_io, u_init),
+            v: Ring::new(n_v, v0),
+            y: Ring::new(n_io, 0.0),
+            started: false,
+        }
+    }
+
+    /// The plant-side input of the last sample, `u(k−1)`; `v_of_u` is its
+    /// `v` when the plant did not get what the GPC planned (an override, or
+    /// outside AUTO): the GPC's history is rebuilt from what the plant got.
+    pub(crate) fn record_input(&mut self, u_plant: f64, v_of_u: Option<f64>) {
+        self.u.push(u_plant);
+        if let Some(v) = v_of_u {
+            self.v.set_newest(v);
+        }
+    }
+
+    /// The first good measurement: the plant is taken to be at rest there,
+    /// so the output history starts at it, not at 0 (a jump from 0 would
+    /// pass the excitation test and enter the model's predictions; the
+    /// identifier waits for real history). True at that sample only.
+    pub(crate) fn start_at(&mut self, y: f64) -> bool {
+        if self.started {
+            return false;
+        }
+        self.started = true;
+        self.y.restore(std::iter::repeat(y));
+        true
+    }
+
+    /// `y(k)` joins the history once the sample's identification is done.
+    pub(crate) fn push_output(&mut self, y: f64) {
+        self.y.push(y);
+    }
+
+    /// The sample's `v`, what the GPC's history continues from.
+    pub(crate) fn push_v(&mut self, v: f64) {
+        self.v.push(v);
+    }
+
+    pub(crate) fn save(&self, w: &mut Vec<f64>) {
+        for h in [&self.u, &self.v, &self.y] {
+            w.extend(h.iter());
+        }
+        w.push(if self.started { 1.0 } else { 0.0 });
+    }
+
+    pub(crate) fn load(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {
+        for h in [&mut self.u, &mut self.v, &mut self.y] {
+            h.load(r)?;
+        }
+        self.started = r.flag()?;
+        Ok(())
+    }
+}

@@ -1,0 +1,133 @@
+//! Rule 2 of the supervisor: whether a candidate model is a plausible
+//! process model at all (stable, a monotone static map, input taps that do
+//! not cancel), before any comparison with data.
+
+use ts_fuzzy::{monotone_projection_into, Direction, MonotoneWorkspace};
+
+/// Largest `Σ|bⱼ| / |Σbⱼ|` of a plausible model (rule 2): input taps that
+/// nearly cancel, large against the static gain they sum to, describe an
+/// undershoot over 2.5 times the final response (`[−x, 1 + x]` has the
+/// ratio `1 + 2x`). Process plants like that are rare; least squares on
+/// noisy closed-loop data drifts into them (a flat static map at the
+/// output's current level and taps like `[0.08, −0.32, 0.25]` on a slow
+/// second-order plant, `[−0.16, 0.08, 0.13]` on an inverse-response one:
+/// the lifted regressor's sets sum to one, so a constant map acts as an
+/// intercept), which fit a window at rest well and leave the GPC with
+/// almost no gain. The inverse-response plants of the robustness run have
+/// a ratio of 4.
+const MAX_TAP_CANCELLATION: f64 = 6.0;
+
+/// Whether the input taps nearly cancel: `Σ|bⱼ| > MAX_TAP_CANCELLATION ·
+/// |Σbⱼ|` (rule 2).
+pub(crate) fn taps_nearly_cancel(b: &[f64]) -> bool {
+    b.iter().map(|x| x.abs()).sum::<f64>() > MAX_TAP_CANCELLATION * b.iter().sum::<f64>().abs()
+}
+
+/// Whether `A(z) = z^na − a₁ z^(na−1) − … − a_na` has every root strictly
+/// inside the unit circle, by the Schur–Cohn (Jury) recursion: reduce the
+/// polynomial degree by one while every reflection coefficient is below 1 in
+/// magnitude. `a.len() <= 8`.
+pub(crate) fn is_schur_stable(a: &[f64]) -> bool {
+    let n = a.len();
+    // Coefficients of A(q⁻¹) = 1 − Σ aᵢ q⁻ⁱ, highest power first in z.
+    let mut p = [0.0f64; 9];
+    p[0] = 1.0;
+    for (i, &ai) in a.iter().enumerate() {
+        p[i + 1] = -ai;
+    }
+    let mut deg = n;
+    while deg > 0 {
+        let k = p[deg] / p[0];
+        if !k.is_finite() || k.abs() >= 1.0 {
+            return false;
+        }
+        let mut q = [0.0f64; 9];
+        for i in 0..deg {
+            q[i] = (p[i] - k * p[deg - i]) / (1.0 - k * k);
+        }
+        p = q;
+        deg -= 1;
+    }
+    true
+}
+
+/// Largest departure from monotone, as a fraction of the map's range, that a
+/// new static map may have: beyond it the inverse (of the monotone
+/// projection) and the v-domain limits `f(u_min)`, `f(u_max)` no longer
+/// describe the map, and a loop can settle on a wrong branch.
+const MONOTONE_TOLERANCE: f64 = 0.1;
+
+/// Whether `d` is within [`MONOTONE_TOLERANCE`] of `range` of its least-squares
+/// monotone projection in one direction or the other (ts-fuzzy's weighted
+/// pool-adjacent-violators). No allocation.
+pub(crate) fn nearly_monotone(
+    d: &[f64],
+    range: f64,
+    out: &mut [f64],
+    work: &mut MonotoneWorkspace,
+) -> bool {
+    [Direction::Increasing, Direction::Decreasing]
+        .into_iter()
+        .any(|dir| {
+            monotone_projection_into(d, None, dir, out, work).is_ok()
+                && d.iter()
+                    .zip(out.iter())
+                    .all(|(x, p)| (x - p).abs() <= MONOTONE_TOLERANCE * range)
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearly_cancelling_taps_are_told_from_an_inverse_response() {
+        // The degenerate fit seen on a noisy second-order plant: ratio 65.
+        assert!(taps_nearly_cancel(&[0.08, -0.32, 0.25]));
+        // Inverse response with an undershoot of 1.5 times the final value
+        // (ratio 4), a lag, a pure gain, a negative gain: plausible.
+        assert!(!taps_nearly_cancel(&[-0.015, 0.025]));
+        assert!(!taps_nearly_cancel(&[0.04, 0.02]));
+        assert!(!taps_nearly_cancel(&[0.0083, 0.0]));
+        assert!(!taps_nearly_cancel(&[-0.01, -0.005]));
+        // The boundary: [−x, 1 + x] has ratio 1 + 2x, 6 at x = 2.5.
+        assert!(!taps_nearly_cancel(&[-2.4, 3.4]));
+        assert!(taps_nearly_cancel(&[-2.6, 3.6]));
+        // No gain at all is cancellation, whatever the scale.
+        assert!(taps_nearly_cancel(&[1e-3, -1e-3]));
+    }
+
+    /// Roots of z² − a₁ z − a₂ by the quadratic formula, for comparison.
+    fn quadratic_stable(a1: f64, a2: f64) -> bool {
+        let disc = a1 * a1 + 4.0 * a2;
+        if disc >= 0.0 {
+            let r1 = (a1 + disc.sqrt()) / 2.0;
+            let r2 = (a1 - disc.sqrt()) / 2.0;
+            r1.abs() < 1.0 && r2.abs() < 1.0
+        } else {
+            // |r|² = product of the roots = −a₂.
+            -a2 < 1.0
+        }
+    }
+
+    #[test]
+    fn jury_test_matches_the_roots() {
+        assert!(is_schur_stable(&[0.99]));
+        assert!(!is_schur_stable(&[1.0]));
+        assert!(!is_schur_stable(&[-1.2]));
+        let mut mismatches = 0;
+        for i in 0..81 {
+            for j in 0..81 {
+                let a1 = -2.05 + 0.0517 * i as f64;
+                let a2 = -1.05 + 0.0263 * j as f64;
+                if is_schur_stable(&[a1, a2]) != quadratic_stable(a1, a2) {
+                    mismatches += 1;
+                }
+            }
+        }
+        assert_eq!(mismatches, 0);
+        // (z − 0.5)³ is stable, (z − 0.5)²(z − 1.1) is not.
+        assert!(is_schur_stable(&[1.5, -0.75, 0.125]));
+        assert!(!is_schur_stable(&[2.1, -1.35, 0.275]));
+    }
+}
