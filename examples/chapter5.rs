@@ -1,7 +1,7 @@
 //! The main job: every chapter 5 scenario for every registered controller.
 //!
 //! ```text
-//! cargo run --release -p fhgpc --example chapter5 [OUT_DIR]
+//! cargo run --release -p fhgpc-sim --example chapter5 [OUT_DIR]
 //! ```
 //!
 //! Prints the comparison tables and writes, per scenario, `<name>.csv` (every
@@ -15,8 +15,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use fhgpc::sim::plot::{colour, figure, Panel, Series, Stroke};
-use fhgpc::sim::{
+use fhgpc_sim::plot::{colour, figure, Panel, Series, Stroke};
+use fhgpc_sim::{
     chapter5, reference_controllers, run, ControllerEntry, FhgpcLoop, Metrics, Scenario, Trace,
 };
 

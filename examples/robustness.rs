@@ -3,8 +3,8 @@
 //! dead time, a drifting gain, measurement noise and sensor dropouts.
 //!
 //! ```text
-//! cargo run --release -p fhgpc --example robustness [SEEDS]
-//! ROBUSTNESS_TRACE="sqrt, noise 0.01" cargo run --release -p fhgpc --example robustness 1
+//! cargo run --release -p fhgpc-sim --example robustness [SEEDS]
+//! ROBUSTNESS_TRACE="sqrt, noise 0.01" cargo run --release -p fhgpc-sim --example robustness 1
 //! ```
 //!
 //! The second form also prints, every 25 samples of the named case (seed 1,
@@ -22,8 +22,8 @@
 //! states about the plant: model orders, known or bounded dead time,
 //! actuator limits.
 
-use fhgpc::sim::GaussianNoise;
 use fhgpc::{Config, Controller, Quality, StepInput};
+use fhgpc_sim::GaussianNoise;
 
 /// The static nonlinearity of a case.
 type Map = fn(f64) -> f64;

@@ -3,7 +3,8 @@
 //! Composes identification (`hammerstein-rls`), inversion (`fuzzy-inverse`),
 //! prediction and optimisation (`gpc-toeplitz`, `miqp-actuator`) into the
 //! controller of the seed's Fig 4.1, with measurement validation, fallbacks,
-//! bumpless transfer and state persistence; [`sim`] runs it against plants.
+//! bumpless transfer and state persistence; the `fhgpc-sim` crate runs it
+//! against plants.
 //!
 //! # One sample ([`Controller::step_ex`])
 //!
@@ -96,7 +97,6 @@ mod history;
 mod measurement;
 mod persist;
 mod probe;
-pub mod sim;
 mod step;
 mod supervisor;
 mod window;

@@ -12,7 +12,7 @@ pub const DV_TOLERANCE: f64 = 1e-12;
 /// The tracking error at the end of one set-point level.
 ///
 /// ```
-/// let l = fhgpc::sim::LevelError { start: 0, end: 600, setpoint: 0.1, mean_abs_error: 0.0 };
+/// let l = fhgpc_sim::LevelError { start: 0, end: 600, setpoint: 0.1, mean_abs_error: 0.0 };
 /// assert_eq!(l.end - l.start, 600);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,7 +30,7 @@ pub struct LevelError {
 /// How well the levels after one plant change settle (issue 8, `varying`).
 ///
 /// ```
-/// let s = fhgpc::sim::SettledLevels { change: 0, from_level: 3, checked: 5, worst: 0.004 };
+/// let s = fhgpc_sim::SettledLevels { change: 0, from_level: 3, checked: 5, worst: 0.004 };
 /// assert!(s.worst < 0.012);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,7 +60,7 @@ pub struct SettledLevels {
 /// ```
 ///
 /// ```
-/// use fhgpc::sim::{chapter5, run, Metrics, Pi};
+/// use fhgpc_sim::{chapter5, run, Metrics, Pi};
 /// let set = chapter5().unwrap();
 /// let s = set.get("system_c").unwrap();
 /// let m = Metrics::of(&run(s, &mut Pi::new(s)).unwrap(), s);

@@ -1,6 +1,6 @@
 //! The reference controllers on bad measurements and at the limits.
 
-use fhgpc::sim::{chapter5, reference_controllers, run, Metrics};
+use fhgpc_sim::{chapter5, reference_controllers, run, Metrics};
 
 /// NaN, ±inf and huge measurements never give a non-finite command or one
 /// outside the actuator range, and the loop recovers afterwards.

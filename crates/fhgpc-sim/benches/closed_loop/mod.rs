@@ -1,8 +1,8 @@
 //! One chapter 5 scenario in closed loop, one sample per call, for the step
 //! bench and the instruction-count example (`examples/profile_step.rs`).
 
-use fhgpc::sim::{config_for, HammersteinPlant, Scenario};
 use fhgpc::Controller;
+use fhgpc_sim::{config_for, HammersteinPlant, Scenario};
 
 /// The plant and the controller of `scenario`; it keeps running past the
 /// scenario's end (its reference repeats), so a long measurement never

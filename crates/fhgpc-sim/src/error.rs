@@ -7,7 +7,7 @@ use std::fmt;
 /// refuses a scenario or returns a non-finite command.
 ///
 /// ```
-/// use fhgpc::sim::{ScenarioSet, SimError};
+/// use fhgpc_sim::{ScenarioSet, SimError};
 /// let err = ScenarioSet::parse("[defaults]\nsample_time = -1.0\n[[scenario]]\nname = \"x\"")
 ///     .unwrap_err();
 /// assert!(matches!(err, SimError::MissingField { .. } | SimError::InvalidScenario { .. }));

@@ -1,7 +1,7 @@
 //! The fuzzy Hammerstein GPC as a [`LoopController`] of the runner.
 
 use super::{Identified, LoopController, Sample, Scenario, SimError};
-use crate::{Config, Controller, Tuning};
+use fhgpc::{Config, Controller, Tuning};
 
 /// The controller configuration a scenario tells the controller: the
 /// actuator limits, the structure, the dead time, the seed's tuning and the

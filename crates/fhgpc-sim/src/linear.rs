@@ -9,7 +9,7 @@ use super::{Identified, LoopController, Sample, Scenario, SimError};
 /// Settings of [`Linear`]; each default beside its field.
 ///
 /// ```
-/// let s = fhgpc::sim::LinearSettings::default();
+/// let s = fhgpc_sim::LinearSettings::default();
 /// assert_eq!(s.prior_pole, 0.95);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -52,7 +52,7 @@ impl Default for LinearSettings {
 /// plausible model. The backlash is not compensated.
 ///
 /// ```
-/// use fhgpc::sim::{chapter5, run, Linear, LinearSettings, Metrics};
+/// use fhgpc_sim::{chapter5, run, Linear, LinearSettings, Metrics};
 /// let set = chapter5().unwrap();
 /// let s = set.get("system_c").unwrap();
 /// let mut lin = Linear::new(s, LinearSettings::default()).unwrap();

@@ -12,7 +12,7 @@ const MAX_INVERSE_ITERATIONS: usize = 200;
 /// gives, which the scenario's actuator range must lie in.
 ///
 /// ```
-/// use fhgpc::sim::Nonlinearity;
+/// use fhgpc_sim::Nonlinearity;
 /// let f = Nonlinearity::SquareC;
 /// assert!((f.eval(0.5) - 0.5).abs() < 1e-15);
 /// let u = f.inverse(0.5, 0.0, 1.0);

@@ -25,7 +25,7 @@ use super::{
 /// `dv_max` from it).
 ///
 /// ```
-/// use fhgpc::sim::{chapter5, run, Metrics, Oracle};
+/// use fhgpc_sim::{chapter5, run, Metrics, Oracle};
 /// let set = chapter5().unwrap();
 /// let s = set.get("system_c").unwrap();
 /// let m = Metrics::of(&run(s, &mut Oracle::new(s).unwrap()).unwrap(), s);

@@ -1,7 +1,7 @@
 //! The per-sample paths of the plant and of the reference controllers
 //! allocate nothing (a counting global allocator; one test binary of its own).
 
-use fhgpc::sim::{chapter5, HammersteinPlant, Linear, LinearSettings, LoopController, Oracle, Pi};
+use fhgpc_sim::{chapter5, HammersteinPlant, Linear, LinearSettings, LoopController, Oracle, Pi};
 
 #[global_allocator]
 static GLOBAL: alloc_count::Counting = alloc_count::Counting;

@@ -1,6 +1,6 @@
 //! The runner and the metrics on a tiny run computed by hand.
 
-use fhgpc::sim::{run, Identified, LoopController, Metrics, Sample, ScenarioSet, SimError};
+use fhgpc_sim::{run, Identified, LoopController, Metrics, Sample, ScenarioSet, SimError};
 
 /// Ts = 2, a = 0.5 (τ = 2/ln 2), delay 1, f(u) = u² + 0.5u, six samples,
 /// r = 1, 1, 1, 2, 2, 2.
@@ -178,7 +178,7 @@ fn settled_levels_count_whole_levels_after_each_change() {
     let n = s.samples;
     let r: Vec<f64> = (0..n).map(|k| s.reference.at(k as f64)).collect();
     let y: Vec<f64> = (0..n).map(|k| r[k] - 0.01 * (k / 10) as f64).collect();
-    let trace = fhgpc::sim::Trace {
+    let trace = fhgpc_sim::Trace {
         t: (0..n).map(|k| k as f64).collect(),
         r,
         y,

@@ -2,7 +2,7 @@
 //! identification, supervisor, constrained GPC (MIQP with backlash),
 //! inverse, clipping. The plant's own update is in the figure (a few ns).
 //!
-//! `cargo bench -p fhgpc --bench step -- --warm-up-time 1 --measurement-time 3`
+//! `cargo bench -p fhgpc-sim --bench step -- --warm-up-time 1 --measurement-time 3`
 //!
 //! First prints, per scenario, the distribution of single-sample times over
 //! one whole run (median, p99, max; wall clock, so a loaded machine shows in
@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use criterion::measurement::Measurement;
 use criterion::Criterion;
-use fhgpc::sim::{chapter5, Scenario};
+use fhgpc_sim::{chapter5, Scenario};
 
 mod closed_loop;
 use closed_loop::ClosedLoop;

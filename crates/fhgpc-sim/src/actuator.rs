@@ -14,7 +14,7 @@
 /// with `u_c(-1) = u_a(-1) = u_init`.
 ///
 /// ```
-/// use fhgpc::sim::Actuator;
+/// use fhgpc_sim::Actuator;
 /// let mut act = Actuator::new(0.0, 1.0, None, 0.04, 0.0);
 /// assert_eq!(act.apply(0.01), 0.0);      // inside the dead band
 /// assert!((act.apply(0.5) - 0.48).abs() < 1e-15);
@@ -32,7 +32,7 @@ pub struct Actuator {
 
 impl Actuator {
     /// An actuator at rest at `u_init`. The arguments are those of a
-    /// validated [`crate::sim::PlantSpec`] (`u_min < u_max`, `du_max > 0`,
+    /// validated [`crate::PlantSpec`] (`u_min < u_max`, `du_max > 0`,
     /// `0 ≤ backlash`, `u_init` in range).
     pub fn new(u_min: f64, u_max: f64, du_max: Option<f64>, backlash: f64, u_init: f64) -> Self {
         Self {

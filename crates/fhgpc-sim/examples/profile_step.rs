@@ -3,7 +3,7 @@
 //! wall-clock medians are not:
 //!
 //! `valgrind --tool=callgrind target/release/examples/profile_step SCENARIO [SAMPLES]`
-//! (build with `cargo build --release -p fhgpc --example profile_step`;
+//! (build with `cargo build --release -p fhgpc-sim --example profile_step`;
 //! SAMPLES defaults to the scenario's length). Prints the number of
 //! samples, to divide the total by.
 
@@ -11,7 +11,7 @@
 mod closed_loop;
 
 use closed_loop::ClosedLoop;
-use fhgpc::sim::chapter5;
+use fhgpc_sim::chapter5;
 
 fn main() {
     let mut args = std::env::args().skip(1);

@@ -1,7 +1,7 @@
 //! The ORACLE against an independent implementation of the same controller
 //! (issue 8's figures), and its hard limits.
 
-use fhgpc::sim::{chapter5, run, Metrics, Oracle, DV_TOLERANCE};
+use fhgpc_sim::{chapter5, run, Metrics, Oracle, DV_TOLERANCE};
 
 /// iae_late of the independent ORACLE (issue 8), and ours must be within 1 %.
 /// system_c_noise depends on the noise sequence ("about 151"): 3 % there.

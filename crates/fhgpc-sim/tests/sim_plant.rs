@@ -1,6 +1,6 @@
 //! The simulated plants against closed forms.
 
-use fhgpc::sim::{chapter5, HammersteinPlant, Nonlinearity, ScenarioSet};
+use fhgpc_sim::{chapter5, HammersteinPlant, Nonlinearity, ScenarioSet};
 
 /// A one-scenario file on the chapter 5 defaults with extra keys.
 fn scenario_with(extra: &str) -> ScenarioSet {

@@ -9,13 +9,13 @@ use serde::Deserialize;
 use super::{Nonlinearity, SimError};
 
 /// The project's chapter 5 scenario file, embedded at build time.
-pub const CHAPTER5_TOML: &str = include_str!("../../scenarios/chapter5.toml");
+pub const CHAPTER5_TOML: &str = include_str!("../scenarios/chapter5.toml");
 
 /// The chapter 5 scenarios of the seed, with the variants of issue 8
 /// (`system_a_backlash_rate`, `system_c_deadtime`).
 ///
 /// ```
-/// let set = fhgpc::sim::chapter5().unwrap();
+/// let set = fhgpc_sim::chapter5().unwrap();
 /// assert_eq!(set.get("system_a").unwrap().samples, 8000);
 /// ```
 pub fn chapter5() -> Result<ScenarioSet, SimError> {
@@ -26,7 +26,7 @@ pub fn chapter5() -> Result<ScenarioSet, SimError> {
 /// gain `ξ`.
 ///
 /// ```
-/// let t = fhgpc::sim::Tuning { lambda: 0.1, hc: 1, hp: 5, xi: 0.7 };
+/// let t = fhgpc_sim::Tuning { lambda: 0.1, hc: 1, hp: 5, xi: 0.7 };
 /// assert!(t.hc <= t.hp);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
@@ -45,7 +45,7 @@ pub struct Tuning {
 /// A change of the plant during a run.
 ///
 /// ```
-/// let c = fhgpc::sim::Change { at: 100.0, tau: Some(20.0), nonlinearity: None };
+/// let c = fhgpc_sim::Change { at: 100.0, tau: Some(20.0), nonlinearity: None };
 /// assert!(c.tau.is_some());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
@@ -62,7 +62,7 @@ pub struct Change {
 /// The set point.
 ///
 /// ```
-/// use fhgpc::sim::Reference;
+/// use fhgpc_sim::Reference;
 /// let r = Reference::Pulse { low: 0.1, high: 0.7, half_period: 600.0 };
 /// assert_eq!(r.at(599.0), 0.1);
 /// assert_eq!(r.at(600.0), 0.7);
@@ -104,7 +104,7 @@ impl Reference {
 /// figure to beat.
 ///
 /// ```
-/// let set = fhgpc::sim::chapter5().unwrap();
+/// let set = fhgpc_sim::chapter5().unwrap();
 /// let seed = set.get("system_a").unwrap().seed_identified.as_ref().unwrap();
 /// assert_eq!(seed.a, vec![0.992]);
 /// ```
@@ -122,7 +122,7 @@ pub struct SeedIdentified {
 /// The true plant of a scenario (what only the simulator and the ORACLE know).
 ///
 /// ```
-/// let set = fhgpc::sim::chapter5().unwrap();
+/// let set = fhgpc_sim::chapter5().unwrap();
 /// let p = &set.get("varying").unwrap().plant;
 /// assert_eq!(p.tau_at(0), 120.0);
 /// assert_eq!(p.tau_at(5535), 60.0);
@@ -191,7 +191,7 @@ impl PlantSpec {
 /// What a controller is told about the plant (chapter5.toml's header).
 ///
 /// ```
-/// let set = fhgpc::sim::chapter5().unwrap();
+/// let set = fhgpc_sim::chapter5().unwrap();
 /// let c = &set.get("system_c_deadtime").unwrap().control;
 /// assert_eq!((c.nd, c.nd_max), (5, 20));
 /// ```
@@ -228,7 +228,7 @@ pub struct ControlSpec {
 /// One fully resolved scenario.
 ///
 /// ```
-/// let set = fhgpc::sim::chapter5().unwrap();
+/// let set = fhgpc_sim::chapter5().unwrap();
 /// let s = set.get("system_b").unwrap();
 /// assert_eq!(s.reference.at(0.0), 0.1);
 /// assert_eq!(s.control.tuning.hp, 5);
@@ -259,7 +259,7 @@ impl Scenario {
 /// The scenarios of one file, in file order.
 ///
 /// ```
-/// let set = fhgpc::sim::ScenarioSet::parse(r#"
+/// let set = fhgpc_sim::ScenarioSet::parse(r#"
 ///     [defaults]
 ///     sample_time = 1.0
 ///     delay = 3

@@ -18,7 +18,7 @@ const PALETTE: [&str; 8] = [
 /// series such as an estimate and its true value.
 ///
 /// ```
-/// assert_eq!(fhgpc::sim::plot::colour(0), fhgpc::sim::plot::colour(8));
+/// assert_eq!(fhgpc_sim::plot::colour(0), fhgpc_sim::plot::colour(8));
 /// ```
 pub fn colour(i: usize) -> &'static str {
     PALETTE[i % PALETTE.len()]
@@ -27,7 +27,7 @@ pub fn colour(i: usize) -> &'static str {
 /// How a series is drawn.
 ///
 /// ```
-/// assert_ne!(fhgpc::sim::plot::Stroke::Solid, fhgpc::sim::plot::Stroke::Dashed);
+/// assert_ne!(fhgpc_sim::plot::Stroke::Solid, fhgpc_sim::plot::Stroke::Dashed);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stroke {
@@ -40,7 +40,7 @@ pub enum Stroke {
 /// One line: `(x[i], y[i])`, broken where either is NaN.
 ///
 /// ```
-/// use fhgpc::sim::plot::{Series, Stroke};
+/// use fhgpc_sim::plot::{Series, Stroke};
 /// let s = Series::new("y", &[0.0, 1.0], &[0.0, 2.0], Stroke::Solid);
 /// assert_eq!(s.label, "y");
 /// ```
@@ -80,7 +80,7 @@ impl<'a> Series<'a> {
 /// One chart of a figure, with its own axes.
 ///
 /// ```
-/// use fhgpc::sim::plot::{Panel, Series, Stroke};
+/// use fhgpc_sim::plot::{Panel, Series, Stroke};
 /// let x = [0.0, 1.0, 2.0];
 /// let mut p = Panel::new("output", "t (s)", "y");
 /// p.series.push(Series::new("y", &x, &x, Stroke::Solid));
@@ -192,7 +192,7 @@ fn decimate(x: &[f64], y: &[f64], x0: f64, x1: f64, columns: usize) -> Vec<usize
 /// An SVG document of the panels stacked vertically under a title.
 ///
 /// ```
-/// use fhgpc::sim::plot::{figure, Panel, Series, Stroke};
+/// use fhgpc_sim::plot::{figure, Panel, Series, Stroke};
 /// let t = [0.0, 1.0, 2.0];
 /// let y = [0.0, f64::NAN, 1.0];
 /// let mut p = Panel::new("output", "t (s)", "y");

@@ -1,7 +1,7 @@
 //! The project's scenario file against the published chapter 5 plants, and
 //! the parser's rejection of bad files.
 
-use fhgpc::sim::{chapter5, Nonlinearity, Reference, ScenarioSet, SimError, Tuning};
+use fhgpc_sim::{chapter5, Nonlinearity, Reference, ScenarioSet, SimError, Tuning};
 
 /// The published values (shared/scenarios/chapter5.toml), written out here
 /// so the test does not depend on the published file being present.

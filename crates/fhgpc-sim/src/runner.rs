@@ -5,7 +5,7 @@ use super::{HammersteinPlant, Scenario, SimError};
 /// What a controller returns for one sample.
 ///
 /// ```
-/// let s = fhgpc::sim::Sample { u: 0.3, v: f64::NAN };
+/// let s = fhgpc_sim::Sample { u: 0.3, v: f64::NAN };
 /// assert!(s.v.is_nan()); // a controller without a virtual input
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -20,7 +20,7 @@ pub struct Sample {
 /// allocates nothing in the controller).
 ///
 /// ```
-/// let id = fhgpc::sim::Identified { a: &[0.99], b: &[0.01, 0.0], cores: &[], d: &[], nd: 10 };
+/// let id = fhgpc_sim::Identified { a: &[0.99], b: &[0.01, 0.0], cores: &[], d: &[], nd: 10 };
 /// assert_eq!(id.b.len(), 2);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,7 +41,7 @@ pub struct Identified<'a> {
 /// measurement in, command out.
 ///
 /// ```
-/// use fhgpc::sim::{LoopController, Sample};
+/// use fhgpc_sim::{LoopController, Sample};
 /// /// Open loop: u = the set point.
 /// struct Feedforward;
 /// impl LoopController for Feedforward {
@@ -49,8 +49,8 @@ pub struct Identified<'a> {
 ///         Sample { u: r, v: f64::NAN }
 ///     }
 /// }
-/// let set = fhgpc::sim::chapter5().unwrap();
-/// let trace = fhgpc::sim::run(set.get("system_c").unwrap(), &mut Feedforward).unwrap();
+/// let set = fhgpc_sim::chapter5().unwrap();
+/// let trace = fhgpc_sim::run(set.get("system_c").unwrap(), &mut Feedforward).unwrap();
 /// assert_eq!(trace.u[0], 0.1);
 /// ```
 pub trait LoopController {
@@ -67,9 +67,9 @@ pub trait LoopController {
 /// Builds a controller for a scenario.
 ///
 /// ```
-/// use fhgpc::sim::{Build, Pi};
+/// use fhgpc_sim::{Build, Pi};
 /// let build: Build = Box::new(|s| Ok(Box::new(Pi::new(s))));
-/// let set = fhgpc::sim::chapter5().unwrap();
+/// let set = fhgpc_sim::chapter5().unwrap();
 /// assert!(build(set.get("system_b").unwrap()).is_ok());
 /// ```
 pub type Build = Box<dyn Fn(&Scenario) -> Result<Box<dyn LoopController>, SimError>>;
@@ -78,9 +78,9 @@ pub type Build = Box<dyn Fn(&Scenario) -> Result<Box<dyn LoopController>, SimErr
 /// every scenario.
 ///
 /// ```
-/// use fhgpc::sim::{ControllerEntry, Pi};
+/// use fhgpc_sim::{ControllerEntry, Pi};
 /// let entry = ControllerEntry::new("PI", |s| Ok(Box::new(Pi::new(s))));
-/// let set = fhgpc::sim::chapter5().unwrap();
+/// let set = fhgpc_sim::chapter5().unwrap();
 /// assert!((entry.build)(set.get("system_a").unwrap()).is_ok());
 /// ```
 pub struct ControllerEntry {
@@ -107,7 +107,7 @@ impl ControllerEntry {
 /// controller gave none or a model of another shape than its first).
 ///
 /// ```
-/// let log = fhgpc::sim::ModelLog::default();
+/// let log = fhgpc_sim::ModelLog::default();
 /// assert_eq!(log.samples(), 0);
 /// ```
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -171,7 +171,7 @@ impl ModelLog {
 /// Everything a run records, per sample `k = 0 … N−1`.
 ///
 /// ```
-/// use fhgpc::sim::{chapter5, run, Pi};
+/// use fhgpc_sim::{chapter5, run, Pi};
 /// let set = chapter5().unwrap();
 /// let s = set.get("system_b").unwrap();
 /// let trace = run(s, &mut Pi::new(s)).unwrap();
@@ -269,7 +269,7 @@ pub fn run(scenario: &Scenario, controller: &mut dyn LoopController) -> Result<T
 /// settings) and PI.
 ///
 /// ```
-/// let names: Vec<String> = fhgpc::sim::reference_controllers().into_iter().map(|e| e.name).collect();
+/// let names: Vec<String> = fhgpc_sim::reference_controllers().into_iter().map(|e| e.name).collect();
 /// assert_eq!(names, ["ORACLE", "LINEAR", "PI"]);
 /// ```
 pub fn reference_controllers() -> Vec<ControllerEntry> {

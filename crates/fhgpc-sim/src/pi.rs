@@ -11,7 +11,7 @@ use super::{LoopController, Sample, Scenario};
 /// ```
 ///
 /// ```
-/// let g = fhgpc::sim::PiGains::simc(2.0, 100.0, 10.0);
+/// let g = fhgpc_sim::PiGains::simc(2.0, 100.0, 10.0);
 /// assert!((g.kc - 2.5).abs() < 1e-12);
 /// assert!((g.ti - 80.0).abs() < 1e-12);
 /// ```
@@ -49,7 +49,7 @@ impl PiGains {
 /// `θ = delay·Ts + Ts/2` (the sample-and-hold adds half a sample).
 ///
 /// ```
-/// use fhgpc::sim::{chapter5, LoopController, Pi};
+/// use fhgpc_sim::{chapter5, LoopController, Pi};
 /// let set = chapter5().unwrap();
 /// let mut pi = Pi::new(set.get("system_a").unwrap());
 /// assert!((pi.gains().ti - 84.0).abs() < 1e-12);

@@ -5,7 +5,7 @@
 /// normal pairs. The same seed gives the same sequence on every platform.
 ///
 /// ```
-/// use fhgpc::sim::GaussianNoise;
+/// use fhgpc_sim::GaussianNoise;
 /// let mut a = GaussianNoise::new(0.1, 7);
 /// let mut b = GaussianNoise::new(0.1, 7);
 /// assert_eq!(a.sample(), b.sample());

@@ -5,7 +5,7 @@ use super::{Actuator, GaussianNoise, PlantSpec};
 /// What the plant did with one command.
 ///
 /// ```
-/// let s = fhgpc::sim::Applied { u_a: 0.5, v: 0.5 };
+/// let s = fhgpc_sim::Applied { u_a: 0.5, v: 0.5 };
 /// assert_eq!(s.u_a, s.v);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,7 +27,7 @@ pub struct Applied {
 /// with `τ` and `f` of the changes in force at sample `k`.
 ///
 /// ```
-/// use fhgpc::sim::{chapter5, HammersteinPlant};
+/// use fhgpc_sim::{chapter5, HammersteinPlant};
 /// let set = chapter5().unwrap();
 /// let mut plant = HammersteinPlant::new(&set.get("system_c").unwrap().plant);
 /// assert_eq!(plant.y(), 0.0);

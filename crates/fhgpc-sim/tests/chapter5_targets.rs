@@ -3,8 +3,8 @@
 //! test (one set of controller defaults for every scenario; only the seed's
 //! hp, hc, λ and ξ come from the scenario).
 
-use fhgpc::sim::{chapter5, config_for, run, FhgpcLoop, Metrics, Oracle, Scenario, DV_TOLERANCE};
 use fhgpc::Tuning;
+use fhgpc_sim::{chapter5, config_for, run, FhgpcLoop, Metrics, Oracle, Scenario, DV_TOLERANCE};
 
 fn fhgpc_metrics(s: &Scenario) -> (Metrics, FhgpcLoop) {
     let mut c = FhgpcLoop::new(s).unwrap();
