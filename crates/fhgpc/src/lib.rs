@@ -3,7 +3,8 @@
 //! Composes identification (`hammerstein-rls`), inversion (`fuzzy-inverse`),
 //! prediction and optimisation (`gpc-toeplitz`, `miqp-actuator`) into the
 //! controller of the seed's Fig 4.1, with measurement validation, fallbacks,
-//! bumpless transfer and state persistence; [`sim`] runs it against plants.
+//! bumpless transfer and state persistence; the `fhgpc-sim` crate runs it
+//! against plants.
 //!
 //! # One sample ([`Controller::step_ex`])
 //!
@@ -89,7 +90,9 @@
 //! assert!((y - 0.5).abs() < 1e-3);
 //! ```
 
-// The components, in the order one sample passes through them.
+// The data flow of one sample, in the order of the components:
+// measurement → signals → supervisor → identification → model → regulator
+// → fallback → actuation (controller composes them; persist saves them).
 mod actuation;
 mod config;
 mod controller;
@@ -101,7 +104,6 @@ mod persist;
 mod regulator;
 mod ring;
 mod signals;
-pub mod sim;
 mod step;
 mod supervisor;
 
