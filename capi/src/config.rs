@@ -171,19 +171,16 @@ impl From<&Tuning> for FhgpcTuning {
 /// signalling NaN must not reach a comparison, which would raise FE_INVALID).
 fn first_nan(fields: &[(&'static str, f64)]) -> Result<(), ConfigError> {
     match fields.iter().find(|(_, x)| is_nan_bits(*x)) {
-        Some(&(field, _)) => Err(ConfigError {
-            field,
-            requirement: "a number (not NaN)",
-        }),
+        Some(&(field, _)) => Err(ConfigError::new(field, "a number (not NaN)")),
         None => Ok(()),
     }
 }
 
 fn size_field(field: &'static str, x: u32) -> Result<usize, ConfigError> {
-    to_usize(x).ok_or(ConfigError {
+    to_usize(x).ok_or(ConfigError::new(
         field,
-        requirement: "representable as a size on this platform",
-    })
+        "representable as a size on this platform",
+    ))
 }
 
 impl FhgpcConfig {

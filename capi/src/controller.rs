@@ -43,6 +43,12 @@ fn status_of(s: StepStatus) -> FhgpcStatus {
             FHGPC_STATUS_INFEASIBLE,
             "hard limits could not all be met; nearest admissible input",
         ),
+        // A status added to fhgpc after this layer was written: the output
+        // is still the controller's, but nothing vouches for it.
+        _ => fail(
+            FHGPC_STATUS_NUMERICAL,
+            "the controller reported a status this library does not know",
+        ),
     }
 }
 

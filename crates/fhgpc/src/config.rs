@@ -97,12 +97,31 @@ impl Default for Config {
 }
 
 /// A configuration value out of range; names the field.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ConfigError {
     /// The field, as named in `FhgpcConfig`/`FhgpcTuning`.
     pub field: &'static str,
     /// What the field must satisfy.
     pub requirement: &'static str,
+    /// The building block that refused the value, when one did.
+    cause: Option<BlockError>,
+}
+
+impl ConfigError {
+    /// `field` must satisfy `requirement`.
+    pub const fn new(field: &'static str, requirement: &'static str) -> Self {
+        ConfigError {
+            field,
+            requirement,
+            cause: None,
+        }
+    }
+
+    /// The building block's own error, when a building block refused the
+    /// value (also [`std::error::Error::source`]).
+    pub fn cause(&self) -> Option<&BlockError> {
+        self.cause.as_ref()
+    }
 }
 
 impl fmt::Display for ConfigError {
@@ -115,14 +134,85 @@ impl fmt::Display for ConfigError {
     }
 }
 
-impl std::error::Error for ConfigError {}
-
-fn err(field: &'static str, requirement: &'static str) -> Result<(), ConfigError> {
-    Err(config_err(field, requirement))
+impl std::error::Error for ConfigError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.cause.as_ref().map(|e| e as _)
+    }
 }
 
-pub(crate) fn config_err(field: &'static str, requirement: &'static str) -> ConfigError {
-    ConfigError { field, requirement }
+/// The error of the building block that refused a configuration, kept as
+/// the cause of a [`ConfigError`].
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum BlockError {
+    /// The fuzzy partition of the input range (`ts-fuzzy`).
+    Partition(ts_fuzzy::Error),
+    /// The identifier (`hammerstein-rls`).
+    Identifier(hammerstein_rls::Error),
+    /// The adaptive inverse (`fuzzy-inverse`).
+    Inverse(fuzzy_inverse::Error),
+    /// The GPC or its reference filter (`gpc-toeplitz`).
+    Gpc(gpc_toeplitz::Error),
+    /// The actuator model (`miqp-actuator`).
+    Actuator(miqp_actuator::ActuatorError),
+}
+
+impl fmt::Display for BlockError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            BlockError::Partition(e) => write!(f, "fuzzy partition: {e}"),
+            BlockError::Identifier(e) => write!(f, "identifier: {e}"),
+            BlockError::Inverse(e) => write!(f, "inverse: {e}"),
+            BlockError::Gpc(e) => write!(f, "GPC: {e}"),
+            BlockError::Actuator(e) => write!(f, "actuator: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for BlockError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(match self {
+            BlockError::Partition(e) => e,
+            BlockError::Identifier(e) => e,
+            BlockError::Inverse(e) => e,
+            BlockError::Gpc(e) => e,
+            BlockError::Actuator(e) => e,
+        })
+    }
+}
+
+macro_rules! block_error_from {
+    ($($variant:ident($ty:ty)),*) => {$(
+        impl From<$ty> for BlockError {
+            fn from(e: $ty) -> Self {
+                BlockError::$variant(e)
+            }
+        }
+    )*};
+}
+block_error_from!(
+    Partition(ts_fuzzy::Error),
+    Identifier(hammerstein_rls::Error),
+    Inverse(fuzzy_inverse::Error),
+    Gpc(gpc_toeplitz::Error),
+    Actuator(miqp_actuator::ActuatorError)
+);
+
+/// The `map_err` of a building block's constructor: `field` must satisfy
+/// `requirement`, and the block's error is kept as the cause.
+pub(crate) fn refused<E: Into<BlockError>>(
+    field: &'static str,
+    requirement: &'static str,
+) -> impl FnOnce(E) -> ConfigError {
+    move |e| ConfigError {
+        field,
+        requirement,
+        cause: Some(e.into()),
+    }
+}
+
+fn err(field: &'static str, requirement: &'static str) -> Result<(), ConfigError> {
+    Err(ConfigError::new(field, requirement))
 }
 
 /// `x` is finite and within ±1e12, or is the infinity `inf_ok` allows.
@@ -345,5 +435,27 @@ impl Tuning {
             return err("probe_amplitude", "in [0, 1]");
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
+
+    /// A building block's refusal keeps its error as the source, down to
+    /// the block's own message.
+    #[test]
+    fn a_refused_value_keeps_the_building_blocks_error_as_its_source() {
+        let e = refused("xi", "in [0, 2)")(fuzzy_inverse::Error::InvalidSetting { name: "xi" });
+        assert_eq!((e.field, e.requirement), ("xi", "in [0, 2)"));
+        let block = e.source().expect("the cause is kept");
+        assert!(matches!(e.cause(), Some(BlockError::Inverse(_))));
+        let inner = block.source().expect("the block's own error");
+        assert_eq!(
+            inner.to_string(),
+            fuzzy_inverse::Error::InvalidSetting { name: "xi" }.to_string()
+        );
+        assert!(ConfigError::new("hp", "at least 1").source().is_none());
     }
 }

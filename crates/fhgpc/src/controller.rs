@@ -6,7 +6,7 @@ use gpc_toeplitz::QpStatus;
 use ts_fuzzy::Partition;
 
 use crate::actuation::{Actuation, Move};
-use crate::config::config_err;
+use crate::config::refused;
 use crate::fallback::Fallback;
 use crate::identification::Identification;
 use crate::measurement::{is_finite_bits, is_nan_bits, is_within};
@@ -71,7 +71,7 @@ impl Controller {
         tuning.validate(&config)?;
         let cfg = config;
         let partition = Partition::uniform(cfg.u_min, cfg.u_max, cfg.n_sets)
-            .map_err(|_| config_err("u_max", "far enough above u_min for n_sets cores"))?;
+            .map_err(refused("u_max", "far enough above u_min for n_sets cores"))?;
         let nd_max = cfg.nd_max.max(cfg.nd);
         let prior = Prior::new(&cfg, &tuning, &partition);
         let identification = Identification::new(&cfg, &tuning, &partition, &prior)?;
@@ -86,7 +86,7 @@ impl Controller {
                 ..AdaptiveSettings::default()
             },
         )
-        .map_err(|_| config_err("xi", "in [0, 2)"))?;
+        .map_err(refused("xi", "in [0, 2)"))?;
         let regulator = Regulator::new(&cfg, &tuning, &models.active)?;
         let actuation = Actuation::new(&cfg, &tuning)?;
 

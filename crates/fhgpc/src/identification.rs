@@ -8,7 +8,7 @@ use hammerstein_rls::{
 };
 use ts_fuzzy::Partition;
 
-use crate::config::config_err;
+use crate::config::refused;
 use crate::model::Prior;
 use crate::persist::Words;
 use crate::{Config, ConfigError, LoadError, Tuning};
@@ -36,7 +36,7 @@ impl Identifier {
             };
             Identifier::Bank(Box::new(
                 DeadTimeBank::new(partition.clone(), cfg.na, cfg.nb, settings, dt)
-                    .map_err(|_| config_err("nd_max", "a valid dead-time range"))?,
+                    .map_err(refused("nd_max", "a valid dead-time range"))?,
             ))
         } else {
             Identifier::Fixed(Box::new(
@@ -49,7 +49,7 @@ impl Identifier {
                     },
                     settings,
                 )
-                .map_err(|_| config_err("forgetting", "accepted by the identifier"))?,
+                .map_err(refused("forgetting", "accepted by the identifier"))?,
             ))
         })
     }
@@ -66,7 +66,7 @@ impl Identifier {
             Identifier::Fixed(id) => id.set_prior(&prior.a, &prior.b, d),
             Identifier::Bank(bank) => bank.set_prior(&prior.a, &prior.b, d),
         }
-        .map_err(|_| config_err("prior_time_constant", "a valid prior"))
+        .map_err(refused("prior_time_constant", "a valid prior"))
     }
 }
 

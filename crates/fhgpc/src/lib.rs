@@ -90,6 +90,9 @@
 //! assert!((y - 0.5).abs() < 1e-3);
 //! ```
 
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
 // The data flow of one sample, in the order of the components:
 // measurement → signals → supervisor → identification → model → regulator
 // → fallback → actuation (controller composes them; persist saves them).
@@ -107,7 +110,7 @@ mod signals;
 mod step;
 mod supervisor;
 
-pub use config::{Config, ConfigError, Tuning, MAX_MAGNITUDE};
+pub use config::{BlockError, Config, ConfigError, Tuning, MAX_MAGNITUDE};
 pub use controller::Controller;
 pub use fallback::FALLBACK_MANUAL_AFTER;
 pub use persist::LoadError;

@@ -20,6 +20,7 @@ const TRAILER: usize = 4;
 
 /// Why a saved state could not be loaded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum LoadError {
     /// Shorter than its header says, or than any state can be.
     Truncated,

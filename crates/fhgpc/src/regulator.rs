@@ -6,7 +6,7 @@ use gpc_toeplitz::{
     QpSettings, Reference, ReferenceFilter,
 };
 
-use crate::config::config_err;
+use crate::config::refused;
 use crate::model::Model;
 use crate::persist::Words;
 use crate::signals::Signals;
@@ -48,11 +48,11 @@ impl Regulator {
             Horizons::after_dead_time(cfg.hp, cfg.hc),
             gpc_settings,
         )
-        .map_err(|_| config_err("hp", "consistent with hc and the model"))?;
+        .map_err(refused("hp", "consistent with hc and the model"))?;
         gpc.update_model_and_dead_time(&model.a, &model.b, model.nd)
-            .map_err(|_| config_err("prior_time_constant", "a valid prior"))?;
+            .map_err(refused("prior_time_constant", "a valid prior"))?;
         let filter = ReferenceFilter::new(cfg.ref_filter_pole, 0.0)
-            .map_err(|_| config_err("ref_filter_pole", "in [0, 1)"))?;
+            .map_err(refused("ref_filter_pole", "in [0, 1)"))?;
         Ok(Regulator {
             gpc,
             filter,

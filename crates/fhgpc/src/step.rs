@@ -5,9 +5,12 @@ use core::fmt;
 /// Quality of the measurement (`FHGPC_QUALITY_*`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Quality {
+    /// The measurement is valid.
     Good = 0,
     /// Treated as [`Quality::Bad`].
     Uncertain = 1,
+    /// The measurement is not to be used (a failed transmitter); its value
+    /// is replaced by the model's prediction.
     Bad = 2,
 }
 
@@ -61,7 +64,9 @@ pub struct StepInput {
     pub setpoint: f64,
     /// Measurement `y(k)`.
     pub y: f64,
+    /// Quality of `y`.
     pub quality: Quality,
+    /// Operating mode of this sample.
     pub mode: Mode,
     /// Input actually applied during the last sample; NaN = as commanded.
     pub u_applied: f64,
@@ -102,6 +107,7 @@ pub mod flags {
 
 /// How the optimiser's outcome turned into the output (ABI.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum StepStatus {
     /// Solved (or not in AUTO: nothing to solve).
     Ok,
@@ -122,6 +128,7 @@ pub struct StepOutput {
     pub fallback_level: u32,
     /// [`flags`] bits.
     pub flags: u32,
+    /// How the optimiser's outcome became `u`.
     pub status: StepStatus,
 }
 
@@ -162,6 +169,7 @@ pub struct Diagnostics {
     pub prediction_error: f64,
     /// Dead time in use.
     pub nd_estimate: usize,
+    /// Active-set iterations of the last QP.
     pub qp_iterations: u32,
     /// Branch-and-bound nodes; 0 without backlash.
     pub mip_nodes: u32,

@@ -11,7 +11,7 @@ use gpc_toeplitz::{Gpc, Limits};
 use miqp_actuator::{Actuator, Backlash};
 
 use self::backlash_plan::{BacklashPlan, PlanOutcome};
-use crate::config::config_err;
+use crate::config::refused;
 use crate::fallback::Fallback;
 use crate::persist::Words;
 use crate::{flags, Config, ConfigError, LoadError, StepStatus, Tuning};
@@ -96,7 +96,7 @@ impl Actuation {
                 })
             })
             .transpose()
-            .map_err(|_| config_err("backlash", "in [0, u_max - u_min)"))?;
+            .map_err(refused("backlash", "in [0, u_max - u_min)"))?;
         Ok(Actuation {
             u_min: cfg.u_min,
             u_max: cfg.u_max,
