@@ -17,6 +17,7 @@ mod inverse;
 mod panic;
 mod qp;
 mod status;
+mod status_message;
 mod step;
 
 pub use config::*;
@@ -27,6 +28,7 @@ pub use identifier::*;
 pub use inverse::*;
 pub use qp::*;
 pub use status::*;
+pub use status_message::*;
 pub use step::*;
 
 /// The ABI version of this header and library.

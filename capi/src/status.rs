@@ -1,4 +1,8 @@
 //! Status codes, their static descriptions and the thread-local last error.
+//!
+//! The bottom of capi's imports: the panic boundary records its messages here,
+//! and the exported reader of the message (`status_message.rs`) runs inside
+//! that boundary, so this module imports neither.
 
 use std::cell::{Cell, RefCell};
 
@@ -127,29 +131,21 @@ unsafe fn copy_message(bytes: &[u8], buf: *mut libc::c_char, len: usize) -> usiz
     bytes.len()
 }
 
-/// Copies the calling thread's last error message into `buf` (at most `len`
-/// bytes including the terminating NUL; truncated to fit) and returns the
-/// full message length in bytes, without the NUL. With `buf == NULL` or
-/// `len == 0` nothing is written and the length is still returned, so a caller
-/// can size its buffer. The message is that of the latest call on this thread
-/// that returned a status other than `FHGPC_STATUS_OK` (every such call
-/// records one; calls returning OK leave it alone); an empty message means
-/// none has been recorded on this thread.
+/// Copies the calling thread's last error message into `buf` as described
+/// for `fhgpc_last_error_message` and returns its full length.
 ///
-/// Real-time safe: no allocation.
-#[no_mangle]
-pub unsafe extern "C" fn fhgpc_last_error_message(buf: *mut libc::c_char, len: usize) -> usize {
-    crate::panic::guard_value(0, || {
-        if LATEST_IS_STATIC.with(Cell::get) {
-            let s = LAST_STATIC.with(Cell::get);
+/// # Safety
+/// `buf` is NULL or holds `len` writable bytes.
+pub(crate) unsafe fn copy_last_error(buf: *mut libc::c_char, len: usize) -> usize {
+    if LATEST_IS_STATIC.with(Cell::get) {
+        let s = LAST_STATIC.with(Cell::get);
+        // SAFETY: forwarded caller contract.
+        unsafe { copy_message(s.as_bytes(), buf, len) }
+    } else {
+        LAST_ERROR.with(|e| match e.try_borrow() {
             // SAFETY: forwarded caller contract.
-            unsafe { copy_message(s.as_bytes(), buf, len) }
-        } else {
-            LAST_ERROR.with(|e| match e.try_borrow() {
-                // SAFETY: forwarded caller contract.
-                Ok(e) => unsafe { copy_message(e.as_bytes(), buf, len) },
-                Err(_) => 0,
-            })
-        }
-    })
+            Ok(e) => unsafe { copy_message(e.as_bytes(), buf, len) },
+            Err(_) => 0,
+        })
+    }
 }
