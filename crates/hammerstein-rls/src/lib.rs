@@ -13,6 +13,8 @@
 //!   projection onto the FH structure (3.24–3.29, [`Rank1Projection`]),
 //!   extraction of `a`, `b`, `d` (3.15, 3.27) and prediction.
 //! - [`DeadTimeBank`]: dead-time estimation by a bank of identifiers.
+//! - [`Identifier`]: what the two have in common, the interface the
+//!   controller learns through.
 //! - [`batch_fit`]: batch least squares (QR) from a record, to start warm.
 
 // The kernels index like the equations they implement (θ_{j,s}, U_ij).
@@ -24,6 +26,7 @@ mod deadtime;
 mod error;
 mod identifier;
 mod linalg;
+mod online;
 mod projection;
 mod rls;
 
@@ -32,5 +35,6 @@ pub use bias::{BiasCompensation, BiasStatus};
 pub use deadtime::{BankReport, DeadTimeBank, DeadTimeSettings};
 pub use error::Error;
 pub use identifier::{FhIdentifier, IdentifierSettings, Structure, UnityGain, UpdateReport};
+pub use online::Identifier;
 pub use projection::{ProjectionSettings, ProjectionStatus, Rank1Projection};
 pub use rls::{CovarianceBound, Rls, RlsSettings, RlsStep, VariableForgetting};
