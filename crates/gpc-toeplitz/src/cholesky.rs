@@ -1,69 +1,22 @@
-//! Dense Cholesky factorisation in caller storage (the hc × hc Hessian and
-//! its small principal blocks), column-major `n × n` slices.
+//! The definiteness test of the GPC's Cholesky factorisations (the hc × hc
+//! Hessian and its small principal blocks); the factorisation itself is the
+//! shared [`dense_kernels::cholesky_in_place`].
 
-/// Overwrites the lower triangle of the symmetric `s` (`n × n`) with `L`,
-/// `s = L Lᵀ`. Returns `false` (leaving `s` partly overwritten) if `s` is not
-/// positive definite to working precision: a pivot `≤ n·ε·max diag`.
+/// Overwrites the lower triangle of the symmetric `s` (`n × n`,
+/// column-major) with `L`, `s = L Lᵀ`. Returns `false` (leaving `s` partly
+/// overwritten) if `s` is not positive definite to working precision: a
+/// pivot `≤ n·ε·max diag`, or NaN.
 pub(crate) fn factor_mut(s: &mut [f64], n: usize) -> bool {
-    let s = &mut s[..n * n];
     let scale = (0..n).map(|i| s[i + i * n].abs()).fold(0.0, f64::max);
     let tol = (n as f64) * f64::EPSILON * scale;
-    // Column j of L from the columns before it (left-looking): each update
-    // runs down a contiguous column; the sums are taken in the order of k.
-    for j in 0..n {
-        let (done, rest) = s.split_at_mut(j * n);
-        let col = &mut rest[j..n];
-        for k in 0..j {
-            let lk = &done[k * n + j..(k + 1) * n];
-            let ljk = lk[0];
-            for (c, &l) in col.iter_mut().zip(lk) {
-                *c -= l * ljk;
-            }
-        }
-        let d = col[0];
-        // NaN pivots fail too.
-        if d.is_nan() || d <= tol {
-            return false;
-        }
-        let d = d.sqrt();
-        col[0] = d;
-        for c in &mut col[1..] {
-            *c /= d;
-        }
-    }
-    true
-}
-
-/// Solves `L Lᵀ x = x` in place with the factor from [`factor_mut`]; both
-/// triangular solves run down the columns of `L` (contiguous storage).
-pub(crate) fn solve_mut(l: &[f64], n: usize, x: &mut [f64]) {
-    let (l, x) = (&l[..n * n], &mut x[..n]);
-    // L y = x: y_k = x_k / L_kk, then x_i −= L_ik y_k below.
-    // Columns by index, not `chunks_exact` (a division per call).
-    for k in 0..n {
-        let col = &l[k * n..(k + 1) * n];
-        let (head, below) = x.split_at_mut(k + 1);
-        let yk = head[k] / col[k];
-        head[k] = yk;
-        for (xi, &lik) in below.iter_mut().zip(&col[k + 1..]) {
-            *xi -= lik * yk;
-        }
-    }
-    // Lᵀ x = y: x_i = (y_i − Σ_{k>i} L_ki x_k) / L_ii.
-    for i in (0..n).rev() {
-        let col = &l[i * n..(i + 1) * n];
-        let (head, after) = x.split_at_mut(i + 1);
-        let mut v = head[i];
-        for (&xk, &lki) in after.iter().zip(&col[i + 1..]) {
-            v -= lki * xk;
-        }
-        head[i] = v / col[i];
-    }
+    // NaN pivots fail too.
+    dense_kernels::cholesky_in_place(s, n, |d| !d.is_nan() && d > tol)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dense_kernels::cholesky_solve_in_place as solve_mut;
     use nalgebra::DMatrix;
 
     #[test]

@@ -2,7 +2,9 @@
 
 use nalgebra::DMatrix;
 
-use crate::prediction::{axpy_columns, check_len, dot};
+use dense_kernels::{cholesky_solve_in_place, dot};
+
+use crate::prediction::{axpy_columns, check_len};
 use crate::{cholesky, Error, Prediction, Reference};
 
 /// Whether the Hessian `HᵀH + λI` could be factored.
@@ -104,7 +106,7 @@ impl UnconstrainedGain {
         self.z.fill(0.0);
         if self.status == HessianStatus::Ok {
             self.z[0] = 1.0;
-            cholesky::solve_mut(self.l.as_slice(), hc, &mut self.z);
+            cholesky_solve_in_place(self.l.as_slice(), hc, &mut self.z);
         }
         // k = H z, z = S⁻¹e₁ (S symmetric, so e₁ᵀS⁻¹Hᵀ = (H S⁻¹ e₁)ᵀ).
         self.k.fill(0.0);
@@ -168,7 +170,7 @@ impl UnconstrainedGain {
         if self.status != HessianStatus::Ok {
             return false;
         }
-        cholesky::solve_mut(self.l.as_slice(), self.l.nrows(), x);
+        cholesky_solve_in_place(self.l.as_slice(), self.l.nrows(), x);
         true
     }
 

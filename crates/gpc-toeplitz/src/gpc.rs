@@ -1,10 +1,11 @@
 //! The controller object: unconstrained and constrained GPC moves
 //! (4.50–4.66) in the v-domain of the Hammerstein model (4.81–4.86).
 
+use dense_kernels::{axpy, cholesky_solve_in_place, dot};
 use miqp_actuator::{QpBackend, QpProblem, QpSolver, QpStatus, WarmStart};
 
 use crate::constraints::{Rows, Slot, V_MAX, V_MIN};
-use crate::prediction::{axpy, axpy_columns, check_len, dot};
+use crate::prediction::{axpy_columns, check_len};
 use crate::{
     cholesky, Error, GpcSettings, HessianStatus, Horizons, Limits, ModelDims, Past, Prediction,
     Reference, UnconstrainedGain,
@@ -573,7 +574,7 @@ impl Gpc {
             for (m, h) in mu.iter_mut().zip(held) {
                 *m = h.b - h.apply(x);
             }
-            cholesky::solve_mut(&self.held_block[..k * k], k, mu);
+            cholesky_solve_in_place(&self.held_block[..k * k], k, mu);
             // NaN fails too.
             if !mu.iter().all(|&m| m <= 0.0) {
                 return None;

@@ -1,5 +1,6 @@
 //! CARIMA prediction matrices from Toeplitz/Hankel algebra (4.42–4.49, 4.57–4.58).
 
+use dense_kernels::axpy;
 use nalgebra::DMatrix;
 
 use crate::model::{a_tilde_to, q_b_to, validate_model};
@@ -336,33 +337,4 @@ fn homogeneous_tail<const K: usize>(a: &[f64], head: usize, out: &mut [f64]) {
         last[0] = acc;
         *o = acc;
     }
-}
-
-/// `out += α x` over the common length.
-#[inline]
-pub(crate) fn axpy(alpha: f64, x: &[f64], out: &mut [f64]) {
-    for (o, &xi) in out.iter_mut().zip(x) {
-        *o += alpha * xi;
-    }
-}
-
-/// `xᵀy` over the common length, in four interleaved sums (a serial sum is
-/// bound by the latency of the adds).
-#[inline]
-pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len().min(y.len());
-    let (x, y) = (&x[..n], &y[..n]);
-    let mut acc = [0.0; 4];
-    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
-    let (xr, yr) = (xc.remainder(), yc.remainder());
-    for (a, b) in xc.zip(yc) {
-        for ((s, &p), &q) in acc.iter_mut().zip(a).zip(b) {
-            *s += p * q;
-        }
-    }
-    let mut tail = 0.0;
-    for (a, b) in xr.iter().zip(yr) {
-        tail += a * b;
-    }
-    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
 }

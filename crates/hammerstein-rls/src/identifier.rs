@@ -13,10 +13,10 @@
 use ts_fuzzy::Partition;
 
 use crate::bias::{compensate, BiasCompensation, BiasStatus};
-use crate::linalg::dot;
 use crate::projection::{ProjectionSettings, ProjectionStatus, Rank1Projection};
 use crate::rls::{Prepared, Rls, RlsSettings};
 use crate::Error;
+use dense_kernels::dot;
 
 /// Model orders and dead time.
 ///

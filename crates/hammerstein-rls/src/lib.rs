@@ -25,7 +25,6 @@ mod bias;
 mod deadtime;
 mod error;
 mod identifier;
-mod linalg;
 mod online;
 mod projection;
 mod rls;

@@ -33,8 +33,8 @@
 //! [`ProjectionSettings::cold_start_interval`] projections the fit is also
 //! run from the cold start and the better of the two is kept.
 
-use crate::linalg::{axpy, dot, symv};
 use crate::Error;
+use dense_kernels::{axpy, dot, symv};
 
 const MAX_HALVINGS: usize = 30;
 /// A reused factor's step must be at most this fraction of the previous step.

@@ -720,7 +720,7 @@ pub(crate) fn check_len(name: &'static str, s: &[f64], expected: usize) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linalg::dot;
+    use dense_kernels::dot;
 
     struct Lcg(u64);
     impl Lcg {

@@ -32,8 +32,9 @@
 //! processed node opens at most one more than it closes), so a solve
 //! allocates nothing.
 
-use crate::dual_active_set::{QpSettings, QpSolver, RhsChange};
+use crate::dual_active_set::{QpSolver, RhsChange};
 use crate::qp::{capacity, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
+use crate::settings::QpSettings;
 use std::fmt;
 use std::time::{Duration, Instant};
 

@@ -46,8 +46,8 @@
 //! ([`WarmStart::Previous`], or [`WarmStart::ActiveSet`] equal to
 //! [`QpSolver::active_set`]) keeps its factor instead of rebuilding it.
 
-use crate::blas1::{axpy, axpy_to, dot};
 use crate::gram_ldl::GramLdl;
+use dense_kernels::{axpy, axpy_to, cholesky_in_place, dot_serial_tail};
 /// Refactorisations allowed per solve when the accepted point fails the
 /// check of its active rows (a drifted factor), before giving up.
 const MAX_REFACTOR: usize = 2;
@@ -70,6 +70,7 @@ const GRAM_CACHE_MAX: usize = 512;
 use crate::qp::{
     capacity, dim, ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart,
 };
+use crate::settings::QpSettings;
 
 /// What changed in the vectors of a solve since the last one on the same
 /// matrices.
@@ -82,84 +83,6 @@ pub(crate) enum RhsChange {
     AllKeep,
     /// Only the bounds differ from the last `AllKeep` solve.
     BoundsOnly,
-}
-
-/// Settings of [`QpSolver`]; each default is given beside its field.
-///
-/// ```
-/// use miqp_actuator::QpSettings;
-/// let s = QpSettings { max_iter: 50, ..QpSettings::default() };
-/// assert_eq!(s.primal_tol, 1e-9);
-/// ```
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct QpSettings {
-    /// Iteration limit (each add or drop of a constraint is one). Default 1000.
-    pub max_iter: usize,
-    /// Primal feasibility tolerance on the normalised rows (distance in the
-    /// `z = Rx + R⁻ᵀf` metric). Default `1e-9`.
-    pub primal_tol: f64,
-    /// A multiplier counts as negative below `−dual_tol` (normalised rows).
-    /// Default `1e-12`.
-    pub dual_tol: f64,
-    /// A new row is dependent on the working set when its pivot (the squared
-    /// distance of the unit row from their span) is below this. Default `1e-10`.
-    pub singular_tol: f64,
-    /// Components of the null direction `p` of a dependent working set
-    /// smaller than `null_tol · max|p|` are rounding noise, not blocking
-    /// multipliers; an infeasibility certificate needs `dᵀp < −null_tol ·
-    /// Σ|p_i d_i|`. Default `1e-10`.
-    pub null_tol: f64,
-    /// `H` is not convex when a Cholesky pivot falls below
-    /// `pd_tol · max_i H_ii`. Default `1e-13`.
-    pub pd_tol: f64,
-    /// `H` is rejected as not symmetric when `|H_ij − H_ji| > sym_tol · max|H|`.
-    /// Default `1e-10`.
-    pub sym_tol: f64,
-}
-
-impl Default for QpSettings {
-    fn default() -> Self {
-        Self {
-            max_iter: 1000,
-            primal_tol: 1e-9,
-            dual_tol: 1e-12,
-            singular_tol: 1e-10,
-            null_tol: 1e-10,
-            pd_tol: 1e-13,
-            sym_tol: 1e-10,
-        }
-    }
-}
-
-impl QpSettings {
-    /// Checks every field's range.
-    pub fn validate(&self) -> Result<(), QpError> {
-        let pos = |v: f64| v.is_finite() && v > 0.0;
-        if self.max_iter == 0 {
-            return Err(QpError::InvalidSettings { what: "max_iter" });
-        }
-        if !pos(self.primal_tol) {
-            return Err(QpError::InvalidSettings { what: "primal_tol" });
-        }
-        if !pos(self.dual_tol) {
-            return Err(QpError::InvalidSettings { what: "dual_tol" });
-        }
-        if !pos(self.singular_tol) || self.singular_tol >= 1.0 {
-            return Err(QpError::InvalidSettings {
-                what: "singular_tol",
-            });
-        }
-        if !pos(self.null_tol) || self.null_tol >= 1.0 {
-            return Err(QpError::InvalidSettings { what: "null_tol" });
-        }
-        if !pos(self.pd_tol) || self.pd_tol >= 1.0 {
-            return Err(QpError::InvalidSettings { what: "pd_tol" });
-        }
-        if !pos(self.sym_tol) {
-            return Err(QpError::InvalidSettings { what: "sym_tol" });
-        }
-        Ok(())
-    }
 }
 
 /// The real-time dense QP solver (dual active set). All workspace is
@@ -578,7 +501,7 @@ impl QpSolver {
             for i in 0..n {
                 let c0 = i.max(j);
                 self.hinv[i + j * n] =
-                    dot(&ri[i * n + c0..(i + 1) * n], &ri[j * n + c0..(j + 1) * n]);
+                    dot_serial_tail(&ri[i * n + c0..(i + 1) * n], &ri[j * n + c0..(j + 1) * n]);
             }
         }
         true
@@ -603,7 +526,7 @@ impl QpSolver {
             for i in 0..n {
                 let ai = self.a_key[base + r + i * stride];
                 if ai != 0.0 {
-                    axpy(&mut row[i..], ai, &ri[i * n + i..(i + 1) * n]);
+                    axpy(ai, &ri[i * n + i..(i + 1) * n], &mut row[i..]);
                 }
             }
             let nrm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -643,7 +566,7 @@ impl QpSolver {
             pj.iter_mut().for_each(|v| *v = 0.0);
             for (k, &mjk) in self.mrow[j * n..(j + 1) * n].iter().enumerate() {
                 if mjk != 0.0 {
-                    axpy(&mut pj[..=k], mjk, &self.r[k * n..k * n + k + 1]);
+                    axpy(mjk, &self.r[k * n..k * n + k + 1], &mut pj[..=k]);
                 }
             }
             for (i, &pji) in pj.iter().enumerate() {
@@ -684,7 +607,7 @@ impl QpSolver {
 
     fn dot_row(&self, j: usize, y: &[f64]) -> f64 {
         let n = self.n;
-        dot(&self.mrow[j * n..(j + 1) * n], y)
+        dot_serial_tail(&self.mrow[j * n..(j + 1) * n], y)
     }
 
     /// Appends constraint `j` to the factor; returns the pivot.
@@ -888,7 +811,7 @@ impl QpSolver {
             d.iter_mut().zip(col).for_each(|(dj, pj)| *dj = f0 * pj);
         }
         for (col, &fc) in cols {
-            axpy(d, fc, col);
+            axpy(fc, col, d);
         }
         if keep {
             self.pf_bounds[..2 * n].copy_from_slice(&d[lo..]);
@@ -1185,7 +1108,7 @@ impl QpSolver {
             let f = &self.f_copy[..n];
             let mut s = 0.0;
             for (col, &fj) in self.hinv[..n * n].chunks_exact(n).zip(f) {
-                s += fj * dot(col, f);
+                s += fj * dot_serial_tail(col, f);
             }
             self.half_fhf = 0.5 * s;
             self.half_fhf_current = true;
@@ -1201,10 +1124,10 @@ impl QpSolver {
         let mut dl = 0.0;
         for (&w, &l) in self.work[..k].iter().zip(&self.lam[..k]) {
             let l = if w < me { l } else { l.max(0.0) };
-            axpy(z, l, &self.mrow[w * n..(w + 1) * n]);
+            axpy(l, &self.mrow[w * n..(w + 1) * n], z);
             dl += l * self.d[w];
         }
-        let q = -0.5 * dot(z, z) - dl;
+        let q = -0.5 * dot_serial_tail(z, z) - dl;
         q - c - 1e-12 * (q.abs() + c.abs()) >= cut
     }
 
@@ -1221,9 +1144,9 @@ impl QpSolver {
             let s = self.gs;
             let slack = &mut self.slack[..nc];
             let (w0, l0) = (self.work[0], self.lam[0]);
-            axpy_to(slack, &self.d[..nc], l0, &self.gram[w0 * s..w0 * s + nc]);
+            axpy_to(l0, &self.gram[w0 * s..w0 * s + nc], &self.d[..nc], slack);
             for (&w, &l) in self.work[1..k].iter().zip(&self.lam[1..k]) {
-                axpy(slack, l, &self.gram[w * s..w * s + nc]);
+                axpy(l, &self.gram[w * s..w * s + nc], slack);
             }
         } else {
             let n = self.n;
@@ -1240,7 +1163,7 @@ impl QpSolver {
         let z = &mut self.z[..n];
         z.iter_mut().for_each(|v| *v = 0.0);
         for (&w, &l) in self.work[..k].iter().zip(&self.lam[..k]) {
-            axpy(z, -l, &self.mrow[w * n..(w + 1) * n]);
+            axpy(-l, &self.mrow[w * n..(w + 1) * n], z);
         }
     }
 
@@ -1275,10 +1198,10 @@ impl QpSolver {
         let x = &mut self.x[..n];
         x.iter_mut().for_each(|v| *v = 0.0);
         for (col, &fc) in self.hinv[..n * n].chunks_exact(n).zip(&self.f_copy[..n]) {
-            axpy(x, -fc, col);
+            axpy(-fc, col, x);
         }
         for (&w, &l) in self.work[..k].iter().zip(&self.lam[..k]) {
-            axpy(x, -l, &self.prow[w * n..(w + 1) * n]);
+            axpy(-l, &self.prow[w * n..(w + 1) * n], x);
         }
         self.mult[..nc].iter_mut().for_each(|v| *v = 0.0);
         for t in 0..k {
@@ -1319,25 +1242,18 @@ pub(crate) fn cholesky_upper_to(h: &[f64], n: usize, pd_tol: f64, r: &mut [f64])
     if dmax.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return false;
     }
+    // Row-major upper R is, in memory, the column-major lower factor of Hᵀ:
+    // H's upper triangle (h[j + i n], i ≥ j) goes into that layout and the
+    // shared kernel factors it, the same sums in the same order.
     for j in 0..n {
-        let mut s = h[j + j * n];
-        for k in 0..j {
-            s -= r[k * n + j] * r[k * n + j];
-        }
-        if s <= pd_tol * dmax {
-            return false;
-        }
-        let rjj = s.sqrt();
-        r[j * n + j] = rjj;
-        for i in j + 1..n {
-            let mut s = h[j + i * n];
-            for k in 0..j {
-                s -= r[k * n + j] * r[k * n + i];
-            }
-            r[j * n + i] = s / rjj;
+        for i in j..n {
+            r[j * n + i] = h[j + i * n];
         }
     }
-    true
+    let tol = pd_tol * dmax;
+    // Refuses exactly the pivots `s <= tol` (a NaN one passes, as it always
+    // has; a validated H is finite).
+    cholesky_in_place(r, n, |d| d > tol || d.is_nan())
 }
 
 impl QpBackend for QpSolver {

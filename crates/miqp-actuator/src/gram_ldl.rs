@@ -4,7 +4,7 @@
 //! Storage is fixed at construction: `L` row-major with stride `cap`, unit
 //! diagonal implied.
 
-use crate::blas1::{axpy, dot};
+use dense_kernels::{axpy, dot_serial_tail};
 
 #[derive(Debug, Clone)]
 pub(crate) struct GramLdl {
@@ -114,14 +114,14 @@ impl GramLdl {
         // L y = rhs by rows, then D, then Lᵀ y = · by rows of L (as axpys)
         for i in 1..k {
             let (done, rest) = y.split_at_mut(i);
-            rest[0] -= dot(&self.l[i * c..i * c + i], done);
+            rest[0] -= dot_serial_tail(&self.l[i * c..i * c + i], done);
         }
         for (yi, di) in y.iter_mut().zip(&self.d[..k]) {
             *yi /= di;
         }
         for j in (1..k).rev() {
             let (head, tail) = y.split_at_mut(j);
-            axpy(head, -tail[0], &self.l[j * c..j * c + j]);
+            axpy(-tail[0], &self.l[j * c..j * c + j], head);
         }
     }
 

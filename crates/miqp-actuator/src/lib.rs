@@ -73,12 +73,12 @@
 mod actuator;
 mod backlash_mld;
 mod backlash_modes;
-mod blas1;
 mod branch_and_bound;
 mod clarabel_backend;
 mod dual_active_set;
 mod gram_ldl;
 mod qp;
+mod settings;
 
 pub use actuator::{
     amplitude_rate_rows_to, Actuator, ActuatorError, Backlash, RateLimit, Saturation,
@@ -89,5 +89,6 @@ pub use backlash_modes::{
 };
 pub use branch_and_bound::{MiqpError, MiqpSettings, MiqpSolver, MiqpStatus, MAX_BINARIES};
 pub use clarabel_backend::{ClarabelQp, ClarabelSettings};
-pub use dual_active_set::{QpSettings, QpSolver};
+pub use dual_active_set::QpSolver;
 pub use qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
+pub use settings::QpSettings;

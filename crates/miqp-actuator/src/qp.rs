@@ -1,5 +1,6 @@
-//! The dense convex QP: problem view, settings, statuses, errors and the
-//! backend trait shared by the dual active-set solver and Clarabel.
+//! The dense convex QP: problem view, statuses, errors and the backend trait
+//! shared by the dual active-set solver and Clarabel (the solver's settings
+//! are beside them in `settings.rs`).
 //!
 //! ```text
 //! minimise    ½ xᵀ H x + fᵀ x
@@ -165,7 +166,7 @@ impl<'a> QpProblem<'a> {
         let n = self.n();
         let cols = self.h[..n * n].chunks_exact(n);
         cols.zip(x).zip(self.f).fold(0.0, |q, ((hj, xj), fj)| {
-            q + xj * (0.5 * crate::blas1::dot(hj, &x[..n]) + fj)
+            q + xj * (0.5 * dense_kernels::dot_serial_tail(hj, &x[..n]) + fj)
         })
     }
 
