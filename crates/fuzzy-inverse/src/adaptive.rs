@@ -539,6 +539,7 @@ impl AdaptiveInverse {
         &self.antecedents
     }
 
+    /// The settings it was built with.
     pub fn settings(&self) -> &AdaptiveSettings {
         &self.settings
     }

@@ -15,16 +15,30 @@ use core::fmt;
 #[non_exhaustive]
 pub enum Error {
     /// A slice had the wrong length (one value per fuzzy set is expected).
-    LengthMismatch { expected: usize, found: usize },
+    LengthMismatch {
+        /// The length required.
+        expected: usize,
+        /// The length given.
+        found: usize,
+    },
     /// Consequent `index` is NaN or infinite.
-    NonFiniteConsequent { index: usize },
+    NonFiniteConsequent {
+        /// Position of the consequent.
+        index: usize,
+    },
     /// Weight `index` of a weighted refresh is not finite and positive.
-    BadWeight { index: usize },
+    BadWeight {
+        /// Position of the weight.
+        index: usize,
+    },
     /// An input of a per-sample call (`v`, `u`, the previous input or the
     /// forward model's value) is NaN or infinite.
     NonFiniteInput,
     /// A setting is out of its documented range.
-    InvalidSetting { name: &'static str },
+    InvalidSetting {
+        /// The setting's field name.
+        name: &'static str,
+    },
 }
 
 impl fmt::Display for Error {

@@ -107,7 +107,10 @@ impl InverseSettings {
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inversion {
+    /// The input `u` found.
     pub u: f64,
+    /// Whether the target was outside the reachable range and `u` is the
+    /// nearest end.
     pub clipped: bool,
 }
 
@@ -447,6 +450,7 @@ impl ExactInverse {
         &self.partition
     }
 
+    /// The settings it was built with.
     pub fn settings(&self) -> &InverseSettings {
         &self.settings
     }

@@ -36,6 +36,8 @@
 //! [`ExactInverse::local_gain`] gives `K(u) = f'(u)` of the inverted model,
 //! with `|K| ≥ K_min` ([`InverseSettings::min_gain_fraction`],
 //! [`InverseSettings::min_gain_abs`]) so a rate limit never maps to `Δv = 0`.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 //!
 //! # Adaptive inverse (4.6.1.3, Fig 4.12–4.13)

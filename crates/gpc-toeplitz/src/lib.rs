@@ -16,6 +16,7 @@
 //!   (4.59–4.66) in the v-domain of the Hammerstein model (4.81–4.86);
 //! - [`ReferenceFilter`]: `w(k) = p w(k−1) + (1−p) r(k)` (section 4.4.1).
 #![allow(non_snake_case)]
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 mod cholesky;

@@ -60,6 +60,7 @@ impl Default for BatchSettings {
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct BatchFit {
+    /// Model orders and dead time fitted.
     pub structure: Structure,
     /// The cores of the fuzzy sets used.
     pub cores: Vec<f64>,
@@ -73,10 +74,15 @@ pub struct BatchFit {
     pub samples: usize,
     /// The projected estimate `[a; b ⊗ d]`.
     pub theta_constrained: Vec<f64>,
+    /// Output coefficients `a_1 … a_na`.
     pub a: Vec<f64>,
+    /// Input coefficients `b_1 … b_nb`, `Σb = 1 − Σa` (3.15).
     pub b: Vec<f64>,
+    /// Consequents `d_1 … d_N` at the cores (3.27).
     pub d: Vec<f64>,
+    /// How the projection onto the FH structure ended.
     pub projection: ProjectionStatus,
+    /// Whether the unity gain could be imposed.
     pub gain: UnityGain,
 }
 

@@ -29,7 +29,10 @@ pub enum BiasCompensation {
     /// Bias-compensated least squares, σ² estimated from the residuals.
     EstimatedNoise,
     /// Bias-compensated least squares with a known noise standard deviation.
-    KnownNoise { std: f64 },
+    KnownNoise {
+        /// The noise standard deviation σ.
+        std: f64,
+    },
 }
 
 /// Outcome of the compensation in one update.
@@ -39,13 +42,17 @@ pub enum BiasCompensation {
 /// assert_ne!(BiasStatus::Off, BiasStatus::Fallback);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum BiasStatus {
     /// Compensation is switched off.
     Off,
     /// Too few samples (weighted count below `4 n`) to estimate σ²; θ_LS used.
     Waiting,
     /// Compensated; `noise_variance` is the σ² used.
-    Compensated { noise_variance: f64 },
+    Compensated {
+        /// σ².
+        noise_variance: f64,
+    },
     /// The fixed point did not converge (σ² N P_aa not contracting); θ_LS used.
     Fallback,
 }

@@ -69,6 +69,7 @@ impl Default for DeadTimeSettings {
 }
 
 impl DeadTimeSettings {
+    /// Checks every field's range.
     pub fn validate(&self) -> Result<(), Error> {
         if self.nd_min > self.nd_max {
             return Err(Error::EmptyDeadTimeRange {

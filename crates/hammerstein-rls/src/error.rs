@@ -11,31 +11,62 @@ use core::fmt;
 /// assert!(matches!(Rls::new(3, bad), Err(Error::ForgettingOutOfRange { .. })));
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Error {
     /// The forgetting factor (or a bound of the variable one) is outside [0.9, 1].
-    ForgettingOutOfRange { lambda: f64 },
+    ForgettingOutOfRange {
+        /// The value given.
+        lambda: f64,
+    },
     /// The initial covariance `p0` is not a finite positive number.
-    NonPositiveP0 { p0: f64 },
+    NonPositiveP0 {
+        /// The value given.
+        p0: f64,
+    },
     /// A setting is out of its documented range.
-    InvalidSetting { name: &'static str },
+    InvalidSetting {
+        /// The setting's name.
+        name: &'static str,
+    },
     /// `na`, `nb` (or the parameter count) is zero.
-    ZeroOrder { name: &'static str },
+    ZeroOrder {
+        /// The order's name.
+        name: &'static str,
+    },
     /// The fuzzy partition could not be built from the given cores.
     InvalidCores(ts_fuzzy::Error),
     /// Two objects that must share the same cores do not.
     InconsistentCores,
     /// A sample (`u` or `y`) is NaN or infinite; the estimator is unchanged.
-    NonFinite { name: &'static str, index: usize },
+    NonFinite {
+        /// Which sample or slice.
+        name: &'static str,
+        /// Position in it (0 for a scalar).
+        index: usize,
+    },
     /// A slice had the wrong length.
     LengthMismatch {
+        /// Which slice.
         name: &'static str,
+        /// The length required.
         expected: usize,
+        /// The length given.
         found: usize,
     },
     /// The dead-time range is empty (`nd_min > nd_max`).
-    EmptyDeadTimeRange { nd_min: usize, nd_max: usize },
+    EmptyDeadTimeRange {
+        /// The smallest dead time asked for.
+        nd_min: usize,
+        /// The largest dead time asked for.
+        nd_max: usize,
+    },
     /// The record is too short for the model structure.
-    NotEnoughData { needed: usize, found: usize },
+    NotEnoughData {
+        /// Samples needed.
+        needed: usize,
+        /// Samples given.
+        found: usize,
+    },
     /// The update overflowed (samples of absurd magnitude); the estimator is unchanged.
     Overflow,
 }
@@ -70,7 +101,14 @@ impl fmt::Display for Error {
     }
 }
 
-impl std::error::Error for Error {}
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Error::InvalidCores(e) => Some(e),
+            _ => None,
+        }
+    }
+}
 
 impl From<ts_fuzzy::Error> for Error {
     fn from(e: ts_fuzzy::Error) -> Self {

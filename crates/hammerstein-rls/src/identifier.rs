@@ -84,6 +84,7 @@ impl Default for IdentifierSettings {
 }
 
 impl IdentifierSettings {
+    /// Checks every field's range.
     pub fn validate(&self) -> Result<(), Error> {
         self.rls.validate()?;
         self.projection.validate()?;
@@ -110,6 +111,7 @@ impl IdentifierSettings {
 /// assert_ne!(UnityGain::Normalised, UnityGain::Held);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum UnityGain {
     /// `a, b, d` were extracted at unity gain from this update.
     Normalised,
@@ -128,8 +130,12 @@ pub struct UpdateReport {
     pub prior_error: Option<f64>,
     /// The forgetting factor used.
     pub lambda: f64,
+    /// How the projection onto the FH structure ended; `None` without a
+    /// regression.
     pub projection: Option<ProjectionStatus>,
+    /// What the bias compensation did.
     pub bias: BiasStatus,
+    /// Whether the unity gain could be imposed.
     pub gain: UnityGain,
 }
 
@@ -246,14 +252,17 @@ impl FhIdentifier {
         FhIdentifier::new(partition, structure, settings)
     }
 
+    /// The fuzzy partition of the input.
     pub fn partition(&self) -> &Partition {
         &self.partition
     }
 
+    /// Model orders and dead time.
     pub fn structure(&self) -> Structure {
         self.structure
     }
 
+    /// The settings it was built with.
     pub fn settings(&self) -> &IdentifierSettings {
         &self.settings
     }

@@ -16,7 +16,8 @@
 //! - [`Identifier`]: what the two have in common, the interface the
 //!   controller learns through.
 //! - [`batch_fit`]: batch least squares (QR) from a record, to start warm.
-
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
 // The kernels index like the equations they implement (θ_{j,s}, U_ij).
 #![allow(clippy::needless_range_loop)]
 

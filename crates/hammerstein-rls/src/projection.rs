@@ -77,6 +77,7 @@ impl Default for ProjectionSettings {
 }
 
 impl ProjectionSettings {
+    /// Checks every field's range.
     pub fn validate(&self) -> Result<(), Error> {
         if self.max_iterations == 0 {
             return Err(Error::InvalidSetting {
@@ -97,20 +98,33 @@ impl ProjectionSettings {
 /// assert!(ProjectionStatus::Converged { iterations: 2 }.is_converged());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum ProjectionStatus {
     /// The Newton step, or the decrease it predicts, fell below the tolerance.
-    Converged { iterations: usize },
+    Converged {
+        /// Newton iterations taken.
+        iterations: usize,
+    },
     /// The cap was reached; the iterate is the best found (never worse than the start).
-    MaxIterations { iterations: usize, last_step: f64 },
+    MaxIterations {
+        /// Newton iterations taken.
+        iterations: usize,
+        /// Length of the last (damped) Newton step.
+        last_step: f64,
+    },
     /// No decrease along a Newton step above the tolerance, even
     /// after halving it 30 times; the iterate is the best found.
-    Stalled { iterations: usize },
+    Stalled {
+        /// Newton iterations taken.
+        iterations: usize,
+    },
     /// The linearised problem was singular (e.g. `b = 0` or `d = 0`); the
     /// iterate is the starting point.
     Degenerate,
 }
 
 impl ProjectionStatus {
+    /// Whether the status is [`ProjectionStatus::Converged`].
     pub fn is_converged(&self) -> bool {
         matches!(self, ProjectionStatus::Converged { .. })
     }

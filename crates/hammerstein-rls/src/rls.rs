@@ -28,7 +28,10 @@ pub enum CovarianceBound {
     /// would scale all of them down together). Since `λ_max(P) ≤ tr P`, all
     /// eigenvalues are bounded by `n · p_max`, and the congruence keeps `P`
     /// positive definite.
-    Diagonal { p_max: f64 },
+    Diagonal {
+        /// The bound on each diagonal entry of `P`.
+        p_max: f64,
+    },
 }
 
 /// A forgetting factor that rises toward `lambda_max` while the prediction
@@ -260,6 +263,7 @@ impl Rls {
         self.n == 0
     }
 
+    /// The settings it was built with.
     pub fn settings(&self) -> &RlsSettings {
         &self.settings
     }

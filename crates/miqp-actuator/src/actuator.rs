@@ -10,6 +10,7 @@ use std::fmt;
 /// assert_eq!(Saturation::new(1.0, 0.0).unwrap_err(), ActuatorError::Limits);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum ActuatorError {
     /// `u_min < u_max` must hold, both finite.
     Limits,

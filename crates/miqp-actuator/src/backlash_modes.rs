@@ -129,6 +129,7 @@ impl Mode {
 /// );
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum ModesError {
     /// `hc` must be in `1 ..= MAX_MODE_MOVES`.
     Horizon {
@@ -196,6 +197,7 @@ impl std::error::Error for ModesError {}
 /// assert!(ModeStatus::Optimal.is_optimal() && !ModeStatus::Infeasible.is_optimal());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum ModeStatus {
     /// The minimum over all mode sequences, proven (every leaf solved, empty
     /// or bounded below by the result).

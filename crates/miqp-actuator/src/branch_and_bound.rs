@@ -190,7 +190,14 @@ impl fmt::Display for MiqpError {
     }
 }
 
-impl std::error::Error for MiqpError {}
+impl std::error::Error for MiqpError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            MiqpError::Qp(e) => Some(e),
+            _ => None,
+        }
+    }
+}
 
 impl From<QpError> for MiqpError {
     fn from(e: QpError) -> Self {

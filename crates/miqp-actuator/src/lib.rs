@@ -66,6 +66,8 @@
 //! (the generic branch-and-bound on the backlash MIQP of `hc = 2`) and
 //! `cargo bench -p miqp-actuator --bench backlash_modes -- --warm-up-time 1 --measurement-time 3`
 //! (the same instances by [`BacklashModes`], against [`MiqpSolver`]).
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
 #![allow(non_snake_case)]
 // Index loops mirror the subscripts of the factorisation formulas.
 #![allow(clippy::needless_range_loop)]

@@ -15,28 +15,62 @@ use core::fmt;
 #[non_exhaustive]
 pub enum Error {
     /// A partition needs at least two fuzzy sets.
-    TooFewSets { found: usize },
+    TooFewSets {
+        /// The number of sets given.
+        found: usize,
+    },
     /// The value at `index` is NaN or infinite.
-    NonFinite { index: usize },
+    NonFinite {
+        /// Position of the value.
+        index: usize,
+    },
     /// `cores[index]` is not strictly greater than `cores[index - 1]`.
-    NotIncreasing { index: usize },
+    NotIncreasing {
+        /// Position of the core.
+        index: usize,
+    },
     /// `cores[index] - cores[index - 1]` overflows to infinity.
-    SpanOverflow { index: usize },
+    SpanOverflow {
+        /// Position of the core.
+        index: usize,
+    },
     /// `cores[index] - cores[index - 1]` is so small (subnormal) that its
     /// reciprocal overflows.
-    TooNarrow { index: usize },
+    TooNarrow {
+        /// Position of the core.
+        index: usize,
+    },
     /// A slice had the wrong length.
-    LengthMismatch { expected: usize, found: usize },
+    LengthMismatch {
+        /// The length required.
+        expected: usize,
+        /// The length given.
+        found: usize,
+    },
     /// `weights[index]` is not a finite positive number.
-    BadWeight { index: usize },
+    BadWeight {
+        /// Position of the weight.
+        index: usize,
+    },
     /// Input `index` of an evaluation is NaN (checked API only).
-    NanInput { index: usize },
+    NanInput {
+        /// Position of the input.
+        index: usize,
+    },
     /// Input `index` does not exist (the model has `inputs` of that kind) or
     /// is named twice.
-    BadInputIndex { index: usize, inputs: usize },
+    BadInputIndex {
+        /// The input index named.
+        index: usize,
+        /// How many inputs of that kind the model has.
+        inputs: usize,
+    },
     /// A grid model over more than [`crate::MAX_ANTECEDENTS`] antecedent
     /// inputs (it would have `2^found` active rules per point).
-    TooManyInputs { found: usize },
+    TooManyInputs {
+        /// The number of antecedent inputs given.
+        found: usize,
+    },
     /// The grid has more rules than `usize` can count.
     TooManyRules,
     /// A conversion needed a model of a different shape (for example a

@@ -32,6 +32,8 @@
 //! assert_eq!(f.eval(1.0), (0.9f64).exp());
 //! assert!(f.slope(0.5) > 0.0);
 //! ```
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 mod error;
 mod grid;

@@ -48,7 +48,9 @@ pub fn knot_segment(knots: &[f64], x: f64) -> usize {
 /// finite point, and are NaN for a NaN point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Membership {
+    /// The first of the two sets that may be non-zero.
     pub index: usize,
+    /// `[μ_index, μ_{index+1}]`.
     pub weights: [f64; 2],
 }
 
