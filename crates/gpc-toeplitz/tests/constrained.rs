@@ -4,9 +4,9 @@
 //! written QP, with the unconstrained law when nothing binds, and warm start
 //! equal to cold start.
 
-mod common;
+mod support;
 
-use common::a_from_poles;
+use support::a_from_poles;
 use gpc_toeplitz::{
     Gpc, GpcSettings, Horizons, Limits, ModelDims, MoveOutcome, Past, QpStatus, Reference,
 };

@@ -3,9 +3,9 @@
 //! free response (a recursion past the head rows) against the products
 //! with P and Q.
 
-mod common;
+mod support;
 
-use common::{a_from_poles, close, Record};
+use support::{a_from_poles, close, Record};
 use gpc_toeplitz::{DiophantinePredictor, Horizons, ModelDims, Prediction};
 use proptest::prelude::*;
 

@@ -1,4 +1,4 @@
-//! Shared helpers of the integration tests (included with `mod common;`).
+//! Shared helpers of the integration tests (included with `mod support;`).
 #![allow(dead_code)]
 
 /// Polynomial coefficients `a` of `A = Π (1 − pᵢ q⁻¹) = 1 − Σ aᵢ q⁻ⁱ`.
