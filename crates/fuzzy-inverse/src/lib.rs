@@ -89,7 +89,13 @@
 //! beside its core, and how often that happens depends on the demand and
 //! on where `u` lands, not on the law. Each change removes a way in which
 //! one set's lack of data held up the whole inverse (measured over demand
-//! seeds 1–50 in `tests/adaptive.rs`):
+//! seeds 1–50 in `tests/adaptive.rs`). The figures of the present law,
+//! and of the lagging −20 % jump without re-anchoring (124–670), are
+//! printed by `cargo test -p fuzzy-inverse --test adaptive -- --nocapture`;
+//! the others describe the laws that were replaced (the +20 % case without
+//! re-anchoring, `τ > 0`, projecting `θ` itself, `p0 = 100`, the unordered
+//! cold start) and were measured once on that code: no command of this
+//! tree reruns them.
 //!
 //! - *Re-anchoring.* What RLS learned for set `j` is the residual
 //!   `θ_j − c_j` of the pairs against the antecedent model with the core
