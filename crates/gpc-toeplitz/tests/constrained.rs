@@ -6,13 +6,13 @@
 
 mod support;
 
-use support::a_from_poles;
 use gpc_toeplitz::{
     Gpc, GpcSettings, Horizons, Limits, ModelDims, MoveOutcome, Past, QpStatus, Reference,
 };
 use miqp_actuator::{ClarabelQp, ClarabelSettings, QpBackend, QpProblem, WarmStart};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
+use support::a_from_poles;
 
 #[derive(Debug, Clone)]
 struct Case {

@@ -5,9 +5,9 @@
 
 mod support;
 
-use support::{a_from_poles, close, Record};
 use gpc_toeplitz::{DiophantinePredictor, Horizons, ModelDims, Prediction};
 use proptest::prelude::*;
+use support::{a_from_poles, close, Record};
 
 fn model() -> impl Strategy<Value = (Vec<f64>, Vec<f64>, usize)> {
     (
