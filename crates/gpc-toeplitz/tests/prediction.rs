@@ -3,11 +3,11 @@
 //! free response (a recursion past the head rows) against the products
 //! with P and Q.
 
-mod common;
+mod support;
 
-use common::{a_from_poles, close, Record};
 use gpc_toeplitz::{DiophantinePredictor, Horizons, ModelDims, Prediction};
 use proptest::prelude::*;
+use support::{a_from_poles, close, Record};
 
 fn model() -> impl Strategy<Value = (Vec<f64>, Vec<f64>, usize)> {
     (

@@ -32,8 +32,9 @@
 //! processed node opens at most one more than it closes), so a solve
 //! allocates nothing.
 
-use crate::dual_active_set::{QpSettings, QpSolver, RhsChange};
+use crate::dual_active_set::{QpSolver, RhsChange};
 use crate::qp::{capacity, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
+use crate::settings::QpSettings;
 use std::fmt;
 use std::time::{Duration, Instant};
 
@@ -189,7 +190,14 @@ impl fmt::Display for MiqpError {
     }
 }
 
-impl std::error::Error for MiqpError {}
+impl std::error::Error for MiqpError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            MiqpError::Qp(e) => Some(e),
+            _ => None,
+        }
+    }
+}
 
 impl From<QpError> for MiqpError {
     fn from(e: QpError) -> Self {

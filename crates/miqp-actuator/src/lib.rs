@@ -66,6 +66,8 @@
 //! (the generic branch-and-bound on the backlash MIQP of `hc = 2`) and
 //! `cargo bench -p miqp-actuator --bench backlash_modes -- --warm-up-time 1 --measurement-time 3`
 //! (the same instances by [`BacklashModes`], against [`MiqpSolver`]).
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
 #![allow(non_snake_case)]
 // Index loops mirror the subscripts of the factorisation formulas.
 #![allow(clippy::needless_range_loop)]
@@ -73,12 +75,12 @@
 mod actuator;
 mod backlash_mld;
 mod backlash_modes;
-mod blas1;
 mod branch_and_bound;
 mod clarabel_backend;
 mod dual_active_set;
 mod gram_ldl;
 mod qp;
+mod settings;
 
 pub use actuator::{
     amplitude_rate_rows_to, Actuator, ActuatorError, Backlash, RateLimit, Saturation,
@@ -89,5 +91,6 @@ pub use backlash_modes::{
 };
 pub use branch_and_bound::{MiqpError, MiqpSettings, MiqpSolver, MiqpStatus, MAX_BINARIES};
 pub use clarabel_backend::{ClarabelQp, ClarabelSettings};
-pub use dual_active_set::{QpSettings, QpSolver};
+pub use dual_active_set::QpSolver;
 pub use qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
+pub use settings::QpSettings;
