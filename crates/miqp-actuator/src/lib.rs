@@ -75,6 +75,7 @@ mod backlash_mld;
 mod backlash_modes;
 mod blas1;
 mod branch_and_bound;
+#[cfg(feature = "clarabel")]
 mod clarabel_backend;
 mod dual_active_set;
 mod gram_ldl;
@@ -88,6 +89,7 @@ pub use backlash_modes::{
     BacklashModes, Mode, ModeProblem, ModeStatus, ModesError, MAX_MODE_MOVES,
 };
 pub use branch_and_bound::{MiqpError, MiqpSettings, MiqpSolver, MiqpStatus, MAX_BINARIES};
+#[cfg(feature = "clarabel")]
 pub use clarabel_backend::{ClarabelQp, ClarabelSettings};
 pub use dual_active_set::{QpSettings, QpSolver};
 pub use qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
