@@ -15,7 +15,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use fhgpc_sim::plot::{colour, figure, Panel, Series, Stroke};
+use fhgpc_sim::plot::{colour, figure, Panel, RGBColor, Series, Stroke};
 use fhgpc_sim::{
     chapter5, reference_controllers, run, ControllerEntry, FhgpcLoop, Metrics, Scenario, Trace,
 };
@@ -32,12 +32,12 @@ fn controllers() -> Vec<ControllerEntry> {
 }
 
 /// Colour of set points and true values, and of limits.
-const TRUTH: &str = "#000000";
-const BOUND: &str = "#888888";
+const TRUTH: RGBColor = RGBColor(0, 0, 0);
+const BOUND: RGBColor = RGBColor(0x88, 0x88, 0x88);
 
 /// One controller's model over a run, as plot columns.
 struct ModelHistory<'a> {
-    colour: &'static str,
+    colour: RGBColor,
     outcome: &'a Outcome,
     /// `d[j][k]`: consequent j at sample k.
     d: Vec<Vec<f64>>,
@@ -358,7 +358,7 @@ fn write_plots(dir: &Path, scenario: &Scenario, outcomes: &[Outcome]) -> std::io
     }
     std::fs::write(
         dir.join(format!("{name}_output.svg")),
-        figure(&format!("{name}: output"), &[output, error]),
+        figure(&format!("{name}: output"), &[output, error]).map_err(std::io::Error::other)?,
     )?;
 
     let mut u = Panel::new("command u", "t (s)", "u");
@@ -391,7 +391,7 @@ fn write_plots(dir: &Path, scenario: &Scenario, outcomes: &[Outcome]) -> std::io
     }
     std::fs::write(
         dir.join(format!("{name}_inputs.svg")),
-        figure(&format!("{name}: inputs"), &[u, v, dv]),
+        figure(&format!("{name}: inputs"), &[u, v, dv]).map_err(std::io::Error::other)?,
     )?;
 
     // The true f at the cores over time (the ORACLE's consequents are the truth).
@@ -447,11 +447,11 @@ fn write_plots(dir: &Path, scenario: &Scenario, outcomes: &[Outcome]) -> std::io
     {
         if !a1.is_empty() {
             pole.series
-                .push(Series::new(&o.controller, t, a1, Stroke::Solid).coloured(tint));
+                .push(Series::new(&o.controller, t, a1, Stroke::Solid).coloured(*tint));
         }
         if let Some(log) = &o.trace.model {
             dead.series
-                .push(Series::new(&o.controller, t, &log.nd, Stroke::Solid).coloured(tint));
+                .push(Series::new(&o.controller, t, &log.nd, Stroke::Solid).coloured(*tint));
         }
         if o.controller == "ORACLE" || d.is_empty() {
             continue;
@@ -490,6 +490,6 @@ fn write_plots(dir: &Path, scenario: &Scenario, outcomes: &[Outcome]) -> std::io
     panels.push(dead);
     std::fs::write(
         dir.join(format!("{name}_model.svg")),
-        figure(&format!("{name}: identified model"), &panels),
+        figure(&format!("{name}: identified model"), &panels).map_err(std::io::Error::other)?,
     )
 }

@@ -1,17 +1,29 @@
-//! Hand-written SVG line charts for the main job (no plotting crate).
+//! SVG line charts for the main job, drawn by `plotters`' SVG backend: this
+//! module only lays out panels, breaks lines at NaN and thins long series.
 
-use std::fmt::Write;
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+pub use plotters::style::RGBColor;
 
-/// Plot area of one panel in SVG user units.
-const WIDTH: f64 = 900.0;
-const PANEL_HEIGHT: f64 = 220.0;
-const MARGIN_LEFT: f64 = 70.0;
-const MARGIN_RIGHT: f64 = 170.0;
-const MARGIN_TOP: f64 = 30.0;
-const MARGIN_BOTTOM: f64 = 45.0;
+/// Size of the figure and of one panel in SVG user units.
+const WIDTH: u32 = 900;
+const PANEL_HEIGHT: u32 = 220;
+/// Room for the legend right of each chart, and for the axes' labels.
+const LEGEND_WIDTH: u32 = 150;
+const X_LABEL_AREA: u32 = 40;
+const Y_LABEL_AREA: u32 = 65;
+const GREY: RGBColor = RGBColor(0x88, 0x88, 0x88);
 /// Colour cycle (Tableau 10), one per series in order.
-const PALETTE: [&str; 8] = [
-    "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0xff, 0x7f, 0x0e),
+    RGBColor(0x94, 0x67, 0xbd),
+    RGBColor(0x8c, 0x56, 0x4b),
+    RGBColor(0xe3, 0x77, 0xc2),
+    RGBColor(0x17, 0xbe, 0xcf),
 ];
 
 /// The `i`-th colour of the palette (it repeats after eight), to pair
@@ -20,7 +32,7 @@ const PALETTE: [&str; 8] = [
 /// ```
 /// assert_eq!(fhgpc_sim::plot::colour(0), fhgpc_sim::plot::colour(8));
 /// ```
-pub fn colour(i: usize) -> &'static str {
+pub fn colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
@@ -55,7 +67,7 @@ pub struct Series<'a> {
     /// Line style.
     pub stroke: Stroke,
     /// Colour (`None`: the next of the palette).
-    pub colour: Option<&'static str>,
+    pub colour: Option<RGBColor>,
 }
 
 impl<'a> Series<'a> {
@@ -71,7 +83,7 @@ impl<'a> Series<'a> {
     }
 
     /// The same series in a given colour.
-    pub fn coloured(mut self, colour: &'static str) -> Self {
+    pub fn coloured(mut self, colour: RGBColor) -> Self {
         self.colour = Some(colour);
         self
     }
@@ -132,26 +144,6 @@ fn range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     Some((lo - pad, hi + pad))
 }
 
-/// About five round tick values over `[lo, hi]` (steps 1, 2, 5 × 10ⁿ).
-fn ticks(lo: f64, hi: f64) -> Vec<f64> {
-    let raw = (hi - lo) / 5.0;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
-    (first..=last).map(|i| i as f64 * step).collect()
-}
-
-fn escape(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
 /// Indices to draw of a long series: per column of the plot the first,
 /// lowest, highest and last point, in order, so spikes survive.
 fn decimate(x: &[f64], y: &[f64], x0: f64, x1: f64, columns: usize) -> Vec<usize> {
@@ -189,43 +181,47 @@ fn decimate(x: &[f64], y: &[f64], x0: f64, x1: f64, columns: usize) -> Vec<usize
     keep
 }
 
-/// An SVG document of the panels stacked vertically under a title.
+/// An SVG document of the panels stacked vertically under a title, drawn by
+/// `plotters`' SVG backend. An error is one of `plotters`' drawing errors
+/// (none is expected when drawing into a `String`).
 ///
 /// ```
 /// use fhgpc_sim::plot::{figure, Panel, Series, Stroke};
-/// let t = [0.0, 1.0, 2.0];
-/// let y = [0.0, f64::NAN, 1.0];
+/// let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+/// let y = [0.0, 1.0, f64::NAN, 1.0, 2.0];
 /// let mut p = Panel::new("output", "t (s)", "y");
 /// p.series.push(Series::new("y", &t, &y, Stroke::Solid));
-/// let svg = figure("demo", &[p]);
-/// assert!(svg.starts_with("<svg") && svg.ends_with("</svg>\n"));
-/// assert_eq!(svg.matches("<path").count(), 1);
+/// let svg = figure("demo", &[p]).unwrap();
+/// assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+/// // The NaN breaks the line in two, each drawn 1 wide in the palette's
+/// // first colour (its legend is 2 wide).
+/// assert_eq!(svg.matches(r##"stroke="#1F77B4" stroke-width="1""##).count(), 2);
 /// ```
-pub fn figure(title: &str, panels: &[Panel<'_>]) -> String {
-    let height = 40.0 + PANEL_HEIGHT * panels.len() as f64;
-    let mut s = String::new();
-    // Writing into a String cannot fail.
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{height}" viewBox="0 0 {WIDTH} {height}" font-family="sans-serif" font-size="11">"#
-    );
-    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="22" font-size="15" text-anchor="middle">{}</text>"#,
-        WIDTH / 2.0,
-        escape(title)
-    );
-    for (i, panel) in panels.iter().enumerate() {
-        draw_panel(&mut s, panel, 40.0 + PANEL_HEIGHT * i as f64);
+pub fn figure(title: &str, panels: &[Panel<'_>]) -> Result<String, String> {
+    let height = 40 + PANEL_HEIGHT * panels.len() as u32;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let root = root
+            .titled(title, ("sans-serif", 15))
+            .map_err(|e| e.to_string())?;
+        for (area, panel) in root
+            .split_evenly((panels.len().max(1), 1))
+            .iter()
+            .zip(panels)
+        {
+            draw_panel(area, panel).map_err(|e| e.to_string())?;
+        }
+        root.present().map_err(|e| e.to_string())?;
     }
-    s.push_str("</svg>\n");
-    s
+    Ok(svg)
 }
 
-fn draw_panel(s: &mut String, panel: &Panel<'_>, top: f64) {
-    let (left, right) = (MARGIN_LEFT, WIDTH - MARGIN_RIGHT);
-    let (y_top, y_bottom) = (top + MARGIN_TOP, top + PANEL_HEIGHT - MARGIN_BOTTOM);
+type Area<'b> = DrawingArea<SVGBackend<'b>, Shift>;
+type DrawError = DrawingAreaErrorKind<std::io::Error>;
+
+fn draw_panel(area: &Area<'_>, panel: &Panel<'_>) -> Result<(), DrawError> {
     let xs = range(panel.series.iter().flat_map(|se| se.x.iter().copied()));
     let ys = range(
         panel
@@ -234,116 +230,79 @@ fn draw_panel(s: &mut String, panel: &Panel<'_>, top: f64) {
             .flat_map(|se| se.y.iter().copied())
             .chain(panel.hlines.iter().map(|h| h.0)),
     );
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="{}" font-size="13" text-anchor="middle">{}</text>"#,
-        (left + right) / 2.0,
-        top + 18.0,
-        escape(&panel.title)
-    );
-    let _ = writeln!(
-        s,
-        r##"<rect x="{left}" y="{y_top}" width="{}" height="{}" fill="none" stroke="#444"/>"##,
-        right - left,
-        y_bottom - y_top
-    );
+    let (area, legend) = area.split_horizontally(WIDTH - LEGEND_WIDTH);
+    let mut chart = ChartBuilder::on(&area);
+    chart
+        .caption(&panel.title, ("sans-serif", 13))
+        .margin_top(4)
+        .margin_right(10)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(Y_LABEL_AREA);
     let (Some((x0, x1)), Some((y0, y1))) = (xs, ys) else {
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="{}" text-anchor="middle" fill="grey">no data</text>"#,
-            (left + right) / 2.0,
-            (y_top + y_bottom) / 2.0
-        );
-        return;
+        let mut chart = chart.build_cartesian_2d(0.0..1.0, 0.0..1.0)?;
+        chart.configure_mesh().disable_mesh().draw()?;
+        chart.draw_series(std::iter::once(Text::new(
+            "no data",
+            (0.45, 0.5),
+            ("sans-serif", 11).into_font().color(&GREY),
+        )))?;
+        return Ok(());
     };
-    let px = |x: f64| left + (x - x0) / (x1 - x0) * (right - left);
-    let py = |y: f64| y_bottom - (y - y0) / (y1 - y0) * (y_bottom - y_top);
-    for t in ticks(x0, x1) {
-        let _ = writeln!(
-            s,
-            r##"<line x1="{0:.1}" y1="{y_top}" x2="{0:.1}" y2="{y_bottom}" stroke="#ddd"/><text x="{0:.1}" y="{1}" text-anchor="middle">{2}</text>"##,
-            px(t),
-            y_bottom + 14.0,
-            t
-        );
-    }
-    for t in ticks(y0, y1) {
-        let _ = writeln!(
-            s,
-            r##"<line x1="{left}" y1="{0:.1}" x2="{right}" y2="{0:.1}" stroke="#ddd"/><text x="{1}" y="{2:.1}" text-anchor="end">{3}</text>"##,
-            py(t),
-            left - 4.0,
-            py(t) + 4.0,
-            format_tick(t)
-        );
-    }
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
-        (left + right) / 2.0,
-        y_bottom + 32.0,
-        escape(&panel.x_label)
-    );
-    let _ = writeln!(
-        s,
-        r#"<text transform="translate({},{}) rotate(-90)" text-anchor="middle">{}</text>"#,
-        left - 50.0,
-        (y_top + y_bottom) / 2.0,
-        escape(&panel.y_label)
-    );
-    let mut legend_y = y_top + 10.0;
-    let mut legend = |s: &mut String, label: &str, colour: &str, dash: &str| {
-        let _ = writeln!(
-            s,
-            r#"<line x1="{0}" y1="{1:.1}" x2="{2}" y2="{1:.1}" stroke="{colour}" stroke-width="2"{dash}/><text x="{3}" y="{4:.1}">{5}</text>"#,
-            right + 8.0,
-            legend_y,
-            right + 30.0,
-            right + 34.0,
-            legend_y + 4.0,
-            escape(label)
-        );
-        legend_y += 14.0;
-    };
-    for (value, label) in &panel.hlines {
-        let _ = writeln!(
-            s,
-            r##"<line x1="{left}" y1="{0:.2}" x2="{right}" y2="{0:.2}" stroke="#888" stroke-dasharray="6 4"/>"##,
-            py(*value)
-        );
-        legend(s, label, "#888", r#" stroke-dasharray="6 4""#);
-    }
-    for (i, se) in panel.series.iter().enumerate() {
+    let mut chart = chart.build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc(&panel.x_label)
+        .y_desc(&panel.y_label)
+        .x_labels(6)
+        .y_labels(5)
+        .x_label_formatter(&|v| format_tick(*v))
+        .y_label_formatter(&|v| format_tick(*v))
+        .light_line_style(WHITE)
+        .bold_line_style(RGBColor(0xdd, 0xdd, 0xdd))
+        .draw()?;
+    let columns = chart.plotting_area().dim_in_pixel().0 as usize;
+    let hlines = panel.hlines.iter().map(|(value, label)| {
+        let ends = vec![(x0, *value), (x1, *value)];
+        (ends, Stroke::Dashed, GREY, label.as_str())
+    });
+    let series = panel.series.iter().enumerate().map(|(i, se)| {
+        let points = decimate(se.x, se.y, x0, x1, columns)
+            .into_iter()
+            .map(|k| (se.x[k], se.y[k]))
+            .collect();
         let colour = se.colour.unwrap_or(colour(i));
-        let dash = match se.stroke {
-            Stroke::Solid => "",
-            Stroke::Dashed => r#" stroke-dasharray="5 3""#,
-        };
-        let mut d = String::new();
-        let mut pen_down = false;
-        for k in decimate(se.x, se.y, x0, x1, (right - left) as usize) {
-            let (x, y) = (se.x[k], se.y[k]);
-            if !(x.is_finite() && y.is_finite()) {
-                pen_down = false;
-                continue;
-            }
-            let _ = write!(
-                d,
-                "{}{:.1},{:.2}",
-                if pen_down { " L" } else { " M" },
-                px(x),
-                py(y)
-            );
-            pen_down = true;
+        (points, se.stroke, colour, se.label.as_str())
+    });
+    for (row, (points, stroke, colour, label)) in hlines.chain(series).enumerate() {
+        // A NaN breaks the line: one polyline per run of finite points.
+        for run in points
+            .split(|(x, y)| !(x.is_finite() && y.is_finite()))
+            .filter(|run| run.len() > 1)
+        {
+            chart.draw_series(std::iter::once(line(run.to_vec(), stroke, colour, 1)))?;
         }
-        if !d.is_empty() {
-            let _ = writeln!(
-                s,
-                r#"<path d="{}" fill="none" stroke="{colour}" stroke-width="1.2"{dash}/>"#,
-                d.trim_start()
-            );
-        }
-        legend(s, &se.label, colour, dash);
+        let y = 30 + 14 * row as i32;
+        legend.draw(&line(vec![(8, y), (30, y)], stroke, colour, 2))?;
+        legend.draw(&Text::new(
+            label.to_owned(),
+            (34, y - 6),
+            ("sans-serif", 11),
+        ))?;
+    }
+    Ok(())
+}
+
+/// A line through `points` in a colour, solid or dashed.
+fn line<DB: DrawingBackend, C: Clone + 'static>(
+    points: Vec<C>,
+    stroke: Stroke,
+    colour: RGBColor,
+    width: u32,
+) -> DynElement<'static, DB, C> {
+    let style = colour.stroke_width(width);
+    match stroke {
+        Stroke::Solid => PathElement::new(points, style).into_dyn(),
+        Stroke::Dashed => DashedPathElement::new(points, 5, 3, style).into_dyn(),
     }
 }
 
@@ -363,12 +322,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn ticks_are_round_and_inside() {
-        let t = ticks(0.0, 8000.0);
-        assert_eq!(t, [0.0, 2000.0, 4000.0, 6000.0, 8000.0]);
-        let t = ticks(-0.13, 0.13);
-        assert!(t.iter().all(|v| (-0.13..=0.13).contains(v)) && t.len() >= 3);
+    fn ticks_have_no_float_noise() {
         assert_eq!(format_tick(0.1 + 0.2), "0.3");
+        assert_eq!(format_tick(-0.0), "0");
+        assert_eq!(format_tick(2000.0), "2000");
     }
 
     /// Decimation keeps the extremes of every column, so a one-sample spike
@@ -387,12 +344,14 @@ mod tests {
 
     #[test]
     fn nan_breaks_the_line_and_empty_panels_say_so() {
-        let x = [0.0, 1.0, 2.0, 3.0];
-        let y = [0.0, 1.0, f64::NAN, 1.0];
+        let x = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let y = [0.0, 1.0, f64::NAN, 1.0, 2.0, f64::NAN];
         let mut p = Panel::new("p", "x", "y");
         p.series.push(Series::new("s", &x, &y, Stroke::Solid));
-        let svg = figure("t", &[p, Panel::new("empty", "x", "y")]);
-        assert_eq!(svg.matches(" M").count() + svg.matches("d=\"M").count(), 2);
+        let svg = figure("t", &[p, Panel::new("empty", "x", "y")]).unwrap();
+        // Two runs either side of the first NaN; nothing after the last.
+        let lines = svg.matches(r##"stroke="#1F77B4" stroke-width="1""##);
+        assert_eq!(lines.count(), 2);
         assert!(svg.contains("no data"));
     }
 }
