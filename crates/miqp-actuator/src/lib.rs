@@ -76,6 +76,7 @@ mod actuator;
 mod backlash_mld;
 mod backlash_modes;
 mod branch_and_bound;
+#[cfg(feature = "clarabel")]
 mod clarabel_backend;
 mod dual_active_set;
 mod gram_ldl;
@@ -90,6 +91,7 @@ pub use backlash_modes::{
     BacklashModes, Mode, ModeProblem, ModeStatus, ModesError, MAX_MODE_MOVES,
 };
 pub use branch_and_bound::{MiqpError, MiqpSettings, MiqpSolver, MiqpStatus, MAX_BINARIES};
+#[cfg(feature = "clarabel")]
 pub use clarabel_backend::{ClarabelQp, ClarabelSettings};
 pub use dual_active_set::QpSolver;
 pub use qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
