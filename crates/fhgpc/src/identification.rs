@@ -3,8 +3,8 @@
 //! from the mirrored prior for a reverse-acting plant (supervisor rule 5).
 
 use hammerstein_rls::{
-    CovarianceBound, DeadTimeBank, DeadTimeSettings, FhIdentifier, IdentifierSettings, RlsSettings,
-    Structure, VariableForgetting,
+    CovarianceBound, DeadTimeBank, DeadTimeSettings, FhIdentifier, Identifier, IdentifierSettings,
+    RlsSettings, Structure, VariableForgetting,
 };
 use ts_fuzzy::Partition;
 
@@ -13,14 +13,15 @@ use crate::model::Prior;
 use crate::persist::Words;
 use crate::{Config, ConfigError, LoadError, Tuning};
 
-/// One identifier: a fixed dead time, or a bank over `nd ..= nd_max`.
+/// One identifier: a fixed dead time, or a bank over `nd ..= nd_max`;
+/// used through [`Identifier`], what both are.
 #[derive(Debug, Clone)]
-enum Identifier {
+enum Estimator {
     Fixed(Box<FhIdentifier>),
     Bank(Box<DeadTimeBank>),
 }
 
-impl Identifier {
+impl Estimator {
     /// Built afresh, not cloned: a clone keeps the lengths of the
     /// identifier's workspace but not their capacity.
     fn new(
@@ -34,12 +35,12 @@ impl Identifier {
                 nd_max: cfg.nd_max,
                 ..DeadTimeSettings::default()
             };
-            Identifier::Bank(Box::new(
+            Estimator::Bank(Box::new(
                 DeadTimeBank::new(partition.clone(), cfg.na, cfg.nb, settings, dt)
                     .map_err(refused("nd_max", "a valid dead-time range"))?,
             ))
         } else {
-            Identifier::Fixed(Box::new(
+            Estimator::Fixed(Box::new(
                 FhIdentifier::new(
                     partition.clone(),
                     Structure {
@@ -54,19 +55,25 @@ impl Identifier {
         })
     }
 
-    fn current(&self) -> &FhIdentifier {
+    fn get(&self) -> &dyn Identifier {
         match self {
-            Identifier::Fixed(id) => id,
-            Identifier::Bank(bank) => bank.chosen(),
+            Estimator::Fixed(id) => id.as_ref(),
+            Estimator::Bank(bank) => bank.as_ref(),
         }
     }
 
-    fn set_prior(&mut self, prior: &Prior, d: &[f64]) -> Result<(), ConfigError> {
+    fn get_mut(&mut self) -> &mut dyn Identifier {
         match self {
-            Identifier::Fixed(id) => id.set_prior(&prior.a, &prior.b, d),
-            Identifier::Bank(bank) => bank.set_prior(&prior.a, &prior.b, d),
+            Estimator::Fixed(id) => id.as_mut(),
+            Estimator::Bank(bank) => bank.as_mut(),
         }
-        .map_err(refused("prior_time_constant", "a valid prior"))
+    }
+
+    fn with_prior(mut self, prior: &Prior, d: &[f64]) -> Result<Self, ConfigError> {
+        self.get_mut()
+            .set_prior(&prior.a, &prior.b, d)
+            .map_err(refused("prior_time_constant", "a valid prior"))?;
+        Ok(self)
     }
 }
 
@@ -75,8 +82,8 @@ impl Identifier {
 /// reverse-acting plant.
 #[derive(Debug, Clone)]
 pub(crate) struct Identification {
-    id: Identifier,
-    mirrored: Option<Identifier>,
+    id: Estimator,
+    mirrored: Option<Estimator>,
 }
 
 impl Identification {
@@ -104,51 +111,41 @@ impl Identification {
             rls,
             ..IdentifierSettings::default()
         };
-        let mut id = Identifier::new(cfg, partition, settings)?;
-        id.set_prior(prior, &prior.d)?;
+        let id = Estimator::new(cfg, partition, settings)?;
         let mirrored = if tuning.probe_amplitude > 0.0 {
-            let mirror_d: Vec<f64> = prior.d.iter().rev().copied().collect();
-            let mut m = Identifier::new(cfg, partition, settings)?;
-            m.set_prior(prior, &mirror_d)?;
-            Some(m)
+            Some(Estimator::new(cfg, partition, settings)?)
         } else {
             None
         };
+        let id = id.with_prior(prior, &prior.d)?;
+        let mirror_d: Vec<f64> = prior.d.iter().rev().copied().collect();
+        let mirrored = mirrored
+            .map(|m| m.with_prior(prior, &mirror_d))
+            .transpose()?;
         Ok(Identification { id, mirrored })
     }
 
     /// The current estimate (the bank's chosen dead time).
     pub(crate) fn current(&self) -> &FhIdentifier {
-        self.id.current()
+        self.id.get().current()
     }
 
     /// Learns from `(u(k−1), y(k))`; `plant_changed` first resets the
     /// covariance to `p` (supervisor rule 4; the estimate is kept).
     pub(crate) fn learn(&mut self, u: f64, y: f64, plant_changed: bool, p: f64) {
-        // A refused sample (non-finite data cannot reach here) leaves the
-        // estimate as it was, which is what the supervisor then judges.
-        match &mut self.id {
-            Identifier::Fixed(id) => {
-                if plant_changed {
-                    let _ = id.reset_covariance(p);
-                }
-                let _ = id.update(u, y);
-            }
-            Identifier::Bank(bank) => {
-                if plant_changed {
-                    let _ = bank.reset_covariance(p);
-                }
-                let _ = bank.update(u, y);
-            }
+        // Data reaching here are finite (validated by their bits); a step
+        // the identifier still refuses leaves its estimate as it was, which
+        // is what the supervisor then judges.
+        let id = self.id.get_mut();
+        if plant_changed {
+            let _ = id.reset_covariance(p);
         }
+        let _ = id.update(u, y);
     }
 
     /// Advances the regressor without learning.
     pub(crate) fn observe(&mut self, u: f64, y: f64) {
-        let _ = match &mut self.id {
-            Identifier::Fixed(id) => id.observe(u, y),
-            Identifier::Bank(bank) => bank.observe(u, y),
-        };
+        let _ = self.id.get_mut().observe(u, y);
     }
 
     /// Rule 5's verdict "reverse acting": identification continues from the
@@ -164,17 +161,13 @@ impl Identification {
     }
 
     pub(crate) fn save(&self, w: &mut Vec<f64>) {
-        match &self.id {
-            Identifier::Fixed(id) => id.save_state(w),
-            Identifier::Bank(bank) => bank.save_state(w),
-        }
+        self.id.get().save_state(w);
     }
 
     pub(crate) fn load(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {
-        match &mut self.id {
-            Identifier::Fixed(id) => id.load_state(r.rest()),
-            Identifier::Bank(bank) => bank.load_state(r.rest()),
-        }
-        .map_err(|_| LoadError::Corrupt("saved learned state is invalid"))
+        self.id
+            .get_mut()
+            .load_state(r.rest())
+            .map_err(|_| LoadError::Corrupt("saved learned state is invalid"))
     }
 }
