@@ -30,8 +30,9 @@
 //!   warm)` per sample; results, statuses and warm starts as after `solve`.
 //! - Constraint numbering (multipliers, active set, warm start):
 //!   [`ConstraintIndex`].
-//! - [`ClarabelQp`]: the same [`QpBackend`] trait over Clarabel (interior
-//!   point), the reference in tests and a robust fallback; it allocates.
+//! - `ClarabelQp` (feature `clarabel`, off by default): the same
+//!   [`QpBackend`] trait over Clarabel (interior point), the reference in
+//!   tests; it allocates.
 //!
 //! # MIQP
 //!

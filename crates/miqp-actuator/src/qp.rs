@@ -458,7 +458,7 @@ pub enum WarmStart<'a> {
 }
 
 /// What every QP backend offers; [`crate::QpSolver`] (the dual active-set
-/// solver) and [`crate::ClarabelQp`] implement it.
+/// solver) and `ClarabelQp` (feature `clarabel`) implement it.
 ///
 /// ```
 /// use miqp_actuator::{QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart};
