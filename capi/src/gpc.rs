@@ -81,6 +81,8 @@ fn error_message(e: &Error) -> &'static str {
         Error::InvalidLimits { .. } => "limits describe an empty set",
         Error::DeadTimeTooLarge { .. } => "dead time above the capacity",
         Error::ZeroLeadingCoefficient => "a polynomial has a zero leading coefficient",
+        // An error added to gpc-toeplitz after this layer was written.
+        _ => "the input was refused",
     }
 }
 
@@ -316,6 +318,8 @@ fn gain_status(r: Result<HessianStatus, Error>) -> FhgpcStatus {
             FHGPC_STATUS_NUMERICAL,
             "H'H + lambda I is singular: the moves are 0",
         ),
+        // A status added to gpc-toeplitz after this layer was written.
+        Ok(_) => fail(FHGPC_STATUS_NUMERICAL, "the gain could not be verified"),
         Err(e) => fail(FHGPC_STATUS_INVALID_INPUT, error_message(&e)),
     }
 }
@@ -523,7 +527,9 @@ pub unsafe extern "C" fn fhgpc_gpc_move(
                             FHGPC_STATUS_INFEASIBLE,
                             "gpc_move: the hard limits conflict",
                         ),
-                        QpStatus::IterationLimit | QpStatus::NotConvex => fail(
+                        // Also a status added to miqp-actuator after this
+                        // layer was written: no verified move.
+                        _ => fail(
                             FHGPC_STATUS_NUMERICAL,
                             "gpc_move: the QP failed; previous plan shifted",
                         ),

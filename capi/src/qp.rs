@@ -228,6 +228,8 @@ fn qp_error_message(e: &QpError) -> &'static str {
         QpError::NonFinite { .. } => "a NaN or misplaced infinity in the problem",
         QpError::WarmStartIndex { .. } => "warm-start index out of range",
         QpError::InvalidSettings { .. } => "invalid solver setting",
+        // An error added to miqp-actuator after this layer was written.
+        _ => "the problem was refused",
     }
 }
 
@@ -390,6 +392,9 @@ pub unsafe extern "C" fn fhgpc_qp_solve(
                     FHGPC_STATUS_INVALID_INPUT,
                     "qp_solve: H is not positive definite",
                 ),
+                // A status added to miqp-actuator after this layer was
+                // written: nothing vouches for the point, so none is given.
+                _ => fail(FHGPC_STATUS_NUMERICAL, "qp_solve: no verified solution"),
             }
         })
     }
@@ -519,6 +524,8 @@ fn miqp_error_message(e: &MiqpError) -> &'static str {
         MiqpError::TooManyBinaries { .. } => "more than 64 binaries",
         MiqpError::Incumbent => "the incumbent has a NaN or infinite entry",
         MiqpError::InvalidSettings { .. } => "invalid solver setting",
+        // An error added to miqp-actuator after this layer was written.
+        _ => "the problem was refused",
     }
 }
 
@@ -606,6 +613,9 @@ pub unsafe extern "C" fn fhgpc_miqp_solve(
                     FHGPC_STATUS_INVALID_INPUT,
                     "miqp_solve: H is not positive definite",
                 ),
+                // A status added to miqp-actuator after this layer was
+                // written: nothing vouches for the point.
+                _ => fail(FHGPC_STATUS_NUMERICAL, "miqp_solve: no verified solution"),
             }
         })
     }

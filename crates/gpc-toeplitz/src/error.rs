@@ -19,6 +19,7 @@ use core::fmt;
 /// ));
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Error {
     /// A coefficient, weight, limit or signal was NaN or infinite where a
     /// finite number is required.

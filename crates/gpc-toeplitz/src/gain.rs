@@ -14,6 +14,7 @@ use crate::{cholesky, Error, Prediction, Reference};
 /// assert_ne!(HessianStatus::Ok, HessianStatus::SingularHessian);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum HessianStatus {
     /// Positive definite; the gain is valid.
     Ok,

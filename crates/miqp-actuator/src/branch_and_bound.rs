@@ -113,6 +113,7 @@ impl MiqpSettings {
 /// assert!(!MiqpStatus::Infeasible.has_solution());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum MiqpStatus {
     /// The incumbent is proven optimal (to the gap tolerances).
     Optimal,
@@ -144,6 +145,7 @@ impl MiqpStatus {
 /// assert_eq!(e, MiqpError::BinaryIndex { index: 3, n: 1 });
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum MiqpError {
     /// The QP data are invalid.
     Qp(QpError),

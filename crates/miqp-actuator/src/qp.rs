@@ -337,6 +337,7 @@ pub(crate) fn dim(what: &'static str, expected: usize, got: usize) -> Result<(),
 /// assert!(!QpStatus::IterationLimit.is_optimal());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum QpStatus {
     /// KKT conditions hold to the tolerances; the solution is available.
     Optimal,
@@ -366,6 +367,7 @@ impl QpStatus {
 /// assert_eq!(err, QpError::NonFinite { what: "f" });
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum QpError {
     /// A slice has the wrong length.
     Dimension {

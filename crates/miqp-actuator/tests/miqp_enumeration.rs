@@ -174,7 +174,7 @@ fn check(seed: u64, nb: usize, nc: usize, m: usize, infeasible: bool) -> Result<
         }
         MiqpStatus::Infeasible => prop_assert!(reference.is_none()),
         MiqpStatus::LimitNoSolution => prop_assert!(small.solution().is_none()),
-        MiqpStatus::NotConvex => prop_assert!(false, "not convex"),
+        other => prop_assert!(false, "unexpected status {other:?}"),
     }
     Ok(())
 }
