@@ -6,7 +6,8 @@
 #
 # FHGPC_SANITIZE=ON builds the tests with AddressSanitizer and
 # UndefinedBehaviorSanitizer (test_no_alloc, which replaces malloc, is left
-# out there: ASan owns malloc). FHGPC_PANIC_LIB names a libfhgpc built with
+# out there: ASan owns malloc; so is test_alloc_failure, which runs under an
+# address-space limit ASan cannot live with). FHGPC_PANIC_LIB names a libfhgpc built with
 # the cargo feature `test-panic`; test_panic links that variant and nothing
 # else (scripts/ctest builds it).
 cmake_minimum_required(VERSION 3.16)
@@ -36,6 +37,7 @@ file(GLOB FHGPC_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/
 list(FILTER FHGPC_TEST_SOURCES EXCLUDE REGEX "/test_panic\\.cpp$")
 if(FHGPC_SANITIZE)
   list(FILTER FHGPC_TEST_SOURCES EXCLUDE REGEX "/test_no_alloc\\.cpp$")
+  list(FILTER FHGPC_TEST_SOURCES EXCLUDE REGEX "/test_alloc_failure\\.cpp$")
 endif()
 foreach(src ${FHGPC_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)

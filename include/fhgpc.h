@@ -9,7 +9,7 @@
 #include <stdint.h>
 
 /*
- * Conventions of libfhgpc (the contract is ABI.md):
+ * Conventions of libfhgpc (the contract is docs/ABI.md):
  *
  * - Statuses: every fallible call returns FhgpcStatus; results go through
  *   out-pointers, written only on success unless a function's documentation
@@ -28,10 +28,15 @@
  * - Panics: none crosses the boundary. A caught one returns
  *   FHGPC_STATUS_INTERNAL and poisons the handle: every later call on it
  *   returns INTERNAL until it is freed.
- * - Threads: a handle must not be used by two threads at once (lock it
- *   externally to share it); different handles may be used from different
- *   threads concurrently. Handles share no mutable state (the only global is
- *   the panic hook, installed once on the first call).
+ * - Threads: a handle must not be used by two threads at once, reads
+ *   (diagnostics, model, save) included: the library takes no lock, so a
+ *   reader on another thread (HMI, OPC, a save task) needs the caller's own
+ *   exclusion. Different handles may be used from different threads
+ *   concurrently. Handles share no mutable state (the only global is the
+ *   panic hook, installed once on the first call).
+ * - Memory: constructors allocate fallibly and return
+ *   FHGPC_STATUS_OUT_OF_MEMORY instead of aborting the host; sizes have
+ *   documented caps.
  * - Real time: each function's documentation says whether it may be called
  *   from a real-time context (no allocation, bounded time); after a
  *   successful *_new, the per-sample calls allocate nothing, even when they
@@ -45,7 +50,7 @@
 /**
  * The ABI version of this header and library.
  */
-#define FHGPC_ABI_VERSION 1
+#define FHGPC_ABI_VERSION 1u
 
 /**
  * Most `a` or `b` coefficients of a GPC model (as for the controller).
@@ -54,88 +59,104 @@
 
 /**
  * The largest workspace a handle may be created for: `n_max` variables and
- * `m_max` rows each at most this (the workspace is `O((m_max + n_max)
- * n_max)` doubles).
+ * `m_max` rows each at most this. The workspace is about
+ * `4 n_max^2 + 3 (m_max + 2 n_max) n_max` doubles (some 10 GB at the cap),
+ * allocated fallibly: `OUT_OF_MEMORY` when the host cannot provide it.
  */
 #define FHGPC_QP_MAX_DIM 10000
 
 /**
  * `u` at `u_min` or `u_max`.
  */
-#define FHGPC_FLAG_SATURATED 1
+#define FHGPC_FLAG_SATURATED 1u
 
 /**
  * `|u - u_prev|` at `du_max` or `|dv|` at `dv_max`.
  */
-#define FHGPC_FLAG_RATE_LIMITED 2
+#define FHGPC_FLAG_RATE_LIMITED 2u
 
 /**
- * `y` rejected (NaN, inf, `|y| > 1e12`, BAD/UNCERTAIN); last output held.
+ * `y` or the set point not used: BAD/UNCERTAIN quality, or NaN, infinite
+ * or beyond `1e12` (in AUTO the last output held).
  */
-#define FHGPC_FLAG_MEASUREMENT_REJECT 4
+#define FHGPC_FLAG_MEASUREMENT_REJECT 4u
 
 /**
  * The optimiser failed; a fallback move was used.
  */
-#define FHGPC_FLAG_FALLBACK 8
+#define FHGPC_FLAG_FALLBACK 8u
 
 /**
  * An output limit was relaxed (slack > 0).
  */
-#define FHGPC_FLAG_OUTPUT_SOFTENED 16
+#define FHGPC_FLAG_OUTPUT_SOFTENED 16u
 
 /**
  * `v` outside the model's reachable range.
  */
-#define FHGPC_FLAG_INVERSE_CLIPPED 32
+#define FHGPC_FLAG_INVERSE_CLIPPED 32u
 
 /**
  * Learning was frozen at this sample (bad data, unknown input, too little
  * excitation, or a new model rejected by the supervisor).
  */
-#define FHGPC_FLAG_ADAPTATION_FROZEN 64
+#define FHGPC_FLAG_ADAPTATION_FROZEN 64u
 
 /**
  * The direction probe holds the input: the sign of the plant is being
  * learned (see `FhgpcTuning::probe_amplitude`).
  */
-#define FHGPC_FLAG_PROBING 128
+#define FHGPC_FLAG_PROBING 128u
+
+/**
+ * A per-call input other than `y` and the set point was rejected
+ * (`u_applied` out of range, an unknown quality or mode code): status
+ * INVALID_INPUT, the last output held, the state kept.
+ */
+#define FHGPC_FLAG_INPUT_REJECT 256u
+
+/**
+ * The backlash MIQP found no plan: `u` is the exact backlash inverse of
+ * this sample's verified GPC move (`fallback_level` 0, with
+ * `FHGPC_FLAG_FALLBACK` and status NUMERICAL).
+ */
+#define FHGPC_FLAG_BACKLASH_UNPLANNED 512u
 
 /**
  * Measurement quality: good.
  */
-#define FHGPC_QUALITY_GOOD 0
+#define FHGPC_QUALITY_GOOD 0u
 
 /**
  * Measurement quality: uncertain, treated as BAD.
  */
-#define FHGPC_QUALITY_UNCERTAIN 1
+#define FHGPC_QUALITY_UNCERTAIN 1u
 
 /**
  * Measurement quality: bad; the sample is not used.
  */
-#define FHGPC_QUALITY_BAD 2
+#define FHGPC_QUALITY_BAD 2u
 
 /**
  * The controller computes `u`.
  */
-#define FHGPC_MODE_AUTO 0
+#define FHGPC_MODE_AUTO 0u
 
 /**
  * The operator sets `u`; the controller tracks it.
  */
-#define FHGPC_MODE_MANUAL 1
+#define FHGPC_MODE_MANUAL 1u
 
 /**
  * `u` is forced from outside (cascade, interlock); tracked.
  */
-#define FHGPC_MODE_TRACK 2
+#define FHGPC_MODE_TRACK 2u
 
 /**
  * Consecutive fallback samples after which `fallback_level` becomes 3 (the
  * host should move the loop to MANUAL).
  */
-#define FHGPC_FALLBACK_MANUAL_AFTER 10
+#define FHGPC_FALLBACK_MANUAL_AFTER 10u
 
 /**
  * Largest magnitude of `y`, the set point and every finite config value.
@@ -184,7 +205,7 @@ typedef struct FhgpcQp FhgpcQp;
 typedef int32_t FhgpcStatus;
 
 /**
- * Configuration of the adaptive controller (ABI.md, fixed within ABI
+ * Configuration of the adaptive controller (docs/ABI.md, fixed within ABI
  * version 1). Set `struct_size = sizeof(FhgpcConfig)` and call
  * `fhgpc_config_default` before changing single fields.
  */
@@ -295,8 +316,10 @@ typedef struct FhgpcConfig {
  * Settings beyond `FhgpcConfig` v1 (adaptation supervisor, start-up prior,
  * optimiser limits), for `fhgpc_controller_new_ex`. Set
  * `struct_size = sizeof(FhgpcTuning)` and call `fhgpc_tuning_default` first.
- * This struct may grow in later library versions (with a new
- * `struct_size`); a caller built against this layout stays accepted.
+ * This struct grows only at its end, with a new `struct_size`; a caller
+ * built against an older, shorter layout stays accepted: the library reads
+ * its `struct_size` bytes and the fields it lacks take their defaults
+ * (docs/ABI.md, "Versioned structs").
  */
 typedef struct FhgpcTuning {
   /**
@@ -409,7 +432,9 @@ typedef struct FhgpcStepOutput {
    */
   double u;
   /**
-   * 0 none, 1 shifted previous plan, 2 hold last u, 3 request manual.
+   * 0 none (also when the backlash plan failed after a verified GPC move:
+   * `FHGPC_FLAG_BACKLASH_UNPLANNED`), 1 shifted previous plan, 2 hold
+   * last u, 3 request manual (the output is the level-2 one: last u held).
    */
   uint32_t fallback_level;
   /**
@@ -449,11 +474,13 @@ typedef struct FhgpcDiagnostics {
    */
   double u;
   /**
-   * One-step-ahead prediction made at the last step.
+   * One-step-ahead prediction made at the last step; 0 before the first
+   * step.
    */
   double y_pred;
   /**
-   * `y(k) - y_pred(k|k-1)`.
+   * `y(k) - y_pred(k|k-1)`; 0 at the first sample (no prediction yet)
+   * and before it. Every diagnostic is a finite number.
    */
   double prediction_error;
   /**
@@ -613,6 +640,12 @@ typedef struct FhgpcQpProblem {
  */
 #define FHGPC_STATUS_INTERNAL 8
 
+/**
+ * A constructor could not allocate its memory; nothing was created and
+ * `*out` is NULL (the host keeps running: allocations are fallible).
+ */
+#define FHGPC_STATUS_OUT_OF_MEMORY 9
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -647,11 +680,12 @@ FhgpcStatus fhgpc_config_default(struct FhgpcConfig *cfg);
 
 /**
  * Fills `*tuning` with the documented defaults. The caller sets
- * `tuning->struct_size = sizeof(FhgpcTuning)` first.
+ * `tuning->struct_size` first: `sizeof(FhgpcTuning)`, or the size of an
+ * older, shorter layout, of which only that many bytes are written.
  *
  * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` if `tuning` is NULL;
- * `INVALID_INPUT` if `tuning->struct_size` is not a size this library knows
- * (nothing written).
+ * `INVALID_INPUT` if `tuning->struct_size` is not the size of an
+ * `FhgpcTuning` layout (nothing written).
  *
  * Real-time safe: no allocation, constant time.
  */
@@ -702,7 +736,7 @@ void fhgpc_controller_free(struct FhgpcController *ctrl);
  * `u_applied = NaN`.
  *
  * Returns `FHGPC_STATUS_OK`; `TIME_LIMIT`, `NUMERICAL`, `INFEASIBLE` (the
- * optimiser's outcome, see ABI.md; `*u_out` is still a limit-respecting
+ * optimiser's outcome, see docs/ABI.md; `*u_out` is still a limit-respecting
  * input); `INVALID_INPUT` (`y` or `setpoint` NaN, infinite or beyond
  * `1e12`: the state is kept and `*u_out` is the last output, held);
  * `NULL_POINTER` (`ctrl` or `u_out` NULL, nothing changed); `INTERNAL`
@@ -718,21 +752,28 @@ FhgpcStatus fhgpc_controller_step(struct FhgpcController *ctrl,
 
 /**
  * One sample with signal quality, operating mode and the input actually
- * applied (ABI.md, "DCS-grade step"). `in->struct_size` and
+ * applied (docs/ABI.md, "DCS-grade step"). `in->struct_size` and
  * `out->struct_size` must be set.
  *
- * A BAD or UNCERTAIN measurement holds the last output, sets
- * `FHGPC_FLAG_MEASUREMENT_REJECT`, learns nothing and returns OK. Outside
- * AUTO `out->u` is the tracked input; the return to AUTO is bumpless.
+ * Quality before value: with BAD or UNCERTAIN quality `y` is not
+ * inspected; the sample advances the histories with the model's
+ * prediction, learns nothing, sets `FHGPC_FLAG_MEASUREMENT_REJECT` and
+ * returns OK (in AUTO the last output held). Outside AUTO `out->u` is the
+ * tracked input; the return to AUTO is bumpless. `out->flags` and the
+ * diagnostics describe this call alone, rejections included
+ * (docs/ABI.md).
  *
  * Returns `FHGPC_STATUS_OK`; `TIME_LIMIT`, `NUMERICAL`, `INFEASIBLE` (the
- * optimiser's outcome; `*out` is still limit-respecting); `INVALID_INPUT`
- * (NaN, infinite or out-of-range `y`, set point or `u_applied`, or an
- * unknown quality or mode: the state is kept, the diagnostics record the
- * rejection and `*out` holds the last output; or an unknown struct size:
- * nothing is written or changed); `NULL_POINTER` (`ctrl`, `in` or `out`
- * NULL, nothing changed); `INTERNAL` (caught panic: the handle is
- * poisoned).
+ * optimiser's outcome; `*out` is still limit-respecting); `INVALID_INPUT`:
+ * a NaN, infinite or `|x| > 1e12` set point, or such a `y` with GOOD
+ * quality, in AUTO with GOOD quality: state kept, last output held, flag
+ * MEASUREMENT_REJECT; the same outside AUTO or with BAD/UNCERTAIN quality:
+ * the sample still runs, an unusable `y` as a BAD one (time advances,
+ * `u_applied` tracked and returned), flag MEASUREMENT_REJECT; `u_applied` out of range or an
+ * unknown quality or mode code: state kept, last output held, flag
+ * INPUT_REJECT; an unknown struct size: nothing written or changed;
+ * `NULL_POINTER` (`ctrl`, `in` or `out` NULL, nothing changed);
+ * `INTERNAL` (caught panic: the handle is poisoned).
  *
  * Real-time safe: no allocation (even on failure), bounded time.
  */
@@ -785,6 +826,22 @@ FhgpcStatus fhgpc_controller_diagnostics(const struct FhgpcController *ctrl,
                                          struct FhgpcDiagnostics *out);
 
 /**
+ * The size in bytes of the state `fhgpc_controller_save` writes for a
+ * controller built from `*cfg` and `tuning` (NULL = defaults), into
+ * `*size`: known before the first sample, for a static retain area. The
+ * size does not change while the controller runs.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`cfg` or `size` NULL);
+ * `INVALID_CONFIG` and `INVALID_INPUT` as `fhgpc_controller_new_ex`;
+ * `INTERNAL`.
+ *
+ * Not real-time safe: builds and frees a controller to count.
+ */
+FhgpcStatus fhgpc_controller_state_size(const struct FhgpcConfig *cfg,
+                                        const struct FhgpcTuning *tuning,
+                                        size_t *size);
+
+/**
  * Saves the whole learned state into `buf[len]` for a warm restart
  * (`fhgpc_controller_load`); `*written` is the number of bytes written.
  * `fhgpc_controller_save(ctrl, NULL, 0, &written)` is a size query.
@@ -794,10 +851,11 @@ FhgpcStatus fhgpc_controller_diagnostics(const struct FhgpcController *ctrl,
  * `*written` set to the size needed); `NULL_POINTER` (`ctrl` or `written`
  * NULL, or `buf` NULL with `len > 0`); `INTERNAL`.
  *
- * Not real-time safe: allocates a temporary copy of the state, the size
- * query included. Call it between samples, not as part of one; a handle
- * takes one call at a time, so a save from another thread holds the lock
- * the per-sample calls take, and they wait for it.
+ * Allocates nothing (the state is written straight into `buf`) and takes
+ * time linear in the state size, so it may run between samples of a
+ * real-time task. The library takes no lock: a save from another thread
+ * than the one stepping the handle needs the caller's own exclusion
+ * (docs/ABI.md, "Threads").
  */
 FhgpcStatus fhgpc_controller_save(const struct FhgpcController *ctrl,
                                   uint8_t *buf,
@@ -1320,9 +1378,11 @@ FhgpcStatus fhgpc_inverse_state(const struct FhgpcInverse *inverse,
  *
  * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out` NULL);
  * `INVALID_CONFIG` (`n_max` 0 or above `FHGPC_QP_MAX_DIM`, `m_max` above
- * it); `INTERNAL`.
+ * it); `OUT_OF_MEMORY` (the workspace, about
+ * `8 (4 n_max^2 + 3 (m_max + 2 n_max) n_max)` bytes, could not be
+ * allocated; nothing created, the host unharmed); `INTERNAL`.
  *
- * Not real-time safe: allocates the whole workspace.
+ * Not real-time safe: allocates the whole workspace, fallibly.
  */
 FhgpcStatus fhgpc_qp_new(size_t n_max, size_t m_max, uint32_t max_iter, struct FhgpcQp **out);
 
@@ -1393,9 +1453,11 @@ FhgpcStatus fhgpc_qp_certificate(const struct FhgpcQp *qp, double *y, size_t y_l
  * failure NULL.
  *
  * Returns `FHGPC_STATUS_OK`; `NULL_POINTER`; `INVALID_CONFIG` (sizes as for
- * `fhgpc_qp_new`); `INTERNAL`.
+ * `fhgpc_qp_new`); `OUT_OF_MEMORY` (as for `fhgpc_qp_new`, plus
+ * `8 (max_nodes + 1) (n_max + 1)` bytes of node storage); `INTERNAL`.
  *
- * Not real-time safe: allocates the workspace and the node storage.
+ * Not real-time safe: allocates the workspace and the node storage,
+ * fallibly.
  */
 FhgpcStatus fhgpc_miqp_new(size_t n_max,
                            size_t m_max,
@@ -1492,3 +1554,84 @@ FhgpcStatus fhgpc_step_output_default(struct FhgpcStepOutput *output);
 #endif  // __cplusplus
 
 #endif  /* FHGPC_H */
+
+/*
+ * Layout of the controller structs (docs/ABI.md, "Struct layouts"): natural
+ * alignment, every double on an 8-byte offset, so each maps onto an IEC
+ * 61131-3 STRUCT with the same member order and 8-byte alignment. The gaps
+ * after a lone uint32_t (struct_size, n_sets, accept_window) are padding.
+ * Checked here by every C11/C++11 compiler that includes this header, and
+ * in capi/src/layout.rs by the Rust compiler.
+ */
+#ifndef FHGPC_LAYOUT_CHECKED
+#define FHGPC_LAYOUT_CHECKED
+#if defined(__cplusplus) && __cplusplus >= 201103L
+#define FHGPC_LAYOUT(c) static_assert(c, #c)
+#elif defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L
+#define FHGPC_LAYOUT(c) _Static_assert(c, #c)
+#else
+#define FHGPC_LAYOUT(c)
+#endif
+FHGPC_LAYOUT(sizeof(FhgpcConfig) == 152);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, struct_size) == 0);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, sample_time) == 8);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, n_sets) == 16);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, u_min) == 24);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, u_max) == 32);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, du_max) == 40);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, na) == 48);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, nb) == 52);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, nd) == 56);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, nd_max) == 60);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, forgetting) == 64);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, p0) == 72);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, hp) == 80);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, hc) == 84);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, lambda) == 88);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, dv_max) == 96);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, y_min) == 104);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, y_max) == 112);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, xi) == 120);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, ref_filter_pole) == 128);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, backlash) == 136);
+FHGPC_LAYOUT(offsetof(FhgpcConfig, u_init) == 144);
+FHGPC_LAYOUT(sizeof(FhgpcTuning) == 88);
+FHGPC_LAYOUT(offsetof(FhgpcTuning, struct_size) == 0);
+FHGPC_LAYOUT(offsetof(FhgpcTuning, output_penalty) == 8);
+FHGPC_LAYOUT(offsetof(FhgpcTuning, qp_max_iter) == 16);
+FHGPC_LAYOUT(offsetof(FhgpcTuning, mip_max_nodes) == 20);
+FHGPC_LAYOUT(offsetof(FhgpcTuning, prior_time_constant) == 24);
+FHGPC_LAYOUT(offsetof(FhgpcTuning, covariance_max) == 32);
+FHGPC_LAYOUT(offsetof(FhgpcTuning, forgetting_max) == 40);
+FHGPC_LAYOUT(offsetof(FhgpcTuning, noise_std) == 48);
+FHGPC_LAYOUT(offsetof(FhgpcTuning, excitation_threshold) == 56);
+FHGPC_LAYOUT(offsetof(FhgpcTuning, accept_window) == 64);
+FHGPC_LAYOUT(offsetof(FhgpcTuning, dither_amplitude) == 72);
+FHGPC_LAYOUT(offsetof(FhgpcTuning, probe_amplitude) == 80);
+FHGPC_LAYOUT(sizeof(FhgpcStepInput) == 40);
+FHGPC_LAYOUT(offsetof(FhgpcStepInput, struct_size) == 0);
+FHGPC_LAYOUT(offsetof(FhgpcStepInput, setpoint) == 8);
+FHGPC_LAYOUT(offsetof(FhgpcStepInput, y) == 16);
+FHGPC_LAYOUT(offsetof(FhgpcStepInput, y_quality) == 24);
+FHGPC_LAYOUT(offsetof(FhgpcStepInput, mode) == 28);
+FHGPC_LAYOUT(offsetof(FhgpcStepInput, u_applied) == 32);
+FHGPC_LAYOUT(sizeof(FhgpcStepOutput) == 24);
+FHGPC_LAYOUT(offsetof(FhgpcStepOutput, struct_size) == 0);
+FHGPC_LAYOUT(offsetof(FhgpcStepOutput, u) == 8);
+FHGPC_LAYOUT(offsetof(FhgpcStepOutput, fallback_level) == 16);
+FHGPC_LAYOUT(offsetof(FhgpcStepOutput, flags) == 20);
+FHGPC_LAYOUT(sizeof(FhgpcDiagnostics) == 80);
+FHGPC_LAYOUT(offsetof(FhgpcDiagnostics, struct_size) == 0);
+FHGPC_LAYOUT(offsetof(FhgpcDiagnostics, steps) == 8);
+FHGPC_LAYOUT(offsetof(FhgpcDiagnostics, w) == 16);
+FHGPC_LAYOUT(offsetof(FhgpcDiagnostics, v) == 24);
+FHGPC_LAYOUT(offsetof(FhgpcDiagnostics, dv) == 32);
+FHGPC_LAYOUT(offsetof(FhgpcDiagnostics, u) == 40);
+FHGPC_LAYOUT(offsetof(FhgpcDiagnostics, y_pred) == 48);
+FHGPC_LAYOUT(offsetof(FhgpcDiagnostics, prediction_error) == 56);
+FHGPC_LAYOUT(offsetof(FhgpcDiagnostics, nd_estimate) == 64);
+FHGPC_LAYOUT(offsetof(FhgpcDiagnostics, qp_iterations) == 68);
+FHGPC_LAYOUT(offsetof(FhgpcDiagnostics, mip_nodes) == 72);
+FHGPC_LAYOUT(offsetof(FhgpcDiagnostics, flags) == 76);
+#undef FHGPC_LAYOUT
+#endif  /* FHGPC_LAYOUT_CHECKED */

@@ -3,12 +3,14 @@
 
 use fhgpc::{Config, ConfigError, Tuning};
 
-use crate::ffi::{fill_default, is_nan_bits, size_u32, to_u32, to_usize};
+use crate::ffi::{
+    fill_default, fill_prefix, is_nan_bits, prefix_layouts, size_u32, to_u32, to_usize,
+};
 use crate::status::{
     set_last_error, FhgpcStatus, FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
 };
 
-/// Configuration of the adaptive controller (ABI.md, fixed within ABI
+/// Configuration of the adaptive controller (docs/ABI.md, fixed within ABI
 /// version 1). Set `struct_size = sizeof(FhgpcConfig)` and call
 /// `fhgpc_config_default` before changing single fields.
 #[repr(C)]
@@ -75,8 +77,10 @@ pub struct FhgpcConfig {
 /// Settings beyond `FhgpcConfig` v1 (adaptation supervisor, start-up prior,
 /// optimiser limits), for `fhgpc_controller_new_ex`. Set
 /// `struct_size = sizeof(FhgpcTuning)` and call `fhgpc_tuning_default` first.
-/// This struct may grow in later library versions (with a new
-/// `struct_size`); a caller built against this layout stays accepted.
+/// This struct grows only at its end, with a new `struct_size`; a caller
+/// built against an older, shorter layout stays accepted: the library reads
+/// its `struct_size` bytes and the fields it lacks take their defaults
+/// (docs/ABI.md, "Versioned structs").
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 pub struct FhgpcTuning {
@@ -118,6 +122,30 @@ pub struct FhgpcTuning {
     /// off (the plant is then assumed increasing). Default 0.25.
     pub probe_amplitude: f64,
 }
+
+/// The `struct_size` values of every `FhgpcTuning` layout accepted: this
+/// one and each shorter prefix ending after a field (0 marks a prefix that
+/// is no layout).
+pub(crate) const TUNING_LAYOUTS: [usize; 11] = {
+    use core::mem::{offset_of, size_of};
+    type T = FhgpcTuning;
+    let (f, u) = (size_of::<f64>(), size_of::<u32>());
+    prefix_layouts::<T, 11>([
+        (offset_of!(T, output_penalty), f),
+        (offset_of!(T, qp_max_iter), u),
+        (offset_of!(T, mip_max_nodes), u),
+        (offset_of!(T, prior_time_constant), f),
+        (offset_of!(T, covariance_max), f),
+        (offset_of!(T, forgetting_max), f),
+        (offset_of!(T, noise_std), f),
+        (offset_of!(T, excitation_threshold), f),
+        (offset_of!(T, accept_window), u),
+        (offset_of!(T, dither_amplitude), f),
+        (offset_of!(T, probe_amplitude), f),
+    ])
+};
+
+const _: () = assert!(TUNING_LAYOUTS[10] == core::mem::size_of::<FhgpcTuning>());
 
 impl From<&Config> for FhgpcConfig {
     fn from(c: &Config) -> Self {
@@ -234,9 +262,8 @@ impl FhgpcConfig {
 }
 
 impl FhgpcTuning {
-    /// The validated `fhgpc::Tuning` for `config`, or the first offending
-    /// field.
-    pub(crate) fn validated(&self, config: &Config) -> Result<Tuning, ConfigError> {
+    /// The validated `fhgpc::Tuning`, or the first offending field.
+    pub(crate) fn validated(&self) -> Result<Tuning, ConfigError> {
         first_nan(&[
             ("output_penalty", self.output_penalty),
             ("prior_time_constant", self.prior_time_constant),
@@ -260,7 +287,7 @@ impl FhgpcTuning {
             dither_amplitude: self.dither_amplitude,
             probe_amplitude: self.probe_amplitude,
         };
-        t.validate(config)?;
+        t.validate()?;
         Ok(t)
     }
 }
@@ -294,22 +321,24 @@ pub unsafe extern "C" fn fhgpc_config_default(cfg: *mut FhgpcConfig) -> FhgpcSta
 }
 
 /// Fills `*tuning` with the documented defaults. The caller sets
-/// `tuning->struct_size = sizeof(FhgpcTuning)` first.
+/// `tuning->struct_size` first: `sizeof(FhgpcTuning)`, or the size of an
+/// older, shorter layout, of which only that many bytes are written.
 ///
 /// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` if `tuning` is NULL;
-/// `INVALID_INPUT` if `tuning->struct_size` is not a size this library knows
-/// (nothing written).
+/// `INVALID_INPUT` if `tuning->struct_size` is not the size of an
+/// `FhgpcTuning` layout (nothing written).
 ///
 /// Real-time safe: no allocation, constant time.
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_tuning_default(tuning: *mut FhgpcTuning) -> FhgpcStatus {
     // SAFETY: forwarded caller contract.
     unsafe {
-        fill_default(
+        fill_prefix(
             tuning,
+            &TUNING_LAYOUTS,
             FHGPC_STATUS_INVALID_INPUT,
             "fhgpc_tuning_default: tuning is NULL",
-            "fhgpc_tuning_default: tuning->struct_size is not sizeof(FhgpcTuning)",
+            "fhgpc_tuning_default: tuning->struct_size is not the size of an FhgpcTuning layout",
             || FhgpcTuning::from(&Tuning::default()),
         )
     }
@@ -328,7 +357,7 @@ mod tests {
         let c = default_config().validated().expect("defaults are valid");
         assert_eq!(c, Config::default());
         let t = FhgpcTuning::from(&Tuning::default())
-            .validated(&c)
+            .validated()
             .expect("defaults are valid");
         assert_eq!(t, Tuning::default());
     }

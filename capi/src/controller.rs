@@ -9,8 +9,8 @@
 
 use fhgpc::{Controller, StepInput, StepOutput, StepStatus, Tuning};
 
-use crate::config::{report_config_error, FhgpcConfig, FhgpcTuning};
-use crate::ffi::{check_struct, copy_out, quiet, slice, slice_mut};
+use crate::config::{report_config_error, FhgpcConfig, FhgpcTuning, TUNING_LAYOUTS};
+use crate::ffi::{check_struct, copy_out, quiet, read_prefix, slice, slice_mut};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
     fail, set_last_error, try_status, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
@@ -83,19 +83,20 @@ unsafe fn build(
     let tuning = if tuning.is_null() {
         Tuning::default()
     } else {
-        // SAFETY: the caller's contract.
+        // SAFETY: the caller's contract; an older, shorter FhgpcTuning is
+        // read up to its struct_size and the rest takes the defaults.
         unsafe {
-            check_struct(
+            read_prefix(
                 tuning,
+                &TUNING_LAYOUTS,
+                FhgpcTuning::from(&Tuning::default()),
                 FHGPC_STATUS_INVALID_INPUT,
                 "controller_new_ex: tuning is NULL",
-                "controller_new_ex: tuning->struct_size is not sizeof(FhgpcTuning)",
+                "controller_new_ex: tuning->struct_size is not the size of an FhgpcTuning layout",
             )
-        }?;
-        // SAFETY: non-NULL and of the size this library knows.
-        unsafe { &*tuning }
-            .validated(&config)
-            .map_err(|e| report_config_error(&e))?
+        }?
+        .validated()
+        .map_err(|e| report_config_error(&e))?
     };
     Controller::with_tuning(config, tuning).map_err(|e| report_config_error(&e))
 }
@@ -155,7 +156,7 @@ pub unsafe extern "C" fn fhgpc_controller_free(ctrl: *mut FhgpcController) {
 /// `u_applied = NaN`.
 ///
 /// Returns `FHGPC_STATUS_OK`; `TIME_LIMIT`, `NUMERICAL`, `INFEASIBLE` (the
-/// optimiser's outcome, see ABI.md; `*u_out` is still a limit-respecting
+/// optimiser's outcome, see docs/ABI.md; `*u_out` is still a limit-respecting
 /// input); `INVALID_INPUT` (`y` or `setpoint` NaN, infinite or beyond
 /// `1e12`: the state is kept and `*u_out` is the last output, held);
 /// `NULL_POINTER` (`ctrl` or `u_out` NULL, nothing changed); `INTERNAL`
@@ -188,21 +189,28 @@ pub unsafe extern "C" fn fhgpc_controller_step(
 }
 
 /// One sample with signal quality, operating mode and the input actually
-/// applied (ABI.md, "DCS-grade step"). `in->struct_size` and
+/// applied (docs/ABI.md, "DCS-grade step"). `in->struct_size` and
 /// `out->struct_size` must be set.
 ///
-/// A BAD or UNCERTAIN measurement holds the last output, sets
-/// `FHGPC_FLAG_MEASUREMENT_REJECT`, learns nothing and returns OK. Outside
-/// AUTO `out->u` is the tracked input; the return to AUTO is bumpless.
+/// Quality before value: with BAD or UNCERTAIN quality `y` is not
+/// inspected; the sample advances the histories with the model's
+/// prediction, learns nothing, sets `FHGPC_FLAG_MEASUREMENT_REJECT` and
+/// returns OK (in AUTO the last output held). Outside AUTO `out->u` is the
+/// tracked input; the return to AUTO is bumpless. `out->flags` and the
+/// diagnostics describe this call alone, rejections included
+/// (docs/ABI.md).
 ///
 /// Returns `FHGPC_STATUS_OK`; `TIME_LIMIT`, `NUMERICAL`, `INFEASIBLE` (the
-/// optimiser's outcome; `*out` is still limit-respecting); `INVALID_INPUT`
-/// (NaN, infinite or out-of-range `y`, set point or `u_applied`, or an
-/// unknown quality or mode: the state is kept, the diagnostics record the
-/// rejection and `*out` holds the last output; or an unknown struct size:
-/// nothing is written or changed); `NULL_POINTER` (`ctrl`, `in` or `out`
-/// NULL, nothing changed); `INTERNAL` (caught panic: the handle is
-/// poisoned).
+/// optimiser's outcome; `*out` is still limit-respecting); `INVALID_INPUT`:
+/// a NaN, infinite or `|x| > 1e12` set point, or such a `y` with GOOD
+/// quality, in AUTO with GOOD quality: state kept, last output held, flag
+/// MEASUREMENT_REJECT; the same outside AUTO or with BAD/UNCERTAIN quality:
+/// the sample still runs, an unusable `y` as a BAD one (time advances,
+/// `u_applied` tracked and returned), flag MEASUREMENT_REJECT; `u_applied` out of range or an
+/// unknown quality or mode code: state kept, last output held, flag
+/// INPUT_REJECT; an unknown struct size: nothing written or changed;
+/// `NULL_POINTER` (`ctrl`, `in` or `out` NULL, nothing changed);
+/// `INTERNAL` (caught panic: the handle is poisoned).
 ///
 /// Real-time safe: no allocation (even on failure), bounded time.
 #[no_mangle]
@@ -230,16 +238,12 @@ pub unsafe extern "C" fn fhgpc_controller_step_ex(
             let step_input = match to_step_input(&*input) {
                 Ok(s) => s,
                 Err(msg) => {
-                    // An unknown quality or mode is an invalid per-sample
-                    // input like a NaN set point: the controller's own
-                    // rejection path holds the last output, records the
-                    // rejection and keeps the state, as ABI.md prescribes.
-                    let reject = StepInput {
-                        setpoint: f64::NAN,
-                        ..StepInput::default()
-                    };
-                    let status = run_step(c, &reject, |o| out.write(o.into()));
-                    return fail(status, msg);
+                    // Its own reason and flag (INPUT_REJECT), not a
+                    // measurement rejection: the last output held, the
+                    // state kept, the diagnostics describe this call.
+                    let e = c.reject_input(msg);
+                    out.write((&e.held).into());
+                    return fail(FHGPC_STATUS_INVALID_INPUT, msg);
                 }
             };
             // Non-NULL and of the size this library knows.
@@ -331,6 +335,41 @@ pub unsafe extern "C" fn fhgpc_controller_diagnostics(
     }
 }
 
+/// The size in bytes of the state `fhgpc_controller_save` writes for a
+/// controller built from `*cfg` and `tuning` (NULL = defaults), into
+/// `*size`: known before the first sample, for a static retain area. The
+/// size does not change while the controller runs.
+///
+/// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`cfg` or `size` NULL);
+/// `INVALID_CONFIG` and `INVALID_INPUT` as `fhgpc_controller_new_ex`;
+/// `INTERNAL`.
+///
+/// Not real-time safe: builds and frees a controller to count.
+#[no_mangle]
+pub unsafe extern "C" fn fhgpc_controller_state_size(
+    cfg: *const FhgpcConfig,
+    tuning: *const FhgpcTuning,
+    size: *mut usize,
+) -> FhgpcStatus {
+    crate::panic::guard(|| {
+        if size.is_null() {
+            return fail(
+                FHGPC_STATUS_NULL_POINTER,
+                "controller_state_size: size is NULL",
+            );
+        }
+        // SAFETY: forwarded caller contract.
+        match unsafe { build(cfg, tuning) } {
+            Ok(c) => {
+                // SAFETY: non-NULL out-pointer from the caller.
+                unsafe { size.write(c.save_len()) };
+                FHGPC_STATUS_OK
+            }
+            Err(status) => status,
+        }
+    })
+}
+
 /// Saves the whole learned state into `buf[len]` for a warm restart
 /// (`fhgpc_controller_load`); `*written` is the number of bytes written.
 /// `fhgpc_controller_save(ctrl, NULL, 0, &written)` is a size query.
@@ -340,10 +379,11 @@ pub unsafe extern "C" fn fhgpc_controller_diagnostics(
 /// `*written` set to the size needed); `NULL_POINTER` (`ctrl` or `written`
 /// NULL, or `buf` NULL with `len > 0`); `INTERNAL`.
 ///
-/// Not real-time safe: allocates a temporary copy of the state, the size
-/// query included. Call it between samples, not as part of one; a handle
-/// takes one call at a time, so a save from another thread holds the lock
-/// the per-sample calls take, and they wait for it.
+/// Allocates nothing (the state is written straight into `buf`) and takes
+/// time linear in the state size, so it may run between samples of a
+/// real-time task. The library takes no lock: a save from another thread
+/// than the one stepping the handle needs the caller's own exclusion
+/// (docs/ABI.md, "Threads").
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_controller_save(
     ctrl: *const FhgpcController,

@@ -33,6 +33,77 @@ pub(crate) unsafe fn check_struct<T>(
     Ok(())
 }
 
+/// The `sizeof` of every layout of a versioned struct `T` a caller may have
+/// been built against: `T` itself and each older, shorter layout that ends
+/// after one of `T`'s fields. `fields` are the `(offset, size)` of `T`'s
+/// fields after `struct_size`, in order (structs only grow at the end). A
+/// prefix whose rounding up to `T`'s alignment would cover part of the next
+/// field is no layout (its `sizeof` equals that of a longer one).
+pub(crate) const fn prefix_layouts<T, const N: usize>(fields: [(usize, usize); N]) -> [usize; N] {
+    let align = core::mem::align_of::<T>();
+    let mut out = [0; N];
+    let mut i = 0;
+    while i < N {
+        let end = fields[i].0 + fields[i].1;
+        let size = end.div_ceil(align) * align;
+        let fits = i + 1 == N || size <= fields[i + 1].0;
+        out[i] = if fits { size } else { 0 };
+        i += 1;
+    }
+    out
+}
+
+/// The `struct_size` of a versioned struct that may be an older layout:
+/// one of `layouts` and at most `sizeof(T)`; `NULL_POINTER` for NULL,
+/// `wrong_size` otherwise.
+///
+/// # Safety
+/// `p` is NULL or points to a struct whose first field is a `u32`.
+unsafe fn layout_size<T>(
+    p: *const T,
+    layouts: &[usize],
+    wrong_size: FhgpcStatus,
+    null_msg: &'static str,
+    size_msg: &'static str,
+) -> Result<usize, FhgpcStatus> {
+    if p.is_null() {
+        return Err(fail(FHGPC_STATUS_NULL_POINTER, null_msg));
+    }
+    // SAFETY: non-NULL; every versioned struct starts with `uint32_t struct_size`.
+    let declared = unsafe { p.cast::<u32>().read() };
+    match usize::try_from(declared) {
+        Ok(n) if n != 0 && layouts.contains(&n) && n <= size_of::<T>() => Ok(n),
+        _ => Err(fail(wrong_size, size_msg)),
+    }
+}
+
+/// Reads a versioned struct from C that may be an older, shorter layout:
+/// `struct_size` must be one of `layouts` (see [`prefix_layouts`]); the
+/// fields beyond it keep the values of `defaults`. NULL gives
+/// `NULL_POINTER`, any other size `wrong_size`; nothing beyond
+/// `struct_size` bytes is read.
+///
+/// # Safety
+/// `p` is NULL or points to `struct_size` readable bytes, starting with
+/// the `u32` `struct_size`.
+pub(crate) unsafe fn read_prefix<T: Copy>(
+    p: *const T,
+    layouts: &[usize],
+    defaults: T,
+    wrong_size: FhgpcStatus,
+    null_msg: &'static str,
+    size_msg: &'static str,
+) -> Result<T, FhgpcStatus> {
+    // SAFETY: forwarded caller contract.
+    let n = unsafe { layout_size(p, layouts, wrong_size, null_msg, size_msg) }?;
+    let mut out = defaults;
+    // SAFETY: `n <= sizeof(T)` bytes of the caller's struct onto a `T`
+    // whose fields are plain numbers (any bit pattern is a value); the
+    // prefix ends on a field boundary, so no field is half read.
+    unsafe { core::ptr::copy_nonoverlapping(p.cast::<u8>(), (&mut out as *mut T).cast::<u8>(), n) };
+    Ok(out)
+}
+
 /// The body of every `fhgpc_*_default`: checks `p` as [`check_struct`] does
 /// and then writes `value()` into it, inside the panic boundary.
 ///
@@ -50,6 +121,35 @@ pub(crate) unsafe fn fill_default<T>(
         try_status!(unsafe { check_struct(p, wrong_size, null_msg, size_msg) });
         // SAFETY: non-NULL and of the size this library knows.
         unsafe { p.write(value()) };
+        FHGPC_STATUS_OK
+    })
+}
+
+/// [`fill_default`] for a struct that may be an older, shorter layout (see
+/// [`read_prefix`]): writes `value()`'s first `struct_size` bytes and keeps
+/// the caller's `struct_size`.
+///
+/// # Safety
+/// `p` is NULL or points to `struct_size` writable bytes, starting with
+/// the `u32` `struct_size`.
+pub(crate) unsafe fn fill_prefix<T>(
+    p: *mut T,
+    layouts: &[usize],
+    wrong_size: FhgpcStatus,
+    null_msg: &'static str,
+    size_msg: &'static str,
+    value: impl FnOnce() -> T,
+) -> FhgpcStatus {
+    crate::panic::guard(|| {
+        // SAFETY: forwarded caller contract.
+        let n = try_status!(unsafe { layout_size(p, layouts, wrong_size, null_msg, size_msg) });
+        let v = value();
+        // SAFETY: `n` bytes of a whole `T` into the caller's `n` writable
+        // bytes, then its own struct_size back in place (`n` came from it).
+        unsafe {
+            core::ptr::copy_nonoverlapping((&v as *const T).cast::<u8>(), p.cast::<u8>(), n);
+            p.cast::<u32>().write(n as u32);
+        }
         FHGPC_STATUS_OK
     })
 }
@@ -152,7 +252,7 @@ pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, len: usize) -> Option<&'a mut [
     Some(unsafe { core::slice::from_raw_parts_mut(p, len) })
 }
 
-/// The largest magnitude of any value crossing the boundary (ABI.md: set
+/// The largest magnitude of any value crossing the boundary (docs/ABI.md: set
 /// points, measurements, configuration values, model coefficients).
 pub(crate) const MAX_MAGNITUDE: f64 = fhgpc::MAX_MAGNITUDE;
 

@@ -3,7 +3,7 @@
 //! A thin layer: null and size checks, conversions, status codes, a
 //! thread-local last-error message and a panic boundary at every exported
 //! function. The numerics live in the `fhgpc` crate and its building blocks;
-//! nothing here computes. The contract is `ABI.md`; `include/fhgpc.h` is
+//! nothing here computes. The contract is docs/ABI.md; `include/fhgpc.h` is
 //! generated from this crate by cbindgen.
 #![allow(clippy::missing_safety_doc)] // the safety contract is in each function's C doc
 
@@ -14,6 +14,7 @@ mod fuzzy;
 mod gpc;
 mod identifier;
 mod inverse;
+mod layout;
 mod panic;
 mod qp;
 mod status;
@@ -30,7 +31,7 @@ pub use status::*;
 pub use step::*;
 
 /// The ABI version of this header and library.
-pub const FHGPC_ABI_VERSION: u32 = 1;
+pub const FHGPC_ABI_VERSION: u32 = 1u32;
 
 static VERSION: &[u8] = concat!(env!("CARGO_PKG_VERSION"), "\0").as_bytes();
 

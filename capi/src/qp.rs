@@ -29,14 +29,15 @@ use miqp_actuator::{
 use crate::ffi::{all_admissible, check_struct, copy_out, slice, slice_mut, to_u32, Infinity};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
-    fail, invalid_config, try_status, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
+    fail, invalid_config, out_of_memory, try_status, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
     FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER,
     FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK, FHGPC_STATUS_TIME_LIMIT,
 };
 
 /// The largest workspace a handle may be created for: `n_max` variables and
-/// `m_max` rows each at most this (the workspace is `O((m_max + n_max)
-/// n_max)` doubles).
+/// `m_max` rows each at most this. The workspace is about
+/// `4 n_max^2 + 3 (m_max + 2 n_max) n_max` doubles (some 10 GB at the cap),
+/// allocated fallibly: `OUT_OF_MEMORY` when the host cannot provide it.
 pub const FHGPC_QP_MAX_DIM: usize = 10_000;
 
 /// A QP or MIQP, borrowed from the caller for the duration of one call.
@@ -228,6 +229,25 @@ fn qp_error_message(e: &QpError) -> &'static str {
         QpError::NonFinite { .. } => "a NaN or misplaced infinity in the problem",
         QpError::WarmStartIndex { .. } => "warm-start index out of range",
         QpError::InvalidSettings { .. } => "invalid solver setting",
+        QpError::OutOfMemory => "the workspace could not be allocated",
+    }
+}
+
+/// Whether a constructor failed for want of memory (then `OUT_OF_MEMORY`,
+/// not `INVALID_CONFIG`: the sizes were within the caps).
+trait AllocFailure {
+    fn out_of_memory(&self) -> bool;
+}
+
+impl AllocFailure for QpError {
+    fn out_of_memory(&self) -> bool {
+        *self == QpError::OutOfMemory
+    }
+}
+
+impl AllocFailure for MiqpError {
+    fn out_of_memory(&self) -> bool {
+        *self == MiqpError::Qp(QpError::OutOfMemory)
     }
 }
 
@@ -245,7 +265,7 @@ unsafe fn new_workspace<O, S, E>(
 ) -> FhgpcStatus
 where
     O: Opaque<Inner = Workspace<S>>,
-    E: core::fmt::Display,
+    E: core::fmt::Display + AllocFailure,
 {
     // SAFETY: forwarded caller contract.
     unsafe {
@@ -258,9 +278,11 @@ where
                     ),
                 ));
             }
-            make()
-                .map(|s| Workspace::new(s, n_max, m_max))
-                .map_err(|e| invalid_config(what, e))
+            match make() {
+                Ok(s) => Ok(Workspace::new(s, n_max, m_max)),
+                Err(e) if e.out_of_memory() => Err(out_of_memory()),
+                Err(e) => Err(invalid_config(what, e)),
+            }
         })
     }
 }
@@ -299,9 +321,11 @@ unsafe fn solve_args<'a, 'x>(
 ///
 /// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out` NULL);
 /// `INVALID_CONFIG` (`n_max` 0 or above `FHGPC_QP_MAX_DIM`, `m_max` above
-/// it); `INTERNAL`.
+/// it); `OUT_OF_MEMORY` (the workspace, about
+/// `8 (4 n_max^2 + 3 (m_max + 2 n_max) n_max)` bytes, could not be
+/// allocated; nothing created, the host unharmed); `INTERNAL`.
 ///
-/// Not real-time safe: allocates the whole workspace.
+/// Not real-time safe: allocates the whole workspace, fallibly.
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_qp_new(
     n_max: usize,
@@ -476,9 +500,11 @@ pub unsafe extern "C" fn fhgpc_qp_certificate(
 /// failure NULL.
 ///
 /// Returns `FHGPC_STATUS_OK`; `NULL_POINTER`; `INVALID_CONFIG` (sizes as for
-/// `fhgpc_qp_new`); `INTERNAL`.
+/// `fhgpc_qp_new`); `OUT_OF_MEMORY` (as for `fhgpc_qp_new`, plus
+/// `8 (max_nodes + 1) (n_max + 1)` bytes of node storage); `INTERNAL`.
 ///
-/// Not real-time safe: allocates the workspace and the node storage.
+/// Not real-time safe: allocates the workspace and the node storage,
+/// fallibly.
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_miqp_new(
     n_max: usize,

@@ -28,8 +28,11 @@ pub const FHGPC_STATUS_BUFFER_TOO_SMALL: FhgpcStatus = 6;
 pub const FHGPC_STATUS_TIME_LIMIT: FhgpcStatus = 7;
 /// An internal error (caught panic); the object must be freed.
 pub const FHGPC_STATUS_INTERNAL: FhgpcStatus = 8;
+/// A constructor could not allocate its memory; nothing was created and
+/// `*out` is NULL (the host keeps running: allocations are fallible).
+pub const FHGPC_STATUS_OUT_OF_MEMORY: FhgpcStatus = 9;
 
-static STATUS_STR: [&[u8]; 9] = [
+static STATUS_STR: [&[u8]; 10] = [
     b"FHGPC_STATUS_OK: success\0",
     b"FHGPC_STATUS_NULL_POINTER: a required pointer was NULL\0",
     b"FHGPC_STATUS_INVALID_CONFIG: a configuration value is out of range or inconsistent\0",
@@ -39,6 +42,7 @@ static STATUS_STR: [&[u8]; 9] = [
     b"FHGPC_STATUS_BUFFER_TOO_SMALL: an output buffer is too short; nothing was written\0",
     b"FHGPC_STATUS_TIME_LIMIT: the optimiser hit its iteration or node limit\0",
     b"FHGPC_STATUS_INTERNAL: internal error; the object must be freed\0",
+    b"FHGPC_STATUS_OUT_OF_MEMORY: a constructor could not allocate its memory\0",
 ];
 static UNKNOWN_STATUS: &[u8] = b"FHGPC_STATUS_UNKNOWN: not a status of this library\0";
 
@@ -98,6 +102,15 @@ pub(crate) fn fail(status: FhgpcStatus, msg: &'static str) -> FhgpcStatus {
 pub(crate) fn invalid_config(what: &str, why: impl core::fmt::Display) -> FhgpcStatus {
     set_last_error(&format!("{what}: {why}"));
     FHGPC_STATUS_INVALID_CONFIG
+}
+
+/// A constructor could not allocate; a static message, as formatting one
+/// would allocate too.
+pub(crate) fn out_of_memory() -> FhgpcStatus {
+    fail(
+        FHGPC_STATUS_OUT_OF_MEMORY,
+        "the workspace could not be allocated (see the size caps in docs/ABI.md)",
+    )
 }
 
 /// The value of a `Result<T, FhgpcStatus>`, or returns its failure status

@@ -8,41 +8,50 @@ use crate::ffi::{fill_default, quiet, size_u32, to_u32};
 use crate::status::{FhgpcStatus, FHGPC_STATUS_INVALID_INPUT};
 
 /// `u` at `u_min` or `u_max`.
-pub const FHGPC_FLAG_SATURATED: u32 = 1;
+pub const FHGPC_FLAG_SATURATED: u32 = 1u32;
 /// `|u - u_prev|` at `du_max` or `|dv|` at `dv_max`.
-pub const FHGPC_FLAG_RATE_LIMITED: u32 = 2;
-/// `y` rejected (NaN, inf, `|y| > 1e12`, BAD/UNCERTAIN); last output held.
-pub const FHGPC_FLAG_MEASUREMENT_REJECT: u32 = 4;
+pub const FHGPC_FLAG_RATE_LIMITED: u32 = 2u32;
+/// `y` or the set point not used: BAD/UNCERTAIN quality, or NaN, infinite
+/// or beyond `1e12` (in AUTO the last output held).
+pub const FHGPC_FLAG_MEASUREMENT_REJECT: u32 = 4u32;
 /// The optimiser failed; a fallback move was used.
-pub const FHGPC_FLAG_FALLBACK: u32 = 8;
+pub const FHGPC_FLAG_FALLBACK: u32 = 8u32;
 /// An output limit was relaxed (slack > 0).
-pub const FHGPC_FLAG_OUTPUT_SOFTENED: u32 = 16;
+pub const FHGPC_FLAG_OUTPUT_SOFTENED: u32 = 16u32;
 /// `v` outside the model's reachable range.
-pub const FHGPC_FLAG_INVERSE_CLIPPED: u32 = 32;
+pub const FHGPC_FLAG_INVERSE_CLIPPED: u32 = 32u32;
 /// Learning was frozen at this sample (bad data, unknown input, too little
 /// excitation, or a new model rejected by the supervisor).
-pub const FHGPC_FLAG_ADAPTATION_FROZEN: u32 = 64;
+pub const FHGPC_FLAG_ADAPTATION_FROZEN: u32 = 64u32;
 /// The direction probe holds the input: the sign of the plant is being
 /// learned (see `FhgpcTuning::probe_amplitude`).
-pub const FHGPC_FLAG_PROBING: u32 = 128;
+pub const FHGPC_FLAG_PROBING: u32 = 128u32;
+/// A per-call input other than `y` and the set point was rejected
+/// (`u_applied` out of range, an unknown quality or mode code): status
+/// INVALID_INPUT, the last output held, the state kept.
+pub const FHGPC_FLAG_INPUT_REJECT: u32 = 256u32;
+/// The backlash MIQP found no plan: `u` is the exact backlash inverse of
+/// this sample's verified GPC move (`fallback_level` 0, with
+/// `FHGPC_FLAG_FALLBACK` and status NUMERICAL).
+pub const FHGPC_FLAG_BACKLASH_UNPLANNED: u32 = 512u32;
 
 /// Measurement quality: good.
-pub const FHGPC_QUALITY_GOOD: u32 = 0;
+pub const FHGPC_QUALITY_GOOD: u32 = 0u32;
 /// Measurement quality: uncertain, treated as BAD.
-pub const FHGPC_QUALITY_UNCERTAIN: u32 = 1;
+pub const FHGPC_QUALITY_UNCERTAIN: u32 = 1u32;
 /// Measurement quality: bad; the sample is not used.
-pub const FHGPC_QUALITY_BAD: u32 = 2;
+pub const FHGPC_QUALITY_BAD: u32 = 2u32;
 
 /// The controller computes `u`.
-pub const FHGPC_MODE_AUTO: u32 = 0;
+pub const FHGPC_MODE_AUTO: u32 = 0u32;
 /// The operator sets `u`; the controller tracks it.
-pub const FHGPC_MODE_MANUAL: u32 = 1;
+pub const FHGPC_MODE_MANUAL: u32 = 1u32;
 /// `u` is forced from outside (cascade, interlock); tracked.
-pub const FHGPC_MODE_TRACK: u32 = 2;
+pub const FHGPC_MODE_TRACK: u32 = 2u32;
 
 /// Consecutive fallback samples after which `fallback_level` becomes 3 (the
 /// host should move the loop to MANUAL).
-pub const FHGPC_FALLBACK_MANUAL_AFTER: u32 = 10;
+pub const FHGPC_FALLBACK_MANUAL_AFTER: u32 = 10u32;
 
 /// Largest magnitude of `y`, the set point and every finite config value.
 pub const FHGPC_MAX_MAGNITUDE: f64 = 1e12;
@@ -58,6 +67,8 @@ const _: () = {
     assert!(FHGPC_FLAG_INVERSE_CLIPPED == flags::INVERSE_CLIPPED);
     assert!(FHGPC_FLAG_ADAPTATION_FROZEN == flags::ADAPTATION_FROZEN);
     assert!(FHGPC_FLAG_PROBING == flags::PROBING);
+    assert!(FHGPC_FLAG_INPUT_REJECT == flags::INPUT_REJECT);
+    assert!(FHGPC_FLAG_BACKLASH_UNPLANNED == flags::BACKLASH_UNPLANNED);
     assert!(FHGPC_QUALITY_GOOD == Quality::Good as u32);
     assert!(FHGPC_QUALITY_UNCERTAIN == Quality::Uncertain as u32);
     assert!(FHGPC_QUALITY_BAD == Quality::Bad as u32);
@@ -97,7 +108,9 @@ pub struct FhgpcStepOutput {
     pub struct_size: u32,
     /// Input to apply now (equals the tracked input outside AUTO).
     pub u: f64,
-    /// 0 none, 1 shifted previous plan, 2 hold last u, 3 request manual.
+    /// 0 none (also when the backlash plan failed after a verified GPC move:
+    /// `FHGPC_FLAG_BACKLASH_UNPLANNED`), 1 shifted previous plan, 2 hold
+    /// last u, 3 request manual (the output is the level-2 one: last u held).
     pub fallback_level: u32,
     /// `FHGPC_FLAG_*` bits.
     pub flags: u32,
@@ -121,9 +134,11 @@ pub struct FhgpcDiagnostics {
     pub dv: f64,
     /// Input returned at the last step.
     pub u: f64,
-    /// One-step-ahead prediction made at the last step.
+    /// One-step-ahead prediction made at the last step; 0 before the first
+    /// step.
     pub y_pred: f64,
-    /// `y(k) - y_pred(k|k-1)`.
+    /// `y(k) - y_pred(k|k-1)`; 0 at the first sample (no prediction yet)
+    /// and before it. Every diagnostic is a finite number.
     pub prediction_error: f64,
     /// Dead time in use.
     pub nd_estimate: u32,

@@ -3,7 +3,7 @@
 
 use core::fmt;
 
-/// Largest magnitude any finite configuration value may have (ABI.md).
+/// Largest magnitude any finite configuration value may have (docs/ABI.md).
 pub const MAX_MAGNITUDE: f64 = 1e12;
 
 /// Configuration of the adaptive controller, one field per `FhgpcConfig`
@@ -144,7 +144,7 @@ fn check_f64(field: &'static str, x: f64, inf_ok: Option<f64>) -> Result<(), Con
 }
 
 impl Config {
-    /// Checks every range of ABI.md ("Ranges and semantics"), naming the first
+    /// Checks every range of docs/ABI.md ("Ranges and semantics"), naming the first
     /// offending field.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let inf = Some(f64::INFINITY);
@@ -255,7 +255,9 @@ pub struct Tuning {
     pub covariance_max: f64,
     /// Upper limit of the variable forgetting factor, which rises from
     /// `forgetting` towards it while the prediction error is at the noise
-    /// level. Equal to `forgetting` disables the variation. Default 0.9995.
+    /// level; in `[0.9, 1]` like `forgetting`. At or below `forgetting` the
+    /// variation is off and the factor stays `forgetting` (so `forgetting =
+    /// 1` is valid with this default). Default 0.9995.
     pub forgetting_max: f64,
     /// Expected standard deviation of the measurement noise, in output
     /// units: the level below which prediction errors count as noise for
@@ -300,9 +302,10 @@ impl Default for Tuning {
 }
 
 impl Tuning {
-    /// Checks every range, naming the first offending field; `config` gives
-    /// the forgetting factor the variable one starts from.
-    pub fn validate(&self, config: &Config) -> Result<(), ConfigError> {
+    /// Checks every range, naming the first offending field; each field is
+    /// judged on its own range, so a default of one never makes a valid
+    /// value of another invalid.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         check_f64("output_penalty", self.output_penalty, None)?;
         if self.output_penalty <= 0.0 {
             return err("output_penalty", "> 0");
@@ -322,8 +325,10 @@ impl Tuning {
             return err("covariance_max", "> 0");
         }
         check_f64("forgetting_max", self.forgetting_max, None)?;
-        if self.forgetting_max < config.forgetting || self.forgetting_max > 1.0 {
-            return err("forgetting_max", "in [forgetting, 1]");
+        // Judged on its own range: a default below a valid `forgetting`
+        // only switches the variation off (identification.rs).
+        if !(0.9..=1.0).contains(&self.forgetting_max) {
+            return err("forgetting_max", "in [0.9, 1]");
         }
         check_f64("noise_std", self.noise_std, None)?;
         if self.noise_std <= 0.0 {

@@ -68,7 +68,7 @@ impl Controller {
     /// Validates everything once and allocates every buffer.
     pub fn with_tuning(config: Config, tuning: Tuning) -> Result<Self, ConfigError> {
         config.validate()?;
-        tuning.validate(&config)?;
+        tuning.validate()?;
         let cfg = config;
         let partition = Partition::uniform(cfg.u_min, cfg.u_max, cfg.n_sets)
             .map_err(|_| config_err("u_max", "far enough above u_min for n_sets cores"))?;
@@ -120,8 +120,8 @@ impl Controller {
                 v: v0,
                 dv: 0.0,
                 u: cfg.u_init,
-                y_pred: f64::NAN,
-                prediction_error: f64::NAN,
+                y_pred: 0.0,
+                prediction_error: 0.0,
                 nd_estimate: cfg.nd,
                 qp_iterations: 0,
                 mip_nodes: 0,
@@ -153,21 +153,42 @@ impl Controller {
         })
     }
 
-    fn reject(&mut self, reason: &'static str) -> InputError {
-        self.diag.flags |= flags::MEASUREMENT_REJECT;
-        InputError {
-            reason,
-            held: self.last,
-        }
+    /// A call rejected before anything is done: the last output held, the
+    /// state kept, and the diagnostics describe this call (`flag` alone,
+    /// with SATURATED when the held output sits at a limit).
+    fn reject(&mut self, reason: &'static str, flag: u32) -> InputError {
+        let held = StepOutput {
+            u: self.last.u,
+            fallback_level: 0,
+            flags: flag | (self.last.flags & flags::SATURATED),
+            status: StepStatus::Ok,
+        };
+        self.diag.flags = held.flags;
+        self.diag.u = held.u;
+        InputError { reason, held }
+    }
+
+    /// A call the host got wrong in a way the typed [`StepInput`] cannot
+    /// express (an unknown mode or quality code from C): rejected with
+    /// [`flags::INPUT_REJECT`], the last output held, the state kept.
+    pub fn reject_input(&mut self, reason: &'static str) -> InputError {
+        self.reject(reason, flags::INPUT_REJECT)
     }
 
     /// One sample (the C contract's "DCS-grade step"). The data flow, in
     /// order:
     ///
     /// 1. Validate the inputs by their bits (no floating-point exception on
-    ///    any value): NaN/inf/`|x| > 1e12` set point or measurement, or an
-    ///    applied input outside the actuator range → [`InputError`], state
-    ///    unchanged, last output held.
+    ///    any value), quality before value: an applied input outside the
+    ///    actuator range → [`InputError`] ([`flags::INPUT_REJECT`]), state
+    ///    unchanged. With BAD/UNCERTAIN quality `y` is not inspected. A
+    ///    NaN/inf/`|x| > 1e12` set point, or such a `y` with GOOD quality:
+    ///    in AUTO with GOOD quality → [`InputError`]
+    ///    ([`flags::MEASUREMENT_REJECT`]), state unchanged, last output
+    ///    held; otherwise (the measurement already BAD, or MANUAL/TRACK,
+    ///    where the set point is not used) the sample runs, with an
+    ///    unusable `y` as a BAD one, so time does not slip and `u_applied`
+    ///    is tracked; its output comes back as the [`InputError`]'s.
     /// 2. Actuation: what the plant got over the last sample (`u_applied`,
     ///    or the command when NaN in AUTO, through the backlash model);
     ///    the signal histories record it.
@@ -182,25 +203,57 @@ impl Controller {
     ///    clipping), the inverse's learning; MANUAL/TRACK: track the applied
     ///    input.
     pub fn step_ex(&mut self, input: &StepInput) -> Result<StepOutput, InputError> {
-        if !is_within(input.setpoint, MAX_MAGNITUDE) {
-            return Err(self.reject("set point is NaN, infinite or beyond 1e12"));
-        }
-        if !is_within(input.y, MAX_MAGNITUDE) {
-            return Err(self.reject("measurement is NaN, infinite or beyond 1e12"));
-        }
         let applied = if is_nan_bits(input.u_applied) {
             None
         } else if !is_finite_bits(input.u_applied)
             || !(self.cfg.u_min..=self.cfg.u_max).contains(&input.u_applied)
         {
-            return Err(InputError {
-                reason: "u_applied is infinite or outside [u_min, u_max]",
-                held: self.last,
-            });
+            return Err(self.reject(
+                "u_applied is infinite or outside [u_min, u_max]",
+                flags::INPUT_REJECT,
+            ));
         } else {
             Some(input.u_applied)
         };
         let auto = input.mode == Mode::Auto;
+        let quality_good = input.quality == Quality::Good;
+        let y_invalid = quality_good && !is_within(input.y, MAX_MAGNITUDE);
+        let invalid = if !is_within(input.setpoint, MAX_MAGNITUDE) {
+            Some("set point is NaN, infinite or beyond 1e12")
+        } else if y_invalid {
+            Some("measurement is NaN, infinite or beyond 1e12")
+        } else {
+            None
+        };
+        if let (Some(reason), true) = (invalid, auto && quality_good) {
+            return Err(self.reject(reason, flags::MEASUREMENT_REJECT));
+        }
+        // Outside AUTO the set point is not used, and with BAD quality the
+        // output is held: the sample runs, on the model's prediction where
+        // y is unusable.
+        let out = self.sample(input, applied, auto, quality_good && !y_invalid);
+        match invalid {
+            Some(reason) => {
+                self.last.flags |= flags::MEASUREMENT_REJECT;
+                self.diag.flags = self.last.flags;
+                Err(InputError {
+                    reason,
+                    held: self.last,
+                })
+            }
+            None => Ok(out),
+        }
+    }
+
+    /// One sample of validated inputs; `good` is false for a measurement
+    /// that is not to be used (BAD/UNCERTAIN quality or an invalid value).
+    fn sample(
+        &mut self,
+        input: &StepInput,
+        applied: Option<f64>,
+        auto: bool,
+        good: bool,
+    ) -> StepOutput {
         // The command of the last sample is known in AUTO; outside AUTO an
         // unknown applied input is held as the last output but not learned.
         let input_known = applied.is_some() || auto;
@@ -216,7 +269,6 @@ impl Controller {
         });
         self.signals.record_input(u_plant_prev, v_of_u);
 
-        let good = input.quality == Quality::Good;
         let first = good && self.signals.start_at(input.y);
         let mut out_flags = 0;
         let y_pred_active =
@@ -232,7 +284,13 @@ impl Controller {
             self.supervisor.freeze(m.nd + self.cfg.nb + self.cfg.na + 1);
             y_pred_active
         };
-        self.diag.prediction_error = y - self.y_pred_next;
+        // No prediction before the first sample: y_pred = y, error 0, so
+        // every diagnostic is a finite number a DCS tag can hold.
+        self.diag.prediction_error = if is_nan_bits(self.y_pred_next) {
+            0.0
+        } else {
+            y - self.y_pred_next
+        };
 
         let cand = self.identification.current();
         let y_pred_cand = predict(
@@ -285,7 +343,7 @@ impl Controller {
         self.diag.flags = result.flags;
         self.diag.u = result.u;
         self.last = result;
-        Ok(result)
+        result
     }
 
     /// The identifier's candidate replaces the model in use if the
@@ -394,6 +452,9 @@ impl Controller {
             &mut self.fallback,
         );
         self.diag.mip_nodes = c.nodes;
+        if c.flags & flags::FALLBACK == 0 {
+            self.fallback.solved();
+        }
         let _ = self.inverse.adapt(c.v, c.u_plant, c.v_plant);
         self.record_move(c.u, c.u_plant, c.v);
         StepOutput {

@@ -163,7 +163,7 @@ impl Identification {
         }
     }
 
-    pub(crate) fn save(&self, w: &mut Vec<f64>) {
+    pub(crate) fn save(&self, w: &mut impl Extend<f64>) {
         match &self.id {
             Identifier::Fixed(id) => id.save_state(w),
             Identifier::Bank(bank) => bank.save_state(w),

@@ -10,7 +10,7 @@
 use core::fmt;
 
 use crate::supervisor::probe::DirectionProbe;
-use crate::{Config, Controller, StepStatus, Tuning};
+use crate::{Config, ConfigError, Controller, StepStatus, Tuning};
 
 const MAGIC: &[u8; 8] = b"FHGPCST\0";
 /// Bumped whenever the payload's order or meaning changes.
@@ -64,27 +64,77 @@ pub(crate) fn crc32(bytes: &[u8]) -> u32 {
     !crc
 }
 
-/// Encodes `words` as header, payload and checksum into `buf`; returns the
-/// bytes needed, writing nothing when `buf` is shorter than that.
-pub(crate) fn encode(words: &[f64], buf: &mut [u8]) -> Result<usize, usize> {
-    let total = encoded_len(words.len());
+fn zero_if_nan(x: f64) -> f64 {
+    if crate::measurement::is_nan_bits(x) {
+        0.0
+    } else {
+        x
+    }
+}
+
+/// Counts the words a state has, writing nothing.
+#[derive(Default)]
+struct WordCount(usize);
+
+impl Extend<f64> for WordCount {
+    fn extend<I: IntoIterator<Item = f64>>(&mut self, words: I) {
+        self.0 += words.into_iter().count();
+    }
+}
+
+/// Writes words as little-endian bytes straight into the caller's buffer
+/// (sized beforehand by [`WordCount`]), so a save allocates nothing.
+struct ByteSink<'a> {
+    buf: &'a mut [u8],
+    at: usize,
+}
+
+impl Extend<f64> for ByteSink<'_> {
+    fn extend<I: IntoIterator<Item = f64>>(&mut self, words: I) {
+        for w in words {
+            if let Some(chunk) = self.buf.get_mut(self.at..self.at + 8) {
+                chunk.copy_from_slice(&w.to_bits().to_le_bytes());
+            }
+            self.at += 8;
+        }
+    }
+}
+
+/// Encodes the `n` words `write` produces as header, payload and checksum
+/// into `buf`; returns the bytes needed, writing nothing when `buf` is
+/// shorter than that. Allocates nothing.
+fn encode_with(
+    n: usize,
+    buf: &mut [u8],
+    write: impl FnOnce(&mut ByteSink<'_>),
+) -> Result<usize, usize> {
+    let total = encoded_len(n);
     if buf.len() < total {
         return Err(total);
     }
-    let payload = words.len() * 8;
+    let payload = n * 8;
     buf[..8].copy_from_slice(MAGIC);
     buf[8..12].copy_from_slice(&FORMAT_VERSION.to_le_bytes());
     buf[12..20].copy_from_slice(&(payload as u64).to_le_bytes());
-    for (chunk, w) in buf[HEADER..HEADER + payload].chunks_exact_mut(8).zip(words) {
-        chunk.copy_from_slice(&w.to_bits().to_le_bytes());
-    }
     let end = HEADER + payload;
+    let mut sink = ByteSink {
+        buf: &mut buf[HEADER..end],
+        at: 0,
+    };
+    write(&mut sink);
+    debug_assert_eq!(sink.at, payload, "the word count and the words agree");
     let crc = crc32(&buf[..end]);
     buf[end..total].copy_from_slice(&crc.to_le_bytes());
     Ok(total)
 }
 
-/// Bytes [`encode`] needs for `n` words.
+/// [`encode_with`] for words in hand.
+#[cfg(test)]
+fn encode(words: &[f64], buf: &mut [u8]) -> Result<usize, usize> {
+    encode_with(words.len(), buf, |w| w.extend(words.iter().copied()))
+}
+
+/// Bytes [`encode_with`] needs for `n` words.
 pub(crate) fn encoded_len(n: usize) -> usize {
     HEADER + 8 * n + TRAILER
 }
@@ -197,10 +247,10 @@ impl<'a> Words<'a> {
 /// and tuning first (so a loader can rebuild the structure), then the
 /// learned state, the histories, the supervisor and the actuator.
 impl Controller {
-    fn state_words(&self) -> Vec<f64> {
+    fn write_state(&self, w: &mut impl Extend<f64>) {
         let c = &self.cfg;
         let t = &self.tuning;
-        let mut w = vec![
+        w.extend([
             c.sample_time,
             c.n_sets as f64,
             c.u_min,
@@ -233,21 +283,21 @@ impl Controller {
             t.accept_window as f64,
             t.dither_amplitude,
             t.probe_amplitude,
-        ];
-        self.identification.save(&mut w);
+        ]);
+        self.identification.save(w);
         for m in [&self.models.active, &self.models.previous] {
-            w.extend_from_slice(&m.a);
-            w.extend_from_slice(&m.b);
-            w.extend_from_slice(&m.d);
-            w.push(m.nd as f64);
+            w.extend(m.a.iter().copied());
+            w.extend(m.b.iter().copied());
+            w.extend(m.d.iter().copied());
+            w.extend([m.nd as f64]);
         }
-        self.inverse.save_state(&mut w);
-        self.regulator.save(&mut w);
-        self.signals.save(&mut w);
-        self.supervisor.save(&mut w);
-        w.extend_from_slice(&self.probe.words());
-        self.fallback.save(&mut w);
-        self.actuation.save(&mut w);
+        self.inverse.save_state(w);
+        self.regulator.save(w);
+        self.signals.save(w);
+        self.supervisor.save(w);
+        w.extend(self.probe.words());
+        self.fallback.save(w);
+        self.actuation.save(w);
         let status = match self.last.status {
             StepStatus::Ok => 0.0,
             StepStatus::TimeLimit => 1.0,
@@ -255,7 +305,7 @@ impl Controller {
             StepStatus::Infeasible => 3.0,
         };
         let d = &self.diag;
-        w.extend_from_slice(&[
+        w.extend([
             self.last.u,
             f64::from(self.last.fallback_level),
             f64::from(self.last.flags),
@@ -273,19 +323,35 @@ impl Controller {
             f64::from(d.mip_nodes),
             f64::from(d.flags),
         ]);
-        w
     }
 
-    /// Bytes [`Controller::save_into`] writes.
+    /// Words of the state; fixed by the configuration and tuning alone (no
+    /// component's part grows while it runs).
+    fn state_word_count(&self) -> usize {
+        let mut n = WordCount::default();
+        self.write_state(&mut n);
+        n.0
+    }
+
+    /// Bytes [`Controller::save_into`] writes: the same before the first
+    /// sample as after any number of them (see [`Controller::state_size`]).
     pub fn save_len(&self) -> usize {
-        encoded_len(self.state_words().len())
+        encoded_len(self.state_word_count())
+    }
+
+    /// The bytes a saved state of a controller built from `config` and
+    /// `tuning` takes, known before the first sample: the size of a static
+    /// retain area. Builds (and drops) a controller to count, so it
+    /// allocates; call it at configuration time.
+    pub fn state_size(config: Config, tuning: Tuning) -> Result<usize, ConfigError> {
+        Controller::with_tuning(config, tuning).map(|c| c.save_len())
     }
 
     /// Writes the versioned, checksummed state into `buf` and returns the
     /// bytes written; `Err(needed)` writes nothing when `buf` is too short.
-    /// Allocates (it is not a per-sample call).
+    /// Allocates nothing: the words go straight into `buf`.
     pub fn save_into(&self, buf: &mut [u8]) -> Result<usize, usize> {
-        encode(&self.state_words(), buf)
+        encode_with(self.state_word_count(), buf, |w| self.write_state(w))
     }
 
     /// Rebuilds a controller from [`Controller::save_into`]'s bytes. A
@@ -370,8 +436,10 @@ impl Controller {
         c.diag.v = r.any()?;
         c.diag.dv = r.any()?;
         c.diag.u = r.any()?;
-        c.diag.y_pred = r.any()?;
-        c.diag.prediction_error = r.any()?;
+        // A state saved before the first sample by an earlier version holds
+        // NaN here; every diagnostic is finite now (0 before a prediction).
+        c.diag.y_pred = zero_if_nan(r.any()?);
+        c.diag.prediction_error = zero_if_nan(r.any()?);
         c.diag.nd_estimate = r.size(nd_max)?;
         c.diag.qp_iterations = r.count(u64::from(u32::MAX))? as u32;
         c.diag.mip_nodes = r.count(u64::from(u32::MAX))? as u32;

@@ -124,9 +124,9 @@ impl Regulator {
         &self.gpc
     }
 
-    pub(crate) fn save(&self, w: &mut Vec<f64>) {
-        w.push(self.filter.value());
-        w.push(self.settled_for as f64);
+    pub(crate) fn save(&self, w: &mut impl Extend<f64>) {
+        w.extend([self.filter.value()]);
+        w.extend([self.settled_for as f64]);
     }
 
     pub(crate) fn load(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {

@@ -64,11 +64,11 @@ impl Signals {
         self.v.push(v);
     }
 
-    pub(crate) fn save(&self, w: &mut Vec<f64>) {
+    pub(crate) fn save(&self, w: &mut impl Extend<f64>) {
         for h in [&self.u, &self.v, &self.y] {
             w.extend(h.iter());
         }
-        w.push(if self.started { 1.0 } else { 0.0 });
+        w.extend([if self.started { 1.0 } else { 0.0 }]);
     }
 
     pub(crate) fn load(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {

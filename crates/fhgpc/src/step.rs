@@ -85,7 +85,8 @@ pub mod flags {
     pub const SATURATED: u32 = 1;
     /// `|u - u_prev|` at `du_max` or `|Δv|` at `dv_max`.
     pub const RATE_LIMITED: u32 = 2;
-    /// `y` rejected (NaN, inf, > 1e12, BAD/UNCERTAIN); last output held.
+    /// `y` or the set point not used: BAD/UNCERTAIN quality, or NaN, inf
+    /// or beyond 1e12 (in AUTO the last output held).
     pub const MEASUREMENT_REJECT: u32 = 4;
     /// The optimiser failed; a fallback move was used.
     pub const FALLBACK: u32 = 8;
@@ -98,9 +99,17 @@ pub mod flags {
     pub const ADAPTATION_FROZEN: u32 = 64;
     /// The direction probe holds the input (supervisor rule 5).
     pub const PROBING: u32 = 128;
+    /// A per-call input other than the measurement and the set point was
+    /// rejected (`u_applied` out of range, an unknown mode or quality
+    /// code); last output held, state kept.
+    pub const INPUT_REJECT: u32 = 256;
+    /// The backlash MIQP found no plan: `u` is the exact backlash inverse
+    /// of this sample's verified GPC move (`fallback_level` 0, with
+    /// [`FALLBACK`]).
+    pub const BACKLASH_UNPLANNED: u32 = 512;
 }
 
-/// How the optimiser's outcome turned into the output (ABI.md).
+/// How the optimiser's outcome turned into the output (docs/ABI.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StepStatus {
     /// Solved (or not in AUTO: nothing to solve).
@@ -156,9 +165,11 @@ pub struct Diagnostics {
     pub dv: f64,
     /// Input returned at the last step.
     pub u: f64,
-    /// One-step-ahead prediction made at the last step.
+    /// One-step-ahead prediction made at the last step (0 before the first
+    /// step).
     pub y_pred: f64,
-    /// `y(k) − ŷ(k|k−1)`.
+    /// `y(k) − ŷ(k|k−1)`; 0 at the first sample (no prediction yet) and
+    /// before it. Every diagnostic is finite.
     pub prediction_error: f64,
     /// Dead time in use.
     pub nd_estimate: usize,

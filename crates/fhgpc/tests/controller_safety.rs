@@ -110,7 +110,9 @@ fn invalid_inputs_are_rejected_and_change_nothing() {
         before.steps,
         "rejected calls do not count"
     );
-    assert_ne!(c.diagnostics().flags & flags::MEASUREMENT_REJECT, 0);
+    // The diagnostics describe the last call: a rejected u_applied.
+    assert_eq!(c.diagnostics().flags & flags::MEASUREMENT_REJECT, 0);
+    assert_ne!(c.diagnostics().flags & flags::INPUT_REJECT, 0);
     // The learned state is unchanged: the continuation equals the twin's.
     let mut twin = twin;
     let mut p2 = Plant {

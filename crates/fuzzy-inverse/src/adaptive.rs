@@ -267,11 +267,11 @@ impl AdaptiveInverse {
     /// (not a per-sample call). The reference is state too: it lags the
     /// antecedent cores by up to the tolerance, and the next
     /// [`set_forward`](Self::set_forward) re-anchors against it.
-    pub fn save_state(&self, out: &mut Vec<f64>) {
-        out.extend_from_slice(&self.theta);
-        out.extend_from_slice(&self.cov);
-        out.push(self.z);
-        out.extend_from_slice(&self.anchor);
+    pub fn save_state(&self, out: &mut impl Extend<f64>) {
+        out.extend(self.theta.iter().copied());
+        out.extend(self.cov.iter().copied());
+        out.extend([self.z]);
+        out.extend(self.anchor.iter().copied());
     }
 
     /// Restores what [`save_state`](Self::save_state) wrote, taking

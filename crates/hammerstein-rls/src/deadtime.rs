@@ -261,13 +261,13 @@ impl DeadTimeBank {
 
     /// Appends every candidate's state and the choice (see
     /// [`FhIdentifier::save_state`]).
-    pub fn save_state(&self, out: &mut Vec<f64>) {
+    pub fn save_state(&self, out: &mut impl Extend<f64>) {
         for id in &self.ids {
             id.save_state(out);
         }
-        out.extend_from_slice(&self.sums);
-        out.extend_from_slice(&self.cost);
-        out.extend_from_slice(&[
+        out.extend(self.sums.iter().copied());
+        out.extend(self.cost.iter().copied());
+        out.extend([
             self.weight,
             self.chosen as f64,
             self.pending.0 as f64,

@@ -513,16 +513,16 @@ impl FhIdentifier {
     /// Appends everything learned and the regressor history to `out`, for
     /// persisting a controller: restored by [`FhIdentifier::load_state`] on an
     /// identifier of the same structure, it continues bit for bit.
-    pub fn save_state(&self, out: &mut Vec<f64>) {
+    pub fn save_state(&self, out: &mut impl Extend<f64>) {
         self.rls.save_state(out);
         self.projection.save_state(out);
-        out.extend_from_slice(&self.y_hist);
-        out.extend_from_slice(&self.u_hist);
-        out.extend_from_slice(&self.a);
-        out.extend_from_slice(&self.b);
-        out.extend_from_slice(&self.d);
-        out.push(self.filled.min(1 << 52) as f64);
-        out.push(if self.projected { 1.0 } else { 0.0 });
+        out.extend(self.y_hist.iter().copied());
+        out.extend(self.u_hist.iter().copied());
+        out.extend(self.a.iter().copied());
+        out.extend(self.b.iter().copied());
+        out.extend(self.d.iter().copied());
+        out.extend([self.filled.min(1 << 52) as f64]);
+        out.extend([if self.projected { 1.0 } else { 0.0 }]);
     }
 
     /// Restores what [`FhIdentifier::save_state`] wrote. On error the

@@ -252,14 +252,14 @@ impl Rank1Projection {
     /// Appends the warm start: the iterate, θ, the counters and the kept
     /// inverse of the Newton matrix (persistence of the identifier; a restored projection
     /// continues bit for bit).
-    pub fn save_state(&self, out: &mut Vec<f64>) {
-        out.extend_from_slice(&self.x);
-        out.extend_from_slice(&self.theta);
-        out.push(if self.warm { 1.0 } else { 0.0 });
-        out.push(if self.factor_ready { 1.0 } else { 0.0 });
-        out.push(f64::from(self.factor_age));
-        out.push(self.since_cold.min(1 << 52) as f64);
-        out.extend_from_slice(&self.h_inv);
+    pub fn save_state(&self, out: &mut impl Extend<f64>) {
+        out.extend(self.x.iter().copied());
+        out.extend(self.theta.iter().copied());
+        out.extend([if self.warm { 1.0 } else { 0.0 }]);
+        out.extend([if self.factor_ready { 1.0 } else { 0.0 }]);
+        out.extend([f64::from(self.factor_age)]);
+        out.extend([self.since_cold.min(1 << 52) as f64]);
+        out.extend(self.h_inv.iter().copied());
     }
 
     /// Restores what [`Rank1Projection::save_state`] wrote; checked first.

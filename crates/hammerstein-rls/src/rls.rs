@@ -294,14 +294,14 @@ impl Rls {
 
     /// Appends the whole estimator state (θ, the U-D factors, the information
     /// matrix, the error and loss averages, λ) to `out`, for persistence.
-    pub fn save_state(&self, out: &mut Vec<f64>) {
-        out.extend_from_slice(&self.theta);
+    pub fn save_state(&self, out: &mut impl Extend<f64>) {
+        out.extend(self.theta.iter().copied());
         // U row-major, the layout of states saved before U was kept by columns.
         let n = self.n;
         out.extend((0..n * n).map(|rc| self.u[(rc % n) * n + rc / n]));
-        out.extend_from_slice(&self.d);
-        out.extend_from_slice(&self.w);
-        out.extend_from_slice(&[self.err_ms, self.loss, self.n_eff, self.lambda]);
+        out.extend(self.d.iter().copied());
+        out.extend(self.w.iter().copied());
+        out.extend([self.err_ms, self.loss, self.n_eff, self.lambda]);
     }
 
     /// Restores what [`Rls::save_state`] wrote. Checks everything (count,

@@ -33,7 +33,10 @@
 //! allocates nothing.
 
 use crate::dual_active_set::{QpSettings, QpSolver, RhsChange};
-use crate::qp::{capacity, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
+use crate::qp::{
+    capacity, size_product, try_filled, try_with_capacity, QpBackend, QpError, QpProblem, QpStatus,
+    QpVectors, WarmStart,
+};
 use std::fmt;
 use std::time::{Duration, Instant};
 
@@ -270,18 +273,18 @@ impl MiqpSolver {
             settings,
             qp,
             n_max,
-            lb0: vec![0.0; n_max],
-            ub0: vec![0.0; n_max],
-            lb: vec![0.0; n_max],
-            ub: vec![0.0; n_max],
-            nodes: vec![Node::default(); cap],
-            open: Vec::with_capacity(cap),
-            free: Vec::with_capacity(cap),
+            lb0: try_filled(n_max, 0.0)?,
+            ub0: try_filled(n_max, 0.0)?,
+            lb: try_filled(n_max, 0.0)?,
+            ub: try_filled(n_max, 0.0)?,
+            nodes: try_filled(cap, Node::default())?,
+            open: try_with_capacity(cap)?,
+            free: try_with_capacity(cap)?,
             fresh: 0,
-            ws: vec![0; cap * (n_max + 1)],
-            fac: vec![0.0; cap * fac_len],
+            ws: try_filled(size_product(cap, n_max + 1)?, 0)?,
+            fac: try_filled(size_product(cap, fac_len)?, 0.0)?,
             fac_len,
-            x_best: vec![0.0; n_max],
+            x_best: try_filled(n_max, 0.0)?,
             obj_best: f64::INFINITY,
             have_best: false,
             n: 0,

@@ -68,7 +68,8 @@ const AMBIGUOUS_PIVOT: f64 = 1e-6;
 const GRAM_CACHE_MAX: usize = 512;
 
 use crate::qp::{
-    capacity, dim, ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart,
+    capacity, dim, size_product, try_filled, ConstraintIndex, QpBackend, QpError, QpProblem,
+    QpStatus, QpVectors, WarmStart,
 };
 
 /// What changed in the vectors of a solve since the last one on the same
@@ -258,8 +259,13 @@ impl QpSolver {
         if n_max == 0 {
             return Err(QpError::Empty);
         }
-        let nc = m_max + 2 * n_max;
+        let nc = size_product(2, n_max)?
+            .checked_add(m_max)
+            .ok_or(QpError::OutOfMemory)?;
         let gram_len = if nc <= GRAM_CACHE_MAX { nc * nc } else { 0 };
+        let n1 = n_max + 1;
+        let nn = size_product(n_max, n_max)?;
+        let nc_n = size_product(nc, n_max)?;
         Ok(Self {
             settings,
             n_max,
@@ -270,44 +276,44 @@ impl QpSolver {
             h_ok: false,
             rows_ok: false,
             convex: false,
-            h_key: vec![0.0; n_max * n_max],
-            a_key: vec![0.0; m_max * n_max],
-            r: vec![0.0; n_max * n_max],
-            rinv: vec![0.0; n_max * n_max],
-            hinv: vec![0.0; n_max * n_max],
-            mrow: vec![0.0; nc * n_max],
-            prow: vec![0.0; nc * n_max],
-            pcol: vec![0.0; nc * n_max],
-            inv_norm: vec![0.0; nc],
+            h_key: try_filled(nn, 0.0)?,
+            a_key: try_filled(size_product(m_max, n_max)?, 0.0)?,
+            r: try_filled(nn, 0.0)?,
+            rinv: try_filled(nn, 0.0)?,
+            hinv: try_filled(nn, 0.0)?,
+            mrow: try_filled(nc_n, 0.0)?,
+            prow: try_filled(nc_n, 0.0)?,
+            pcol: try_filled(nc_n, 0.0)?,
+            inv_norm: try_filled(nc, 0.0)?,
             zero_rows: false,
-            gram: vec![0.0; gram_len],
-            gram_ok: vec![false; nc],
+            gram: try_filled(gram_len, 0.0)?,
+            gram_ok: try_filled(nc, false)?,
             gs: nc,
-            f_copy: vec![0.0; n_max],
-            slack: vec![0.0; nc],
-            d: vec![0.0; nc],
-            z: vec![0.0; n_max],
-            x: vec![0.0; n_max],
-            ldl: GramLdl::new(n_max + 1),
-            work: vec![0; n_max + 1],
-            lam: vec![0.0; n_max + 1],
-            lam_star: vec![0.0; n_max + 1],
-            g: vec![0.0; n_max + 1],
-            null: vec![0.0; n_max + 1],
-            tmpk: vec![0.0; n_max + 1],
-            resid: vec![0.0; n_max],
-            in_w: vec![false; nc],
-            mult: vec![0.0; nc],
-            cert: vec![0.0; nc],
-            active: vec![0; n_max + 1],
+            f_copy: try_filled(n_max, 0.0)?,
+            slack: try_filled(nc, 0.0)?,
+            d: try_filled(nc, 0.0)?,
+            z: try_filled(n_max, 0.0)?,
+            x: try_filled(n_max, 0.0)?,
+            ldl: GramLdl::new(n1)?,
+            work: try_filled(n1, 0)?,
+            lam: try_filled(n1, 0.0)?,
+            lam_star: try_filled(n1, 0.0)?,
+            g: try_filled(n1, 0.0)?,
+            null: try_filled(n1, 0.0)?,
+            tmpk: try_filled(n1, 0.0)?,
+            resid: try_filled(n_max, 0.0)?,
+            in_w: try_filled(nc, false)?,
+            mult: try_filled(nc, 0.0)?,
+            cert: try_filled(nc, 0.0)?,
+            active: try_filled(n1, 0)?,
             n_active: 0,
             factor_current: false,
             d_rows_current: false,
-            pf_bounds: vec![0.0; 2 * n_max],
+            pf_bounds: try_filled(2 * n_max, 0.0)?,
             cutoff: f64::INFINITY,
             cut_off: false,
             lam_given: false,
-            given_dw: vec![0.0; n_max + 1],
+            given_dw: try_filled(n1, 0.0)?,
             half_fhf: 0.0,
             half_fhf_current: false,
             last_r2: 0.0,

@@ -5,6 +5,7 @@
 //! diagonal implied.
 
 use crate::blas1::{axpy, dot};
+use crate::qp::{size_product, try_filled, QpError};
 
 #[derive(Debug, Clone)]
 pub(crate) struct GramLdl {
@@ -16,14 +17,14 @@ pub(crate) struct GramLdl {
 }
 
 impl GramLdl {
-    pub(crate) fn new(cap: usize) -> Self {
-        Self {
+    pub(crate) fn new(cap: usize) -> Result<Self, QpError> {
+        Ok(Self {
             cap,
             k: 0,
-            l: vec![0.0; cap * cap],
-            d: vec![0.0; cap],
-            tmp: vec![0.0; cap],
-        }
+            l: try_filled(size_product(cap, cap)?, 0.0)?,
+            d: try_filled(cap, 0.0)?,
+            tmp: try_filled(cap, 0.0)?,
+        })
     }
 
     pub(crate) fn clear(&mut self) {
@@ -211,7 +212,7 @@ mod tests {
             let mut rows: Vec<Vec<f64>> = (0..n)
                 .map(|_| (0..n).map(|_| lcg(&mut s)).collect())
                 .collect();
-            let mut f = GramLdl::new(n + 1);
+            let mut f = GramLdl::new(n + 1).unwrap();
             for i in 0..n {
                 let g: Vec<f64> = (0..i)
                     .map(|j| rows[j].iter().zip(&rows[i]).map(|(a, b)| a * b).sum())
@@ -246,7 +247,7 @@ mod tests {
             vec![0.0, 1.0, 0.0],
             vec![2.0, -3.0, 0.0],
         ];
-        let mut f = GramLdl::new(4);
+        let mut f = GramLdl::new(4).unwrap();
         for i in 0..3 {
             let g: Vec<f64> = (0..i)
                 .map(|j| rows[j].iter().zip(&rows[i]).map(|(a, b)| a * b).sum())

@@ -410,6 +410,30 @@ pub enum QpError {
         /// Which field.
         what: &'static str,
     },
+    /// The workspace for the requested capacity could not be allocated (or
+    /// its size overflows `usize`): a constructor reports it instead of
+    /// aborting the host.
+    OutOfMemory,
+}
+
+/// `n` copies of `value`, allocated fallibly: [`QpError::OutOfMemory`]
+/// instead of the abort of `vec!` when the allocator refuses.
+pub(crate) fn try_filled<T: Clone>(n: usize, value: T) -> Result<Vec<T>, QpError> {
+    let mut v = try_with_capacity(n)?;
+    v.resize(n, value);
+    Ok(v)
+}
+
+/// An empty vector with room for `n`, allocated fallibly (see [`try_filled`]).
+pub(crate) fn try_with_capacity<T>(n: usize) -> Result<Vec<T>, QpError> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| QpError::OutOfMemory)?;
+    Ok(v)
+}
+
+/// `a · b` for a workspace size; [`QpError::OutOfMemory`] on overflow.
+pub(crate) fn size_product(a: usize, b: usize) -> Result<usize, QpError> {
+    a.checked_mul(b).ok_or(QpError::OutOfMemory)
 }
 
 impl fmt::Display for QpError {
@@ -432,6 +456,7 @@ impl fmt::Display for QpError {
             }
             QpError::Empty => write!(fm, "the problem has no variables"),
             QpError::InvalidSettings { what } => write!(fm, "invalid setting `{what}`"),
+            QpError::OutOfMemory => write!(fm, "the workspace could not be allocated"),
         }
     }
 }

@@ -515,9 +515,9 @@ impl BacklashPlan {
     }
 
     /// The last plan's modes for saving: `[have, δ↑(0..N), δ↓(0..N)]`.
-    pub(crate) fn save(&self, out: &mut Vec<f64>) {
-        out.push(if self.have_modes { 1.0 } else { 0.0 });
-        out.extend_from_slice(&self.modes);
+    pub(crate) fn save(&self, out: &mut impl Extend<f64>) {
+        out.extend([if self.have_modes { 1.0 } else { 0.0 }]);
+        out.extend(self.modes.iter().copied());
     }
 
     /// Restores [`BacklashPlan::save`]'s words; `false` if they are invalid.

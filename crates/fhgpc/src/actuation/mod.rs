@@ -249,7 +249,9 @@ impl Actuation {
     /// (the only inversion of the sample), the flat-end rule, the backlash
     /// inverse, the clipping; with a rate-limited backlash the MIQP plans
     /// the command instead (the exact inverse is then its fallback and
-    /// incumbent), whose failure steps down the fallback ladder.
+    /// incumbent); when it fails the output is that exact inverse (level 0,
+    /// flags FALLBACK and BACKLASH_UNPLANNED), or at level 3 the last
+    /// command held.
     pub(crate) fn command_for(
         &mut self,
         m: &Move,
@@ -296,11 +298,19 @@ impl Actuation {
                         u = u_c;
                     }
                     PlanOutcome::Failed { nodes: n } => {
-                        // The exact inverse of the GPC's move, flagged.
                         nodes = n as u32;
-                        simple_flags |= flags::FALLBACK;
                         status = StepStatus::Numerical;
                         level = fallback.failed_plan();
+                        if level == 3 {
+                            // Level 3 carries the level-2 output: the last
+                            // command held, the GPC's v with it.
+                            u = self.u_cmd;
+                            v = m.v_prev;
+                            simple_flags = out_flags | flags::FALLBACK;
+                        } else {
+                            // The exact inverse of the GPC's verified move.
+                            simple_flags |= flags::FALLBACK | flags::BACKLASH_UNPLANNED;
+                        }
                     }
                 }
             }
@@ -382,11 +392,11 @@ impl Actuation {
         }
     }
 
-    pub(crate) fn save(&self, w: &mut Vec<f64>) {
-        w.push(self.backlash.as_ref().map_or(0.0, |b| b.output()));
-        w.push(self.u_cmd);
-        w.push(self.u_target);
-        w.push(self.at_end_for as f64);
+    pub(crate) fn save(&self, w: &mut impl Extend<f64>) {
+        w.extend([self.backlash.as_ref().map_or(0.0, |b| b.output())]);
+        w.extend([self.u_cmd]);
+        w.extend([self.u_target]);
+        w.extend([self.at_end_for as f64]);
         if let Some(p) = &self.plan {
             p.save(w);
         }

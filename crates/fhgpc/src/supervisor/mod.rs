@@ -337,14 +337,14 @@ impl Supervisor {
         self.excitation_threshold * self.noise.std().max(self.noise_std)
     }
 
-    pub(crate) fn save(&self, w: &mut Vec<f64>) {
-        w.extend_from_slice(&self.noise.words());
+    pub(crate) fn save(&self, w: &mut impl Extend<f64>) {
+        w.extend(self.noise.words().iter().copied());
         w.extend(self.y_window.iter());
         self.sse_active.save(w);
         self.sse_candidate.save(w);
-        w.extend_from_slice(&self.change.words());
-        w.push(self.freeze_left as f64);
-        w.push(if self.direction_confirmed { 1.0 } else { 0.0 });
+        w.extend(self.change.words().iter().copied());
+        w.extend([self.freeze_left as f64]);
+        w.extend([if self.direction_confirmed { 1.0 } else { 0.0 }]);
     }
 
     pub(crate) fn load(&mut self, r: &mut Words<'_>, max_freeze: usize) -> Result<(), LoadError> {

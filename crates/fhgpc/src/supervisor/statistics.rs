@@ -66,11 +66,11 @@ impl WindowedSse {
         self.count = other.count;
     }
 
-    pub(crate) fn save(&self, w: &mut Vec<f64>) {
+    pub(crate) fn save(&self, w: &mut impl Extend<f64>) {
         w.extend(self.e.iter());
-        w.push(self.sum);
-        w.push(self.sum_sq);
-        w.push(self.count as f64);
+        w.extend([self.sum]);
+        w.extend([self.sum_sq]);
+        w.extend([self.count as f64]);
     }
 
     pub(crate) fn load(
