@@ -251,7 +251,9 @@ typedef struct FhgpcConfig {
    */
   uint32_t nd;
   /**
-   * `> nd`: estimate the dead time in `[nd, nd_max]`; `<= nd`: fixed;
+   * `> nd`: estimate the dead time in `[nd, nd_max]` (one identifier per
+   * candidate: `(nd_max - nd + 1) (na + nb n_sets)^2 <= 1048576`, the
+   * cap that bounds the controller's memory); `<= nd`: fixed;
    * `<= 255`. Default 0.
    */
   uint32_t nd_max;

@@ -38,7 +38,9 @@ pub struct FhgpcConfig {
     /// Known dead time in samples (the minimum when estimating), `<= 255`.
     /// Default 0.
     pub nd: u32,
-    /// `> nd`: estimate the dead time in `[nd, nd_max]`; `<= nd`: fixed;
+    /// `> nd`: estimate the dead time in `[nd, nd_max]` (one identifier per
+    /// candidate: `(nd_max - nd + 1) (na + nb n_sets)^2 <= 1048576`, the
+    /// cap that bounds the controller's memory); `<= nd`: fixed;
     /// `<= 255`. Default 0.
     pub nd_max: u32,
     /// RLS forgetting factor, in `[0.9, 1]`. Default 0.995.

@@ -70,3 +70,45 @@ const _: () = {
     assert!(offset_of!(FhgpcDiagnostics, mip_nodes) == 72);
     assert!(offset_of!(FhgpcDiagnostics, flags) == 76);
 };
+
+/// docs/ABI.md keeps in step with the header: it names every constant and
+/// function the header declares (a building block's function through its
+/// group, `fhgpc_qp_*`), so a new symbol without a contract fails here.
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_contract_names_every_symbol_of_the_header() {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+        let header = std::fs::read_to_string(format!("{root}/include/fhgpc.h")).unwrap();
+        let contract = std::fs::read_to_string(format!("{root}/docs/ABI.md")).unwrap();
+        let words = |prefix: &'static str| {
+            let text = &header;
+            text.match_indices(prefix)
+                .filter(move |(i, _)| {
+                    text[..*i]
+                        .chars()
+                        .next_back()
+                        .map_or(true, |c| !c.is_ascii_alphanumeric() && c != '_')
+                })
+                .map(move |(i, _)| {
+                    let end = text[i..]
+                        .find(|c: char| !c.is_ascii_alphanumeric() && c != '_')
+                        .map_or(text.len(), |e| i + e);
+                    &text[i..end]
+                })
+        };
+        // The include guard and the layout check's own macros are the
+        // header's machinery, not part of the contract.
+        let machinery = ["FHGPC_H", "FHGPC_LAYOUT", "FHGPC_LAYOUT_CHECKED"];
+        let mut missing: Vec<&str> = words("FHGPC_")
+            .filter(|c| !machinery.contains(c) && !contract.contains(c))
+            .collect();
+        missing.extend(words("fhgpc_").filter(|f| {
+            let group = f.split('_').nth(1).unwrap_or("");
+            !contract.contains(f) && !contract.contains(&format!("fhgpc_{group}_*"))
+        }));
+        missing.sort_unstable();
+        missing.dedup();
+        assert!(missing.is_empty(), "not in docs/ABI.md: {missing:?}");
+    }
+}

@@ -3,6 +3,14 @@
 
 use core::fmt;
 
+/// Cap on [`Config::identification_size`]: with every size at its own cap
+/// (64 sets, 8 lags, 255 candidate dead times) a controller would take
+/// 2.4 GB and 431 s to build (measured, release build). Near this cap,
+/// 811 200 entries (3 candidates of 520 parameters) with `hp` 1000, `hc`
+/// 100 and backlash took 40 MB and 4.0 s; memory and time grow about
+/// linearly in the entries (16 candidates, 4.3e6 entries: 157 MB, 18.8 s).
+pub const MAX_IDENTIFICATION_SIZE: usize = 1 << 20;
+
 /// Largest magnitude any finite configuration value may have (docs/ABI.md).
 pub const MAX_MAGNITUDE: f64 = 1e12;
 
@@ -223,7 +231,21 @@ impl Config {
         if !(self.u_min..=self.u_max).contains(&self.u_init) {
             return err("u_init", "in [u_min, u_max]");
         }
+        if self.identification_size() > MAX_IDENTIFICATION_SIZE {
+            return err(
+                "nd_max",
+                "(nd_max - nd + 1) (na + nb n_sets)^2 <= 1048576 (the identifiers' size)",
+            );
+        }
         Ok(())
+    }
+
+    /// `(nd_max − nd + 1) (na + nb n_sets)²`: the covariance entries of the
+    /// identifiers, one per candidate dead time, which dominate the
+    /// controller's memory and construction time.
+    pub fn identification_size(&self) -> usize {
+        let p = self.na + self.nb * self.n_sets;
+        (self.nd_max.max(self.nd) - self.nd + 1) * p * p
     }
 
     /// Whether the dead time is estimated (`nd_max > nd`).

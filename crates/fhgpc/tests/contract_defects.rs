@@ -232,3 +232,27 @@ fn every_diagnostic_is_finite_from_the_first_sample() {
         assert!(finite(&c));
     }
 }
+
+/// Every size within its own cap could still ask for 2.4 GB and minutes of
+/// construction (255 candidate dead times of 520 parameters): the
+/// identifiers' total size is capped, naming `nd_max`.
+#[test]
+fn the_identification_size_is_capped() {
+    let big = Config {
+        n_sets: 64,
+        na: 8,
+        nb: 8,
+        ..config()
+    };
+    // 520 parameters: three candidates fit (811 200 entries), four do not.
+    let at_cap = Config {
+        nd_max: big.nd + 2,
+        ..big
+    };
+    assert!(at_cap.identification_size() <= fhgpc::MAX_IDENTIFICATION_SIZE);
+    assert!(Controller::new(at_cap).is_ok());
+    for nd_max in [big.nd + 3, 255] {
+        let e = Controller::new(Config { nd_max, ..big }).unwrap_err();
+        assert_eq!(e.field, "nd_max");
+    }
+}
