@@ -1,7 +1,7 @@
 //! The contract defects of issue 17, each pinned by a test that failed
 //! before its fix (docs/ABI.md; RELIABILITY.md, "Contract defects fixed").
 
-use fhgpc::{flags, Config, Controller, Mode, Quality, StepInput, Tuning};
+use fhgpc::{flags, Config, Controller, Mode, Quality, StepInput, StepStatus, Tuning};
 
 /// y(k+1) = a y(k) + (1 − a) f(u(k − 3)), f(u) = u² + 0.5u.
 #[derive(Clone)]
@@ -255,4 +255,44 @@ fn the_identification_size_is_capped() {
         let e = Controller::new(Config { nd_max, ..big }).unwrap_err();
         assert_eq!(e.field, "nd_max");
     }
+}
+
+/// A backlash MIQP that finds no plan (a node limit of 1 on plans of 4
+/// moves at a command rate of 1/8 of the dead band) after a verified GPC
+/// move: the output is the exact inverse of that move, labelled level 0
+/// with FALLBACK and BACKLASH_UNPLANNED, status NUMERICAL (it was level 1,
+/// which the contract defines as the shifted previous plan).
+#[test]
+fn a_failed_backlash_plan_is_labelled_what_it_is() {
+    let cfg = Config {
+        nd: 2,
+        hp: 12,
+        hc: 4,
+        dv_max: 0.1,
+        du_max: 0.005,
+        lambda: 0.2,
+        backlash: 0.04,
+        ..Config::default()
+    };
+    let tuning = Tuning {
+        mip_max_nodes: 1,
+        ..Tuning::default()
+    };
+    let mut c = Controller::with_tuning(cfg, tuning).unwrap();
+    let (mut y, mut line) = (0.0f64, [0.0f64; 3]);
+    let mut unplanned = 0;
+    for k in 0..600 {
+        let r = if (k / 60) % 2 == 0 { 0.6 } else { 0.3 };
+        let o = c.step(r, y).unwrap();
+        if o.flags & flags::BACKLASH_UNPLANNED != 0 {
+            unplanned += 1;
+            assert_eq!(o.fallback_level, 0, "sample {k}");
+            assert_ne!(o.flags & flags::FALLBACK, 0);
+            assert_eq!(o.status, StepStatus::Numerical);
+        }
+        assert_ne!(o.fallback_level, 1, "sample {k}: no shifted plan here");
+        y = 0.9 * y + 0.1 * line[2];
+        line = [o.u, line[0], line[1]];
+    }
+    assert!(unplanned > 0, "the node limit makes some plans fail");
 }
