@@ -3,7 +3,15 @@
 
 use core::fmt;
 
-/// Largest magnitude any finite configuration value may have (ABI.md).
+/// Cap on [`Config::identification_size`]: with every size at its own cap
+/// (64 sets, 8 lags, 255 candidate dead times) a controller would take
+/// 2.4 GB and 431 s to build (measured, release build). Near this cap,
+/// 811 200 entries (3 candidates of 520 parameters) with `hp` 1000, `hc`
+/// 100 and backlash took 40 MB and 4.0 s; memory and time grow about
+/// linearly in the entries (16 candidates, 4.3e6 entries: 157 MB, 18.8 s).
+pub const MAX_IDENTIFICATION_SIZE: usize = 1 << 20;
+
+/// Largest magnitude any finite configuration value may have (docs/ABI.md).
 pub const MAX_MAGNITUDE: f64 = 1e12;
 
 /// Configuration of the adaptive controller, one field per `FhgpcConfig`
@@ -234,7 +242,7 @@ fn check_f64(field: &'static str, x: f64, inf_ok: Option<f64>) -> Result<(), Con
 }
 
 impl Config {
-    /// Checks every range of ABI.md ("Ranges and semantics"), naming the first
+    /// Checks every range of docs/ABI.md ("Ranges and semantics"), naming the first
     /// offending field.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let inf = Some(f64::INFINITY);
@@ -313,7 +321,21 @@ impl Config {
         if !(self.u_min..=self.u_max).contains(&self.u_init) {
             return err("u_init", "in [u_min, u_max]");
         }
+        if self.identification_size() > MAX_IDENTIFICATION_SIZE {
+            return err(
+                "nd_max",
+                "(nd_max - nd + 1) (na + nb n_sets)^2 <= 1048576 (the identifiers' size)",
+            );
+        }
         Ok(())
+    }
+
+    /// `(nd_max − nd + 1) (na + nb n_sets)²`: the covariance entries of the
+    /// identifiers, one per candidate dead time, which dominate the
+    /// controller's memory and construction time.
+    pub fn identification_size(&self) -> usize {
+        let p = self.na + self.nb * self.n_sets;
+        (self.nd_max.max(self.nd) - self.nd + 1) * p * p
     }
 
     /// Whether the dead time is estimated (`nd_max > nd`).
@@ -345,7 +367,9 @@ pub struct Tuning {
     pub covariance_max: f64,
     /// Upper limit of the variable forgetting factor, which rises from
     /// `forgetting` towards it while the prediction error is at the noise
-    /// level. Equal to `forgetting` disables the variation. Default 0.9995.
+    /// level; in `[0.9, 1]` like `forgetting`. At or below `forgetting` the
+    /// variation is off and the factor stays `forgetting` (so `forgetting =
+    /// 1` is valid with this default). Default 0.9995.
     pub forgetting_max: f64,
     /// Expected standard deviation of the measurement noise, in output
     /// units: the level below which prediction errors count as noise for
@@ -390,9 +414,10 @@ impl Default for Tuning {
 }
 
 impl Tuning {
-    /// Checks every range, naming the first offending field; `config` gives
-    /// the forgetting factor the variable one starts from.
-    pub fn validate(&self, config: &Config) -> Result<(), ConfigError> {
+    /// Checks every range, naming the first offending field; each field is
+    /// judged on its own range, so a default of one never makes a valid
+    /// value of another invalid.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         check_f64("output_penalty", self.output_penalty, None)?;
         if self.output_penalty <= 0.0 {
             return err("output_penalty", "> 0");
@@ -412,8 +437,10 @@ impl Tuning {
             return err("covariance_max", "> 0");
         }
         check_f64("forgetting_max", self.forgetting_max, None)?;
-        if self.forgetting_max < config.forgetting || self.forgetting_max > 1.0 {
-            return err("forgetting_max", "in [forgetting, 1]");
+        // Judged on its own range: a default below a valid `forgetting`
+        // only switches the variation off (identification.rs).
+        if !(0.9..=1.0).contains(&self.forgetting_max) {
+            return err("forgetting_max", "in [0.9, 1]");
         }
         check_f64("noise_std", self.noise_std, None)?;
         if self.noise_std <= 0.0 {

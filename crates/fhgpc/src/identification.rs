@@ -160,8 +160,14 @@ impl Identification {
         }
     }
 
-    pub(crate) fn save(&self, w: &mut Vec<f64>) {
-        self.id.get().save_state(w);
+    pub(crate) fn save(&self, w: &mut impl Extend<f64>) {
+        // The inherent save_state, generic over the sink (the caller's
+        // buffer, no allocation); the trait's takes a Vec to stay object
+        // safe.
+        match &self.id {
+            Estimator::Fixed(id) => id.save_state(w),
+            Estimator::Bank(bank) => bank.save_state(w),
+        }
     }
 
     pub(crate) fn load(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {
