@@ -271,8 +271,8 @@ impl DeadTimeBank {
             self.weight,
             self.chosen as f64,
             self.pending.0 as f64,
-            self.pending.1.min(1 << 52) as f64,
-            self.scored.min(1 << 52) as f64,
+            (self.pending.1 as u64).min(1 << 52) as f64,
+            (self.scored as u64).min(1 << 52) as f64,
         ]);
     }
 

@@ -195,7 +195,9 @@ pub struct FhIdentifier {
     y_hist: Vec<f64>,
     /// `u(k−1) … u(k−nd−nb)` after the update.
     u_hist: Vec<f64>,
-    filled: usize,
+    /// Samples seen, saturating; a `u64` so that a 32-bit target counts as
+    /// far as a 64-bit one (2^32 samples are 50 days at 1 kHz).
+    filled: u64,
     a: Vec<f64>,
     b: Vec<f64>,
     d: Vec<f64>,
@@ -329,7 +331,7 @@ impl FhIdentifier {
     pub(crate) fn prepare(&mut self, u: f64, y: f64) -> Result<Option<Prepared>, Error> {
         check_sample(u, y)?;
         let Structure { na, nb, nd } = self.structure;
-        if !(self.filled >= na && self.filled + 1 >= nd + nb) {
+        if !(self.filled >= na as u64 && self.filled + 1 >= (nd + nb) as u64) {
             return Ok(None);
         }
         let ns = self.partition.len();
@@ -564,7 +566,7 @@ impl FhIdentifier {
                 name: "saved identifier (sample count)",
             });
         }
-        next.filled = rest[0] as usize;
+        next.filled = rest[0] as u64;
         next.projected = rest[1] != 0.0;
         *self = next;
         Ok(())

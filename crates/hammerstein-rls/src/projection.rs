@@ -258,7 +258,7 @@ impl Rank1Projection {
         out.push(if self.warm { 1.0 } else { 0.0 });
         out.push(if self.factor_ready { 1.0 } else { 0.0 });
         out.push(f64::from(self.factor_age));
-        out.push(self.since_cold.min(1 << 52) as f64);
+        out.push((self.since_cold as u64).min(1 << 52) as f64);
         out.extend_from_slice(&self.h_inv);
     }
 
