@@ -1442,6 +1442,31 @@ FhgpcStatus fhgpc_miqp_solve(struct FhgpcMiqp *miqp,
                              uint32_t *nodes);
 
 /**
+ * Changes the limits and the regulator's tuning of a running controller,
+ * keeping the identified model, the inverse and the histories (bumpless:
+ * the next output moves by at most the new `du_max`). `*cfg` is the whole
+ * new configuration and `*tuning` the whole new tuning (NULL = keep the
+ * current tuning); only `du_max`, `dv_max`, `y_min`, `y_max`, `lambda`,
+ * `hp`, `hc`, `ref_filter_pole`, `u_init` and `output_penalty`,
+ * `qp_max_iter`, `mip_max_nodes`, `dither_amplitude` may differ from the
+ * running values. Either everything is applied or nothing.
+ *
+ * Returns `FHGPC_STATUS_OK`; `INVALID_CONFIG` (a field out of range, a
+ * field that fixes the learned model changed — `n_sets`, `u_min`, `u_max`,
+ * `na`, `nb`, `nd`, `nd_max`, `sample_time`, the identifier's and the
+ * supervisor's settings — or an unknown `cfg->struct_size`: the last-error
+ * message names the field; nothing changed); `INVALID_INPUT` (unknown
+ * `tuning->struct_size`); `NULL_POINTER` (`ctrl` or `cfg` NULL);
+ * `INTERNAL`.
+ *
+ * Not real-time safe: allocates the workspaces of the new horizons. Call it
+ * between two samples, from the thread that steps the controller.
+ */
+FhgpcStatus fhgpc_controller_retune(struct FhgpcController *ctrl,
+                                    const struct FhgpcConfig *cfg,
+                                    const struct FhgpcTuning *tuning);
+
+/**
  * A static, NUL-terminated description of `status`, never NULL, for every
  * value including unknown ones. The caller must not free it.
  *

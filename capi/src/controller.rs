@@ -7,7 +7,7 @@
 //! (one call at a time per handle); different handles may be used from
 //! different threads at the same time.
 
-use fhgpc::{Controller, StepInput, StepOutput, StepStatus, Tuning};
+use fhgpc::{Config, Controller, StepInput, StepOutput, StepStatus, Tuning};
 
 use crate::config::{report_config_error, FhgpcConfig, FhgpcTuning};
 use crate::ffi::{check_struct, copy_out, quiet, slice, slice_mut};
@@ -61,42 +61,52 @@ fn run_step(c: &mut Controller, input: &StepInput, write: impl FnOnce(&StepOutpu
     }
 }
 
+/// The messages of [`settings`] for one caller.
+pub(crate) struct SettingsMessages {
+    pub cfg_null: &'static str,
+    pub cfg_size: &'static str,
+    pub tuning_size: &'static str,
+}
+
+/// `*cfg` and `*tuning` checked and validated (NULL `tuning` = `default`):
+/// the common part of `_new`, `_new_ex` and `_retune`.
+pub(crate) unsafe fn settings(
+    cfg: *const FhgpcConfig,
+    tuning: *const FhgpcTuning,
+    default: Tuning,
+    msg: &SettingsMessages,
+) -> Result<(Config, Tuning), FhgpcStatus> {
+    // SAFETY: the caller's contract.
+    unsafe { check_struct(cfg, FHGPC_STATUS_INVALID_CONFIG, msg.cfg_null, msg.cfg_size) }?;
+    // SAFETY: non-NULL and of the size this library knows.
+    let config = unsafe { &*cfg }
+        .validated()
+        .map_err(|e| report_config_error(&e))?;
+    if tuning.is_null() {
+        return Ok((config, default));
+    }
+    // SAFETY: the caller's contract; NULL was handled above.
+    unsafe { check_struct(tuning, FHGPC_STATUS_INVALID_INPUT, "", msg.tuning_size) }?;
+    // SAFETY: non-NULL and of the size this library knows.
+    let tuning = unsafe { &*tuning }
+        .validated(&config)
+        .map_err(|e| report_config_error(&e))?;
+    Ok((config, tuning))
+}
+
 /// Builds a controller from `*cfg` and `tuning` (NULL = defaults); the
 /// common body of `_new` and `_new_ex`.
 unsafe fn build(
     cfg: *const FhgpcConfig,
     tuning: *const FhgpcTuning,
 ) -> Result<Controller, FhgpcStatus> {
-    // SAFETY: the caller's contract.
-    unsafe {
-        check_struct(
-            cfg,
-            FHGPC_STATUS_INVALID_CONFIG,
-            "controller_new: cfg is NULL",
-            "controller_new: cfg->struct_size is not sizeof(FhgpcConfig)",
-        )
-    }?;
-    // SAFETY: non-NULL and of the size this library knows.
-    let config = unsafe { &*cfg }
-        .validated()
-        .map_err(|e| report_config_error(&e))?;
-    let tuning = if tuning.is_null() {
-        Tuning::default()
-    } else {
-        // SAFETY: the caller's contract.
-        unsafe {
-            check_struct(
-                tuning,
-                FHGPC_STATUS_INVALID_INPUT,
-                "controller_new_ex: tuning is NULL",
-                "controller_new_ex: tuning->struct_size is not sizeof(FhgpcTuning)",
-            )
-        }?;
-        // SAFETY: non-NULL and of the size this library knows.
-        unsafe { &*tuning }
-            .validated(&config)
-            .map_err(|e| report_config_error(&e))?
+    let msg = SettingsMessages {
+        cfg_null: "controller_new: cfg is NULL",
+        cfg_size: "controller_new: cfg->struct_size is not sizeof(FhgpcConfig)",
+        tuning_size: "controller_new_ex: tuning->struct_size is not sizeof(FhgpcTuning)",
     };
+    // SAFETY: forwarded caller contract.
+    let (config, tuning) = unsafe { settings(cfg, tuning, Tuning::default(), &msg) }?;
     Controller::with_tuning(config, tuning).map_err(|e| report_config_error(&e))
 }
 

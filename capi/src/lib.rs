@@ -16,6 +16,7 @@ mod identifier;
 mod inverse;
 mod panic;
 mod qp;
+mod retune;
 mod status;
 mod step;
 
@@ -26,6 +27,7 @@ pub use gpc::*;
 pub use identifier::*;
 pub use inverse::*;
 pub use qp::*;
+pub use retune::*;
 pub use status::*;
 pub use step::*;
 

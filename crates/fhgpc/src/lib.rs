@@ -102,6 +102,7 @@ mod measurement;
 mod model;
 mod persist;
 mod regulator;
+mod retune;
 mod ring;
 mod signals;
 mod step;

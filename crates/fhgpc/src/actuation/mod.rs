@@ -382,6 +382,16 @@ impl Actuation {
         }
     }
 
+    /// A retune keeps the actuator where it is (the backlash state, the
+    /// last command, the end-of-range count); the backlash plan starts
+    /// afresh, as it was made for the old horizons and limits.
+    pub(crate) fn carry_over(&mut self, old: &Actuation) {
+        self.backlash = old.backlash;
+        self.u_cmd = old.u_cmd;
+        self.u_target = old.u_target;
+        self.at_end_for = old.at_end_for;
+    }
+
     pub(crate) fn save(&self, w: &mut Vec<f64>) {
         w.push(self.backlash.as_ref().map_or(0.0, |b| b.output()));
         w.push(self.u_cmd);
