@@ -9,10 +9,10 @@ for f in "$src"/*.c; do
   exe="$out/$(basename "$f" .c)-$mode"
   if [ "$mode" = pkg-config ]; then
     # shellcheck disable=SC2046
-    $cc -std=c99 -Wall -Wextra -Werror -o "$exe" "$f" \
+    $cc -std=c99 -pedantic -Wall -Wextra -Werror -o "$exe" "$f" \
       $(PKG_CONFIG_PATH="$prefix/lib/pkgconfig" pkg-config --cflags --libs fhgpc) -lm
   else
-    $cc -std=c99 -Wall -Wextra -Werror -I"$prefix/include" -o "$exe" "$f" -L"$prefix/lib" -lfhgpc -lm
+    $cc -std=c99 -pedantic -Wall -Wextra -Werror -I"$prefix/include" -o "$exe" "$f" -L"$prefix/lib" -lfhgpc -lm
   fi
   LD_LIBRARY_PATH="$prefix/lib" "$exe"
 done
