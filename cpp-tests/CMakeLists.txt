@@ -44,6 +44,13 @@ foreach(src ${FHGPC_TEST_SOURCES})
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
 
+# The golden vectors: test_golden replays the committed file; golden_gen
+# writes it (built, not run: regenerate by hand, see its header).
+target_compile_definitions(test_golden PRIVATE
+  FHGPC_GOLDEN_CSV="${CMAKE_CURRENT_SOURCE_DIR}/golden/chapter5_system_c.csv")
+add_executable(golden_gen golden/golden_gen.cpp)
+target_link_libraries(golden_gen PRIVATE fhgpc::fhgpc)
+
 # test_fenv and test_fenv_config detect traps as SIGFPE in child processes;
 # ASan would catch the signal instead.
 if(FHGPC_SANITIZE)
