@@ -131,7 +131,7 @@ fn encode_with(
 
 /// [`encode_with`] for words in hand.
 #[cfg(test)]
-fn encode(words: &[f64], buf: &mut [u8]) -> Result<usize, usize> {
+pub(crate) fn encode(words: &[f64], buf: &mut [u8]) -> Result<usize, usize> {
     encode_with(words.len(), buf, |w| w.extend(words.iter().copied()))
 }
 

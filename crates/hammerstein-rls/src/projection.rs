@@ -272,7 +272,7 @@ impl Rank1Projection {
         out.extend([if self.warm { 1.0 } else { 0.0 }]);
         out.extend([if self.factor_ready { 1.0 } else { 0.0 }]);
         out.extend([f64::from(self.factor_age)]);
-        out.extend([self.since_cold.min(1 << 52) as f64]);
+        out.extend([(self.since_cold as u64).min(1 << 52) as f64]);
         out.extend(self.h_inv.iter().copied());
     }
 
