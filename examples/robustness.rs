@@ -1,396 +1,308 @@
-//! Plants and faults beyond chapter 5: the controller, with its defaults, on
-//! other nonlinearities, second-order and inverse-response dynamics, unknown
-//! dead time, a drifting gain, measurement noise and sensor dropouts.
+//! The controller, with its defaults, on a randomised family of plants
+//! nobody tuned for, against the same GPC with the exact plant model.
 //!
 //! ```text
-//! cargo run --release -p fhgpc-sim --example robustness [SEEDS]
-//! ROBUSTNESS_TRACE="sqrt, noise 0.01" cargo run --release -p fhgpc-sim --example robustness 1
+//! cargo run --release -p fhgpc-sim --example robustness [PLANTS]
+//! ROBUSTNESS_CASE="inverse" cargo run --release -p fhgpc-sim --example robustness
+//! ROBUSTNESS_SEED=17 ROBUSTNESS_TRACE=1 cargo run --release -p fhgpc-sim --example robustness
 //! ```
 //!
-//! The second form also prints, every 25 samples of the named case (seed 1,
-//! or `ROBUSTNESS_SEED`), the set point, output, input, `v`, the flags and
-//! the model in use. `ROBUSTNESS_CASE="<part of a name>"` runs only the
-//! cases whose name contains it.
+//! Each seed `0 … PLANTS−1` (default 240) draws a new plant
+//! ([`fhgpc_sim::FamilyPlant`]): one of seven static maps, a first-order,
+//! second-order, underdamped (ζ ≥ 0.3) or inverse-response (undershoot
+//! ratio up to 20) linear part, a dead time of 0–20 samples told or not,
+//! an actuator rate limit or lag nobody tells the controller about, a drift
+//! of the map's gain up to ±50 %, noise up to 2 % of the range, dropouts and
+//! output steps, and ten set-point levels over the range. The controller is
+//! told what a user states: the orders of the linear part, the dead time
+//! where known, the actuator range, the tuning of the old robustness table
+//! (hc 2, λ 0.1, dv_max 0.1) and a prediction horizon from a step test
+//! (1.5 dominant time constants, 15–60 samples). The ORACLE (the same GPC with
+//! the exact linear part, dead time and map, [`fhgpc_sim::FamilyOracle`])
+//! runs the same plant with the same noise.
 //!
-//! Every case is a Hammerstein plant `y = B(q)/A(q) q^-(1+delay) f(u) + noise`
-//! with unity static gain of the linear part, driven through a sequence of
-//! set-point levels spread over the reachable output range. A level counts
-//! as settled when the mean |e| over its last 100 samples is below 2 % of
-//! that range. The table gives, per case, the settled fraction of the levels
-//! in the second half of the run, the mean |e| there relative to the range,
-//! and the worst seed. Nothing here is tuned per case beyond what a user
-//! states about the plant: model orders, known or bounded dead time,
-//! actuator limits.
+//! Figures, over the second half of each run (after learning): a level
+//! settles when the mean |r − x| over its last 100 samples (x the noise-free
+//! output) is below 2 % of the range; a run ends in a sustained oscillation
+//! when the loop monitor's detector ([`fhgpc::OscillationDetector`], ten
+//! lobes of the error `r − y` of mean |e| above max(3σ, 0.5 % of the range)
+//! within the last 800 samples) is up at its last sample; the iae ratio is
+//! the controller's iae over the ORACLE's.
+//!
+//! **Split**: even seeds are the tuning half, odd seeds the held-out half;
+//! decisions about the controller are taken on even-seed figures only.
+//! `ROBUSTNESS_CASE` keeps the plants whose description contains it,
+//! `ROBUSTNESS_SEED` one plant (with `ROBUSTNESS_TRACE=1`, every 25th
+//! sample), `ROBUSTNESS_MONITOR=off` switches the loop monitor off.
 
-use fhgpc::{Config, Controller, Quality, StepInput};
-use fhgpc_sim::GaussianNoise;
+use fhgpc::{Config, Controller, OscillationDetector, Quality, StepInput, Tuning};
+use fhgpc_sim::{
+    Dynamics, FamilyActuator as Actuator, FamilyOracle, FamilyPlant, FamilySimulation,
+};
 
-/// The static nonlinearity of a case.
-type Map = fn(f64) -> f64;
+/// The tuning of the old robustness table, `(hc, λ)`; the prediction
+/// horizon is [`FamilyPlant::horizon`].
+const TUNING: (usize, f64) = (2, 0.1);
+const DV_MAX: f64 = 0.1;
+/// Samples over which the end-of-run oscillation is judged (two levels).
+const OSCILLATION_WINDOW: usize = 800;
 
-struct Case {
-    name: &'static str,
-    f: Map,
-    /// `x(k) = Σ alpha_i x(k−i) + Σ beta_j v(k−1−delay−j)`, scaled to unity
-    /// static gain.
-    alpha: &'static [f64],
-    /// Numerator shape (scaled so that Σβ = 1 − Σα).
-    beta_shape: &'static [f64],
-    delay: usize,
-    noise: f64,
-    /// Probability per sample that the measurement is lost (NaN).
-    dropout: f64,
-    /// Outages: every `.0` samples the measurement is lost for `.1` samples
-    /// (quality BAD).
-    outage: Option<(usize, usize)>,
-    /// Gain multiplier of the plant at sample k over a run of n samples.
-    drift: fn(usize, usize) -> f64,
-    /// What the user tells the controller: `na`, `nb`, `nd`, `nd_max`.
-    orders: (usize, usize, usize, usize),
-}
-
-fn steady(_: usize, _: usize) -> f64 {
-    1.0
-}
-
-fn gain_ramp(k: usize, n: usize) -> f64 {
-    // The gain rises by 50 % over the run (a fall would take the upper set
-    // points out of reach).
-    1.0 + 0.5 * k as f64 / n as f64
-}
-
-fn gain_fall(k: usize, n: usize) -> f64 {
-    // The set points are scaled by the lowest gain of the run, so all stay
-    // within reach.
-    1.0 - 0.25 * k as f64 / n as f64
-}
-
-fn sqrt_map(u: f64) -> f64 {
-    u.max(0.0).sqrt()
-}
-
-fn sigmoid(u: f64) -> f64 {
-    let s = |x: f64| 1.0 / (1.0 + (-8.0 * (x - 0.5)).exp());
-    (s(u) - s(0.0)) / (s(1.0) - s(0.0))
-}
-
-fn convex(u: f64) -> f64 {
-    ((3.0 * u).exp() - 1.0) / (3f64.exp() - 1.0)
-}
-
-fn decreasing(u: f64) -> f64 {
-    1.0 - u.powf(1.5)
-}
-
-fn dead_zone(u: f64) -> f64 {
-    ((u - 0.15) / 0.85).max(0.0)
-}
-
-fn linear(u: f64) -> f64 {
-    u
-}
-
-const FIRST: &[f64] = &[0.96];
-const SECOND: &[f64] = &[1.85, -0.855]; // poles 0.95 and 0.9
-const ONE_TAP: &[f64] = &[1.0];
-const TWO_TAPS: &[f64] = &[1.0, 0.5];
-const INVERSE: &[f64] = &[-1.5, 2.5]; // zero at z = 1.67: inverse response
-
-fn cases() -> Vec<Case> {
-    let base = Case {
-        name: "",
-        f: sqrt_map,
-        alpha: FIRST,
-        beta_shape: ONE_TAP,
-        delay: 3,
-        noise: 0.0,
-        dropout: 0.0,
-        outage: None,
-        drift: steady,
-        orders: (1, 2, 3, 3),
-    };
-    let second = |name, f: Map| Case {
-        name,
-        f,
-        alpha: SECOND,
-        beta_shape: TWO_TAPS,
-        delay: 2,
-        orders: (2, 3, 2, 2),
-        ..base
-    };
-    vec![
-        Case {
-            name: "sqrt, 1st order",
-            ..base
-        },
-        Case {
-            name: "sigmoid, 1st order",
-            f: sigmoid,
-            ..base
-        },
-        Case {
-            name: "convex, 1st order",
-            f: convex,
-            ..base
-        },
-        Case {
-            name: "decreasing, 1st order",
-            f: decreasing,
-            ..base
-        },
-        Case {
-            name: "dead zone, 1st order",
-            f: dead_zone,
-            ..base
-        },
-        second("sqrt, 2nd order", sqrt_map),
-        second("sigmoid, 2nd order", sigmoid),
-        Case {
-            name: "linear, inverse response",
-            f: linear,
-            beta_shape: INVERSE,
-            ..second("", linear)
-        },
-        Case {
-            name: "sqrt, inverse response",
-            beta_shape: INVERSE,
-            ..second("", sqrt_map)
-        },
-        Case {
-            name: "sqrt, dead time 7 in 0..15",
-            delay: 7,
-            orders: (1, 2, 0, 15),
-            ..base
-        },
-        Case {
-            name: "sqrt, dead time 5 not told (nd 0)",
-            delay: 5,
-            orders: (1, 2, 0, 0),
-            ..base
-        },
-        Case {
-            name: "sqrt, gain drifts -25 %",
-            drift: gain_fall,
-            ..base
-        },
-        Case {
-            name: "sqrt, gain drifts +50 %",
-            drift: gain_ramp,
-            ..base
-        },
-        Case {
-            name: "sqrt, noise 0.01",
-            noise: 0.01,
-            ..base
-        },
-        Case {
-            name: "convex, noise 0.01",
-            f: convex,
-            noise: 0.01,
-            ..base
-        },
-        Case {
-            name: "sqrt, 2nd order, noise 0.01",
-            noise: 0.01,
-            ..second("", sqrt_map)
-        },
-        Case {
-            name: "linear, inverse response, noise 0.005",
-            f: linear,
-            beta_shape: INVERSE,
-            noise: 0.005,
-            ..second("", linear)
-        },
-        Case {
-            name: "sigmoid, 2nd order, dead time 4 in 0..10, noise 0.005",
-            delay: 4,
-            noise: 0.005,
-            orders: (2, 3, 0, 10),
-            ..second("", sigmoid)
-        },
-        Case {
-            name: "sqrt, dropouts 5 %",
-            dropout: 0.05,
-            ..base
-        },
-        Case {
-            name: "sqrt, outage 60 of every 700",
-            outage: Some((700, 60)),
-            ..base
-        },
-        Case {
-            name: "sigmoid, noise + dropouts",
-            f: sigmoid,
-            noise: 0.005,
-            dropout: 0.02,
-            ..base
-        },
-    ]
-}
-
-const LEVEL_SAMPLES: usize = 400;
-const LEVELS: [f64; 12] = [
-    0.5, 0.2, 0.8, 0.35, 0.65, 0.1, 0.9, 0.3, 0.7, 0.45, 0.15, 0.85,
-];
-
+/// One controller's run on one plant.
+#[derive(Clone, Debug, Default)]
 struct Outcome {
-    settled: usize,
-    levels: usize,
-    mean_abs_e: f64,
+    /// Per level of the second half: settled.
+    settled: Vec<bool>,
+    oscillating: bool,
+    iae_late: f64,
 }
 
-fn run(case: &Case, seed: u64) -> Outcome {
-    let (na, nb, nd, nd_max) = case.orders;
-    let cfg = Config {
-        na,
-        nb,
-        nd,
-        nd_max,
-        hp: 15,
-        hc: 2,
-        lambda: 0.1,
-        dv_max: 0.1,
-        ..Config::default()
-    };
-    let mut c = Controller::new(cfg).expect("valid configuration");
-    let (lo, hi) = {
-        let (a, b) = ((case.f)(0.0), (case.f)(1.0));
-        (a.min(b), a.max(b))
-    };
-    let span = hi - lo;
-    let sum_alpha: f64 = case.alpha.iter().sum();
-    let sum_shape: f64 = case.beta_shape.iter().sum();
-    let beta: Vec<f64> = case
-        .beta_shape
-        .iter()
-        .map(|b| b * (1.0 - sum_alpha) / sum_shape)
-        .collect();
-    let mut x_hist = vec![0.0; case.alpha.len()];
-    let v0 = (case.f)(0.0);
-    let mut v_hist = vec![v0; case.delay + beta.len() + 1];
-    // Start at rest at the output of u = 0.
-    x_hist.iter_mut().for_each(|x| *x = v0);
-    let trace = std::env::var("ROBUSTNESS_TRACE").ok();
-    let trace_seed: u64 = std::env::var("ROBUSTNESS_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1);
-    let mut noise = GaussianNoise::new(case.noise, seed);
-    let mut coin = Coin(seed ^ 0x9e37_79b9_7f4a_7c15);
-    let n = LEVELS.len() * LEVEL_SAMPLES;
-    let reach = (0..n).map(|k| (case.drift)(k, n)).fold(1.0, f64::min);
-    let mut u = 0.0;
-    let (mut settled, mut levels, mut sum_e, mut count) = (0, 0, 0.0, 0);
-    let mut level_e = 0.0;
-    for k in 0..n {
-        let level = k / LEVEL_SAMPLES;
-        let r = lo + span * reach * LEVELS[level];
-        // Plant: v(k−1) enters; x(k) from the past.
-        v_hist.rotate_right(1);
-        v_hist[0] = (case.drift)(k, n) * (case.f)(u) + (1.0 - (case.drift)(k, n)) * v0;
-        let x = case
-            .alpha
-            .iter()
-            .zip(&x_hist)
-            .map(|(a, x)| a * x)
-            .sum::<f64>()
-            + beta
-                .iter()
-                .enumerate()
-                .map(|(j, b)| b * v_hist[case.delay + j])
-                .sum::<f64>();
-        x_hist.rotate_right(1);
-        x_hist[0] = x;
-        let lost = (case.dropout > 0.0 && coin.next() < case.dropout)
-            || case
-                .outage
-                .is_some_and(|(every, length)| k % every >= every - length);
-        let y = x + noise.sample();
+/// A controller under test: the set point and measurement in, `u` out;
+/// then the `v` the plant got.
+trait Loop {
+    fn step(&mut self, k: usize, r: f64, y: f64) -> f64;
+    fn applied(&mut self, _v: f64) {}
+}
+
+struct Fhgpc {
+    c: Controller,
+    trace: bool,
+}
+
+impl Loop for Fhgpc {
+    fn step(&mut self, k: usize, r: f64, y: f64) -> f64 {
         let input = StepInput {
             setpoint: r,
-            y: if lost { f64::NAN } else { y },
-            quality: if lost { Quality::Bad } else { Quality::Good },
+            y,
+            quality: if y.is_finite() {
+                Quality::Good
+            } else {
+                Quality::Bad
+            },
             ..StepInput::default()
         };
-        u = match c.step_ex(&input) {
+        let u = match self.c.step_ex(&input) {
             Ok(out) => out.u,
             Err(e) => e.held.u,
         };
-        if trace.as_deref() == Some(case.name) && seed == trace_seed && k % 25 == 0 {
-            let (a, b, d) = c.model();
-            let dg = c.diagnostics();
+        if self.trace && k % 25 == 0 {
+            let (a, b, d) = self.c.model();
+            let dg = self.c.diagnostics();
             eprintln!(
-                "{k} r {r:.3} y {y:.3} u {u:.3} v {:.3} fl {} a {:.4?} b {:.4?} d {:.3?}",
-                dg.v, dg.flags, a, b, d
+                "{k} r {r:.3} y {y:.3} u {u:.3} v {:.3} fl {} osc {} nd {} a {:.4?} b {:.4?} d {:.3?}",
+                dg.v, dg.flags, dg.oscillations, dg.nd_estimate, a, b, d
             );
         }
-        let e = (r - x).abs() / span;
-        let in_level = k % LEVEL_SAMPLES;
-        if in_level >= LEVEL_SAMPLES - 100 {
+        u
+    }
+}
+
+impl Loop for FamilyOracle {
+    fn step(&mut self, _k: usize, r: f64, y: f64) -> f64 {
+        FamilyOracle::step(self, r, y)
+    }
+    fn applied(&mut self, v: f64) {
+        FamilyOracle::applied(self, v);
+    }
+}
+
+fn run(plant: &FamilyPlant, controller: &mut dyn Loop) -> Outcome {
+    let mut sim = FamilySimulation::new(plant);
+    let span = plant.span();
+    let n = plant.samples();
+    let level_len = FamilyPlant::LEVEL_SAMPLES;
+    let mut detector = OscillationDetector::new(OSCILLATION_WINDOW);
+    let limit = (3.0 * plant.noise * span).max(0.005 * span);
+    let mut out = Outcome::default();
+    let mut level_e = 0.0;
+    for k in 0..n {
+        let r = plant.setpoint(k);
+        let x = sim.output();
+        let y = sim.measure();
+        let u = controller.step(k, r, y);
+        detector.push(r - y, limit);
+        let v = sim.apply(if u.is_finite() { u } else { 0.0 });
+        controller.applied(v);
+        let e = (r - x).abs();
+        let in_level = k % level_len;
+        if in_level >= level_len - 100 {
             level_e += e;
         }
-        if level >= LEVELS.len() / 2 {
-            sum_e += e;
-            count += 1;
-            if in_level == LEVEL_SAMPLES - 1 {
-                levels += 1;
-                if level_e / 100.0 < 0.02 {
-                    settled += 1;
-                }
+        if k >= n / 2 {
+            out.iae_late += e;
+            if in_level == level_len - 1 {
+                out.settled.push(level_e / 100.0 < 0.02 * span);
             }
         }
-        if in_level == LEVEL_SAMPLES - 1 {
+        if in_level == level_len - 1 {
             level_e = 0.0;
         }
     }
-    Outcome {
-        settled,
-        levels,
-        mean_abs_e: sum_e / count as f64,
-    }
-}
-
-/// Uniform draws on [0, 1) for the dropouts (xorshift64).
-struct Coin(u64);
-
-impl Coin {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
+    out.oscillating = detector.oscillating();
+    out
 }
 
 fn main() {
-    let seeds: u64 = std::env::args()
+    let plants: u64 = std::env::args()
         .nth(1)
         .and_then(|s| s.parse().ok())
-        .unwrap_or(3);
-    println!(
-        "| case | settled (2nd half) | mean abs(e)/range | worst seed: settled, mean |\n|---|---|---|---|"
-    );
+        .unwrap_or(240);
     let only = std::env::var("ROBUSTNESS_CASE").ok();
-    for case in cases()
-        .into_iter()
-        .filter(|c| only.as_deref().map_or(true, |o| c.name.contains(o)))
-    {
-        let outcomes: Vec<Outcome> = (1..=seeds).map(|s| run(&case, s)).collect();
-        let settled: usize = outcomes.iter().map(|o| o.settled).sum();
-        let levels: usize = outcomes.iter().map(|o| o.levels).sum();
-        let mean = outcomes.iter().map(|o| o.mean_abs_e).sum::<f64>() / seeds as f64;
-        let (worst_seed, worst) = outcomes
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.mean_abs_e.total_cmp(&b.1.mean_abs_e))
-            .expect("at least one seed");
+    let one: Option<u64> = std::env::var("ROBUSTNESS_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok());
+    let trace = std::env::var("ROBUSTNESS_TRACE").is_ok_and(|t| t == "1");
+    let monitor = std::env::var("ROBUSTNESS_MONITOR").map_or(true, |m| m != "off");
+    let start = std::time::Instant::now();
+    let mut rows = Vec::new();
+    for seed in one.map_or(0..plants, |s| s..s + 1) {
+        let plant = FamilyPlant::draw(seed);
+        let text = plant.describe();
+        if only.as_deref().is_some_and(|o| !text.contains(o)) {
+            continue;
+        }
+        if one.is_some() {
+            println!("{text}");
+        }
+        let (na, nb, nd, nd_max) = plant.told();
+        let cfg = Config {
+            na,
+            nb,
+            nd,
+            nd_max,
+            hp: plant.horizon(),
+            hc: TUNING.0,
+            lambda: TUNING.1,
+            dv_max: DV_MAX,
+            ..Config::default()
+        };
+        let tuning = Tuning {
+            oscillation_monitor: monitor,
+            ..Tuning::default()
+        };
+        let mut c = Fhgpc {
+            c: Controller::with_tuning(cfg, tuning).expect("a valid configuration"),
+            trace: trace && one.is_some(),
+        };
+        let mine = run(&plant, &mut c);
+        let mut oracle = FamilyOracle::new(&plant, (plant.horizon(), TUNING.0, TUNING.1), DV_MAX)
+            .expect("a valid ORACLE");
+        let best = run(&plant, &mut oracle);
+        if one.is_some() {
+            println!(
+                "FHGPC settled {:?} oscillating {} iae_late {:.2}; ORACLE settled {:?} oscillating {} iae_late {:.2}",
+                mine.settled, mine.oscillating, mine.iae_late, best.settled, best.oscillating, best.iae_late
+            );
+        }
+        rows.push((plant, mine, best));
+    }
+    for (half, name) in [
+        (0, "tuning half (even seeds)"),
+        (1, "held-out half (odd seeds)"),
+    ] {
+        let part: Vec<_> = rows.iter().filter(|r| r.0.seed % 2 == half).collect();
+        if part.is_empty() {
+            continue;
+        }
+        println!("\n### {name}: {} plants\n", part.len());
+        table(&part);
+    }
+    eprintln!(
+        "{} plants in {:.1} s",
+        rows.len(),
+        start.elapsed().as_secs_f64()
+    );
+}
+
+type Row = (FamilyPlant, Outcome, Outcome);
+
+/// The groups of the table: each linear family, each map, each fault.
+fn groups() -> Vec<(&'static str, Box<dyn Fn(&FamilyPlant) -> bool>)> {
+    let mut g: Vec<(&'static str, Box<dyn Fn(&FamilyPlant) -> bool>)> = Vec::new();
+    for d in [
+        Dynamics::First,
+        Dynamics::Second,
+        Dynamics::Underdamped,
+        Dynamics::Inverse,
+    ] {
+        g.push((d.name(), Box::new(move |p: &FamilyPlant| p.dynamics == d)));
+    }
+    for m in [
+        "square root",
+        "sigmoid",
+        "exponential",
+        "logarithmic",
+        "dead zone",
+        "decreasing",
+        "nearly linear",
+    ] {
+        g.push((m, Box::new(move |p: &FamilyPlant| p.map.name() == m)));
+    }
+    g.push((
+        "dead time told",
+        Box::new(|p: &FamilyPlant| p.delay_told && p.delay > 0),
+    ));
+    g.push((
+        "dead time not told",
+        Box::new(|p: &FamilyPlant| !p.delay_told && p.delay > 0),
+    ));
+    g.push((
+        "actuator rate limit",
+        Box::new(|p: &FamilyPlant| matches!(p.actuator, Actuator::RateLimit(_))),
+    ));
+    g.push((
+        "actuator lag",
+        Box::new(|p: &FamilyPlant| matches!(p.actuator, Actuator::Lag(_))),
+    ));
+    g.push((
+        "gain drift > 25 %",
+        Box::new(|p: &FamilyPlant| p.drift.abs() > 0.25),
+    ));
+    g.push(("noise > 1 %", Box::new(|p: &FamilyPlant| p.noise > 0.01)));
+    g.push(("dropouts", Box::new(|p: &FamilyPlant| p.dropout > 0.0)));
+    g.push((
+        "output steps",
+        Box::new(|p: &FamilyPlant| !p.steps.is_empty()),
+    ));
+    g.push(("all", Box::new(|_| true)));
+    g
+}
+
+fn table(rows: &[&Row]) {
+    println!(
+        "| plants | n | levels settled | where ORACLE settles | ORACLE settled | oscillating at the end (ORACLE) | only FHGPC oscillates | iae ratio median | p90 |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    for (name, pick) in groups() {
+        let sel: Vec<&&Row> = rows.iter().filter(|r| pick(&r.0)).collect();
+        if sel.is_empty() {
+            continue;
+        }
+        let (mut mine, mut best, mut both, mut best_n, mut total) = (0, 0, 0, 0, 0);
+        let (mut osc, mut osc_best, mut osc_only) = (0, 0, 0);
+        let mut ratios = Vec::new();
+        for (_, m, b) in &sel {
+            for (sm, sb) in m.settled.iter().zip(&b.settled) {
+                total += 1;
+                mine += usize::from(*sm);
+                best += usize::from(*sb);
+                if *sb {
+                    best_n += 1;
+                    both += usize::from(*sm);
+                }
+            }
+            osc += usize::from(m.oscillating);
+            osc_best += usize::from(b.oscillating);
+            osc_only += usize::from(m.oscillating && !b.oscillating);
+            ratios.push(m.iae_late / b.iae_late.max(1e-12));
+        }
+        ratios.sort_by(f64::total_cmp);
+        let q = |p: f64| ratios[((ratios.len() - 1) as f64 * p).round() as usize];
         println!(
-            "| {} | {settled}/{levels} | {mean:.4} | {}: {}/{}, {:.4} |",
-            case.name,
-            worst_seed + 1,
-            worst.settled,
-            worst.levels,
-            worst.mean_abs_e
+            "| {name} | {} | {mine}/{total} ({:.1} %) | {both}/{best_n} ({:.1} %) | {best}/{total} | {osc} ({osc_best}) | {osc_only} | {:.2} | {:.2} |",
+            sel.len(),
+            100.0 * mine as f64 / total as f64,
+            100.0 * both as f64 / best_n.max(1) as f64,
+            q(0.5),
+            q(0.9),
         );
     }
 }

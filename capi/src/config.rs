@@ -117,6 +117,11 @@ pub struct FhgpcTuning {
     /// the sign of the plant (flag `FHGPC_FLAG_PROBING`), in `[0, 1]`; 0 =
     /// off (the plant is then assumed increasing). Default 0.25.
     pub probe_amplitude: f64,
+    /// The loop performance monitor, 1 = on, 0 = off: a sustained
+    /// oscillation of the control error in AUTO raises
+    /// `FHGPC_FLAG_OSCILLATION`, detunes the loop and, if it persists,
+    /// requests attention (fallback level 3). Default 1.
+    pub oscillation_monitor: u32,
 }
 
 impl From<&Config> for FhgpcConfig {
@@ -163,6 +168,7 @@ impl From<&Tuning> for FhgpcTuning {
             accept_window: to_u32(t.accept_window),
             dither_amplitude: t.dither_amplitude,
             probe_amplitude: t.probe_amplitude,
+            oscillation_monitor: u32::from(t.oscillation_monitor),
         }
     }
 }
@@ -259,6 +265,16 @@ impl FhgpcTuning {
             accept_window: size_field("accept_window", self.accept_window)?,
             dither_amplitude: self.dither_amplitude,
             probe_amplitude: self.probe_amplitude,
+            oscillation_monitor: match self.oscillation_monitor {
+                0 => false,
+                1 => true,
+                _ => {
+                    return Err(ConfigError {
+                        field: "oscillation_monitor",
+                        requirement: "0 or 1",
+                    })
+                }
+            },
         };
         t.validate(config)?;
         Ok(t)

@@ -25,6 +25,18 @@ pub const FHGPC_FLAG_ADAPTATION_FROZEN: u32 = 64;
 /// The direction probe holds the input: the sign of the plant is being
 /// learned (see `FhgpcTuning::probe_amplitude`).
 pub const FHGPC_FLAG_PROBING: u32 = 128;
+/// The loop performance monitor sees a sustained oscillation of the control
+/// error in AUTO (see `FhgpcTuning::oscillation_monitor`): ten half periods
+/// between zero crossings of `r - y`, each of mean `|r - y|` above
+/// `max(3 sigma, 0.5 % of the model's output range)` (sigma: the noise
+/// level), within `20 (hp + nd_max)` samples. Latency: at most five periods
+/// of the oscillation; held while it lasts. The controller first restarts
+/// identification (covariance reset); if the loop still oscillates a window
+/// later it detunes (move penalty x4, rate bound /2, up to three times), and
+/// with every step spent sets `fallback_level = 3` (request attention) while
+/// the flag is up. After four quiet windows a step is undone, once; if the
+/// oscillation returns, the detuning is held for good.
+pub const FHGPC_FLAG_OSCILLATION: u32 = 256;
 
 /// Measurement quality: good.
 pub const FHGPC_QUALITY_GOOD: u32 = 0;
@@ -58,6 +70,7 @@ const _: () = {
     assert!(FHGPC_FLAG_INVERSE_CLIPPED == flags::INVERSE_CLIPPED);
     assert!(FHGPC_FLAG_ADAPTATION_FROZEN == flags::ADAPTATION_FROZEN);
     assert!(FHGPC_FLAG_PROBING == flags::PROBING);
+    assert!(FHGPC_FLAG_OSCILLATION == flags::OSCILLATION);
     assert!(FHGPC_QUALITY_GOOD == Quality::Good as u32);
     assert!(FHGPC_QUALITY_UNCERTAIN == Quality::Uncertain as u32);
     assert!(FHGPC_QUALITY_BAD == Quality::Bad as u32);
@@ -133,6 +146,9 @@ pub struct FhgpcDiagnostics {
     pub mip_nodes: u32,
     /// `FHGPC_FLAG_*` bits.
     pub flags: u32,
+    /// Oscillation episodes the loop monitor has detected
+    /// (`FHGPC_FLAG_OSCILLATION` raised after a sample without it).
+    pub oscillations: u32,
 }
 
 /// Why a well-sized `FhgpcStepInput` cannot become a `StepInput` (a static
@@ -176,6 +192,7 @@ impl From<&Diagnostics> for FhgpcDiagnostics {
             qp_iterations: d.qp_iterations,
             mip_nodes: d.mip_nodes,
             flags: d.flags,
+            oscillations: d.oscillations,
         }
     }
 }

@@ -13,6 +13,7 @@
 
 mod actuator;
 mod error;
+mod family;
 mod fhgpc_loop;
 mod history;
 mod linear;
@@ -28,12 +29,16 @@ pub mod scenario;
 
 pub use actuator::Actuator;
 pub use error::SimError;
+pub use family::{
+    Actuator as FamilyActuator, Dynamics, FamilyOracle, FamilyPlant, FamilySimulation, Map,
+    MAX_UNDERSHOOT,
+};
 pub use fhgpc_loop::{config_for, FhgpcLoop};
 pub use linear::{Linear, LinearSettings};
 pub use metrics::{LevelError, Metrics, SettledLevels, DV_TOLERANCE, LEVEL_TAIL};
 pub use noise::GaussianNoise;
-pub use nonlinearity::Nonlinearity;
-pub use oracle::Oracle;
+pub use nonlinearity::{invert_increasing, Nonlinearity};
+pub use oracle::{ExactGpc, Oracle};
 pub use pi::{Pi, PiGains};
 pub use plant::{Applied, HammersteinPlant};
 pub use runner::{

@@ -36,8 +36,9 @@ impl GaussianNoise {
         z ^ (z >> 31)
     }
 
-    /// Uniform on (0, 1]: the top 53 bits, shifted off zero so `ln` is finite.
-    fn uniform(&mut self) -> f64 {
+    /// Uniform on (0, 1]: the top 53 bits, shifted off zero so `ln` is
+    /// finite (also the draws of the plant family).
+    pub fn uniform(&mut self) -> f64 {
         ((self.next_u64() >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 

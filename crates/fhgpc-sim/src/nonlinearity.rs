@@ -78,29 +78,42 @@ impl Nonlinearity {
     /// bisection (at most 200 steps). `[lo, hi]` must lie in the increasing
     /// domain; a NaN `v` gives NaN.
     pub fn inverse(self, v: f64, lo: f64, hi: f64) -> f64 {
-        if v.is_nan() {
-            return f64::NAN;
-        }
-        if v <= self.eval(lo) {
-            return lo;
-        }
-        if v >= self.eval(hi) {
-            return hi;
-        }
-        let (mut lo, mut hi) = (lo, hi);
-        for _ in 0..MAX_INVERSE_ITERATIONS {
-            let mid = 0.5 * (lo + hi);
-            if mid <= lo || mid >= hi {
-                break;
-            }
-            if self.eval(mid) < v {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        0.5 * (lo + hi)
+        invert_increasing(|u| self.eval(u), v, lo, hi)
     }
+}
+
+/// `g⁻¹(v)` of a nondecreasing `g` restricted to `[lo, hi]`: `lo` below
+/// `g(lo)`, `hi` above `g(hi)`, otherwise a `u` with `g(u) = v` to the last
+/// bit, by bisection (at most 200 steps); a NaN `v` gives NaN. On a flat
+/// stretch at `v` it returns a point of it.
+///
+/// ```
+/// let u = fhgpc_sim::invert_increasing(|u| u * u, 0.25, 0.0, 1.0);
+/// assert!((u - 0.5).abs() < 1e-12);
+/// ```
+pub fn invert_increasing(g: impl Fn(f64) -> f64, v: f64, lo: f64, hi: f64) -> f64 {
+    if v.is_nan() {
+        return f64::NAN;
+    }
+    if v <= g(lo) {
+        return lo;
+    }
+    if v >= g(hi) {
+        return hi;
+    }
+    let (mut lo, mut hi) = (lo, hi);
+    for _ in 0..MAX_INVERSE_ITERATIONS {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if g(mid) < v {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 #[cfg(test)]

@@ -34,17 +34,118 @@ use super::{
 #[derive(Clone, Debug)]
 pub struct Oracle {
     plant: PlantSpec,
-    gpc: Gpc,
-    history: GpcHistory,
+    exact: ExactGpc,
     actuator: Actuator,
-    limits: Limits,
     a: [f64; 1],
     b: [f64; 2],
     cores: Vec<f64>,
     d: Vec<f64>,
     f: Nonlinearity,
     k: usize,
+}
+
+/// The GPC half of an ORACLE: the constrained GPC of
+/// [`gpc_toeplitz::Gpc`] on the true linear part
+/// `y(k) = Σ aᵢ y(k−i) + Σ bⱼ v(k−nd−j)`, window after the dead time, the
+/// set point held over it, predicting from the `v` the plant really got.
+/// [`Oracle`] adds the chapter 5 plant's exact inverse and backlash; the
+/// plant family of the robustness run adds its own maps.
+///
+/// ```
+/// use fhgpc_sim::ExactGpc;
+/// use gpc_toeplitz::Limits;
+/// let limits = Limits { v_min: 0.0, v_max: 1.0, dv_max: 0.1, ..Limits::NONE };
+/// let mut g = ExactGpc::new(&[0.9], &[0.1], 2, (10, 2, 0.1), limits, 0.0).unwrap();
+/// let v = g.plan(0.5, 0.0);
+/// assert!(v > 0.0 && v <= 0.1 + 1e-12);
+/// ```
+#[derive(Clone, Debug)]
+pub struct ExactGpc {
+    gpc: Gpc,
+    history: GpcHistory,
+    limits: Limits,
     qp_failures: usize,
+}
+
+impl ExactGpc {
+    /// The GPC on `a`, `b` with dead time `delay`, `(hp, hc, λ)`, the
+    /// limits on `v`, at rest at `v0`.
+    ///
+    /// # Errors
+    /// The GPC's own, for horizons, weight or model it rejects.
+    pub fn new(
+        a: &[f64],
+        b: &[f64],
+        delay: usize,
+        (hp, hc, lambda): (usize, usize, f64),
+        limits: Limits,
+        v0: f64,
+    ) -> Result<Self, gpc_toeplitz::Error> {
+        let dims = ModelDims {
+            na: a.len(),
+            nb: b.len(),
+            nd_max: delay,
+        };
+        let settings = GpcSettings {
+            lambda,
+            ..GpcSettings::default()
+        };
+        let mut gpc = Gpc::new(dims, Horizons::after_dead_time(hp, hc), settings)?;
+        gpc.update_model_and_dead_time(a, b, delay)?;
+        Ok(Self {
+            gpc,
+            history: GpcHistory::new(dims.n_dv_past(), dims.n_y_past(), v0),
+            limits,
+            qp_failures: 0,
+        })
+    }
+
+    /// Samples at which the QP did not return a verified optimum.
+    pub fn qp_failures(&self) -> usize {
+        self.qp_failures
+    }
+
+    /// A change of the linear part (same orders).
+    pub fn set_model(&mut self, a: &[f64], b: &[f64]) {
+        // The model is the validated truth; a rejection cannot happen.
+        if self.gpc.update_model(a, b).is_err() {
+            self.qp_failures += 1;
+        }
+    }
+
+    /// New amplitude limits on `v`.
+    pub fn set_v_limits(&mut self, v_min: f64, v_max: f64) {
+        self.limits.v_min = v_min;
+        self.limits.v_max = v_max;
+    }
+
+    /// The planned `v(k)` for the set point `r` from the measurement `y(k)`
+    /// (a NaN `y` repeats the last one: the sample is lost); the shifted
+    /// previous input where the QP gives no verified optimum.
+    pub fn plan(&mut self, r: f64, y: f64) -> f64 {
+        let y = if y.is_finite() { y } else { self.history.y(0) };
+        self.history.measure(y);
+        match self
+            .gpc
+            .constrained_move(&self.history.past(), Reference::Constant(r), &self.limits)
+        {
+            Ok(out) => {
+                if out.status != QpStatus::Optimal {
+                    self.qp_failures += 1;
+                }
+                out.v
+            }
+            Err(_) => {
+                self.qp_failures += 1;
+                self.history.last_input()
+            }
+        }
+    }
+
+    /// Records the `v(k)` the plant really got.
+    pub fn applied(&mut self, v: f64) {
+        self.history.applied(v);
+    }
 }
 
 impl Oracle {
@@ -56,58 +157,47 @@ impl Oracle {
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
         let p = &scenario.plant;
         let c = &scenario.control;
-        let err = |e: gpc_toeplitz::Error| SimError::Controller {
+        let a = p.pole_at(0);
+        let f = p.nonlinearity;
+        let limits = Limits {
+            v_min: f.eval(p.u_min),
+            v_max: f.eval(p.u_max),
+            dv_max: c.dv_max,
+            ..Limits::NONE
+        };
+        let exact = ExactGpc::new(
+            &[a],
+            &[1.0 - a, 0.0],
+            p.delay,
+            (c.tuning.hp, c.tuning.hc, c.tuning.lambda),
+            limits,
+            f.eval(p.u_init),
+        )
+        .map_err(|e| SimError::Controller {
             controller: "ORACLE".into(),
             reason: e.to_string(),
-        };
-        let dims = ModelDims {
-            na: 1,
-            nb: 2,
-            nd_max: p.delay,
-        };
-        let settings = GpcSettings {
-            lambda: c.tuning.lambda,
-            ..GpcSettings::default()
-        };
-        let mut gpc = Gpc::new(
-            dims,
-            Horizons::after_dead_time(c.tuning.hp, c.tuning.hc),
-            settings,
-        )
-        .map_err(err)?;
-        let a = p.pole_at(0);
-        gpc.update_model_and_dead_time(&[a], &[1.0 - a, 0.0], p.delay)
-            .map_err(err)?;
-        let f = p.nonlinearity;
+        })?;
         let cores: Vec<f64> = (0..c.n_sets)
             .map(|j| p.u_min + (p.u_max - p.u_min) * j as f64 / (c.n_sets - 1) as f64)
             .collect();
         let d = cores.iter().map(|&u| f.eval(u)).collect();
         Ok(Self {
-            history: GpcHistory::new(dims.n_dv_past(), dims.n_y_past(), f.eval(p.u_init)),
             actuator: Actuator::new(p.u_min, p.u_max, p.du_max, p.backlash, p.u_init),
-            limits: Limits {
-                v_min: f.eval(p.u_min),
-                v_max: f.eval(p.u_max),
-                dv_max: c.dv_max,
-                ..Limits::NONE
-            },
             plant: p.clone(),
-            gpc,
+            exact,
             a: [a],
             b: [1.0 - a, 0.0],
             cores,
             d,
             f,
             k: 0,
-            qp_failures: 0,
         })
     }
 
     /// Samples at which the QP did not return a verified optimum (0 on every
     /// chapter 5 scenario; the move then is the shifted previous plan).
     pub fn qp_failures(&self) -> usize {
-        self.qp_failures
+        self.exact.qp_failures()
     }
 
     /// Follows the plant's changes at sample `k`.
@@ -116,16 +206,13 @@ impl Oracle {
         if a != self.a[0] {
             self.a = [a];
             self.b = [1.0 - a, 0.0];
-            // The model is the validated truth; a rejection cannot happen.
-            if self.gpc.update_model(&self.a, &self.b).is_err() {
-                self.qp_failures += 1;
-            }
+            self.exact.set_model(&self.a, &self.b);
         }
         let f = self.plant.nonlinearity_at(self.k);
         if f != self.f {
             self.f = f;
-            self.limits.v_min = f.eval(self.plant.u_min);
-            self.limits.v_max = f.eval(self.plant.u_max);
+            self.exact
+                .set_v_limits(f.eval(self.plant.u_min), f.eval(self.plant.u_max));
             for (d, &c) in self.d.iter_mut().zip(&self.cores) {
                 *d = f.eval(c);
             }
@@ -149,24 +236,8 @@ impl Oracle {
 impl LoopController for Oracle {
     fn step(&mut self, r: f64, y: f64) -> Sample {
         self.track_changes();
-        self.history.measure(y);
         let (u_min, u_max) = (self.plant.u_min, self.plant.u_max);
-        let v_plan = match self.gpc.constrained_move(
-            &self.history.past(),
-            Reference::Constant(r),
-            &self.limits,
-        ) {
-            Ok(out) => {
-                if out.status != QpStatus::Optimal {
-                    self.qp_failures += 1;
-                }
-                out.v
-            }
-            Err(_) => {
-                self.qp_failures += 1;
-                self.history.last_input()
-            }
-        };
+        let v_plan = self.exact.plan(r, y);
         let u_a = self.f.inverse(v_plan, u_min, u_max);
         let mut u = self.backlash_inverse(u_a).clamp(u_min, u_max);
         if let Some(du) = self.plant.du_max {
@@ -174,7 +245,7 @@ impl LoopController for Oracle {
             u = prev + (u - prev).clamp(-du, du);
         }
         let v_real = self.f.eval(self.actuator.apply(u));
-        self.history.applied(v_real);
+        self.exact.applied(v_real);
         self.k += 1;
         Sample { u, v: v_real }
     }

@@ -279,6 +279,10 @@ pub struct Tuning {
     /// interior to learn the sign of the plant. In `[0, 1]`; 0 = off (the
     /// plant is then assumed increasing, as the prior). Default 0.25.
     pub probe_amplitude: f64,
+    /// The loop performance monitor (flag `OSCILLATION`): detects a
+    /// sustained oscillation of the control error in AUTO and detunes the
+    /// loop. Default on.
+    pub oscillation_monitor: bool,
 }
 
 impl Default for Tuning {
@@ -295,6 +299,7 @@ impl Default for Tuning {
             accept_window: 50,
             dither_amplitude: 0.0,
             probe_amplitude: 0.25,
+            oscillation_monitor: true,
         }
     }
 }

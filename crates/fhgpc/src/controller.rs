@@ -11,6 +11,7 @@ use crate::fallback::Fallback;
 use crate::identification::Identification;
 use crate::measurement::{is_finite_bits, is_nan_bits, is_within};
 use crate::model::{predict, Models, Prior};
+use crate::monitor::Monitor;
 use crate::regulator::Regulator;
 use crate::signals::Signals;
 use crate::supervisor::probe::{DirectionProbe, ProbeAction, ProbeInput, ProbePlan};
@@ -53,6 +54,8 @@ pub struct Controller {
     pub(crate) regulator: Regulator,
     pub(crate) fallback: Fallback,
     pub(crate) actuation: Actuation,
+    /// The loop performance monitor (sustained oscillation in AUTO).
+    pub(crate) monitor: Monitor,
     /// The last output, and the prediction of the next measurement.
     pub(crate) last: StepOutput,
     pub(crate) y_pred_next: f64,
@@ -107,6 +110,7 @@ impl Controller {
             regulator,
             fallback: Fallback::new(cfg.hc),
             actuation,
+            monitor: Monitor::new(tuning.oscillation_monitor, cfg.hp, nd_max),
             last: StepOutput {
                 u: cfg.u_init,
                 fallback_level: 0,
@@ -126,6 +130,7 @@ impl Controller {
                 qp_iterations: 0,
                 mip_nodes: 0,
                 flags: 0,
+                oscillations: 0,
             },
             cfg,
         };
@@ -254,8 +259,8 @@ impl Controller {
         });
         if verdict.learn {
             let p = self.tuning.covariance_max.max(self.cfg.p0);
-            self.identification
-                .learn(u_plant_prev, y, verdict.plant_changed, p);
+            let restart = verdict.plant_changed || self.monitor.take_reidentify();
+            self.identification.learn(u_plant_prev, y, restart, p);
             self.adopt_if_acceptable();
         } else {
             out_flags |= flags::ADAPTATION_FROZEN;
@@ -328,6 +333,8 @@ impl Controller {
     /// fallback, actuation.
     fn auto_move(&mut self, setpoint: f64, out_flags: u32) -> StepOutput {
         let y = self.signals.y.get(0);
+        let mut out_flags = out_flags;
+        let attention = self.watch(setpoint - y, &mut out_flags);
         let (w, w_gpc) =
             self.regulator
                 .reference(setpoint, self.supervisor.excited(), self.models.active.nd);
@@ -346,14 +353,19 @@ impl Controller {
             ProbeAction::None => {}
         }
         let v_prev = self.signals.v.get(0);
-        let limits = self.actuation.v_limits(
+        let mut limits = self.actuation.v_limits(
             &self.inverse,
             self.signals.u.get(0),
             v_prev,
             self.cfg.y_min,
             self.cfg.y_max,
         );
-        let (l, mut out_flags) = (limits.limits, out_flags);
+        // The detuned rate bound never below the step back into the range:
+        // a `v` left outside it by a new model must be able to return.
+        let outside = (limits.limits.v_min - v_prev).max(v_prev - limits.limits.v_max);
+        limits.limits.dv_max = (limits.limits.dv_max * self.monitor.rate_scale())
+            .max(outside.min(limits.limits.dv_max));
+        let l = limits.limits;
         let outcome = self.regulator.constrained_move(&self.signals, w_gpc, &l);
         let (dv, level, status) = match outcome {
             Ok(o) if o.status == QpStatus::Optimal => {
@@ -398,10 +410,34 @@ impl Controller {
         self.record_move(c.u, c.u_plant, c.v);
         StepOutput {
             u: c.u,
-            fallback_level: c.level,
+            fallback_level: if attention { 3 } else { c.level },
             flags: c.flags,
             status: c.status,
         }
+    }
+
+    /// The loop monitor on the control error `e = r − y`: flags an
+    /// oscillation and applies its detuning. True when it requests
+    /// attention (every detuning step spent, still oscillating).
+    fn watch(&mut self, e: f64, out_flags: &mut u32) -> bool {
+        let d = &self.models.active.d;
+        let range = d.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x))
+            - d.iter().fold(f64::INFINITY, |m, &x| m.min(x));
+        let act = self
+            .monitor
+            .observe(e, self.supervisor.noise_level(), range);
+        if act.oscillating {
+            *out_flags |= flags::OSCILLATION;
+        }
+        self.diag.oscillations = self.monitor.detections();
+        if act.lambda_factor != 1.0 {
+            // A λ the GPC refuses (it cannot for a larger finite one) keeps
+            // the old one; the rate bound still tightens.
+            let _ = self
+                .regulator
+                .set_lambda(self.monitor.lambda(self.cfg.lambda));
+        }
+        act.attention
     }
 
     /// The sample's move, in every mode: the command, the actuator output

@@ -14,7 +14,7 @@ use crate::{Config, Controller, StepStatus, Tuning};
 
 const MAGIC: &[u8; 8] = b"FHGPCST\0";
 /// Bumped whenever the payload's order or meaning changes.
-pub(crate) const FORMAT_VERSION: u32 = 4;
+pub(crate) const FORMAT_VERSION: u32 = 5;
 const HEADER: usize = 8 + 4 + 8;
 const TRAILER: usize = 4;
 
@@ -233,6 +233,7 @@ impl Controller {
             t.accept_window as f64,
             t.dither_amplitude,
             t.probe_amplitude,
+            f64::from(u8::from(t.oscillation_monitor)),
         ];
         self.identification.save(&mut w);
         for m in [&self.models.active, &self.models.previous] {
@@ -248,6 +249,7 @@ impl Controller {
         w.extend_from_slice(&self.probe.words());
         self.fallback.save(&mut w);
         self.actuation.save(&mut w);
+        self.monitor.save(&mut w);
         let status = match self.last.status {
             StepStatus::Ok => 0.0,
             StepStatus::TimeLimit => 1.0,
@@ -272,6 +274,7 @@ impl Controller {
             f64::from(d.qp_iterations),
             f64::from(d.mip_nodes),
             f64::from(d.flags),
+            f64::from(d.oscillations),
         ]);
         w
     }
@@ -329,6 +332,7 @@ impl Controller {
             accept_window: r.size(10_000)?,
             dither_amplitude: r.finite()?,
             probe_amplitude: r.finite()?,
+            oscillation_monitor: r.flag()?,
         };
         let mut c = Controller::with_tuning(cfg, tuning).map_err(bad)?;
         const CORRUPT: LoadError = LoadError::Corrupt("saved learned state is invalid");
@@ -355,6 +359,7 @@ impl Controller {
             .ok_or(LoadError::Corrupt("saved direction probe is invalid"))?;
         c.fallback.load(&mut r)?;
         c.actuation.load(&mut r)?;
+        c.monitor.load(&mut r)?;
         c.last.u = r.finite()?;
         c.last.fallback_level = r.size(3)? as u32;
         c.last.flags = r.count(u64::from(u32::MAX))? as u32;
@@ -376,6 +381,7 @@ impl Controller {
         c.diag.qp_iterations = r.count(u64::from(u32::MAX))? as u32;
         c.diag.mip_nodes = r.count(u64::from(u32::MAX))? as u32;
         c.diag.flags = r.count(u64::from(u32::MAX))? as u32;
+        c.diag.oscillations = r.count(u64::from(u32::MAX))? as u32;
         r.end()?;
         if !(cfg.u_min..=cfg.u_max).contains(&c.last.u) {
             return Err(LoadError::Corrupt("saved input outside [u_min, u_max]"));

@@ -120,6 +120,11 @@ impl Regulator {
             .constrained_move(&past, Reference::Constant(w_gpc), limits)
     }
 
+    /// A new move penalty λ (the loop monitor's detuning).
+    pub(crate) fn set_lambda(&mut self, lambda: f64) -> Result<(), GpcError> {
+        self.gpc.set_lambda(lambda).map(|_| ())
+    }
+
     pub(crate) fn gpc(&self) -> &Gpc {
         &self.gpc
     }

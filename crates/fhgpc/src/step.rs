@@ -98,6 +98,19 @@ pub mod flags {
     pub const ADAPTATION_FROZEN: u32 = 64;
     /// The direction probe holds the input (supervisor rule 5).
     pub const PROBING: u32 = 128;
+    /// The loop performance monitor sees a sustained oscillation of the
+    /// control error in AUTO: ten lobes (half periods between zero
+    /// crossings of `r − y`) each of mean `|r − y|` above
+    /// `max(3σ, 0.5 % of the model's output range)` within
+    /// `20 (hp + nd_max)` samples, so it is raised five periods after the
+    /// oscillation starts at the latest and held while it lasts. The
+    /// controller first restarts identification (covariance reset); if the
+    /// loop still oscillates a window later it detunes (move penalty × 4,
+    /// rate bound / 2, up to three times), and with every step spent
+    /// requests attention (fallback level 3) while the flag is up. After
+    /// four quiet windows a step is undone, once: if the oscillation comes
+    /// back, the detuning is held for good.
+    pub const OSCILLATION: u32 = 256;
 }
 
 /// How the optimiser's outcome turned into the output (ABI.md).
@@ -167,4 +180,8 @@ pub struct Diagnostics {
     pub mip_nodes: u32,
     /// [`flags`] bits.
     pub flags: u32,
+    /// Oscillation episodes the loop monitor has detected
+    /// ([`flags::OSCILLATION`] raised after a sample without it; each
+    /// detuning step is judged afresh, so each counts).
+    pub oscillations: u32,
 }

@@ -332,6 +332,12 @@ impl Supervisor {
         self.moving
     }
 
+    /// The measurement noise standard deviation: the online estimate,
+    /// floored at the configured `noise_std`.
+    pub(crate) fn noise_level(&self) -> f64 {
+        self.noise.std().max(self.noise_std)
+    }
+
     /// Smallest output change that counts as a response.
     pub(crate) fn response_threshold(&self) -> f64 {
         self.excitation_threshold * self.noise.std().max(self.noise_std)

@@ -1,0 +1,379 @@
+//! The loop performance monitor: a sustained oscillation of the control
+//! error in AUTO is detected, flagged and acted on (detune, re-identify,
+//! then hold the detuned setting and request attention).
+
+use crate::persist::Words;
+use crate::LoadError;
+
+/// Lobes of the error (half periods between zero crossings) that must fall
+/// within the window for an oscillation: Hägglund's `n_lim = 10` (five
+/// periods), which a damped response to a set-point step or a load never
+/// reaches (it crosses zero a few times and decays below the limit).
+pub const OSCILLATION_LOBES: usize = 10;
+
+/// A lobe shorter than this many samples is noise, not a half period: a
+/// limit cycle through a sampled loop with any lag lasts longer.
+const MIN_LOBE: u64 = 3;
+
+/// Hägglund's oscillation detector (Automatica 31, 1995), with the limit
+/// taken from the signal itself rather than an ultimate frequency:
+///
+/// ```text
+/// lobe:  e(k) keeps its sign for h ≥ 3 samples between two zero crossings,
+/// load:  IAE = Σ|e| over the lobe ≥ a · h      (mean |e| ≥ a),
+/// oscillating  ⇔  the last 10 loads all ended within the last `window` samples,
+/// ```
+///
+/// `a` is given per sample, so the caller ties it to the noise level and the
+/// range (an oscillation of amplitude `A` has mean `|e| = 2A/π` per lobe).
+/// Latency: ten lobes, i.e. five periods of the oscillation after it
+/// reaches the limit. Fixed storage, no allocation.
+///
+/// ```
+/// use fhgpc::OscillationDetector;
+/// let mut d = OscillationDetector::new(400);
+/// let mut hit = None;
+/// for k in 0..400u64 {
+///     // A sine of amplitude 0.1 and period 40 samples.
+///     let e = 0.1 * (2.0 * std::f64::consts::PI * k as f64 / 40.0).sin();
+///     if d.push(e, 0.02) && hit.is_none() {
+///         hit = Some(k);
+///     }
+/// }
+/// assert!(hit.unwrap() >= 200 && hit.unwrap() < 225); // ten lobes of 20
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OscillationDetector {
+    window: u64,
+    k: u64,
+    /// Sign of the current lobe (0 before the first nonzero error).
+    sign: f64,
+    lobe_len: u64,
+    lobe_iae: f64,
+    /// End samples of the last loads, a ring with `head` the next slot.
+    ends: [u64; OSCILLATION_LOBES],
+    head: usize,
+    loads: usize,
+}
+
+impl OscillationDetector {
+    /// A detector that counts loads over the last `window` samples (≥ 1).
+    pub fn new(window: usize) -> Self {
+        OscillationDetector {
+            window: window.max(1) as u64,
+            k: 0,
+            sign: 0.0,
+            lobe_len: 0,
+            lobe_iae: 0.0,
+            ends: [0; OSCILLATION_LOBES],
+            head: 0,
+            loads: 0,
+        }
+    }
+
+    /// One sample of the error `e` with the mean-|e| limit `a` of a load;
+    /// true while the loop oscillates. A non-finite `e` or `a` is skipped.
+    pub fn push(&mut self, e: f64, a: f64) -> bool {
+        if e.is_finite() && a.is_finite() {
+            let s = if e > 0.0 {
+                1.0
+            } else if e < 0.0 {
+                -1.0
+            } else {
+                self.sign
+            };
+            if s != self.sign {
+                if self.lobe_len >= MIN_LOBE && self.lobe_iae >= a * self.lobe_len as f64 {
+                    self.ends[self.head] = self.k;
+                    self.head = (self.head + 1) % OSCILLATION_LOBES;
+                    self.loads = (self.loads + 1).min(OSCILLATION_LOBES);
+                }
+                self.sign = s;
+                self.lobe_len = 0;
+                self.lobe_iae = 0.0;
+            }
+            self.lobe_len += 1;
+            self.lobe_iae += e.abs();
+        }
+        self.k += 1;
+        self.oscillating()
+    }
+
+    /// Whether the last [`OSCILLATION_LOBES`] loads all ended within the
+    /// window.
+    pub fn oscillating(&self) -> bool {
+        // With the ring full, `head` is the oldest of the last loads.
+        self.loads == OSCILLATION_LOBES && self.k - self.ends[self.head] <= self.window
+    }
+
+    /// Forgets the loads counted (after an action, which the next window
+    /// judges afresh).
+    pub fn clear(&mut self) {
+        self.loads = 0;
+    }
+
+    fn save(&self, w: &mut Vec<f64>) {
+        w.extend_from_slice(&[
+            self.k as f64,
+            self.sign,
+            self.lobe_len as f64,
+            self.lobe_iae,
+            self.head as f64,
+            self.loads as f64,
+        ]);
+        w.extend(self.ends.iter().map(|&e| e as f64));
+    }
+
+    fn load(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {
+        self.k = r.count(1 << 53)?;
+        let s = r.finite()?;
+        self.sign = if s > 0.0 {
+            1.0
+        } else if s < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        self.lobe_len = r.count(1 << 53)?;
+        self.lobe_iae = r.finite()?.max(0.0);
+        self.head = r.size(OSCILLATION_LOBES - 1)?;
+        self.loads = r.size(OSCILLATION_LOBES)?;
+        for e in self.ends.iter_mut() {
+            *e = r.count(self.k)?;
+        }
+        Ok(())
+    }
+}
+
+/// Detuning steps before the monitor asks for attention: each multiplies
+/// the move penalty by [`DETUNE_LAMBDA`] and halves the rate bound, so
+/// three give λ × 64 and `dv_max / 8`, slower than any loop the defaults
+/// are meant for.
+const DETUNE_STEPS: u32 = 3;
+const DETUNE_LAMBDA: f64 = 4.0;
+
+/// Windows of quiet after which a detuning step the model caused is undone.
+const RELAX_AFTER: u64 = 4;
+
+/// What the controller does this sample on the monitor's word.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct MonitorAction {
+    /// The loop oscillates (flag `OSCILLATION`).
+    pub(crate) oscillating: bool,
+    /// The detuning changed: the move penalty is multiplied by this (1:
+    /// unchanged; below 1 when a step is undone).
+    pub(crate) lambda_factor: f64,
+    /// Every detuning step is spent and the loop still oscillates: request
+    /// attention (fallback level 3).
+    pub(crate) attention: bool,
+}
+
+/// The monitor's state: the detector, the detuning reached and the count
+/// of detections.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Monitor {
+    enabled: bool,
+    detector: OscillationDetector,
+    steps: u32,
+    /// Episodes detected so far (`Diagnostics::oscillations`): a detection
+    /// after a sample without one, so each detuning step's judgement counts.
+    detections: u32,
+    oscillating: bool,
+    /// An episode is open: its first detection restarted identification.
+    episode: bool,
+    /// A detuning step was undone once: should the loop oscillate again,
+    /// the oscillation is the tuning's and the detuning is held for good.
+    relaxed: bool,
+    held: bool,
+    /// Samples without a detection since the last step.
+    quiet: u64,
+    /// A restart of identification waits for the next sample that learns.
+    reidentify: bool,
+}
+
+impl Monitor {
+    /// The window: ten lobes of the slowest oscillation the loop can
+    /// sustain, whose half period is the dead time plus the prediction
+    /// window (beyond it the GPC sees the whole response and damps it);
+    /// 2·10·(nd_max + hp) samples.
+    pub(crate) fn new(enabled: bool, hp: usize, nd_max: usize) -> Self {
+        Monitor {
+            enabled,
+            detector: OscillationDetector::new(2 * OSCILLATION_LOBES * (hp + nd_max)),
+            steps: 0,
+            detections: 0,
+            oscillating: false,
+            episode: false,
+            relaxed: false,
+            held: false,
+            quiet: 0,
+            reidentify: false,
+        }
+    }
+
+    /// Whether identification is to restart now (once per request).
+    pub(crate) fn take_reidentify(&mut self) -> bool {
+        std::mem::take(&mut self.reidentify)
+    }
+
+    /// Detections so far.
+    pub(crate) fn detections(&self) -> u32 {
+        self.detections
+    }
+
+    /// The rate-bound factor of the detuning reached: `2^-steps`.
+    pub(crate) fn rate_scale(&self) -> f64 {
+        0.5f64.powi(self.steps as i32)
+    }
+
+    /// One AUTO sample with a good measurement: the error `e = r − y`, the
+    /// noise standard deviation and the reachable output range. The
+    /// episode's first detection restarts identification; each further one
+    /// (the loop still oscillates a window later) is a detuning step; with
+    /// every step spent, attention. A load is a lobe of mean `|e|` above `max(3σ, 0.5 % range)`:
+    /// noise alone gives lobes of 3 samples above 3σ with a probability
+    /// near 1e-4, and below half a percent of the range an oscillation
+    /// does not matter.
+    pub(crate) fn observe(&mut self, e: f64, noise_std: f64, range: f64) -> MonitorAction {
+        let mut act = MonitorAction {
+            oscillating: false,
+            lambda_factor: 1.0,
+            attention: false,
+        };
+        if !self.enabled {
+            return act;
+        }
+        let a = (3.0 * noise_std).max(0.005 * range);
+        act.oscillating = self.detector.push(e, a);
+        let onset = act.oscillating && !self.oscillating;
+        self.oscillating = act.oscillating;
+        if onset {
+            self.detections = self.detections.saturating_add(1);
+        }
+        self.quiet = if act.oscillating { 0 } else { self.quiet + 1 };
+        if self.episode && !self.held && self.quiet >= RELAX_AFTER * self.detector.window {
+            // Quiet for long: undo a detuning step, or close the episode.
+            self.quiet = 0;
+            if self.steps > 0 {
+                self.steps -= 1;
+                self.relaxed = true;
+                act.lambda_factor = 1.0 / DETUNE_LAMBDA;
+            } else {
+                self.episode = false;
+            }
+        }
+        if act.oscillating {
+            self.held |= self.relaxed;
+            if !self.episode {
+                // Adaptation after a change of the plant oscillates until
+                // the model is right again, and the configured tuning
+                // suits the right model: identify again first.
+                self.episode = true;
+                self.reidentify = true;
+                self.detector.clear();
+            } else if self.steps < DETUNE_STEPS {
+                self.steps += 1;
+                act.lambda_factor = DETUNE_LAMBDA;
+                // The next window judges the detuned loop afresh.
+                self.detector.clear();
+            } else {
+                act.attention = true;
+            }
+        }
+        act
+    }
+
+    /// The move penalty of the detuning reached, from the configured one.
+    pub(crate) fn lambda(&self, lambda0: f64) -> f64 {
+        lambda0 * DETUNE_LAMBDA.powi(self.steps as i32)
+    }
+
+    pub(crate) fn save(&self, w: &mut Vec<f64>) {
+        self.detector.save(w);
+        w.push(f64::from(self.steps));
+        w.push(f64::from(self.detections));
+        w.push(f64::from(u8::from(self.oscillating)));
+        w.push(f64::from(u8::from(self.episode)));
+        w.push(f64::from(u8::from(self.relaxed)));
+        w.push(f64::from(u8::from(self.held)));
+        w.push(self.quiet as f64);
+        w.push(f64::from(u8::from(self.reidentify)));
+    }
+
+    pub(crate) fn load(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {
+        self.detector.load(r)?;
+        self.steps = r.size(DETUNE_STEPS as usize)? as u32;
+        self.detections = r.count(u64::from(u32::MAX))? as u32;
+        self.oscillating = r.flag()?;
+        self.episode = r.flag()?;
+        self.relaxed = r.flag()?;
+        self.held = r.flag()?;
+        self.quiet = r.count(1 << 53)?;
+        self.reidentify = r.flag()?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// White noise never makes an oscillation; a sine of 4σ amplitude in it
+    /// does, within five periods and a half.
+    #[test]
+    fn noise_is_not_an_oscillation_a_sine_is() {
+        let mut seed = 12345u64;
+        let mut gauss = || {
+            // Box–Muller on xorshift draws.
+            let mut next = || {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                ((seed >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+            };
+            let (u1, u2) = (next(), next());
+            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+        };
+        let sigma = 0.01;
+        let mut d = OscillationDetector::new(600);
+        for _ in 0..100_000 {
+            assert!(!d.push(sigma * gauss(), 3.0 * sigma));
+        }
+        let mut d = OscillationDetector::new(600);
+        let mut first = None;
+        for k in 0..2000u64 {
+            let e = 5.0 * sigma * (2.0 * std::f64::consts::PI * k as f64 / 50.0).sin()
+                + sigma * gauss();
+            if d.push(e, 3.0 * sigma) && first.is_none() {
+                first = Some(k);
+            }
+        }
+        let k = first.expect("the sine is detected");
+        assert!(k < 5 * 50 + 50, "detected at {k}");
+    }
+
+    /// A decaying response (damping 0.3) to a step crosses zero a few
+    /// times and is not an oscillation.
+    #[test]
+    fn a_damped_response_is_not_an_oscillation() {
+        let mut d = OscillationDetector::new(600);
+        for k in 0..3000 {
+            let t = k as f64;
+            let e = (-0.3 * 0.2 * t).exp() * (0.2 * t).cos();
+            assert!(!d.push(e, 0.005));
+        }
+    }
+
+    #[test]
+    fn state_round_trips() {
+        let mut d = OscillationDetector::new(100);
+        for k in 0..77 {
+            d.push((k as f64 * 0.4).sin(), 0.1);
+        }
+        let mut w = Vec::new();
+        d.save(&mut w);
+        let mut back = OscillationDetector::new(100);
+        back.load(&mut Words::new(&w)).unwrap();
+        assert_eq!(back, d);
+    }
+}
