@@ -33,113 +33,14 @@
 //! decisions about the controller are taken on even-seed figures only.
 //! `ROBUSTNESS_CASE` keeps the plants whose description contains it,
 //! `ROBUSTNESS_SEED` one plant (with `ROBUSTNESS_TRACE=1`, every 25th
-//! sample), `ROBUSTNESS_MONITOR=off` switches the loop monitor off.
+//! sample), `ROBUSTNESS_LIST=1` prints one line per plant,
+//! `ROBUSTNESS_MONITOR=off` switches the loop monitor off.
 
-use fhgpc::{Config, Controller, OscillationDetector, Quality, StepInput, Tuning};
+use fhgpc::Tuning;
 use fhgpc_sim::{
-    Dynamics, FamilyActuator as Actuator, FamilyOracle, FamilyPlant, FamilySimulation,
+    family_controller, run_family, Dynamics, FamilyActuator as Actuator, FamilyOutcome as Outcome,
+    FamilyPlant,
 };
-
-/// The tuning of the old robustness table, `(hc, λ)`; the prediction
-/// horizon is [`FamilyPlant::horizon`].
-const TUNING: (usize, f64) = (2, 0.1);
-const DV_MAX: f64 = 0.1;
-/// Samples over which the end-of-run oscillation is judged (two levels).
-const OSCILLATION_WINDOW: usize = 800;
-
-/// One controller's run on one plant.
-#[derive(Clone, Debug, Default)]
-struct Outcome {
-    /// Per level of the second half: settled.
-    settled: Vec<bool>,
-    oscillating: bool,
-    iae_late: f64,
-}
-
-/// A controller under test: the set point and measurement in, `u` out;
-/// then the `v` the plant got.
-trait Loop {
-    fn step(&mut self, k: usize, r: f64, y: f64) -> f64;
-    fn applied(&mut self, _v: f64) {}
-}
-
-struct Fhgpc {
-    c: Controller,
-    trace: bool,
-}
-
-impl Loop for Fhgpc {
-    fn step(&mut self, k: usize, r: f64, y: f64) -> f64 {
-        let input = StepInput {
-            setpoint: r,
-            y,
-            quality: if y.is_finite() {
-                Quality::Good
-            } else {
-                Quality::Bad
-            },
-            ..StepInput::default()
-        };
-        let u = match self.c.step_ex(&input) {
-            Ok(out) => out.u,
-            Err(e) => e.held.u,
-        };
-        if self.trace && k % 25 == 0 {
-            let (a, b, d) = self.c.model();
-            let dg = self.c.diagnostics();
-            eprintln!(
-                "{k} r {r:.3} y {y:.3} u {u:.3} v {:.3} fl {} osc {} nd {} a {:.4?} b {:.4?} d {:.3?}",
-                dg.v, dg.flags, dg.oscillations, dg.nd_estimate, a, b, d
-            );
-        }
-        u
-    }
-}
-
-impl Loop for FamilyOracle {
-    fn step(&mut self, _k: usize, r: f64, y: f64) -> f64 {
-        FamilyOracle::step(self, r, y)
-    }
-    fn applied(&mut self, v: f64) {
-        FamilyOracle::applied(self, v);
-    }
-}
-
-fn run(plant: &FamilyPlant, controller: &mut dyn Loop) -> Outcome {
-    let mut sim = FamilySimulation::new(plant);
-    let span = plant.span();
-    let n = plant.samples();
-    let level_len = FamilyPlant::LEVEL_SAMPLES;
-    let mut detector = OscillationDetector::new(OSCILLATION_WINDOW);
-    let limit = (3.0 * plant.noise * span).max(0.005 * span);
-    let mut out = Outcome::default();
-    let mut level_e = 0.0;
-    for k in 0..n {
-        let r = plant.setpoint(k);
-        let x = sim.output();
-        let y = sim.measure();
-        let u = controller.step(k, r, y);
-        detector.push(r - y, limit);
-        let v = sim.apply(if u.is_finite() { u } else { 0.0 });
-        controller.applied(v);
-        let e = (r - x).abs();
-        let in_level = k % level_len;
-        if in_level >= level_len - 100 {
-            level_e += e;
-        }
-        if k >= n / 2 {
-            out.iae_late += e;
-            if in_level == level_len - 1 {
-                out.settled.push(level_e / 100.0 < 0.02 * span);
-            }
-        }
-        if in_level == level_len - 1 {
-            level_e = 0.0;
-        }
-    }
-    out.oscillating = detector.oscillating();
-    out
-}
 
 fn main() {
     let plants: u64 = std::env::args()
@@ -151,6 +52,7 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok());
     let trace = std::env::var("ROBUSTNESS_TRACE").is_ok_and(|t| t == "1");
+    let list = std::env::var("ROBUSTNESS_LIST").is_ok_and(|t| t == "1");
     let monitor = std::env::var("ROBUSTNESS_MONITOR").map_or(true, |m| m != "off");
     let start = std::time::Instant::now();
     let mut rows = Vec::new();
@@ -163,34 +65,22 @@ fn main() {
         if one.is_some() {
             println!("{text}");
         }
-        let (na, nb, nd, nd_max) = plant.told();
-        let cfg = Config {
-            na,
-            nb,
-            nd,
-            nd_max,
-            hp: plant.horizon(),
-            hc: TUNING.0,
-            lambda: TUNING.1,
-            dv_max: DV_MAX,
-            ..Config::default()
-        };
         let tuning = Tuning {
             oscillation_monitor: monitor,
             ..Tuning::default()
         };
-        let mut c = Fhgpc {
-            c: Controller::with_tuning(cfg, tuning).expect("a valid configuration"),
-            trace: trace && one.is_some(),
-        };
-        let mine = run(&plant, &mut c);
-        let mut oracle = FamilyOracle::new(&plant, (plant.horizon(), TUNING.0, TUNING.1), DV_MAX)
-            .expect("a valid ORACLE");
-        let best = run(&plant, &mut oracle);
-        if one.is_some() {
+        let mut c = family_controller(&plant, tuning);
+        let traced = trace && one.is_some();
+        let mine = run_family(&plant, &mut c, &mut |k, r, y, u| {
+            if traced && k % 25 == 0 {
+                eprintln!("{k} r {r:.3} y {y:.3} u {u:.3}");
+            }
+        });
+        let best = run_family(&plant, &mut plant.oracle(), &mut |_, _, _, _| {});
+        if one.is_some() || list {
             println!(
-                "FHGPC settled {:?} oscillating {} iae_late {:.2}; ORACLE settled {:?} oscillating {} iae_late {:.2}",
-                mine.settled, mine.oscillating, mine.iae_late, best.settled, best.oscillating, best.iae_late
+                "{seed} {} | FHGPC settled {:?} oscillating {} iae_late {:.2}; ORACLE settled {:?} oscillating {} iae_late {:.2}",
+                plant.family(), mine.settled, mine.oscillating, mine.iae_late, best.settled, best.oscillating, best.iae_late
             );
         }
         rows.push((plant, mine, best));

@@ -2,9 +2,17 @@
 //! new Hammerstein plant with faults the controller is not told about, and
 //! a reference that visits the range.
 
+use fhgpc::{Config, Controller, OscillationDetector, Quality, StepInput, Tuning};
 use gpc_toeplitz::Limits;
 
 use super::{invert_increasing, ExactGpc, GaussianNoise};
+
+/// The tuning of the old robustness table, `(hc, λ, dv_max)`; the
+/// prediction horizon is [`FamilyPlant::horizon`].
+pub const FAMILY_TUNING: (usize, f64, f64) = (2, 0.1, 0.1);
+
+/// Samples over which the end-of-run oscillation is judged (two levels).
+pub const OSCILLATION_WINDOW: usize = 800;
 
 /// The static maps of the family, each on `u ∈ [0, 1]` with its parameter.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -492,4 +500,133 @@ impl FamilyOracle {
     pub fn applied(&mut self, v: f64) {
         self.exact.applied(v);
     }
+}
+
+impl FamilyPlant {
+    /// What a user tells the controller about this plant: the orders
+    /// ([`FamilyPlant::told`]), the horizon from a step test and
+    /// [`FAMILY_TUNING`]; the rest is the library's default.
+    pub fn config(&self) -> Config {
+        let (na, nb, nd, nd_max) = self.told();
+        Config {
+            na,
+            nb,
+            nd,
+            nd_max,
+            hp: self.horizon(),
+            hc: FAMILY_TUNING.0,
+            lambda: FAMILY_TUNING.1,
+            dv_max: FAMILY_TUNING.2,
+            ..Config::default()
+        }
+    }
+
+    /// The ORACLE with the tuning the controller gets.
+    pub fn oracle(&self) -> FamilyOracle {
+        let (hc, lambda, dv_max) = FAMILY_TUNING;
+        FamilyOracle::new(self, (self.horizon(), hc, lambda), dv_max)
+            .expect("the family's tuning is valid for every plant")
+    }
+}
+
+/// A controller on a family plant: set point and measurement (NaN: lost)
+/// in, `u` out; then the `v` the plant got.
+pub trait FamilyLoop {
+    /// `u(k)`.
+    fn step(&mut self, r: f64, y: f64) -> f64;
+    /// What the plant got, for a controller that predicts from it.
+    fn applied(&mut self, _v: f64) {}
+}
+
+impl FamilyLoop for FamilyOracle {
+    fn step(&mut self, r: f64, y: f64) -> f64 {
+        FamilyOracle::step(self, r, y)
+    }
+    fn applied(&mut self, v: f64) {
+        FamilyOracle::applied(self, v);
+    }
+}
+
+/// The controller through `step_ex`: a lost measurement is BAD.
+impl FamilyLoop for Controller {
+    fn step(&mut self, r: f64, y: f64) -> f64 {
+        let input = StepInput {
+            setpoint: r,
+            y,
+            quality: if y.is_finite() {
+                Quality::Good
+            } else {
+                Quality::Bad
+            },
+            ..StepInput::default()
+        };
+        match self.step_ex(&input) {
+            Ok(out) => out.u,
+            Err(e) => e.held.u,
+        }
+    }
+}
+
+/// The controller for a family plant with `tuning`.
+pub fn family_controller(plant: &FamilyPlant, tuning: Tuning) -> Controller {
+    Controller::with_tuning(plant.config(), tuning)
+        .expect("the family's configuration is valid for every plant")
+}
+
+/// One controller's run on one plant, over the second half of the run
+/// (after learning).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FamilyOutcome {
+    /// Per level of the second half: the mean `|r − x|` over its last 100
+    /// samples (`x` noise-free) is below 2 % of the range.
+    pub settled: Vec<bool>,
+    /// The oscillation detector of the loop monitor on `r − y` (limit
+    /// `max(3σ, 0.5 %)` of the range, window [`OSCILLATION_WINDOW`]) is up
+    /// at the last sample.
+    pub oscillating: bool,
+    /// `Σ |r − x|` over the second half.
+    pub iae_late: f64,
+}
+
+/// Runs `controller` on `plant`; `watch` sees every sample
+/// `(k, r, y, u)`.
+pub fn run_family(
+    plant: &FamilyPlant,
+    controller: &mut dyn FamilyLoop,
+    watch: &mut dyn FnMut(usize, f64, f64, f64),
+) -> FamilyOutcome {
+    let mut sim = FamilySimulation::new(plant);
+    let span = plant.span();
+    let n = plant.samples();
+    let level_len = FamilyPlant::LEVEL_SAMPLES;
+    let mut detector = OscillationDetector::new(OSCILLATION_WINDOW);
+    let limit = (3.0 * plant.noise * span).max(0.005 * span);
+    let mut out = FamilyOutcome::default();
+    let mut level_e = 0.0;
+    for k in 0..n {
+        let r = plant.setpoint(k);
+        let x = sim.output();
+        let y = sim.measure();
+        let u = controller.step(r, y);
+        watch(k, r, y, u);
+        detector.push(r - y, limit);
+        let v = sim.apply(if u.is_finite() { u } else { 0.0 });
+        controller.applied(v);
+        let e = (r - x).abs();
+        let in_level = k % level_len;
+        if in_level >= level_len - 100 {
+            level_e += e;
+        }
+        if k >= n / 2 {
+            out.iae_late += e;
+            if in_level == level_len - 1 {
+                out.settled.push(level_e / 100.0 < 0.02 * span);
+            }
+        }
+        if in_level == level_len - 1 {
+            level_e = 0.0;
+        }
+    }
+    out.oscillating = detector.oscillating();
+    out
 }

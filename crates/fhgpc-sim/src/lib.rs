@@ -30,8 +30,9 @@ pub mod scenario;
 pub use actuator::Actuator;
 pub use error::SimError;
 pub use family::{
-    Actuator as FamilyActuator, Dynamics, FamilyOracle, FamilyPlant, FamilySimulation, Map,
-    MAX_UNDERSHOOT,
+    family_controller, run_family, Actuator as FamilyActuator, Dynamics, FamilyLoop, FamilyOracle,
+    FamilyOutcome, FamilyPlant, FamilySimulation, Map, FAMILY_TUNING, MAX_UNDERSHOOT,
+    OSCILLATION_WINDOW,
 };
 pub use fhgpc_loop::{config_for, FhgpcLoop};
 pub use linear::{Linear, LinearSettings};
