@@ -34,7 +34,9 @@
 //! `ROBUSTNESS_CASE` keeps the plants whose description contains it,
 //! `ROBUSTNESS_SEED` one plant (with `ROBUSTNESS_TRACE=1`, every 25th
 //! sample), `ROBUSTNESS_LIST=1` prints one line per plant,
-//! `ROBUSTNESS_MONITOR=off` switches the loop monitor off.
+//! `ROBUSTNESS_MONITOR=off` switches the loop monitor off,
+//! `ROBUSTNESS_ND_BOUND=20` has the user state a bound on the dead time
+//! where it is not told (`nd = 0`, `nd_max = 20`: the dead-time bank).
 
 use fhgpc::Tuning;
 use fhgpc_sim::{
@@ -52,6 +54,9 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok());
     let trace = std::env::var("ROBUSTNESS_TRACE").is_ok_and(|t| t == "1");
+    let nd_bound: Option<usize> = std::env::var("ROBUSTNESS_ND_BOUND")
+        .ok()
+        .and_then(|s| s.parse().ok());
     let list = std::env::var("ROBUSTNESS_LIST").is_ok_and(|t| t == "1");
     let monitor = std::env::var("ROBUSTNESS_MONITOR").map_or(true, |m| m != "off");
     let start = std::time::Instant::now();
@@ -69,7 +74,7 @@ fn main() {
             oscillation_monitor: monitor,
             ..Tuning::default()
         };
-        let mut c = family_controller(&plant, tuning);
+        let mut c = family_controller(&plant, tuning, nd_bound);
         let traced = trace && one.is_some();
         let mine = run_family(&plant, &mut c, &mut |k, r, y, u| {
             if traced && k % 25 == 0 {

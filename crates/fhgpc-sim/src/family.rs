@@ -110,8 +110,9 @@ pub enum Actuator {
     Lag(f64),
 }
 
-/// Largest undershoot ratio of the family: `Σ|bⱼ|/|Σbⱼ| = 1 + 2ρ ≤ 41`.
-pub const MAX_UNDERSHOOT: f64 = 20.0;
+/// Largest undershoot ratio of the family, the physical limit the
+/// controller's plausibility rule assumes: `Σ|bⱼ|/|Σbⱼ| = 1 + 2ρ ≤ 41`.
+pub const MAX_UNDERSHOOT: f64 = fhgpc::MAX_UNDERSHOOT_RATIO;
 
 /// One plant of the family, drawn from a seed:
 ///
@@ -330,10 +331,15 @@ impl FamilyPlant {
 
     /// The orders `(na, nb, nd, nd_max)` a user states: the structure of the
     /// linear part (`nb` one tap longer than the plant's, as chapter 5's),
-    /// and the dead time where it is told.
-    pub fn told(&self) -> (usize, usize, usize, usize) {
-        let nd = if self.delay_told { self.delay } else { 0 };
-        (self.a.len(), self.b.len() + 1, nd, nd)
+    /// and the dead time where it is told; where it is not, `nd = 0` and
+    /// `nd_max` the bound the user states (none: 0, the library's default).
+    pub fn told(&self, nd_bound: Option<usize>) -> (usize, usize, usize, usize) {
+        let (nd, nd_max) = if self.delay_told {
+            (self.delay, self.delay)
+        } else {
+            (0, nd_bound.unwrap_or(0))
+        };
+        (self.a.len(), self.b.len() + 1, nd, nd_max)
     }
 
     /// The family's name in tables, e.g. `"inverse response"`.
@@ -506,8 +512,8 @@ impl FamilyPlant {
     /// What a user tells the controller about this plant: the orders
     /// ([`FamilyPlant::told`]), the horizon from a step test and
     /// [`FAMILY_TUNING`]; the rest is the library's default.
-    pub fn config(&self) -> Config {
-        let (na, nb, nd, nd_max) = self.told();
+    pub fn config(&self, nd_bound: Option<usize>) -> Config {
+        let (na, nb, nd, nd_max) = self.told(nd_bound);
         Config {
             na,
             nb,
@@ -567,9 +573,14 @@ impl FamilyLoop for Controller {
     }
 }
 
-/// The controller for a family plant with `tuning`.
-pub fn family_controller(plant: &FamilyPlant, tuning: Tuning) -> Controller {
-    Controller::with_tuning(plant.config(), tuning)
+/// The controller for a family plant with `tuning` (and the bound on an
+/// untold dead time, if the user states one).
+pub fn family_controller(
+    plant: &FamilyPlant,
+    tuning: Tuning,
+    nd_bound: Option<usize>,
+) -> Controller {
+    Controller::with_tuning(plant.config(nd_bound), tuning)
         .expect("the family's configuration is valid for every plant")
 }
 

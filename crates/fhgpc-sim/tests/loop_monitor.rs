@@ -28,6 +28,7 @@ fn run(monitor: bool) -> (fhgpc_sim::FamilyOutcome, u32, bool) {
             oscillation_monitor: monitor,
             ..Tuning::default()
         },
+        None,
     );
     let outcome = run_family(&p, &mut c, &mut |_, _, _, _| {});
     let d = c.diagnostics();

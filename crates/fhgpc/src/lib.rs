@@ -37,7 +37,8 @@
 //! - A new model is accepted only if it is finite, strictly stable (Jury
 //!   test), has a non-degenerate static map that is monotone up to a tenth
 //!   of its range and input taps that do not nearly cancel
-//!   (`Σ|bⱼ| ≤ 6 |Σbⱼ|`), and simulates the last `accept_window` samples (output
+//!   (`Σ|bⱼ| ≤ 41 |Σbⱼ|`, from an undershoot of at most 20 times the final
+//!   response, [`MAX_UNDERSHOOT_RATIO`]), and simulates the last `accept_window` samples (output
 //!   error: driven by the measured inputs alone, from the outputs before the
 //!   window and from rest on its own static map) no worse than the current
 //!   one — four times better if its static
@@ -112,5 +113,11 @@ pub use config::{Config, ConfigError, Tuning, MAX_MAGNITUDE};
 pub use controller::Controller;
 pub use fallback::FALLBACK_MANUAL_AFTER;
 pub use monitor::{OscillationDetector, OSCILLATION_LOBES};
+
+/// The largest undershoot of a real inverse-response process, as a
+/// multiple of its final response (the numerator `[−ρ, 1 + ρ]`): 20. The
+/// supervisor's plausibility rule follows from it: a candidate's input
+/// taps may sum in magnitude to at most `1 + 2·20 = 41` times their sum.
+pub const MAX_UNDERSHOOT_RATIO: f64 = 20.0;
 pub use persist::LoadError;
 pub use step::{flags, Diagnostics, InputError, Mode, Quality, StepInput, StepOutput, StepStatus};

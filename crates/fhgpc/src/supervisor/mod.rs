@@ -17,7 +17,8 @@
 //!    consequents span more than a millionth of their scale) that is
 //!    monotone up to a tenth of its range (its least-squares monotone
 //!    projection is that close), input taps that do not nearly cancel
-//!    (`Σ|bⱼ| ≤ 6 |Σbⱼ|`) ([`plausibility`]).
+//!    (`Σ|bⱼ| ≤ 41 |Σbⱼ|`, from the largest undershoot of real processes,
+//!    20 times the final response) ([`plausibility`]).
 //! 3. **No worse.** Over the last `accept_window` samples the candidate,
 //!    simulated from the measured inputs alone (output error), must fit the
 //!    measured outputs (in squares) no worse than the current model, both

@@ -4,18 +4,18 @@
 
 use ts_fuzzy::{monotone_projection_into, Direction, MonotoneWorkspace};
 
-/// Largest `Σ|bⱼ| / |Σbⱼ|` of a plausible model (rule 2): input taps that
-/// nearly cancel, large against the static gain they sum to, describe an
-/// undershoot over 2.5 times the final response (`[−x, 1 + x]` has the
-/// ratio `1 + 2x`). Process plants like that are rare; least squares on
-/// noisy closed-loop data drifts into them (a flat static map at the
-/// output's current level and taps like `[0.08, −0.32, 0.25]` on a slow
-/// second-order plant, `[−0.16, 0.08, 0.13]` on an inverse-response one:
-/// the lifted regressor's sets sum to one, so a constant map acts as an
-/// intercept), which fit a window at rest well and leave the GPC with
-/// almost no gain. The inverse-response plants of the robustness run have
-/// a ratio of 4.
-const MAX_TAP_CANCELLATION: f64 = 6.0;
+/// Largest `Σ|bⱼ| / |Σbⱼ|` of a plausible model (rule 2), from the largest
+/// undershoot of real inverse-response processes
+/// ([`crate::MAX_UNDERSHOOT_RATIO`] = 20 times the final response: the
+/// numerator `[−ρ, 1 + ρ]` has the ratio `1 + 2ρ`), so 41. Beyond it the
+/// taps nearly cancel against the static gain they sum to: least squares
+/// on noisy closed-loop data drifts into such fits (a flat static map at
+/// the output's current level and taps like `[0.08, −0.32, 0.25]`, ratio
+/// 65, on a slow second-order plant: the lifted regressor's sets sum to
+/// one, so a constant map acts as an intercept), which fit a window at
+/// rest and leave the GPC with almost no gain. Fits inside the bound are
+/// judged by their simulation of the data (rule 3), not here.
+const MAX_TAP_CANCELLATION: f64 = 1.0 + 2.0 * crate::MAX_UNDERSHOOT_RATIO;
 
 /// Whether the input taps nearly cancel: `Σ|bⱼ| > MAX_TAP_CANCELLATION ·
 /// |Σbⱼ|` (rule 2).
@@ -90,9 +90,20 @@ mod tests {
         assert!(!taps_nearly_cancel(&[0.04, 0.02]));
         assert!(!taps_nearly_cancel(&[0.0083, 0.0]));
         assert!(!taps_nearly_cancel(&[-0.01, -0.005]));
-        // The boundary: [−x, 1 + x] has ratio 1 + 2x, 6 at x = 2.5.
-        assert!(!taps_nearly_cancel(&[-2.4, 3.4]));
-        assert!(taps_nearly_cancel(&[-2.6, 3.6]));
+        // The limit: [−ρ, 1 + ρ] has ratio 1 + 2ρ, 41 at the largest
+        // undershoot ρ = 20; the second-order inverse-response
+        // plant (ratio 16) and the limit itself, at the scale of a slow
+        // plant's taps, and either sign of the gain, are plausible.
+        assert!(!taps_nearly_cancel(&[-20.0, 21.0]));
+        assert!(!taps_nearly_cancel(&[20.0, -21.0]));
+        assert!(!taps_nearly_cancel(&[-7.5 * 0.004, 8.5 * 0.004]));
+        let g = 0.0123;
+        assert!(!taps_nearly_cancel(&[-19.99 * g, 20.99 * g]));
+        assert!(taps_nearly_cancel(&[-20.01 * g, 21.01 * g]));
+        assert!(taps_nearly_cancel(&[-20.5, 21.5]));
+        // Three taps: the ratio is of the sums.
+        assert!(!taps_nearly_cancel(&[-10.0, -10.0, 21.0]));
+        assert!(taps_nearly_cancel(&[-10.5, -10.5, 22.0]));
         // No gain at all is cancellation, whatever the scale.
         assert!(taps_nearly_cancel(&[1e-3, -1e-3]));
     }
