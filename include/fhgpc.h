@@ -102,6 +102,21 @@
 #define FHGPC_FLAG_PROBING 128
 
 /**
+ * The loop performance monitor sees a sustained oscillation of the control
+ * error in AUTO (see `FhgpcTuning::oscillation_monitor`): ten half periods
+ * between zero crossings of `r - y`, each of mean `|r - y|` above
+ * `max(3 sigma, 0.5 % of the model's output range)` (sigma: the noise
+ * level), within `20 (hp + nd_max)` samples. Latency: at most five periods
+ * of the oscillation; held while it lasts. The controller first restarts
+ * identification (covariance reset); if the loop still oscillates a window
+ * later it detunes (move penalty x4, rate bound /2, up to three times), and
+ * with every step spent sets `fallback_level = 3` (request attention) while
+ * the flag is up. After four quiet windows a step is undone, once; if the
+ * oscillation returns, the detuning is held for good.
+ */
+#define FHGPC_FLAG_OSCILLATION 256
+
+/**
  * Measurement quality: good.
  */
 #define FHGPC_QUALITY_GOOD 0
@@ -360,6 +375,13 @@ typedef struct FhgpcTuning {
    * off (the plant is then assumed increasing). Default 0.25.
    */
   double probe_amplitude;
+  /**
+   * The loop performance monitor, 1 = on, 0 = off: a sustained
+   * oscillation of the control error in AUTO raises
+   * `FHGPC_FLAG_OSCILLATION`, detunes the loop and, if it persists,
+   * requests attention (fallback level 3). Default 1.
+   */
+  uint32_t oscillation_monitor;
 } FhgpcTuning;
 
 /**
@@ -472,6 +494,11 @@ typedef struct FhgpcDiagnostics {
    * `FHGPC_FLAG_*` bits.
    */
   uint32_t flags;
+  /**
+   * Oscillation episodes the loop monitor has detected
+   * (`FHGPC_FLAG_OSCILLATION` raised after a sample without it).
+   */
+  uint32_t oscillations;
 } FhgpcDiagnostics;
 
 /**
