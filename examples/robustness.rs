@@ -111,8 +111,11 @@ fn main() {
 type Row = (FamilyPlant, Outcome, Outcome);
 
 /// The groups of the table: each linear family, each map, each fault.
-fn groups() -> Vec<(&'static str, Box<dyn Fn(&FamilyPlant) -> bool>)> {
-    let mut g: Vec<(&'static str, Box<dyn Fn(&FamilyPlant) -> bool>)> = Vec::new();
+/// A row of the table: its name and which plants it holds.
+type Group = (&'static str, Box<dyn Fn(&FamilyPlant) -> bool>);
+
+fn groups() -> Vec<Group> {
+    let mut g: Vec<Group> = Vec::new();
     for d in [
         Dynamics::First,
         Dynamics::Second,
