@@ -123,16 +123,21 @@ pub struct FhgpcTuning {
     /// the sign of the plant (flag `FHGPC_FLAG_PROBING`), in `[0, 1]`; 0 =
     /// off (the plant is then assumed increasing). Default 0.25.
     pub probe_amplitude: f64,
+    /// The loop performance monitor, 1 = on, 0 = off: a sustained
+    /// oscillation of the control error in AUTO raises
+    /// `FHGPC_FLAG_OSCILLATION`, detunes the loop and, if it persists,
+    /// requests attention (fallback level 3). Default 1.
+    pub oscillation_monitor: u32,
 }
 
 /// The `struct_size` values of every `FhgpcTuning` layout accepted: this
 /// one and each shorter prefix ending after a field (0 marks a prefix that
 /// is no layout).
-pub(crate) const TUNING_LAYOUTS: [usize; 11] = {
+pub(crate) const TUNING_LAYOUTS: [usize; 12] = {
     use core::mem::{offset_of, size_of};
     type T = FhgpcTuning;
     let (f, u) = (size_of::<f64>(), size_of::<u32>());
-    prefix_layouts::<T, 11>([
+    prefix_layouts::<T, 12>([
         (offset_of!(T, output_penalty), f),
         (offset_of!(T, qp_max_iter), u),
         (offset_of!(T, mip_max_nodes), u),
@@ -144,10 +149,11 @@ pub(crate) const TUNING_LAYOUTS: [usize; 11] = {
         (offset_of!(T, accept_window), u),
         (offset_of!(T, dither_amplitude), f),
         (offset_of!(T, probe_amplitude), f),
+        (offset_of!(T, oscillation_monitor), u),
     ])
 };
 
-const _: () = assert!(TUNING_LAYOUTS[10] == core::mem::size_of::<FhgpcTuning>());
+const _: () = assert!(TUNING_LAYOUTS[11] == core::mem::size_of::<FhgpcTuning>());
 
 impl From<&Config> for FhgpcConfig {
     fn from(c: &Config) -> Self {
@@ -193,6 +199,7 @@ impl From<&Tuning> for FhgpcTuning {
             accept_window: to_u32(t.accept_window),
             dither_amplitude: t.dither_amplitude,
             probe_amplitude: t.probe_amplitude,
+            oscillation_monitor: u32::from(t.oscillation_monitor),
         }
     }
 }
@@ -285,6 +292,11 @@ impl FhgpcTuning {
             accept_window: size_field("accept_window", self.accept_window)?,
             dither_amplitude: self.dither_amplitude,
             probe_amplitude: self.probe_amplitude,
+            oscillation_monitor: match self.oscillation_monitor {
+                0 => false,
+                1 => true,
+                _ => return Err(ConfigError::new("oscillation_monitor", "0 or 1")),
+            },
         };
         t.validate()?;
         Ok(t)

@@ -31,7 +31,7 @@ const _: () = {
     assert!(offset_of!(FhgpcConfig, ref_filter_pole) == 128);
     assert!(offset_of!(FhgpcConfig, backlash) == 136);
     assert!(offset_of!(FhgpcConfig, u_init) == 144);
-    assert!(size_of::<FhgpcTuning>() == 88);
+    assert!(size_of::<FhgpcTuning>() == 96);
     assert!(offset_of!(FhgpcTuning, struct_size) == 0);
     assert!(offset_of!(FhgpcTuning, output_penalty) == 8);
     assert!(offset_of!(FhgpcTuning, qp_max_iter) == 16);
@@ -44,6 +44,7 @@ const _: () = {
     assert!(offset_of!(FhgpcTuning, accept_window) == 64);
     assert!(offset_of!(FhgpcTuning, dither_amplitude) == 72);
     assert!(offset_of!(FhgpcTuning, probe_amplitude) == 80);
+    assert!(offset_of!(FhgpcTuning, oscillation_monitor) == 88);
     assert!(size_of::<FhgpcStepInput>() == 40);
     assert!(offset_of!(FhgpcStepInput, struct_size) == 0);
     assert!(offset_of!(FhgpcStepInput, setpoint) == 8);
@@ -56,7 +57,7 @@ const _: () = {
     assert!(offset_of!(FhgpcStepOutput, u) == 8);
     assert!(offset_of!(FhgpcStepOutput, fallback_level) == 16);
     assert!(offset_of!(FhgpcStepOutput, flags) == 20);
-    assert!(size_of::<FhgpcDiagnostics>() == 80);
+    assert!(size_of::<FhgpcDiagnostics>() == 88);
     assert!(offset_of!(FhgpcDiagnostics, struct_size) == 0);
     assert!(offset_of!(FhgpcDiagnostics, steps) == 8);
     assert!(offset_of!(FhgpcDiagnostics, w) == 16);
@@ -69,6 +70,7 @@ const _: () = {
     assert!(offset_of!(FhgpcDiagnostics, qp_iterations) == 68);
     assert!(offset_of!(FhgpcDiagnostics, mip_nodes) == 72);
     assert!(offset_of!(FhgpcDiagnostics, flags) == 76);
+    assert!(offset_of!(FhgpcDiagnostics, oscillations) == 80);
 };
 
 /// docs/ABI.md keeps in step with the header: it names every constant and

@@ -34,6 +34,18 @@ pub const FHGPC_FLAG_INPUT_REJECT: u32 = 256u32;
 /// this sample's verified GPC move (`fallback_level` 0, with
 /// `FHGPC_FLAG_FALLBACK` and status NUMERICAL).
 pub const FHGPC_FLAG_BACKLASH_UNPLANNED: u32 = 512u32;
+/// The loop performance monitor sees a sustained oscillation of the control
+/// error in AUTO (see `FhgpcTuning::oscillation_monitor`): ten half periods
+/// between zero crossings of `r - y`, each of mean `|r - y|` above
+/// `max(3 sigma, 0.5 % of the model's output range)` (sigma: the noise
+/// level), within `20 (hp + nd_max)` samples. Latency: at most five periods
+/// of the oscillation; held while it lasts. The controller first restarts
+/// identification (covariance reset); if the loop still oscillates a window
+/// later it detunes (move penalty x4, rate bound /2, up to three times), and
+/// with every step spent sets `fallback_level = 3` (request attention) while
+/// the flag is up. After four quiet windows a step is undone, once; if the
+/// oscillation returns, the detuning is held for good.
+pub const FHGPC_FLAG_OSCILLATION: u32 = 1024u32;
 
 /// Measurement quality: good.
 pub const FHGPC_QUALITY_GOOD: u32 = 0u32;
@@ -69,6 +81,7 @@ const _: () = {
     assert!(FHGPC_FLAG_PROBING == flags::PROBING);
     assert!(FHGPC_FLAG_INPUT_REJECT == flags::INPUT_REJECT);
     assert!(FHGPC_FLAG_BACKLASH_UNPLANNED == flags::BACKLASH_UNPLANNED);
+    assert!(FHGPC_FLAG_OSCILLATION == flags::OSCILLATION);
     assert!(FHGPC_QUALITY_GOOD == Quality::Good as u32);
     assert!(FHGPC_QUALITY_UNCERTAIN == Quality::Uncertain as u32);
     assert!(FHGPC_QUALITY_BAD == Quality::Bad as u32);
@@ -148,6 +161,9 @@ pub struct FhgpcDiagnostics {
     pub mip_nodes: u32,
     /// `FHGPC_FLAG_*` bits.
     pub flags: u32,
+    /// Oscillation episodes the loop monitor has detected
+    /// (`FHGPC_FLAG_OSCILLATION` raised after a sample without it).
+    pub oscillations: u32,
 }
 
 /// Why a well-sized `FhgpcStepInput` cannot become a `StepInput` (a static
@@ -191,6 +207,7 @@ impl From<&Diagnostics> for FhgpcDiagnostics {
             qp_iterations: d.qp_iterations,
             mip_nodes: d.mip_nodes,
             flags: d.flags,
+            oscillations: d.oscillations,
         }
     }
 }
