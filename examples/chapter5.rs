@@ -142,18 +142,26 @@ fn fmt_list(xs: &[f64]) -> String {
 }
 
 fn print_performance(results: &[(&Scenario, Vec<Outcome>)]) {
-    println!("\nPerformance (iae_late over the second half; ratio to ORACLE's)");
     println!(
-        "{:<24} {:<10} {:>9} {:>9} {:>7} {:>8} {:>8} {:>7} {:>6} {:>7}",
+        "\nPerformance (iae_late over the second half; ratio to ORACLE's). |dv|: the \
+         controller's own v (ctrl) and the plant's true v = f(u_a) (plant, whole run and \
+         second half); dv>max counts samples above dv_max on either side"
+    );
+    println!(
+        "{:<28} {:<10} {:>9} {:>9} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>5} {:>5} {:>6}",
         "scenario",
         "controller",
         "iae",
         "iae_late",
         "/ORACLE",
-        "max|dv|",
+        "dv ctrl",
+        "dv plnt",
+        "late",
         "max|du|",
+        "late",
         "u_viol",
-        "dv>max",
+        "dv>c",
+        "dv>p",
         "time s"
     );
     for (scenario, outcomes) in results {
@@ -164,20 +172,28 @@ fn print_performance(results: &[(&Scenario, Vec<Outcome>)]) {
         for o in outcomes {
             let m = &o.metrics;
             println!(
-                "{:<24} {:<10} {:>9.2} {:>9.2} {:>7.3} {:>8} {:>8.4} {:>7} {:>6} {:>7.2}",
+                "{:<28} {:<10} {:>9.2} {:>9.2} {:>7.3} {:>7} {:>7.4} {:>7.4} {:>7.4} {:>7.4} {:>7} {:>5} {:>5} {:>6.2}",
                 scenario.name,
                 o.controller,
                 m.iae,
                 m.iae_late,
                 m.iae_late / oracle,
                 fmt_or_dash(m.max_abs_dv, 4),
+                m.max_abs_dv_plant,
+                m.max_abs_dv_plant_late,
                 m.max_abs_du,
+                m.max_abs_du_late,
                 if m.u_violation == 0.0 {
                     "0".to_owned()
                 } else {
                     format!("{:.1e}", m.u_violation)
                 },
                 m.dv_violations,
+                if scenario.control.dv_max.is_finite() {
+                    m.dv_violations_plant.to_string()
+                } else {
+                    "-".to_owned()
+                },
                 o.seconds
             );
         }

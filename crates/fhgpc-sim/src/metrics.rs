@@ -53,9 +53,12 @@ pub struct SettledLevels {
 /// iae         = Σ |e(k)| Ts
 /// iae_late    = Σ_{k ≥ N/2} |e(k)| Ts
 /// max_abs_dv  = max |Δv(k)|          (NaN for a controller without v)
-/// max_abs_du  = max |u(k) − u(k−1)|, u(−1) = u_init
+/// Δv_p(k)     = f_k(u_a(k)) − f_k(u_a(k−1)), u_a(−1) = u_init
+/// max_abs_dv_plant      = max |Δv_p(k)|, and over k ≥ N/2 (…_late)
+/// max_abs_du  = max |u(k) − u(k−1)|, u(−1) = u_init, and over k ≥ N/2 (…_late)
 /// u_violation = max max(u − u_max, u_min − u, 0)
 /// dv_violations = #{k : |Δv(k)| > dv_max + 1e-12}
+/// dv_violations_plant = #{k : |Δv_p(k)| > dv_max + 1e-12}
 /// d_error     = max_j |d_j − f(c_j)| at the end, f the final true nonlinearity
 /// ```
 ///
@@ -73,14 +76,24 @@ pub struct Metrics {
     pub iae: f64,
     /// The same over the second half.
     pub iae_late: f64,
-    /// Largest `|Δv|`.
+    /// Largest `|Δv|` of the controller's reported `v`.
     pub max_abs_dv: f64,
-    /// Largest `|Δu|`.
+    /// Largest plant-side `|Δv_p|`: the actuator's move through the plant's
+    /// true map `f_k` of that sample (a change of `f` itself is no move).
+    /// The limit the seed states, `|Δv| ≤ dv_max`, is a limit on this.
+    pub max_abs_dv_plant: f64,
+    /// The same over the second half.
+    pub max_abs_dv_plant_late: f64,
+    /// Largest `|Δu|` of the command.
     pub max_abs_du: f64,
+    /// The same over the second half.
+    pub max_abs_du_late: f64,
     /// Largest excursion of `u` outside `[u_min, u_max]`.
     pub u_violation: f64,
-    /// Samples with `|Δv| > dv_max + 1e-12`.
+    /// Samples with `|Δv| > dv_max + 1e-12` (the controller's own `v`).
     pub dv_violations: usize,
+    /// Samples with `|Δv_p| > dv_max + 1e-12` (the plant's true `v`).
+    pub dv_violations_plant: usize,
     /// Consequent error at the end (NaN without a fuzzy model).
     pub d_error: f64,
     /// Per set-point level, the error at its end.
@@ -143,10 +156,19 @@ impl Metrics {
         let iae = (0..n).map(abs_e).sum::<f64>() * ts;
         let iae_late = (n / 2..n).map(abs_e).sum::<f64>() * ts;
         let max_abs_dv = max_finite(trace.dv.iter().map(|d| d.abs()));
-        let max_abs_du = max_finite((0..n).map(|k| {
-            let prev = if k == 0 { c.u_init } else { trace.u[k - 1] };
-            (trace.u[k] - prev).abs()
-        }));
+        let previous = |x: &[f64], k: usize| if k == 0 { c.u_init } else { x[k - 1] };
+        let du = |k: usize| (trace.u[k] - previous(&trace.u, k)).abs();
+        let dv_plant = |k: usize| {
+            let f = scenario.plant.nonlinearity_at(k);
+            (f.eval(trace.u_a[k]) - f.eval(previous(&trace.u_a, k))).abs()
+        };
+        let max_abs_du = max_finite((0..n).map(du));
+        let max_abs_du_late = max_finite((n / 2..n).map(du));
+        let max_abs_dv_plant = max_finite((0..n).map(dv_plant));
+        let max_abs_dv_plant_late = max_finite((n / 2..n).map(dv_plant));
+        let dv_violations_plant = (0..n)
+            .filter(|&k| dv_plant(k) > c.dv_max + DV_TOLERANCE)
+            .count();
         let u_violation = trace
             .u
             .iter()
@@ -189,9 +211,13 @@ impl Metrics {
             iae,
             iae_late,
             max_abs_dv,
+            max_abs_dv_plant,
+            max_abs_dv_plant_late,
             max_abs_du,
+            max_abs_du_late,
             u_violation,
             dv_violations,
+            dv_violations_plant,
             d_error,
             levels,
         }

@@ -92,7 +92,12 @@ fn metrics_of_a_hand_computed_run() {
     assert_eq!(m.dv_violations, 4);
     // Δu = 1, 0, −1, 0, 0.5, 1.5; u = 2 is 1 above u_max.
     assert_eq!(m.max_abs_du, 1.5);
+    assert_eq!(m.max_abs_du_late, 1.5);
     assert_eq!(m.u_violation, 1.0);
+    // Plant side, f(u_a): Δv_p = 1.5, 0, −1.5, 0, 0.5, 1.0 from f(u_init) = 0.
+    assert_eq!(m.max_abs_dv_plant, 1.5);
+    assert_eq!(m.max_abs_dv_plant_late, 1.0);
+    assert_eq!(m.dv_violations_plant, 4);
     // d − f(c) = 0.1, 0, 0.
     assert!((m.d_error - 0.1).abs() < 1e-15);
     assert_eq!(m.levels.len(), 2);
