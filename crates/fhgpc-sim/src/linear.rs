@@ -1,7 +1,7 @@
 //! LINEAR: adaptive linear GPC on `u`, the nonlinearity ignored.
 
 use gpc_toeplitz::{Gpc, GpcSettings, Horizons, Limits, ModelDims, QpStatus, Reference};
-use hammerstein_rls::{Rls, RlsSettings};
+use hammerstein_rls::{CovarianceBound, Rls, RlsSettings};
 
 use super::history::GpcHistory;
 use super::{Identified, LoopController, Sample, Scenario, SimError};
@@ -14,7 +14,13 @@ use super::{Identified, LoopController, Sample, Scenario, SimError};
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinearSettings {
-    /// The RLS (forgetting, covariance bound). Default [`RlsSettings::default`].
+    /// The RLS: by default the forgetting factor, `P(0)` and covariance
+    /// bound the fuzzy Hammerstein GPC is given ([`fhgpc::Config`]'s
+    /// `forgetting` 0.995 and `p0` 100, [`fhgpc::Tuning`]'s
+    /// `covariance_max` 1e3 on each diagonal element), constant forgetting.
+    /// (Until issue 16 it was [`RlsSettings::default`], forgetting 0.998:
+    /// iae_late 353.6 on `varying` instead of 266.8, a reference weaker
+    /// than an engineer would build.)
     pub rls: RlsSettings,
     /// Prior pole `a₁` of the start-up model, which has unit gain on the
     /// first `b` tap (`b₁ = 1 − a₁`) and no bias: a safe move direction from
@@ -24,8 +30,16 @@ pub struct LinearSettings {
 
 impl Default for LinearSettings {
     fn default() -> Self {
+        let (config, tuning) = (fhgpc::Config::default(), fhgpc::Tuning::default());
         Self {
-            rls: RlsSettings::default(),
+            rls: RlsSettings {
+                lambda: config.forgetting,
+                p0: config.p0,
+                covariance_bound: CovarianceBound::Diagonal {
+                    p_max: tuning.covariance_max,
+                },
+                variable_forgetting: None,
+            },
             prior_pole: 0.95,
         }
     }

@@ -7,9 +7,12 @@ use super::{
     Actuator, Identified, LoopController, Nonlinearity, PlantSpec, Sample, Scenario, SimError,
 };
 
-/// The best the fuzzy Hammerstein GPC can hope for: it knows `f`, the pole
-/// `a` (and its changes, from the sample they happen), the dead time and the
-/// backlash exactly.
+/// The same GPC as the fuzzy Hammerstein GPC's, with the exact plant model
+/// in place of an identified one: it knows `f`, the pole `a` (and its
+/// changes, from the sample they happen), the dead time and the backlash.
+/// It is not a bound on what any controller can reach (a GPC with other
+/// weights, horizons or limits can do better or worse); the ratio to it
+/// measures what identification costs this GPC.
 ///
 /// Each sample: the constrained GPC of [`gpc_toeplitz::Gpc`] on the model
 /// `y(k) = a y(k−1) + (1−a) v(k−nd−1)` (`nd = delay`, `b = [1−a, 0]`, so
