@@ -117,6 +117,15 @@ pub struct FhgpcTuning {
     /// the sign of the plant (flag `FHGPC_FLAG_PROBING`), in `[0, 1]`; 0 =
     /// off (the plant is then assumed increasing). Default 0.25.
     pub probe_amplitude: f64,
+    /// 1: weigh the actuator's move instead of the GPC's, `λ` on `Δu²`:
+    /// the GPC works in `v = f(u)` and its cost `λ Σ Δv²` penalises `Δu` by
+    /// `λ f'(u)²`; with 1 its weight each sample is
+    /// `λ_v = λ / f̂'(u(k-1))²` (the identified map's local slope, floored
+    /// at 1 % of its mean slope; a new weight only when it moves by more
+    /// than 2 %). `|Δu| <= du_max` holds through the same slope in either
+    /// case; `dv_max` still bounds `Δv` (`INFINITY` for limits on the
+    /// actuator only). 0: `λ` on `Δv²` as (4.81). 0 or 1. Default 0.
+    pub actuator_move_penalty: u32,
 }
 
 impl From<&Config> for FhgpcConfig {
@@ -163,6 +172,7 @@ impl From<&Tuning> for FhgpcTuning {
             accept_window: to_u32(t.accept_window),
             dither_amplitude: t.dither_amplitude,
             probe_amplitude: t.probe_amplitude,
+            actuator_move_penalty: u32::from(t.actuator_move_penalty),
         }
     }
 }
@@ -259,6 +269,16 @@ impl FhgpcTuning {
             accept_window: size_field("accept_window", self.accept_window)?,
             dither_amplitude: self.dither_amplitude,
             probe_amplitude: self.probe_amplitude,
+            actuator_move_penalty: match self.actuator_move_penalty {
+                0 => false,
+                1 => true,
+                _ => {
+                    return Err(ConfigError {
+                        field: "actuator_move_penalty",
+                        requirement: "0 or 1",
+                    })
+                }
+            },
         };
         t.validate(config)?;
         Ok(t)

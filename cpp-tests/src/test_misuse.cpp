@@ -430,6 +430,7 @@ void controller_construction() {
       {"dither_amplitude", [=](FhgpcTuning &x) { x.dither_amplitude = nan; }},
       {"probe_amplitude", [=](FhgpcTuning &x) { x.probe_amplitude = nan; }},
       {"probe_amplitude", [](FhgpcTuning &x) { x.probe_amplitude = 1.5; }},
+      {"actuator_move_penalty", [](FhgpcTuning &x) { x.actuator_move_penalty = 2; }},
   };
   for (auto &b : bad_t) {
     FhgpcTuning w = t;

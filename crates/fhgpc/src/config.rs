@@ -279,6 +279,18 @@ pub struct Tuning {
     /// interior to learn the sign of the plant. In `[0, 1]`; 0 = off (the
     /// plant is then assumed increasing, as the prior). Default 0.25.
     pub probe_amplitude: f64,
+    /// Weigh the actuator's move instead of the GPC's: the GPC works in
+    /// `v = f(u)`, so its cost `Σ (w − ŷ)² + λ Σ Δv²` (4.81–4.83) penalises
+    /// `Δu` by `λ f'(u)²`, heavier where the map is steep. With this set,
+    /// each sample the GPC's weight is `λ_v = λ / f̂'(u(k−1))²`, the local
+    /// slope of the model in use (as the v-limits linearise the rate limit,
+    /// 4.85), so that `λ_v Δv² ≈ λ Δu²`; `|f̂'|` is floored at 1 % of the
+    /// mean slope of the reachable range, and `λ_v` is only handed to the
+    /// GPC when it moves by more than 2 % (a new weight refactors the
+    /// Hessian). `|Δu| <= du_max` holds through the same slope in every mode
+    /// (`|Δv| <= |f̂'| du_max`, then the clip on `u`); `dv_max` still bounds
+    /// `Δv` (`INFINITY` for limits on the actuator only). Default false.
+    pub actuator_move_penalty: bool,
 }
 
 impl Default for Tuning {
@@ -295,6 +307,7 @@ impl Default for Tuning {
             accept_window: 50,
             dither_amplitude: 0.0,
             probe_amplitude: 0.25,
+            actuator_move_penalty: false,
         }
     }
 }

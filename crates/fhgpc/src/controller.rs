@@ -353,6 +353,10 @@ impl Controller {
             self.cfg.y_min,
             self.cfg.y_max,
         );
+        if let Some([(u_lo, v_lo), (u_hi, v_hi)]) = limits.ends {
+            self.regulator
+                .weigh_actuator_move(limits.slope, (v_hi - v_lo) / (u_hi - u_lo));
+        }
         let (l, mut out_flags) = (limits.limits, out_flags);
         let outcome = self.regulator.constrained_move(&self.signals, w_gpc, &l);
         let (dv, level, status) = match outcome {

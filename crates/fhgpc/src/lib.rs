@@ -111,4 +111,5 @@ pub use config::{Config, ConfigError, Tuning, MAX_MAGNITUDE};
 pub use controller::Controller;
 pub use fallback::FALLBACK_MANUAL_AFTER;
 pub use persist::LoadError;
+pub use regulator::actuator_move_weight;
 pub use step::{flags, Diagnostics, InputError, Mode, Quality, StepInput, StepOutput, StepStatus};

@@ -14,7 +14,7 @@ use crate::{Config, Controller, StepStatus, Tuning};
 
 const MAGIC: &[u8; 8] = b"FHGPCST\0";
 /// Bumped whenever the payload's order or meaning changes.
-pub(crate) const FORMAT_VERSION: u32 = 4;
+pub(crate) const FORMAT_VERSION: u32 = 5;
 const HEADER: usize = 8 + 4 + 8;
 const TRAILER: usize = 4;
 
@@ -233,6 +233,7 @@ impl Controller {
             t.accept_window as f64,
             t.dither_amplitude,
             t.probe_amplitude,
+            f64::from(u8::from(t.actuator_move_penalty)),
         ];
         self.identification.save(&mut w);
         for m in [&self.models.active, &self.models.previous] {
@@ -329,6 +330,7 @@ impl Controller {
             accept_window: r.size(10_000)?,
             dither_amplitude: r.finite()?,
             probe_amplitude: r.finite()?,
+            actuator_move_penalty: r.count(1)? == 1,
         };
         let mut c = Controller::with_tuning(cfg, tuning).map_err(bad)?;
         const CORRUPT: LoadError = LoadError::Corrupt("saved learned state is invalid");

@@ -12,6 +12,44 @@ use crate::persist::Words;
 use crate::signals::Signals;
 use crate::{Config, ConfigError, LoadError, Tuning};
 
+/// The weight on `Δv²` that weighs the actuator's move by `lambda_u`
+/// (`Tuning::actuator_move_penalty`), for a map of signed local slope
+/// `slope` at `u(k−1)` and mean slope `mean_slope` over the reachable range:
+///
+/// ```text
+/// λ_v = λ_u / max(|f'|, 0.01 |mean slope|)²,   so λ_v Δv² ≈ λ_u Δu² (Δv ≈ f' Δu)
+/// ```
+///
+/// `Some(λ_v)` when it differs from the weight in use `current` by more than
+/// 2 % of it (the per-sample path is then a comparison, and a new weight a
+/// refactoring of the Hessian); `None` to keep `current`, also when the
+/// slopes give no weight (not finite, a flat range).
+///
+/// ```
+/// // f(u) = u² at u = 0.5 (slope 1), mean slope 1 over [0, 1]: λ_v = λ_u.
+/// assert_eq!(fhgpc::actuator_move_weight(0.1, 1.0, 1.0, 0.4), Some(0.1));
+/// // Twice as steep: a quarter of the weight; within 2 % of it: no change.
+/// assert_eq!(fhgpc::actuator_move_weight(0.1, 2.0, 1.0, 0.4), Some(0.025));
+/// assert_eq!(fhgpc::actuator_move_weight(0.1, 2.0, 1.0, 0.0251), None);
+/// ```
+pub fn actuator_move_weight(
+    lambda_u: f64,
+    slope: f64,
+    mean_slope: f64,
+    current: f64,
+) -> Option<f64> {
+    let floor = SLOPE_FLOOR_REL * mean_slope.abs();
+    if !(slope.is_finite() && floor.is_finite() && floor > 0.0) {
+        return None;
+    }
+    let s = slope.abs().max(floor);
+    let lambda_v = lambda_u / (s * s);
+    (lambda_v.is_finite()
+        && lambda_v >= 0.0
+        && (lambda_v - current).abs() > LAMBDA_REL_TOL * current)
+        .then_some(lambda_v)
+}
+
 /// The GPC, its reference filter and the past it predicts from.
 #[derive(Debug, Clone)]
 pub(crate) struct Regulator {
@@ -23,12 +61,25 @@ pub(crate) struct Regulator {
     settled_for: u64,
     dv_past: Vec<f64>,
     y_past: Vec<f64>,
+    /// `λ` on `Δu²` when `Tuning::actuator_move_penalty` is set (the GPC's
+    /// own weight then follows the slope, [`Regulator::weigh_actuator_move`]).
+    lambda_u: Option<f64>,
 }
+
+/// Relative change of `λ_v` below which the GPC keeps its weight: each new
+/// weight refactors the Hessian, and 2 % of the weight moves the plan by
+/// less than the identification error of the slope it comes from.
+const LAMBDA_REL_TOL: f64 = 0.02;
+
+/// Floor of `|f̂'|`, relative to the mean slope of the reachable range: a
+/// flat stretch of the model would otherwise freeze the move (`λ_v → ∞`).
+const SLOPE_FLOOR_REL: f64 = 0.01;
 
 impl Regulator {
     pub(crate) fn new(cfg: &Config, tuning: &Tuning, model: &Model) -> Result<Self, ConfigError> {
+        let lambda = if cfg.lambda < 1e-300 { 0.0 } else { cfg.lambda };
         let gpc_settings = GpcSettings {
-            lambda: if cfg.lambda < 1e-300 { 0.0 } else { cfg.lambda },
+            lambda,
             // The quadratic part keeps the QP well conditioned; the linear
             // (exact) penalty makes the limit hold whenever it can.
             slack_linear: tuning.output_penalty,
@@ -61,6 +112,7 @@ impl Regulator {
             settled_for: 0,
             dv_past: vec![0.0; dims.n_dv_past()],
             y_past: vec![0.0; dims.n_y_past()],
+            lambda_u: tuning.actuator_move_penalty.then_some(lambda),
         })
     }
 
@@ -90,6 +142,20 @@ impl Regulator {
             0.0
         };
         (w, w + dither)
+    }
+
+    /// With `Tuning::actuator_move_penalty`, the GPC's weight for the move
+    /// from `u(k−1)`, by [`actuator_move_weight`]; without it nothing
+    /// changes.
+    pub(crate) fn weigh_actuator_move(&mut self, slope: f64, mean_slope: f64) {
+        let Some(lambda_u) = self.lambda_u else {
+            return;
+        };
+        let current = self.gpc.settings().lambda;
+        if let Some(lambda_v) = actuator_move_weight(lambda_u, slope, mean_slope, current) {
+            // Finite and >= 0 by construction; a refusal keeps the weight in use.
+            let _ = self.gpc.set_lambda(lambda_v);
+        }
     }
 
     /// Outside AUTO the filter follows the plant (bumpless return).
@@ -134,5 +200,60 @@ impl Regulator {
         self.filter.reset(r.finite()?).map_err(corrupt)?;
         self.settled_for = r.count(1 << 53)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{Config, Controller, Tuning};
+
+    /// With the move penalty on the actuator the GPC's weight is
+    /// `λ / f̂'(u(k−1))²` of the model in use, within the 2 % it may lag;
+    /// without it, the configured λ.
+    #[test]
+    fn the_weight_follows_the_slope_only_with_the_option() {
+        let cfg = Config {
+            nd: 2,
+            hp: 10,
+            lambda: 0.3,
+            du_max: 0.1,
+            ..Config::default()
+        };
+        for on in [false, true] {
+            let tuning = Tuning {
+                actuator_move_penalty: on,
+                ..Tuning::default()
+            };
+            let mut c = Controller::with_tuning(cfg, tuning).unwrap();
+            // A convex model in use, slope 0.5 at u = 0 rising to 2.5.
+            let n = cfg.n_sets;
+            let d: Vec<f64> = (0..n)
+                .map(|j| {
+                    let u = j as f64 / (n - 1) as f64;
+                    u * u + 0.5 * u
+                })
+                .collect();
+            c.models.active.d.copy_from_slice(&d);
+            c.refresh_model();
+            let (mut x, mut line) = (0.0f64, [0.0f64; 3]);
+            for k in 0..300 {
+                let out = c.step(if k < 150 { 0.3 } else { 0.9 }, x).unwrap();
+                line.rotate_right(1);
+                line[0] = out.u;
+                x = 0.9 * x + 0.1 * (line[2] * line[2] + 0.5 * line[2]);
+                let u_prev = c.signals.u.get(0);
+                let slope = c.inverse.forward_model().local_gain(u_prev).unwrap();
+                let lambda = c.regulator.gpc().settings().lambda;
+                if on {
+                    let want = cfg.lambda / (slope * slope);
+                    assert!(
+                        (lambda - want).abs() <= 0.0201 * lambda,
+                        "k={k}: {lambda} vs {want} (slope {slope})"
+                    );
+                } else {
+                    assert_eq!(lambda, cfg.lambda);
+                }
+            }
+        }
     }
 }

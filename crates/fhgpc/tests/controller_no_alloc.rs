@@ -1,7 +1,7 @@
 //! After construction, no per-sample call allocates — on success, on
 //! rejected input, in every mode, with dead-time estimation and backlash.
 
-use fhgpc::{Config, Controller, Mode, Quality, StepInput};
+use fhgpc::{Config, Controller, Mode, Quality, StepInput, Tuning};
 
 use alloc_count::allocations_in;
 
@@ -24,7 +24,7 @@ fn per_sample_calls_allocate_nothing() {
         lambda: 0.2,
         ..Config::default()
     };
-    for cfg in [
+    for (cfg, tuning) in [
         base,
         Config { nd_max: 8, ..base },
         // a plan of 3 moves: the exact mode search in closed form
@@ -45,8 +45,19 @@ fn per_sample_calls_allocate_nothing() {
             ..base
         },
         Config { y_max: 0.6, ..base },
-    ] {
-        let mut c = Controller::new(cfg).unwrap();
+    ]
+    .into_iter()
+    .flat_map(|cfg| {
+        // the move penalty on the actuator: the GPC's weight follows the slope
+        [false, true].map(|on| {
+            let tuning = Tuning {
+                actuator_move_penalty: on,
+                ..Tuning::default()
+            };
+            (cfg, tuning)
+        })
+    }) {
+        let mut c = Controller::with_tuning(cfg, tuning).unwrap();
         let (mut x, a) = (0.0f64, (-1.0f64 / 20.0).exp());
         let mut line = [0.0f64; 4];
         let mut mip_nodes = 0u32;
@@ -82,7 +93,10 @@ fn per_sample_calls_allocate_nothing() {
                 x = a * x + (1.0 - a) * (line[3] * line[3] + 0.5 * line[3]);
             }
         });
-        assert_eq!(n, 0, "{n} allocations in 3000 samples with {cfg:?}");
+        assert_eq!(
+            n, 0,
+            "{n} allocations in 3000 samples with {cfg:?}, {tuning:?}"
+        );
         // backlash with a finite rate limit runs the MIQP
         assert_eq!(mip_nodes > 0, cfg.backlash > 0.0, "{cfg:?}");
     }
