@@ -31,6 +31,10 @@ fn controllers() -> Vec<ControllerEntry> {
     entries
 }
 
+/// The actuator-limited variants' command rate limit (issue 16; the seed's
+/// dv_max, now on u).
+const ACTUATOR_DU_MAX: f64 = 0.1;
+
 /// Colour of set points and true values, and of limits.
 const TRUTH: &str = "#000000";
 const BOUND: &str = "#888888";
@@ -69,15 +73,56 @@ fn main_job() -> Result<(), Box<dyn std::error::Error>> {
     let set = chapter5()?;
     let entries = controllers();
     let started = Instant::now();
-    let mut results: Vec<(&Scenario, Vec<Outcome>)> = Vec::new();
-    let total = set.scenarios().len() * entries.len();
+    let seed: Vec<Scenario> = set.scenarios().to_vec();
+    let limited: Vec<Scenario> = seed
+        .iter()
+        .map(|s| s.actuator_limited(ACTUATOR_DU_MAX))
+        .collect();
+    let total = (seed.len() + limited.len()) * entries.len();
     let mut done = 0;
-    for scenario in set.scenarios() {
+    let results = run_all(&seed, &entries, &out_dir, &mut done, total)?;
+    let limited_results = run_all(&limited, &entries, &out_dir, &mut done, total)?;
+    print_performance(
+        "Seed's limits (|dv| <= dv_max on the GPC's v, lambda on dv^2)",
+        &results,
+    );
+    print_performance(
+        &format!(
+            "Actuator-limited variants (|du| <= {ACTUATOR_DU_MAX} for every controller, no dv bound, \
+             lambda on du^2: FHGPC with Tuning::actuator_move_penalty)"
+        ),
+        &limited_results,
+    );
+    print_side_by_side(&results, &limited_results);
+    print_identification(&results);
+    print_settling(&results);
+    println!(
+        "\n{} runs in {:.1} s; CSV and SVG files in {}",
+        total,
+        started.elapsed().as_secs_f64(),
+        out_dir.display()
+    );
+    Ok(())
+}
+
+/// One scenario and every controller's run on it.
+type Results = (Scenario, Vec<Outcome>);
+
+/// Every controller on every scenario of `scenarios`, with CSV and plots.
+fn run_all(
+    scenarios: &[Scenario],
+    entries: &[ControllerEntry],
+    out_dir: &Path,
+    done: &mut usize,
+    total: usize,
+) -> Result<Vec<Results>, Box<dyn std::error::Error>> {
+    let mut results = Vec::new();
+    for scenario in scenarios {
         let mut outcomes = Vec::new();
-        for entry in &entries {
-            done += 1;
+        for entry in entries {
+            *done += 1;
             eprint!(
-                "[{done:>2}/{total}] {:<24} {:<10} ",
+                "[{done:>2}/{total}] {:<28} {:<10} ",
                 scenario.name, entry.name
             );
             let t0 = Instant::now();
@@ -96,20 +141,43 @@ fn main_job() -> Result<(), Box<dyn std::error::Error>> {
                 Err(e) => eprintln!("failed: {e}"),
             }
         }
-        write_csv(&out_dir, scenario, &outcomes)?;
-        write_plots(&out_dir, scenario, &outcomes)?;
-        results.push((scenario, outcomes));
+        write_csv(out_dir, scenario, &outcomes)?;
+        write_plots(out_dir, scenario, &outcomes)?;
+        results.push((scenario.clone(), outcomes));
     }
-    print_performance(&results);
-    print_identification(&results);
-    print_settling(&results);
+    Ok(results)
+}
+
+fn iae_late_of(outcomes: &[Outcome], controller: &str) -> f64 {
+    outcomes
+        .iter()
+        .find(|o| o.controller == controller)
+        .map_or(f64::NAN, |o| o.metrics.iae_late)
+}
+
+/// iae_late under the seed's limits and under the actuator's, each with its
+/// ratio to LINEAR's on the same limits.
+fn print_side_by_side(seed: &[Results], limited: &[Results]) {
+    println!("\niae_late side by side: seed's limits | actuator-limited (ratio to LINEAR on the same limits)");
     println!(
-        "\n{} runs in {:.1} s; CSV and SVG files in {}",
-        total,
-        started.elapsed().as_secs_f64(),
-        out_dir.display()
+        "{:<24} {:<10} {:>9} {:>7} {:>9} {:>7}",
+        "scenario", "controller", "seed", "/LIN", "actuator", "/LIN"
     );
-    Ok(())
+    for ((s, a), (_, b)) in seed.iter().zip(limited) {
+        let (lin_a, lin_b) = (iae_late_of(a, "LINEAR"), iae_late_of(b, "LINEAR"));
+        for o in a {
+            let late_b = iae_late_of(b, &o.controller);
+            println!(
+                "{:<24} {:<10} {:>9.2} {:>7.3} {:>9.2} {:>7.3}",
+                s.name,
+                o.controller,
+                o.metrics.iae_late,
+                o.metrics.iae_late / lin_a,
+                late_b,
+                late_b / lin_b
+            );
+        }
+    }
 }
 
 fn fmt_or_dash(x: f64, decimals: usize) -> String {
@@ -141,11 +209,11 @@ fn fmt_list(xs: &[f64]) -> String {
     format!("[{}]", inner.join(", "))
 }
 
-fn print_performance(results: &[(&Scenario, Vec<Outcome>)]) {
+fn print_performance(title: &str, results: &[Results]) {
     println!(
-        "\nPerformance (iae_late over the second half; ratio to ORACLE's). |dv|: the \
+        "\n{title}\nPerformance (iae_late over the second half; ratio to ORACLE's). |dv|: the \
          controller's own v (ctrl) and the plant's true v = f(u_a) (plant, whole run and \
-         second half); dv>max counts samples above dv_max on either side"
+         second half); dv>c / dv>p count samples above dv_max on either side"
     );
     println!(
         "{:<28} {:<10} {:>9} {:>9} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>5} {:>5} {:>6}",
@@ -200,7 +268,7 @@ fn print_performance(results: &[(&Scenario, Vec<Outcome>)]) {
     }
 }
 
-fn print_identification(results: &[(&Scenario, Vec<Outcome>)]) {
+fn print_identification(results: &[Results]) {
     println!(
         "\nIdentification at the end of the run (truth: the final plant; seed: its printed values)"
     );
@@ -262,7 +330,7 @@ fn print_identification(results: &[(&Scenario, Vec<Outcome>)]) {
 /// Issue 8's `varying` criterion: from the third level after each change of
 /// τ and the fifth after the change of f, every level's mean |e| over its
 /// last 100 samples below 0.012.
-fn print_settling(results: &[(&Scenario, Vec<Outcome>)]) {
+fn print_settling(results: &[Results]) {
     const LIMIT: f64 = 0.012;
     println!(
         "\nSettling after plant changes (worst level mean |e|, last 100 samples; limit {LIMIT})"

@@ -36,9 +36,15 @@ pub struct FhgpcLoop {
 }
 
 impl FhgpcLoop {
-    /// The controller for `scenario` with the default tuning.
+    /// The controller for `scenario` with the default tuning (with
+    /// [`Tuning::actuator_move_penalty`] where the scenario puts the move
+    /// penalty on the actuator).
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
-        Self::with_config(scenario, config_for(scenario), Tuning::default())
+        let tuning = Tuning {
+            actuator_move_penalty: scenario.control.penalise_actuator,
+            ..Tuning::default()
+        };
+        Self::with_config(scenario, config_for(scenario), tuning)
     }
 
     /// The controller for `scenario` with an explicit configuration (for

@@ -27,6 +27,12 @@ use super::{
 /// `v(k)` is also what [`Sample::v`] reports (the plan itself moves at most
 /// `dv_max` from it).
 ///
+/// Where the scenario puts the move penalty on the actuator
+/// ([`crate::ControlSpec::penalise_actuator`]), the same rule as the fuzzy
+/// Hammerstein GPC's `Tuning::actuator_move_penalty` with the true slope
+/// `f'(u_a(k−1))`: weight [`fhgpc::actuator_move_weight`] and
+/// `|Δv| <= min(dv_max, |f'| du_max)` (4.85).
+///
 /// ```
 /// use fhgpc_sim::{chapter5, run, Metrics, Oracle};
 /// let set = chapter5().unwrap();
@@ -46,6 +52,10 @@ pub struct Oracle {
     cores: Vec<f64>,
     d: Vec<f64>,
     f: Nonlinearity,
+    /// `λ` on `Δu²` when the scenario penalises the actuator's move.
+    lambda_u: Option<f64>,
+    /// The scenario's bound on `|Δv|`.
+    dv_max: f64,
     k: usize,
     qp_failures: usize,
 }
@@ -102,6 +112,8 @@ impl Oracle {
             cores,
             d,
             f,
+            lambda_u: c.penalise_actuator.then_some(c.tuning.lambda),
+            dv_max: c.dv_max,
             k: 0,
             qp_failures: 0,
         })
@@ -135,6 +147,25 @@ impl Oracle {
         }
     }
 
+    /// With the move penalty on the actuator: the weight and the v-domain
+    /// rate limit for the move from the actuator's present output.
+    fn weigh_actuator_move(&mut self) {
+        let Some(lambda_u) = self.lambda_u else {
+            return;
+        };
+        let (u_min, u_max) = (self.plant.u_min, self.plant.u_max);
+        let slope = self.f.slope(self.actuator.output());
+        let mean = (self.f.eval(u_max) - self.f.eval(u_min)) / (u_max - u_min);
+        let current = self.gpc.settings().lambda;
+        if let Some(l) = fhgpc::actuator_move_weight(lambda_u, slope, mean, current) {
+            if self.gpc.set_lambda(l).is_err() {
+                self.qp_failures += 1;
+            }
+        }
+        let du = self.plant.du_max.unwrap_or(f64::INFINITY);
+        self.limits.dv_max = self.dv_max.min(slope.abs() * du);
+    }
+
     /// The command that makes the actuator output `target`.
     fn backlash_inverse(&self, target: f64) -> f64 {
         let half = 0.5 * self.plant.backlash;
@@ -152,6 +183,7 @@ impl Oracle {
 impl LoopController for Oracle {
     fn step(&mut self, r: f64, y: f64) -> Sample {
         self.track_changes();
+        self.weigh_actuator_move();
         self.history.measure(y);
         let (u_min, u_max) = (self.plant.u_min, self.plant.u_max);
         let v_plan = match self.gpc.constrained_move(

@@ -219,10 +219,15 @@ pub struct ControlSpec {
     pub nd: usize,
     /// The largest dead time it may estimate (`nd_max > nd` enables it).
     pub nd_max: usize,
-    /// Bound on `|Δv|` per sample.
+    /// Bound on `|Δv|` per sample (`INFINITY` in an actuator-limited
+    /// variant).
     pub dv_max: f64,
     /// The seed's tuning.
     pub tuning: Tuning,
+    /// The move penalty `λ` weighs the actuator's `Δu²` for every
+    /// controller, not `Δv²` ([`Scenario::actuator_limited`]); false in the
+    /// file's scenarios, which follow the seed.
+    pub penalise_actuator: bool,
 }
 
 /// One fully resolved scenario.
@@ -253,6 +258,29 @@ impl Scenario {
     /// Time of sample `k` (s).
     pub fn time(&self, k: usize) -> f64 {
         k as f64 * self.plant.sample_time
+    }
+
+    /// The variant with the limits on the actuator (issue 16): the command
+    /// rate limit `|u(k) − u(k−1)| <= du_max` (or the scenario's own, if
+    /// tighter) on the plant and told to every controller, no bound on
+    /// `Δv`, and the move penalty on `Δu²`
+    /// ([`ControlSpec::penalise_actuator`]). Named `<name>_u`.
+    ///
+    /// ```
+    /// let set = fhgpc_sim::chapter5().unwrap();
+    /// let s = set.get("system_b").unwrap().actuator_limited(0.1);
+    /// assert_eq!((s.plant.du_max, s.control.du_max), (Some(0.1), Some(0.1)));
+    /// assert!(s.control.dv_max.is_infinite() && s.control.penalise_actuator);
+    /// ```
+    pub fn actuator_limited(&self, du_max: f64) -> Scenario {
+        let du = Some(self.plant.du_max.map_or(du_max, |d| d.min(du_max)));
+        let mut s = self.clone();
+        s.name = format!("{}_u", self.name);
+        s.plant.du_max = du;
+        s.control.du_max = du;
+        s.control.dv_max = f64::INFINITY;
+        s.control.penalise_actuator = true;
+        s
     }
 }
 
@@ -551,6 +579,7 @@ fn resolve(own: RawFields, defaults: &RawFields) -> Result<Scenario, SimError> {
         nd_max,
         dv_max,
         tuning,
+        penalise_actuator: false,
     };
     Ok(Scenario {
         name,
