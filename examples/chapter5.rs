@@ -15,9 +15,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use fhgpc::{BacklashCompensation, Tuning};
 use fhgpc_sim::plot::{colour, figure, Panel, Series, Stroke};
 use fhgpc_sim::{
-    chapter5, reference_controllers, run, ControllerEntry, FhgpcLoop, Metrics, Scenario, Trace,
+    chapter5, config_for, reference_controllers, run, ControllerEntry, FhgpcLoop, Metrics,
+    Scenario, Trace,
 };
 
 /// The controllers of the comparison, in table order. The fuzzy Hammerstein
@@ -94,6 +96,7 @@ fn main_job() -> Result<(), Box<dyn std::error::Error>> {
         &limited_results,
     );
     print_side_by_side(&results, &limited_results);
+    print_backlash_comparison(&results)?;
     print_identification(&results);
     print_settling(&results);
     println!(
@@ -178,6 +181,51 @@ fn print_side_by_side(seed: &[Results], limited: &[Results]) {
             );
         }
     }
+}
+
+/// Tuning::backlash_compensation as a command: on every scenario with a
+/// backlash and a command rate limit, FHGPC with the compensation off, the
+/// exact inverse and the MIQP plan (the default, the main table's FHGPC),
+/// beside the references.
+fn print_backlash_comparison(results: &[Results]) -> Result<(), Box<dyn std::error::Error>> {
+    println!(
+        "\nBacklash compensation (Tuning::backlash_compensation), iae_late; \
+         plan/inverse - 1 is the MIQP's gain over the simple inverse"
+    );
+    println!(
+        "{:<28} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "scenario", "off", "inverse", "plan", "ORACLE", "LINEAR", "PI", "plan/OR", "pl/inv-1"
+    );
+    for (s, outcomes) in results
+        .iter()
+        .filter(|(s, _)| s.control.backlash > 0.0 && s.control.du_max.is_some())
+    {
+        let late = |compensation| -> Result<f64, Box<dyn std::error::Error>> {
+            let tuning = Tuning {
+                backlash_compensation: compensation,
+                ..Tuning::default()
+            };
+            let mut c = FhgpcLoop::with_config(s, config_for(s), tuning)?;
+            Ok(Metrics::of(&run(s, &mut c)?, s).iae_late)
+        };
+        let off = late(BacklashCompensation::Off)?;
+        let inverse = late(BacklashCompensation::Inverse)?;
+        let plan = iae_late_of(outcomes, "FHGPC");
+        let oracle = iae_late_of(outcomes, "ORACLE");
+        println!(
+            "{:<28} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.3} {:>+8.3}",
+            s.name,
+            off,
+            inverse,
+            plan,
+            oracle,
+            iae_late_of(outcomes, "LINEAR"),
+            iae_late_of(outcomes, "PI"),
+            plan / oracle,
+            plan / inverse - 1.0
+        );
+    }
+    Ok(())
 }
 
 fn fmt_or_dash(x: f64, decimals: usize) -> String {

@@ -371,6 +371,16 @@ typedef struct FhgpcTuning {
    * actuator only). 0: `λ` on `Δv²` as (4.81). 0 or 1. Default 0.
    */
   uint32_t actuator_move_penalty;
+  /**
+   * How a known backlash (`backlash > 0` in `FhgpcConfig`) is
+   * compensated: 0 off (the dead band ignored, as with `backlash = 0`);
+   * 1 the exact inverse of an unlimited command rate, `u_a* ± w/2` in the
+   * direction of motion, then the rate limit; 2 under a finite `du_max`
+   * (and no output limits) the mixed-integer plan of the command over
+   * `hc + ceil(w / du_max)` moves, the inverse otherwise and as its
+   * fallback. 0, 1 or 2. Default 2.
+   */
+  uint32_t backlash_compensation;
 } FhgpcTuning;
 
 /**

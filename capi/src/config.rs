@@ -1,7 +1,7 @@
 //! `FhgpcConfig` and `FhgpcTuning`: the controller's settings as C sees them,
 //! and their conversion to `fhgpc::Config` and `fhgpc::Tuning`.
 
-use fhgpc::{Config, ConfigError, Tuning};
+use fhgpc::{BacklashCompensation, Config, ConfigError, Tuning};
 
 use crate::ffi::{fill_default, is_nan_bits, size_u32, to_u32, to_usize};
 use crate::status::{
@@ -126,6 +126,14 @@ pub struct FhgpcTuning {
     /// case; `dv_max` still bounds `Δv` (`INFINITY` for limits on the
     /// actuator only). 0: `λ` on `Δv²` as (4.81). 0 or 1. Default 0.
     pub actuator_move_penalty: u32,
+    /// How a known backlash (`backlash > 0` in `FhgpcConfig`) is
+    /// compensated: 0 off (the dead band ignored, as with `backlash = 0`);
+    /// 1 the exact inverse of an unlimited command rate, `u_a* ± w/2` in the
+    /// direction of motion, then the rate limit; 2 under a finite `du_max`
+    /// (and no output limits) the mixed-integer plan of the command over
+    /// `hc + ceil(w / du_max)` moves, the inverse otherwise and as its
+    /// fallback. 0, 1 or 2. Default 2.
+    pub backlash_compensation: u32,
 }
 
 impl From<&Config> for FhgpcConfig {
@@ -173,6 +181,7 @@ impl From<&Tuning> for FhgpcTuning {
             dither_amplitude: t.dither_amplitude,
             probe_amplitude: t.probe_amplitude,
             actuator_move_penalty: u32::from(t.actuator_move_penalty),
+            backlash_compensation: t.backlash_compensation.code(),
         }
     }
 }
@@ -279,6 +288,11 @@ impl FhgpcTuning {
                     })
                 }
             },
+            backlash_compensation: BacklashCompensation::from_code(self.backlash_compensation)
+                .ok_or(ConfigError {
+                    field: "backlash_compensation",
+                    requirement: "0, 1 or 2",
+                })?,
         };
         t.validate(config)?;
         Ok(t)

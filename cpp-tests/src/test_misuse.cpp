@@ -431,6 +431,7 @@ void controller_construction() {
       {"probe_amplitude", [=](FhgpcTuning &x) { x.probe_amplitude = nan; }},
       {"probe_amplitude", [](FhgpcTuning &x) { x.probe_amplitude = 1.5; }},
       {"actuator_move_penalty", [](FhgpcTuning &x) { x.actuator_move_penalty = 2; }},
+      {"backlash_compensation", [](FhgpcTuning &x) { x.backlash_compensation = 3; }},
   };
   for (auto &b : bad_t) {
     FhgpcTuning w = t;

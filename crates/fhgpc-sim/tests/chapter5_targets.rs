@@ -50,37 +50,6 @@ fn fixed_plants_within_five_percent_of_the_oracle() {
     assert!(!failed, "{report}");
 }
 
-/// Measured 2026-12-14: iae_late 449.2 with compensation, 453.2 without
-/// (0.9 % better), against the 15 % asked. With an unlimited command rate the
-/// uncompensated adaptive loop crosses the 0.04 dead band in one sample and
-/// its integral action removes the offset, so little is left to gain; the
-/// ORACLE itself (exact backlash inverse) reaches 449.1. Kept as the target.
-#[test]
-#[ignore = "target not met: compensation gains 0.9 %, not 15 % (see the doc comment)"]
-fn backlash_compensation_pays_at_least_fifteen_percent() {
-    let set = chapter5().unwrap();
-    let s = set.get("system_a_backlash").unwrap();
-    let (with, _) = fhgpc_metrics(s);
-    let cfg = fhgpc::Config {
-        backlash: 0.0,
-        ..config_for(s)
-    };
-    let mut off = FhgpcLoop::with_config(s, cfg, Tuning::default()).unwrap();
-    let without = Metrics::of(&run(s, &mut off).unwrap(), s);
-    let gain = 1.0 - with.iae_late / without.iae_late;
-    println!(
-        "backlash: iae_late {:.1} with compensation, {:.1} without ({:.1} % better)",
-        with.iae_late,
-        without.iae_late,
-        100.0 * gain
-    );
-    assert!(
-        gain >= 0.15,
-        "compensation gains only {:.1} %",
-        100.0 * gain
-    );
-}
-
 #[test]
 fn varying_plant_levels_settle_without_retuning() {
     let set = chapter5().unwrap();

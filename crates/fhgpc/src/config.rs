@@ -291,6 +291,54 @@ pub struct Tuning {
     /// (`|Δv| <= |f̂'| du_max`, then the clip on `u`); `dv_max` still bounds
     /// `Δv` (`INFINITY` for limits on the actuator only). Default false.
     pub actuator_move_penalty: bool,
+    /// How a known backlash (`Config::backlash > 0`) is compensated; see
+    /// [`BacklashCompensation`]. Default [`BacklashCompensation::Plan`].
+    pub backlash_compensation: BacklashCompensation,
+}
+
+/// How the controller compensates the actuator's backlash (dead band `w =
+/// Config::backlash`). Without backlash (`w = 0`) every choice is the same.
+///
+/// ```
+/// use fhgpc::{BacklashCompensation, Tuning};
+/// assert_eq!(Tuning::default().backlash_compensation, BacklashCompensation::Plan);
+/// assert_eq!(BacklashCompensation::from_code(1), Some(BacklashCompensation::Inverse));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BacklashCompensation {
+    /// None: the controller ignores the dead band (as if `w = 0`); the loop's
+    /// integral action removes what the band leaves. C code 0.
+    Off,
+    /// The exact inverse of an unlimited command rate: command `u_a* ± w/2`
+    /// in the direction of motion, keep the command inside the band to hold
+    /// (DESIGN.md), then the clip to the rate limit. C code 1.
+    Inverse,
+    /// Under a finite command rate limit (and without output limits), the
+    /// mixed-integer plan of the command over `hc + ⌈w/du_max⌉` moves
+    /// (DESIGN.md "Backlash compensation as a mixed-integer QP"), whose
+    /// fallback is the inverse; otherwise the inverse. C code 2.
+    Plan,
+}
+
+impl BacklashCompensation {
+    /// The C ABI's code (`FhgpcTuning::backlash_compensation`).
+    pub fn code(self) -> u32 {
+        match self {
+            Self::Off => 0,
+            Self::Inverse => 1,
+            Self::Plan => 2,
+        }
+    }
+
+    /// The choice of a C ABI code, `None` for an unknown one.
+    pub fn from_code(code: u32) -> Option<Self> {
+        match code {
+            0 => Some(Self::Off),
+            1 => Some(Self::Inverse),
+            2 => Some(Self::Plan),
+            _ => None,
+        }
+    }
 }
 
 impl Default for Tuning {
@@ -308,6 +356,7 @@ impl Default for Tuning {
             dither_amplitude: 0.0,
             probe_amplitude: 0.25,
             actuator_move_penalty: false,
+            backlash_compensation: BacklashCompensation::Plan,
         }
     }
 }

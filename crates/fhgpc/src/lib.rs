@@ -107,7 +107,7 @@ mod signals;
 mod step;
 mod supervisor;
 
-pub use config::{Config, ConfigError, Tuning, MAX_MAGNITUDE};
+pub use config::{BacklashCompensation, Config, ConfigError, Tuning, MAX_MAGNITUDE};
 pub use controller::Controller;
 pub use fallback::FALLBACK_MANUAL_AFTER;
 pub use persist::LoadError;

@@ -10,7 +10,7 @@
 use core::fmt;
 
 use crate::supervisor::probe::DirectionProbe;
-use crate::{Config, Controller, StepStatus, Tuning};
+use crate::{BacklashCompensation, Config, Controller, StepStatus, Tuning};
 
 const MAGIC: &[u8; 8] = b"FHGPCST\0";
 /// Bumped whenever the payload's order or meaning changes.
@@ -234,6 +234,7 @@ impl Controller {
             t.dither_amplitude,
             t.probe_amplitude,
             f64::from(u8::from(t.actuator_move_penalty)),
+            f64::from(t.backlash_compensation.code()),
         ];
         self.identification.save(&mut w);
         for m in [&self.models.active, &self.models.previous] {
@@ -331,6 +332,8 @@ impl Controller {
             dither_amplitude: r.finite()?,
             probe_amplitude: r.finite()?,
             actuator_move_penalty: r.count(1)? == 1,
+            backlash_compensation: BacklashCompensation::from_code(r.count(2)? as u32)
+                .ok_or(LoadError::Corrupt("count out of range in saved state"))?,
         };
         let mut c = Controller::with_tuning(cfg, tuning).map_err(bad)?;
         const CORRUPT: LoadError = LoadError::Corrupt("saved learned state is invalid");

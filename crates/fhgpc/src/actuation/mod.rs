@@ -14,7 +14,7 @@ use self::backlash_plan::{BacklashPlan, PlanOutcome};
 use crate::config::config_err;
 use crate::fallback::Fallback;
 use crate::persist::Words;
-use crate::{flags, Config, ConfigError, LoadError, StepStatus, Tuning};
+use crate::{flags, BacklashCompensation, Config, ConfigError, LoadError, StepStatus, Tuning};
 
 /// The two ends of the reachable range, `(u, f(u))` at the bottom and at
 /// the top of the model's `v`.
@@ -88,7 +88,14 @@ pub(crate) struct Actuation {
 
 impl Actuation {
     pub(crate) fn new(cfg: &Config, tuning: &Tuning) -> Result<Self, ConfigError> {
-        let backlash = (cfg.backlash > 0.0)
+        // Compensation off: the controller plans as if there were no band.
+        let compensation = tuning.backlash_compensation;
+        let width = if compensation == BacklashCompensation::Off {
+            0.0
+        } else {
+            cfg.backlash
+        };
+        let backlash = (width > 0.0)
             .then(|| {
                 Backlash::new(cfg.u_min, cfg.u_max, cfg.backlash).map(|mut b| {
                     b.reset(cfg.u_init);
@@ -102,10 +109,14 @@ impl Actuation {
             u_max: cfg.u_max,
             du_max: cfg.du_max,
             dv_max: cfg.dv_max,
-            width: cfg.backlash,
+            width,
             end_window: (cfg.hp + cfg.nd_max.max(cfg.nd)) as i64,
             backlash,
-            plan: BacklashPlan::new(cfg, tuning),
+            plan: if compensation == BacklashCompensation::Plan {
+                BacklashPlan::new(cfg, tuning)
+            } else {
+                None
+            },
             u_cmd: cfg.u_init,
             u_target: cfg.u_init,
             at_end_for: 0,
@@ -435,7 +446,65 @@ fn backlash_output_for(b: &Backlash, u: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use crate::{Config, Controller};
+    use crate::{BacklashCompensation, Config, Controller, Tuning};
+
+    /// Drives `c` on a first-order plant behind a backlash of width 0.04
+    /// and a rate limit 0.01 (square-pulse set point), returning the commands
+    /// and the largest MIQP node count.
+    fn backlash_loop(c: &mut Controller) -> (Vec<f64>, u32) {
+        let (mut x, mut ua, a) = (0.0f64, 0.0f64, (-1.0f64 / 30.0).exp());
+        let mut line = [0.0f64; 3];
+        let mut nodes = 0;
+        let us = (0..800)
+            .map(|k| {
+                let r = if (k / 200) % 2 == 0 { 0.3 } else { 0.6 };
+                let u = c.step(r, x).unwrap().u;
+                nodes = nodes.max(c.diagnostics().mip_nodes);
+                if u - 0.02 > ua {
+                    ua = u - 0.02;
+                } else if u + 0.02 < ua {
+                    ua = u + 0.02;
+                }
+                line.rotate_right(1);
+                line[0] = ua;
+                x = a * x + (1.0 - a) * line[2];
+                u
+            })
+            .collect();
+        (us, nodes)
+    }
+
+    /// Off is the controller told no backlash, command for command; the
+    /// inverse never plans; the plan does (the MIQP's nodes).
+    #[test]
+    fn backlash_compensation_switch_chooses_the_law() {
+        let cfg = Config {
+            nd: 2,
+            hp: 12,
+            dv_max: 0.1,
+            du_max: 0.01,
+            backlash: 0.04,
+            ..Config::default()
+        };
+        let with = |compensation, backlash| {
+            let tuning = Tuning {
+                backlash_compensation: compensation,
+                ..Tuning::default()
+            };
+            let mut c = Controller::with_tuning(Config { backlash, ..cfg }, tuning).unwrap();
+            backlash_loop(&mut c)
+        };
+        let (off, off_nodes) = with(BacklashCompensation::Off, 0.04);
+        let (blind, _) = with(BacklashCompensation::Plan, 0.0);
+        assert_eq!(off, blind);
+        assert_eq!(off_nodes, 0);
+        let (inverse, inverse_nodes) = with(BacklashCompensation::Inverse, 0.04);
+        assert_eq!(inverse_nodes, 0);
+        assert_ne!(inverse, off);
+        let (plan, plan_nodes) = with(BacklashCompensation::Plan, 0.04);
+        assert!(plan_nodes > 0);
+        assert_ne!(plan, inverse);
+    }
 
     /// A flat end of the map (the last two consequents out of order, as
     /// identified on a set seldom visited, pooled by the monotone
