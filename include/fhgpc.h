@@ -312,7 +312,8 @@ typedef struct FhgpcTuning {
    */
   uint32_t qp_max_iter;
   /**
-   * Node limit of the backlash MIQP, `1..=4096`. Default 64.
+   * Node limit of the backlash MIQP (plans beyond 4 moves), `1..=4096`.
+   * Default 512.
    */
   uint32_t mip_max_nodes;
   /**

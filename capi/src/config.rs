@@ -86,7 +86,8 @@ pub struct FhgpcTuning {
     pub output_penalty: f64,
     /// Iteration limit of each QP solve, `1..=10000`. Default 100.
     pub qp_max_iter: u32,
-    /// Node limit of the backlash MIQP, `1..=4096`. Default 64.
+    /// Node limit of the backlash MIQP (plans beyond 4 moves), `1..=4096`.
+    /// Default 512.
     pub mip_max_nodes: u32,
     /// Time constant (seconds) of the start-up prior for the linear part,
     /// `a = exp(-sample_time / tau)` on the first lag, `> 0`. Default 30.

@@ -244,7 +244,10 @@ pub struct Tuning {
     pub output_penalty: f64,
     /// Iteration limit of each QP solve. Default 100.
     pub qp_max_iter: usize,
-    /// Node limit of the backlash MIQP. Default 64.
+    /// Node limit of the backlash MIQP (plans longer than the mode search's
+    /// 4 moves). Default 512: the branch-and-bound of a 6-move plan
+    /// (`system_a_backlash_rate`) needs 29 nodes on average and 64 stopped
+    /// it on 978 of 8000 samples (iae_late 566.3 instead of 546.9).
     pub mip_max_nodes: usize,
     /// Time constant (seconds) of the start-up prior for the linear part:
     /// `a = exp(-sample_time / τ)` on the first lag. Default 30.
@@ -346,7 +349,7 @@ impl Default for Tuning {
         Tuning {
             output_penalty: 1e4,
             qp_max_iter: 100,
-            mip_max_nodes: 64,
+            mip_max_nodes: 512,
             prior_time_constant: 30.0,
             covariance_max: 1e3,
             forgetting_max: 0.9995,

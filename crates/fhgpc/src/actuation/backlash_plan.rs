@@ -102,15 +102,22 @@ const KEPT_MLD_ROWS: [usize; 3] = [0, 11, 12];
 /// relative to the cost's scale. The ε term makes the relaxations up to
 /// `2N·ε/8` cheaper than any binary point, so the absolute gap must exceed
 /// that for the bound to prune. With the constants dropped, the optimum `J*`
-/// is the improvement over holding the output (`J = 0`), so the relative gap
-/// accepts a plan within 1 % of the best improvement: on
-/// `system_a_backlash_rate` it cuts the mean node count from ~12 (with
-/// `1e-6`) to ~4 and the samples stopped by the node limit (64) from ~13 %
-/// to ~0.1 %, with `iae_late` unchanged within the run-to-run spread.
+/// is the improvement over holding the output (`J = 0`). A relative gap of
+/// 1 % (until issue 16) accepted any plan within 1 % of the best
+/// improvement, and which one the search met first then decided the move:
+/// crossing the band or waiting in it are often that close, so the result
+/// followed the search order, which later solver changes moved
+/// (`system_a_backlash_rate` iae_late 550.5 when the gap was set, 589.5
+/// after them). Measured there (6-move plans, branch-and-bound), gap /
+/// node limit -> iae_late, mean nodes, samples at the limit: 1e-2 / 64 ->
+/// 589.5, 4.3, 26; 1e-2 / 4096 -> 589.1; 1e-4 / 4096 -> 552.2, 26.7, 0;
+/// 1e-6 / 64 -> 566.3, 11.7, 978; 1e-6 / 512 -> 546.9, 29.3, 22; 1e-6 /
+/// 4096 -> 546.9, 29.6, 0 (ORACLE 547.9). Hence 1e-6 and
+/// `Tuning::mip_max_nodes` 512.
 const RHO: f64 = 1e-6;
 const EPS: f64 = 1e-8;
 const GAP_ABS: f64 = 1e-6;
-const GAP_REL: f64 = 1e-2;
+const GAP_REL: f64 = 1e-6;
 
 /// What a plan produced.
 #[derive(Debug, Clone, Copy, PartialEq)]
