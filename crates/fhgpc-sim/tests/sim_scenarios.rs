@@ -19,6 +19,9 @@ fn chapter5_matches_the_published_plants() {
             "system_a_backlash",
             "system_c_noise",
             "system_a_backlash_rate",
+            "system_a_backlash_rate_0.02",
+            "system_a_backlash_rate_0.03",
+            "system_a_backlash_rate_0.04",
             "system_c_deadtime"
         ]
     );
@@ -33,6 +36,9 @@ fn chapter5_matches_the_published_plants() {
         ("system_a_backlash", LogA, 120.0, 8000, 0.04, 0.0, None, t(0.4, 2, 15, 0.6), 10, 10),
         ("system_c_noise", SquareC, 60.0, 6000, 0.0, 0.005, None, t(0.1, 1, 2, 0.7), 10, 10),
         ("system_a_backlash_rate", LogA, 120.0, 8000, 0.04, 0.0, Some(0.01), t(0.4, 2, 15, 0.6), 10, 10),
+        ("system_a_backlash_rate_0.02", LogA, 120.0, 8000, 0.04, 0.0, Some(0.02), t(0.4, 2, 15, 0.6), 10, 10),
+        ("system_a_backlash_rate_0.03", LogA, 120.0, 8000, 0.04, 0.0, Some(0.03), t(0.4, 2, 15, 0.6), 10, 10),
+        ("system_a_backlash_rate_0.04", LogA, 120.0, 8000, 0.04, 0.0, Some(0.04), t(0.4, 2, 15, 0.6), 10, 10),
         ("system_c_deadtime", SquareC, 60.0, 6000, 0.0, 0.0, None, t(0.1, 1, 2, 0.7), 5, 20),
     ];
     for (name, f, tau, n, w, noise, du, tuning, nd, nd_max) in expected {
