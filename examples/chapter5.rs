@@ -15,9 +15,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use fhgpc::{BacklashCompensation, Tuning};
 use fhgpc_sim::plot::{colour, figure, Panel, RGBColor, Series, Stroke};
 use fhgpc_sim::{
-    chapter5, reference_controllers, run, ControllerEntry, FhgpcLoop, Metrics, Scenario, Trace,
+    chapter5, config_for, reference_controllers, run, ControllerEntry, FhgpcLoop, Metrics,
+    Scenario, Trace,
 };
 
 /// The controllers of the comparison, in table order. The fuzzy Hammerstein
@@ -30,6 +32,10 @@ fn controllers() -> Vec<ControllerEntry> {
     );
     entries
 }
+
+/// The actuator-limited variants' command rate limit (issue 16; the seed's
+/// dv_max, now on u).
+const ACTUATOR_DU_MAX: f64 = 0.1;
 
 /// Colour of set points and true values, and of limits.
 const TRUTH: RGBColor = RGBColor(0, 0, 0);
@@ -69,15 +75,57 @@ fn main_job() -> Result<(), Box<dyn std::error::Error>> {
     let set = chapter5()?;
     let entries = controllers();
     let started = Instant::now();
-    let mut results: Vec<(&Scenario, Vec<Outcome>)> = Vec::new();
-    let total = set.scenarios().len() * entries.len();
+    let seed: Vec<Scenario> = set.scenarios().to_vec();
+    let limited: Vec<Scenario> = seed
+        .iter()
+        .map(|s| s.actuator_limited(ACTUATOR_DU_MAX))
+        .collect();
+    let total = (seed.len() + limited.len()) * entries.len();
     let mut done = 0;
-    for scenario in set.scenarios() {
+    let results = run_all(&seed, &entries, &out_dir, &mut done, total)?;
+    let limited_results = run_all(&limited, &entries, &out_dir, &mut done, total)?;
+    print_performance(
+        "Seed's limits (|dv| <= dv_max on the GPC's v, lambda on dv^2)",
+        &results,
+    );
+    print_performance(
+        &format!(
+            "Actuator-limited variants (|du| <= {ACTUATOR_DU_MAX} for every controller, no dv bound, \
+             lambda on du^2: FHGPC with Tuning::actuator_move_penalty)"
+        ),
+        &limited_results,
+    );
+    print_side_by_side(&results, &limited_results);
+    print_backlash_comparison(&results)?;
+    print_identification(&results);
+    print_settling(&results);
+    println!(
+        "\n{} runs in {:.1} s; CSV and SVG files in {}",
+        total,
+        started.elapsed().as_secs_f64(),
+        out_dir.display()
+    );
+    Ok(())
+}
+
+/// One scenario and every controller's run on it.
+type Results = (Scenario, Vec<Outcome>);
+
+/// Every controller on every scenario of `scenarios`, with CSV and plots.
+fn run_all(
+    scenarios: &[Scenario],
+    entries: &[ControllerEntry],
+    out_dir: &Path,
+    done: &mut usize,
+    total: usize,
+) -> Result<Vec<Results>, Box<dyn std::error::Error>> {
+    let mut results = Vec::new();
+    for scenario in scenarios {
         let mut outcomes = Vec::new();
-        for entry in &entries {
-            done += 1;
+        for entry in entries {
+            *done += 1;
             eprint!(
-                "[{done:>2}/{total}] {:<24} {:<10} ",
+                "[{done:>2}/{total}] {:<28} {:<10} ",
                 scenario.name, entry.name
             );
             let t0 = Instant::now();
@@ -96,19 +144,87 @@ fn main_job() -> Result<(), Box<dyn std::error::Error>> {
                 Err(e) => eprintln!("failed: {e}"),
             }
         }
-        write_csv(&out_dir, scenario, &outcomes)?;
-        write_plots(&out_dir, scenario, &outcomes)?;
-        results.push((scenario, outcomes));
+        write_csv(out_dir, scenario, &outcomes)?;
+        write_plots(out_dir, scenario, &outcomes)?;
+        results.push((scenario.clone(), outcomes));
     }
-    print_performance(&results);
-    print_identification(&results);
-    print_settling(&results);
+    Ok(results)
+}
+
+fn iae_late_of(outcomes: &[Outcome], controller: &str) -> f64 {
+    outcomes
+        .iter()
+        .find(|o| o.controller == controller)
+        .map_or(f64::NAN, |o| o.metrics.iae_late)
+}
+
+/// iae_late under the seed's limits and under the actuator's, each with its
+/// ratio to LINEAR's on the same limits.
+fn print_side_by_side(seed: &[Results], limited: &[Results]) {
+    println!("\niae_late side by side: seed's limits | actuator-limited (ratio to LINEAR on the same limits)");
     println!(
-        "\n{} runs in {:.1} s; CSV and SVG files in {}",
-        total,
-        started.elapsed().as_secs_f64(),
-        out_dir.display()
+        "{:<24} {:<10} {:>9} {:>7} {:>9} {:>7}",
+        "scenario", "controller", "seed", "/LIN", "actuator", "/LIN"
     );
+    for ((s, a), (_, b)) in seed.iter().zip(limited) {
+        let (lin_a, lin_b) = (iae_late_of(a, "LINEAR"), iae_late_of(b, "LINEAR"));
+        for o in a {
+            let late_b = iae_late_of(b, &o.controller);
+            println!(
+                "{:<24} {:<10} {:>9.2} {:>7.3} {:>9.2} {:>7.3}",
+                s.name,
+                o.controller,
+                o.metrics.iae_late,
+                o.metrics.iae_late / lin_a,
+                late_b,
+                late_b / lin_b
+            );
+        }
+    }
+}
+
+/// Tuning::backlash_compensation as a command: on every scenario with a
+/// backlash and a command rate limit, FHGPC with the compensation off, the
+/// exact inverse and the MIQP plan (the default, the main table's FHGPC),
+/// beside the references.
+fn print_backlash_comparison(results: &[Results]) -> Result<(), Box<dyn std::error::Error>> {
+    println!(
+        "\nBacklash compensation (Tuning::backlash_compensation), iae_late; \
+         plan/inverse - 1 is the MIQP's gain over the simple inverse"
+    );
+    println!(
+        "{:<28} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "scenario", "off", "inverse", "plan", "ORACLE", "LINEAR", "PI", "plan/OR", "pl/inv-1"
+    );
+    for (s, outcomes) in results
+        .iter()
+        .filter(|(s, _)| s.control.backlash > 0.0 && s.control.du_max.is_some())
+    {
+        let late = |compensation| -> Result<f64, Box<dyn std::error::Error>> {
+            let tuning = Tuning {
+                backlash_compensation: compensation,
+                ..Tuning::default()
+            };
+            let mut c = FhgpcLoop::with_config(s, config_for(s), tuning)?;
+            Ok(Metrics::of(&run(s, &mut c)?, s).iae_late)
+        };
+        let off = late(BacklashCompensation::Off)?;
+        let inverse = late(BacklashCompensation::Inverse)?;
+        let plan = iae_late_of(outcomes, "FHGPC");
+        let oracle = iae_late_of(outcomes, "ORACLE");
+        println!(
+            "{:<28} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.3} {:>+8.3}",
+            s.name,
+            off,
+            inverse,
+            plan,
+            oracle,
+            iae_late_of(outcomes, "LINEAR"),
+            iae_late_of(outcomes, "PI"),
+            plan / oracle,
+            plan / inverse - 1.0
+        );
+    }
     Ok(())
 }
 
@@ -141,19 +257,27 @@ fn fmt_list(xs: &[f64]) -> String {
     format!("[{}]", inner.join(", "))
 }
 
-fn print_performance(results: &[(&Scenario, Vec<Outcome>)]) {
-    println!("\nPerformance (iae_late over the second half; ratio to ORACLE's)");
+fn print_performance(title: &str, results: &[Results]) {
     println!(
-        "{:<24} {:<10} {:>9} {:>9} {:>7} {:>8} {:>8} {:>7} {:>6} {:>7}",
+        "\n{title}\nPerformance (iae_late over the second half; ratio to ORACLE's). |dv|: the \
+         controller's own v (ctrl) and the plant's true v = f(u_a) (plant, whole run and \
+         second half); dv>c / dv>p count samples above dv_max on either side"
+    );
+    println!(
+        "{:<28} {:<10} {:>9} {:>9} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>5} {:>5} {:>6}",
         "scenario",
         "controller",
         "iae",
         "iae_late",
         "/ORACLE",
-        "max|dv|",
+        "dv ctrl",
+        "dv plnt",
+        "late",
         "max|du|",
+        "late",
         "u_viol",
-        "dv>max",
+        "dv>c",
+        "dv>p",
         "time s"
     );
     for (scenario, outcomes) in results {
@@ -164,27 +288,35 @@ fn print_performance(results: &[(&Scenario, Vec<Outcome>)]) {
         for o in outcomes {
             let m = &o.metrics;
             println!(
-                "{:<24} {:<10} {:>9.2} {:>9.2} {:>7.3} {:>8} {:>8.4} {:>7} {:>6} {:>7.2}",
+                "{:<28} {:<10} {:>9.2} {:>9.2} {:>7.3} {:>7} {:>7.4} {:>7.4} {:>7.4} {:>7.4} {:>7} {:>5} {:>5} {:>6.2}",
                 scenario.name,
                 o.controller,
                 m.iae,
                 m.iae_late,
                 m.iae_late / oracle,
                 fmt_or_dash(m.max_abs_dv, 4),
+                m.max_abs_dv_plant,
+                m.max_abs_dv_plant_late,
                 m.max_abs_du,
+                m.max_abs_du_late,
                 if m.u_violation == 0.0 {
                     "0".to_owned()
                 } else {
                     format!("{:.1e}", m.u_violation)
                 },
                 m.dv_violations,
+                if scenario.control.dv_max.is_finite() {
+                    m.dv_violations_plant.to_string()
+                } else {
+                    "-".to_owned()
+                },
                 o.seconds
             );
         }
     }
 }
 
-fn print_identification(results: &[(&Scenario, Vec<Outcome>)]) {
+fn print_identification(results: &[Results]) {
     println!(
         "\nIdentification at the end of the run (truth: the final plant; seed: its printed values)"
     );
@@ -246,7 +378,7 @@ fn print_identification(results: &[(&Scenario, Vec<Outcome>)]) {
 /// Issue 8's `varying` criterion: from the third level after each change of
 /// τ and the fifth after the change of f, every level's mean |e| over its
 /// last 100 samples below 0.012.
-fn print_settling(results: &[(&Scenario, Vec<Outcome>)]) {
+fn print_settling(results: &[Results]) {
     const LIMIT: f64 = 0.012;
     println!(
         "\nSettling after plant changes (worst level mean |e|, last 100 samples; limit {LIMIT})"

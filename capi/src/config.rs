@@ -1,7 +1,7 @@
 //! `FhgpcConfig` and `FhgpcTuning`: the controller's settings as C sees them,
 //! and their conversion to `fhgpc::Config` and `fhgpc::Tuning`.
 
-use fhgpc::{Config, ConfigError, Tuning};
+use fhgpc::{BacklashCompensation, Config, ConfigError, Tuning};
 
 use crate::ffi::{
     fill_default, fill_prefix, is_nan_bits, prefix_layouts, size_u32, to_u32, to_usize,
@@ -92,7 +92,8 @@ pub struct FhgpcTuning {
     pub output_penalty: f64,
     /// Iteration limit of each QP solve, `1..=10000`. Default 100.
     pub qp_max_iter: u32,
-    /// Node limit of the backlash MIQP, `1..=4096`. Default 64.
+    /// Node limit of the backlash MIQP (plans beyond 4 moves), `1..=4096`.
+    /// Default 512.
     pub mip_max_nodes: u32,
     /// Time constant (seconds) of the start-up prior for the linear part,
     /// `a = exp(-sample_time / tau)` on the first lag, `> 0`. Default 30.
@@ -128,6 +129,23 @@ pub struct FhgpcTuning {
     /// `FHGPC_FLAG_OSCILLATION`, detunes the loop and, if it persists,
     /// requests attention (fallback level 3). Default 1.
     pub oscillation_monitor: u32,
+    /// 1: weigh the actuator's move instead of the GPC's, `λ` on `Δu²`:
+    /// the GPC works in `v = f(u)` and its cost `λ Σ Δv²` penalises `Δu` by
+    /// `λ f'(u)²`; with 1 its weight each sample is
+    /// `λ_v = λ / f̂'(u(k-1))²` (the identified map's local slope, floored
+    /// at 1 % of its mean slope; a new weight only when it moves by more
+    /// than 2 %). `|Δu| <= du_max` holds through the same slope in either
+    /// case; `dv_max` still bounds `Δv` (`INFINITY` for limits on the
+    /// actuator only). 0: `λ` on `Δv²` as (4.81). 0 or 1. Default 0.
+    pub actuator_move_penalty: u32,
+    /// How a known backlash (`backlash > 0` in `FhgpcConfig`) is
+    /// compensated: 0 off (the dead band ignored, as with `backlash = 0`);
+    /// 1 the exact inverse of an unlimited command rate, `u_a* ± w/2` in the
+    /// direction of motion, then the rate limit; 2 under a finite `du_max`
+    /// (and no output limits) the mixed-integer plan of the command over
+    /// `hc + ceil(w / du_max)` moves, the inverse otherwise and as its
+    /// fallback. 0, 1 or 2. Default 2.
+    pub backlash_compensation: u32,
 }
 
 /// The `struct_size` values of every `FhgpcTuning` layout accepted: this
@@ -200,6 +218,8 @@ impl From<&Tuning> for FhgpcTuning {
             dither_amplitude: t.dither_amplitude,
             probe_amplitude: t.probe_amplitude,
             oscillation_monitor: u32::from(t.oscillation_monitor),
+            actuator_move_penalty: u32::from(t.actuator_move_penalty),
+            backlash_compensation: t.backlash_compensation.code(),
         }
     }
 }
@@ -297,6 +317,13 @@ impl FhgpcTuning {
                 1 => true,
                 _ => return Err(ConfigError::new("oscillation_monitor", "0 or 1")),
             },
+            actuator_move_penalty: match self.actuator_move_penalty {
+                0 => false,
+                1 => true,
+                _ => return Err(ConfigError::new("actuator_move_penalty", "0 or 1")),
+            },
+            backlash_compensation: BacklashCompensation::from_code(self.backlash_compensation)
+                .ok_or(ConfigError::new("backlash_compensation", "0, 1 or 2"))?,
         };
         t.validate()?;
         Ok(t)

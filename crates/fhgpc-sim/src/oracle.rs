@@ -7,9 +7,12 @@ use super::{
     Actuator, Identified, LoopController, Nonlinearity, PlantSpec, Sample, Scenario, SimError,
 };
 
-/// The best the fuzzy Hammerstein GPC can hope for: it knows `f`, the pole
-/// `a` (and its changes, from the sample they happen), the dead time and the
-/// backlash exactly.
+/// The same GPC as the fuzzy Hammerstein GPC's, with the exact plant model
+/// in place of an identified one: it knows `f`, the pole `a` (and its
+/// changes, from the sample they happen), the dead time and the backlash.
+/// It is not a bound on what any controller can reach (a GPC with other
+/// weights, horizons or limits can do better or worse); the ratio to it
+/// measures what identification costs this GPC.
 ///
 /// Each sample: the constrained GPC of [`gpc_toeplitz::Gpc`] on the model
 /// `y(k) = a y(k−1) + (1−a) v(k−nd−1)` (`nd = delay`, `b = [1−a, 0]`, so
@@ -23,6 +26,12 @@ use super::{
 /// the plan where the backlash or a limit stops the actuator. That received
 /// `v(k)` is also what [`Sample::v`] reports (the plan itself moves at most
 /// `dv_max` from it).
+///
+/// Where the scenario puts the move penalty on the actuator
+/// ([`crate::ControlSpec::penalise_actuator`]), the same rule as the fuzzy
+/// Hammerstein GPC's `Tuning::actuator_move_penalty` with the true slope
+/// `f'(u_a(k−1))`: weight [`fhgpc::actuator_move_weight`] and
+/// `|Δv| <= min(dv_max, |f'| du_max)` (4.85).
 ///
 /// ```
 /// use fhgpc_sim::{chapter5, run, Metrics, Oracle};
@@ -41,6 +50,10 @@ pub struct Oracle {
     cores: Vec<f64>,
     d: Vec<f64>,
     f: Nonlinearity,
+    /// `λ` on `Δu²` when the scenario penalises the actuator's move.
+    lambda_u: Option<f64>,
+    /// The scenario's bound on `|Δv|`.
+    dv_max: f64,
     k: usize,
 }
 
@@ -111,6 +124,24 @@ impl ExactGpc {
         if self.gpc.update_model(a, b).is_err() {
             self.qp_failures += 1;
         }
+    }
+
+    /// The weight on `Δv²` in use.
+    pub fn lambda(&self) -> f64 {
+        self.gpc.settings().lambda
+    }
+
+    /// A new weight on `Δv²` (a refusal keeps the old one and counts as a
+    /// failure).
+    pub fn set_lambda(&mut self, lambda: f64) {
+        if self.gpc.set_lambda(lambda).is_err() {
+            self.qp_failures += 1;
+        }
+    }
+
+    /// A new bound on `|Δv|`.
+    pub fn set_dv_max(&mut self, dv_max: f64) {
+        self.limits.dv_max = dv_max;
     }
 
     /// New amplitude limits on `v`.
@@ -190,6 +221,8 @@ impl Oracle {
             cores,
             d,
             f,
+            lambda_u: c.penalise_actuator.then_some(c.tuning.lambda),
+            dv_max: c.dv_max,
             k: 0,
         })
     }
@@ -219,6 +252,23 @@ impl Oracle {
         }
     }
 
+    /// With the move penalty on the actuator: the weight and the v-domain
+    /// rate limit for the move from the actuator's present output.
+    fn weigh_actuator_move(&mut self) {
+        let Some(lambda_u) = self.lambda_u else {
+            return;
+        };
+        let (u_min, u_max) = (self.plant.u_min, self.plant.u_max);
+        let slope = self.f.slope(self.actuator.output());
+        let mean = (self.f.eval(u_max) - self.f.eval(u_min)) / (u_max - u_min);
+        let current = self.exact.lambda();
+        if let Some(l) = fhgpc::actuator_move_weight(lambda_u, slope, mean, current) {
+            self.exact.set_lambda(l);
+        }
+        let du = self.plant.du_max.unwrap_or(f64::INFINITY);
+        self.exact.set_dv_max(self.dv_max.min(slope.abs() * du));
+    }
+
     /// The command that makes the actuator output `target`.
     fn backlash_inverse(&self, target: f64) -> f64 {
         let half = 0.5 * self.plant.backlash;
@@ -236,6 +286,7 @@ impl Oracle {
 impl LoopController for Oracle {
     fn step(&mut self, r: f64, y: f64) -> Sample {
         self.track_changes();
+        self.weigh_actuator_move();
         let (u_min, u_max) = (self.plant.u_min, self.plant.u_max);
         let v_plan = self.exact.plan(r, y);
         let u_a = self.f.inverse(v_plan, u_min, u_max);

@@ -356,7 +356,10 @@ pub struct Tuning {
     pub output_penalty: f64,
     /// Iteration limit of each QP solve. Default 100.
     pub qp_max_iter: usize,
-    /// Node limit of the backlash MIQP. Default 64.
+    /// Node limit of the backlash MIQP (plans longer than the mode search's
+    /// 4 moves). Default 512: the branch-and-bound of a 6-move plan
+    /// (`system_a_backlash_rate`) needs 29 nodes on average and 64 stopped
+    /// it on 978 of 8000 samples (iae_late 566.3 instead of 546.9).
     pub mip_max_nodes: usize,
     /// Time constant (seconds) of the start-up prior for the linear part:
     /// `a = exp(-sample_time / τ)` on the first lag. Default 30.
@@ -397,6 +400,66 @@ pub struct Tuning {
     /// sustained oscillation of the control error in AUTO and detunes the
     /// loop. Default on.
     pub oscillation_monitor: bool,
+    /// Weigh the actuator's move instead of the GPC's: the GPC works in
+    /// `v = f(u)`, so its cost `Σ (w − ŷ)² + λ Σ Δv²` (4.81–4.83) penalises
+    /// `Δu` by `λ f'(u)²`, heavier where the map is steep. With this set,
+    /// each sample the GPC's weight is `λ_v = λ / f̂'(u(k−1))²`, the local
+    /// slope of the model in use (as the v-limits linearise the rate limit,
+    /// 4.85), so that `λ_v Δv² ≈ λ Δu²`; `|f̂'|` is floored at 1 % of the
+    /// mean slope of the reachable range, and `λ_v` is only handed to the
+    /// GPC when it moves by more than 2 % (a new weight refactors the
+    /// Hessian). `|Δu| <= du_max` holds through the same slope in every mode
+    /// (`|Δv| <= |f̂'| du_max`, then the clip on `u`); `dv_max` still bounds
+    /// `Δv` (`INFINITY` for limits on the actuator only). Default false.
+    pub actuator_move_penalty: bool,
+    /// How a known backlash (`Config::backlash > 0`) is compensated; see
+    /// [`BacklashCompensation`]. Default [`BacklashCompensation::Plan`].
+    pub backlash_compensation: BacklashCompensation,
+}
+
+/// How the controller compensates the actuator's backlash (dead band `w =
+/// Config::backlash`). Without backlash (`w = 0`) every choice is the same.
+///
+/// ```
+/// use fhgpc::{BacklashCompensation, Tuning};
+/// assert_eq!(Tuning::default().backlash_compensation, BacklashCompensation::Plan);
+/// assert_eq!(BacklashCompensation::from_code(1), Some(BacklashCompensation::Inverse));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BacklashCompensation {
+    /// None: the controller ignores the dead band (as if `w = 0`); the loop's
+    /// integral action removes what the band leaves. C code 0.
+    Off,
+    /// The exact inverse of an unlimited command rate: command `u_a* ± w/2`
+    /// in the direction of motion, keep the command inside the band to hold
+    /// (DESIGN.md), then the clip to the rate limit. C code 1.
+    Inverse,
+    /// Under a finite command rate limit (and without output limits), the
+    /// mixed-integer plan of the command over `hc + ⌈w/du_max⌉` moves
+    /// (DESIGN.md "Backlash compensation as a mixed-integer QP"), whose
+    /// fallback is the inverse; otherwise the inverse. C code 2.
+    Plan,
+}
+
+impl BacklashCompensation {
+    /// The C ABI's code (`FhgpcTuning::backlash_compensation`).
+    pub fn code(self) -> u32 {
+        match self {
+            Self::Off => 0,
+            Self::Inverse => 1,
+            Self::Plan => 2,
+        }
+    }
+
+    /// The choice of a C ABI code, `None` for an unknown one.
+    pub fn from_code(code: u32) -> Option<Self> {
+        match code {
+            0 => Some(Self::Off),
+            1 => Some(Self::Inverse),
+            2 => Some(Self::Plan),
+            _ => None,
+        }
+    }
 }
 
 impl Default for Tuning {
@@ -404,7 +467,7 @@ impl Default for Tuning {
         Tuning {
             output_penalty: 1e4,
             qp_max_iter: 100,
-            mip_max_nodes: 64,
+            mip_max_nodes: 512,
             prior_time_constant: 30.0,
             covariance_max: 1e3,
             forgetting_max: 0.9995,
@@ -414,6 +477,8 @@ impl Default for Tuning {
             dither_amplitude: 0.0,
             probe_amplitude: 0.25,
             oscillation_monitor: true,
+            actuator_move_penalty: false,
+            backlash_compensation: BacklashCompensation::Plan,
         }
     }
 }

@@ -423,6 +423,10 @@ impl Controller {
         let outside = (limits.limits.v_min - v_prev).max(v_prev - limits.limits.v_max);
         limits.limits.dv_max = (limits.limits.dv_max * self.monitor.rate_scale())
             .max(outside.min(limits.limits.dv_max));
+        if let Some([(u_lo, v_lo), (u_hi, v_hi)]) = limits.ends {
+            self.regulator
+                .weigh_actuator_move(limits.slope, (v_hi - v_lo) / (u_hi - u_lo));
+        }
         let l = limits.limits;
         let outcome = self.regulator.constrained_move(&self.signals, w_gpc, &l);
         let (dv, level, status) = match outcome {

@@ -113,7 +113,10 @@ mod signals;
 mod step;
 mod supervisor;
 
-pub use config::{BlockError, Config, ConfigError, Tuning, MAX_IDENTIFICATION_SIZE, MAX_MAGNITUDE};
+pub use config::{
+    BacklashCompensation, BlockError, Config, ConfigError, Tuning, MAX_IDENTIFICATION_SIZE,
+    MAX_MAGNITUDE,
+};
 pub use controller::Controller;
 pub use fallback::FALLBACK_MANUAL_AFTER;
 pub use monitor::{OscillationDetector, OSCILLATION_LOBES};
@@ -124,4 +127,5 @@ pub use monitor::{OscillationDetector, OSCILLATION_LOBES};
 /// taps may sum in magnitude to at most `1 + 2·20 = 41` times their sum.
 pub const MAX_UNDERSHOOT_RATIO: f64 = 20.0;
 pub use persist::LoadError;
+pub use regulator::actuator_move_weight;
 pub use step::{flags, Diagnostics, InputError, Mode, Quality, StepInput, StepOutput, StepStatus};
