@@ -360,6 +360,21 @@ typedef struct FhgpcTuning {
    * off (the plant is then assumed increasing). Default 0.25.
    */
   double probe_amplitude;
+  /**
+   * Time budget of one sample in microseconds, measured from the start
+   * of `fhgpc_step`/`fhgpc_step_ex` on CLOCK_MONOTONIC (Rust's
+   * `std::time::Instant`); 0 = off. At the budget the GPC's QP stops
+   * (clock read every 4 iterations) without a verified move: the fallback
+   * ladder, flag `FHGPC_FLAG_FALLBACK`, status `NUMERICAL`; the backlash
+   * MIQP stops (clock read before every node and every 8 mode sequences)
+   * and returns the best limit-respecting plan found, status
+   * `TIME_LIMIT`, `fallback_level` 0 (its incumbent, one QP, is always
+   * solved), or the exact inverse (`FALLBACK`, `NUMERICAL`) when no plan
+   * is feasible. The identification and the acceptance test are not
+   * interrupted, so a sample can exceed the budget by their cost plus
+   * one QP. Default 0.
+   */
+  uint32_t time_budget_us;
 } FhgpcTuning;
 
 /**

@@ -117,6 +117,19 @@ pub struct FhgpcTuning {
     /// the sign of the plant (flag `FHGPC_FLAG_PROBING`), in `[0, 1]`; 0 =
     /// off (the plant is then assumed increasing). Default 0.25.
     pub probe_amplitude: f64,
+    /// Time budget of one sample in microseconds, measured from the start
+    /// of `fhgpc_step`/`fhgpc_step_ex` on CLOCK_MONOTONIC (Rust's
+    /// `std::time::Instant`); 0 = off. At the budget the GPC's QP stops
+    /// (clock read every 4 iterations) without a verified move: the fallback
+    /// ladder, flag `FHGPC_FLAG_FALLBACK`, status `NUMERICAL`; the backlash
+    /// MIQP stops (clock read before every node and every 8 mode sequences)
+    /// and returns the best limit-respecting plan found, status
+    /// `TIME_LIMIT`, `fallback_level` 0 (its incumbent, one QP, is always
+    /// solved), or the exact inverse (`FALLBACK`, `NUMERICAL`) when no plan
+    /// is feasible. The identification and the acceptance test are not
+    /// interrupted, so a sample can exceed the budget by their cost plus
+    /// one QP. Default 0.
+    pub time_budget_us: u32,
 }
 
 impl From<&Config> for FhgpcConfig {
@@ -163,6 +176,7 @@ impl From<&Tuning> for FhgpcTuning {
             accept_window: to_u32(t.accept_window),
             dither_amplitude: t.dither_amplitude,
             probe_amplitude: t.probe_amplitude,
+            time_budget_us: t.time_budget_us,
         }
     }
 }
@@ -256,6 +270,7 @@ impl FhgpcTuning {
             accept_window: size_field("accept_window", self.accept_window)?,
             dither_amplitude: self.dither_amplitude,
             probe_amplitude: self.probe_amplitude,
+            time_budget_us: self.time_budget_us,
         };
         t.validate(config)?;
         Ok(t)

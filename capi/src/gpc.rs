@@ -523,10 +523,12 @@ pub unsafe extern "C" fn fhgpc_gpc_move(
                             FHGPC_STATUS_INFEASIBLE,
                             "gpc_move: the hard limits conflict",
                         ),
-                        QpStatus::IterationLimit | QpStatus::NotConvex => fail(
-                            FHGPC_STATUS_NUMERICAL,
-                            "gpc_move: the QP failed; previous plan shifted",
-                        ),
+                        QpStatus::IterationLimit | QpStatus::TimeLimit | QpStatus::NotConvex => {
+                            fail(
+                                FHGPC_STATUS_NUMERICAL,
+                                "gpc_move: the QP failed; previous plan shifted",
+                            )
+                        }
                     }
                 }
                 Err(e) => fail(FHGPC_STATUS_INVALID_INPUT, error_message(&e)),

@@ -382,7 +382,8 @@ pub unsafe extern "C" fn fhgpc_qp_solve(
                     FHGPC_STATUS_INFEASIBLE,
                     "qp_solve: the constraints are infeasible",
                 ),
-                QpStatus::IterationLimit => fail(
+                // (no deadline is set on this solver)
+                QpStatus::IterationLimit | QpStatus::TimeLimit => fail(
                     FHGPC_STATUS_NUMERICAL,
                     "qp_solve: iteration limit before optimality",
                 ),

@@ -369,6 +369,18 @@ pub struct Tuning {
     /// interior to learn the sign of the plant. In `[0, 1]`; 0 = off (the
     /// plant is then assumed increasing, as the prior). Default 0.25.
     pub probe_amplitude: f64,
+    /// Time budget of one sample in microseconds, from the start of
+    /// `step_ex` on the monotonic clock (`std::time::Instant`,
+    /// `CLOCK_MONOTONIC` on Linux); 0 = off. At the budget the GPC's QP
+    /// stops (the clock is read every 4 iterations) and gives no verified
+    /// move: the fallback ladder (previous plan shifted or hold, flag
+    /// `FALLBACK`, status `Numerical`); the backlash MIQP stops (read before
+    /// every node and every 8 mode sequences) and returns the best
+    /// limit-respecting plan found, status `TimeLimit`, its incumbent (the
+    /// previous plan's modes shifted, one QP) always solved, or the exact
+    /// inverse (`FALLBACK`, `Numerical`) when that is infeasible. The
+    /// identification and the acceptance test are not interrupted. Default 0.
+    pub time_budget_us: u32,
 }
 
 impl Default for Tuning {
@@ -385,6 +397,7 @@ impl Default for Tuning {
             accept_window: 50,
             dither_amplitude: 0.0,
             probe_amplitude: 0.25,
+            time_budget_us: 0,
         }
     }
 }

@@ -3,6 +3,7 @@
 
 use fuzzy_inverse::{AdaptiveInverse, AdaptiveSettings, InverseSettings};
 use gpc_toeplitz::QpStatus;
+use std::time::{Duration, Instant};
 use ts_fuzzy::Partition;
 
 use crate::actuation::{Actuation, Move};
@@ -182,6 +183,13 @@ impl Controller {
     ///    clipping), the inverse's learning; MANUAL/TRACK: track the applied
     ///    input.
     pub fn step_ex(&mut self, input: &StepInput) -> Result<StepOutput, InputError> {
+        // the clock is read only with a budget (Tuning::time_budget_us)
+        if self.tuning.time_budget_us > 0 {
+            let budget = Duration::from_micros(u64::from(self.tuning.time_budget_us));
+            let deadline = Some(Instant::now() + budget);
+            self.regulator.set_deadline(deadline);
+            self.actuation.set_deadline(deadline);
+        }
         if !is_within(input.setpoint, MAX_MAGNITUDE) {
             return Err(self.reject("set point is NaN, infinite or beyond 1e12"));
         }

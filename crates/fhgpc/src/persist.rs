@@ -14,7 +14,7 @@ use crate::{Config, Controller, StepStatus, Tuning};
 
 const MAGIC: &[u8; 8] = b"FHGPCST\0";
 /// Bumped whenever the payload's order or meaning changes.
-pub(crate) const FORMAT_VERSION: u32 = 4;
+pub(crate) const FORMAT_VERSION: u32 = 5;
 const HEADER: usize = 8 + 4 + 8;
 const TRAILER: usize = 4;
 
@@ -234,6 +234,7 @@ impl Controller {
             t.accept_window as f64,
             t.dither_amplitude,
             t.probe_amplitude,
+            f64::from(t.time_budget_us),
         ];
         self.identification.save(&mut w);
         for m in [&self.models.active, &self.models.previous] {
@@ -330,6 +331,7 @@ impl Controller {
             accept_window: r.size(10_000)?,
             dither_amplitude: r.finite()?,
             probe_amplitude: r.finite()?,
+            time_budget_us: r.count(u64::from(u32::MAX))? as u32,
         };
         let mut c = Controller::with_tuning(cfg, tuning).map_err(bad)?;
         const CORRUPT: LoadError = LoadError::Corrupt("saved learned state is invalid");

@@ -6,6 +6,8 @@ use gpc_toeplitz::{
     QpSettings, Reference, ReferenceFilter,
 };
 
+use std::time::Instant;
+
 use crate::config::refused;
 use crate::model::Model;
 use crate::persist::Words;
@@ -118,6 +120,11 @@ impl Regulator {
         };
         self.gpc
             .constrained_move(&past, Reference::Constant(w_gpc), limits)
+    }
+
+    /// This sample's deadline for the GPC's QP.
+    pub(crate) fn set_deadline(&mut self, deadline: Option<Instant>) {
+        self.gpc.set_deadline(deadline);
     }
 
     pub(crate) fn gpc(&self) -> &Gpc {

@@ -628,6 +628,15 @@ impl Gpc {
         &self.gain
     }
 
+    /// Makes the next constrained moves' QP stop at `deadline` on the
+    /// monotonic clock (`None`: never; see
+    /// [`miqp_actuator::QpSolver::set_deadline`]); such a move reports
+    /// [`QpStatus::TimeLimit`] with the previous plan shifted, as after the
+    /// iteration limit.
+    pub fn set_deadline(&mut self, deadline: Option<std::time::Instant>) {
+        self.solver.set_deadline(deadline);
+    }
+
     /// Whether `HᵀH + λI` is positive definite for the current model and λ.
     pub fn gain_status(&self) -> HessianStatus {
         self.gain.status()

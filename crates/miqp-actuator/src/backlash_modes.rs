@@ -61,6 +61,7 @@
 //! optimal: every leaf is solved, empty, or bounded below by the result.
 
 use std::fmt;
+use std::time::Instant;
 
 use crate::{QpBackend, QpError, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart};
 
@@ -210,10 +211,15 @@ pub enum ModeStatus {
     /// A leaf's data or the objective of `x` overflowed, or a leaf's QP
     /// (`hc >= 3`) hit the iteration limit.
     Numerical,
+    /// The deadline of [`BacklashModes::set_deadline`] stopped the search
+    /// after the incumbent sequence: the best sequence solved so far, if any
+    /// ([`BacklashModes::x`] gives it), is the solution (feasible, not
+    /// proven optimal).
+    TimeLimit,
 }
 
 impl ModeStatus {
-    /// `true` for [`ModeStatus::Optimal`], the only status with a solution.
+    /// `true` for [`ModeStatus::Optimal`].
     pub fn is_optimal(self) -> bool {
         self == ModeStatus::Optimal
     }
@@ -421,7 +427,12 @@ pub struct BacklashModes {
     solved: bool,
     leaves: usize,
     pruned: usize,
+    deadline: Option<Instant>,
 }
+
+/// The deadline is read every this many leaves (a clock read costs about a
+/// leaf's bound).
+const DEADLINE_STRIDE: usize = 8;
 
 impl BacklashModes {
     /// `hc ∈ 1 ..= MAX_MODE_MOVES` moves, limits `[u_min, u_max]`, dead band
@@ -472,6 +483,7 @@ impl BacklashModes {
             solved: false,
             leaves: 0,
             pruned: 0,
+            deadline: None,
         })
     }
 
@@ -483,6 +495,22 @@ impl BacklashModes {
     /// Number of MIQP variables `4hc`.
     pub fn n(&self) -> usize {
         4 * self.hc
+    }
+
+    /// Makes the next solves stop with [`ModeStatus::TimeLimit`] once the
+    /// monotonic clock ([`Instant`], `CLOCK_MONOTONIC` on Linux) has passed
+    /// `deadline` (`None`: never). The clock is read every
+    /// `DEADLINE_STRIDE` leaves, after the incumbent's (solved first, so a
+    /// feasible incumbent is the answer at any deadline).
+    pub fn set_deadline(&mut self, deadline: Option<Instant>) {
+        self.deadline = deadline;
+    }
+
+    /// Whether the deadline has passed at leaf `step` (read every
+    /// `DEADLINE_STRIDE` leaves only).
+    fn late(&self, step: usize) -> bool {
+        step % DEADLINE_STRIDE == DEADLINE_STRIDE - 1
+            && self.deadline.is_some_and(|d| Instant::now() >= d)
     }
 
     /// The MIQP optimum over every mode sequence (module doc), starting from
@@ -526,6 +554,7 @@ impl BacklashModes {
     ) -> Result<ModeStatus, ModesError> {
         let count = pending.len();
         let (mut best, mut best_code, mut best_z) = (f64::INFINITY, 0, [0.0; K]);
+        let mut late = false;
         self.order.clear();
         self.g_have = 0;
         // every leaf's bound (and the solution where its unconstrained
@@ -537,6 +566,10 @@ impl BacklashModes {
                 (s, Some(c)) if s - 1 == c => continue,
                 (s, _) => s - 1,
             };
+            if self.late(step) {
+                late = true;
+                break;
+            }
             let slot = self.order.len();
             let leaf = &mut pending[slot];
             let mut outcome = self.bound_stage::<HC>(p, code, best, leaf);
@@ -560,7 +593,14 @@ impl BacklashModes {
         // then the others best bound first, until the bound reaches the best
         self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
         for t in 0..self.order.len() {
+            if late {
+                break;
+            }
             let (bound, at) = self.order[t];
+            if self.late(t) {
+                late = true;
+                break;
+            }
             if bound >= best {
                 self.pruned += self.order.len() - t;
                 break;
@@ -578,37 +618,46 @@ impl BacklashModes {
             }
         }
         if best == f64::INFINITY {
-            return Ok(ModeStatus::Infeasible);
+            return Ok(if late {
+                ModeStatus::TimeLimit
+            } else {
+                ModeStatus::Infeasible
+            });
         }
         self.write_solution::<HC>(p, best_code, &best_z);
-        Ok(if self.solved {
-            ModeStatus::Optimal
-        } else {
-            ModeStatus::Numerical
+        Ok(match (self.solved, late) {
+            (true, false) => ModeStatus::Optimal,
+            (true, true) => ModeStatus::TimeLimit,
+            (false, _) => ModeStatus::Numerical,
         })
     }
 
-    /// `x = [u_c, u_a, δ↑, δ↓]` after [`ModeStatus::Optimal`].
+    /// `x = [u_c, u_a, δ↑, δ↓]` after [`ModeStatus::Optimal`] (or
+    /// [`ModeStatus::TimeLimit`] with a sequence).
     pub fn x(&self) -> Option<&[f64]> {
         self.solved.then(|| &self.x[..self.n()])
     }
 
-    /// The commands `u_c(0..hc)` after [`ModeStatus::Optimal`].
+    /// The commands `u_c(0..hc)` after [`ModeStatus::Optimal`] (or
+    /// [`ModeStatus::TimeLimit`] with a sequence).
     pub fn commands(&self) -> Option<&[f64]> {
         self.solved.then(|| &self.x[..self.hc])
     }
 
-    /// The outputs `u_a(0..hc)` after [`ModeStatus::Optimal`].
+    /// The outputs `u_a(0..hc)` after [`ModeStatus::Optimal`] (or
+    /// [`ModeStatus::TimeLimit`] with a sequence).
     pub fn outputs(&self) -> Option<&[f64]> {
         self.solved.then(|| &self.x[self.hc..2 * self.hc])
     }
 
-    /// The optimal mode sequence after [`ModeStatus::Optimal`].
+    /// The optimal mode sequence after [`ModeStatus::Optimal`] (or
+    /// [`ModeStatus::TimeLimit`] with a sequence).
     pub fn modes(&self) -> Option<&[Mode]> {
         self.solved.then(|| &self.modes[..self.hc])
     }
 
-    /// `½xᵀHx + fᵀx` at [`BacklashModes::x`] after [`ModeStatus::Optimal`].
+    /// `½xᵀHx + fᵀx` at [`BacklashModes::x`] after [`ModeStatus::Optimal`] (or
+    /// [`ModeStatus::TimeLimit`] with a sequence).
     pub fn objective(&self) -> Option<f64> {
         self.solved.then_some(self.objective)
     }
@@ -874,7 +923,10 @@ impl BacklashModes {
             },
             Ok(QpStatus::PrimalInfeasible) => LeafOutcome::Skipped,
             Ok(QpStatus::NotConvex) => LeafOutcome::Status(ModeStatus::NotConvex),
-            Ok(QpStatus::IterationLimit) | Err(_) => LeafOutcome::Status(ModeStatus::Numerical),
+            // (the leaves' QP has no deadline)
+            Ok(QpStatus::IterationLimit | QpStatus::TimeLimit) | Err(_) => {
+                LeafOutcome::Status(ModeStatus::Numerical)
+            }
         }
     }
 

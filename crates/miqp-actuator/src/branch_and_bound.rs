@@ -255,6 +255,7 @@ pub struct MiqpSolver {
     n: usize,
     explored: usize,
     status: Option<MiqpStatus>,
+    deadline: Option<Instant>,
 }
 
 enum Relaxation {
@@ -295,6 +296,7 @@ impl MiqpSolver {
             n: 0,
             explored: 0,
             status: None,
+            deadline: None,
         })
     }
 
@@ -314,6 +316,18 @@ impl MiqpSolver {
     /// Objective of [`MiqpSolver::solution`].
     pub fn objective(&self) -> Option<f64> {
         self.solution().map(|_| self.obj_best)
+    }
+
+    /// Makes the next solves stop once the monotonic clock ([`Instant`],
+    /// `CLOCK_MONOTONIC` on Linux) has passed `deadline` (`None`: never;
+    /// with [`MiqpSettings::time_limit`] too, the earlier stops). The clock
+    /// is read before each node and every few iterations of a relaxation;
+    /// the incumbent checks (the caller's candidate and the rounded root,
+    /// each one QP with every binary fixed) are exempt, so that a solve with
+    /// a feasible candidate returns a feasible point
+    /// ([`MiqpStatus::Feasible`]) at any deadline.
+    pub fn set_deadline(&mut self, deadline: Option<Instant>) {
+        self.deadline = deadline;
     }
 
     /// QP relaxations solved in the last solve.
@@ -370,7 +384,14 @@ impl MiqpSolver {
         self.open.clear();
         self.free.clear();
         self.fresh = 0;
-        let start = Instant::now();
+        let deadline = match (self.deadline, self.settings.time_limit) {
+            (d, None) => d,
+            (d, Some(t)) => {
+                let own = Instant::now() + t;
+                Some(d.map_or(own, |d| d.min(own)))
+            }
+        };
+        self.qp.set_deadline(deadline);
         let mut incomplete = false;
 
         // root relaxation (validates H and the rows)
@@ -386,7 +407,12 @@ impl MiqpSolver {
                 self.status = Some(s);
                 return Ok(s);
             }
-            Relaxation::Unresolved => incomplete = true,
+            Relaxation::Unresolved => {
+                incomplete = true;
+                if let Some(x) = incumbent {
+                    self.try_rounded(p, binaries, x)?;
+                }
+            }
             Relaxation::Solved(obj) => {
                 let (frac, value) = self.rounding_of_solution(binaries);
                 let root = Node::default();
@@ -403,10 +429,7 @@ impl MiqpSolver {
 
         while !self.open.is_empty() {
             if self.explored >= self.settings.max_nodes
-                || self
-                    .settings
-                    .time_limit
-                    .is_some_and(|t| start.elapsed() >= t)
+                || deadline.is_some_and(|d| Instant::now() >= d)
             {
                 incomplete = true;
                 break;
@@ -572,7 +595,7 @@ impl MiqpSolver {
             QpStatus::Optimal => Relaxation::Solved(self.qp.objective().unwrap_or(f64::INFINITY)),
             QpStatus::PrimalInfeasible | QpStatus::NotConvex => Relaxation::Pruned,
             QpStatus::IterationLimit if self.qp.stopped_at_cutoff() => Relaxation::Pruned,
-            QpStatus::IterationLimit => Relaxation::Unresolved,
+            QpStatus::IterationLimit | QpStatus::TimeLimit => Relaxation::Unresolved,
         }
     }
 
@@ -655,7 +678,11 @@ impl MiqpSolver {
         } else {
             f64::INFINITY
         };
-        if let Relaxation::Solved(obj) = self.relax(p, WarmStart::Previous, cut) {
+        let deadline = self.qp.deadline();
+        self.qp.set_deadline(None);
+        let r = self.relax(p, WarmStart::Previous, cut);
+        self.qp.set_deadline(deadline);
+        if let Relaxation::Solved(obj) = r {
             self.accept_current(binaries, obj);
         }
         Ok(())

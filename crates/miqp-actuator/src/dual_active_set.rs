@@ -48,9 +48,15 @@
 
 use crate::gram_ldl::GramLdl;
 use dense_kernels::{axpy, axpy_to, cholesky_in_place, dot_serial_tail};
+use std::time::Instant;
 /// Refactorisations allowed per solve when the accepted point fails the
 /// check of its active rows (a drifted factor), before giving up.
 const MAX_REFACTOR: usize = 2;
+
+/// The deadline is read every this many iterations (a clock read,
+/// `clock_gettime(CLOCK_MONOTONIC)` through the vDSO, costs about as much
+/// as a short iteration); a solve overruns it by at most this many.
+const DEADLINE_STRIDE: usize = 4;
 
 /// Multipliers are refined when some pivot of the working set's factor (the
 /// squared sine between a row and the span of the rows before it) is below
@@ -163,6 +169,8 @@ pub struct QpSolver {
     // the optimum reaches `cutoff`; `½fᵀH⁻¹f` of the current `f`
     cutoff: f64,
     cut_off: bool,
+    // stop (as `TimeLimit`) once the monotonic clock passes this
+    deadline: Option<Instant>,
     // multipliers restored with a factor (in `lam`) and the d_W they solve
     lam_given: bool,
     given_dw: Vec<f64>,
@@ -229,6 +237,7 @@ impl QpSolver {
             pf_bounds: vec![0.0; 2 * n_max],
             cutoff: f64::INFINITY,
             cut_off: false,
+            deadline: None,
             lam_given: false,
             given_dw: vec![0.0; n_max + 1],
             half_fhf: 0.0,
@@ -422,6 +431,20 @@ impl QpSolver {
     /// Branch-and-bound's pruning by the incumbent.
     pub(crate) fn set_cutoff(&mut self, cutoff: f64) {
         self.cutoff = cutoff;
+    }
+
+    /// Makes the next solves stop with [`QpStatus::TimeLimit`] once the
+    /// monotonic clock ([`Instant`], `CLOCK_MONOTONIC` on Linux) has passed
+    /// `deadline` (`None`: never). The clock is read every
+    /// `DEADLINE_STRIDE` (4) iterations, so a solve does at least that many
+    /// before it stops.
+    pub fn set_deadline(&mut self, deadline: Option<Instant>) {
+        self.deadline = deadline;
+    }
+
+    /// The deadline of [`QpSolver::set_deadline`].
+    pub fn deadline(&self) -> Option<Instant> {
+        self.deadline
     }
 
     /// Whether the last solve stopped at the cutoff.
@@ -978,6 +1001,13 @@ impl QpSolver {
             if self.iterations >= st.max_iter {
                 self.n_active = 0;
                 return Some(QpStatus::IterationLimit);
+            }
+            if self.iterations > 0
+                && self.iterations % DEADLINE_STRIDE == 0
+                && self.deadline.is_some_and(|d| Instant::now() >= d)
+            {
+                self.n_active = 0;
+                return Some(QpStatus::TimeLimit);
             }
             self.iterations += 1;
             let k = self.ldl.len();

@@ -344,6 +344,10 @@ pub enum QpStatus {
     PrimalInfeasible,
     /// The iteration limit was reached before optimality was verified.
     IterationLimit,
+    /// The deadline of [`QpSolver::set_deadline`](crate::QpSolver::set_deadline)
+    /// passed before optimality was verified (no solution: the dual
+    /// iterates are not primal feasible).
+    TimeLimit,
     /// `H` is not positive definite beyond the tolerance.
     NotConvex,
 }

@@ -81,11 +81,12 @@
 
 use gpc_toeplitz::Gpc;
 use miqp_actuator::{
-    BacklashMld, BacklashModes, MiqpSettings, MiqpSolver, MiqpStatus, Mode, ModeProblem, QpProblem,
-    QpSettings, MAX_MODE_MOVES, ROWS_PER_MOVE,
+    BacklashMld, BacklashModes, MiqpSettings, MiqpSolver, MiqpStatus, Mode, ModeProblem,
+    ModeStatus, QpProblem, QpSettings, MAX_MODE_MOVES, ROWS_PER_MOVE,
 };
 
 use crate::{Config, Tuning};
+use std::time::Instant;
 
 /// Most moves of the plan (`2N` binaries must fit the solver's 64).
 const MAX_MOVES: usize = 32;
@@ -227,6 +228,15 @@ impl BacklashPlan {
             modes: vec![0.0; 2 * moves],
             have_modes: false,
         })
+    }
+
+    /// The deadline of this sample's search (`None`: none), on the
+    /// monotonic clock.
+    pub(crate) fn set_deadline(&mut self, deadline: Option<Instant>) {
+        self.solver.set_deadline(deadline);
+        if let Some(m) = self.modes_solver.as_mut() {
+            m.set_deadline(deadline);
+        }
     }
 
     /// Forgets the previous plan's modes (no shifted incumbent next time).
@@ -436,9 +446,12 @@ impl BacklashPlan {
         } else {
             None
         };
-        if !solver.solve(&p, incumbent).ok()?.is_optimal() {
-            return None;
-        }
+        let proven = match solver.solve(&p, incumbent).ok()? {
+            ModeStatus::Optimal => true,
+            // the best sequence found by the deadline, if any
+            ModeStatus::TimeLimit => false,
+            _ => return None,
+        };
         let u_c = solver.x()?[self.mld.command(0)];
         let modes = solver.modes()?;
         if !u_c.is_finite() {
@@ -452,7 +465,7 @@ impl BacklashPlan {
         self.have_modes = true;
         Some(PlanOutcome::Planned {
             u_c,
-            proven: true,
+            proven,
             nodes: solver.leaves(),
         })
     }

@@ -140,6 +140,13 @@ impl Actuation {
         (u_plant, overridden)
     }
 
+    /// This sample's deadline for the backlash plan's search.
+    pub(crate) fn set_deadline(&mut self, deadline: Option<std::time::Instant>) {
+        if let Some(plan) = self.plan.as_mut() {
+            plan.set_deadline(deadline);
+        }
+    }
+
     /// The last command at (within 1 % of the range of) `u_min`
     /// (`Some(false)`) or `u_max` (`Some(true)`): the inverse of a map
     /// learned at rest (rule 1's bias) may hold the input just inside.
