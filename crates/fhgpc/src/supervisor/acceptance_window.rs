@@ -9,9 +9,11 @@
 //!
 //! Every sample simulates several models (candidate and model in use, from
 //! two starts) on the same data, so [`AcceptanceWindow::load`] takes the memberships
-//! of the window's inputs and its outputs out of the histories once, and
-//! [`AcceptanceWindow::sse`] reads them: per model, one static value per input
-//! (3.12) and `na + nb` products per simulated sample.
+//! of the window's inputs and its outputs out of the histories once,
+//! [`AcceptanceWindow::prepare`] forms a model's input part once for both
+//! starts (one static value per input (3.12), `nb` products per simulated
+//! sample), and [`AcceptanceWindow::sse`] runs one start's output
+//! recursion (`na` products per simulated sample).
 
 use ts_fuzzy::{Membership, Partition};
 
@@ -27,6 +29,10 @@ pub(crate) enum SimulationStart {
     Steady,
 }
 
+/// Models prepared at once ([`AcceptanceWindow::prepare`]'s `slot`): the
+/// candidate and the model in use.
+pub(crate) const SLOTS: usize = 2;
+
 /// The measured data of the last `len` samples, as the simulations read
 /// them; all buffers sized at construction.
 #[derive(Debug, Clone)]
@@ -36,8 +42,13 @@ pub(crate) struct AcceptanceWindow {
     mu: Vec<Membership>,
     /// `y(k−1−m)`.
     y: Vec<f64>,
-    /// The static map of the model being simulated at the inputs of `mu`.
+    /// The static map of the model being prepared at the inputs of `mu`.
     f: Vec<f64>,
+    /// Per slot, the input part `Σⱼ bⱼ f(u(t−nd−j))` of each simulated
+    /// sample of the window, and the static outputs before it (the
+    /// `Steady` start).
+    input_part: [Vec<f64>; SLOTS],
+    at_rest: [Vec<f64>; SLOTS],
     /// The simulated output: `na` values before the window, then `ŷ(t)`.
     y_sim: Vec<f64>,
 }
@@ -58,6 +69,8 @@ impl AcceptanceWindow {
             ],
             y: vec![0.0; len + na],
             f: vec![0.0; inputs],
+            input_part: [vec![0.0; len], vec![0.0; len]],
+            at_rest: [vec![0.0; na], vec![0.0; na]],
             y_sim: vec![0.0; na + len],
         }
     }
@@ -72,37 +85,57 @@ impl AcceptanceWindow {
         }
     }
 
-    /// Output-error sum of squares of the model `(a, b, d, nd)` over the
-    /// window ending with `y_now = y(k)`:
+    /// The input part of the model with input taps `b`, static map `d` and
+    /// dead time `nd` and `na` output taps into `slot`, for
+    /// [`AcceptanceWindow::sse`] from either start: per window sample
+    /// `t = k − len + 1 + s`, `Σⱼ bⱼ f(u(t−nd−j))` (3.13) with `f` the
+    /// static map (3.12), and `f(u(t₀ − 2 − q − nd))`, `q < na`, before the
+    /// window (`t₀ = k − len + 1`).
+    pub(crate) fn prepare(&mut self, slot: usize, b: &[f64], d: &[f64], nd: usize, na: usize) {
+        let w = self.len;
+        let used = (w + nd + b.len().max(na + 1)).min(self.f.len());
+        for (f, mu) in self.f[..used].iter_mut().zip(&self.mu) {
+            *f = mu.weights[0] * d[mu.index] + mu.weights[1] * d[mu.index + 1];
+        }
+        // f[m] = f(u(k−1−m))
+        let f = &self.f[..used];
+        for (s, part) in self.input_part[slot].iter_mut().enumerate() {
+            let lag = w - 1 - s;
+            let mut br = 0.0;
+            for (j, bj) in b.iter().enumerate() {
+                br += bj * f[lag + nd + j];
+            }
+            *part = br;
+        }
+        for (q, rest) in self.at_rest[slot][..na].iter_mut().enumerate() {
+            *rest = f[w + q + nd];
+        }
+    }
+
+    /// Output-error sum of squares over the window ending with
+    /// `y_now = y(k)` of the model prepared in `slot` with output taps `a`:
     /// `ŷ(t) = Σᵢ aᵢ ŷ(t−i) + Σⱼ bⱼ f(u(t−nd−j))` (3.13) for the `len`
     /// samples `t = k − len + 1 … k`, with `ŷ` before the window taken as
     /// [`SimulationStart`] says, against the measured `y(t)`.
     pub(crate) fn sse(
         &mut self,
+        slot: usize,
         a: &[f64],
-        b: &[f64],
-        d: &[f64],
-        nd: usize,
         y_now: f64,
         start: SimulationStart,
     ) -> f64 {
         let w = self.len;
-        let used = (w + nd + b.len().max(a.len() + 1)).min(self.f.len());
-        for (f, mu) in self.f[..used].iter_mut().zip(&self.mu) {
-            *f = mu.weights[0] * d[mu.index] + mu.weights[1] * d[mu.index + 1];
-        }
-        let f = &self.f[..used];
         // y_sim[na + s] = ŷ(t), t = k − w + 1 + s; before the window
-        // y_sim[na − 1 − q] = y(t₀ − 1 − q), measured or at rest for
-        // u(t₀ − 2 − q − nd); f[m] = f(u(k−1−m)).
+        // y_sim[na − 1 − q] = y(t₀ − 1 − q), measured or at rest.
         let na = a.len();
         let y_sim = &mut self.y_sim[..na + w];
         for q in 0..na {
             y_sim[na - 1 - q] = match start {
                 SimulationStart::Measured => self.y[w - 1 + q],
-                SimulationStart::Steady => f[w + q + nd],
+                SimulationStart::Steady => self.at_rest[slot][q],
             };
         }
+        let input_part = &self.input_part[slot][..w];
         let mut sse = 0.0;
         for s in 0..w {
             let lag = w - 1 - s;
@@ -110,11 +143,7 @@ impl AcceptanceWindow {
             for (i, ai) in a.iter().enumerate() {
                 ar += ai * y_sim[na + s - 1 - i];
             }
-            let mut br = 0.0;
-            for (j, bj) in b.iter().enumerate() {
-                br += bj * f[lag + nd + j];
-            }
-            let y_hat = ar + br;
+            let y_hat = ar + input_part[s];
             y_sim[na + s] = y_hat;
             let y = if s + 1 == w { y_now } else { self.y[lag - 1] };
             sse += (y - y_hat) * (y - y_hat);
@@ -155,8 +184,9 @@ mod tests {
         }
         let mut window = AcceptanceWindow::new(len, a.len(), b.len(), 3);
         window.load(&partition, &u_hist, &y_hist);
+        window.prepare(1, &b, &d, nd, a.len());
         for start in [SimulationStart::Measured, SimulationStart::Steady] {
-            let got = window.sse(&a, &b, &d, nd, y[k], start);
+            let got = window.sse(1, &a, y[k], start);
             // Independent: ŷ(t) = a1 Y(t−1) + a2 Y(t−2) + b0 f(u(t−2)) +
             // b1 f(u(t−3)), Y = simulated inside the window; before it the
             // measurement, or the static output f(u(τ − nd − 1)).

@@ -252,16 +252,15 @@ impl Supervisor {
             1.0
         };
         let (y, m, w) = (self.y, active, &mut self.window);
+        w.prepare(0, b, d, cand.structure().nd, a.len());
+        w.prepare(1, &m.b, &m.d, m.nd, m.a.len());
         // From the measured start the candidate must follow the transients;
         // from rest its static map must agree with the data (a slow model
         // started from measured outputs barely moves within the window and
         // would pass on a static map that is far off).
         [SimulationStart::Measured, SimulationStart::Steady]
             .into_iter()
-            .all(|start| {
-                w.sse(a, b, d, cand.structure().nd, y, start)
-                    <= needed * w.sse(&m.a, &m.b, &m.d, m.nd, y, start)
-            })
+            .all(|start| w.sse(0, a, y, start) <= needed * w.sse(1, &m.a, y, start))
     }
 
     /// The candidate was accepted: its errors become the model in use's.
@@ -302,11 +301,12 @@ impl Supervisor {
             *o = 2.0 * level - d;
         }
         let (y, w) = (self.y, &mut self.window);
+        w.prepare(0, &m.b, &self.mono_out, m.nd, m.a.len());
+        w.prepare(1, &m.b, &m.d, m.nd, m.a.len());
         let shown = [SimulationStart::Measured, SimulationStart::Steady]
             .into_iter()
             .all(|start| {
-                w.sse(&m.a, &m.b, &self.mono_out, m.nd, y, start)
-                    >= SIGN_CHANGE_EVIDENCE * w.sse(&m.a, &m.b, &m.d, m.nd, y, start)
+                w.sse(0, &m.a, y, start) >= SIGN_CHANGE_EVIDENCE * w.sse(1, &m.a, y, start)
             });
         if shown {
             self.direction_confirmed = true;
