@@ -5,8 +5,9 @@
 //! `cargo bench -p fhgpc-sim --bench step -- --warm-up-time 1 --measurement-time 3`
 //!
 //! First prints, per scenario, the distribution of single-sample times over
-//! one whole run (median, p99, max; wall clock, so a loaded machine shows in
-//! the tail); then criterion's median under `wall/` and `cpu/` (this
+//! at least [`DISTRIBUTION_SAMPLES`] closed-loop samples (the scenario
+//! repeated; median, p99, max; wall clock, so a loaded machine shows in the
+//! tail); then criterion's median under `wall/` and `cpu/` (this
 //! thread's CPU time, `cpu_clock::ThreadCpuTime`). Instruction counts of
 //! the same loop: `examples/profile_step.rs`.
 
@@ -24,9 +25,13 @@ use closed_loop::ClosedLoop;
 /// under a command rate limit.
 const SCENARIOS: [&str; 3] = ["system_a", "system_c_deadtime", "system_a_backlash_rate"];
 
+/// Samples of the wall-time distribution: enough for a worst case a PLC
+/// task can budget (issue 18).
+const DISTRIBUTION_SAMPLES: usize = 100_000;
+
 fn distribution(scenario: &Scenario) {
     let mut lp = ClosedLoop::new(scenario);
-    let mut t: Vec<f64> = (0..scenario.samples)
+    let mut t: Vec<f64> = (0..scenario.samples.max(DISTRIBUTION_SAMPLES))
         .map(|_| {
             let start = Instant::now();
             black_box(lp.sample());
