@@ -146,16 +146,29 @@ pub struct FhgpcTuning {
     /// `hc + ceil(w / du_max)` moves, the inverse otherwise and as its
     /// fallback. 0, 1 or 2. Default 2.
     pub backlash_compensation: u32,
+    /// Time budget of one sample in microseconds, measured from the start
+    /// of `fhgpc_step`/`fhgpc_step_ex` on CLOCK_MONOTONIC (Rust's
+    /// `std::time::Instant`); 0 = off. At the budget the GPC's QP stops
+    /// (clock read every 4 iterations) without a verified move: the fallback
+    /// ladder, flag `FHGPC_FLAG_FALLBACK`, status `NUMERICAL`; the backlash
+    /// MIQP stops (clock read before every node and every 8 mode sequences)
+    /// and returns the best limit-respecting plan found, status
+    /// `TIME_LIMIT`, `fallback_level` 0 (its incumbent, one QP, is always
+    /// solved), or the exact inverse (`FALLBACK`, `NUMERICAL`) when no plan
+    /// is feasible. The identification and the acceptance test are not
+    /// interrupted, so a sample can exceed the budget by their cost plus
+    /// one QP. Default 0.
+    pub time_budget_us: u32,
 }
 
 /// The `struct_size` values of every `FhgpcTuning` layout accepted: this
 /// one and each shorter prefix ending after a field (0 marks a prefix that
 /// is no layout).
-pub(crate) const TUNING_LAYOUTS: [usize; 12] = {
+pub(crate) const TUNING_LAYOUTS: [usize; 15] = {
     use core::mem::{offset_of, size_of};
     type T = FhgpcTuning;
     let (f, u) = (size_of::<f64>(), size_of::<u32>());
-    prefix_layouts::<T, 12>([
+    prefix_layouts::<T, 15>([
         (offset_of!(T, output_penalty), f),
         (offset_of!(T, qp_max_iter), u),
         (offset_of!(T, mip_max_nodes), u),
@@ -168,10 +181,13 @@ pub(crate) const TUNING_LAYOUTS: [usize; 12] = {
         (offset_of!(T, dither_amplitude), f),
         (offset_of!(T, probe_amplitude), f),
         (offset_of!(T, oscillation_monitor), u),
+        (offset_of!(T, actuator_move_penalty), u),
+        (offset_of!(T, backlash_compensation), u),
+        (offset_of!(T, time_budget_us), u),
     ])
 };
 
-const _: () = assert!(TUNING_LAYOUTS[11] == core::mem::size_of::<FhgpcTuning>());
+const _: () = assert!(TUNING_LAYOUTS[14] == core::mem::size_of::<FhgpcTuning>());
 
 impl From<&Config> for FhgpcConfig {
     fn from(c: &Config) -> Self {
@@ -220,6 +236,7 @@ impl From<&Tuning> for FhgpcTuning {
             oscillation_monitor: u32::from(t.oscillation_monitor),
             actuator_move_penalty: u32::from(t.actuator_move_penalty),
             backlash_compensation: t.backlash_compensation.code(),
+            time_budget_us: t.time_budget_us,
         }
     }
 }
@@ -324,6 +341,7 @@ impl FhgpcTuning {
             },
             backlash_compensation: BacklashCompensation::from_code(self.backlash_compensation)
                 .ok_or(ConfigError::new("backlash_compensation", "0, 1 or 2"))?,
+            time_budget_us: self.time_budget_us,
         };
         t.validate()?;
         Ok(t)

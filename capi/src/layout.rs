@@ -31,7 +31,7 @@ const _: () = {
     assert!(offset_of!(FhgpcConfig, ref_filter_pole) == 128);
     assert!(offset_of!(FhgpcConfig, backlash) == 136);
     assert!(offset_of!(FhgpcConfig, u_init) == 144);
-    assert!(size_of::<FhgpcTuning>() == 96);
+    assert!(size_of::<FhgpcTuning>() == 104);
     assert!(offset_of!(FhgpcTuning, struct_size) == 0);
     assert!(offset_of!(FhgpcTuning, output_penalty) == 8);
     assert!(offset_of!(FhgpcTuning, qp_max_iter) == 16);
@@ -45,6 +45,9 @@ const _: () = {
     assert!(offset_of!(FhgpcTuning, dither_amplitude) == 72);
     assert!(offset_of!(FhgpcTuning, probe_amplitude) == 80);
     assert!(offset_of!(FhgpcTuning, oscillation_monitor) == 88);
+    assert!(offset_of!(FhgpcTuning, actuator_move_penalty) == 92);
+    assert!(offset_of!(FhgpcTuning, backlash_compensation) == 96);
+    assert!(offset_of!(FhgpcTuning, time_budget_us) == 100);
     assert!(size_of::<FhgpcStepInput>() == 40);
     assert!(offset_of!(FhgpcStepInput, struct_size) == 0);
     assert!(offset_of!(FhgpcStepInput, setpoint) == 8);

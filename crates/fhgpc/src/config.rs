@@ -415,6 +415,18 @@ pub struct Tuning {
     /// How a known backlash (`Config::backlash > 0`) is compensated; see
     /// [`BacklashCompensation`]. Default [`BacklashCompensation::Plan`].
     pub backlash_compensation: BacklashCompensation,
+    /// Time budget of one sample in microseconds, from the start of
+    /// `step_ex` on the monotonic clock (`std::time::Instant`,
+    /// `CLOCK_MONOTONIC` on Linux); 0 = off. At the budget the GPC's QP
+    /// stops (the clock is read every 4 iterations) and gives no verified
+    /// move: the fallback ladder (previous plan shifted or hold, flag
+    /// `FALLBACK`, status `Numerical`); the backlash MIQP stops (read before
+    /// every node and every 8 mode sequences) and returns the best
+    /// limit-respecting plan found, status `TimeLimit`, its incumbent (the
+    /// previous plan's modes shifted, one QP) always solved, or the exact
+    /// inverse (`FALLBACK`, `Numerical`) when that is infeasible. The
+    /// identification and the acceptance test are not interrupted. Default 0.
+    pub time_budget_us: u32,
 }
 
 /// How the controller compensates the actuator's backlash (dead band `w =
@@ -479,6 +491,7 @@ impl Default for Tuning {
             oscillation_monitor: true,
             actuator_move_penalty: false,
             backlash_compensation: BacklashCompensation::Plan,
+            time_budget_us: 0,
         }
     }
 }

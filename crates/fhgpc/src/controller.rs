@@ -3,6 +3,7 @@
 
 use fuzzy_inverse::{AdaptiveInverse, AdaptiveSettings, InverseSettings};
 use gpc_toeplitz::QpStatus;
+use std::time::{Duration, Instant};
 use ts_fuzzy::Partition;
 
 use crate::actuation::{Actuation, Move};
@@ -208,6 +209,13 @@ impl Controller {
     ///    clipping), the inverse's learning; MANUAL/TRACK: track the applied
     ///    input.
     pub fn step_ex(&mut self, input: &StepInput) -> Result<StepOutput, InputError> {
+        // the clock is read only with a budget (Tuning::time_budget_us)
+        if self.tuning.time_budget_us > 0 {
+            let budget = Duration::from_micros(u64::from(self.tuning.time_budget_us));
+            let deadline = Some(Instant::now() + budget);
+            self.regulator.set_deadline(deadline);
+            self.actuation.set_deadline(deadline);
+        }
         let applied = if is_nan_bits(input.u_applied) {
             None
         } else if !is_finite_bits(input.u_applied)
@@ -498,9 +506,7 @@ impl Controller {
         if act.lambda_factor != 1.0 {
             // A λ the GPC refuses (it cannot for a larger finite one) keeps
             // the old one; the rate bound still tightens.
-            let _ = self
-                .regulator
-                .set_lambda(self.monitor.lambda(self.cfg.lambda));
+            let _ = self.regulator.detune(self.monitor.lambda(1.0));
         }
         act.attention
     }

@@ -287,6 +287,7 @@ impl Controller {
             f64::from(u8::from(t.oscillation_monitor)),
             f64::from(u8::from(t.actuator_move_penalty)),
             f64::from(t.backlash_compensation.code()),
+            f64::from(t.time_budget_us),
         ]);
         self.identification.save(w);
         for m in [&self.models.active, &self.models.previous] {
@@ -405,6 +406,7 @@ impl Controller {
             actuator_move_penalty: r.count(1)? == 1,
             backlash_compensation: BacklashCompensation::from_code(r.count(2)? as u32)
                 .ok_or(LoadError::Corrupt("count out of range in saved state"))?,
+            time_budget_us: r.count(u64::from(u32::MAX))? as u32,
         };
         let mut c = Controller::with_tuning(cfg, tuning).map_err(bad)?;
         const CORRUPT: LoadError = LoadError::Corrupt("saved learned state is invalid");

@@ -6,6 +6,8 @@ use gpc_toeplitz::{
     QpSettings, Reference, ReferenceFilter,
 };
 
+use std::time::Instant;
+
 use crate::config::refused;
 use crate::model::Model;
 use crate::persist::Words;
@@ -64,6 +66,10 @@ pub(crate) struct Regulator {
     /// `λ` on `Δu²` when `Tuning::actuator_move_penalty` is set (the GPC's
     /// own weight then follows the slope, [`Regulator::weigh_actuator_move`]).
     lambda_u: Option<f64>,
+    /// The configured weight and the loop monitor's factor on it: the GPC
+    /// uses `detune · λ` (or `detune · λ_u / f̂'²`).
+    lambda: f64,
+    detune: f64,
 }
 
 /// Relative change of `λ_v` below which the GPC keeps its weight: each new
@@ -113,6 +119,8 @@ impl Regulator {
             dv_past: vec![0.0; dims.n_dv_past()],
             y_past: vec![0.0; dims.n_y_past()],
             lambda_u: tuning.actuator_move_penalty.then_some(lambda),
+            lambda,
+            detune: 1.0,
         })
     }
 
@@ -152,6 +160,7 @@ impl Regulator {
             return;
         };
         let current = self.gpc.settings().lambda;
+        let lambda_u = self.detune * lambda_u;
         if let Some(lambda_v) = actuator_move_weight(lambda_u, slope, mean_slope, current) {
             // Finite and >= 0 by construction; a refusal keeps the weight in use.
             let _ = self.gpc.set_lambda(lambda_v);
@@ -186,9 +195,21 @@ impl Regulator {
             .constrained_move(&past, Reference::Constant(w_gpc), limits)
     }
 
-    /// A new move penalty λ (the loop monitor's detuning).
-    pub(crate) fn set_lambda(&mut self, lambda: f64) -> Result<(), GpcError> {
-        self.gpc.set_lambda(lambda).map(|_| ())
+    /// The loop monitor's detuning: the move penalty becomes `factor`
+    /// times the configured one. With the penalty on the actuator the next
+    /// [`Regulator::weigh_actuator_move`] applies it (a factor beyond its
+    /// 2 % tolerance always moves the weight).
+    pub(crate) fn detune(&mut self, factor: f64) -> Result<(), GpcError> {
+        self.detune = factor;
+        if self.lambda_u.is_some() {
+            return Ok(());
+        }
+        self.gpc.set_lambda(factor * self.lambda).map(|_| ())
+    }
+
+    /// This sample's deadline for the GPC's QP.
+    pub(crate) fn set_deadline(&mut self, deadline: Option<Instant>) {
+        self.gpc.set_deadline(deadline);
     }
 
     pub(crate) fn gpc(&self) -> &Gpc {

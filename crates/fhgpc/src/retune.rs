@@ -103,6 +103,9 @@ impl Controller {
         std::mem::swap(&mut next.identification, &mut self.identification);
         std::mem::swap(&mut next.models, &mut self.models);
         std::mem::swap(&mut next.inverse, &mut self.inverse);
+        // The loop monitor's detuning applies to the new move penalty.
+        std::mem::swap(&mut next.monitor, &mut self.monitor);
+        let _ = next.regulator.detune(next.monitor.lambda(1.0));
         next.last = self.last;
         next.y_pred_next = self.y_pred_next;
         next.diag = self.diag;
