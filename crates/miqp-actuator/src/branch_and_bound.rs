@@ -28,6 +28,12 @@
 //! its binaries fixed) and from rounding the root relaxation; a rounding that
 //! breaks a row on binaries alone is dropped without a QP.
 //!
+//! Until an incumbent exists the cutoff is the objective's maximum over the
+//! bounds' box (when every variable is bounded): a relaxation whose dual
+//! bound passes it is infeasible, which the dual method proves even where
+//! it would cycle. A relaxation left at the QP's iteration limit is split
+//! on its first free binary rather than abandoned.
+//!
 //! All node storage is preallocated for `max_nodes + 1` open nodes (every
 //! processed node opens at most one more than it closes), so a solve
 //! allocates nothing.
@@ -244,6 +250,8 @@ pub struct MiqpSolver {
     x_best: Vec<f64>,
     obj_best: f64,
     have_best: bool,
+    // the objective's maximum over the bounds' box (∞ if one is open)
+    box_max: f64,
     n: usize,
     explored: usize,
     status: Option<MiqpStatus>,
@@ -284,6 +292,7 @@ impl MiqpSolver {
             x_best: vec![0.0; n_max],
             obj_best: f64::INFINITY,
             have_best: false,
+            box_max: f64::INFINITY,
             n: 0,
             explored: 0,
             status: None,
@@ -356,6 +365,7 @@ impl MiqpSolver {
             self.lb0[i] = self.lb0[i].max(0.0);
             self.ub0[i] = self.ub0[i].min(1.0);
         }
+        self.box_max = self.box_maximum(p);
         self.explored = 0;
         self.have_best = false;
         self.obj_best = f64::INFINITY;
@@ -378,7 +388,16 @@ impl MiqpSolver {
                 self.status = Some(s);
                 return Ok(s);
             }
-            Relaxation::Unresolved => incomplete = true,
+            Relaxation::Unresolved => {
+                let root = Node {
+                    bound: f64::NEG_INFINITY,
+                    ..Node::default()
+                };
+                incomplete |= self.split_unresolved(binaries, &root);
+                if let Some(x) = incumbent {
+                    self.try_rounded(p, binaries, x)?;
+                }
+            }
             Relaxation::Solved(obj) => {
                 let (frac, value) = self.rounding_of_solution(binaries);
                 let root = Node::default();
@@ -428,7 +447,7 @@ impl MiqpSolver {
             let obj = match r {
                 Relaxation::Pruned => continue,
                 Relaxation::Unresolved => {
-                    incomplete = true;
+                    incomplete |= self.split_unresolved(binaries, &node);
                     continue;
                 }
                 Relaxation::Solved(obj) => obj,
@@ -490,15 +509,69 @@ impl MiqpSolver {
         let (first, second) = if up_first { (bit, 0) } else { (0, bit) };
         let fixed = node.fixed | bit;
         // pushed second is explored first (ties go to the latest)
-        let a = self.open_child(fixed, node.value | second, node.depth + 1, obj);
-        let b = self.open_child(fixed, node.value | first, node.depth + 1, obj);
+        let a = self.open_child(fixed, node.value | second, node.depth + 1, obj, true);
+        let b = self.open_child(fixed, node.value | first, node.depth + 1, obj, true);
         Ok(!(a && b))
     }
 
-    /// A node needs solving only while it may beat the incumbent by the gap.
+    /// A node whose relaxation hit the QP's iteration limit (the dual method
+    /// can cycle on a nearly degenerate infeasible relaxation, its
+    /// multipliers growing without bound) proves nothing, but its two
+    /// children on the first free binary cover every integer point it has
+    /// and are smaller problems the QP may well resolve: they are opened,
+    /// cold and with the node's inherited bound, instead of abandoning the
+    /// subtree (which left a provably infeasible MIQP at `LimitNoSolution`).
+    /// Returns `true` when nothing is left to split (every binary fixed) or
+    /// the storage is full, i.e. the node stays unfinished.
+    fn split_unresolved(&mut self, binaries: &[usize], node: &Node) -> bool {
+        let Some(t) = (0..binaries.len()).find(|&t| node.fixed >> t & 1 == 0) else {
+            return true;
+        };
+        let bit = 1u64 << t;
+        let fixed = node.fixed | bit;
+        let (depth, bound) = (node.depth + 1, node.bound);
+        let a = self.open_child(fixed, node.value, depth, bound, false);
+        let b = self.open_child(fixed, node.value | bit, depth, bound, false);
+        !(a && b)
+    }
+
+    /// A node needs solving only while it may beat the incumbent by the
+    /// gap; before there is one, while its bound stays at most the
+    /// objective's maximum over the box (see [`MiqpSolver::box_maximum`]).
     fn node_cutoff(&self) -> f64 {
         if self.have_best {
             self.cutoff()
+        } else {
+            self.box_max
+        }
+    }
+
+    /// An upper bound on `½xᵀHx + fᵀx` over the box `lb0 <= x <= ub0`
+    /// (binaries in [0, 1]): with `c_i = max(|lb_i|, |ub_i|)`,
+    /// `½ Σ|H_ij| c_i c_j + Σ|f_i| c_i`, plus a margin for rounding; `∞`
+    /// when a variable is unbounded. Every feasible point lies in the box,
+    /// so a relaxation whose dual bound (weak duality) exceeds this is
+    /// infeasible. It is the cutoff until an incumbent exists: the dual
+    /// method's bound grows without limit on an infeasible relaxation, so
+    /// the cutoff proves the infeasibility even when the QP cycles on a
+    /// nearly degenerate one and would otherwise stop at its iteration
+    /// limit, proving nothing (issue 17: two backlash MIQPs left at
+    /// `LimitNoSolution` although every fixing is infeasible).
+    fn box_maximum(&self, p: &QpProblem<'_>) -> f64 {
+        let n = self.n;
+        let c = |i: usize| self.lb0[i].abs().max(self.ub0[i].abs());
+        let mut s = 0.0;
+        for j in 0..n {
+            let cj = c(j);
+            s += p.f[j].abs() * cj;
+            for i in 0..n {
+                s += 0.5 * p.h[i + j * n].abs() * c(i) * cj;
+            }
+        }
+        // s is +∞ (or NaN from 0·∞, which is then treated as open) when a
+        // bound is infinite
+        if s.is_finite() {
+            s + 1e-9 * (1.0 + s)
         } else {
             f64::INFINITY
         }
@@ -645,7 +718,7 @@ impl MiqpSolver {
         let cut = if self.have_best {
             self.obj_best
         } else {
-            f64::INFINITY
+            self.box_max
         };
         if let Relaxation::Solved(obj) = self.relax(p, WarmStart::Previous, cut) {
             self.accept_current(binaries, obj);
@@ -669,10 +742,11 @@ impl MiqpSolver {
         }
     }
 
-    /// Opens a node warm-started from the current QP's active set; `false`
-    /// if the storage is full (cannot happen within the node limit, since
-    /// each processed node opens at most one more than it closes).
-    fn open_child(&mut self, fixed: u64, value: u64, depth: u32, bound: f64) -> bool {
+    /// Opens a node, warm-started from the current QP's active set when
+    /// `warm` (else cold); `false` if the storage is full (cannot happen
+    /// within the node limit, since each processed node opens at most one
+    /// more than it closes).
+    fn open_child(&mut self, fixed: u64, value: u64, depth: u32, bound: f64, warm: bool) -> bool {
         let slot = match self.free.pop() {
             Some(slot) => slot,
             None if self.fresh < self.nodes.len() => {
@@ -681,12 +755,13 @@ impl MiqpSolver {
             }
             None => return false,
         };
-        let act = self.qp.active_set();
+        let act = if warm { self.qp.active_set() } else { &[] };
         let base = slot * (self.n_max + 1);
         let len = act.len().min(self.n_max + 1);
         self.ws[base..base + len].copy_from_slice(&act[..len]);
         let fl = self.fac_len;
-        let factored = fl > 0
+        let factored = warm
+            && fl > 0
             && self
                 .qp
                 .save_factor(&mut self.fac[slot * fl..(slot + 1) * fl]);

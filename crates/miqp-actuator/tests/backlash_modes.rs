@@ -685,3 +685,15 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn infeasible_instance_found_by_a_fresh_seed_is_proven_infeasible() {
+    // issue 17, (seed, hc) = (414501170912406235, 2): the dense QP hits its
+    // iteration limit on the root relaxation (it cycles, multipliers near
+    // 1e12), and the branch-and-bound stopped there with LimitNoSolution
+    // although every fixing is infeasible (two more such cases, hc = 2 and 3,
+    // are in the regressions file)
+    let (seed, hc) = (414501170912406235, 2);
+    let d = instance(seed, hc, false, Some(1e-2));
+    agree(&d, &random_sequence(seed, hc));
+}
