@@ -52,7 +52,7 @@ fn build(c: &[f64], d: &[f64]) -> (ExactInverse, SingletonModel) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(512))]
+    #![proptest_config(ProptestConfig::with_cases(proptest_cases::cases(512)))]
 
     #[test]
     fn forward_of_inverse_is_identity_in_range((c, d) in strict_model(), t in 0.0..=1.0f64) {

@@ -233,7 +233,7 @@ fn conflicting(l: &Limits, v_prev: f64) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 500, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: proptest_cases::cases(500), ..ProptestConfig::default() })]
 
     #[test]
     fn hard_limits_hold_and_match_clarabel(case in case(), l in limits()) {
@@ -351,7 +351,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: proptest_cases::cases(48), ..ProptestConfig::default() })]
 
     /// One controller through a sequence of samples whose model and limits
     /// change now and then (so the QP's rows are kept, grown and rebuilt,

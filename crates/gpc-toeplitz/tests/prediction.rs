@@ -24,7 +24,7 @@ fn horizons() -> impl Strategy<Value = (usize, usize, bool, usize)> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: proptest_cases::cases(96), ..ProptestConfig::default() })]
 
     #[test]
     fn toeplitz_equals_diophantine_and_simulation(

@@ -159,7 +159,7 @@ fn noisy_case(seed: u64, na: usize, nb: usize) -> (Partition, Structure, Vec<f64
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 6, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: proptest_cases::cases(6), ..ProptestConfig::default() })]
 
     #[test]
     fn converged_projection_is_rank_one_and_matches_constrained_least_squares(

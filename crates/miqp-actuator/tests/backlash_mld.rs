@@ -49,7 +49,7 @@ fn simulate(u_c: &[f64], u_a_prev: f64) -> Vec<f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: proptest_cases::cases(200), failure_persistence: None, ..ProptestConfig::default() })]
     #[test]
     fn mld_reproduces_simulator(
         u_a_prev in 0.0f64..1.0,

@@ -224,7 +224,7 @@ fn random_sequence(seed: u64, hc: usize) -> Vec<Mode> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(100))]
+    #![proptest_config(ProptestConfig::with_cases(proptest_cases::cases(100)))]
 
     #[test]
     fn hc2_agrees_with_branch_and_bound_and_enumeration(seed in any::<u64>(), lr in -4.0f64..-1.0) {
@@ -649,7 +649,7 @@ fn solves_do_not_allocate() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig::with_cases(proptest_cases::cases(200)))]
 
     /// Any finite data, however extreme (overflowing products, states far
     /// outside the limits, ±∞ rate limits): an `Ok` status, never a panic,

@@ -180,7 +180,7 @@ fn check(seed: u64, nb: usize, nc: usize, m: usize, infeasible: bool) -> Result<
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 60, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: proptest_cases::cases(60), failure_persistence: None, ..ProptestConfig::default() })]
     #[test]
     fn branch_and_bound_equals_enumeration(
         seed in any::<u64>(), nb in 1usize..=12, nc in 0usize..=4, m in 0usize..=10,

@@ -362,7 +362,7 @@ fn check(seed: u64, n: usize, m: usize, kind: u32) -> Result<(), TestCaseError> 
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: proptest_cases::cases(300), ..ProptestConfig::default() })]
     #[test]
     fn dual_active_set_agrees_with_clarabel_and_kkt(
         seed in any::<u64>(), n in 1usize..=20, m in 0usize..=80, kind in 0u32..5
@@ -372,7 +372,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: proptest_cases::cases(40), ..ProptestConfig::default() })]
     /// A solver too large for the Gram cache (m_max + 2 n_max > 512) forms
     /// every product from the rows: same statuses and points.
     #[test]

@@ -93,7 +93,7 @@ fn dense_eval(m: &GridModel, x: &[f64]) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    #![proptest_config(ProptestConfig::with_cases(proptest_cases::cases(300)))]
 
     #[test]
     fn sparse_eval_matches_dense_eval((m, x, _) in model_and_point()) {

@@ -73,7 +73,7 @@ fn point_for(p: &Partition, s: f64, k: usize, kind: u8) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(400))]
+    #![proptest_config(ProptestConfig::with_cases(proptest_cases::cases(400)))]
 
     #[test]
     fn memberships_are_a_partition_of_unity(
