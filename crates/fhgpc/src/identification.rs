@@ -178,3 +178,20 @@ impl Identification {
         .map_err(|_| LoadError::Corrupt("saved learned state is invalid"))
     }
 }
+
+impl crate::Controller {
+    /// The largest diagonal element of the identifier's covariance `P` (the
+    /// chosen dead time's, when it is estimated). The covariance bound keeps
+    /// it at most `max(Tuning::covariance_max, Config::p0)`: a reliability
+    /// figure (no wind-up under constant data); allocates, not a per-sample
+    /// call.
+    pub fn covariance_peak(&self) -> f64 {
+        let rls = self.identification.current().rls();
+        let n = rls.len();
+        let mut p = vec![0.0; n * n];
+        match rls.covariance_into(&mut p) {
+            Ok(()) => (0..n).map(|i| p[i * n + i]).fold(0.0, f64::max),
+            Err(_) => f64::NAN,
+        }
+    }
+}
