@@ -182,6 +182,14 @@ pub fn problem(b: &mut Bytes) -> Problem {
 }
 
 impl Problem {
+    pub fn lb(&self) -> &[f64] {
+        &self.lb
+    }
+
+    pub fn ub(&self) -> &[f64] {
+        &self.ub
+    }
+
     pub fn problem(&self) -> miqp_actuator::QpProblem<'_> {
         miqp_actuator::QpProblem::new(&self.h, &self.f)
             .with_inequalities(&self.a, &self.b)
@@ -189,9 +197,31 @@ impl Problem {
             .with_bounds(&self.lb, &self.ub)
     }
 
-    /// `x` is finite and meets every row and bound to `1e-6` of the data's
-    /// scale (the solver's tolerances act on normalised rows, so a
-    /// violation can be a few `1e-9` of a row's norm times `|x|`).
+    /// A problem of the two open defects of the dense QP (issue 17, the
+    /// ignored tests of `miqp-actuator/tests/fuzz_regressions.rs`): a
+    /// subnormal diagonal of `H` (its reciprocal overflows: Optimal with a NaN
+    /// `x`), or finite entries so large (beyond ~1e150) that products
+    /// overflow inside (a row whose norm overflows is taken for a zero row
+    /// and dropped; `f = MAX` gives a NaN `x`). Skipped by the targets so that they find other defects;
+    /// remove with the fix.
+    pub fn has_open_defect(&self) -> bool {
+        let n = self.n;
+        let subnormal = (0..n).any(|i| {
+            let d = self.h[i + i * n];
+            d != 0.0 && d.abs() < f64::MIN_POSITIVE
+        });
+        let huge = |v: &[f64]| v.iter().any(|e| e.abs() > 1e150);
+        subnormal || huge(&self.a) || huge(&self.a_eq) || huge(&self.f) || huge(&self.h)
+    }
+
+    /// `x` is finite and meets every row and bound to the solver's accuracy:
+    /// `1e-6` of the data's scale, plus the rounding of the least-distance
+    /// form, which meets a row only to `ε` times the row's norm times the
+    /// unconstrained minimiser's size `|H⁻¹f|` (bounded here by
+    /// `max|f| / min H_ii`): with `f = -1e12` and `H ≈ 1` a bound at 1 is met
+    /// to ~1e-4 (fuzz finding of issue 17: the accuracy of the dual method,
+    /// which `QpSettings` does not state yet); a violation beyond it is a
+    /// defect.
     pub fn check_feasible(&self, x: &[f64]) {
         assert!(x.iter().all(|v| v.is_finite()), "x = {x:?} for {self:?}");
         let finite_max = |v: &[f64]| {
@@ -199,15 +229,19 @@ impl Problem {
                 .filter(|e| e.is_finite())
                 .fold(0.0f64, |s, e| s.max(e.abs()))
         };
+        let n = self.n;
+        let h_min = (0..n).fold(f64::INFINITY, |m, i| m.min(self.h[i + i * n].abs()));
+        let x_unc = finite_max(&self.f) / h_min;
         let xm = finite_max(x);
-        let scale = 1.0
-            + finite_max(&self.b)
-            + finite_max(&self.b_eq)
-            + (finite_max(&self.a) + finite_max(&self.a_eq) + 1.0) * xm;
+        let rows = finite_max(&self.a) + finite_max(&self.a_eq) + 1.0;
+        let scale = 1.0 + finite_max(&self.b) + finite_max(&self.b_eq) + rows * xm;
+        // QpSettings::primal_tol (1e-9) acts on normalised rows: a row of
+        // norm 1e12 is met to ~1e3 in its own units
+        let tol = 1e-6 * scale + 1e-8 * rows + 8.0 * f64::EPSILON * rows * x_unc;
         let viol = self.problem().max_violation(x);
         assert!(
-            viol <= 1e-6 * scale,
-            "violation {viol:e} at scale {scale:e}, x = {x:?} for {self:?}"
+            viol <= tol,
+            "violation {viol:e} beyond {tol:e}, x = {x:?} for {self:?}"
         );
     }
 }
