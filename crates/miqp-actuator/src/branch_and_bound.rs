@@ -560,6 +560,11 @@ impl MiqpSolver {
     fn box_maximum(&self, p: &QpProblem<'_>) -> f64 {
         let n = self.n;
         let c = |i: usize| self.lb0[i].abs().max(self.ub0[i].abs());
+        // decided before any product: 0·∞ would raise FE_INVALID, and the
+        // per-sample path must not raise under trapping hosts (test_fenv)
+        if (0..n).any(|i| !c(i).is_finite()) {
+            return f64::INFINITY;
+        }
         let mut s = 0.0;
         for j in 0..n {
             let cj = c(j);
@@ -568,8 +573,6 @@ impl MiqpSolver {
                 s += 0.5 * p.h[i + j * n].abs() * c(i) * cj;
             }
         }
-        // s is +∞ (or NaN from 0·∞, which is then treated as open) when a
-        // bound is infinite
         if s.is_finite() {
             s + 1e-9 * (1.0 + s)
         } else {
