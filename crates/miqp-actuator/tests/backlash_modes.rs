@@ -224,7 +224,7 @@ fn random_sequence(seed: u64, hc: usize) -> Vec<Mode> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(100))]
+    #![proptest_config(ProptestConfig::with_cases(proptest_cases::cases(100)))]
 
     #[test]
     fn hc2_agrees_with_branch_and_bound_and_enumeration(seed in any::<u64>(), lr in -4.0f64..-1.0) {
@@ -649,7 +649,7 @@ fn solves_do_not_allocate() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig::with_cases(proptest_cases::cases(200)))]
 
     /// Any finite data, however extreme (overflowing products, states far
     /// outside the limits, ±∞ rate limits): an `Ok` status, never a panic,
@@ -684,4 +684,16 @@ proptest! {
             prop_assert!(s.objective().unwrap().is_finite());
         }
     }
+}
+
+#[test]
+fn infeasible_instance_found_by_a_fresh_seed_is_proven_infeasible() {
+    // issue 17, (seed, hc) = (414501170912406235, 2): the dense QP hits its
+    // iteration limit on the root relaxation (it cycles, multipliers near
+    // 1e12), and the branch-and-bound stopped there with LimitNoSolution
+    // although every fixing is infeasible (two more such cases, hc = 2 and 3,
+    // are in the regressions file)
+    let (seed, hc) = (414501170912406235, 2);
+    let d = instance(seed, hc, false, Some(1e-2));
+    agree(&d, &random_sequence(seed, hc));
 }
