@@ -257,11 +257,15 @@ fn the_identification_size_is_capped() {
     }
 }
 
-/// A backlash MIQP that finds no plan (a node limit of 1 on plans of 4
-/// moves at a command rate of 1/8 of the dead band) after a verified GPC
-/// move: the output is the exact inverse of that move, labelled level 0
-/// with FALLBACK and BACKLASH_UNPLANNED, status NUMERICAL (it was level 1,
-/// which the contract defines as the shifted previous plan).
+/// A backlash MIQP held to a node limit of 1 on plans of 4 moves at a
+/// command rate of 1/8 of the dead band. Before the branch-and-bound tried
+/// the caller's incumbent on an unresolved root, 4 of these 600 plans
+/// failed, and their output (the exact inverse of the verified GPC move)
+/// was labelled level 1, which the contract defines as the shifted
+/// previous plan. Now every plan is found (the shifted incumbent is always
+/// solved); a failed plan's label, level 0 with FALLBACK and
+/// BACKLASH_UNPLANNED, is checked by the fallback ladder's unit tests.
+/// Whatever happens, no output of this loop is a shifted plan (level 1).
 #[test]
 fn a_failed_backlash_plan_is_labelled_what_it_is() {
     let cfg = Config {
@@ -294,5 +298,5 @@ fn a_failed_backlash_plan_is_labelled_what_it_is() {
         y = 0.9 * y + 0.1 * line[2];
         line = [o.u, line[0], line[1]];
     }
-    assert!(unplanned > 0, "the node limit makes some plans fail");
+    assert_eq!(unplanned, 0, "the incumbent gives a plan at any node limit");
 }
