@@ -86,15 +86,16 @@ fn saving_into_the_callers_buffer_allocates_nothing() {
     }
 }
 
-/// `tests/data/state-v4.bin` was written by format version 4 (the fourth
+/// `tests/data/state-v5.bin` was written by format version 5 (the fourth
 /// configuration of [`configs`] after 300 samples of [`run`]); it loads, and
 /// saving it again gives the same bytes: the format is unchanged. A future
 /// format must keep loading it, or this test must assert the documented
-/// `LoadError::UnsupportedVersion(4)` (INVALID_INPUT through the C ABI).
+/// `LoadError::UnsupportedVersion(5)` (INVALID_INPUT through the C ABI), as
+/// the next test does for version 4.
 #[test]
-fn a_state_written_by_format_version_4_loads() {
-    let bytes = include_bytes!("data/state-v4.bin");
-    let c = Controller::load(bytes).expect("a version-4 state loads");
+fn a_state_written_by_format_version_5_loads() {
+    let bytes = include_bytes!("data/state-v5.bin");
+    let c = Controller::load(bytes).expect("a version-5 state loads");
     assert_eq!(*c.config(), configs()[3]);
     assert_eq!(c.diagnostics().steps, 300);
     let mut again = vec![0u8; c.save_len()];
@@ -105,9 +106,22 @@ fn a_state_written_by_format_version_4_loads() {
     assert!((0.0..=1.0).contains(&out.u));
 
     let mut other = bytes.to_vec();
-    other[8] = 5; // another format version (the CRC is checked after it)
+    other[8] = 6; // another format version (the CRC is checked after it)
     assert_eq!(
         Controller::load(&other).unwrap_err(),
-        LoadError::UnsupportedVersion(5)
+        LoadError::UnsupportedVersion(6)
+    );
+}
+
+/// `tests/data/state-v4.bin` was written by format version 4, before the
+/// tuning gained the loop monitor, the actuator move penalty, the backlash
+/// compensation switch and the time budget (format 5): it is refused with
+/// the documented `LoadError::UnsupportedVersion(4)`, nothing half-loaded.
+#[test]
+fn a_state_written_by_format_version_4_is_refused_with_its_version() {
+    let bytes = include_bytes!("data/state-v4.bin");
+    assert_eq!(
+        Controller::load(bytes).unwrap_err(),
+        LoadError::UnsupportedVersion(4)
     );
 }
