@@ -431,7 +431,7 @@ typedef struct FhgpcTuning {
   uint32_t backlash_compensation;
   /**
    * Time budget of one sample in microseconds, measured from the start
-   * of `fhgpc_step`/`fhgpc_step_ex` on CLOCK_MONOTONIC (Rust's
+   * of `fhgpc_controller_step`/`_step_ex` on CLOCK_MONOTONIC (Rust's
    * `std::time::Instant`); 0 = off. At the budget the GPC's QP stops
    * (clock read every 4 iterations) without a verified move: the fallback
    * ladder, flag `FHGPC_FLAG_FALLBACK`, status `NUMERICAL`; the backlash
@@ -1576,8 +1576,9 @@ FhgpcStatus fhgpc_miqp_solve(struct FhgpcMiqp *miqp,
  * new configuration and `*tuning` the whole new tuning (NULL = keep the
  * current tuning); only `du_max`, `dv_max`, `y_min`, `y_max`, `lambda`,
  * `hp`, `hc`, `ref_filter_pole`, `u_init` and `output_penalty`,
- * `qp_max_iter`, `mip_max_nodes`, `dither_amplitude` may differ from the
- * running values. Either everything is applied or nothing.
+ * `qp_max_iter`, `mip_max_nodes`, `dither_amplitude`,
+ * `oscillation_monitor`, `actuator_move_penalty`, `backlash_compensation`,
+ * `time_budget_us` may differ from the running values. Either everything is applied or nothing.
  *
  * Returns `FHGPC_STATUS_OK`; `INVALID_CONFIG` (a field out of range, a
  * field that fixes the learned model changed — `n_sets`, `u_min`, `u_max`,

@@ -147,7 +147,7 @@ pub struct FhgpcTuning {
     /// fallback. 0, 1 or 2. Default 2.
     pub backlash_compensation: u32,
     /// Time budget of one sample in microseconds, measured from the start
-    /// of `fhgpc_step`/`fhgpc_step_ex` on CLOCK_MONOTONIC (Rust's
+    /// of `fhgpc_controller_step`/`_step_ex` on CLOCK_MONOTONIC (Rust's
     /// `std::time::Instant`); 0 = off. At the budget the GPC's QP stops
     /// (clock read every 4 iterations) without a verified move: the fallback
     /// ladder, flag `FHGPC_FLAG_FALLBACK`, status `NUMERICAL`; the backlash

@@ -11,8 +11,9 @@ use crate::status::{try_status, FhgpcStatus, FHGPC_STATUS_OK};
 /// new configuration and `*tuning` the whole new tuning (NULL = keep the
 /// current tuning); only `du_max`, `dv_max`, `y_min`, `y_max`, `lambda`,
 /// `hp`, `hc`, `ref_filter_pole`, `u_init` and `output_penalty`,
-/// `qp_max_iter`, `mip_max_nodes`, `dither_amplitude` may differ from the
-/// running values. Either everything is applied or nothing.
+/// `qp_max_iter`, `mip_max_nodes`, `dither_amplitude`,
+/// `oscillation_monitor`, `actuator_move_penalty`, `backlash_compensation`,
+/// `time_budget_us` may differ from the running values. Either everything is applied or nothing.
 ///
 /// Returns `FHGPC_STATUS_OK`; `INVALID_CONFIG` (a field out of range, a
 /// field that fixes the learned model changed — `n_sets`, `u_min`, `u_max`,

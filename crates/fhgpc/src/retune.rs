@@ -46,7 +46,8 @@ impl Controller {
     /// controller: `du_max`, `dv_max`, `y_min`/`y_max`, `lambda`, `hp`,
     /// `hc`, `ref_filter_pole`, `u_init` (for a later [`Controller::reset`])
     /// and `output_penalty`, `qp_max_iter`, `mip_max_nodes`,
-    /// `dither_amplitude`. The identified model, the inverse, the
+    /// `dither_amplitude`, `oscillation_monitor`, `actuator_move_penalty`,
+    /// `backlash_compensation`, `time_budget_us`. The identified model, the inverse, the
     /// identifier, the supervisor's statistics and the signal histories are
     /// kept, so the next move continues from the last one (bumpless: the
     /// command moves by at most the new `du_max`, `Δv` by at most the new
@@ -103,9 +104,12 @@ impl Controller {
         std::mem::swap(&mut next.identification, &mut self.identification);
         std::mem::swap(&mut next.models, &mut self.models);
         std::mem::swap(&mut next.inverse, &mut self.inverse);
-        // The loop monitor's detuning applies to the new move penalty.
-        std::mem::swap(&mut next.monitor, &mut self.monitor);
-        let _ = next.regulator.detune(next.monitor.lambda(1.0));
+        // The loop monitor's detuning applies to the new move penalty; a
+        // monitor switched on or off by the retune starts afresh.
+        if next.tuning.oscillation_monitor == self.tuning.oscillation_monitor {
+            std::mem::swap(&mut next.monitor, &mut self.monitor);
+            let _ = next.regulator.detune(next.monitor.lambda(1.0));
+        }
         next.last = self.last;
         next.y_pred_next = self.y_pred_next;
         next.diag = self.diag;
