@@ -1652,7 +1652,7 @@ FhgpcStatus fhgpc_step_output_default(struct FhgpcStepOutput *output);
  * alignment, every double on an 8-byte offset, so each maps onto an IEC
  * 61131-3 STRUCT with the same member order and 8-byte alignment. The gaps
  * after a lone uint32_t (struct_size, n_sets, accept_window) are padding.
- * Checked here by every C11/C++11 compiler that includes this header, and
+ * Checked here by every C or C++ compiler that includes this header, and
  * in capi/src/layout.rs by the Rust compiler.
  */
 #ifndef FHGPC_LAYOUT_CHECKED
@@ -1662,7 +1662,10 @@ FhgpcStatus fhgpc_step_output_default(struct FhgpcStepOutput *output);
 #elif defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L
 #define FHGPC_LAYOUT(c) _Static_assert(c, #c)
 #else
-#define FHGPC_LAYOUT(c)
+/* C89/C99: a negative array size fails the build, as the assertion would. */
+#define FHGPC_LAYOUT_NAME2(line) fhgpc_layout_check_##line
+#define FHGPC_LAYOUT_NAME(line) FHGPC_LAYOUT_NAME2(line)
+#define FHGPC_LAYOUT(c) typedef char FHGPC_LAYOUT_NAME(__LINE__)[(c) ? 1 : -1]
 #endif
 FHGPC_LAYOUT(sizeof(FhgpcConfig) == 152);
 FHGPC_LAYOUT(offsetof(FhgpcConfig, struct_size) == 0);

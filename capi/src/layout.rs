@@ -104,7 +104,13 @@ mod tests {
         };
         // The include guard and the layout check's own macros are the
         // header's machinery, not part of the contract.
-        let machinery = ["FHGPC_H", "FHGPC_LAYOUT", "FHGPC_LAYOUT_CHECKED"];
+        let machinery = [
+            "FHGPC_H",
+            "FHGPC_LAYOUT",
+            "FHGPC_LAYOUT_CHECKED",
+            "FHGPC_LAYOUT_NAME",
+            "FHGPC_LAYOUT_NAME2",
+        ];
         let mut missing: Vec<&str> = words("FHGPC_")
             .filter(|c| !machinery.contains(c) && !contract.contains(c))
             .collect();
