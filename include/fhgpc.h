@@ -1663,7 +1663,7 @@ FhgpcStatus fhgpc_step_output_default(struct FhgpcStepOutput *output);
 #define FHGPC_LAYOUT(c) _Static_assert(c, #c)
 #else
 /* C89/C99: a negative array size fails the build, as the assertion would. */
-#define FHGPC_LAYOUT_NAME2(line) fhgpc_layout_check_##line
+#define FHGPC_LAYOUT_NAME2(line) FHGPC_LAYOUT_CHECK_##line
 #define FHGPC_LAYOUT_NAME(line) FHGPC_LAYOUT_NAME2(line)
 #define FHGPC_LAYOUT(c) typedef char FHGPC_LAYOUT_NAME(__LINE__)[(c) ? 1 : -1]
 #endif

@@ -110,6 +110,7 @@ mod tests {
             "FHGPC_LAYOUT_CHECKED",
             "FHGPC_LAYOUT_NAME",
             "FHGPC_LAYOUT_NAME2",
+            "FHGPC_LAYOUT_CHECK_",
         ];
         let mut missing: Vec<&str> = words("FHGPC_")
             .filter(|c| !machinery.contains(c) && !contract.contains(c))
