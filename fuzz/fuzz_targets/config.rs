@@ -2,7 +2,7 @@
 //! typed error or a controller whose outputs stay within the limits.
 #![no_main]
 
-use fhgpc::{Config, Controller, Tuning};
+use fhgpc::{BacklashCompensation, Config, Controller, Tuning};
 use fhgpc_fuzz::{run_clean, Bytes};
 use libfuzzer_sys::fuzz_target;
 
@@ -54,6 +54,12 @@ fuzz_target!(|data: &[u8]| {
             accept_window: int(&mut b, 100),
             dither_amplitude: b.f64(),
             probe_amplitude: b.f64(),
+            oscillation_monitor: b.u8() & 1 == 1,
+            actuator_move_penalty: b.u8() & 1 == 1,
+            backlash_compensation: BacklashCompensation::from_code(u32::from(b.u8() % 3))
+                .unwrap_or(BacklashCompensation::Plan),
+            // small budgets reach the deadline paths of the QP and the MIQP
+            time_budget_us: u32::from(b.u8()),
         }
     };
     if let Ok(mut c) = Controller::with_tuning(cfg, tuning) {
