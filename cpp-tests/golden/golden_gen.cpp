@@ -11,10 +11,9 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <limits>
 
-#include "../src/chapter5_plants.hpp"
+#include "../src/chapter5_config.hpp"
 #include "fhgpc.h"
 
 namespace {
@@ -41,22 +40,7 @@ int main() {
   const chapter5::Scenario s = chapter5::scenario("system_c");
   const std::size_t n = 2400;
   FhgpcConfig cfg;
-  cfg.struct_size = sizeof cfg;
-  fhgpc_config_default(&cfg);
-  cfg.sample_time = s.sample_time;
-  cfg.n_sets = s.n_sets;
-  cfg.u_min = s.u_min;
-  cfg.u_max = s.u_max;
-  cfg.u_init = s.u_init;
-  cfg.dv_max = s.dv_max;
-  cfg.na = s.na;
-  cfg.nb = s.nb;
-  cfg.nd = s.delay;
-  cfg.hp = s.hp;
-  cfg.hc = s.hc;
-  cfg.lambda = s.lambda;
-  cfg.xi = s.xi;
-  cfg.backlash = s.backlash;
+  if (chapter5::scenario_config(s, &cfg) != FHGPC_STATUS_OK) return 1;
   FhgpcController *c = nullptr;
   if (fhgpc_controller_new(&cfg, &c) != FHGPC_STATUS_OK) return 1;
 

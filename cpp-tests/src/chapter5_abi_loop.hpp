@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "chapter5_config.hpp"
 #include "chapter5_oracle.hpp"
 #include "check.hpp"
 #include "fhgpc.h"
@@ -73,23 +74,7 @@ inline void closed_loop(const char *name, double ratio_target) {
   const Scenario s = scenario(name);
 
   FhgpcConfig cfg;
-  std::memset(&cfg, 0, sizeof cfg);
-  cfg.struct_size = sizeof(FhgpcConfig);
-  CHECK(fhgpc_config_default(&cfg) == FHGPC_STATUS_OK);
-  cfg.sample_time = s.sample_time;
-  cfg.n_sets = s.n_sets;
-  cfg.u_min = s.u_min;
-  cfg.u_max = s.u_max;
-  cfg.u_init = s.u_init;
-  cfg.dv_max = s.dv_max;
-  cfg.na = s.na;
-  cfg.nb = s.nb;
-  cfg.nd = s.delay;
-  cfg.hp = s.hp;
-  cfg.hc = s.hc;
-  cfg.lambda = s.lambda;
-  cfg.xi = s.xi;
-  cfg.backlash = s.backlash;
+  CHECK(scenario_config(s, &cfg) == FHGPC_STATUS_OK);
 
   FhgpcController *ctrl = nullptr;
   const FhgpcStatus st = fhgpc_controller_new(&cfg, &ctrl);

@@ -37,18 +37,8 @@ struct Rig {
   // One call; the plant gets the returned (or held) u, or the stuck value.
   FhgpcStatus sample(double r, double y, uint32_t quality, uint32_t mode, double u_applied,
                      FhgpcStepOutput *out_copy = nullptr) {
-    FhgpcStepInput in;
-    in.struct_size = sizeof in;
-    fhgpc_step_input_default(&in);
-    in.setpoint = r;
-    in.y = y;
-    in.y_quality = quality;
-    in.mode = mode;
-    in.u_applied = u_applied;
-    FhgpcStepOutput out;
-    out.struct_size = sizeof out;
-    fhgpc_step_output_default(&out);
-    const FhgpcStatus st = fhgpc_controller_step_ex(c, &in, &out);
+    FhgpcStatus st;
+    const FhgpcStepOutput out = step_ex(c, step_input(r, y, quality, mode, u_applied), &st);
     CHECK(out.u >= cfg.u_min && out.u <= cfg.u_max);
     if (mode == FHGPC_MODE_AUTO) CHECK(std::fabs(out.u - u) <= cfg.du_max + 1e-12);
     const FhgpcDiagnostics d = diagnostics_of(c);

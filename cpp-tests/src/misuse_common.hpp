@@ -111,6 +111,30 @@ struct SmallQp {
   }
 };
 
+// One step_ex call's input and output, defaults first (the contract's
+// struct_size protocol), as every closed-loop test builds them.
+inline FhgpcStepInput step_input(double r, double y, uint32_t quality, uint32_t mode,
+                                 double u_applied) {
+  FhgpcStepInput in;
+  in.struct_size = sizeof in;
+  fhgpc_step_input_default(&in);
+  in.setpoint = r;
+  in.y = y;
+  in.y_quality = quality;
+  in.mode = mode;
+  in.u_applied = u_applied;
+  return in;
+}
+
+inline FhgpcStepOutput step_ex(FhgpcController *c, const FhgpcStepInput &in,
+                               FhgpcStatus *status) {
+  FhgpcStepOutput out;
+  out.struct_size = sizeof out;
+  fhgpc_step_output_default(&out);
+  *status = fhgpc_controller_step_ex(c, &in, &out);
+  return out;
+}
+
 // Every per-sample fuzzy call with every special value; allocates nothing
 // itself (specials from the caller).
 inline void fuzzy_special_sweep(FhgpcFuzzy *f, const std::vector<double> &specials) {

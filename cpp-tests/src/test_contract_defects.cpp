@@ -25,26 +25,6 @@ static_assert(std::is_unsigned<decltype(FHGPC_ABI_VERSION)>::value, "unsigned");
 
 namespace {
 
-FhgpcStepInput input(double r, double y, uint32_t quality, uint32_t mode, double u_applied) {
-  FhgpcStepInput in;
-  in.struct_size = sizeof in;
-  fhgpc_step_input_default(&in);
-  in.setpoint = r;
-  in.y = y;
-  in.y_quality = quality;
-  in.mode = mode;
-  in.u_applied = u_applied;
-  return in;
-}
-
-FhgpcStepOutput run(FhgpcController *c, const FhgpcStepInput &in, FhgpcStatus *status) {
-  FhgpcStepOutput out;
-  out.struct_size = sizeof out;
-  fhgpc_step_output_default(&out);
-  *status = fhgpc_controller_step_ex(c, &in, &out);
-  return out;
-}
-
 FhgpcController *running_controller(Plant &plant, int n) {
   const FhgpcConfig cfg = small_config();
   FhgpcController *c = nullptr;
@@ -75,17 +55,17 @@ void quality_before_value() {
   const FhgpcDiagnostics before = diagnostics_of(c);
   FhgpcStatus st;
   for (int j = 0; j < 20; ++j) {
-    FhgpcStepOutput o = run(c, input(0.4, qnan(), FHGPC_QUALITY_BAD, FHGPC_MODE_AUTO, qnan()), &st);
+    FhgpcStepOutput o = step_ex(c, step_input(0.4, qnan(), FHGPC_QUALITY_BAD, FHGPC_MODE_AUTO, qnan()), &st);
     CHECK(st == FHGPC_STATUS_OK && o.u == before.u);
     CHECK((o.flags & FHGPC_FLAG_MEASUREMENT_REJECT) != 0);
     plant.step(o.u);
   }
   CHECK(diagnostics_of(c).steps == before.steps + 20);
   for (uint32_t mode : {FHGPC_MODE_MANUAL, FHGPC_MODE_TRACK}) {
-    FhgpcStepOutput o = run(c, input(0.4, qnan(), FHGPC_QUALITY_GOOD, mode, 0.35), &st);
+    FhgpcStepOutput o = step_ex(c, step_input(0.4, qnan(), FHGPC_QUALITY_GOOD, mode, 0.35), &st);
     CHECK(st == FHGPC_STATUS_INVALID_INPUT && o.u == 0.35);
     CHECK(diagnostics_of(c).u == 0.35);
-    o = run(c, input(qnan(), plant.y, FHGPC_QUALITY_GOOD, mode, 0.45), &st);
+    o = step_ex(c, step_input(qnan(), plant.y, FHGPC_QUALITY_GOOD, mode, 0.45), &st);
     CHECK(st == FHGPC_STATUS_INVALID_INPUT && o.u == 0.45);
     plant.step(o.u);
   }
@@ -100,10 +80,10 @@ void flags_per_call() {
   FhgpcStatus st;
   int disagreements = 0, stale = 0;
   for (int k = 60; k < 400; ++k) {
-    FhgpcStepInput in = input(setpoint_at(k), plant.y, FHGPC_QUALITY_GOOD, FHGPC_MODE_AUTO, qnan());
+    FhgpcStepInput in = step_input(setpoint_at(k), plant.y, FHGPC_QUALITY_GOOD, FHGPC_MODE_AUTO, qnan());
     if (k % 5 == 1) in.y = qnan();
     if (k % 5 == 3) in.u_applied = 2.0;
-    FhgpcStepOutput o = run(c, in, &st);
+    FhgpcStepOutput o = step_ex(c, in, &st);
     const FhgpcDiagnostics d = diagnostics_of(c);
     if (d.flags != o.flags || d.u != o.u) ++disagreements;
     if (k % 5 == 1)
@@ -116,7 +96,7 @@ void flags_per_call() {
   }
   CHECK(disagreements == 0);
   CHECK(stale == 0);
-  FhgpcStepOutput o = run(c, input(0.4, plant.y, FHGPC_QUALITY_GOOD, 7u, qnan()), &st);
+  FhgpcStepOutput o = step_ex(c, step_input(0.4, plant.y, FHGPC_QUALITY_GOOD, 7u, qnan()), &st);
   CHECK(st == FHGPC_STATUS_INVALID_INPUT);
   CHECK((o.flags & FHGPC_FLAG_MEASUREMENT_REJECT) == 0 && (o.flags & FHGPC_FLAG_INPUT_REJECT) != 0);
   CHECK(diagnostics_of(c).flags == o.flags);

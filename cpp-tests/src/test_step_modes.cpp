@@ -15,26 +15,6 @@ using namespace fhgpc_test;
 
 namespace {
 
-FhgpcStepInput input(double r, double y, uint32_t quality, uint32_t mode, double u_applied) {
-  FhgpcStepInput in;
-  in.struct_size = sizeof in;
-  fhgpc_step_input_default(&in);
-  in.setpoint = r;
-  in.y = y;
-  in.y_quality = quality;
-  in.mode = mode;
-  in.u_applied = u_applied;
-  return in;
-}
-
-FhgpcStepOutput run(FhgpcController *c, const FhgpcStepInput &in, FhgpcStatus *status) {
-  FhgpcStepOutput out;
-  out.struct_size = sizeof out;
-  fhgpc_step_output_default(&out);
-  *status = fhgpc_controller_step_ex(c, &in, &out);
-  return out;
-}
-
 // step == step_ex(GOOD, AUTO, NaN), on twin controllers in twin loops.
 void step_is_step_ex() {
   const FhgpcConfig cfg = small_config();
@@ -48,7 +28,7 @@ void step_is_step_ex() {
     FhgpcStatus sa = fhgpc_controller_step(a, setpoint_at(k), pa.y, &ua);
     FhgpcStatus sb;
     FhgpcStepOutput ob =
-        run(b, input(setpoint_at(k), pb.y, FHGPC_QUALITY_GOOD, FHGPC_MODE_AUTO, qnan()), &sb);
+        step_ex(b, step_input(setpoint_at(k), pb.y, FHGPC_QUALITY_GOOD, FHGPC_MODE_AUTO, qnan()), &sb);
     if (sa != sb || ua != ob.u) ++mismatches;
     pa.step(ua);
     pb.step(ob.u);
@@ -74,9 +54,9 @@ void qualities_and_modes() {
   // Unknown quality or mode values: rejected, output held, nothing counted.
   const uint64_t steps = diagnostics_of(c).steps;
   for (uint32_t bad : {3u, 4u, 255u, 0x80000000u, 0xFFFFFFFFu}) {
-    FhgpcStepOutput o = run(c, input(0.4, plant.y, bad, FHGPC_MODE_AUTO, qnan()), &st);
+    FhgpcStepOutput o = step_ex(c, step_input(0.4, plant.y, bad, FHGPC_MODE_AUTO, qnan()), &st);
     CHECK(st == FHGPC_STATUS_INVALID_INPUT && o.u == u);
-    o = run(c, input(0.4, plant.y, FHGPC_QUALITY_GOOD, bad, qnan()), &st);
+    o = step_ex(c, step_input(0.4, plant.y, FHGPC_QUALITY_GOOD, bad, qnan()), &st);
     CHECK(st == FHGPC_STATUS_INVALID_INPUT && o.u == u);
   }
   CHECK(diagnostics_of(c).steps == steps);
@@ -87,7 +67,7 @@ void qualities_and_modes() {
     const std::vector<double> model = model_of(c, cfg);
     for (int j = 0; j < 5; ++j) {
       // A wildly wrong measurement: it must not be learned from.
-      FhgpcStepOutput o = run(c, input(0.6, 5.0, q, FHGPC_MODE_AUTO, qnan()), &st);
+      FhgpcStepOutput o = step_ex(c, step_input(0.6, 5.0, q, FHGPC_MODE_AUTO, qnan()), &st);
       CHECK(st == FHGPC_STATUS_OK);
       CHECK(o.u == u);
       CHECK((o.flags & FHGPC_FLAG_MEASUREMENT_REJECT) != 0);
@@ -100,16 +80,16 @@ void qualities_and_modes() {
   // MANUAL and TRACK: the output is the applied input.
   for (uint32_t mode : {FHGPC_MODE_MANUAL, FHGPC_MODE_TRACK}) {
     for (double ua : {0.1, 0.35, 0.9}) {
-      FhgpcStepOutput o = run(c, input(0.6, plant.y, FHGPC_QUALITY_GOOD, mode, ua), &st);
+      FhgpcStepOutput o = step_ex(c, step_input(0.6, plant.y, FHGPC_QUALITY_GOOD, mode, ua), &st);
       CHECK(st == FHGPC_STATUS_OK && o.u == ua);
       plant.step(o.u);
     }
     // Unknown applied input outside AUTO: the last output is kept.
-    FhgpcStepOutput o = run(c, input(0.6, plant.y, FHGPC_QUALITY_GOOD, mode, qnan()), &st);
+    FhgpcStepOutput o = step_ex(c, step_input(0.6, plant.y, FHGPC_QUALITY_GOOD, mode, qnan()), &st);
     CHECK(st == FHGPC_STATUS_OK && o.u == 0.9);
     plant.step(o.u);
     // BAD quality in MANUAL still tracks.
-    o = run(c, input(0.6, plant.y, FHGPC_QUALITY_BAD, mode, 0.8), &st);
+    o = step_ex(c, step_input(0.6, plant.y, FHGPC_QUALITY_BAD, mode, 0.8), &st);
     CHECK(st == FHGPC_STATUS_OK && o.u == 0.8);
     plant.step(o.u);
   }
@@ -133,14 +113,14 @@ void bumpless_return() {
     }
     for (int k = 0; k < 30; ++k) {
       FhgpcStepOutput o =
-          run(c, input(0.4, plant.y, FHGPC_QUALITY_GOOD, FHGPC_MODE_MANUAL, manual_u), &st);
+          step_ex(c, step_input(0.4, plant.y, FHGPC_QUALITY_GOOD, FHGPC_MODE_MANUAL, manual_u), &st);
       CHECK(st == FHGPC_STATUS_OK && o.u == manual_u);
       plant.step(o.u);
     }
     double last = manual_u, worst_jump = 0;
     for (int k = 0; k < 150; ++k) {
       FhgpcStepOutput o =
-          run(c, input(0.4, plant.y, FHGPC_QUALITY_GOOD, FHGPC_MODE_AUTO, qnan()), &st);
+          step_ex(c, step_input(0.4, plant.y, FHGPC_QUALITY_GOOD, FHGPC_MODE_AUTO, qnan()), &st);
       CHECK(st == FHGPC_STATUS_OK);
       CHECK(o.u >= cfg.u_min && o.u <= cfg.u_max);
       worst_jump = std::fmax(worst_jump, std::fabs(o.u - last));

@@ -285,3 +285,22 @@ fn dither_excites_a_settled_loop_only_when_asked() {
         "and keeps it centred on the set point: mean {mean}"
     );
 }
+
+// Fuzz finding (target `load`, issue 17): a backlash crossing longer than
+// any horizon, backlash / du_max = 5e299 moves, overflowed the plan's length
+// `hc + crossing` (a panic with overflow checks, a wrapped length without).
+// The plan is capped at its move limit instead.
+#[test]
+fn a_backlash_wider_than_any_rate_can_cross_is_planned_within_the_move_cap() {
+    let cfg = Config {
+        backlash: 0.5,
+        du_max: 1e-300,
+        ..config()
+    };
+    let mut c = Controller::new(cfg).expect("a valid configuration");
+    let mut p = Plant::new(4);
+    let u = drive(&mut c, &mut p, 0, 20);
+    assert!(u
+        .iter()
+        .all(|u| u.is_finite() && (cfg.u_min..=cfg.u_max).contains(u)));
+}

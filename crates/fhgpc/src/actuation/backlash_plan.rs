@@ -182,7 +182,14 @@ impl BacklashPlan {
             return None;
         }
         let crossing = (cfg.backlash / cfg.du_max * (1.0 - 1e-12)).ceil().max(1.0) as usize;
-        let moves = (cfg.hc + crossing).min(cfg.hp.max(cfg.hc)).min(MAX_MOVES);
+        // `crossing` saturates at usize::MAX for a backlash no rate can cross
+        // within any horizon (backlash / du_max beyond usize): the plan is
+        // capped below either way
+        let moves = cfg
+            .hc
+            .saturating_add(crossing)
+            .min(cfg.hp.max(cfg.hc))
+            .min(MAX_MOVES);
         let mld = BacklashMld::new(moves, cfg.u_min, cfg.u_max, cfg.backlash, cfg.du_max).ok()?;
         let (n, m_mld) = (mld.n(), mld.m());
         let dv_rows = if cfg.dv_max.is_finite() { 2 * moves } else { 0 };
