@@ -46,9 +46,3 @@ impl Record {
         (0..n).map(|i| self.y[t - i]).collect()
     }
 }
-
-/// `max |x − y| ≤ tol · max(1, max |y|)`.
-pub fn close(x: &[f64], y: &[f64], tol: f64) -> bool {
-    let scale = y.iter().fold(1.0f64, |s, v| s.max(v.abs()));
-    x.len() == y.len() && x.iter().zip(y).all(|(a, b)| (a - b).abs() <= tol * scale)
-}
