@@ -159,6 +159,9 @@ fn check_hard(plan: &[f64], v_prev: f64, l: &Limits) -> Result<(), TestCaseError
     Ok(())
 }
 
+/// `J` as a function of `(Δv_f, s)`.
+type Cost = Box<dyn Fn(&[f64]) -> f64>;
+
 /// The same problem, written independently as `min J` over `(Δv_f, s)`
 /// with every limit a general row `aᵢᵀx ≤ bᵢ` (`J` un-halved), solved by
 /// Clarabel.
@@ -166,7 +169,7 @@ struct Independent {
     /// Clarabel's `(Δv_f, s)`.
     x: Vec<f64>,
     /// `J` as a function of `(Δv_f, s)`.
-    cost: Box<dyn Fn(&[f64]) -> f64>,
+    cost: Cost,
     /// What the mathematics guarantees of an answer `x`, see [`Independent::bounds`].
     rows: Vec<(Vec<f64>, f64)>,
     multipliers: Vec<f64>,
