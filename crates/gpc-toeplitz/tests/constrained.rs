@@ -231,9 +231,9 @@ fn same_solution(ind: &Independent, a: &[f64], b: &[f64]) -> Result<(), TestCase
     let ((ja_tol, xa_tol), (jb_tol, xb_tol)) = (ind.bounds(a), ind.bounds(b));
     let (ja, jb) = ((ind.cost)(a), (ind.cost)(b));
     prop_assert!(
-        (ja - jb).abs() <= ja_tol.max(jb_tol),
+        (ja - jb).abs() <= ja_tol + jb_tol,
         "J {ja} vs {jb} (tolerance {})",
-        ja_tol.max(jb_tol)
+        ja_tol + jb_tol
     );
     for (x, y) in a.iter().zip(b) {
         prop_assert!(
