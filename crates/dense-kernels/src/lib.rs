@@ -5,7 +5,9 @@
 //! inputs, the output last (`axpy(α, x, y)`: `y ← y + α x`). Vectors are
 //! slices (so the compiler knows they do not alias and vectorises the loops
 //! without per-element bounds checks); matrices are column-major `n × n`
-//! slices. Nothing allocates.
+//! slices. Nothing allocates, except the fallible constructors' helpers of
+//! [`try_filled`] and its kin, which every constructor of the workspace
+//! allocates through.
 //!
 //! The two dot products differ only in where the remainder of a length not
 //! divisible by four is added; each caller keeps the summation order it
@@ -13,6 +15,12 @@
 //! shared.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+
+mod alloc;
+pub use alloc::{
+    try_copy, try_copy_matrix, try_filled, try_size, try_with_capacity, try_zeros,
+    try_zeros_vector, AllocError,
+};
 
 /// `xᵀy` over the common length: four interleaved partial sums over the
 /// whole blocks of four (which the compiler keeps in vector registers; one

@@ -130,6 +130,28 @@ impl ConfigError {
     pub fn cause(&self) -> Option<&BlockError> {
         self.cause.as_ref()
     }
+
+    /// A buffer the configuration's sizes need could not be allocated (the
+    /// C status `OUT_OF_MEMORY`): the constructor returns this instead of
+    /// aborting the host.
+    pub const fn out_of_memory() -> Self {
+        ConfigError {
+            field: "memory",
+            requirement: "available for the buffers the sizes need",
+            cause: Some(BlockError::OutOfMemory),
+        }
+    }
+
+    /// Whether this is [`ConfigError::out_of_memory`].
+    pub fn is_out_of_memory(&self) -> bool {
+        self.cause == Some(BlockError::OutOfMemory)
+    }
+}
+
+impl From<dense_kernels::AllocError> for ConfigError {
+    fn from(_: dense_kernels::AllocError) -> Self {
+        ConfigError::out_of_memory()
+    }
 }
 
 impl fmt::Display for ConfigError {
@@ -163,6 +185,23 @@ pub enum BlockError {
     Gpc(gpc_toeplitz::Error),
     /// The actuator model (`miqp-actuator`).
     Actuator(miqp_actuator::ActuatorError),
+    /// A constructor (of a building block or of the controller) could not
+    /// allocate its buffers.
+    OutOfMemory,
+}
+
+impl BlockError {
+    /// Whether the block refused for want of memory, not for the value.
+    fn is_out_of_memory(&self) -> bool {
+        matches!(
+            self,
+            BlockError::OutOfMemory
+                | BlockError::Partition(ts_fuzzy::Error::OutOfMemory)
+                | BlockError::Identifier(hammerstein_rls::Error::OutOfMemory)
+                | BlockError::Inverse(fuzzy_inverse::Error::OutOfMemory)
+                | BlockError::Gpc(gpc_toeplitz::Error::OutOfMemory)
+        )
+    }
 }
 
 impl fmt::Display for BlockError {
@@ -173,6 +212,7 @@ impl fmt::Display for BlockError {
             BlockError::Inverse(e) => write!(f, "inverse: {e}"),
             BlockError::Gpc(e) => write!(f, "GPC: {e}"),
             BlockError::Actuator(e) => write!(f, "actuator: {e}"),
+            BlockError::OutOfMemory => write!(f, "a buffer could not be allocated"),
         }
     }
 }
@@ -185,6 +225,7 @@ impl std::error::Error for BlockError {
             BlockError::Inverse(e) => e,
             BlockError::Gpc(e) => e,
             BlockError::Actuator(e) => e,
+            BlockError::OutOfMemory => return None,
         })
     }
 }
@@ -207,15 +248,23 @@ block_error_from!(
 );
 
 /// The `map_err` of a building block's constructor: `field` must satisfy
-/// `requirement`, and the block's error is kept as the cause.
+/// `requirement`, and the block's error is kept as the cause; a block that
+/// could not allocate gives [`ConfigError::out_of_memory`], whatever the
+/// field.
 pub(crate) fn refused<E: Into<BlockError>>(
     field: &'static str,
     requirement: &'static str,
 ) -> impl FnOnce(E) -> ConfigError {
-    move |e| ConfigError {
-        field,
-        requirement,
-        cause: Some(e.into()),
+    move |e| {
+        let cause = e.into();
+        if cause.is_out_of_memory() {
+            return ConfigError::out_of_memory();
+        }
+        ConfigError {
+            field,
+            requirement,
+            cause: Some(cause),
+        }
     }
 }
 

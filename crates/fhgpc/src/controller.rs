@@ -77,12 +77,14 @@ impl Controller {
         let partition = Partition::uniform(cfg.u_min, cfg.u_max, cfg.n_sets)
             .map_err(refused("u_max", "far enough above u_min for n_sets cores"))?;
         let nd_max = cfg.nd_max.max(cfg.nd);
-        let prior = Prior::new(&cfg, &tuning, &partition);
+        let prior = Prior::new(&cfg, &tuning, &partition)?;
         let identification = Identification::new(&cfg, &tuning, &partition, &prior)?;
         let probe_plan = ProbePlan::new(&cfg, &tuning);
-        let models = Models::new(&prior, cfg.nd);
+        let models = Models::new(&prior, cfg.nd)?;
         let inverse = AdaptiveInverse::new(
-            partition.clone(),
+            partition
+                .try_clone()
+                .map_err(refused("n_sets", "allocated"))?,
             &prior.d,
             AdaptiveSettings {
                 xi: cfg.xi,
@@ -101,15 +103,15 @@ impl Controller {
         let mut c = Controller {
             tuning,
             partition,
-            signals: Signals::new(n_io, n_v, cfg.u_init, v0),
-            supervisor: Supervisor::new(&cfg, &tuning),
+            signals: Signals::new(n_io, n_v, cfg.u_init, v0)?,
+            supervisor: Supervisor::new(&cfg, &tuning)?,
             identification,
             probe: DirectionProbe::new(&probe_plan),
             probe_plan,
             models,
             inverse,
             regulator,
-            fallback: Fallback::new(cfg.hc),
+            fallback: Fallback::new(cfg.hc)?,
             actuation,
             monitor: Monitor::new(tuning.oscillation_monitor, cfg.hp, nd_max),
             last: StepOutput {

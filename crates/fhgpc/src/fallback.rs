@@ -24,12 +24,12 @@ pub(crate) struct Fallback {
 }
 
 impl Fallback {
-    pub(crate) fn new(hc: usize) -> Self {
-        Fallback {
-            plan: vec![0.0; hc],
+    pub(crate) fn new(hc: usize) -> Result<Self, dense_kernels::AllocError> {
+        Ok(Fallback {
+            plan: dense_kernels::try_filled(hc, 0.0)?,
             age: usize::MAX,
             count: 0,
-        }
+        })
     }
 
     /// The GPC verified `plan`: what a later level 1 shifts.
@@ -124,7 +124,7 @@ mod tests {
     /// a shifted plan would still be admissible.
     #[test]
     fn the_ladder_labels_the_output_it_gives() {
-        let mut f = Fallback::new(20);
+        let mut f = Fallback::new(20).unwrap();
         let plan: Vec<f64> = (0..20).map(|i| 0.01 * (i + 1) as f64).collect();
         f.planned(&plan);
         for k in 1..FALLBACK_MANUAL_AFTER {
@@ -141,7 +141,7 @@ mod tests {
     /// the run.
     #[test]
     fn a_failed_backlash_plan_is_not_level_one() {
-        let mut f = Fallback::new(2);
+        let mut f = Fallback::new(2).unwrap();
         for _ in 1..FALLBACK_MANUAL_AFTER {
             assert_eq!(f.failed_plan(), 0);
         }

@@ -16,9 +16,12 @@ use crate::{Config, ConfigError, LoadError, Tuning};
 /// One identifier: a fixed dead time, or a bank over `nd ..= nd_max`;
 /// used through [`Identifier`], what both are.
 #[derive(Debug, Clone)]
+// Not boxed: `Box::new` cannot report a failed allocation, and the one
+// estimator per controller makes the enum's size immaterial.
+#[allow(clippy::large_enum_variant)]
 enum Estimator {
-    Fixed(Box<FhIdentifier>),
-    Bank(Box<DeadTimeBank>),
+    Fixed(FhIdentifier),
+    Bank(DeadTimeBank),
 }
 
 impl Estimator {
@@ -29,20 +32,23 @@ impl Estimator {
         partition: &Partition,
         settings: IdentifierSettings,
     ) -> Result<Self, ConfigError> {
+        let partition = partition
+            .try_clone()
+            .map_err(refused("n_sets", "allocated"))?;
         Ok(if cfg.estimates_dead_time() {
             let dt = DeadTimeSettings {
                 nd_min: cfg.nd,
                 nd_max: cfg.nd_max,
                 ..DeadTimeSettings::default()
             };
-            Estimator::Bank(Box::new(
-                DeadTimeBank::new(partition.clone(), cfg.na, cfg.nb, settings, dt)
+            Estimator::Bank(
+                DeadTimeBank::new(partition, cfg.na, cfg.nb, settings, dt)
                     .map_err(refused("nd_max", "a valid dead-time range"))?,
-            ))
+            )
         } else {
-            Estimator::Fixed(Box::new(
+            Estimator::Fixed(
                 FhIdentifier::new(
-                    partition.clone(),
+                    partition,
                     Structure {
                         na: cfg.na,
                         nb: cfg.nb,
@@ -51,21 +57,21 @@ impl Estimator {
                     settings,
                 )
                 .map_err(refused("forgetting", "accepted by the identifier"))?,
-            ))
+            )
         })
     }
 
     fn get(&self) -> &dyn Identifier {
         match self {
-            Estimator::Fixed(id) => id.as_ref(),
-            Estimator::Bank(bank) => bank.as_ref(),
+            Estimator::Fixed(id) => id,
+            Estimator::Bank(bank) => bank,
         }
     }
 
     fn get_mut(&mut self) -> &mut dyn Identifier {
         match self {
-            Estimator::Fixed(id) => id.as_mut(),
-            Estimator::Bank(bank) => bank.as_mut(),
+            Estimator::Fixed(id) => id,
+            Estimator::Bank(bank) => bank,
         }
     }
 
@@ -118,7 +124,8 @@ impl Identification {
             None
         };
         let id = id.with_prior(prior, &prior.d)?;
-        let mirror_d: Vec<f64> = prior.d.iter().rev().copied().collect();
+        let mut mirror_d = dense_kernels::try_with_capacity(prior.d.len())?;
+        mirror_d.extend(prior.d.iter().rev());
         let mirrored = mirrored
             .map(|m| m.with_prior(prior, &mirror_d))
             .transpose()?;

@@ -1,6 +1,7 @@
 //! The identified model the controller uses, the one it replaced, and the
 //! start-up prior; one-step predictions from them (3.12, 3.13).
 
+use dense_kernels::AllocError;
 use ts_fuzzy::Partition;
 
 use crate::ring::Ring;
@@ -71,17 +72,19 @@ pub(crate) struct Models {
 
 impl Models {
     /// Both the prior.
-    pub(crate) fn new(prior: &Prior, nd: usize) -> Self {
-        let active = Model {
-            a: prior.a.clone(),
-            b: prior.b.clone(),
-            d: prior.d.clone(),
-            nd,
+    pub(crate) fn new(prior: &Prior, nd: usize) -> Result<Self, AllocError> {
+        let model = || -> Result<Model, AllocError> {
+            Ok(Model {
+                a: dense_kernels::try_copy(&prior.a)?,
+                b: dense_kernels::try_copy(&prior.b)?,
+                d: dense_kernels::try_copy(&prior.d)?,
+                nd,
+            })
         };
-        Models {
-            previous: active.clone(),
-            active,
-        }
+        Ok(Models {
+            active: model()?,
+            previous: model()?,
+        })
     }
 
     /// The candidate replaces the model in use, which becomes the fallback.
@@ -108,17 +111,21 @@ pub(crate) struct Prior {
 }
 
 impl Prior {
-    pub(crate) fn new(cfg: &Config, tuning: &Tuning, partition: &Partition) -> Self {
+    pub(crate) fn new(
+        cfg: &Config,
+        tuning: &Tuning,
+        partition: &Partition,
+    ) -> Result<Self, AllocError> {
         let pole = (-cfg.sample_time / tuning.prior_time_constant).exp();
-        let mut a = vec![0.0; cfg.na];
+        let mut a = dense_kernels::try_filled(cfg.na, 0.0)?;
         a[0] = pole;
-        let mut b = vec![0.0; cfg.nb];
+        let mut b = dense_kernels::try_filled(cfg.nb, 0.0)?;
         b[0] = 1.0 - pole;
-        Prior {
+        Ok(Prior {
             a,
             b,
-            d: partition.cores().to_vec(),
-        }
+            d: dense_kernels::try_copy(partition.cores())?,
+        })
     }
 }
 

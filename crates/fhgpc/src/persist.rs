@@ -32,6 +32,8 @@ pub enum LoadError {
     Checksum,
     /// Well formed but inconsistent (wrong sizes, values out of range).
     Corrupt(&'static str),
+    /// The controller the state describes could not be allocated.
+    OutOfMemory,
 }
 
 impl fmt::Display for LoadError {
@@ -42,6 +44,7 @@ impl fmt::Display for LoadError {
             LoadError::UnsupportedVersion(v) => write!(f, "unsupported state format version {v}"),
             LoadError::Checksum => f.write_str("saved state checksum mismatch (corrupted)"),
             LoadError::Corrupt(what) => write!(f, "saved state is inconsistent: {what}"),
+            LoadError::OutOfMemory => f.write_str("the controller could not be allocated"),
         }
     }
 }
@@ -165,10 +168,14 @@ pub(crate) fn decode(buf: &[u8]) -> Result<Vec<f64>, LoadError> {
     if crc != crc32(&buf[..end]) {
         return Err(LoadError::Checksum);
     }
-    Ok(buf[HEADER..end]
-        .chunks_exact(8)
-        .map(|c| f64::from_bits(u64::from_le_bytes(c.try_into().expect("8 bytes"))))
-        .collect())
+    let mut words = dense_kernels::try_with_capacity(payload as usize / 8)
+        .map_err(|_| LoadError::OutOfMemory)?;
+    words.extend(
+        buf[HEADER..end]
+            .chunks_exact(8)
+            .map(|c| f64::from_bits(u64::from_le_bytes(c.try_into().expect("8 bytes")))),
+    );
+    Ok(words)
 }
 
 /// Reads the words of a decoded state in order, checking each.
@@ -366,7 +373,13 @@ impl Controller {
     pub fn load(buf: &[u8]) -> Result<Controller, LoadError> {
         let words = decode(buf)?;
         let mut r = Words::new(&words);
-        let bad = |_| LoadError::Corrupt("saved configuration is invalid");
+        let bad = |e: ConfigError| {
+            if e.is_out_of_memory() {
+                LoadError::OutOfMemory
+            } else {
+                LoadError::Corrupt("saved configuration is invalid")
+            }
+        };
         let cfg = Config {
             sample_time: r.finite()?,
             n_sets: r.size(64)?,

@@ -1,5 +1,7 @@
 //! A fixed-capacity ring of past samples, newest first, allocated once.
 
+use dense_kernels::AllocError;
+
 use crate::persist::Words;
 use crate::LoadError;
 
@@ -14,11 +16,11 @@ pub(crate) struct Ring {
 
 impl Ring {
     /// A history of `capacity >= 1` values, all `init`.
-    pub(crate) fn new(capacity: usize, init: f64) -> Self {
-        Ring {
-            buf: vec![init; capacity.max(1)],
+    pub(crate) fn new(capacity: usize, init: f64) -> Result<Self, AllocError> {
+        Ok(Ring {
+            buf: dense_kernels::try_filled(capacity.max(1), init)?,
             head: 0,
-        }
+        })
     }
 
     pub(crate) fn capacity(&self) -> usize {
@@ -85,7 +87,7 @@ mod tests {
 
     #[test]
     fn newest_first_with_initial_past() {
-        let mut h = Ring::new(3, -1.0);
+        let mut h = Ring::new(3, -1.0).unwrap();
         assert_eq!(h.get(0), -1.0);
         h.push(1.0);
         h.push(2.0);
@@ -97,7 +99,7 @@ mod tests {
             (4.0, 3.0, 2.0, 2.0)
         );
         let saved: Vec<f64> = h.iter().collect();
-        let mut r = Ring::new(3, 0.0);
+        let mut r = Ring::new(3, 0.0).unwrap();
         r.restore(saved.iter().copied());
         assert_eq!(r.iter().collect::<Vec<_>>(), saved);
         r.push(5.0);

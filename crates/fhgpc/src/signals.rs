@@ -4,6 +4,7 @@
 use crate::persist::Words;
 use crate::ring::Ring;
 use crate::LoadError;
+use dense_kernels::AllocError;
 
 /// `u(k−1), u(k−2), …` (plant side: the actuator's output), `v(k−1), …`
 /// and `y(k−1), …`; all storage allocated at construction.
@@ -22,13 +23,13 @@ pub(crate) struct Signals {
 impl Signals {
     /// `n_io` inputs and outputs (the acceptance window reaches that far
     /// back), `n_v` values of `v`; at rest at `u_init`, `v0 = f(u_init)`.
-    pub(crate) fn new(n_io: usize, n_v: usize, u_init: f64, v0: f64) -> Self {
-        Signals {
-            u: Ring::new(n_io, u_init),
-            v: Ring::new(n_v, v0),
-            y: Ring::new(n_io, 0.0),
+    pub(crate) fn new(n_io: usize, n_v: usize, u_init: f64, v0: f64) -> Result<Self, AllocError> {
+        Ok(Signals {
+            u: Ring::new(n_io, u_init)?,
+            v: Ring::new(n_v, v0)?,
+            y: Ring::new(n_io, 0.0)?,
             started: false,
-        }
+        })
     }
 
     /// The plant-side input of the last sample, `u(k−1)`; `v_of_u` is its

@@ -2,6 +2,7 @@
 
 use ts_fuzzy::{monotone_projection_mut, Direction, MonotoneWorkspace, Partition};
 
+use crate::error::allocation;
 use crate::{Error, ExactInverse, InverseSettings, Inversion, Shape};
 
 /// Settings of [`AdaptiveInverse`]; every default is given beside its field.
@@ -170,18 +171,18 @@ impl AdaptiveInverse {
         settings.validate()?;
         let antecedents = ExactInverse::new(partition, forward_consequents, settings.inverse)?;
         let n = antecedents.partition().len();
-        let theta = antecedents.partition().cores().to_vec();
-        let anchor = antecedents.inverted_consequents().to_vec();
+        let theta = dense_kernels::try_copy(antecedents.partition().cores())?;
+        let anchor = dense_kernels::try_copy(antecedents.inverted_consequents())?;
         let mut inv = AdaptiveInverse {
             settings,
             antecedents,
-            applied: theta.clone(),
+            applied: dense_kernels::try_copy(&theta)?,
             theta,
-            cov: vec![0.0; n * n],
+            cov: dense_kernels::try_filled(dense_kernels::try_size(n, n)?, 0.0)?,
             anchor,
-            p_phi: vec![0.0; n],
-            scale: vec![0.0; n],
-            order_work: MonotoneWorkspace::new(n),
+            p_phi: dense_kernels::try_filled(n, 0.0)?,
+            scale: dense_kernels::try_filled(n, 0.0)?,
+            order_work: MonotoneWorkspace::new(n).map_err(allocation)?,
             z: 0.0,
         };
         inv.reset_covariance();

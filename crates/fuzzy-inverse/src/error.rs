@@ -39,6 +39,20 @@ pub enum Error {
         /// The setting's field name.
         name: &'static str,
     },
+    /// A constructor could not allocate its buffers.
+    OutOfMemory,
+}
+
+impl From<dense_kernels::AllocError> for Error {
+    fn from(_: dense_kernels::AllocError) -> Self {
+        Error::OutOfMemory
+    }
+}
+
+/// The error of a `ts-fuzzy` constructor that can only fail to allocate
+/// (a workspace, a copy of a partition).
+pub(crate) fn allocation(_: ts_fuzzy::Error) -> Error {
+    Error::OutOfMemory
 }
 
 impl fmt::Display for Error {
@@ -53,6 +67,7 @@ impl fmt::Display for Error {
             Error::BadWeight { index } => write!(f, "weight {index} is not finite and positive"),
             Error::NonFiniteInput => write!(f, "input is NaN or infinite"),
             Error::InvalidSetting { name } => write!(f, "setting `{name}` is out of range"),
+            Error::OutOfMemory => write!(f, "a buffer could not be allocated"),
         }
     }
 }

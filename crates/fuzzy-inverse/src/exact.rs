@@ -5,6 +5,7 @@ use ts_fuzzy::{
     Monotonicity, Partition, SingletonModel,
 };
 
+use crate::error::allocation;
 use crate::Error;
 
 /// Which monotone direction the inverse assumes for the forward model.
@@ -190,22 +191,22 @@ impl ExactInverse {
         let mut inv = ExactInverse {
             settings,
             partition,
-            d: vec![0.0; n],
-            p: vec![0.0; n],
-            p_alt: vec![0.0; n],
-            work: MonotoneWorkspace::new(n),
-            v_knots: vec![0.0; n],
-            u_knots: vec![0.0; n],
-            segments: vec![
+            d: dense_kernels::try_filled(n, 0.0)?,
+            p: dense_kernels::try_filled(n, 0.0)?,
+            p_alt: dense_kernels::try_filled(n, 0.0)?,
+            work: MonotoneWorkspace::new(n).map_err(allocation)?,
+            v_knots: dense_kernels::try_filled(n, 0.0)?,
+            u_knots: dense_kernels::try_filled(n, 0.0)?,
+            segments: dense_kernels::try_filled(
+                n - 1,
                 KnotSegment {
                     v: 0.0,
                     u: 0.0,
-                    du_dv: 0.0
-                };
-                n - 1
-            ],
+                    du_dv: 0.0,
+                },
+            )?,
             small_interior: [f64::INFINITY; SMALL_INTERIOR],
-            gain: vec![0.0; n - 1],
+            gain: dense_kernels::try_filled(n - 1, 0.0)?,
             direction: Direction::Increasing,
             shape: Shape::Strict,
         };
@@ -215,7 +216,8 @@ impl ExactInverse {
 
     /// The inverse of a forward model.
     pub fn from_model(model: &SingletonModel, settings: InverseSettings) -> Result<Self, Error> {
-        ExactInverse::new(model.partition().clone(), model.consequents(), settings)
+        let partition = model.partition().try_clone().map_err(allocation)?;
+        ExactInverse::new(partition, model.consequents(), settings)
     }
 
     /// Rebuilds the inverse in place from new consequents (unit weights for

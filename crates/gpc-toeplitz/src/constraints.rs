@@ -112,17 +112,17 @@ pub(crate) struct Rows {
 
 impl Rows {
     /// Storage for all four blocks.
-    pub(crate) fn new(hc: usize, hp: usize) -> Rows {
-        Rows {
+    pub(crate) fn new(hc: usize, hp: usize) -> Result<Rows, crate::Error> {
+        Ok(Rows {
             hc,
             hp,
             blocks: Blocks::default(),
             start: [0; 5],
             n: hc,
-            a: vec![0.0; (2 * hc + 2 * hp) * (hc + 1)],
-            h_abs: vec![0.0; hp],
-            spare: vec![0.0; 2 * hp],
-        }
+            a: dense_kernels::try_filled((2 * hc + 2 * hp) * (hc + 1), 0.0)?,
+            h_abs: dense_kernels::try_filled(hp, 0.0)?,
+            spare: dense_kernels::try_filled(dense_kernels::try_size(2, hp)?, 0.0)?,
+        })
     }
 
     /// The blocks in the matrix.

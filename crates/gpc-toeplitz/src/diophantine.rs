@@ -54,17 +54,21 @@ impl DiophantinePredictor {
         let mut d = DiophantinePredictor {
             dims,
             horizons,
-            a_tilde: vec![0.0; dims.na + 2],
-            b_delayed: vec![0.0; dims.nd_max + dims.nb + 1],
-            e: vec![0.0; n2_max],
-            f: vec![0.0; dims.na + 1],
-            f_next: vec![0.0; dims.na + 1],
-            g: vec![0.0; n2_max + dims.nd_max + dims.nb],
-            h: DMatrix::zeros(hp, horizons.hc),
-            p: DMatrix::zeros(hp, dims.n_dv_past()),
-            q: DMatrix::zeros(hp, dims.n_y_past()),
+            a_tilde: dense_kernels::try_filled(dims.na + 2, 0.0)?,
+            b_delayed: dense_kernels::try_filled(dims.nd_max + dims.nb + 1, 0.0)?,
+            e: dense_kernels::try_filled(n2_max, 0.0)?,
+            f: dense_kernels::try_filled(dims.na + 1, 0.0)?,
+            f_next: dense_kernels::try_filled(dims.na + 1, 0.0)?,
+            g: dense_kernels::try_filled(n2_max + dims.nd_max + dims.nb, 0.0)?,
+            h: dense_kernels::try_zeros(hp, horizons.hc)?,
+            p: dense_kernels::try_zeros(hp, dims.n_dv_past())?,
+            q: dense_kernels::try_zeros(hp, dims.n_y_past())?,
         };
-        d.update_model(&vec![0.0; dims.na], &vec![0.0; dims.nb], 0)?;
+        let (a0, b0) = (
+            dense_kernels::try_filled(dims.na, 0.0)?,
+            dense_kernels::try_filled(dims.nb, 0.0)?,
+        );
+        d.update_model(&a0, &b0, 0)?;
         Ok(d)
     }
 

@@ -62,6 +62,14 @@ pub enum Error {
     },
     /// A polynomial whose leading coefficient is zero was to be inverted.
     ZeroLeadingCoefficient,
+    /// A constructor could not allocate its buffers.
+    OutOfMemory,
+}
+
+impl From<dense_kernels::AllocError> for Error {
+    fn from(_: dense_kernels::AllocError) -> Self {
+        Error::OutOfMemory
+    }
 }
 
 impl fmt::Display for Error {
@@ -85,6 +93,7 @@ impl fmt::Display for Error {
                     "polynomial with zero leading coefficient cannot be inverted"
                 )
             }
+            Error::OutOfMemory => write!(f, "a buffer could not be allocated"),
         }
     }
 }

@@ -37,7 +37,7 @@ pub enum HessianStatus {
 /// let dims = ModelDims { na: 1, nb: 1, nd_max: 0 };
 /// let mut pred = Prediction::new(dims, Horizons::after_dead_time(1, 1)).unwrap();
 /// pred.update_model(&[0.5], &[2.0], 0).unwrap();
-/// let mut k = UnconstrainedGain::new(&pred);
+/// let mut k = UnconstrainedGain::new(&pred).unwrap();
 /// assert_eq!(k.update(&pred, 0.0).unwrap(), HessianStatus::Ok);
 /// // Deadbeat: at rest at y = 0, a unit set point needs Δv = 1/b.
 /// let dv = k.first_move(Reference::Constant(1.0), &[], &[0.0, 0.0]).unwrap();
@@ -59,20 +59,20 @@ pub struct UnconstrainedGain {
 impl UnconstrainedGain {
     /// Allocates for the sizes of `pred`; zero gain until
     /// [`UnconstrainedGain::update`].
-    pub fn new(pred: &Prediction) -> Self {
+    pub fn new(pred: &Prediction) -> Result<Self, Error> {
         let hz = pred.horizons();
         let dims = pred.dims();
-        UnconstrainedGain {
+        Ok(UnconstrainedGain {
             lambda: 0.0,
             status: HessianStatus::SingularHessian,
-            s: DMatrix::zeros(hz.hc, hz.hc),
-            l: DMatrix::zeros(hz.hc, hz.hc),
-            z: vec![0.0; hz.hc],
-            k: vec![0.0; hz.hp()],
+            s: dense_kernels::try_zeros(hz.hc, hz.hc)?,
+            l: dense_kernels::try_zeros(hz.hc, hz.hc)?,
+            z: dense_kernels::try_filled(hz.hc, 0.0)?,
+            k: dense_kernels::try_filled(hz.hp(), 0.0)?,
             k_sum: 0.0,
-            kp: vec![0.0; dims.n_dv_past()],
-            kq: vec![0.0; dims.n_y_past()],
-        }
+            kp: dense_kernels::try_filled(dims.n_dv_past(), 0.0)?,
+            kq: dense_kernels::try_filled(dims.n_y_past(), 0.0)?,
+        })
     }
 
     /// Recomputes `S = HᵀH + λI`, its Cholesky factor and the gain row from

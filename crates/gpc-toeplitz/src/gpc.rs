@@ -2,7 +2,7 @@
 //! (4.50–4.66) in the v-domain of the Hammerstein model (4.81–4.86).
 
 use dense_kernels::{axpy, cholesky_solve_in_place, dot};
-use miqp_actuator::{QpBackend, QpProblem, QpSolver, QpStatus, WarmStart};
+use miqp_actuator::{QpBackend, QpError, QpProblem, QpSolver, QpStatus, WarmStart};
 
 use crate::constraints::{Rows, Slot, V_MAX, V_MIN};
 use crate::prediction::{axpy_columns, check_len};
@@ -179,46 +179,51 @@ impl Gpc {
         let pred = Prediction::new(dims, horizons)?;
         let (hp, hc) = (horizons.hp(), horizons.hc);
         let m_max = 2 * hc + 2 * hp;
-        let solver =
-            QpSolver::new(hc + 1, m_max, settings.qp).map_err(|_| Error::InvalidWeight {
+        let solver = QpSolver::new(hc + 1, m_max, settings.qp).map_err(|e| match e {
+            QpError::OutOfMemory => Error::OutOfMemory,
+            _ => Error::InvalidWeight {
                 what: "qp settings (see QpSettings::validate)",
-            })?;
+            },
+        })?;
         let mut gpc = Gpc {
             settings,
-            gain: UnconstrainedGain::new(&pred),
+            gain: UnconstrainedGain::new(&pred)?,
             pred,
             solver,
-            h_plain: vec![0.0; hc * hc],
-            h_slack: vec![0.0; (hc + 1) * (hc + 1)],
-            s_inv: vec![0.0; hc * hc],
-            rows: Rows::new(hc, hp),
+            h_plain: dense_kernels::try_filled(dense_kernels::try_size(hc, hc)?, 0.0)?,
+            h_slack: dense_kernels::try_filled(dense_kernels::try_size(hc + 1, hc + 1)?, 0.0)?,
+            s_inv: dense_kernels::try_filled(dense_kernels::try_size(hc, hc)?, 0.0)?,
+            rows: Rows::new(hc, hp)?,
             rows_valid: false,
-            f_qp: vec![0.0; hc + 1],
-            b_qp: vec![0.0; m_max],
-            lb: vec![0.0; hc + 1],
-            ub: vec![0.0; hc + 1],
-            free: vec![0.0; hp],
-            err: vec![0.0; hp],
-            y_hat: vec![0.0; hp],
-            plan: vec![0.0; hc],
-            warm: vec![Slot::Lower(0); 2 * (hc + 2)],
+            f_qp: dense_kernels::try_filled(hc + 1, 0.0)?,
+            b_qp: dense_kernels::try_filled(m_max, 0.0)?,
+            lb: dense_kernels::try_filled(hc + 1, 0.0)?,
+            ub: dense_kernels::try_filled(hc + 1, 0.0)?,
+            free: dense_kernels::try_filled(hp, 0.0)?,
+            err: dense_kernels::try_filled(hp, 0.0)?,
+            y_hat: dense_kernels::try_filled(hp, 0.0)?,
+            plan: dense_kernels::try_filled(hc, 0.0)?,
+            warm: dense_kernels::try_filled(dense_kernels::try_size(2, hc + 2)?, Slot::Lower(0))?,
             n_warm: 0,
-            warm_ix: vec![0; 2 * (hc + 2)],
-            warm_next: vec![Slot::Lower(0); 2 * (hc + 2)],
-            s_inv_sum: vec![0.0; hc * hc],
-            c_s_inv_ct: vec![0.0; hc * hc],
-            held: vec![
+            warm_ix: dense_kernels::try_filled(dense_kernels::try_size(2, hc + 2)?, 0)?,
+            warm_next: dense_kernels::try_filled(
+                dense_kernels::try_size(2, hc + 2)?,
+                Slot::Lower(0),
+            )?,
+            s_inv_sum: dense_kernels::try_filled(dense_kernels::try_size(hc, hc)?, 0.0)?,
+            c_s_inv_ct: dense_kernels::try_filled(dense_kernels::try_size(hc, hc)?, 0.0)?,
+            held: dense_kernels::try_filled(
+                hc + 1,
                 Held {
                     i: 0,
                     sum: false,
                     sign: 1.0,
-                    b: 0.0
-                };
-                hc + 1
-            ],
-            held_block: vec![0.0; (hc + 1) * (hc + 1)],
+                    b: 0.0,
+                },
+            )?,
+            held_block: dense_kernels::try_filled(dense_kernels::try_size(hc + 1, hc + 1)?, 0.0)?,
             held_factored: 0,
-            held_mult: vec![0.0; hc + 1],
+            held_mult: dense_kernels::try_filled(hc + 1, 0.0)?,
         };
         gpc.rebuild()?;
         Ok(gpc)

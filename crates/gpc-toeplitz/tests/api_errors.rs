@@ -361,7 +361,7 @@ fn bad_free_standing_calls() {
         })
     ));
     pred.update_model(&[0.5, 0.1], &[0.1, 0.1], 1).unwrap();
-    let mut k = UnconstrainedGain::new(&pred);
+    let mut k = UnconstrainedGain::new(&pred).unwrap();
     assert_eq!(
         k.update(&pred, -1.0),
         Err(Error::InvalidWeight { what: "lambda < 0" })

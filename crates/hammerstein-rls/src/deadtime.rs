@@ -149,18 +149,26 @@ impl DeadTimeBank {
         dead_time: DeadTimeSettings,
     ) -> Result<Self, Error> {
         dead_time.validate()?;
-        let ids = (dead_time.nd_min..=dead_time.nd_max)
-            .map(|nd| FhIdentifier::new(partition.clone(), Structure { na, nb, nd }, settings))
-            .collect::<Result<Vec<_>, _>>()?;
+        let mut ids = dense_kernels::try_with_capacity(
+            (dead_time.nd_max - dead_time.nd_min).saturating_add(1),
+        )?;
+        for nd in dead_time.nd_min..=dead_time.nd_max {
+            let structure = Structure { na, nb, nd };
+            ids.push(FhIdentifier::new(
+                partition.try_clone()?,
+                structure,
+                settings,
+            )?);
+        }
         let count = ids.len();
         Ok(DeadTimeBank {
             settings: dead_time,
             ids,
-            sums: vec![0.0; count],
+            sums: dense_kernels::try_filled(count, 0.0)?,
             weight: 0.0,
-            cost: vec![0.0; count],
-            reports: vec![UpdateReport::WAITING; count],
-            steps: vec![None; count],
+            cost: dense_kernels::try_filled(count, 0.0)?,
+            reports: dense_kernels::try_filled(count, UpdateReport::WAITING)?,
+            steps: dense_kernels::try_filled(count, None)?,
             chosen: 0,
             pending: (0, 0),
             scored: 0,
@@ -232,11 +240,12 @@ impl DeadTimeBank {
         (t + lead).min(self.cost.len() - 1)
     }
 
-    /// [`FhIdentifier::set_prior`] for every candidate.
+    /// [`FhIdentifier::set_prior`] for every candidate. A failure changes
+    /// nothing, except [`Error::OutOfMemory`] past the first candidate.
     pub fn set_prior(&mut self, a: &[f64], b: &[f64], d: &[f64]) -> Result<(), Error> {
-        // Check once on the first candidate so a failure changes nothing.
-        let mut first = self.ids[0].clone();
-        first.set_prior(a, b, d)?;
+        // The candidates differ only in the dead time, which no check of
+        // set_prior reads: once the first (which changes nothing when it
+        // fails) has taken the prior, the others can fail only to allocate.
         for id in &mut self.ids {
             id.set_prior(a, b, d)?;
         }

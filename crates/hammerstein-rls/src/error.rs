@@ -69,6 +69,8 @@ pub enum Error {
     },
     /// The update overflowed (samples of absurd magnitude); the estimator is unchanged.
     Overflow,
+    /// A constructor could not allocate its buffers.
+    OutOfMemory,
 }
 
 impl fmt::Display for Error {
@@ -97,6 +99,7 @@ impl fmt::Display for Error {
                 write!(f, "need at least {needed} samples, got {found}")
             }
             Error::Overflow => write!(f, "the update overflowed; estimator unchanged"),
+            Error::OutOfMemory => write!(f, "a buffer could not be allocated"),
         }
     }
 }
@@ -112,6 +115,15 @@ impl std::error::Error for Error {
 
 impl From<ts_fuzzy::Error> for Error {
     fn from(e: ts_fuzzy::Error) -> Self {
-        Error::InvalidCores(e)
+        match e {
+            ts_fuzzy::Error::OutOfMemory => Error::OutOfMemory,
+            e => Error::InvalidCores(e),
+        }
+    }
+}
+
+impl From<dense_kernels::AllocError> for Error {
+    fn from(_: dense_kernels::AllocError) -> Self {
+        Error::OutOfMemory
     }
 }

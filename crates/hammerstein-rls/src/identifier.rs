@@ -222,21 +222,21 @@ impl FhIdentifier {
         let ns = partition.len();
         let Structure { na, nb, nd } = structure;
         let n = structure.n_params(ns);
-        let mut b = vec![0.0; nb];
+        let mut b = dense_kernels::try_filled(nb, 0.0)?;
         b[0] = 1.0;
         Ok(FhIdentifier {
             rls: Rls::new(n, settings.rls)?,
             projection: Rank1Projection::new(na, nb, ns)?,
-            phi: vec![0.0; n],
-            theta_bc: vec![0.0; n],
-            pa: vec![0.0; n * na],
-            a_bc: vec![0.0; na],
-            y_hist: vec![0.0; na],
-            u_hist: vec![0.0; nd + nb],
+            phi: dense_kernels::try_filled(n, 0.0)?,
+            theta_bc: dense_kernels::try_filled(n, 0.0)?,
+            pa: dense_kernels::try_filled(dense_kernels::try_size(n, na)?, 0.0)?,
+            a_bc: dense_kernels::try_filled(na, 0.0)?,
+            y_hist: dense_kernels::try_filled(na, 0.0)?,
+            u_hist: dense_kernels::try_filled(nd + nb, 0.0)?,
             filled: 0,
-            a: vec![0.0; na],
+            a: dense_kernels::try_filled(na, 0.0)?,
             b,
-            d: vec![0.0; ns],
+            d: dense_kernels::try_filled(ns, 0.0)?,
             projected: false,
             partition,
             structure,
@@ -250,7 +250,7 @@ impl FhIdentifier {
         structure: Structure,
         settings: IdentifierSettings,
     ) -> Result<Self, Error> {
-        let partition = Partition::new(cores.to_vec())?;
+        let partition = Partition::new(dense_kernels::try_copy(cores)?)?;
         FhIdentifier::new(partition, structure, settings)
     }
 
@@ -477,7 +477,8 @@ impl FhIdentifier {
     /// Starts from a prior model instead of `θ = 0`: `θ = [a; b ⊗ d]` (3.18)
     /// with `P = p0 · I`, and the prior's `a`, `b`, `d` in use until the
     /// first regression. The controller's documented start-up prior comes in
-    /// here. Fails on wrong lengths or non-finite values, changing nothing.
+    /// here. Fails on wrong lengths or non-finite values, changing nothing;
+    /// allocates its two temporaries fallibly ([`Error::OutOfMemory`]).
     pub fn set_prior(&mut self, a: &[f64], b: &[f64], d: &[f64]) -> Result<(), Error> {
         let Structure { na, nb, .. } = self.structure;
         let ns = self.partition.len();
@@ -490,14 +491,14 @@ impl FhIdentifier {
             }
         }
         let n = self.structure.n_params(ns);
-        let mut theta = vec![0.0; n];
+        let mut theta = dense_kernels::try_filled(n, 0.0)?;
         theta[..na].copy_from_slice(a);
         for (j, bj) in b.iter().enumerate() {
             for (s, ds) in d.iter().enumerate() {
                 theta[na + j * ns + s] = bj * ds;
             }
         }
-        let mut p = vec![0.0; n * n];
+        let mut p = dense_kernels::try_filled(dense_kernels::try_size(n, n)?, 0.0)?;
         for i in 0..n {
             p[i * n + i] = self.settings.rls.p0;
         }

@@ -221,26 +221,24 @@ impl Rls {
         let mut rls = Rls {
             n,
             settings,
-            theta: vec![0.0; n],
-            u: vec![0.0; n * n],
-            d: vec![settings.p0; n],
-            p_diag: vec![settings.p0; n],
-            w: (0..n * n)
-                .map(|i| {
-                    if i % (n + 1) == 0 {
-                        1.0 / settings.p0
-                    } else {
-                        0.0
-                    }
-                })
-                .collect(),
-            nz: vec![0; n],
+            theta: dense_kernels::try_filled(n, 0.0)?,
+            u: dense_kernels::try_filled(dense_kernels::try_size(n, n)?, 0.0)?,
+            d: dense_kernels::try_filled(n, settings.p0)?,
+            p_diag: dense_kernels::try_filled(n, settings.p0)?,
+            w: {
+                let mut w = dense_kernels::try_filled(dense_kernels::try_size(n, n)?, 0.0)?;
+                w.iter_mut()
+                    .step_by(n + 1)
+                    .for_each(|x| *x = 1.0 / settings.p0);
+                w
+            },
+            nz: dense_kernels::try_filled(n, 0)?,
             nz_len: 0,
-            inv_scale: vec![1.0; n],
-            f: vec![0.0; n],
-            g: vec![0.0; n],
-            k: vec![0.0; n],
-            scale: vec![1.0; n],
+            inv_scale: dense_kernels::try_filled(n, 1.0)?,
+            f: dense_kernels::try_filled(n, 0.0)?,
+            g: dense_kernels::try_filled(n, 0.0)?,
+            k: dense_kernels::try_filled(n, 0.0)?,
+            scale: dense_kernels::try_filled(n, 1.0)?,
             err_ms: 0.0,
             loss: 0.0,
             n_eff: 0.0,
@@ -656,7 +654,8 @@ impl Rls {
     }
 
     /// Replaces θ and `P` (row-major, symmetric positive definite), e.g. to
-    /// start warm from a batch fit. On error the estimator is unchanged.
+    /// start warm from a batch fit. On error (also [`Error::OutOfMemory`]
+    /// for its workspace) the estimator is unchanged.
     pub fn set_state(&mut self, theta: &[f64], p: &[f64]) -> Result<(), Error> {
         let n = self.n;
         check_len("theta", theta, n)?;
@@ -671,8 +670,8 @@ impl Rls {
             return Err(Error::NonFinite { name: "p", index });
         }
         // UD factorisation P = U D Uᵀ, from the last column backwards.
-        let mut u = vec![0.0; n * n];
-        let mut d = vec![0.0; n];
+        let mut u = dense_kernels::try_filled(n * n, 0.0)?;
+        let mut d = dense_kernels::try_filled(n, 0.0)?;
         for j in (0..n).rev() {
             let mut s = p[j * n + j];
             for k in j + 1..n {
@@ -694,8 +693,8 @@ impl Rls {
         }
         self.u = u;
         self.d = d;
-        let mut w = vec![0.0; n * n];
-        let mut scratch = vec![0.0; n * n];
+        let mut w = dense_kernels::try_filled(n * n, 0.0)?;
+        let mut scratch = dense_kernels::try_filled(n * n, 0.0)?;
         self.information_into(&mut w, &mut scratch)?;
         self.w = w;
         self.theta.copy_from_slice(theta);

@@ -166,6 +166,14 @@ pub enum ModesError {
         /// Column of the offending entry.
         col: usize,
     },
+    /// The workspace could not be allocated.
+    OutOfMemory,
+}
+
+impl From<dense_kernels::AllocError> for ModesError {
+    fn from(_: dense_kernels::AllocError) -> Self {
+        ModesError::OutOfMemory
+    }
 }
 
 impl fmt::Display for ModesError {
@@ -185,6 +193,7 @@ impl fmt::Display for ModesError {
             ModesError::NotSymmetric { row, col } => {
                 write!(fm, "H is not symmetric at ({row}, {col})")
             }
+            ModesError::OutOfMemory => write!(fm, "the workspace could not be allocated"),
         }
     }
 }
@@ -454,8 +463,10 @@ impl BacklashModes {
         let m = hc * (hc - 1);
         let qp = if hc > 2 {
             Some(
-                QpSolver::new(hc, m, QpSettings::default())
-                    .map_err(|_| ModesError::Parameter { what: "hc" })?,
+                QpSolver::new(hc, m, QpSettings::default()).map_err(|e| match e {
+                    QpError::OutOfMemory => ModesError::OutOfMemory,
+                    _ => ModesError::Parameter { what: "hc" },
+                })?,
             )
         } else {
             None
@@ -467,14 +478,14 @@ impl BacklashModes {
             w,
             du_max,
             qp,
-            qp_h: vec![0.0; hc * hc],
-            qp_f: vec![0.0; hc],
-            qp_a: vec![0.0; m * hc],
-            qp_b: vec![0.0; m],
-            qp_lb: vec![0.0; hc],
-            qp_ub: vec![0.0; hc],
-            pending: vec![Leaf::EMPTY; 3usize.pow(hc as u32)],
-            order: Vec::with_capacity(3usize.pow(hc as u32)),
+            qp_h: dense_kernels::try_filled(dense_kernels::try_size(hc, hc)?, 0.0)?,
+            qp_f: dense_kernels::try_filled(hc, 0.0)?,
+            qp_a: dense_kernels::try_filled(dense_kernels::try_size(m, hc)?, 0.0)?,
+            qp_b: dense_kernels::try_filled(m, 0.0)?,
+            qp_lb: dense_kernels::try_filled(hc, 0.0)?,
+            qp_ub: dense_kernels::try_filled(hc, 0.0)?,
+            pending: dense_kernels::try_filled(3usize.pow(hc as u32), Leaf::EMPTY)?,
+            order: dense_kernels::try_with_capacity(3usize.pow(hc as u32))?,
             g_cache: [[[0.0; K]; K]; 1 << K],
             g_have: 0,
             x: [0.0; N],

@@ -426,21 +426,23 @@ pub enum QpError {
 /// `n` copies of `value`, allocated fallibly: [`QpError::OutOfMemory`]
 /// instead of the abort of `vec!` when the allocator refuses.
 pub(crate) fn try_filled<T: Clone>(n: usize, value: T) -> Result<Vec<T>, QpError> {
-    let mut v = try_with_capacity(n)?;
-    v.resize(n, value);
-    Ok(v)
+    Ok(dense_kernels::try_filled(n, value)?)
 }
 
 /// An empty vector with room for `n`, allocated fallibly (see [`try_filled`]).
 pub(crate) fn try_with_capacity<T>(n: usize) -> Result<Vec<T>, QpError> {
-    let mut v = Vec::new();
-    v.try_reserve_exact(n).map_err(|_| QpError::OutOfMemory)?;
-    Ok(v)
+    Ok(dense_kernels::try_with_capacity(n)?)
 }
 
 /// `a · b` for a workspace size; [`QpError::OutOfMemory`] on overflow.
 pub(crate) fn size_product(a: usize, b: usize) -> Result<usize, QpError> {
-    a.checked_mul(b).ok_or(QpError::OutOfMemory)
+    Ok(dense_kernels::try_size(a, b)?)
+}
+
+impl From<dense_kernels::AllocError> for QpError {
+    fn from(_: dense_kernels::AllocError) -> Self {
+        QpError::OutOfMemory
+    }
 }
 
 impl fmt::Display for QpError {

@@ -97,7 +97,7 @@ fn projection<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
             .map(|(j, e)| j as f64 + 3.0 * e)
             .collect();
         let mut out = vec![0.0; n];
-        let mut work = MonotoneWorkspace::new(n);
+        let mut work = MonotoneWorkspace::new(n).unwrap();
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter(|| {
                 monotone_projection_into(

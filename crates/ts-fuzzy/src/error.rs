@@ -76,6 +76,14 @@ pub enum Error {
     /// A conversion needed a model of a different shape (for example a
     /// single-input 0th-order model for [`crate::SingletonModel`]).
     WrongShape,
+    /// A constructor could not allocate its buffers.
+    OutOfMemory,
+}
+
+impl From<dense_kernels::AllocError> for Error {
+    fn from(_: dense_kernels::AllocError) -> Self {
+        Error::OutOfMemory
+    }
 }
 
 impl fmt::Display for Error {
@@ -114,6 +122,7 @@ impl fmt::Display for Error {
             ),
             Error::TooManyRules => write!(f, "the rule grid is too large to index"),
             Error::WrongShape => write!(f, "the model does not have the required shape"),
+            Error::OutOfMemory => write!(f, "a buffer could not be allocated"),
         }
     }
 }

@@ -99,7 +99,7 @@ pub fn monotonicity(values: &[f64]) -> Monotonicity {
 ///
 /// ```
 /// use ts_fuzzy::{monotone_projection_into, Direction, MonotoneWorkspace};
-/// let mut work = MonotoneWorkspace::new(4);
+/// let mut work = MonotoneWorkspace::new(4).unwrap();
 /// let mut z = [0.0; 4];
 /// monotone_projection_into(&[1.0, 3.0, 2.0, 4.0], None, Direction::Increasing, &mut z, &mut work)
 ///     .unwrap();
@@ -112,12 +112,13 @@ pub struct MonotoneWorkspace {
 }
 
 impl MonotoneWorkspace {
-    /// Workspace for sequences of at most `capacity` values.
-    pub fn new(capacity: usize) -> Self {
-        MonotoneWorkspace {
-            block_weight: vec![0.0; capacity],
-            block_end: vec![0; capacity],
-        }
+    /// Workspace for sequences of at most `capacity` values;
+    /// [`Error::OutOfMemory`] when it cannot be allocated.
+    pub fn new(capacity: usize) -> Result<Self, Error> {
+        Ok(MonotoneWorkspace {
+            block_weight: dense_kernels::try_filled(capacity, 0.0)?,
+            block_end: dense_kernels::try_filled(capacity, 0)?,
+        })
     }
 
     /// The longest sequence this workspace can project.
@@ -158,7 +159,7 @@ pub fn monotone_projection_into(
 /// ```
 /// use ts_fuzzy::{monotone_projection_mut, Direction, MonotoneWorkspace};
 /// let mut d = [0.0, 2.0, 1.0, 3.0];
-/// let mut work = MonotoneWorkspace::new(d.len());
+/// let mut work = MonotoneWorkspace::new(d.len()).unwrap();
 /// monotone_projection_mut(&mut d, Some(&[1.0, 1.0, 3.0, 1.0]), Direction::Increasing, &mut work)
 ///     .unwrap();
 /// assert_eq!(d, [0.0, 1.25, 1.25, 3.0]);
@@ -221,7 +222,7 @@ pub fn monotone_projection(
     direction: Direction,
 ) -> Result<Vec<f64>, Error> {
     let mut out = vec![0.0; values.len()];
-    let mut work = MonotoneWorkspace::new(values.len());
+    let mut work = MonotoneWorkspace::new(values.len())?;
     monotone_projection_into(values, weights, direction, &mut out, &mut work)?;
     Ok(out)
 }
@@ -314,7 +315,7 @@ mod tests {
                 found: 1
             })
         );
-        let mut work = MonotoneWorkspace::new(1);
+        let mut work = MonotoneWorkspace::new(1).unwrap();
         let mut out = [7.0; 2];
         assert_eq!(
             monotone_projection_into(

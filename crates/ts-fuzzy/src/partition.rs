@@ -139,7 +139,8 @@ impl Partition {
             inv_h: 1.0 / h,
             offset: cores[0] * (1.0 / h) + 1e-6,
         });
-        let inv_width = cores.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
+        let mut inv_width = dense_kernels::try_with_capacity(n - 1)?;
+        inv_width.extend(cores.windows(2).map(|w| 1.0 / (w[1] - w[0])));
         Ok(Partition {
             cores,
             inv_width,
@@ -162,10 +163,19 @@ impl Partition {
             return Err(Error::SpanOverflow { index: n - 1 });
         }
         let h = (hi - lo) / (n - 1) as f64;
-        let cores = (0..n)
-            .map(|i| if i == n - 1 { hi } else { lo + i as f64 * h })
-            .collect();
+        let mut cores = dense_kernels::try_with_capacity(n)?;
+        cores.extend((0..n).map(|i| if i == n - 1 { hi } else { lo + i as f64 * h }));
         Partition::new(cores)
+    }
+
+    /// A copy, allocated fallibly ([`Error::OutOfMemory`]) where `clone`
+    /// would abort: what constructors that keep their own partition use.
+    pub fn try_clone(&self) -> Result<Self, Error> {
+        Ok(Partition {
+            cores: dense_kernels::try_copy(&self.cores)?,
+            inv_width: dense_kernels::try_copy(&self.inv_width)?,
+            uniform: self.uniform,
+        })
     }
 
     /// Number of fuzzy sets.

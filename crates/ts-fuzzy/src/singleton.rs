@@ -158,7 +158,7 @@ impl SingletonModel {
         direction: Direction,
     ) -> Result<SingletonModel, Error> {
         let mut projected = self.clone();
-        let mut work = MonotoneWorkspace::new(self.consequents.len());
+        let mut work = MonotoneWorkspace::new(self.consequents.len())?;
         projected.project_monotone_mut(weights, direction, &mut work)?;
         Ok(projected)
     }
@@ -308,7 +308,7 @@ mod tests {
         assert_eq!(z.consequents()[1], z.consequents()[2]);
         assert_eq!(z.consequents()[3], 0.0);
         assert!(z.is_monotone(Direction::Decreasing, false));
-        let mut work = MonotoneWorkspace::new(4);
+        let mut work = MonotoneWorkspace::new(4).unwrap();
         m.project_monotone_mut(Some(&w), Direction::Decreasing, &mut work)
             .unwrap();
         assert_eq!(m, z);

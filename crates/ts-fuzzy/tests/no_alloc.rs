@@ -38,7 +38,7 @@ fn per_sample_calls_do_not_allocate() {
     )
     .unwrap();
     let weights = [1.0, 2.0, 1.0, 0.5, 1.0, 1.0];
-    let mut work = MonotoneWorkspace::new(6);
+    let mut work = MonotoneWorkspace::new(6).unwrap();
     let mut out = [0.0; 6];
     let mut dense = [0.0; 6];
     let mut beta = [0.0; 9];

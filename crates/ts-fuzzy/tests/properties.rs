@@ -160,7 +160,7 @@ proptest! {
         }
         // The in-place and caller-buffer forms agree bit for bit.
         let mut out = vec![0.0; n];
-        let mut work = MonotoneWorkspace::new(n + 3);
+        let mut work = MonotoneWorkspace::new(n + 3).unwrap();
         monotone_projection_into(&d, weights, dir, &mut out, &mut work).unwrap();
         prop_assert_eq!(&out, &z);
     }

@@ -79,10 +79,11 @@
 //! the GPC's history gets `v = f̂(u_a(0))`, moved at most `dv_max` from the
 //! last `v`.
 
+use dense_kernels::AllocError;
 use gpc_toeplitz::Gpc;
 use miqp_actuator::{
-    BacklashMld, BacklashModes, MiqpSettings, MiqpSolver, MiqpStatus, Mode, ModeProblem,
-    ModeStatus, QpProblem, QpSettings, MAX_MODE_MOVES, ROWS_PER_MOVE,
+    BacklashMld, BacklashModes, MiqpError, MiqpSettings, MiqpSolver, MiqpStatus, Mode, ModeProblem,
+    ModeStatus, ModesError, QpError, QpProblem, QpSettings, MAX_MODE_MOVES, ROWS_PER_MOVE,
 };
 
 use crate::{Config, Tuning};
@@ -172,18 +173,22 @@ pub(crate) struct BacklashPlan {
 
 impl BacklashPlan {
     /// The plan for `cfg`, or `None` when the exact inverse is used instead
-    /// (no backlash, unlimited command rate, output limits).
-    pub(crate) fn new(cfg: &Config, tuning: &Tuning) -> Option<Self> {
+    /// (no backlash, unlimited command rate, output limits);
+    /// [`AllocError`] when its workspace cannot be allocated.
+    pub(crate) fn new(cfg: &Config, tuning: &Tuning) -> Result<Option<Self>, AllocError> {
         let applies = cfg.backlash > 0.0
             && cfg.du_max.is_finite()
             && !cfg.y_min.is_finite()
             && !cfg.y_max.is_finite();
         if !applies {
-            return None;
+            return Ok(None);
         }
         let crossing = (cfg.backlash / cfg.du_max * (1.0 - 1e-12)).ceil().max(1.0) as usize;
         let moves = (cfg.hc + crossing).min(cfg.hp.max(cfg.hc)).min(MAX_MOVES);
-        let mld = BacklashMld::new(moves, cfg.u_min, cfg.u_max, cfg.backlash, cfg.du_max).ok()?;
+        let Ok(mld) = BacklashMld::new(moves, cfg.u_min, cfg.u_max, cfg.backlash, cfg.du_max)
+        else {
+            return Ok(None);
+        };
         let (n, m_mld) = (mld.n(), mld.m());
         let dv_rows = if cfg.dv_max.is_finite() { 2 * moves } else { 0 };
         let m = KEPT_MLD_ROWS.len() * moves + CUTS_PER_MOVE * moves + dv_rows;
@@ -197,18 +202,28 @@ impl BacklashPlan {
             },
             ..MiqpSettings::default()
         };
-        let solver = MiqpSolver::new(n, m, settings).ok()?;
+        let solver = match MiqpSolver::new(n, m, settings) {
+            Ok(solver) => solver,
+            Err(MiqpError::Qp(QpError::OutOfMemory)) => return Err(AllocError),
+            Err(_) => return Ok(None),
+        };
         let modes_solver = if moves <= MAX_MODE_MOVES {
-            BacklashModes::new(moves, cfg.u_min, cfg.u_max, cfg.backlash, cfg.du_max).ok()
+            match BacklashModes::new(moves, cfg.u_min, cfg.u_max, cfg.backlash, cfg.du_max) {
+                Ok(modes) => Some(modes),
+                Err(ModesError::OutOfMemory) => return Err(AllocError),
+                Err(_) => None,
+            }
         } else {
             None
         };
-        let mut binaries = vec![0; 2 * moves];
+        let mut binaries = dense_kernels::try_filled(dense_kernels::try_size(2, moves)?, 0)?;
         mld.binaries_to(&mut binaries);
-        let mut lb = vec![0.0; n];
-        let mut ub = vec![0.0; n];
-        mld.bounds_to(&mut lb, &mut ub).ok()?;
-        Some(BacklashPlan {
+        let mut lb = dense_kernels::try_filled(n, 0.0)?;
+        let mut ub = dense_kernels::try_filled(n, 0.0)?;
+        if mld.bounds_to(&mut lb, &mut ub).is_err() {
+            return Ok(None);
+        }
+        Ok(Some(BacklashPlan {
             mld,
             moves,
             width: cfg.backlash,
@@ -219,22 +234,22 @@ impl BacklashPlan {
             solver,
             modes_solver,
             mode_incumbent: [Mode::Stay; MAX_MODE_MOVES],
-            h_g: vec![0.0; moves * moves],
-            f_g: vec![0.0; moves],
-            h_n: vec![0.0; cfg.hp * moves],
-            h: vec![0.0; n * n],
-            f: vec![0.0; n],
-            a_mld: vec![0.0; m_mld * n],
-            b_mld: vec![0.0; m_mld],
-            a: vec![0.0; m * n],
-            b: vec![0.0; m],
+            h_g: dense_kernels::try_filled(dense_kernels::try_size(moves, moves)?, 0.0)?,
+            f_g: dense_kernels::try_filled(moves, 0.0)?,
+            h_n: dense_kernels::try_filled(dense_kernels::try_size(cfg.hp, moves)?, 0.0)?,
+            h: dense_kernels::try_filled(dense_kernels::try_size(n, n)?, 0.0)?,
+            f: dense_kernels::try_filled(n, 0.0)?,
+            a_mld: dense_kernels::try_filled(dense_kernels::try_size(m_mld, n)?, 0.0)?,
+            b_mld: dense_kernels::try_filled(m_mld, 0.0)?,
+            a: dense_kernels::try_filled(dense_kernels::try_size(m, n)?, 0.0)?,
+            b: dense_kernels::try_filled(m, 0.0)?,
             lb,
             ub,
             binaries,
-            incumbent: vec![0.0; n],
-            modes: vec![0.0; 2 * moves],
+            incumbent: dense_kernels::try_filled(n, 0.0)?,
+            modes: dense_kernels::try_filled(dense_kernels::try_size(2, moves)?, 0.0)?,
             have_modes: false,
-        })
+        }))
     }
 
     /// The deadline of this sample's search (`None`: none), on the
@@ -598,7 +613,9 @@ mod tests {
     #[test]
     fn extended_toeplitz_matrix_agrees_with_the_gpc() {
         let gpc = gpc_at(0.3, 0.5);
-        let mut plan = BacklashPlan::new(&config(), &Tuning::default()).unwrap();
+        let mut plan = BacklashPlan::new(&config(), &Tuning::default())
+            .unwrap()
+            .unwrap();
         assert_eq!(plan.moves, 6);
         assert!(plan.gpc_cost(&gpc, 0.5));
         let h = gpc.prediction().h();
@@ -621,7 +638,9 @@ mod tests {
         // point far below: the plan starts down at once although the output
         // cannot move for ⌈w/du_max⌉ = 4 samples
         let gpc = gpc_at(0.5, 0.2);
-        let mut plan = BacklashPlan::new(&config(), &Tuning::default()).unwrap();
+        let mut plan = BacklashPlan::new(&config(), &Tuning::default())
+            .unwrap()
+            .unwrap();
         let (u_a, u_c) = (0.5, 0.52);
         match plan.solve(&gpc, 0.2, 1.0, u_c, u_a, 0.0) {
             PlanOutcome::Planned {
@@ -668,10 +687,14 @@ mod tests {
             du_max: 0.02,
             ..config()
         };
-        let mut exact = BacklashPlan::new(&cfg, &Tuning::default()).unwrap();
+        let mut exact = BacklashPlan::new(&cfg, &Tuning::default())
+            .unwrap()
+            .unwrap();
         assert_eq!(exact.moves, 4);
         assert!(exact.modes_solver.is_some());
-        let mut generic = BacklashPlan::new(&cfg, &Tuning::default()).unwrap();
+        let mut generic = BacklashPlan::new(&cfg, &Tuning::default())
+            .unwrap()
+            .unwrap();
         generic.modes_solver = None;
         let cost = |plan: &BacklashPlan, x: &[f64]| {
             let n = plan.mld.n();

@@ -113,7 +113,7 @@ impl Actuation {
             end_window: (cfg.hp + cfg.nd_max.max(cfg.nd)) as i64,
             backlash,
             plan: if compensation == BacklashCompensation::Plan {
-                BacklashPlan::new(cfg, tuning)
+                BacklashPlan::new(cfg, tuning)?
             } else {
                 None
             },

@@ -56,23 +56,34 @@ pub(crate) struct AcceptanceWindow {
 impl AcceptanceWindow {
     /// For windows of `len` samples and models with up to `na` output and
     /// `nb` input taps and a dead time up to `nd_max`.
-    pub(crate) fn new(len: usize, na: usize, nb: usize, nd_max: usize) -> Self {
+    pub(crate) fn new(
+        len: usize,
+        na: usize,
+        nb: usize,
+        nd_max: usize,
+    ) -> Result<Self, dense_kernels::AllocError> {
         let inputs = len + nd_max + nb.max(na + 1);
-        AcceptanceWindow {
+        Ok(AcceptanceWindow {
             len,
-            mu: vec![
+            mu: dense_kernels::try_filled(
+                inputs,
                 Membership {
                     index: 0,
                     weights: [1.0, 0.0],
-                };
-                inputs
+                },
+            )?,
+            y: dense_kernels::try_filled(len + na, 0.0)?,
+            f: dense_kernels::try_filled(inputs, 0.0)?,
+            input_part: [
+                dense_kernels::try_filled(len, 0.0)?,
+                dense_kernels::try_filled(len, 0.0)?,
             ],
-            y: vec![0.0; len + na],
-            f: vec![0.0; inputs],
-            input_part: [vec![0.0; len], vec![0.0; len]],
-            at_rest: [vec![0.0; na], vec![0.0; na]],
-            y_sim: vec![0.0; na + len],
-        }
+            at_rest: [
+                dense_kernels::try_filled(na, 0.0)?,
+                dense_kernels::try_filled(na, 0.0)?,
+            ],
+            y_sim: dense_kernels::try_filled(na + len, 0.0)?,
+        })
     }
 
     /// Reads the window from `u_hist(0) = u(k−1)` and `y_hist(0) = y(k−1)`.
@@ -177,12 +188,12 @@ mod tests {
         }
         let (a, b, nd) = ([0.7, 0.1], [0.15, 0.05], 1);
         let (len, k) = (40, n - 1);
-        let (mut u_hist, mut y_hist) = (Ring::new(60, 0.0), Ring::new(60, 0.0));
+        let (mut u_hist, mut y_hist) = (Ring::new(60, 0.0).unwrap(), Ring::new(60, 0.0).unwrap());
         for t in 0..k {
             u_hist.push(u[t]);
             y_hist.push(y[t]);
         }
-        let mut window = AcceptanceWindow::new(len, a.len(), b.len(), 3);
+        let mut window = AcceptanceWindow::new(len, a.len(), b.len(), 3).unwrap();
         window.load(&partition, &u_hist, &y_hist);
         window.prepare(1, &b, &d, nd, a.len());
         for start in [SimulationStart::Measured, SimulationStart::Steady] {

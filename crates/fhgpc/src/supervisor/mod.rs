@@ -59,11 +59,12 @@ use ts_fuzzy::{MonotoneWorkspace, Partition};
 use self::acceptance_window::{AcceptanceWindow, SimulationStart};
 use self::plausibility::{is_schur_stable, nearly_monotone, taps_nearly_cancel};
 use self::statistics::{range, ChangeDetector, NoiseEstimate, WindowedSse};
+use crate::config::refused;
 use crate::model::Model;
 use crate::persist::Words;
 use crate::ring::Ring;
 use crate::signals::Signals;
-use crate::{Config, LoadError, Tuning};
+use crate::{Config, ConfigError, LoadError, Tuning};
 
 /// How many times smaller the simulation error of a candidate whose static
 /// gain has the other sign must be than the active model's (rule 3): a
@@ -132,26 +133,27 @@ pub(crate) struct Supervisor {
 }
 
 impl Supervisor {
-    pub(crate) fn new(cfg: &Config, tuning: &Tuning) -> Self {
+    pub(crate) fn new(cfg: &Config, tuning: &Tuning) -> Result<Self, ConfigError> {
         let window = tuning.accept_window;
-        Supervisor {
+        Ok(Supervisor {
             excitation_threshold: tuning.excitation_threshold,
             noise_std: tuning.noise_std,
             accept_window: window,
             noise: NoiseEstimate::new(),
-            y_window: Ring::new(window, 0.0),
-            sse_active: WindowedSse::new(window),
-            sse_candidate: WindowedSse::new(window),
+            y_window: Ring::new(window, 0.0)?,
+            sse_active: WindowedSse::new(window)?,
+            sse_candidate: WindowedSse::new(window)?,
             change: ChangeDetector::new(),
             freeze_left: 0,
             excited: false,
             moving: false,
             direction_confirmed: false,
             y: 0.0,
-            window: AcceptanceWindow::new(window, cfg.na, cfg.nb, cfg.nd_max.max(cfg.nd)),
-            mono_out: vec![0.0; cfg.n_sets],
-            mono_work: MonotoneWorkspace::new(cfg.n_sets),
-        }
+            window: AcceptanceWindow::new(window, cfg.na, cfg.nb, cfg.nd_max.max(cfg.nd))?,
+            mono_out: dense_kernels::try_filled(cfg.n_sets, 0.0)?,
+            mono_work: MonotoneWorkspace::new(cfg.n_sets)
+                .map_err(refused("n_sets", "small enough to allocate"))?,
+        })
     }
 
     /// Learning stays frozen for the next `samples` samples.

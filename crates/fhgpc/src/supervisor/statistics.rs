@@ -13,13 +13,13 @@ pub(crate) struct WindowedSse {
 }
 
 impl WindowedSse {
-    pub(crate) fn new(window: usize) -> Self {
-        WindowedSse {
-            e: Ring::new(window, 0.0),
+    pub(crate) fn new(window: usize) -> Result<Self, dense_kernels::AllocError> {
+        Ok(WindowedSse {
+            e: Ring::new(window, 0.0)?,
             sum: 0.0,
             sum_sq: 0.0,
             count: 0,
-        }
+        })
     }
 
     pub(crate) fn push(&mut self, e: f64) {
@@ -250,7 +250,7 @@ mod tests {
     fn change_detector_fires_once_on_a_persistent_error_not_on_an_outlier() {
         let window = 50;
         let mut det = ChangeDetector::new();
-        let mut sse = WindowedSse::new(window);
+        let mut sse = WindowedSse::new(window).unwrap();
         let mut push = |det: &mut ChangeDetector, e: f64| {
             sse.push(e);
             det.push(e, sse.sum_sq(), sse.is_full(), window, 1e-6)
@@ -275,7 +275,7 @@ mod tests {
 
     #[test]
     fn windowed_sum_of_squares_and_mean() {
-        let mut w = WindowedSse::new(3);
+        let mut w = WindowedSse::new(3).unwrap();
         for e in [1.0, 2.0, 3.0] {
             w.push(e);
         }
