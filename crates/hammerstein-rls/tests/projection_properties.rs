@@ -241,6 +241,17 @@ proptest! {
             m.weights[0] * d[m.index] + m.weights[1] * d[m.index + 1]
         };
         let u = multilevel(2000, &mut rng);
+        // The truth is identifiable only where the input goes: a set no
+        // level comes within half a segment of keeps its prior θ = 0 (a
+        // fresh seed found 30 levels, the highest 0.7994, below the last
+        // segment [0.8, 1]: d₆ stayed 0).
+        let mut reach = [0.0f64; 6];
+        for &x in &u {
+            let m = p.membership(x);
+            reach[m.index] = reach[m.index].max(m.weights[0]);
+            reach[m.index + 1] = reach[m.index + 1].max(m.weights[1]);
+        }
+        prop_assume!(reach.iter().all(|&w| w >= 0.5), "sets not excited: {:?}", reach);
         let y = simulate_fh(&a, &b, nd, f, &u, 0.0, &mut rng);
         let s = Structure { na, nb, nd };
         let settings = IdentifierSettings {
