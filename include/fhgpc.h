@@ -765,9 +765,11 @@ FhgpcStatus fhgpc_tuning_default(struct FhgpcTuning *tuning);
  * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`cfg` or `out` NULL);
  * `INVALID_CONFIG` (unknown `cfg->struct_size`, or a field out of the
  * ranges of `FhgpcConfig`: the thread's last-error message names the field);
- * `INTERNAL`.
+ * `OUT_OF_MEMORY` (a workspace could not be allocated: nothing created,
+ * `*out` NULL); `INTERNAL`.
  *
- * Not real-time safe: allocates every workspace the per-sample calls use.
+ * Not real-time safe: allocates every workspace the per-sample calls use,
+ * fallibly.
  */
 FhgpcStatus fhgpc_controller_new(const struct FhgpcConfig *cfg, struct FhgpcController **out);
 
@@ -779,7 +781,8 @@ FhgpcStatus fhgpc_controller_new(const struct FhgpcConfig *cfg, struct FhgpcCont
  * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`cfg` or `out` NULL);
  * `INVALID_CONFIG` (unknown `cfg->struct_size`, or a field of `*cfg` or
  * `*tuning` out of range: the last-error message names the field);
- * `INVALID_INPUT` (unknown `tuning->struct_size`); `INTERNAL`.
+ * `INVALID_INPUT` (unknown `tuning->struct_size`); `OUT_OF_MEMORY` (as
+ * `fhgpc_controller_new`); `INTERNAL`.
  *
  * Not real-time safe: allocates.
  */
@@ -898,8 +901,8 @@ FhgpcStatus fhgpc_controller_diagnostics(const struct FhgpcController *ctrl,
  * size does not change while the controller runs.
  *
  * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`cfg` or `size` NULL);
- * `INVALID_CONFIG` and `INVALID_INPUT` as `fhgpc_controller_new_ex`;
- * `INTERNAL`.
+ * `INVALID_CONFIG`, `INVALID_INPUT` and `OUT_OF_MEMORY` as
+ * `fhgpc_controller_new_ex`; `INTERNAL`.
  *
  * Not real-time safe: builds and frees a controller to count.
  */
@@ -936,7 +939,8 @@ FhgpcStatus fhgpc_controller_save(const struct FhgpcController *ctrl,
  * Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (truncated, corrupted or
  * foreign data, or another format version: the last-error message says
  * which); `NULL_POINTER` (`out` NULL, or `buf` NULL with `len > 0`);
- * `INTERNAL`.
+ * `OUT_OF_MEMORY` (the controller the state describes could not be
+ * allocated: nothing created, `*out` NULL); `INTERNAL`.
  *
  * Not real-time safe: allocates.
  */
@@ -1586,7 +1590,8 @@ FhgpcStatus fhgpc_miqp_solve(struct FhgpcMiqp *miqp,
  * supervisor's settings — or an unknown `cfg->struct_size`: the last-error
  * message names the field; nothing changed); `INVALID_INPUT` (unknown
  * `tuning->struct_size`); `NULL_POINTER` (`ctrl` or `cfg` NULL);
- * `INTERNAL`.
+ * `OUT_OF_MEMORY` (the retuned controller's workspaces could not be
+ * allocated; nothing changed); `INTERNAL`.
  *
  * Not real-time safe: allocates the workspaces of the new horizons. Call it
  * between two samples, from the thread that steps the controller.

@@ -7,7 +7,8 @@ use crate::ffi::{
     fill_default, fill_prefix, is_nan_bits, prefix_layouts, size_u32, to_u32, to_usize,
 };
 use crate::status::{
-    set_last_error, FhgpcStatus, FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
+    fail, set_last_error, FhgpcStatus, FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
+    FHGPC_STATUS_OUT_OF_MEMORY,
 };
 
 /// Configuration of the adaptive controller (docs/ABI.md, fixed within ABI
@@ -348,8 +349,16 @@ impl FhgpcTuning {
     }
 }
 
-/// Records `e` as the thread's last error (construction time: allocates).
+/// Records `e` as the thread's last error (construction time: allocates)
+/// and returns `INVALID_CONFIG`; a buffer that could not be allocated is
+/// `OUT_OF_MEMORY`, with a static message (formatting one would allocate).
 pub(crate) fn report_config_error(e: &ConfigError) -> FhgpcStatus {
+    if e.is_out_of_memory() {
+        return fail(
+            FHGPC_STATUS_OUT_OF_MEMORY,
+            "a buffer the configuration's sizes need could not be allocated",
+        );
+    }
     set_last_error(&e.to_string());
     FHGPC_STATUS_INVALID_CONFIG
 }

@@ -7,7 +7,7 @@
 //! (one call at a time per handle); different handles may be used from
 //! different threads at the same time.
 
-use fhgpc::{Config, Controller, StepInput, StepOutput, StepStatus, Tuning};
+use fhgpc::{Config, Controller, LoadError, StepInput, StepOutput, StepStatus, Tuning};
 
 use crate::config::{report_config_error, FhgpcConfig, FhgpcTuning, TUNING_LAYOUTS};
 use crate::ffi::{check_struct, copy_out, quiet, read_prefix, slice, slice_mut};
@@ -15,7 +15,8 @@ use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
     fail, set_last_error, try_status, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
     FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
-    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK, FHGPC_STATUS_TIME_LIMIT,
+    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK, FHGPC_STATUS_OUT_OF_MEMORY,
+    FHGPC_STATUS_TIME_LIMIT,
 };
 use crate::step::{to_step_input, FhgpcDiagnostics, FhgpcStepInput, FhgpcStepOutput};
 
@@ -133,9 +134,11 @@ unsafe fn build(
 /// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`cfg` or `out` NULL);
 /// `INVALID_CONFIG` (unknown `cfg->struct_size`, or a field out of the
 /// ranges of `FhgpcConfig`: the thread's last-error message names the field);
-/// `INTERNAL`.
+/// `OUT_OF_MEMORY` (a workspace could not be allocated: nothing created,
+/// `*out` NULL); `INTERNAL`.
 ///
-/// Not real-time safe: allocates every workspace the per-sample calls use.
+/// Not real-time safe: allocates every workspace the per-sample calls use,
+/// fallibly.
 #[no_mangle]
 pub unsafe extern "C" fn fhgpc_controller_new(
     cfg: *const FhgpcConfig,
@@ -152,7 +155,8 @@ pub unsafe extern "C" fn fhgpc_controller_new(
 /// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`cfg` or `out` NULL);
 /// `INVALID_CONFIG` (unknown `cfg->struct_size`, or a field of `*cfg` or
 /// `*tuning` out of range: the last-error message names the field);
-/// `INVALID_INPUT` (unknown `tuning->struct_size`); `INTERNAL`.
+/// `INVALID_INPUT` (unknown `tuning->struct_size`); `OUT_OF_MEMORY` (as
+/// `fhgpc_controller_new`); `INTERNAL`.
 ///
 /// Not real-time safe: allocates.
 #[no_mangle]
@@ -366,8 +370,8 @@ pub unsafe extern "C" fn fhgpc_controller_diagnostics(
 /// size does not change while the controller runs.
 ///
 /// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`cfg` or `size` NULL);
-/// `INVALID_CONFIG` and `INVALID_INPUT` as `fhgpc_controller_new_ex`;
-/// `INTERNAL`.
+/// `INVALID_CONFIG`, `INVALID_INPUT` and `OUT_OF_MEMORY` as
+/// `fhgpc_controller_new_ex`; `INTERNAL`.
 ///
 /// Not real-time safe: builds and frees a controller to count.
 #[no_mangle]
@@ -456,7 +460,8 @@ pub unsafe extern "C" fn fhgpc_controller_save(
 /// Returns `FHGPC_STATUS_OK`; `INVALID_INPUT` (truncated, corrupted or
 /// foreign data, or another format version: the last-error message says
 /// which); `NULL_POINTER` (`out` NULL, or `buf` NULL with `len > 0`);
-/// `INTERNAL`.
+/// `OUT_OF_MEMORY` (the controller the state describes could not be
+/// allocated: nothing created, `*out` NULL); `INTERNAL`.
 ///
 /// Not real-time safe: allocates.
 #[no_mangle]
@@ -475,9 +480,15 @@ pub unsafe extern "C" fn fhgpc_controller_load(
                     "controller_load: buf is NULL but len > 0",
                 )
             })?;
-            Controller::load(bytes).map_err(|e| {
-                set_last_error(&format!("controller_load: {e}"));
-                FHGPC_STATUS_INVALID_INPUT
+            Controller::load(bytes).map_err(|e| match e {
+                LoadError::OutOfMemory => fail(
+                    FHGPC_STATUS_OUT_OF_MEMORY,
+                    "controller_load: the controller could not be allocated",
+                ),
+                e => {
+                    set_last_error(&format!("controller_load: {e}"));
+                    FHGPC_STATUS_INVALID_INPUT
+                }
             })
         })
     }

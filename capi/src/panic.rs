@@ -7,13 +7,14 @@
 //! (its state may be half updated) and the panic message goes to the calling
 //! thread's last-error message instead of stderr (the library never prints).
 
+use std::alloc::{alloc, Layout};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Once;
 
 use crate::status::{
     fail, set_last_error, FhgpcStatus, FHGPC_STATUS_INTERNAL, FHGPC_STATUS_NULL_POINTER,
-    FHGPC_STATUS_OK,
+    FHGPC_STATUS_OK, FHGPC_STATUS_OUT_OF_MEMORY,
 };
 
 /// An opaque C handle type (a `[u8; 0]` struct, as rustls-ffi does) and the
@@ -29,13 +30,27 @@ struct Handle<T> {
 }
 
 /// Boxes `inner` and hands its pointer to C as the opaque type `O` (freed by
-/// [`free`]).
-fn into_raw<O: Opaque>(inner: O::Inner) -> *mut O {
-    Box::into_raw(Box::new(Handle {
-        inner,
-        poisoned: AtomicBool::new(false),
-    }))
-    .cast()
+/// [`free`]); `OUT_OF_MEMORY` when the box cannot be allocated (`Box::new`
+/// would abort the host).
+fn into_raw<O: Opaque>(inner: O::Inner) -> Result<*mut O, FhgpcStatus> {
+    let layout = Layout::new::<Handle<O::Inner>>();
+    // SAFETY: `Handle` holds an `AtomicBool`, so the layout is not zero-sized.
+    let p = unsafe { alloc(layout) }.cast::<Handle<O::Inner>>();
+    if p.is_null() {
+        return Err(fail(
+            FHGPC_STATUS_OUT_OF_MEMORY,
+            "the handle could not be allocated",
+        ));
+    }
+    // SAFETY: `p` is fresh, aligned and sized for a `Handle`; the global
+    // allocator and this layout are what `Box::from_raw` in `free` expects.
+    unsafe {
+        p.write(Handle {
+            inner,
+            poisoned: AtomicBool::new(false),
+        })
+    };
+    Ok(p.cast())
 }
 
 static HOOK: Once = Once::new();
@@ -123,7 +138,7 @@ pub(crate) unsafe fn construct<O: Opaque>(
     }
     // SAFETY: non-NULL out-pointer from the caller.
     unsafe { out.write(core::ptr::null_mut()) };
-    match catch(|| f().map(into_raw::<O>)) {
+    match catch(|| f().and_then(into_raw::<O>)) {
         Ok(Ok(h)) => {
             // SAFETY: as above.
             unsafe { out.write(h) };

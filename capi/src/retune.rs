@@ -21,7 +21,8 @@ use crate::status::{try_status, FhgpcStatus, FHGPC_STATUS_OK};
 /// supervisor's settings — or an unknown `cfg->struct_size`: the last-error
 /// message names the field; nothing changed); `INVALID_INPUT` (unknown
 /// `tuning->struct_size`); `NULL_POINTER` (`ctrl` or `cfg` NULL);
-/// `INTERNAL`.
+/// `OUT_OF_MEMORY` (the retuned controller's workspaces could not be
+/// allocated; nothing changed); `INTERNAL`.
 ///
 /// Not real-time safe: allocates the workspaces of the new horizons. Call it
 /// between two samples, from the thread that steps the controller.
