@@ -188,10 +188,12 @@ impl Independent {
     /// those rows, which sit where `λ* > 0`. Hence, with
     /// `B = Σᵢ λ*ᵢ |aᵢᵀx − bᵢ|` (what the QP's primal tolerance and rounding
     /// leave on the rows that bind), `|J(x) − J*| ≤ B` and
-    /// `‖δ‖ ≤ √(2B/μ)`: nearly parallel binding rows (an output settling
-    /// on its limit) turn a violation within tolerance into a distance in
-    /// `x` far above it. The floor is the rounding of a solve,
-    /// `(n + m)·ε·κ` relative to `x*`, and `‖Σλ*ᵢaᵢ‖` times it in `J`.
+    /// `‖δ‖ ≤ √(4B/μ)` (both terms of the second inequality at most `B`):
+    /// nearly parallel binding rows (an output settling on its limit) turn
+    /// a violation within tolerance into a distance in `x` far above it.
+    /// The floor is the rounding of a solve, `ε_r = (n + m)·ε·κ` relative to
+    /// `x*`, and in `J` the gradient `‖Σλ*ᵢaᵢ‖` times it plus `ε_r |J*|` of
+    /// evaluating `J`.
     fn bounds(&self, x: &[f64]) -> (f64, f64) {
         let b: f64 = self
             .rows
@@ -220,7 +222,7 @@ impl Independent {
         let j_star = (self.cost)(&self.x).abs().max(1.0);
         (
             b + grad * floor_x + floor_x * j_star,
-            (2.0 * b / self.mu).sqrt() + floor_x,
+            (4.0 * b / self.mu).sqrt() + floor_x,
         )
     }
 }
