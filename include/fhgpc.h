@@ -412,9 +412,11 @@ typedef struct FhgpcTuning {
    * 1: weigh the actuator's move instead of the GPC's, `λ` on `Δu²`:
    * the GPC works in `v = f(u)` and its cost `λ Σ Δv²` penalises `Δu` by
    * `λ f'(u)²`; with 1 its weight each sample is
-   * `λ_v = λ / f̂'(u(k-1))²` (the identified map's local slope, floored
-   * at 1 % of its mean slope; a new weight only when it moves by more
-   * than 2 %). `|Δu| <= du_max` holds through the same slope in either
+   * `λ_v = λ / f̂'²` (`f̂'` the identified map's secant over the
+   * actuator's reach in one sample, `u(k-1) ± du_max` within the range,
+   * or its local slope when `du_max` is infinite; floored at 1 % of its
+   * mean slope; a new weight only when it moves by more than 2 %).
+   * `|Δu| <= du_max` holds through the same slope in either
    * case; `dv_max` still bounds `Δv` (`INFINITY` for limits on the
    * actuator only). 0: `λ` on `Δv²` as (4.81). 0 or 1. Default 0.
    */

@@ -29,9 +29,11 @@ use super::{
 ///
 /// Where the scenario puts the move penalty on the actuator
 /// ([`crate::ControlSpec::penalise_actuator`]), the same rule as the fuzzy
-/// Hammerstein GPC's `Tuning::actuator_move_penalty` with the true slope
-/// `f'(u_a(k−1))`: weight [`fhgpc::actuator_move_weight`] and
-/// `|Δv| <= min(dv_max, |f'| du_max)` (4.85).
+/// Hammerstein GPC's `Tuning::actuator_move_penalty` with the true map's
+/// slope `s` for the move from `u_a(k−1)` (its secant over the actuator's
+/// reach in one sample, `u_a(k−1) ± du_max` within the range; the local
+/// slope without a rate limit): weight [`fhgpc::actuator_move_weight`] and
+/// `|Δv| <= min(dv_max, |s| du_max)` (4.85).
 ///
 /// ```
 /// use fhgpc_sim::{chapter5, run, Metrics, Oracle};
@@ -259,7 +261,14 @@ impl Oracle {
             return;
         };
         let (u_min, u_max) = (self.plant.u_min, self.plant.u_max);
-        let slope = self.f.slope(self.actuator.output());
+        let u_a = self.actuator.output();
+        let slope = match self.plant.du_max {
+            Some(du) if du > 0.0 => {
+                let (lo, hi) = ((u_a - du).max(u_min), (u_a + du).min(u_max));
+                (self.f.eval(hi) - self.f.eval(lo)) / (hi - lo)
+            }
+            _ => self.f.slope(u_a),
+        };
         let mean = (self.f.eval(u_max) - self.f.eval(u_min)) / (u_max - u_min);
         let current = self.exact.lambda();
         if let Some(l) = fhgpc::actuator_move_weight(lambda_u, slope, mean, current) {

@@ -155,19 +155,31 @@ fn rate_limited_backlash_plan_beats_the_references_and_the_inverse() {
 
 /// Issue 16: with the limits on the actuator for every controller
 /// (`|du| <= 0.1`, no dv bound, λ on du²), FHGPC at or below LINEAR on the
-/// plants where it is (measured FHGPC / LINEAR on main: system_b 96.67 /
-/// 97.63, system_c 125.67 / 129.02, system_a_backlash 447.53 / 451.08,
-/// system_a_backlash_rate 556.10 / 560.25). Not met, and not asserted here:
-/// varying 1.001, system_c_noise 1.126, system_c_deadtime 1.032 (README,
-/// "Where FHGPC loses"), and system_a (the ignored test below).
+/// plants where it is (measured FHGPC / LINEAR: system_a 336.32 / 339.14,
+/// system_b 96.46 / 97.63, system_c 125.87 / 129.02, varying 266.51 /
+/// 266.84, system_a_backlash 448.14 / 451.08, system_a_backlash_rate
+/// 549.96 / 560.25). Not met, and not asserted here: system_c_noise 1.129
+/// and system_c_deadtime 1.033, where the same GPC with the exact model
+/// (the ORACLE) is 1.029 and 1.032 of LINEAR too (README, "Where FHGPC
+/// loses").
+///
+/// system_a and varying hold since the rate bound and the actuator's move
+/// weight take the model's slope over the actuator's one-sample reach
+/// instead of at `u(k−1)`: with the local slope system_a gave 344.06, the
+/// weight swinging between 0.036 and 4.5e3 across a band of the model the
+/// monotone projection had made flat (the upper level's operating point),
+/// a limit cycle from `u_min` to `u_max` that the loop monitor caught at
+/// samples 995 and 4577 and answered by restarting identification.
 #[test]
 fn actuator_limited_fhgpc_at_or_below_linear() {
     let set = chapter5().unwrap();
     let mut report = String::new();
     let mut failed = false;
     for name in [
+        "system_a",
         "system_b",
         "system_c",
+        "varying",
         "system_a_backlash",
         "system_a_backlash_rate",
     ] {
@@ -182,29 +194,14 @@ fn actuator_limited_fhgpc_at_or_below_linear() {
     assert!(!failed, "{report}");
 }
 
-/// Issue 16's target on system_a with the limits on the actuator: FHGPC at
-/// or below LINEAR. Met on the branch that built the variant (337.9 /
-/// 339.1); on main, with the loop monitor and the tap-cancellation bound of
-/// issue 15 merged, FHGPC gives 344.06 against LINEAR's 339.14 (1.015). The
-/// cause is not isolated; the assertion is kept, ignored, with the figure.
-#[test]
-#[ignore = "not met on main: 344.06 vs LINEAR 339.14 (see the doc comment)"]
-fn actuator_limited_system_a_at_or_below_linear() {
-    let set = chapter5().unwrap();
-    let s = set.get("system_a").unwrap().actuator_limited(0.1);
-    let (m, _) = fhgpc_metrics(&s);
-    let lin = linear_late(&s);
-    assert!(m.iae_late <= lin, "{:.2} vs LINEAR {lin:.2}", m.iae_late);
-}
-
 /// Issue 16's 3 % margin over LINEAR on the plants whose slope varies most,
-/// with the limits on the actuator. Not met: FHGPC / LINEAR 0.990 on
-/// system_b and 0.974 on system_c, and the same GPC with the exact plant
-/// model (the ORACLE) gets only 0.987 and 0.976: at equal cost (λ on du²)
-/// and equal limits the nonlinear model buys at most 1.3 % and 2.4 % here,
+/// with the limits on the actuator. Not met: FHGPC / LINEAR 0.988 on
+/// system_b and 0.976 on system_c, and the same GPC with the exact plant
+/// model (the ORACLE) gets only 0.986 and 0.974: at equal cost (λ on du²)
+/// and equal limits the nonlinear model buys at most 1.4 % and 2.6 % here,
 /// so no identification can reach 3 %.
 #[test]
-#[ignore = "target not met: the exact-model GPC itself is 0.987 / 0.976 of LINEAR (doc comment)"]
+#[ignore = "target not met: the exact-model GPC itself is 0.986 / 0.974 of LINEAR (doc comment)"]
 fn actuator_limited_three_percent_below_linear_on_b_and_c() {
     let set = chapter5().unwrap();
     for name in ["system_b", "system_c"] {

@@ -403,9 +403,11 @@ pub struct Tuning {
     /// Weigh the actuator's move instead of the GPC's: the GPC works in
     /// `v = f(u)`, so its cost `Σ (w − ŷ)² + λ Σ Δv²` (4.81–4.83) penalises
     /// `Δu` by `λ f'(u)²`, heavier where the map is steep. With this set,
-    /// each sample the GPC's weight is `λ_v = λ / f̂'(u(k−1))²`, the local
-    /// slope of the model in use (as the v-limits linearise the rate limit,
-    /// 4.85), so that `λ_v Δv² ≈ λ Δu²`; `|f̂'|` is floored at 1 % of the
+    /// each sample the GPC's weight is `λ_v = λ / f̂'²`, `f̂'` the slope of
+    /// the model in use for the move from `u(k−1)` (as the v-limits
+    /// linearise the rate limit, 4.85: the secant over the actuator's reach
+    /// in one sample, `u(k−1) ± du_max` within the range; the local slope
+    /// when `du_max` is infinite), so that `λ_v Δv² ≈ λ Δu²`; `|f̂'|` is floored at 1 % of the
     /// mean slope of the reachable range, and `λ_v` is only handed to the
     /// GPC when it moves by more than 2 % (a new weight refactors the
     /// Hessian). `|Δu| <= du_max` holds through the same slope in every mode

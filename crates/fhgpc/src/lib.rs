@@ -18,7 +18,8 @@
 //! 3. The supervisor decides whether the new model replaces the one in use.
 //! 4. The constrained GPC computes `Δv` under the limits mapped into the
 //!    v-domain: `v ∈ [f(u_min), f(u_max)]`, `|Δv| ≤ min(dv_max, f'(u)·du_max)`
-//!    (4.84–4.86 with the local slope, as DESIGN.md corrects).
+//!    (4.84–4.86 with the local slope, as DESIGN.md corrects; `f'` the
+//!    secant over `u ± du_max`, the move the actuator can make in a sample).
 //! 5. The adaptive inverse turns `v` into the plant-side input; the backlash
 //!    inverse turns that into a command; the command is clipped to the
 //!    amplitude and rate limits.

@@ -15,8 +15,10 @@ use crate::signals::Signals;
 use crate::{Config, ConfigError, LoadError, Tuning};
 
 /// The weight on `Δv²` that weighs the actuator's move by `lambda_u`
-/// (`Tuning::actuator_move_penalty`), for a map of signed local slope
-/// `slope` at `u(k−1)` and mean slope `mean_slope` over the reachable range:
+/// (`Tuning::actuator_move_penalty`), for a map of signed slope `slope`
+/// for the move from `u(k−1)` (the controller passes the secant over the
+/// actuator's reach in one sample) and mean slope `mean_slope` over the
+/// reachable range:
 ///
 /// ```text
 /// λ_v = λ_u / max(|f'|, 0.01 |mean slope|)²,   so λ_v Δv² ≈ λ_u Δu² (Δv ≈ f' Δu)
@@ -233,9 +235,9 @@ impl Regulator {
 mod tests {
     use crate::{Config, Controller, Tuning};
 
-    /// With the move penalty on the actuator the GPC's weight is
-    /// `λ / f̂'(u(k−1))²` of the model in use, within the 2 % it may lag;
-    /// without it, the configured λ.
+    /// With the move penalty on the actuator the GPC's weight is `λ / s²`,
+    /// `s` the secant of the model in use over `u(k−1) ± du_max` within
+    /// `[0, 1]`, within the 2 % it may lag; without it, the configured λ.
     #[test]
     fn the_weight_follows_the_slope_only_with_the_option() {
         let cfg = Config {
@@ -261,6 +263,14 @@ mod tests {
                 .collect();
             c.models.active.d.copy_from_slice(&d);
             c.refresh_model();
+            // The map in use (identification may replace it) by hand:
+            // linear between its monotone consequents at the cores j / (n − 1).
+            let interpolate = |c: &Controller, u: f64| {
+                let p = c.inverse.forward_model().inverted_consequents();
+                let x = u * (n - 1) as f64;
+                let j = (x.floor() as usize).min(n - 2);
+                p[j] + (x - j as f64) * (p[j + 1] - p[j])
+            };
             let (mut x, mut line) = (0.0f64, [0.0f64; 3]);
             for k in 0..300 {
                 let out = c.step(if k < 150 { 0.3 } else { 0.9 }, x).unwrap();
@@ -268,7 +278,8 @@ mod tests {
                 line[0] = out.u;
                 x = 0.9 * x + 0.1 * (line[2] * line[2] + 0.5 * line[2]);
                 let u_prev = c.signals.u.get(0);
-                let slope = c.inverse.forward_model().local_gain(u_prev).unwrap();
+                let (lo, hi) = ((u_prev - 0.1).max(0.0), (u_prev + 0.1).min(1.0));
+                let slope = (interpolate(&c, hi) - interpolate(&c, lo)) / (hi - lo);
                 let lambda = c.regulator.gpc().settings().lambda;
                 if on {
                     let want = cfg.lambda / (slope * slope);

@@ -34,10 +34,11 @@
 //! At binary points these are exactly up / down / neither; they dominate the
 //! other rows of `BacklashMld` (which are dropped), so the relaxations are
 //! much tighter and smaller (9 rows per move instead of 13). Plus, when
-//! `dv_max` is finite, the v-domain rate limit through the local slope,
+//! `dv_max` is finite, the v-domain rate limit through the slope,
 //! `|K (u_a(i) − u_a(i−1))| <= dv_max`. The cost is the GPC's own,
-//! with `Δv(i) = K Δu_a(i)` (`K` the signed local slope of the fuzzy model at
-//! `u_a(−1)`, the same linearisation as the v-domain rate limits):
+//! with `Δv(i) = K Δu_a(i)` (`K` the signed slope of the fuzzy model over
+//! the actuator's reach in one sample from `u_a(−1)`, the same
+//! linearisation as the v-domain rate limits):
 //!
 //! ```text
 //! J = ½ Δvᵀ (H_Nᵀ H_N + λ I) Δv + Δvᵀ H_Nᵀ (f − w) + ½ρ Σ Δu_c² + ½ε Σ (δ² − δ)
@@ -253,7 +254,7 @@ impl BacklashPlan {
 
     /// One plan from the GPC of this sample (after its `constrained_move`:
     /// the free response is this sample's), the filtered set point `w`, the
-    /// signed local slope `k`, the last command and actuator output, and the
+    /// signed slope `k` of the v-limits, the last command and actuator output, and the
     /// exact inverse's command before the rate limit `u_aim` (for the
     /// incumbent).
     pub(crate) fn solve(

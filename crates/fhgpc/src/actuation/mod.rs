@@ -26,7 +26,8 @@ pub(crate) struct VLimits {
     pub limits: Limits,
     /// See [`Actuation::reachable_ends`].
     pub ends: Option<Ends>,
-    /// The signed local slope `f'(u(k−1))` of the model in use.
+    /// The signed slope of the model in use over the actuator's reach in
+    /// one sample from `u(k−1)` ([`Actuation::reach_slope`]).
     pub slope: f64,
 }
 
@@ -174,8 +175,8 @@ impl Actuation {
 
     /// The actuator's limits in the v-domain for the move from `v_prev`,
     /// with the plant at `u_prev`: `v ∈ [f(u_min), f(u_max)]` (the reachable
-    /// ends, 4.84, 4.86) and `|Δv| <= min(dv_max, |f'(u_prev)| du_max)` (the
-    /// rate limit through the local slope, 4.85).
+    /// ends, 4.84, 4.86) and `|Δv| <= min(dv_max, |s| du_max)` (the rate
+    /// limit through the slope `s` over one sample's reach, 4.85).
     pub(crate) fn v_limits(
         &self,
         inverse: &AdaptiveInverse,
@@ -187,7 +188,7 @@ impl Actuation {
         let ends = self.reachable_ends(inverse);
         let (mut v_min, mut v_max) =
             ends.map_or((f64::NEG_INFINITY, f64::INFINITY), |[b, t]| (b.1, t.1));
-        let slope = inverse.forward_model().local_gain(u_prev).unwrap_or(1.0);
+        let slope = self.reach_slope(inverse, u_prev);
         let dv_max = self.dv_max.min(slope.abs() * self.du_max);
         // A model change may leave v(k−1) outside the new range; keep the
         // hard limits consistent so the move returns towards it at the rate
@@ -204,6 +205,36 @@ impl Actuation {
             },
             ends,
             slope,
+        }
+    }
+
+    /// The slope of the model in use for the move from `u_prev`: its secant
+    /// over the actuator's reach in one sample, `[u_prev − du_max, u_prev +
+    /// du_max]` within `[u_min, u_max]`; the local slope `f'(u_prev)` when
+    /// the rate is unlimited. The rate bound and the actuator's move weight
+    /// linearise `f` for moves of up to `du_max`, and the fuzzy model is
+    /// piecewise linear: its local slope is that of one piece, jumps at
+    /// every core and vanishes on a band the monotone projection pooled.
+    /// On system_a with the limits on the actuator the operating point of
+    /// the upper level lay in such a band (`f̂'` at its floor, 0.009,
+    /// against the true 0.79):
+    /// the weight swung between 0.036 and 4.5e3 within a cycle of the
+    /// input from `u_min` to `u_max` and back, a limit cycle the loop
+    /// monitor caught twice. The secant is the slope the actuator meets
+    /// over the move it can make.
+    pub(crate) fn reach_slope(&self, inverse: &AdaptiveInverse, u_prev: f64) -> f64 {
+        let f = inverse.forward_model();
+        let local = || f.local_gain(u_prev).unwrap_or(1.0);
+        let (lo, hi) = (
+            (u_prev - self.du_max).max(self.u_min),
+            (u_prev + self.du_max).min(self.u_max),
+        );
+        if !(self.du_max.is_finite() && hi > lo) {
+            return local();
+        }
+        match (f.forward(lo), f.forward(hi)) {
+            (Ok(a), Ok(b)) => (b - a) / (hi - lo),
+            _ => local(),
         }
     }
 
@@ -531,6 +562,42 @@ mod tests {
         let (plan, plan_nodes) = with(BacklashCompensation::Plan, 0.04);
         assert!(plan_nodes > 0);
         assert_ne!(plan, inverse);
+    }
+
+    /// The rate bound through the secant over the actuator's reach in one
+    /// sample, by hand on a map with a flat band (`[0.4, 0.6]`), where the
+    /// local slope is 0 and would stop `v`: `|Δv| <= s du_max` with `s` the
+    /// secant over `u(k−1) ± du_max` within `[0, 1]`.
+    #[test]
+    fn the_rate_bound_takes_the_slope_over_the_reach() {
+        let cfg = Config {
+            n_sets: 6,
+            nd: 2,
+            du_max: 0.1,
+            dv_max: f64::INFINITY,
+            ..Config::default()
+        };
+        let mut c = Controller::new(cfg).unwrap();
+        c.models
+            .active
+            .d
+            .copy_from_slice(&[0.0, 0.6, 0.7, 0.7, 0.9, 1.0]);
+        c.refresh_model();
+        // (u(k−1), the reach's ends, f there by hand, the secant times du_max).
+        for (u_prev, want) in [
+            (0.45, (0.7 - 0.675) / 0.2 * 0.1),
+            (0.19, (0.645 - 0.27) / 0.2 * 0.1),
+            (0.02, (0.36 - 0.0) / 0.12 * 0.1),
+            (0.95, (1.0 - 0.925) / 0.15 * 0.1),
+        ] {
+            let l = c.actuation.v_limits(&c.inverse, u_prev, 0.5, -1.0, 2.0);
+            assert!(
+                (l.limits.dv_max - want).abs() < 1e-12,
+                "u(k-1) {u_prev}: {} vs {want}",
+                l.limits.dv_max
+            );
+            assert!((l.slope * 0.1 - want).abs() < 1e-12);
+        }
     }
 
     /// A flat end of the map (the last two consequents out of order, as
