@@ -263,13 +263,28 @@ mod tests {
                 .collect();
             c.models.active.d.copy_from_slice(&d);
             c.refresh_model();
-            // The map in use (identification may replace it) by hand:
-            // linear between its monotone consequents at the cores j / (n − 1).
-            let interpolate = |c: &Controller, u: f64| {
+            // The slope over the reach by hand: the mean, by the midpoint
+            // rule, of the slope of the map in use (identification may
+            // replace it), linear between its monotone consequents at the
+            // cores j / (n − 1), floored at 1 % of its mean slope.
+            let reach_slope = |c: &Controller, lo: f64, hi: f64| {
                 let p = c.inverse.forward_model().inverted_consequents();
-                let x = u * (n - 1) as f64;
-                let j = (x.floor() as usize).min(n - 2);
-                p[j] + (x - j as f64) * (p[j + 1] - p[j])
+                let (p_lo, p_hi) = p
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                        (a.min(x), b.max(x))
+                    });
+                let floor = 0.01 * (p_hi - p_lo);
+                let m = 4000;
+                let h = (hi - lo) / m as f64;
+                (0..m)
+                    .map(|k| {
+                        let u = lo + (k as f64 + 0.5) * h;
+                        let j = ((u * (n - 1) as f64).floor() as usize).min(n - 2);
+                        ((p[j + 1] - p[j]) * (n - 1) as f64).max(floor)
+                    })
+                    .sum::<f64>()
+                    / m as f64
             };
             let (mut x, mut line) = (0.0f64, [0.0f64; 3]);
             for k in 0..300 {
@@ -279,7 +294,7 @@ mod tests {
                 x = 0.9 * x + 0.1 * (line[2] * line[2] + 0.5 * line[2]);
                 let u_prev = c.signals.u.get(0);
                 let (lo, hi) = ((u_prev - 0.1).max(0.0), (u_prev + 0.1).min(1.0));
-                let slope = (interpolate(&c, hi) - interpolate(&c, lo)) / (hi - lo);
+                let slope = reach_slope(&c, lo, hi);
                 let lambda = c.regulator.gpc().settings().lambda;
                 if on {
                     let want = cfg.lambda / (slope * slope);

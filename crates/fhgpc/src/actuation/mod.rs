@@ -210,8 +210,9 @@ impl Actuation {
 
     /// The slope of the model in use for the move from `u_prev`: its secant
     /// over the actuator's reach in one sample, `[u_prev − du_max, u_prev +
-    /// du_max]` within `[u_min, u_max]`; the local slope `f'(u_prev)` when
-    /// the rate is unlimited. The rate bound and the actuator's move weight
+    /// du_max]` within `[u_min, u_max]` (the local slope averaged there,
+    /// with its floor, `ExactInverse::mean_gain`); the local slope
+    /// `f'(u_prev)` when the rate is unlimited. The rate bound and the actuator's move weight
     /// linearise `f` for moves of up to `du_max`, and the fuzzy model is
     /// piecewise linear: its local slope is that of one piece, jumps at
     /// every core and vanishes on a band the monotone projection pooled.
@@ -224,18 +225,15 @@ impl Actuation {
     /// over the move it can make.
     pub(crate) fn reach_slope(&self, inverse: &AdaptiveInverse, u_prev: f64) -> f64 {
         let f = inverse.forward_model();
-        let local = || f.local_gain(u_prev).unwrap_or(1.0);
-        let (lo, hi) = (
-            (u_prev - self.du_max).max(self.u_min),
-            (u_prev + self.du_max).min(self.u_max),
-        );
-        if !(self.du_max.is_finite() && hi > lo) {
-            return local();
-        }
-        match (f.forward(lo), f.forward(hi)) {
-            (Ok(a), Ok(b)) => (b - a) / (hi - lo),
-            _ => local(),
-        }
+        let reach = if self.du_max.is_finite() {
+            f.mean_gain(
+                (u_prev - self.du_max).max(self.u_min),
+                (u_prev + self.du_max).min(self.u_max),
+            )
+        } else {
+            f.local_gain(u_prev)
+        };
+        reach.unwrap_or(1.0)
     }
 
     /// The two ends of the reachable range, `(u, f(u))` at the bottom and
@@ -565,9 +563,10 @@ mod tests {
     }
 
     /// The rate bound through the secant over the actuator's reach in one
-    /// sample, by hand on a map with a flat band (`[0.4, 0.6]`), where the
-    /// local slope is 0 and would stop `v`: `|Δv| <= s du_max` with `s` the
-    /// secant over `u(k−1) ± du_max` within `[0, 1]`.
+    /// sample, by hand on a map with a flat band (`[0.4, 0.6]`, where the
+    /// local slope is its floor, 1 % of the mean slope 1): `|Δv| <= s
+    /// du_max` with `s` the mean local slope over `u(k−1) ± du_max` within
+    /// `[0, 1]`.
     #[test]
     fn the_rate_bound_takes_the_slope_over_the_reach() {
         let cfg = Config {
@@ -585,7 +584,7 @@ mod tests {
         c.refresh_model();
         // (u(k−1), the reach's ends, f there by hand, the secant times du_max).
         for (u_prev, want) in [
-            (0.45, (0.7 - 0.675) / 0.2 * 0.1),
+            (0.45, (0.05 * 0.5 + 0.15 * 0.01) / 0.2 * 0.1),
             (0.19, (0.645 - 0.27) / 0.2 * 0.1),
             (0.02, (0.36 - 0.0) / 0.12 * 0.1),
             (0.95, (1.0 - 0.925) / 0.15 * 0.1),
