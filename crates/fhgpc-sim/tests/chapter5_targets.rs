@@ -155,17 +155,17 @@ fn rate_limited_backlash_plan_beats_the_references_and_the_inverse() {
 
 /// Issue 16: with the limits on the actuator for every controller
 /// (`|du| <= 0.1`, no dv bound, λ on du²), FHGPC at or below LINEAR on the
-/// plants where it is (measured FHGPC / LINEAR: system_a 336.32 / 339.14,
-/// system_b 96.46 / 97.63, system_c 125.87 / 129.02, varying 266.51 /
+/// plants where it is (measured FHGPC / LINEAR: system_a 336.30 / 339.14,
+/// system_b 96.46 / 97.63, system_c 125.87 / 129.02, varying 256.14 /
 /// 266.84, system_a_backlash 448.14 / 451.08, system_a_backlash_rate
-/// 549.96 / 560.25). Not met, and not asserted here: system_c_noise 1.129
+/// 550.40 / 560.25). Not met, and not asserted here: system_c_noise 1.093
 /// and system_c_deadtime 1.033, where the same GPC with the exact model
 /// (the ORACLE) is 1.029 and 1.032 of LINEAR too (README, "Where FHGPC
 /// loses").
 ///
 /// system_a and varying hold since the rate bound and the actuator's move
-/// weight take the model's slope over the actuator's one-sample reach
-/// instead of at `u(k−1)`: with the local slope system_a gave 344.06, the
+/// weight take the model's mean slope over the actuator's one-sample reach
+/// instead of its slope at `u(k−1)`: with the local slope system_a gave 344.06, the
 /// weight swinging between 0.036 and 4.5e3 across a band of the model the
 /// monotone projection had made flat (the upper level's operating point),
 /// a limit cycle from `u_min` to `u_max` that the loop monitor caught at
