@@ -1468,11 +1468,14 @@ void fhgpc_qp_free(struct FhgpcQp *qp);
  * `fhgpc_qp_multipliers` has the multipliers); `INFEASIBLE` (no point
  * meets the constraints; `x` not written; `fhgpc_qp_certificate` has a
  * Farkas certificate); `NUMERICAL` (the iteration limit was reached before
- * optimality was verified; `x` not written — the dual method has no feasible
- * iterate before it ends); `INVALID_INPUT` (unknown struct size, `n` or rows
- * beyond the handle's capacity, a NaN, a misplaced infinity or a value beyond
- * `1e12`, `H` not symmetric: nothing changed; or `H` found not positive
- * definite by the factorisation: no result);
+ * optimality was verified, or the point failed the check of every optimum:
+ * each equality, row and bound met to `1e-6` of its scale `1 + |b_j| +
+ * Σ|a_ji x_i|`; `x` not written — the dual method has no feasible iterate
+ * before it ends); `INVALID_INPUT` (unknown struct size, `n` or rows beyond
+ * the handle's capacity, a NaN, a misplaced infinity or a value beyond
+ * `1e12`, `H` not symmetric, the largest diagonal entry of `H` or the
+ * largest entry of a nonzero row below `1e-50`: nothing changed; or `H`
+ * found not positive definite by the factorisation: no result);
  * `BUFFER_TOO_SMALL` (`x_len < n`; nothing changed); `NULL_POINTER`;
  * `INTERNAL`.
  *
@@ -1549,8 +1552,10 @@ void fhgpc_miqp_free(struct FhgpcMiqp *miqp);
  *
  * Returns `FHGPC_STATUS_OK` (proven optimal to the gap tolerance 1e-9;
  * `x` written); `TIME_LIMIT` (the node limit stopped the search; `x` is the
- * best feasible point found, not proven optimal); `NUMERICAL` (a limit
- * stopped the search before any feasible point; `x` not written);
+ * best feasible point found, not proven optimal; also when relaxations the
+ * QP could not resolve were left open); `NUMERICAL` (a limit or such
+ * relaxations stopped the search before any feasible point; `x` not
+ * written);
  * `INFEASIBLE` (no assignment of the binaries is feasible; `x` not
  * written); `INVALID_INPUT` (as for `fhgpc_qp_solve`, plus bad binary
  * indices or a NaN, infinite or huge incumbent; nothing changed);

@@ -230,6 +230,8 @@ fn qp_error_message(e: &QpError) -> &'static str {
         QpError::WarmStartIndex { .. } => "warm-start index out of range",
         QpError::InvalidSettings { .. } => "invalid solver setting",
         QpError::OutOfMemory => "the workspace could not be allocated",
+        // (the boundary's 1e12 leaves only too small a Hessian or row here)
+        QpError::OutOfRange { .. } => "H or a nonzero row below 1e-50 (the solver's data domain)",
         // An error added to miqp-actuator after this layer was written.
         _ => "the problem was refused",
     }
@@ -364,11 +366,14 @@ pub unsafe extern "C" fn fhgpc_qp_free(qp: *mut FhgpcQp) {
 /// `fhgpc_qp_multipliers` has the multipliers); `INFEASIBLE` (no point
 /// meets the constraints; `x` not written; `fhgpc_qp_certificate` has a
 /// Farkas certificate); `NUMERICAL` (the iteration limit was reached before
-/// optimality was verified; `x` not written — the dual method has no feasible
-/// iterate before it ends); `INVALID_INPUT` (unknown struct size, `n` or rows
-/// beyond the handle's capacity, a NaN, a misplaced infinity or a value beyond
-/// `1e12`, `H` not symmetric: nothing changed; or `H` found not positive
-/// definite by the factorisation: no result);
+/// optimality was verified, or the point failed the check of every optimum:
+/// each equality, row and bound met to `1e-6` of its scale `1 + |b_j| +
+/// Σ|a_ji x_i|`; `x` not written — the dual method has no feasible iterate
+/// before it ends); `INVALID_INPUT` (unknown struct size, `n` or rows beyond
+/// the handle's capacity, a NaN, a misplaced infinity or a value beyond
+/// `1e12`, `H` not symmetric, the largest diagonal entry of `H` or the
+/// largest entry of a nonzero row below `1e-50`: nothing changed; or `H`
+/// found not positive definite by the factorisation: no result);
 /// `BUFFER_TOO_SMALL` (`x_len < n`; nothing changed); `NULL_POINTER`;
 /// `INTERNAL`.
 ///
@@ -416,6 +421,10 @@ pub unsafe extern "C" fn fhgpc_qp_solve(
                 QpStatus::NotConvex => fail(
                     FHGPC_STATUS_INVALID_INPUT,
                     "qp_solve: H is not positive definite",
+                ),
+                QpStatus::NumericalFailure => fail(
+                    FHGPC_STATUS_NUMERICAL,
+                    "qp_solve: the point failed the feasibility check (ill-conditioned data)",
                 ),
                 // A status added to miqp-actuator after this layer was
                 // written: nothing vouches for the point, so none is given.
@@ -566,8 +575,10 @@ fn miqp_error_message(e: &MiqpError) -> &'static str {
 ///
 /// Returns `FHGPC_STATUS_OK` (proven optimal to the gap tolerance 1e-9;
 /// `x` written); `TIME_LIMIT` (the node limit stopped the search; `x` is the
-/// best feasible point found, not proven optimal); `NUMERICAL` (a limit
-/// stopped the search before any feasible point; `x` not written);
+/// best feasible point found, not proven optimal; also when relaxations the
+/// QP could not resolve were left open); `NUMERICAL` (a limit or such
+/// relaxations stopped the search before any feasible point; `x` not
+/// written);
 /// `INFEASIBLE` (no assignment of the binaries is feasible; `x` not
 /// written); `INVALID_INPUT` (as for `fhgpc_qp_solve`, plus bad binary
 /// indices or a NaN, infinite or huge incumbent; nothing changed);

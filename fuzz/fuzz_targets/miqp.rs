@@ -9,24 +9,8 @@ use miqp_actuator::{MiqpSettings, MiqpSolver};
 fuzz_target!(|data: &[u8]| {
     let mut b = Bytes::new(data);
     let d = problem(&mut b);
-    if d.has_open_defect() {
-        return;
-    }
     let nb = b.range(0, d.n);
     let binaries: Vec<usize> = (0..nb).collect();
-    // open defect (issue 17, RELIABILITY.md): a binary whose bounds exclude
-    // 0 or 1 is still fixed to it (x = 0 returned with lb = 0.125); skipped
-    // until fixed so that the target finds other defects
-    if binaries.iter().any(|&i| d.lb()[i] > 0.0 || d.ub()[i] < 1.0) {
-        return;
-    }
-    // open defect (issue 17, RELIABILITY.md): two inconsistent equality
-    // rows get a "solution" that violates them (by 3.5 in the saved case,
-    // an ignored test in miqp-actuator/tests/fuzz_regressions.rs); skipped
-    // until fixed, so that the smoke run is not a coin toss on it
-    if d.m_eq >= 2 {
-        return;
-    }
     let settings = MiqpSettings {
         max_nodes: b.range(1, 64),
         ..MiqpSettings::default()

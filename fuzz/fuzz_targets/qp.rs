@@ -10,9 +10,6 @@ use miqp_actuator::{QpBackend, QpSettings, QpSolver, QpStatus, WarmStart};
 fuzz_target!(|data: &[u8]| {
     let mut b = Bytes::new(data);
     let d = problem(&mut b);
-    if d.has_open_defect() {
-        return;
-    }
     let mut s = QpSolver::new(d.n, d.m + d.m_eq, QpSettings::default()).expect("sizes");
     let p = d.problem();
     for warm in [WarmStart::Cold, WarmStart::Previous] {

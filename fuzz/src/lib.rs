@@ -197,66 +197,12 @@ impl Problem {
             .with_bounds(&self.lb, &self.ub)
     }
 
-    /// A problem of the two open defects of the dense QP (issue 17, the
-    /// ignored tests of `miqp-actuator/tests/fuzz_regressions.rs`): a
-    /// tiny diagonal of `H` (below 1e-150: a subnormal one's reciprocal
-    /// overflows, Optimal with a NaN `x`; at 2.2e-308 the bounds are ignored,
-    /// x = -7.8e33 for a box [-1, 1]), or finite entries so large (beyond ~1e150) that products
-    /// overflow inside (a row whose norm overflows is taken for a zero row
-    /// and dropped; `f = MAX` gives a NaN `x`). Skipped by the targets so that they find other defects;
-    /// remove with the fix.
-    pub fn has_open_defect(&self) -> bool {
-        let n = self.n;
-        let subnormal = (0..n).any(|i| {
-            let d = self.h[i + i * n];
-            d != 0.0 && d.abs() < 1e-150
-        });
-        let huge = |v: &[f64]| v.iter().any(|e| e.abs() > 1e150);
-        subnormal
-            || [&self.a, &self.a_eq, &self.b, &self.b_eq, &self.f, &self.h]
-                .iter()
-                .any(|v| huge(v))
-    }
-
-    /// `x` is finite and meets every row and bound to the solver's accuracy:
-    /// `1e-6` of the data's scale, plus the rounding of the least-distance
-    /// form, which meets a row only to `ε` times the row's norm times the
-    /// unconstrained minimiser's size `|H⁻¹f|`: with `f = -1e12` and `H ≈ 1` a bound at 1 is met
-    /// to ~1e-4 (fuzz finding of issue 17: the accuracy of the dual method,
-    /// which `QpSettings` does not state yet); a violation beyond it is a
-    /// defect.
-    /// `max_i |(H⁻¹f)_i|` by Gaussian elimination with partial pivoting
-    /// (n <= 5); infinite when `H` is singular to working precision.
-    fn unconstrained_size(&self) -> f64 {
-        let n = self.n;
-        let mut m = self.h.clone();
-        let mut r = self.f.clone();
-        for c in 0..n {
-            let p = (c..n)
-                .max_by(|&i, &j| m[i + c * n].abs().total_cmp(&m[j + c * n].abs()))
-                .unwrap_or(c);
-            if m[p + c * n] == 0.0 {
-                return f64::INFINITY;
-            }
-            for k in 0..n {
-                m.swap(c + k * n, p + k * n);
-            }
-            r.swap(c, p);
-            for i in c + 1..n {
-                let l = m[i + c * n] / m[c + c * n];
-                for k in c..n {
-                    m[i + k * n] -= l * m[c + k * n];
-                }
-                r[i] -= l * r[c];
-            }
-        }
-        for c in (0..n).rev() {
-            let s: f64 = (c + 1..n).map(|k| m[c + k * n] * r[k]).sum();
-            r[c] = (r[c] - s) / m[c + c * n];
-        }
-        r.iter().fold(0.0f64, |a, v| a.max(v.abs()))
-    }
-
+    /// `x` is finite and meets every row and bound to the solvers'
+    /// a-posteriori tolerance, `1e-6` of the constraint's scale `1 + |b_j| +
+    /// Σ_i |a_ji x_i|` (`QpStatus::NumericalFailure` in miqp-actuator),
+    /// bounded here by the data's largest entries: `1e-6 · (1 + max|b| +
+    /// n · max|a| · max|x|)`, with `max|a|` over both kinds of rows and the
+    /// bounds' unit entries, plus this check's own rounding.
     pub fn check_feasible(&self, x: &[f64]) {
         assert!(x.iter().all(|v| v.is_finite()), "x = {x:?} for {self:?}");
         let finite_max = |v: &[f64]| {
@@ -264,14 +210,14 @@ impl Problem {
                 .filter(|e| e.is_finite())
                 .fold(0.0f64, |s, e| s.max(e.abs()))
         };
-        let n = self.n;
-        let x_unc = self.unconstrained_size();
         let xm = finite_max(x);
-        let rows = finite_max(&self.a) + finite_max(&self.a_eq) + 1.0;
-        let scale = 1.0 + finite_max(&self.b) + finite_max(&self.b_eq) + rows * xm;
-        // QpSettings::primal_tol (1e-9) acts on normalised rows: a row of
-        // norm 1e12 is met to ~1e3 in its own units
-        let tol = 1e-6 * scale + 1e-8 * rows + 8.0 * f64::EPSILON * rows * x_unc;
+        let rows = finite_max(&self.a).max(finite_max(&self.a_eq)).max(1.0);
+        let rhs = finite_max(&self.b)
+            .max(finite_max(&self.b_eq))
+            .max(finite_max(&self.lb))
+            .max(finite_max(&self.ub));
+        let mag = self.n as f64 * rows * xm;
+        let tol = 1e-6 * (1.0 + rhs + mag) + 4.0 * f64::EPSILON * (rhs + mag);
         let viol = self.problem().max_violation(x);
         assert!(
             viol <= tol,

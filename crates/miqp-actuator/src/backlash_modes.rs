@@ -924,9 +924,8 @@ impl BacklashModes {
             Ok(QpStatus::PrimalInfeasible) => LeafOutcome::Skipped,
             Ok(QpStatus::NotConvex) => LeafOutcome::Status(ModeStatus::NotConvex),
             // (the leaves' QP has no deadline)
-            Ok(QpStatus::IterationLimit | QpStatus::TimeLimit) | Err(_) => {
-                LeafOutcome::Status(ModeStatus::Numerical)
-            }
+            Ok(QpStatus::IterationLimit | QpStatus::TimeLimit | QpStatus::NumericalFailure)
+            | Err(_) => LeafOutcome::Status(ModeStatus::Numerical),
         }
     }
 

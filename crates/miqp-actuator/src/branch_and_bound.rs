@@ -126,12 +126,14 @@ impl MiqpSettings {
 pub enum MiqpStatus {
     /// The incumbent is proven optimal (to the gap tolerances).
     Optimal,
-    /// A limit (nodes, time, or a relaxation's iteration limit) stopped the
-    /// search; the incumbent is feasible but not proven optimal.
+    /// A limit (nodes, time, or a relaxation's iteration limit) or a
+    /// relaxation the QP could not resolve (`QpStatus::NumericalFailure`
+    /// with every binary fixed) left the search incomplete; the incumbent is
+    /// feasible but not proven optimal.
     Feasible,
     /// No assignment of the binaries is feasible (proven).
     Infeasible,
-    /// A limit stopped the search before any feasible point was found.
+    /// As `Feasible`, before any feasible point was found.
     LimitNoSolution,
     /// `H` is not positive definite.
     NotConvex,
@@ -388,9 +390,13 @@ impl MiqpSolver {
             self.lb0[i] = p.lb.map_or(f64::NEG_INFINITY, |l| l[i]);
             self.ub0[i] = p.ub.map_or(f64::INFINITY, |u| u[i]);
         }
+        // a binary takes the values in {0, 1} its bounds admit (to int_tol):
+        // lb > 0 leaves 1 alone, ub < 1 leaves 0, both leave none (crossed
+        // bounds, which the root proves infeasible)
+        let tol = self.settings.int_tol;
         for &i in binaries {
-            self.lb0[i] = self.lb0[i].max(0.0);
-            self.ub0[i] = self.ub0[i].min(1.0);
+            self.lb0[i] = (self.lb0[i] - tol).ceil().max(0.0);
+            self.ub0[i] = (self.ub0[i] + tol).floor().min(1.0);
         }
         self.box_max = self.box_maximum(p);
         self.explored = 0;
@@ -638,9 +644,11 @@ impl MiqpSolver {
         self.ub[..n].copy_from_slice(&self.ub0[..n]);
         for (t, &i) in binaries.iter().enumerate() {
             if fixed >> t & 1 == 1 {
+                // a value the binary's bounds exclude crosses them: the QP
+                // proves the fixing infeasible
                 let v = (value >> t & 1) as f64;
-                self.lb[i] = v;
-                self.ub[i] = v;
+                self.lb[i] = self.lb0[i].max(v);
+                self.ub[i] = self.ub0[i].min(v);
             }
         }
     }
@@ -671,7 +679,9 @@ impl MiqpSolver {
             QpStatus::Optimal => Relaxation::Solved(self.qp.objective().unwrap_or(f64::INFINITY)),
             QpStatus::PrimalInfeasible | QpStatus::NotConvex => Relaxation::Pruned,
             QpStatus::IterationLimit if self.qp.stopped_at_cutoff() => Relaxation::Pruned,
-            QpStatus::IterationLimit | QpStatus::TimeLimit => Relaxation::Unresolved,
+            QpStatus::IterationLimit | QpStatus::TimeLimit | QpStatus::NumericalFailure => {
+                Relaxation::Unresolved
+            }
         }
     }
 

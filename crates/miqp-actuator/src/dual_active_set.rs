@@ -63,6 +63,12 @@ const DEADLINE_STRIDE: usize = 4;
 /// this, i.e. the Gram matrix has a condition number above ~10⁴.
 const REFINE_BELOW: f64 = 1e-4;
 
+/// The a-posteriori check accepts a violation of constraint `j` up to this
+/// fraction of its scale `1 + |b_j| + Σ_i |a_ji x_i|` (the rounding of a
+/// consistent solve is some `ε · cond`, below 1e-9 of that scale on the GPC
+/// problems; an actuator does not notice a millionth of its range).
+const ACCEPT_TOL: f64 = 1e-6;
+
 /// Below this differenced pivot, dependence is decided by the directly
 /// formed projection residual instead.
 const AMBIGUOUS_PIVOT: f64 = 1e-6;
@@ -321,6 +327,7 @@ impl QpSolver {
             && bits_eq(&self.a_key[me..me + m], p.a);
         if !h_same {
             p.validate_hessian(self.settings.sym_tol)?;
+            p.validate_hessian_range()?;
         }
         if !rows_same {
             p.validate_matrices()?;
@@ -792,13 +799,14 @@ impl QpSolver {
             } else {
                 given = false;
                 if let Some(status) =
-                    self.load_working_set(if from_active { None } else { Some(warm_set) })
+                    self.load_working_set(p.b_eq, if from_active { None } else { Some(warm_set) })
                 {
                     return status;
                 }
             }
             keep = false;
             match self.iterate(std::mem::take(&mut given)) {
+                Some(QpStatus::Optimal) => return self.verified(p),
                 Some(status) => return status,
                 None => {
                     // The factor drifted: an active row is violated at the
@@ -935,10 +943,21 @@ impl QpSolver {
             && (0..self.m_eq).all(|j| self.in_w[j] || self.d[j] == f64::INFINITY)
     }
 
-    /// Clears the working set and loads the equalities, then the warm-start
-    /// rows (`None`: the previous active set). Returns a status only when the
-    /// equalities alone are infeasible.
-    fn load_working_set(&mut self, warm: Option<&[usize]>) -> Option<QpStatus> {
+    /// Clears the working set and loads the equalities (right-hand sides
+    /// `b_eq`), then the warm-start rows (`None`: the previous active set).
+    /// Returns a status only when the equalities alone are infeasible.
+    ///
+    /// An equality dependent on those before it is redundant or
+    /// inconsistent: with the null vector `p` of the normalised rows, `y_j =
+    /// p_j/‖R⁻ᵀa_j‖` combines the original rows to zero, and `b_eqᵀy` is
+    /// the new row's inconsistency in units of `y_new = 1/‖R⁻ᵀa_new‖`. It
+    /// is judged on `b_eq` itself, not on `d = b/‖·‖ + P f`, whose entries
+    /// carry the unconstrained minimiser `|H⁻¹f|` that cancels in `dᵀp`
+    /// (issue 17: `x = −1/32` and `−10¹²x = 0` with `f = −10¹²` passed as
+    /// consistent, `dᵀp` lost in the rounding of `d ≈ 1.5e12`): the row is
+    /// dropped when `|b_eqᵀy| <= primal_tol · (|y_new| + Σ_j |y_j b_j|)`,
+    /// else its inconsistency is proved.
+    fn load_working_set(&mut self, b_eq: &[f64], warm: Option<&[usize]>) -> Option<QpStatus> {
         let me = self.m_eq;
         let nc = self.nc();
         let st = self.settings;
@@ -952,17 +971,18 @@ impl QpSolver {
             if self.push_checked(j) {
                 let k = self.ldl.len();
                 self.null_direction(k);
-                let dp: f64 = (0..k)
-                    .map(|t| self.lam_star[t] * self.d[self.work[t]])
-                    .sum();
-                let scale: f64 = (0..k)
-                    .map(|t| (self.lam_star[t] * self.d[self.work[t]]).abs())
-                    .sum();
-                if dp.abs() <= st.primal_tol * (1.0 + scale) {
+                let (mut by, mut scale) = (0.0, self.inv_norm[j]);
+                for t in 0..k {
+                    let w = self.work[t];
+                    let term = self.lam_star[t] * self.inv_norm[w] * b_eq[w];
+                    by += term;
+                    scale += term.abs();
+                }
+                if by.abs() <= st.primal_tol * scale {
                     self.ldl.pop();
                     continue;
                 }
-                if dp > 0.0 {
+                if by > 0.0 {
                     self.lam_star[..k].iter_mut().for_each(|v| *v = -*v);
                 }
                 return Some(self.finish_infeasible(k));
@@ -1247,6 +1267,119 @@ impl QpSolver {
         }
         self.n_active = k;
         self.factor_current = true;
+    }
+}
+
+impl QpSolver {
+    /// The a-posteriori check of a point the iteration accepted: Optimal
+    /// only when `x` and the objective are finite and `x` meets every
+    /// equality, row and bound of the original data to [`ACCEPT_TOL`] of
+    /// its scale ([`QpSolver::feasible`]). The iteration judges feasibility
+    /// in the least-distance metric, where a row is met to `primal_tol ·
+    /// ‖R⁻ᵀa‖` in its own units and `x = −H⁻¹f − Pᵀλ` cancels terms as
+    /// large as `|H⁻¹f|`; when that loses the row, one refinement step on
+    /// the active rows ([`QpSolver::refine_primal`]) recovers it, else the
+    /// status is [`QpStatus::NumericalFailure`], never a wrong Optimal.
+    fn verified(&mut self, p: &QpVectors<'_>) -> QpStatus {
+        if self.feasible(p) {
+            return QpStatus::Optimal;
+        }
+        self.refine_primal(p);
+        if self.feasible(p) {
+            return QpStatus::Optimal;
+        }
+        self.n_active = 0;
+        self.factor_current = false;
+        QpStatus::NumericalFailure
+    }
+
+    /// `a_jᵀx` and `Σ_i |a_ji x_i|` of general or equality row `j` (in
+    /// [`ConstraintIndex`] numbering) from the rows as given.
+    fn row_activity(&self, j: usize, x: &[f64]) -> (f64, f64) {
+        let (n, me, m) = (self.n, self.m_eq, self.m);
+        let (base, stride, r) = if j < me {
+            (0, me, j)
+        } else {
+            (me * n, m, j - me)
+        };
+        (0..n).fold((0.0, 0.0), |(s, a), i| {
+            let t = self.a_key[base + r + i * stride] * x[i];
+            (s + t, a + t.abs())
+        })
+    }
+
+    /// `b_j − a_jᵀx` of constraint `j` (any kind, [`ConstraintIndex`]
+    /// numbering; a lower bound is the row `−x_i <= −lb_i`) at the current
+    /// `x`, with its right-hand side (`+∞`: absent) and `Σ_i |a_ji x_i|`.
+    fn residual(&self, p: &QpVectors<'_>, j: usize) -> (f64, f64, f64) {
+        let (n, me, lo) = (self.n, self.m_eq, self.m_eq + self.m);
+        let x = &self.x[..n];
+        let (rhs, act, mag) = if j < lo {
+            let rhs = if j < me { p.b_eq[j] } else { p.b[j - me] };
+            let (act, mag) = self.row_activity(j, x);
+            (rhs, act, mag)
+        } else if j < lo + n {
+            let i = j - lo;
+            (-p.lb.map_or(f64::NEG_INFINITY, |l| l[i]), -x[i], x[i].abs())
+        } else {
+            let i = j - lo - n;
+            (p.ub.map_or(f64::INFINITY, |u| u[i]), x[i], x[i].abs())
+        };
+        // an absent constraint's residual is +∞ (never ∞ − ∞)
+        let resid = if rhs == f64::INFINITY { rhs } else { rhs - act };
+        (resid, rhs, mag)
+    }
+
+    /// Whether `x` (finite, finite objective) meets each constraint `j` to
+    /// `ACCEPT_TOL · (1 + |b_j| + Σ_i |a_ji x_i|)`, and the working rows hold
+    /// with equality to it: complementarity, where cancellation in `x` shows
+    /// first (issue 17: `x = 0` inside the box `[−1, 1]` where the lower
+    /// bound was active). NaN fails every comparison.
+    fn feasible(&self, p: &QpVectors<'_>) -> bool {
+        let (n, me) = (self.n, self.m_eq);
+        if !self.x[..n].iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        let k = self.ldl.len();
+        for j in 0..self.nc() {
+            let (resid, rhs, mag) = self.residual(p, j);
+            if rhs == f64::INFINITY {
+                continue;
+            }
+            let excess = if j < me || self.work[..k].contains(&j) {
+                resid.abs()
+            } else {
+                -resid
+            };
+            if !(excess <= ACCEPT_TOL * (1.0 + rhs.abs() + mag)) {
+                return false;
+            }
+        }
+        let h = QpProblem::new(&self.h_key[..n * n], &self.f_copy[..n]);
+        h.objective(&self.x[..n]).is_finite()
+    }
+
+    /// One step of iterative refinement of `x` on the `k` working rows:
+    /// with the normalised residuals `r_t = (b_w − a_wᵀx)/‖R⁻ᵀa_w‖`, `G μ =
+    /// r` (the working set's factor) and `x ← x + Σ_t μ_t P_{w_t}`, which
+    /// puts `A_W x = b_W` back to rounding, since `a_wᵀP_t/‖R⁻ᵀa_w‖ = G_wt`;
+    /// `H x + f` moves by `Σ μ_t a_t/‖R⁻ᵀa_t‖`, so the reported multipliers
+    /// become `λ − μ` (the dual iterate `λ`, kept for warm starts, does not
+    /// change).
+    fn refine_primal(&mut self, p: &QpVectors<'_>) {
+        let n = self.n;
+        let k = self.ldl.len();
+        for t in 0..k {
+            let w = self.work[t];
+            self.g[t] = self.residual(p, w).0 * self.inv_norm[w];
+        }
+        self.ldl.solve_mut(&mut self.g[..k]);
+        for t in 0..k {
+            let w = self.work[t];
+            let mu = self.g[t];
+            axpy(mu, &self.prow[w * n..(w + 1) * n], &mut self.x[..n]);
+            self.mult[w] -= mu * self.inv_norm[w];
+        }
     }
 }
 

@@ -95,5 +95,7 @@ pub use branch_and_bound::{MiqpError, MiqpSettings, MiqpSolver, MiqpStatus, MAX_
 #[cfg(feature = "clarabel")]
 pub use clarabel_backend::{ClarabelQp, ClarabelSettings};
 pub use dual_active_set::QpSolver;
-pub use qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
+pub use qp::{
+    ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart, DATA_MAX,
+};
 pub use settings::QpSettings;

@@ -236,13 +236,39 @@ impl<'a> QpProblem<'a> {
         Ok(())
     }
 
-    /// Checks the constraint matrices for finiteness.
+    /// Checks `H` (finite) against the dense QP's data domain
+    /// ([`DATA_MAX`]): entries within `±DATA_MAX`, and the largest diagonal
+    /// entry at most 0 (then `NotConvex`) or at least `1/DATA_MAX`.
+    pub(crate) fn validate_hessian_range(&self) -> Result<(), QpError> {
+        let n = self.n();
+        let dmax = (0..n).fold(0.0f64, |s, i| s.max(self.h[i + i * n]));
+        if !within_domain(self.h) || (dmax > 0.0 && dmax < 1.0 / DATA_MAX) {
+            return Err(QpError::OutOfRange { what: "h" });
+        }
+        Ok(())
+    }
+
+    /// Checks the constraint matrices for finiteness and the data domain
+    /// ([`DATA_MAX`]: entries within `±DATA_MAX`, and each row zero or with
+    /// its largest entry at least `1/DATA_MAX` in magnitude).
     pub(crate) fn validate_matrices(&self) -> Result<(), QpError> {
         if !self.a.iter().all(|v| v.is_finite()) {
             return Err(QpError::NonFinite { what: "a" });
         }
         if !self.a_eq.iter().all(|v| v.is_finite()) {
             return Err(QpError::NonFinite { what: "a_eq" });
+        }
+        let n = self.n();
+        for (what, a, rows) in [("a", self.a, self.m()), ("a_eq", self.a_eq, self.m_eq())] {
+            if !within_domain(a) {
+                return Err(QpError::OutOfRange { what });
+            }
+            for r in 0..rows {
+                let big = (0..n).fold(0.0f64, |s, j| s.max(a[r + j * rows].abs()));
+                if big > 0.0 && big < 1.0 / DATA_MAX {
+                    return Err(QpError::OutOfRange { what });
+                }
+            }
         }
         Ok(())
     }
@@ -303,8 +329,44 @@ impl QpVectors<'_> {
                 return Err(QpError::NonFinite { what: "ub" });
             }
         }
+        // the infinities' signs were checked above (absent rows and bounds)
+        let finite_within = |v: &[f64]| v.iter().all(|e| e.is_infinite() || e.abs() <= DATA_MAX);
+        for (what, v) in [("f", self.f), ("b", self.b), ("b_eq", self.b_eq)]
+            .into_iter()
+            .chain(self.lb.map(|v| ("lb", v)))
+            .chain(self.ub.map(|v| ("ub", v)))
+        {
+            if !finite_within(v) {
+                return Err(QpError::OutOfRange { what });
+            }
+        }
         Ok(())
     }
+}
+
+/// The data domain of the dense QP: every finite entry of `H`, `f`, `A`,
+/// `b`, `A_eq`, `b_eq` and the bounds is at most `DATA_MAX = 1e50` in
+/// magnitude, and the largest diagonal entry of `H` and the largest entry of
+/// each nonzero row are at least `1/DATA_MAX` (out of it:
+/// [`QpError::OutOfRange`]; tiny entries beside a larger one are fine).
+///
+/// Why `1e50`: the dual method forms reciprocals and products of up to
+/// four data. With `H`'s pivots at least `pd_tol · max H_ii` (default
+/// `1e-13`), `H⁻¹` stays below `DATA_MAX/pd_tol = 1e63`, the unconstrained
+/// minimiser `H⁻¹f` below `1e113`, the objective below `1e163`, the squared
+/// norms `‖R⁻ᵀa‖²` of the rows between `1e-151` and `1e164`, the normalised
+/// right-hand sides `b/‖R⁻ᵀa‖` below `1e126` and the rows' multipliers
+/// below `1e202`: all inside the normal `f64` range (`2.2e-308 .. 1.8e308`)
+/// with ~1e100 to spare for the conditioning of `H` beyond its pivots. At
+/// `1e150` the squared row norms overflow (a row was taken for a zero row)
+/// and at a subnormal `H` its inverse does. A solve inside the domain can
+/// still lose accuracy to conditioning; the a-posteriori check of every
+/// Optimal point ([`QpStatus::NumericalFailure`]) covers that.
+pub const DATA_MAX: f64 = 1e50;
+
+/// Every entry within `±DATA_MAX` (NaN and infinities fail).
+fn within_domain(v: &[f64]) -> bool {
+    v.iter().all(|e| e.abs() <= DATA_MAX)
 }
 
 /// `Err(Capacity)` when `got > max`.
@@ -351,6 +413,13 @@ pub enum QpStatus {
     TimeLimit,
     /// `H` is not positive definite beyond the tolerance.
     NotConvex,
+    /// The method ended at a point that fails the a-posteriori check of
+    /// every Optimal point — finite `x` and objective, and each equality,
+    /// row and bound met to `1e-6 · (1 + |b_j| + Σ_i |a_ji x_i|)` — even
+    /// after one refinement step on its active rows: rounding beyond what
+    /// the data's conditioning allows (a tiny `H` beside a large `f`, say).
+    /// No solution is given.
+    NumericalFailure,
 }
 
 impl QpStatus {
@@ -421,6 +490,12 @@ pub enum QpError {
     /// its size overflows `usize`): a constructor reports it instead of
     /// aborting the host.
     OutOfMemory,
+    /// An entry outside the data domain of [`DATA_MAX`] (too large, or a
+    /// Hessian or a nonzero row too small to invert in `f64`).
+    OutOfRange {
+        /// Which argument.
+        what: &'static str,
+    },
 }
 
 /// `n` copies of `value`, allocated fallibly: [`QpError::OutOfMemory`]
@@ -464,6 +539,12 @@ impl fmt::Display for QpError {
             QpError::Empty => write!(fm, "the problem has no variables"),
             QpError::InvalidSettings { what } => write!(fm, "invalid setting `{what}`"),
             QpError::OutOfMemory => write!(fm, "the workspace could not be allocated"),
+            QpError::OutOfRange { what } => {
+                write!(
+                    fm,
+                    "`{what}` is outside the data domain (DATA_MAX = {DATA_MAX:e})"
+                )
+            }
         }
     }
 }
