@@ -263,6 +263,8 @@ pub struct MiqpSolver {
     fac: Vec<f64>,
     fac_len: usize,
     x_best: Vec<f64>,
+    // a candidate, checked before it replaces `x_best`
+    x_try: Vec<f64>,
     obj_best: f64,
     have_best: bool,
     // the objective's maximum over the bounds' box (∞ if one is open)
@@ -306,6 +308,7 @@ impl MiqpSolver {
             fac: try_filled(size_product(cap, fac_len)?, 0.0)?,
             fac_len,
             x_best: try_filled(n_max, 0.0)?,
+            x_try: try_filled(n_max, 0.0)?,
             obj_best: f64::INFINITY,
             have_best: false,
             box_max: f64::INFINITY,
@@ -531,7 +534,7 @@ impl MiqpSolver {
         if pick == usize::MAX {
             // integral: the point with every binary fixed at its rounded value
             if node.fixed.count_ones() as usize == binaries.len() {
-                self.accept_current(binaries, obj);
+                self.accept_current(p, binaries, obj);
             } else if self.explored < self.settings.max_nodes {
                 let (_, value) = self.rounding_of_solution(binaries);
                 let value = (value & !node.fixed) | (node.value & node.fixed);
@@ -769,24 +772,33 @@ impl MiqpSolver {
         let r = self.relax(p, WarmStart::Previous, cut);
         self.qp.set_deadline(deadline);
         if let Relaxation::Solved(obj) = r {
-            self.accept_current(binaries, obj);
+            self.accept_current(p, binaries, obj);
         }
         Ok(())
     }
 
-    /// Keeps the current QP point (all binaries fixed) if it improves; the
-    /// binaries are written exactly (the solver returns them to rounding).
-    fn accept_current(&mut self, binaries: &[usize], obj: f64) {
-        if obj < self.obj_best {
-            let n = self.n;
-            if let Some(x) = self.qp.solution() {
-                self.x_best[..n].copy_from_slice(x);
-                for &i in binaries {
-                    self.x_best[i] = self.lb[i];
-                }
-                self.obj_best = obj;
-                self.have_best = true;
-            }
+    /// Keeps the current QP point (all binaries fixed) if it improves and,
+    /// with its binaries written exactly (the solver returns them to
+    /// rounding), still meets the problem's constraints to the QP's
+    /// a-posteriori tolerance: a row with a large coefficient on a binary
+    /// turns that rounding into a violation (issue 17: `−10¹²x = 0.4375`
+    /// with `x` binary, met at `x = −4.4e-13`, broken by 0.44 at `x = 0`).
+    fn accept_current(&mut self, p: &QpProblem<'_>, binaries: &[usize], obj: f64) {
+        if obj >= self.obj_best {
+            return;
+        }
+        let n = self.n;
+        let Some(x) = self.qp.solution() else {
+            return;
+        };
+        self.x_try[..n].copy_from_slice(x);
+        for &i in binaries {
+            self.x_try[i] = self.lb[i];
+        }
+        if self.qp.meets(&p.vectors(), &self.x_try[..n], &[]) {
+            self.x_best[..n].copy_from_slice(&self.x_try[..n]);
+            self.obj_best = obj;
+            self.have_best = true;
         }
     }
 

@@ -1309,11 +1309,9 @@ impl QpSolver {
     }
 
     /// `b_j − a_jᵀx` of constraint `j` (any kind, [`ConstraintIndex`]
-    /// numbering; a lower bound is the row `−x_i <= −lb_i`) at the current
-    /// `x`, with its right-hand side (`+∞`: absent) and `Σ_i |a_ji x_i|`.
-    fn residual(&self, p: &QpVectors<'_>, j: usize) -> (f64, f64, f64) {
+    /// numbering; a lower bound is the row `−x_i <= −lb_i`) at `x`, with its right-hand side (`+∞`: absent) and `Σ_i |a_ji x_i|`.
+    fn residual(&self, p: &QpVectors<'_>, j: usize, x: &[f64]) -> (f64, f64, f64) {
         let (n, me, lo) = (self.n, self.m_eq, self.m_eq + self.m);
-        let x = &self.x[..n];
         let (rhs, act, mag) = if j < lo {
             let rhs = if j < me { p.b_eq[j] } else { p.b[j - me] };
             let (act, mag) = self.row_activity(j, x);
@@ -1330,23 +1328,23 @@ impl QpSolver {
         (resid, rhs, mag)
     }
 
-    /// Whether `x` (finite, finite objective) meets each constraint `j` to
-    /// `ACCEPT_TOL · (1 + |b_j| + Σ_i |a_ji x_i|)`, and the working rows hold
-    /// with equality to it: complementarity, where cancellation in `x` shows
-    /// first (issue 17: `x = 0` inside the box `[−1, 1]` where the lower
-    /// bound was active). NaN fails every comparison.
-    fn feasible(&self, p: &QpVectors<'_>) -> bool {
+    /// Whether `x` (finite, with a finite objective) meets each constraint
+    /// `j` of the matrices held and the vectors `p` to `ACCEPT_TOL · (1 +
+    /// |b_j| + Σ_i |a_ji x_i|)`, and also with equality the constraints in
+    /// `tight`. NaN fails every comparison. The a-posteriori check of the
+    /// dense QP, and of branch-and-bound's points once their binaries are
+    /// written exactly.
+    pub(crate) fn meets(&self, p: &QpVectors<'_>, x: &[f64], tight: &[usize]) -> bool {
         let (n, me) = (self.n, self.m_eq);
-        if !self.x[..n].iter().all(|v| v.is_finite()) {
+        if !x[..n].iter().all(|v| v.is_finite()) {
             return false;
         }
-        let k = self.ldl.len();
         for j in 0..self.nc() {
-            let (resid, rhs, mag) = self.residual(p, j);
+            let (resid, rhs, mag) = self.residual(p, j, x);
             if rhs == f64::INFINITY {
                 continue;
             }
-            let excess = if j < me || self.work[..k].contains(&j) {
+            let excess = if j < me || tight.contains(&j) {
                 resid.abs()
             } else {
                 -resid
@@ -1356,7 +1354,14 @@ impl QpSolver {
             }
         }
         let h = QpProblem::new(&self.h_key[..n * n], &self.f_copy[..n]);
-        h.objective(&self.x[..n]).is_finite()
+        h.objective(&x[..n]).is_finite()
+    }
+
+    /// [`QpSolver::meets`] at the solver's `x` with the working rows tight:
+    /// complementarity, where cancellation in `x` shows first (issue 17:
+    /// `x = 0` inside the box `[−1, 1]` where the lower bound was active).
+    fn feasible(&self, p: &QpVectors<'_>) -> bool {
+        self.meets(p, &self.x[..self.n], &self.work[..self.ldl.len()])
     }
 
     /// One step of iterative refinement of `x` on the `k` working rows:
@@ -1371,7 +1376,7 @@ impl QpSolver {
         let k = self.ldl.len();
         for t in 0..k {
             let w = self.work[t];
-            self.g[t] = self.residual(p, w).0 * self.inv_norm[w];
+            self.g[t] = self.residual(p, w, &self.x[..n]).0 * self.inv_norm[w];
         }
         self.ldl.solve_mut(&mut self.g[..k]);
         for t in 0..k {

@@ -209,3 +209,23 @@ fn a_binary_takes_only_the_values_its_bounds_admit() {
     );
     assert_eq!(s.solution().unwrap(), &[1.0]);
 }
+
+// Found by fuzz/miqp after the fixes above: -1e12 x = 0.4375 with x binary.
+// The relaxation with x fixed at 0 is met at x = -4.4e-13 (within the
+// tolerance of the bound), and writing the binary exactly broke the
+// equality by 0.44: x = 0 was returned as optimal. Neither 0 nor 1 meets
+// it (by 0.44 and 1e12): infeasible.
+#[test]
+fn an_exactly_written_binary_keeps_a_steep_equality() {
+    let (h, f) = ([1.0009765625], [0.34375]);
+    let (a_eq, b_eq) = ([-1e12], [0.4375]);
+    let (lb, ub) = ([-2.662745098039216], [2.662745098039216]);
+    let p = QpProblem::new(&h, &f)
+        .with_equalities(&a_eq, &b_eq)
+        .with_bounds(&lb, &ub);
+    assert_eq!(miqp(&p, &[0]).unwrap(), (MiqpStatus::Infeasible, None));
+    // the continuous problem is solved: x = -0.4375e-12
+    let (st, x) = dense(&p).unwrap();
+    assert_eq!(st, QpStatus::Optimal);
+    assert!((x.unwrap()[0] + 4.375e-13).abs() < 1e-24);
+}
