@@ -1331,7 +1331,7 @@ impl QpSolver {
     /// Whether `x` (finite, with a finite objective) meets each constraint
     /// `j` of the matrices held and the vectors `p` to `ACCEPT_TOL · (1 +
     /// |b_j| + Σ_i |a_ji x_i|)`, and also with equality the constraints in
-    /// `tight`. NaN fails every comparison. The a-posteriori check of the
+    /// `tight`; a NaN or an overflowing scale fails. The a-posteriori check of the
     /// dense QP, and of branch-and-bound's points once their binaries are
     /// written exactly.
     pub(crate) fn meets(&self, p: &QpVectors<'_>, x: &[f64], tight: &[usize]) -> bool {
@@ -1349,7 +1349,8 @@ impl QpSolver {
             } else {
                 -resid
             };
-            if !(excess <= ACCEPT_TOL * (1.0 + rhs.abs() + mag)) {
+            let tol = ACCEPT_TOL * (1.0 + rhs.abs() + mag);
+            if excess.is_nan() || !tol.is_finite() || excess > tol {
                 return false;
             }
         }
