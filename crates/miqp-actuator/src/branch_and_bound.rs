@@ -395,11 +395,20 @@ impl MiqpSolver {
         }
         // a binary takes the values in {0, 1} its bounds admit (to int_tol):
         // lb > 0 leaves 1 alone, ub < 1 leaves 0, both leave none (crossed
-        // bounds, which the root proves infeasible)
+        // bounds, which the root proves infeasible; so do lb > 1, ub < 0)
         let tol = self.settings.int_tol;
         for &i in binaries {
-            self.lb0[i] = (self.lb0[i] - tol).ceil().max(0.0);
-            self.ub0[i] = (self.ub0[i] + tol).floor().min(1.0);
+            let (lb, ub) = (self.lb0[i], self.ub0[i]);
+            self.lb0[i] = match lb {
+                _ if lb <= tol => 0.0,
+                _ if lb <= 1.0 + tol => 1.0,
+                _ => lb,
+            };
+            self.ub0[i] = match ub {
+                _ if ub >= 1.0 - tol => 1.0,
+                _ if ub >= -tol => 0.0,
+                _ => ub,
+            };
         }
         self.box_max = self.box_maximum(p);
         self.explored = 0;

@@ -805,7 +805,7 @@ impl QpSolver {
                 }
             }
             keep = false;
-            match self.iterate(std::mem::take(&mut given)) {
+            match self.iterate(std::mem::take(&mut given), p) {
                 Some(QpStatus::Optimal) => return self.verified(p),
                 Some(status) => return status,
                 None => {
@@ -1014,7 +1014,7 @@ impl QpSolver {
     /// the loaded set for the current `d`). `None` when the accepted point
     /// violates an active row or an infeasibility direction is not clear of
     /// rounding (refactor).
-    fn iterate(&mut self, mut given: bool) -> Option<QpStatus> {
+    fn iterate(&mut self, mut given: bool, p: &QpVectors<'_>) -> Option<QpStatus> {
         let me = self.m_eq;
         let nc = self.nc();
         let st = self.settings;
@@ -1140,7 +1140,17 @@ impl QpSolver {
                     }
                 }
                 self.finish_optimal(k);
-                return Some(QpStatus::Optimal);
+                // the metric of `d` meets a row only to `primal_tol ·
+                // ‖R⁻ᵀa‖` in its own units: one violated beyond the
+                // a-posteriori tolerance there enters the working set
+                match self.violated_row(p) {
+                    None => return Some(QpStatus::Optimal),
+                    Some(j) => {
+                        self.factor_current = false;
+                        self.n_active = 0;
+                        jmin = j;
+                    }
+                }
             }
             singular = self.push_checked(jmin);
             self.in_w[jmin] = true;
@@ -1356,6 +1366,31 @@ impl QpSolver {
         }
         let h = QpProblem::new(&self.h_key[..n * n], &self.f_copy[..n]);
         h.objective(&x[..n]).is_finite()
+    }
+
+    /// The inequality or bound outside the working set that `x` violates
+    /// most, relative to its a-posteriori tolerance `ACCEPT_TOL · (1 + |b_j|
+    /// + Σ_i |a_ji x_i|)`, when one exceeds it (equalities are all in the
+    /// working set or dropped as redundant; zero rows were decided alone).
+    /// A backlash MIQP of chapter 5, `‖R⁻ᵀa‖ ≈ 2500`, had rows met to 2.2e-6
+    /// where the check asks 1.9e-6.
+    fn violated_row(&self, p: &QpVectors<'_>) -> Option<usize> {
+        let (n, lo) = (self.n, self.m_eq + self.m);
+        let mut worst = (1.0, None);
+        for j in self.m_eq..self.nc() {
+            if self.in_w[j] || (j < lo && self.inv_norm[j] == 0.0) {
+                continue;
+            }
+            let (resid, rhs, mag) = self.residual(p, j, &self.x[..n]);
+            if rhs == f64::INFINITY {
+                continue;
+            }
+            let ratio = -resid / (ACCEPT_TOL * (1.0 + rhs.abs() + mag));
+            if ratio > worst.0 {
+                worst = (ratio, Some(j));
+            }
+        }
+        worst.1
     }
 
     /// [`QpSolver::meets`] at the solver's `x` with the working rows tight:

@@ -1,4 +1,5 @@
-//! Problems the fuzz targets (fuzz/, issue 17) found, kept as tests: data
+//! Problems the fuzz targets (fuzz/, issue 17) and the dense QP's own
+//! a-posteriori check found, kept as tests: data
 //! outside the domain of `DATA_MAX` is a typed error, and a solution comes
 //! only with an optimal status, finite and feasible; Clarabel (the
 //! dev-dependency's feature) is the independent reference where it solves.
@@ -228,4 +229,24 @@ fn an_exactly_written_binary_keeps_a_steep_equality() {
     let (st, x) = dense(&p).unwrap();
     assert_eq!(st, QpStatus::Optimal);
     assert!((x.unwrap()[0] + 4.375e-13).abs() < 1e-24);
+}
+
+// Found by the a-posteriori check itself, on chapter 5's backlash MIQPs
+// (rows with ‖R⁻ᵀa‖ ≈ 2500 met to 2.2e-6 where it asks 1.9e-6): the dual
+// iteration judges rows in the least-distance metric, so a row is met only
+// to primal_tol · ‖R⁻ᵀa‖ in its own units. Here ‖R⁻ᵀa‖ = 1e4 and the
+// unconstrained minimiser 0.020005 passes x <= 0.02 in that metric (5e-10 <
+// 1e-9); main returned it as Optimal, 5e-6 beyond the row. Such a row now
+// enters the working set: x = 0.02 (by hand: the parabola's vertex lies
+// beyond the bound; Clarabel's tolerances, relative to an objective of
+// 1e-12, leave its x loose here).
+#[test]
+fn a_row_is_met_in_its_own_units() {
+    let (h, f) = ([1e-8], [-1e-8 * 0.020005]);
+    let (a, b) = ([1.0], [0.02]);
+    let p = QpProblem::new(&h, &f).with_inequalities(&a, &b);
+    let (st, x) = dense(&p).unwrap();
+    assert_eq!(st, QpStatus::Optimal);
+    let x = x.unwrap()[0];
+    assert!((x - 0.02).abs() <= 1e-15, "x = {x}");
 }
