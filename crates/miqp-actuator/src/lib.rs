@@ -17,8 +17,10 @@
 //!   all workspace preallocated; `m_max` counts general plus equality rows.
 //! - [`QpBackend::solve`]`(&problem, WarmStart) -> Result<QpStatus, QpError>`:
 //!   `Err` is invalid use (dimensions, capacity, NaN, asymmetric `H`, bad
-//!   warm-start index), detected before any work; [`QpStatus`] is the
-//!   numerical outcome. The solution, multipliers and objective are returned
+//!   warm-start index, data outside the domain of [`DATA_MAX`]), detected
+//!   before any work; [`QpStatus`] is the numerical outcome. Every Optimal
+//!   point passes an a-posteriori check of its feasibility in the data's own
+//!   units, else the status is [`QpStatus::NumericalFailure`]. The solution, multipliers and objective are returned
 //!   only after [`QpStatus::Optimal`]; a Farkas certificate after
 //!   [`QpStatus::PrimalInfeasible`].
 //! - The Cholesky factor of `H` and the transformed rows are kept while `H`,

@@ -17,8 +17,12 @@ use crate::qp::QpError;
 pub struct QpSettings {
     /// Iteration limit (each add or drop of a constraint is one).
     pub max_iter: usize,
-    /// Primal feasibility tolerance on the normalised rows (distance in the
-    /// `z = Rx + R⁻ᵀf` metric).
+    /// Primal feasibility tolerance of the iteration on the normalised rows
+    /// (distance in the `z = Rx + R⁻ᵀf` metric: a row `a` is met to
+    /// `primal_tol · ‖R⁻ᵀa‖` in its own units). Every Optimal point also
+    /// meets each constraint to `1e-6 · (1 + |b_j| + Σ_i |a_ji x_i|)` in
+    /// its own units, checked after the iteration (else
+    /// [`QpStatus::NumericalFailure`](crate::QpStatus::NumericalFailure)).
     pub primal_tol: f64,
     /// A multiplier counts as negative below `−dual_tol` (normalised rows).
     pub dual_tol: f64,

@@ -117,10 +117,11 @@ fn entries_beyond_the_domain_are_refused() {
     assert_eq!(dense(&p).unwrap_err(), QpError::OutOfRange { what: "a" });
 }
 
-// Found by fuzz/qp (fuzz/known-crashes/qp): x = -1/32 and -1e12 x = 0 with
-// f = -1e12, a box [-1, 1]: the dependent second equality was judged on the
-// least-distance right-hand sides (both ~1.5e12, their rounding larger than
-// the inconsistency) and dropped as redundant; Optimal x = -1/32 violated it
+// Found by fuzz/qp (the input is in fuzz/corpus/qp, crash-af66a2…):
+// x = -1/32 and -1e12 x = 0 with f = -1e12, a box [-1, 1]: the dependent
+// second equality was judged on the least-distance right-hand sides (both
+// ~1.5e12, their rounding larger than the inconsistency) and dropped as
+// redundant; Optimal x = -1/32 violated it
 // by 3.1e10. Infeasible (Clarabel: the same).
 #[test]
 fn inconsistent_equalities_with_a_large_linear_term_are_infeasible() {
@@ -154,8 +155,8 @@ fn two_inconsistent_equalities_have_no_solution() {
     assert_eq!(clarabel(&p).0, QpStatus::PrimalInfeasible);
 }
 
-// Found by fuzz/miqp (fuzz/known-crashes/miqp): f = [5e-324, -1e12], an
-// ill-conditioned H and a zero equality row: a point violating a row by 0.88
+// Found by fuzz/miqp (in fuzz/corpus/miqp, crash-38ce2217…): f = [5e-324,
+// -1e12], an ill-conditioned H and a zero equality row: a point violating a row by 0.88
 // was returned as optimal. The rows force x0 <= 0 and x1 <= 0.0082 x0, so
 // the minimiser of -1e12 x1 is x = 0 (by hand; Clarabel stops at its
 // iteration limit on this scaling): both solvers give it to 1e-12 (the
@@ -211,7 +212,8 @@ fn a_binary_takes_only_the_values_its_bounds_admit() {
     assert_eq!(s.solution().unwrap(), &[1.0]);
 }
 
-// Found by fuzz/miqp after the fixes above: -1e12 x = 0.4375 with x binary.
+// Found by fuzz/miqp after the fixes above (fuzz/corpus/miqp,
+// crash-ffbf12e4…): -1e12 x = 0.4375 with x binary.
 // The relaxation with x fixed at 0 is met at x = -4.4e-13 (within the
 // tolerance of the bound), and writing the binary exactly broke the
 // equality by 0.44: x = 0 was returned as optimal. Neither 0 nor 1 meets
