@@ -1369,8 +1369,8 @@ impl QpSolver {
     }
 
     /// The inequality or bound outside the working set that `x` violates
-    /// most, relative to its a-posteriori tolerance `ACCEPT_TOL · (1 + |b_j|
-    /// + Σ_i |a_ji x_i|)`, when one exceeds it (equalities are all in the
+    /// most, relative to its a-posteriori tolerance (that of
+    /// [`QpSolver::meets`]), when one exceeds it (equalities are all in the
     /// working set or dropped as redundant; zero rows were decided alone).
     /// A backlash MIQP of chapter 5, `‖R⁻ᵀa‖ ≈ 2500`, had rows met to 2.2e-6
     /// where the check asks 1.9e-6.
