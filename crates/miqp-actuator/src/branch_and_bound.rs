@@ -126,12 +126,14 @@ impl MiqpSettings {
 pub enum MiqpStatus {
     /// The incumbent is proven optimal (to the gap tolerances).
     Optimal,
-    /// A limit (nodes, time, or a relaxation's iteration limit) stopped the
-    /// search; the incumbent is feasible but not proven optimal.
+    /// A limit (nodes, time, or a relaxation's iteration limit) or a
+    /// relaxation the QP could not resolve (`QpStatus::NumericalFailure`
+    /// with every binary fixed) left the search incomplete; the incumbent is
+    /// feasible but not proven optimal.
     Feasible,
     /// No assignment of the binaries is feasible (proven).
     Infeasible,
-    /// A limit stopped the search before any feasible point was found.
+    /// As `Feasible`, before any feasible point was found.
     LimitNoSolution,
     /// `H` is not positive definite.
     NotConvex,
@@ -261,6 +263,8 @@ pub struct MiqpSolver {
     fac: Vec<f64>,
     fac_len: usize,
     x_best: Vec<f64>,
+    // a candidate, checked before it replaces `x_best`
+    x_try: Vec<f64>,
     obj_best: f64,
     have_best: bool,
     // the objective's maximum over the bounds' box (∞ if one is open)
@@ -304,6 +308,7 @@ impl MiqpSolver {
             fac: try_filled(size_product(cap, fac_len)?, 0.0)?,
             fac_len,
             x_best: try_filled(n_max, 0.0)?,
+            x_try: try_filled(n_max, 0.0)?,
             obj_best: f64::INFINITY,
             have_best: false,
             box_max: f64::INFINITY,
@@ -388,9 +393,22 @@ impl MiqpSolver {
             self.lb0[i] = p.lb.map_or(f64::NEG_INFINITY, |l| l[i]);
             self.ub0[i] = p.ub.map_or(f64::INFINITY, |u| u[i]);
         }
+        // a binary takes the values in {0, 1} its bounds admit (to int_tol):
+        // lb > 0 leaves 1 alone, ub < 1 leaves 0, both leave none (crossed
+        // bounds, which the root proves infeasible; so do lb > 1, ub < 0)
+        let tol = self.settings.int_tol;
         for &i in binaries {
-            self.lb0[i] = self.lb0[i].max(0.0);
-            self.ub0[i] = self.ub0[i].min(1.0);
+            let (lb, ub) = (self.lb0[i], self.ub0[i]);
+            self.lb0[i] = match lb {
+                _ if lb <= tol => 0.0,
+                _ if lb <= 1.0 + tol => 1.0,
+                _ => lb,
+            };
+            self.ub0[i] = match ub {
+                _ if ub >= 1.0 - tol => 1.0,
+                _ if ub >= -tol => 0.0,
+                _ => ub,
+            };
         }
         self.box_max = self.box_maximum(p);
         self.explored = 0;
@@ -525,7 +543,7 @@ impl MiqpSolver {
         if pick == usize::MAX {
             // integral: the point with every binary fixed at its rounded value
             if node.fixed.count_ones() as usize == binaries.len() {
-                self.accept_current(binaries, obj);
+                self.accept_current(p, binaries, obj);
             } else if self.explored < self.settings.max_nodes {
                 let (_, value) = self.rounding_of_solution(binaries);
                 let value = (value & !node.fixed) | (node.value & node.fixed);
@@ -638,9 +656,11 @@ impl MiqpSolver {
         self.ub[..n].copy_from_slice(&self.ub0[..n]);
         for (t, &i) in binaries.iter().enumerate() {
             if fixed >> t & 1 == 1 {
+                // a value the binary's bounds exclude crosses them: the QP
+                // proves the fixing infeasible
                 let v = (value >> t & 1) as f64;
-                self.lb[i] = v;
-                self.ub[i] = v;
+                self.lb[i] = self.lb0[i].max(v);
+                self.ub[i] = self.ub0[i].min(v);
             }
         }
     }
@@ -671,7 +691,9 @@ impl MiqpSolver {
             QpStatus::Optimal => Relaxation::Solved(self.qp.objective().unwrap_or(f64::INFINITY)),
             QpStatus::PrimalInfeasible | QpStatus::NotConvex => Relaxation::Pruned,
             QpStatus::IterationLimit if self.qp.stopped_at_cutoff() => Relaxation::Pruned,
-            QpStatus::IterationLimit | QpStatus::TimeLimit => Relaxation::Unresolved,
+            QpStatus::IterationLimit | QpStatus::TimeLimit | QpStatus::NumericalFailure => {
+                Relaxation::Unresolved
+            }
         }
     }
 
@@ -759,24 +781,33 @@ impl MiqpSolver {
         let r = self.relax(p, WarmStart::Previous, cut);
         self.qp.set_deadline(deadline);
         if let Relaxation::Solved(obj) = r {
-            self.accept_current(binaries, obj);
+            self.accept_current(p, binaries, obj);
         }
         Ok(())
     }
 
-    /// Keeps the current QP point (all binaries fixed) if it improves; the
-    /// binaries are written exactly (the solver returns them to rounding).
-    fn accept_current(&mut self, binaries: &[usize], obj: f64) {
-        if obj < self.obj_best {
-            let n = self.n;
-            if let Some(x) = self.qp.solution() {
-                self.x_best[..n].copy_from_slice(x);
-                for &i in binaries {
-                    self.x_best[i] = self.lb[i];
-                }
-                self.obj_best = obj;
-                self.have_best = true;
-            }
+    /// Keeps the current QP point (all binaries fixed) if it improves and,
+    /// with its binaries written exactly (the solver returns them to
+    /// rounding), still meets the problem's constraints to the QP's
+    /// a-posteriori tolerance: a row with a large coefficient on a binary
+    /// turns that rounding into a violation (issue 17: `−10¹²x = 0.4375`
+    /// with `x` binary, met at `x = −4.4e-13`, broken by 0.44 at `x = 0`).
+    fn accept_current(&mut self, p: &QpProblem<'_>, binaries: &[usize], obj: f64) {
+        if obj >= self.obj_best {
+            return;
+        }
+        let n = self.n;
+        let Some(x) = self.qp.solution() else {
+            return;
+        };
+        self.x_try[..n].copy_from_slice(x);
+        for &i in binaries {
+            self.x_try[i] = self.lb[i];
+        }
+        if self.qp.meets(&p.vectors(), &self.x_try[..n], &[]) {
+            self.x_best[..n].copy_from_slice(&self.x_try[..n]);
+            self.obj_best = obj;
+            self.have_best = true;
         }
     }
 

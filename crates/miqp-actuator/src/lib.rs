@@ -17,8 +17,10 @@
 //!   all workspace preallocated; `m_max` counts general plus equality rows.
 //! - [`QpBackend::solve`]`(&problem, WarmStart) -> Result<QpStatus, QpError>`:
 //!   `Err` is invalid use (dimensions, capacity, NaN, asymmetric `H`, bad
-//!   warm-start index), detected before any work; [`QpStatus`] is the
-//!   numerical outcome. The solution, multipliers and objective are returned
+//!   warm-start index, data outside the domain of [`DATA_MAX`]), detected
+//!   before any work; [`QpStatus`] is the numerical outcome. Every Optimal
+//!   point passes an a-posteriori check of its feasibility in the data's own
+//!   units, else the status is [`QpStatus::NumericalFailure`]. The solution, multipliers and objective are returned
 //!   only after [`QpStatus::Optimal`]; a Farkas certificate after
 //!   [`QpStatus::PrimalInfeasible`].
 //! - The Cholesky factor of `H` and the transformed rows are kept while `H`,
@@ -95,5 +97,7 @@ pub use branch_and_bound::{MiqpError, MiqpSettings, MiqpSolver, MiqpStatus, MAX_
 #[cfg(feature = "clarabel")]
 pub use clarabel_backend::{ClarabelQp, ClarabelSettings};
 pub use dual_active_set::QpSolver;
-pub use qp::{ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
+pub use qp::{
+    ConstraintIndex, QpBackend, QpError, QpProblem, QpStatus, QpVectors, WarmStart, DATA_MAX,
+};
 pub use settings::QpSettings;
