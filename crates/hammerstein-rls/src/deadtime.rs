@@ -2,11 +2,25 @@
 //! known; this estimates it).
 //!
 //! One [`FhIdentifier`] per candidate `nd ∈ [nd_min, nd_max]` runs on the same
-//! data. Each is scored by the exponentially weighted mean square of its
-//! a-priori prediction error, `J_nd(k) = S_nd(k) / W(k)` with
+//! data. Each is scored by the exponentially weighted mean square of the
+//! a-priori error of its unconstrained gFH estimate (3.21),
+//! `e_nd(k) = y(k) − φ_ndᵀ(k) θ̂_nd(k−1)`: `J_nd(k) = S_nd(k) / W(k)` with
 //! `S_nd(k) = ρ S_nd(k−1) + e_nd(k)²`, `W(k) = ρ W(k−1) + 1`,
 //! `ρ = 1 − 1/window` (the normalisation by `W` makes early scores true
 //! averages instead of being biased toward their zero start).
+//!
+//! The gFH error needs no projection, so only the candidates the choice
+//! reads are projected onto the FH structure (3.24–3.29) in a sample: the
+//! chosen one, the pending target and the largest acceptable candidate of
+//! the previous scores, plus any other candidate the choice reads in this
+//! sample (the projection is about two thirds of an identifier update's
+//! instructions). The scores compare the candidates on
+//! equal terms: the gFH model of every candidate holds its FH model
+//! (`θ_{j,s} = b_j d_s`, 3.17), so for the true dead time (and, with
+//! `nb ≥ 2`, for `nd − 1` with `b_1 = 0`) its estimate converges to the same
+//! rank-one θ whose projection is the identity, while a candidate whose
+//! regressor misses the delayed input cannot explain the data with the
+//! extra freedom either.
 //!
 //! With `nb ≥ 2` the candidate `nd − 1` reproduces a plant of dead time `nd`
 //! exactly (with `b_1 = 0`), so the scores of neighbouring candidates tie;
@@ -133,6 +147,8 @@ pub struct DeadTimeBank {
     reports: Vec<UpdateReport>,
     /// Workspace: the checked step of every candidate.
     steps: Vec<Option<Prepared>>,
+    /// Workspace: whether a candidate's FH model is that of this sample's step.
+    fitted: Vec<bool>,
     chosen: usize,
     /// The pending target and for how many consecutive samples it has held.
     pending: (usize, usize),
@@ -161,6 +177,7 @@ impl DeadTimeBank {
             cost: vec![0.0; count],
             reports: vec![UpdateReport::WAITING; count],
             steps: vec![None; count],
+            fitted: vec![false; count],
             chosen: 0,
             pending: (0, 0),
             scored: 0,
@@ -178,13 +195,21 @@ impl DeadTimeBank {
         }
         let rho = 1.0 - 1.0 / self.settings.window;
         let mut all_scored = true;
+        // What the choice below will read, from the persisted state alone (a
+        // restored bank projects the same candidates).
+        let acceptable = if self.scored >= self.settings.warmup {
+            self.acceptable()
+        } else {
+            self.chosen
+        };
         for (i, (id, step)) in self.ids.iter_mut().zip(&self.steps).enumerate() {
-            let report = id.commit(u, y, *step);
-            match report.prior_error {
-                Some(e) => self.sums[i] = rho * self.sums[i] + e * e,
+            let model = i == self.chosen || i == self.pending.0 || i == acceptable;
+            self.reports[i] = id.commit(u, y, *step, model);
+            self.fitted[i] = model;
+            match step {
+                Some(s) => self.sums[i] = rho * self.sums[i] + s.prior_error() * s.prior_error(),
                 None => all_scored = false,
             }
-            self.reports[i] = report;
         }
         let mut switched = false;
         if all_scored {
@@ -203,6 +228,7 @@ impl DeadTimeBank {
                 };
                 if target != self.chosen && (first || self.pending.1 >= self.settings.confirm) {
                     self.chosen = target;
+                    self.fit(target);
                     switched = true;
                 }
             }
@@ -214,15 +240,28 @@ impl DeadTimeBank {
         })
     }
 
-    /// The largest acceptable candidate, `J ≤ J_min / hysteresis`, moved past
-    /// its negligible leading `b_j`.
-    fn target(&self) -> usize {
+    /// The largest acceptable candidate, `J ≤ J_min / hysteresis`.
+    fn acceptable(&self) -> usize {
         let j_min = self.cost.iter().fold(f64::INFINITY, |m, &c| m.min(c));
         let limit = j_min / self.settings.hysteresis;
-        let t = (0..self.cost.len())
+        (0..self.cost.len())
             .rev()
             .find(|&i| self.cost[i] <= limit)
-            .unwrap_or(self.chosen);
+            .unwrap_or(self.chosen)
+    }
+
+    /// Projects candidate `i` if this sample's update left its FH model behind.
+    fn fit(&mut self, i: usize) {
+        if !self.fitted[i] {
+            self.ids[i].fit_model(&mut self.reports[i]);
+            self.fitted[i] = true;
+        }
+    }
+
+    /// The largest acceptable candidate moved past its negligible leading `b_j`.
+    fn target(&mut self) -> usize {
+        let t = self.acceptable();
+        self.fit(t);
         let b = self.ids[t].b();
         let b_max = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let lead = b
@@ -318,7 +357,9 @@ impl DeadTimeBank {
         &self.ids[self.chosen]
     }
 
-    /// All candidates, in order of `nd` from `nd_min`.
+    /// All candidates, in order of `nd` from `nd_min`. The RLS estimate of
+    /// each is current; the FH model (projection, `a`, `b`, `d`) only for the
+    /// candidates the choice read (see the module documentation).
     pub fn identifiers(&self) -> &[FhIdentifier] {
         &self.ids
     }

@@ -329,7 +329,7 @@ impl FhIdentifier {
     /// RLS step would overflow. Allocates nothing.
     pub fn update(&mut self, u: f64, y: f64) -> Result<UpdateReport, Error> {
         let step = self.prepare(u, y)?;
-        Ok(self.commit(u, y, step))
+        Ok(self.commit(u, y, step, true))
     }
 
     /// The fallible half of [`FhIdentifier::update`]: checks the sample,
@@ -358,37 +358,57 @@ impl FhIdentifier {
         self.rls.prepare(&self.phi, y).map(Some)
     }
 
-    /// The infallible half of [`FhIdentifier::update`]: the RLS step, bias
-    /// compensation, projection, extraction and the history.
-    pub(crate) fn commit(&mut self, u: f64, y: f64, step: Option<Prepared>) -> UpdateReport {
+    /// The infallible half of [`FhIdentifier::update`]: the RLS step and the
+    /// history, and with `model` the FH model of the step
+    /// ([`FhIdentifier::fit_model`]). Without it the projection and `a, b, d`
+    /// stay those of an earlier step until `fit_model` is called (the dead-time
+    /// bank fits only the candidates it reads).
+    pub(crate) fn commit(
+        &mut self,
+        u: f64,
+        y: f64,
+        step: Option<Prepared>,
+        model: bool,
+    ) -> UpdateReport {
         let mut report = UpdateReport {
             lambda: self.rls.lambda(),
             ..UpdateReport::WAITING
         };
         if let Some(step) = step {
-            let na = self.structure.na;
             report.prior_error = self
                 .projected
                 .then(|| y - dot(&self.phi, self.projection.theta()));
             let rls = self.rls.commit(&self.phi, step);
-            let scaling = rls.capped.then(|| self.rls.bound_scaling());
-            self.projection
-                .follow_information(&self.phi, rls.lambda, scaling);
             report.regressed = true;
             report.lambda = rls.lambda;
-            report.bias = compensate(
-                self.settings.bias_compensation,
-                &self.rls,
-                na,
-                &mut self.pa,
-                &mut self.a_bc,
-                &mut self.theta_bc,
-            );
-            report.projection = Some(self.project());
-            report.gain = self.extract();
+            if model {
+                let scaling = rls.capped.then(|| self.rls.bound_scaling());
+                self.projection
+                    .follow_information(&self.phi, rls.lambda, scaling);
+                self.fit_model(&mut report);
+            } else {
+                // The kept Newton matrix would miss this step's change of W.
+                self.projection.drop_matrix();
+            }
         }
         self.push_history(u, y);
         report
+    }
+
+    /// The FH model of the current RLS estimate into `report`: bias
+    /// compensation, the projection onto the FH structure (3.24–3.29) and
+    /// the extraction of `a`, `b` at unity gain and `d` (3.15, 3.27).
+    pub(crate) fn fit_model(&mut self, report: &mut UpdateReport) {
+        report.bias = compensate(
+            self.settings.bias_compensation,
+            &self.rls,
+            self.structure.na,
+            &mut self.pa,
+            &mut self.a_bc,
+            &mut self.theta_bc,
+        );
+        report.projection = Some(self.project());
+        report.gain = self.extract();
     }
 
     fn project(&mut self) -> ProjectionStatus {

@@ -148,6 +148,13 @@ pub(crate) struct Prepared {
     err_ms: f64,
 }
 
+impl Prepared {
+    /// The a-priori error `ε = y − φᵀθ(k−1)` of the unconstrained estimate (3.21).
+    pub(crate) fn prior_error(&self) -> f64 {
+        self.eps
+    }
+}
+
 /// What one RLS step did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RlsStep {
