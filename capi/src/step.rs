@@ -46,6 +46,16 @@ pub const FHGPC_FLAG_BACKLASH_UNPLANNED: u32 = 512u32;
 /// the flag is up. After four quiet windows a step is undone, once; if the
 /// oscillation returns, the detuning is held for good.
 pub const FHGPC_FLAG_OSCILLATION: u32 = 1024u32;
+/// The measurement was held as an outlier: its one-step prediction error is
+/// beyond 4.9 robust deviations of the model's recent errors
+/// (`1.4826 median|e|` over `accept_window` samples, floored at what the
+/// noise level gives; 4.9 is the normal tail of 1e-6). The model's
+/// prediction was used in its place, for control and learning, and it was
+/// not learned (with `FHGPC_FLAG_ADAPTATION_FROZEN`). When the next sample
+/// departs as far (a load step, a changed plant), it was real: it goes back
+/// into the history and learning resumes `na` samples later; a single spike
+/// stays replaced. Raised on the held sample only (latency: one sample).
+pub const FHGPC_FLAG_OUTLIER: u32 = 2048u32;
 
 /// Measurement quality: good.
 pub const FHGPC_QUALITY_GOOD: u32 = 0u32;
@@ -82,6 +92,7 @@ const _: () = {
     assert!(FHGPC_FLAG_INPUT_REJECT == flags::INPUT_REJECT);
     assert!(FHGPC_FLAG_BACKLASH_UNPLANNED == flags::BACKLASH_UNPLANNED);
     assert!(FHGPC_FLAG_OSCILLATION == flags::OSCILLATION);
+    assert!(FHGPC_FLAG_OUTLIER == flags::OUTLIER);
     assert!(FHGPC_QUALITY_GOOD == Quality::Good as u32);
     assert!(FHGPC_QUALITY_UNCERTAIN == Quality::Uncertain as u32);
     assert!(FHGPC_QUALITY_BAD == Quality::Bad as u32);

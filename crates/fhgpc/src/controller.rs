@@ -15,6 +15,7 @@ use crate::model::{predict, Models, Prior};
 use crate::monitor::Monitor;
 use crate::regulator::Regulator;
 use crate::signals::Signals;
+use crate::supervisor::outlier::Screen;
 use crate::supervisor::probe::{DirectionProbe, ProbeAction, ProbeInput, ProbePlan};
 use crate::supervisor::{Observation, Supervisor};
 use crate::{
@@ -200,7 +201,13 @@ impl Controller {
     ///    the signal histories record it.
     /// 3. The measurement: BAD/UNCERTAIN quality is replaced by the model's
     ///    prediction, and learning is frozen until that synthetic sample has
-    ///    left the regressor.
+    ///    left the regressor. A good one whose one-step error is beyond
+    ///    4.9 robust deviations of the model's recent errors is held
+    ///    ([`flags::OUTLIER`]): the prediction takes its place in every
+    ///    history for this sample and it is not learned; when the next
+    ///    sample departs as far, it was a load step or a change of the
+    ///    plant and goes back into the history ([`crate::supervisor`]'s
+    ///    outlier test).
     /// 4. Supervisor (rules 1, 4), identification, supervisor (rules 2, 3,
     ///    5), the model in use handed to the inverse and the GPC.
     /// 5. AUTO: the regulator's constrained move on `Δv` under the
@@ -284,23 +291,48 @@ impl Controller {
 
         let first = good && self.signals.start_at(input.y);
         let mut out_flags = 0;
-        let y_pred_active =
+        let mut y_pred_active =
             self.models
                 .active
                 .predict(&self.partition, &self.signals.u, &self.signals.y);
-        let y = if good {
-            input.y
+        let screen = if good {
+            self.supervisor
+                .screen(input.y, input.y - y_pred_active, &self.models.active.a)
         } else {
+            self.supervisor.screen_interrupted();
+            Screen::Accept
+        };
+        if let Screen::Restore(held) = screen {
+            // The held sample began a lasting departure: it was real. The
+            // identifier's regressor took the prediction in its place, so
+            // it learns again once that has left (y(k−1) … y(k−na)).
+            self.signals.y.set_newest(held);
+            self.supervisor.freeze(self.cfg.na);
+            y_pred_active =
+                self.models
+                    .active
+                    .predict(&self.partition, &self.signals.u, &self.signals.y);
+        }
+        let held = screen == Screen::Hold;
+        let y = if !good {
             out_flags |= flags::MEASUREMENT_REJECT | flags::ADAPTATION_FROZEN;
             // Time advances with the model's own prediction.
             let m = &self.models.active;
             self.supervisor.freeze(m.nd + self.cfg.nb + self.cfg.na + 1);
             y_pred_active
+        } else if held {
+            out_flags |= flags::OUTLIER;
+            y_pred_active
+        } else {
+            input.y
         };
         // No prediction before the first sample: y_pred = y, error 0, so
-        // every diagnostic is a finite number a DCS tag can hold.
+        // every diagnostic is a finite number a DCS tag can hold. A held
+        // outlier's error is reported as measured.
         self.diag.prediction_error = if is_nan_bits(self.y_pred_next) {
             0.0
+        } else if good {
+            input.y - self.y_pred_next
         } else {
             y - self.y_pred_next
         };
@@ -317,7 +349,7 @@ impl Controller {
         );
         let verdict = self.supervisor.observe(&Observation {
             y,
-            good,
+            good: good && !held,
             first,
             input_known,
             e_active: y - y_pred_active,

@@ -125,6 +125,17 @@ pub mod flags {
     /// four quiet windows a step is undone, once: if the oscillation comes
     /// back, the detuning is held for good.
     pub const OSCILLATION: u32 = 1024;
+    /// The measurement was held as an outlier: its one-step prediction
+    /// error is beyond 4.9 robust deviations of the model's recent errors
+    /// (`1.4826 · median|e|` over `accept_window` samples, floored at what
+    /// the noise level gives; the normal tail of 4.9 deviations is 1e-6).
+    /// The model's prediction was used in its place, for control and
+    /// learning, and it was not learned ([`ADAPTATION_FROZEN`]). When the
+    /// next sample departs as far (a load step, a changed plant) it was
+    /// real: it is put back into the history and learning resumes `na`
+    /// samples later; a single spike stays replaced. Raised on the held
+    /// sample only.
+    pub const OUTLIER: u32 = 2048;
 }
 
 /// How the optimiser's outcome turned into the output (docs/ABI.md).

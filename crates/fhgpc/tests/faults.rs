@@ -7,14 +7,16 @@
 
 use fhgpc::{flags, Config, Controller, InputError, Mode, Quality, StepInput, StepOutput};
 
-/// y(k+1) = a y(k) + (1 − a) f(u(k − delay)) + offset, f(u) = u² + 0.5u,
-/// measured with Gaussian noise of standard deviation `SIGMA`.
+/// y(k+1) = a y(k) + (1 − a) g f(u(k − delay)) + offset, f(u) = u² + 0.5u,
+/// g = `gain` (1 unless a test changes the plant), measured with Gaussian
+/// noise of standard deviation `SIGMA`.
 #[derive(Clone)]
 struct Plant {
     a: f64,
     x: f64,
     line: Vec<f64>,
     offset: f64,
+    gain: f64,
     rng: u64,
 }
 
@@ -28,6 +30,7 @@ impl Plant {
             x: 0.0,
             line: vec![0.0; DELAY + 1],
             offset: 0.0,
+            gain: 1.0,
             rng: 0x2545_f491_4f6c_dd1d,
         }
     }
@@ -46,11 +49,15 @@ impl Plant {
         }
         self.y_true() + SIGMA * s
     }
+    /// The static map before the gain.
+    fn f(u: f64) -> f64 {
+        u * u + 0.5 * u
+    }
     fn apply(&mut self, u: f64) {
         self.line.rotate_right(1);
         self.line[0] = u;
         let ud = self.line[DELAY];
-        self.x = self.a * self.x + (1.0 - self.a) * (ud * ud + 0.5 * ud);
+        self.x = self.a * self.x + (1.0 - self.a) * self.gain * Plant::f(ud);
     }
 }
 
@@ -288,15 +295,12 @@ fn a_frozen_sensor_for_300_samples_is_survived() {
     assert_settles(&mut rig, 0.6, 800, "frozen sensor");
 }
 
-// A defect this test found (issue 17, not fixed here): one spike of 0.5
-// (250 noise deviations) with GOOD quality is learned: the static map at the
-// cores jumps by up to 0.67 within the next ten samples, a later candidate flat between
-// the cores 0.4 and 0.6 is accepted, and the loop limit-cycles (u between
-// ~0.2 and ~0.7, y within ±0.07 of the set point) instead of settling. The
-// identifier needs an outlier test on the innovation (a one-sample error
-// far beyond the noise level must not be learned); un-ignore with that fix.
+// Issue 17: one spike of 0.5 (250 noise deviations) with GOOD quality was
+// learned (the static map at the cores jumped by up to 0.67 within ten
+// samples, a later candidate flat between the cores 0.4 and 0.6 was
+// accepted and the loop limit-cycled). The outlier test on the innovation
+// holds it: the model's prediction takes its place and it is not learned.
 #[test]
-#[ignore = "defect found by issue 17: a one-sample spike is learned and the loop limit-cycles"]
 fn a_one_sample_spike_is_survived() {
     let mut rig = Rig::settled();
     let d0 = rig.c.model().2.to_vec();
@@ -306,12 +310,16 @@ fn a_one_sample_spike_is_survived() {
         y,
         ..StepInput::default()
     };
-    rig.sample(input, None)
+    let out = rig
+        .sample(input, None)
         .expect("a finite spike is a valid value");
-    // the spike reaches the identifier through its regressor over the next
-    // samples
+    assert_ne!(out.flags & flags::OUTLIER, 0, "the spike is held");
+    assert_ne!(out.flags & flags::ADAPTATION_FROZEN, 0, "and not learned");
+    // without the test it reached the identifier through its regressor over
+    // the next samples; with it the next ones are used as they come
     for _ in 0..10 {
-        rig.auto(0.5);
+        let out = rig.auto(0.5);
+        assert_eq!(out.flags & flags::OUTLIER, 0);
     }
     let jump = d0
         .iter()
@@ -386,6 +394,63 @@ fn an_output_step_is_rejected() {
     }
     eprintln!("output step of 0.1: peak error {peak:.4}");
     assert_settles(&mut rig, 0.5, 600, "output step");
+}
+
+/// A load step is not a spike: its first sample is held (the outlier test
+/// cannot tell the two apart from one sample), the second departs as far
+/// from the history without it and puts it back, and from then on every
+/// sample is used as it comes.
+#[test]
+fn an_output_step_is_held_for_one_sample_only() {
+    for step in [0.05, 0.1, -0.3] {
+        let mut rig = Rig::settled();
+        rig.p.offset = step;
+        let held: Vec<usize> = (0..300)
+            .filter(|_| rig.auto(0.5).flags & flags::OUTLIER != 0)
+            .collect();
+        eprintln!("output step of {step}: samples held as outliers {held:?}");
+        assert_eq!(held, [0], "output step {step}");
+        assert_settles(&mut rig, 0.5, 600, &format!("output step of {step}"));
+    }
+}
+
+/// A changed plant is learned, not held: the static gain rises by 40 %
+/// while the set point keeps moving (with the time constant kept, and cut
+/// from 30 to 5 samples, whose errors at each set-point step are beyond the
+/// outlier test's threshold for several samples running), and the model
+/// follows it where the loop settles.
+#[test]
+fn a_plant_gain_change_is_learned() {
+    for tau in [30.0, 5.0] {
+        let mut rig = Rig::settled();
+        let gain = 1.4;
+        rig.p.gain = gain;
+        rig.p.a = (-1.0f64 / tau).exp();
+        let (mut held, samples) = (0usize, 1800);
+        for k in 0..samples {
+            let out = rig.auto(if (k / 150) % 2 == 0 { 0.4 } else { 0.8 });
+            held += usize::from(out.flags & flags::OUTLIER != 0);
+        }
+        let r = 0.6;
+        let what = format!("plant gain × {gain}, time constant {tau}");
+        assert_settles(&mut rig, r, 600, &what);
+        // the plant's operating point: g (u² + 0.5 u) = r
+        let u = (-0.5 + (0.25 + 4.0 * r / gain).sqrt()) / 2.0;
+        let model = rig.static_map(u);
+        eprintln!(
+            "{what}: {held}/{samples} samples held as outliers; at the operating point u = \
+             {u:.4} the model's map {model:.4}, the plant's {r} (before the change {:.4})",
+            Plant::f(u)
+        );
+        // a miss of the map at the operating point is a steady offset the
+        // GPC must integrate away; ten noise deviations is what
+        // assert_settles allows the loop itself
+        assert!(
+            (model - r).abs() < 10.0 * SIGMA,
+            "{what}: the model kept the old plant: {model} vs {r}"
+        );
+        assert!(held * 100 < samples, "{what}: {held} samples held");
+    }
 }
 
 #[test]

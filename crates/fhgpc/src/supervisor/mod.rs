@@ -43,12 +43,21 @@
 //!    worse) fixes the sign; from then on rule 2 rejects every candidate of
 //!    the other sign.
 //!
+//! Before the rules, **the outlier test** ([`outlier`]): a good measurement
+//! whose one-step error under the model in use is beyond
+//! `4.9 · max(1.4826 · median|e|, σₙ √(1 + Σ aᵢ²))` over the window (the
+//! normal tail of 1e-6 on a robust scale one spike cannot inflate) is held:
+//! the model's prediction takes its place in the histories and it is not
+//! learned, unless the next sample departs as far (a load step, a changed
+//! plant), which puts it back.
+//!
 //! [`Supervisor`] holds the rules' state; one sample calls
-//! [`Supervisor::observe`] (rules 1 and 4), then, when the identifier
+//! [`Supervisor::screen`] (the outlier test), [`Supervisor::observe`] (rules 1 and 4), then, when the identifier
 //! learned, [`Supervisor::accepts`] (rules 2 and 3) and, for an accepted
 //! model, [`Supervisor::direction_shown`] (rule 5's confirmation).
 
 mod acceptance_window;
+pub(crate) mod outlier;
 pub(crate) mod plausibility;
 pub(crate) mod probe;
 mod statistics;
@@ -57,6 +66,7 @@ use hammerstein_rls::FhIdentifier;
 use ts_fuzzy::{MonotoneWorkspace, Partition};
 
 use self::acceptance_window::{AcceptanceWindow, SimulationStart};
+use self::outlier::{OutlierTest, Screen};
 use self::plausibility::{is_schur_stable, nearly_monotone, taps_nearly_cancel};
 use self::statistics::{range, ChangeDetector, NoiseEstimate, WindowedSse};
 use crate::model::Model;
@@ -111,6 +121,7 @@ pub(crate) struct Supervisor {
     sse_active: WindowedSse,
     sse_candidate: WindowedSse,
     change: ChangeDetector,
+    outlier: OutlierTest,
     /// Samples left during which learning stays frozen (after a rejected
     /// measurement, whose synthetic history must leave the regressor).
     freeze_left: usize,
@@ -143,6 +154,7 @@ impl Supervisor {
             sse_active: WindowedSse::new(window),
             sse_candidate: WindowedSse::new(window),
             change: ChangeDetector::new(),
+            outlier: OutlierTest::new(window),
             freeze_left: 0,
             excited: false,
             moving: false,
@@ -154,9 +166,25 @@ impl Supervisor {
         }
     }
 
-    /// Learning stays frozen for the next `samples` samples.
+    /// Learning stays frozen for the next `samples` samples (or longer,
+    /// when an earlier freeze has more left).
     pub(crate) fn freeze(&mut self, samples: usize) {
-        self.freeze_left = samples;
+        self.freeze_left = self.freeze_left.max(samples);
+    }
+
+    /// The outlier test ([`outlier`]) on a good measurement `y` whose
+    /// one-step error under the model in use, with output taps `a`, is `e`.
+    /// Its noise floor is `σₙ √(1 + Σ aᵢ²)`, what measurement noise of the
+    /// level of [`Supervisor::noise_level`] alone gives.
+    pub(crate) fn screen(&mut self, y: f64, e: f64, a: &[f64]) -> Screen {
+        let gain_sq = 1.0 + a.iter().map(|x| x * x).sum::<f64>();
+        let floor = self.noise_level() * gain_sq.sqrt();
+        self.outlier.screen(y, e, &self.sse_active, floor)
+    }
+
+    /// A sample without a usable measurement: any outlier episode ends.
+    pub(crate) fn screen_interrupted(&mut self) {
+        self.outlier.interrupt();
     }
 
     /// Rules 1 and 4 on one sample: whether to learn from it, and whether

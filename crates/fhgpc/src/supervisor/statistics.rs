@@ -52,6 +52,20 @@ impl WindowedSse {
         self.count >= self.e.capacity()
     }
 
+    /// The median of `|e|` over a full window (the upper one of an even
+    /// count), selected in `scratch` (the window's length); `None` until the
+    /// window is full or with a scratch of another length.
+    pub(crate) fn abs_median(&self, scratch: &mut [f64]) -> Option<f64> {
+        if !self.is_full() || scratch.len() != self.e.capacity() {
+            return None;
+        }
+        for (s, e) in scratch.iter_mut().zip(self.e.iter()) {
+            *s = e.abs();
+        }
+        let mid = scratch.len() / 2;
+        Some(*scratch.select_nth_unstable_by(mid, f64::total_cmp).1)
+    }
+
     pub(crate) fn clear(&mut self) {
         self.e.restore(std::iter::repeat(0.0));
         self.sum = 0.0;
@@ -285,6 +299,12 @@ mod tests {
         w.push(-4.0);
         assert!((w.sum_sq() - 29.0).abs() < 1e-12);
         assert!((w.mean() - 1.0 / 3.0).abs() < 1e-12);
+        // |e| = 2, 3, 4: the median 3, whatever a spike does to one of them
+        let mut scratch = [0.0; 3];
+        assert_eq!(w.abs_median(&mut scratch), Some(3.0));
+        w.push(1e9);
+        assert_eq!(w.abs_median(&mut scratch), Some(4.0));
+        assert_eq!(WindowedSse::new(3).abs_median(&mut scratch), None);
     }
 
     #[test]
