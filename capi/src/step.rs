@@ -49,12 +49,15 @@ pub const FHGPC_FLAG_OSCILLATION: u32 = 1024u32;
 /// The measurement was held as an outlier: its one-step prediction error is
 /// beyond 4.9 robust deviations of the model's recent errors
 /// (`1.4826 median|e|` over `accept_window` samples, floored at what the
-/// noise level gives; 4.9 is the normal tail of 1e-6). The model's
+/// noise level gives; 4.9 is the normal tail of 1e-6), and so is its jump
+/// from the last sample's error (`sqrt(2) 4.9`), so a misfit that grows over
+/// samples is learned as it comes. The model's
 /// prediction was used in its place, for control and learning, and it was
 /// not learned (with `FHGPC_FLAG_ADAPTATION_FROZEN`). When the next sample
-/// departs as far (a load step, a changed plant), it was real: it goes back
-/// into the history and learning resumes `na` samples later; a single spike
-/// stays replaced. Raised on the held sample only (latency: one sample).
+/// is predicted at least as well with it in the history as without it (a
+/// load step, a changed plant), it was real: it goes back and learning
+/// resumes `na` samples later; a spike stays replaced. Raised on the held
+/// sample only (latency: one sample).
 pub const FHGPC_FLAG_OUTLIER: u32 = 2048u32;
 
 /// Measurement quality: good.

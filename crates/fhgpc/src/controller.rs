@@ -15,7 +15,6 @@ use crate::model::{predict, Models, Prior};
 use crate::monitor::Monitor;
 use crate::regulator::Regulator;
 use crate::signals::Signals;
-use crate::supervisor::outlier::Screen;
 use crate::supervisor::probe::{DirectionProbe, ProbeAction, ProbeInput, ProbePlan};
 use crate::supervisor::{Observation, Supervisor};
 use crate::{
@@ -202,12 +201,13 @@ impl Controller {
     /// 3. The measurement: BAD/UNCERTAIN quality is replaced by the model's
     ///    prediction, and learning is frozen until that synthetic sample has
     ///    left the regressor. A good one whose one-step error is beyond
-    ///    4.9 robust deviations of the model's recent errors is held
+    ///    4.9 robust deviations of the model's recent errors, and jumps
+    ///    from the last error by √2 times that, is held
     ///    ([`flags::OUTLIER`]): the prediction takes its place in every
-    ///    history for this sample and it is not learned; when the next
-    ///    sample departs as far, it was a load step or a change of the
-    ///    plant and goes back into the history ([`crate::supervisor`]'s
-    ///    outlier test).
+    ///    history and it is not learned; when the next sample is predicted
+    ///    at least as well with it as without it, it was real (a load step,
+    ///    a changed plant) and goes back into the history
+    ///    ([`crate::supervisor`]'s outlier test).
     /// 4. Supervisor (rules 1, 4), identification, supervisor (rules 2, 3,
     ///    5), the model in use handed to the inverse and the GPC.
     /// 5. AUTO: the regulator's constrained move on `Δv` under the
@@ -295,25 +295,14 @@ impl Controller {
             self.models
                 .active
                 .predict(&self.partition, &self.signals.u, &self.signals.y);
-        let screen = if good {
-            self.supervisor
-                .screen(input.y, input.y - y_pred_active, &self.models.active.a)
+        let held = if good {
+            let (held, y_pred) = self.screen_measurement(input.y, y_pred_active);
+            y_pred_active = y_pred;
+            held
         } else {
             self.supervisor.screen_interrupted();
-            Screen::Accept
+            false
         };
-        if let Screen::Restore(held) = screen {
-            // The held sample began a lasting departure: it was real. The
-            // identifier's regressor took the prediction in its place, so
-            // it learns again once that has left (y(k−1) … y(k−na)).
-            self.signals.y.set_newest(held);
-            self.supervisor.freeze(self.cfg.na);
-            y_pred_active =
-                self.models
-                    .active
-                    .predict(&self.partition, &self.signals.u, &self.signals.y);
-        }
-        let held = screen == Screen::Hold;
         let y = if !good {
             out_flags |= flags::MEASUREMENT_REJECT | flags::ADAPTATION_FROZEN;
             // Time advances with the model's own prediction.
@@ -389,6 +378,34 @@ impl Controller {
         self.diag.u = result.u;
         self.last = result;
         result
+    }
+
+    /// The outlier test on a good measurement `y` with the active model's
+    /// prediction `y_pred` ([`crate::supervisor`]): a sample held at the last
+    /// step is judged first (the history with it against the one with its
+    /// stand-in, whichever predicts `y` better is kept), then `y` itself is
+    /// screened. Returns whether `y` is held and the prediction from the
+    /// history kept.
+    fn screen_measurement(&mut self, y: f64, y_pred: f64) -> (bool, f64) {
+        let mut y_pred = y_pred;
+        if let Some(measured) = self.supervisor.held_sample() {
+            let stand_in = self.signals.y.get(0);
+            self.signals.y.set_newest(measured);
+            let with =
+                self.models
+                    .active
+                    .predict(&self.partition, &self.signals.u, &self.signals.y);
+            if self.supervisor.judge_held(y - with, y - y_pred) {
+                // The identifier's regressor took the stand-in: it learns
+                // again once that has left (y(k−1) … y(k−na)).
+                self.supervisor.freeze(self.cfg.na);
+                y_pred = with;
+            } else {
+                self.signals.y.set_newest(stand_in);
+            }
+        }
+        let held = self.supervisor.screen(y, y - y_pred, &self.models.active.a);
+        (held, y_pred)
     }
 
     /// The identifier's candidate replaces the model in use if the

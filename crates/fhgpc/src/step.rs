@@ -128,13 +128,15 @@ pub mod flags {
     /// The measurement was held as an outlier: its one-step prediction
     /// error is beyond 4.9 robust deviations of the model's recent errors
     /// (`1.4826 · median|e|` over `accept_window` samples, floored at what
-    /// the noise level gives; the normal tail of 4.9 deviations is 1e-6).
+    /// the noise level gives; the normal tail of 4.9 deviations is 1e-6),
+    /// and so is its jump from the last sample's error (`√2 · 4.9`), so a
+    /// misfit that grows over samples is learned as it comes.
     /// The model's prediction was used in its place, for control and
     /// learning, and it was not learned ([`ADAPTATION_FROZEN`]). When the
-    /// next sample departs as far (a load step, a changed plant) it was
-    /// real: it is put back into the history and learning resumes `na`
-    /// samples later; a single spike stays replaced. Raised on the held
-    /// sample only.
+    /// next sample is predicted at least as well with it in the history as
+    /// without it (a load step, a changed plant), it was real: it is put
+    /// back and learning resumes `na` samples later; a spike stays
+    /// replaced. Raised on the held sample only (latency: one sample).
     pub const OUTLIER: u32 = 2048;
 }
 

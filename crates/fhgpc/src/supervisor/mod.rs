@@ -46,10 +46,11 @@
 //! Before the rules, **the outlier test** ([`outlier`]): a good measurement
 //! whose one-step error under the model in use is beyond
 //! `4.9 · max(1.4826 · median|e|, σₙ √(1 + Σ aᵢ²))` over the window (the
-//! normal tail of 1e-6 on a robust scale one spike cannot inflate) is held:
+//! normal tail of 1e-6 on a robust scale one spike cannot inflate), and
+//! jumps from the last error by √2 times that, is held:
 //! the model's prediction takes its place in the histories and it is not
-//! learned, unless the next sample departs as far (a load step, a changed
-//! plant), which puts it back.
+//! learned; it goes back when the next sample is predicted at least as well
+//! with it as without it (a load step, a changed plant; a spike is not).
 //!
 //! [`Supervisor`] holds the rules' state; one sample calls
 //! [`Supervisor::screen`] (the outlier test), [`Supervisor::observe`] (rules 1 and 4), then, when the identifier
@@ -66,7 +67,7 @@ use hammerstein_rls::FhIdentifier;
 use ts_fuzzy::{MonotoneWorkspace, Partition};
 
 use self::acceptance_window::{AcceptanceWindow, SimulationStart};
-use self::outlier::{OutlierTest, Screen};
+use self::outlier::OutlierTest;
 use self::plausibility::{is_schur_stable, nearly_monotone, taps_nearly_cancel};
 use self::statistics::{range, ChangeDetector, NoiseEstimate, WindowedSse};
 use crate::model::Model;
@@ -173,13 +174,25 @@ impl Supervisor {
     }
 
     /// The outlier test ([`outlier`]) on a good measurement `y` whose
-    /// one-step error under the model in use, with output taps `a`, is `e`.
-    /// Its noise floor is `σₙ √(1 + Σ aᵢ²)`, what measurement noise of the
-    /// level of [`Supervisor::noise_level`] alone gives.
-    pub(crate) fn screen(&mut self, y: f64, e: f64, a: &[f64]) -> Screen {
+    /// one-step error under the model in use, with output taps `a`, is `e`:
+    /// true when `y` is to be held. Its noise floor is `σₙ √(1 + Σ aᵢ²)`,
+    /// what measurement noise of the level of [`Supervisor::noise_level`]
+    /// alone gives.
+    pub(crate) fn screen(&mut self, y: f64, e: f64, a: &[f64]) -> bool {
         let gain_sq = 1.0 + a.iter().map(|x| x * x).sum::<f64>();
         let floor = self.noise_level() * gain_sq.sqrt();
         self.outlier.screen(y, e, &self.sse_active, floor)
+    }
+
+    /// The measured value of the last sample, if the outlier test held it.
+    pub(crate) fn held_sample(&self) -> Option<f64> {
+        self.outlier.held()
+    }
+
+    /// This sample's errors with the held value in the history and with
+    /// its stand-in: true when the held value was real and goes back.
+    pub(crate) fn judge_held(&mut self, e_with: f64, e_without: f64) -> bool {
+        self.outlier.judge(e_with, e_without)
     }
 
     /// A sample without a usable measurement: any outlier episode ends.

@@ -1,7 +1,7 @@
 //! The outlier test on the innovation, before a sample is learned: a
 //! measurement whose one-step prediction error is far beyond what the model
 //! in use has recently been missing by is held, and the model's prediction
-//! stands in for it, unless the next sample shows the same departure.
+//! stands in for it, until the next sample shows whether it was real.
 //!
 //! The scale is robust: `σ̂ = max(1.4826 · median|e|, σ_floor)` over the
 //! errors `e` of the model in use in the supervisor's acceptance window
@@ -10,22 +10,36 @@
 //! of level `σₙ` alone gives through the model's output taps,
 //! `σₙ √(1 + Σ aᵢ²)` (the innovation of `y = B/A u + n`; for noise that
 //! enters the equation instead it is an underestimate, as a floor must be).
-//! A sample is beyond when `|e| > k σ̂` with `k` = [`OUTLIER_DEVIATIONS`].
+//! A sample is beyond when its error departs both from the model and from
+//! the error the model made at the last sample: `|e(k)| > k σ̂` and
+//! `|e(k) − e(k−1)| > √2 k σ̂` with `k` = [`OUTLIER_DEVIATIONS`] (for white
+//! innovations the difference has deviation `√2 σ̂`, so each condition
+//! alone has the same false-alarm rate). A spike moves both by its size; a
+//! misfit that grows over samples (a plant that changed, an operating
+//! region the model does not know yet) moves the first but not the second,
+//! and is learned as it comes.
 //!
-//! **Replaced, not merely withheld.** A held measurement's place in the
-//! history (the ARX regressor `y(k−1), …` of the next samples, of the
-//! identifier, of the predictions and of the GPC) is taken by the model's
-//! prediction. Withholding alone is not enough: a spike left in the
-//! regressor makes the next prediction miss by `a₁` times the spike, so a
-//! spike would look persistent; and a load step left in it makes the next
-//! error only `(1 − a₁)` times the step, so a step would look like a spike.
-//! With the prediction in its place, the next sample's error asks the
-//! right question: does `y(k+1)` agree with the history without `y(k)`? A
-//! spike's does, and the spike stays replaced; a load step's or a changed
-//! plant's does not, and then the held measurement was real: it is put back
-//! into the history, and the identifier, whose regressor already took the
-//! prediction, is kept from learning until that value has left its
-//! regressor (`na` samples).
+//! **Replaced, then judged by the next sample.** A held measurement's place
+//! in the history (the ARX regressor `y(k−1), …` of the next samples, of
+//! the identifier, of the predictions and of the GPC) is taken by the
+//! model's prediction. At the next sample both histories predict `y(k+1)`:
+//! with the held value and with its stand-in. The held value goes back when
+//! the history with it predicts at least as well (for equal-variance normal
+//! errors, the likelihood ratio of "real" against "a one-sample outlier"):
+//! a spike of size `s` makes the prediction with it miss by `a₁ s` while
+//! its stand-in's is at the noise, so it stays replaced; a load step or the
+//! start of a misfit of the model (a changed plant, a region it does not
+//! know) leaves the prediction with it near the noise and the stand-in's a
+//! whole step away, so it goes back, and the identifier, whose regressor
+//! already took the stand-in, is kept from learning until that has left its
+//! regressor (`na` samples). A departure that lasts (beyond the threshold
+//! again right after a held value went back) is used as it comes while it
+//! lasts: the window of errors then learns the new scale.
+//!
+//! Withholding alone would not do: a spike left in the regressor makes the
+//! next prediction miss by `a₁` times the spike, so it would look
+//! persistent, and a load step left in it makes the next error only
+//! `(1 − a₁)` times the step, so it would look like a spike.
 
 use super::statistics::WindowedSse;
 
@@ -39,32 +53,22 @@ pub(crate) const OUTLIER_DEVIATIONS: f64 = 4.891_638_475_698_59;
 /// median of their absolute values.
 const MAD_TO_STD: f64 = 1.482_602_218_505_602;
 
-/// What to do with a good measurement.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Screen {
-    /// Use it.
-    Accept,
-    /// The first sample beyond the threshold: hold it; the model's
-    /// prediction takes its place, and it is not learned.
-    Hold,
-    /// The second sample beyond it running: the held measurement (carried
-    /// here) was real and goes back into the history; this one is used.
-    Restore(f64),
-}
-
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Episode {
     Clear,
     /// The last sample was held; its measured value.
     Held(f64),
+    /// The held value went back into the history at this sample.
+    Restored,
     /// A departure lasting since two samples or more: used as it comes.
     Persisting,
 }
 
 /// The test's state: the sample held, if any, and the scratch for the
 /// median (allocated once). Not saved: a controller restored between a
-/// held sample and the next treats that next one afresh, which delays the
-/// response to a load step by one sample and changes nothing for a spike.
+/// held sample and the next keeps the stand-in and treats that next sample
+/// afresh, which delays the response to a load step by one sample and
+/// changes nothing for a spike.
 #[derive(Debug, Clone)]
 pub(crate) struct OutlierTest {
     abs_errors: Vec<f64>,
@@ -80,25 +84,48 @@ impl OutlierTest {
         }
     }
 
-    /// One good measurement `y` with one-step error `e` (from the history
-    /// with any held sample replaced); `recent` the errors of the model in
-    /// use, `floor` the error scale noise alone gives. Without a full
-    /// window the model has not shown how well it predicts: accepted.
-    pub(crate) fn screen(&mut self, y: f64, e: f64, recent: &WindowedSse, floor: f64) -> Screen {
-        let beyond = recent
-            .abs_median(&mut self.abs_errors)
-            .is_some_and(|m| e.abs() > OUTLIER_DEVIATIONS * (MAD_TO_STD * m).max(floor));
-        let (episode, screen) = match (self.episode, beyond) {
-            (_, false) => (Episode::Clear, Screen::Accept),
-            (Episode::Clear, true) => (Episode::Held(y), Screen::Hold),
-            (Episode::Held(held), true) => (Episode::Persisting, Screen::Restore(held)),
-            (Episode::Persisting, true) => (Episode::Persisting, Screen::Accept),
-        };
-        self.episode = episode;
-        screen
+    /// The measured value of the last sample, if it was held.
+    pub(crate) fn held(&self) -> Option<f64> {
+        match self.episode {
+            Episode::Held(y) => Some(y),
+            _ => None,
+        }
     }
 
-    /// A sample not screened (no usable measurement) ends any episode.
+    /// The next sample judges the held one, from its errors with the held
+    /// value in the history and with its stand-in: true when the held value
+    /// predicts at least as well and goes back.
+    pub(crate) fn judge(&mut self, e_with: f64, e_without: f64) -> bool {
+        let real = e_with.abs() <= e_without.abs();
+        self.episode = if real {
+            Episode::Restored
+        } else {
+            Episode::Clear
+        };
+        real
+    }
+
+    /// One good measurement `y` with one-step error `e` (from the history
+    /// after any judgement); `recent` the errors of the model in use (the
+    /// newest that of the last sample learned from),
+    /// `floor` the error scale noise alone gives. True when `y` is held.
+    /// Without a full window the model has not shown how well it predicts:
+    /// nothing is held.
+    pub(crate) fn screen(&mut self, y: f64, e: f64, recent: &WindowedSse, floor: f64) -> bool {
+        let beyond = recent.abs_median(&mut self.abs_errors).is_some_and(|m| {
+            let limit = OUTLIER_DEVIATIONS * (MAD_TO_STD * m).max(floor);
+            e.abs() > limit && (e - recent.newest()).abs() > std::f64::consts::SQRT_2 * limit
+        });
+        self.episode = match (self.episode, beyond) {
+            (_, false) => Episode::Clear,
+            (Episode::Restored | Episode::Persisting, true) => Episode::Persisting,
+            (Episode::Clear | Episode::Held(_), true) => Episode::Held(y),
+        };
+        self.held().is_some()
+    }
+
+    /// A sample not screened (no usable measurement) ends any episode; a
+    /// held value keeps its stand-in.
     pub(crate) fn interrupt(&mut self) {
         self.episode = Episode::Clear;
     }
@@ -125,13 +152,13 @@ mod tests {
     }
 
     /// Feeds `e` through the test as the supervisor does (a held sample's
-    /// error does not join the window).
-    fn feed(t: &mut OutlierTest, w: &mut WindowedSse, e: f64, floor: f64) -> Screen {
-        let s = t.screen(0.0, e, w, floor);
-        if s != Screen::Hold {
+    /// error does not join the window); true when held.
+    fn feed(t: &mut OutlierTest, w: &mut WindowedSse, e: f64, floor: f64) -> bool {
+        let held = t.screen(0.0, e, w, floor);
+        if !held {
             w.push(e);
         }
-        s
+        held
     }
 
     #[test]
@@ -161,16 +188,18 @@ mod tests {
     #[test]
     fn false_alarms_on_white_noise_stay_rare() {
         // a window of 50 (the default), errors of unit scale. Without a
-        // floor the median's scatter raises the rate from 1e-6 to 5.2e-5 (a
-        // Monte Carlo of the median of 50 |N(0,1)|, 2e5 windows); a floor at
-        // 0.9 of the true scale bounds it by erfc(0.9 k / √2) = 1.07e-5
+        // floor the median's scatter raises the rate of |e| > k σ̂ alone
+        // from 1e-6 to 5.2e-5 (a Monte Carlo of the median of 50 |N(0,1)|,
+        // 2e5 windows); a floor at 0.9 of the true scale bounds it by
+        // erfc(0.9 k / √2) = 1.07e-5. The second condition (on the jump of
+        // the error) can only lower both.
         let window = 50;
         let samples = 1_000_000;
         let rate = |floor: f64| {
             let (mut t, mut w) = (OutlierTest::new(window), WindowedSse::new(window));
             let mut n = Normal(7);
             let held = (0..samples)
-                .filter(|_| feed(&mut t, &mut w, n.next(), floor) == Screen::Hold)
+                .filter(|_| feed(&mut t, &mut w, n.next(), floor))
                 .count();
             held as f64 / samples as f64
         };
@@ -178,40 +207,64 @@ mod tests {
         eprintln!(
             "outlier test on white noise: rate {bare:.1e} without a floor, {floored:.1e} with"
         );
-        assert!(bare > 2.5e-5 && bare < 1e-4, "without a floor {bare}");
+        assert!(bare < 1e-4, "without a floor {bare}");
         assert!(floored < 2e-5, "with the floor {floored}");
     }
 
     #[test]
-    fn a_spike_is_held_and_a_lasting_step_is_restored() {
+    fn a_misfit_growing_over_samples_is_not_held() {
+        // the model's error ramps from the noise to 20 σ over 60 samples (a
+        // plant that changed under a set-point move): never a jump
+        let window = 50;
+        let (mut t, mut w) = (OutlierTest::new(window), WindowedSse::new(window));
+        let mut n = Normal(5);
+        let sigma = 0.002;
+        for _ in 0..window {
+            feed(&mut t, &mut w, sigma * n.next(), sigma);
+        }
+        // the same error reached in one jump from the noise is held
+        let (mut t_jump, w_jump) = (t.clone(), w.clone());
+        assert!(t_jump.screen(0.0, 20.0 * sigma, &w_jump, sigma));
+        let held = (0..60)
+            .filter(|&i| feed(&mut t, &mut w, sigma * (n.next() + i as f64 / 3.0), sigma))
+            .count();
+        assert_eq!(held, 0);
+    }
+
+    #[test]
+    fn a_spike_stays_replaced_and_a_lasting_departure_is_used() {
         let window = 50;
         let (mut t, mut w) = (OutlierTest::new(window), WindowedSse::new(window));
         let mut n = Normal(11);
         let sigma = 0.002;
-        assert_eq!(
-            t.screen(0.9, 1.0, &w, sigma),
-            Screen::Accept,
-            "no window yet"
-        );
+        assert!(!t.screen(0.9, 1.0, &w, sigma), "no window yet");
         for _ in 0..window {
-            assert_eq!(
-                feed(&mut t, &mut w, sigma * n.next(), sigma),
-                Screen::Accept
-            );
+            assert!(!feed(&mut t, &mut w, sigma * n.next(), sigma));
         }
-        // a spike: held, the next sample (the history without it) normal
-        assert_eq!(t.screen(0.7, 0.5, &w, sigma), Screen::Hold);
-        assert_eq!(
-            feed(&mut t, &mut w, sigma * n.next(), sigma),
-            Screen::Accept
-        );
-        // a step: held, then the same departure again gives the held value
-        // back, and from then on it is used as it comes
-        assert_eq!(t.screen(0.3, 0.1, &w, sigma), Screen::Hold);
-        assert_eq!(t.screen(0.31, 0.1, &w, sigma), Screen::Restore(0.3));
-        assert_eq!(t.screen(0.32, 0.1, &w, sigma), Screen::Accept);
-        // an interruption ends the episode: the next departure is held
+        // a spike: held; the next sample's error with it in the history is
+        // a1 times the spike, without it at the noise: it stays replaced
+        assert!(t.screen(0.7, 0.5, &w, sigma));
+        assert_eq!(t.held(), Some(0.7));
+        assert!(!t.judge(-0.48, 0.001));
+        assert!(!feed(&mut t, &mut w, 0.001, sigma));
+        assert_eq!(t.held(), None);
+        // a load step: held; with it in the history the next error is small,
+        // without it a whole step: it goes back
+        assert!(t.screen(0.3, 0.1, &w, sigma));
+        assert!(t.judge(0.003, 0.1));
+        assert!(!t.screen(0.3, 0.003, &w, sigma));
+        // a lasting misfit: beyond again right after the held value went
+        // back, and then used as it comes while it lasts
+        assert!(t.screen(0.4, 0.05, &w, sigma));
+        assert!(t.judge(0.04, 0.09));
+        for _ in 0..5 {
+            assert!(!t.screen(0.4, 0.04, &w, sigma));
+        }
+        // back at the noise, then a new departure is held again; a sample
+        // without a measurement ends the episode (the stand-in stays)
+        assert!(!t.screen(0.4, 0.001, &w, sigma));
+        assert!(t.screen(0.4, 0.05, &w, sigma));
         t.interrupt();
-        assert_eq!(t.screen(0.33, 0.1, &w, sigma), Screen::Hold);
+        assert_eq!(t.held(), None);
     }
 }

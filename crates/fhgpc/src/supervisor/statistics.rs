@@ -52,6 +52,15 @@ impl WindowedSse {
         self.count >= self.e.capacity()
     }
 
+    /// The newest error (0 while empty).
+    pub(crate) fn newest(&self) -> f64 {
+        if self.count == 0 {
+            0.0
+        } else {
+            self.e.get(0)
+        }
+    }
+
     /// The median of `|e|` over a full window (the upper one of an even
     /// count), selected in `scratch` (the window's length); `None` until the
     /// window is full or with a scratch of another length.
