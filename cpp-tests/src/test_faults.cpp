@@ -2,7 +2,8 @@
 // Rust side is crates/fhgpc/tests/faults.rs): NaN bursts with GOOD quality
 // (rejected, state untouched), BAD bursts of finite garbage (held, time
 // advances), a frozen sensor, an actuator stuck with and without read-back,
-// 500 samples in MANUAL then AUTO (bumpless), an output step, a restart
+// 500 samples in MANUAL then AUTO (bumpless), an output step, a one-sample
+// spike (held as an outlier, not learned), a restart
 // from saved state mid-run (the continued run equals the uninterrupted one
 // to 1e-12), and 20 000 samples at a constant set point then a step (the
 // model does not drift). A NaN y with BAD quality is test_faults_quality.
@@ -133,6 +134,31 @@ void output_step() {
   CHECK(worst < 0.01);
 }
 
+// A measurement spike of +0.5 with GOOD quality is held by the outlier test
+// (FHGPC_FLAG_OUTLIER on that sample only) and not learned: the static map
+// at the cores stays where it was, and the loop stays settled.
+void one_sample_spike() {
+  std::printf("one-sample spike of +0.5\n");
+  Rig rig;
+  double a[8], b[8], d0[64], d1[64];
+  CHECK(fhgpc_controller_model(rig.c, a, 8, b, 8, d0, 64) == FHGPC_STATUS_OK);
+  FhgpcStepOutput out;
+  CHECK(rig.sample(0.4, rig.plant.y + 0.5, FHGPC_QUALITY_GOOD, FHGPC_MODE_AUTO, qnan(), &out) ==
+        FHGPC_STATUS_OK);
+  CHECK((out.flags & FHGPC_FLAG_OUTLIER) != 0u);
+  for (int k = 0; k < 10; ++k) {
+    CHECK(rig.sample(0.4, rig.plant.y, FHGPC_QUALITY_GOOD, FHGPC_MODE_AUTO, qnan(), &out) ==
+          FHGPC_STATUS_OK);
+    CHECK((out.flags & FHGPC_FLAG_OUTLIER) == 0u);
+  }
+  CHECK(fhgpc_controller_model(rig.c, a, 8, b, 8, d1, 64) == FHGPC_STATUS_OK);
+  double moved = 0.0;
+  for (uint32_t s = 0; s < rig.cfg.n_sets; ++s) moved = std::max(moved, std::fabs(d1[s] - d0[s]));
+  std::printf("  10 samples later the map at the cores moved by up to %.5f\n", moved);
+  CHECK(moved < 0.01);
+  rig.settles(0.4, 600, "after the spike");
+}
+
 void restart_from_saved_state() {
   std::printf("restart from saved state mid-run\n");
   Rig rig;
@@ -183,6 +209,7 @@ int main() {
   stuck_actuator();
   manual_then_auto();
   output_step();
+  one_sample_spike();
   restart_from_saved_state();
   long_constant_then_step();
   return finish("test_faults");

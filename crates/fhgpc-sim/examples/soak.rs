@@ -1,16 +1,19 @@
 //! Soak: 10⁷ samples of a noisy Hammerstein plant with set-point changes
 //! every 500 samples (issue 17). Checks, over the whole run: every call
-//! accepted, every `u` a number within its limits, no allocation in the
-//! loop (counting allocator) and flat memory (peak RSS after the warm-up and
-//! at the end), and no model drift beyond the noise (the static map at the
-//! cores the loop visits, and the settled tracking error, in the first and
-//! the last million samples). Exits non-zero when a check fails.
+//! accepted, every `u` a number within its limits and every diagnostic
+//! finite, no allocation in the loop (counting allocator) and flat memory
+//! (peak RSS after the warm-up and at the end), and no model drift beyond
+//! the noise (the static map at the cores the loop visits, and the settled
+//! tracking error, in the first and the last million samples). Reports the
+//! samples the outlier test held (`flags::OUTLIER`: on this plant, which has
+//! no outliers, every one is a false alarm). Exits non-zero when a check
+//! fails.
 //!
 //! `nice -n 19 cargo run --release -p fhgpc-sim --example soak [-- SAMPLES]`
 
 use std::time::Instant;
 
-use fhgpc::{Config, Controller};
+use fhgpc::{flags, Config, Controller};
 
 #[global_allocator]
 static GLOBAL: alloc_count::Counting = alloc_count::Counting;
@@ -105,7 +108,7 @@ fn main() {
     // the input range the levels need (f⁻¹), where the map is learned
     let (u_lo, u_hi) = (0.28, 0.70);
     let mut r = levels[2];
-    let (mut rejected, mut outside) = (0u64, 0u64);
+    let (mut rejected, mut outside, mut not_finite, mut held) = (0u64, 0u64, 0u64, 0u64);
     let mut first = Stretch::default();
     let mut last = Stretch::default();
     let mut period_err = 0.0;
@@ -113,6 +116,8 @@ fn main() {
     let mut rss_start = (0, 0);
     let mut allocations = 0usize;
     let start = Instant::now();
+    // the wall clock counts the waits for a core on a shared machine
+    let cpu_start = cpu_clock::thread_cpu_ns();
     let chunk = 100_000u64;
     let mut k = 0u64;
     while k < samples {
@@ -125,7 +130,10 @@ fn main() {
                 }
                 let y = p.measure();
                 let u = match c.step(r, y) {
-                    Ok(out) => out.u,
+                    Ok(out) => {
+                        held += u64::from(out.flags & flags::OUTLIER != 0);
+                        out.u
+                    }
                     Err(e) => {
                         rejected += 1;
                         e.held.u
@@ -133,6 +141,13 @@ fn main() {
                 };
                 if !(u >= cfg.u_min && u <= cfg.u_max) {
                     outside += 1;
+                }
+                let d = c.diagnostics();
+                if ![d.w, d.v, d.dv, d.u, d.y_pred, d.prediction_error]
+                    .iter()
+                    .all(|x| x.is_finite())
+                {
+                    not_finite += 1;
                 }
                 p.apply(u);
                 if k % 500 >= 400 {
@@ -162,15 +177,20 @@ fn main() {
         }
     }
     let elapsed = start.elapsed();
+    let cpu_s = (cpu_clock::thread_cpu_ns() - cpu_start) as f64 * 1e-9;
     let rss_end = rss_kb();
     let map_late = map_error(&c, u_lo, u_hi);
     let mean = |s: &Stretch| s.settled_error / s.periods.max(1) as f64;
     println!(
-        "soak: {samples} samples in {:.1} s ({:.2} µs/sample)",
+        "soak: {samples} samples in {:.1} s wall, {cpu_s:.1} s CPU ({:.2} µs/sample CPU)",
         elapsed.as_secs_f64(),
-        elapsed.as_secs_f64() * 1e6 / samples as f64
+        cpu_s * 1e6 / samples as f64
     );
-    println!("  rejected calls {rejected}, outputs outside [u_min, u_max] or NaN {outside}");
+    println!("  rejected calls {rejected}, outputs outside [u_min, u_max] or NaN {outside}, samples with a diagnostic not finite {not_finite}");
+    println!(
+        "  samples held as outliers (false alarms: the plant has none) {held} ({:.1e} of the samples)",
+        held as f64 / samples as f64
+    );
     println!("  allocations in the loop {allocations} (after construction)");
     println!(
         "  peak RSS {} kB after {chunk} samples, {} kB at the end (current {} -> {} kB)",
@@ -185,7 +205,7 @@ fn main() {
         mean(&last)
     );
     println!("  steps counted {}", c.diagnostics().steps);
-    let mut ok = rejected == 0 && outside == 0 && allocations == 0;
+    let mut ok = rejected == 0 && outside == 0 && not_finite == 0 && allocations == 0;
     ok &= c.diagnostics().steps == samples;
     ok &= rss_end.0 <= rss_start.0 + 64;
     // drift beyond the noise: the map and the tracking no worse at the end
