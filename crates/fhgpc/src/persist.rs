@@ -13,8 +13,14 @@ use crate::supervisor::probe::DirectionProbe;
 use crate::{BacklashCompensation, Config, ConfigError, Controller, StepStatus, Tuning};
 
 const MAGIC: &[u8; 8] = b"FHGPCST\0";
-/// Bumped whenever the payload's order or meaning changes.
-pub(crate) const FORMAT_VERSION: u32 = 5;
+/// Bumped whenever the payload's order or meaning changes. Version 6 adds
+/// the outlier test's episode to the supervisor's part (a state saved right
+/// after a held sample continues exactly).
+pub(crate) const FORMAT_VERSION: u32 = 6;
+/// The oldest version still loaded: version 5 lacks only the outlier
+/// episode, which it loads as "nothing held" (what a v5 controller did).
+/// Version 4 lacks tuning fields no default could stand in for honestly.
+pub(crate) const OLDEST_LOADABLE: u32 = 5;
 const HEADER: usize = 8 + 4 + 8;
 const TRAILER: usize = 4;
 
@@ -140,8 +146,9 @@ pub(crate) fn encoded_len(n: usize) -> usize {
     HEADER + 8 * n + TRAILER
 }
 
-/// Checks header, length and checksum and returns the payload's words.
-pub(crate) fn decode(buf: &[u8]) -> Result<Vec<f64>, LoadError> {
+/// Checks header, length and checksum and returns the format version and
+/// the payload's words.
+pub(crate) fn decode(buf: &[u8]) -> Result<(u32, Vec<f64>), LoadError> {
     if buf.len() < HEADER + TRAILER {
         return Err(LoadError::Truncated);
     }
@@ -149,7 +156,7 @@ pub(crate) fn decode(buf: &[u8]) -> Result<Vec<f64>, LoadError> {
         return Err(LoadError::BadMagic);
     }
     let version = u32::from_le_bytes(buf[8..12].try_into().expect("4 bytes"));
-    if version != FORMAT_VERSION {
+    if !(OLDEST_LOADABLE..=FORMAT_VERSION).contains(&version) {
         return Err(LoadError::UnsupportedVersion(version));
     }
     let payload = u64::from_le_bytes(buf[12..20].try_into().expect("8 bytes"));
@@ -165,22 +172,37 @@ pub(crate) fn decode(buf: &[u8]) -> Result<Vec<f64>, LoadError> {
     if crc != crc32(&buf[..end]) {
         return Err(LoadError::Checksum);
     }
-    Ok(buf[HEADER..end]
+    let words = buf[HEADER..end]
         .chunks_exact(8)
         .map(|c| f64::from_bits(u64::from_le_bytes(c.try_into().expect("8 bytes"))))
-        .collect())
+        .collect();
+    Ok((version, words))
 }
 
 /// Reads the words of a decoded state in order, checking each.
 pub(crate) struct Words<'a> {
     it: std::iter::Copied<std::slice::Iter<'a, f64>>,
+    version: u32,
 }
 
 impl<'a> Words<'a> {
+    /// Words in this version's layout.
     pub(crate) fn new(words: &'a [f64]) -> Self {
+        Words::of_version(words, FORMAT_VERSION)
+    }
+
+    /// Words written by format `version`: a component whose part grew
+    /// since then reads only what that version wrote.
+    pub(crate) fn of_version(words: &'a [f64], version: u32) -> Self {
         Words {
             it: words.iter().copied(),
+            version,
         }
+    }
+
+    /// The format version the words were written by.
+    pub(crate) fn version(&self) -> u32 {
+        self.version
     }
 
     /// Any value (NaN included).
@@ -364,8 +386,8 @@ impl Controller {
     /// Rebuilds a controller from [`Controller::save_into`]'s bytes. A
     /// truncated, altered or foreign buffer is an error, never a panic.
     pub fn load(buf: &[u8]) -> Result<Controller, LoadError> {
-        let words = decode(buf)?;
-        let mut r = Words::new(&words);
+        let (version, words) = decode(buf)?;
+        let mut r = Words::of_version(&words, version);
         let bad = |_| LoadError::Corrupt("saved configuration is invalid");
         let cfg = Config {
             sample_time: r.finite()?,
@@ -484,7 +506,8 @@ mod tests {
         assert_eq!(encode(&words, &mut [0u8; 10]), Err(n));
         let mut buf = vec![0u8; n];
         assert_eq!(encode(&words, &mut buf), Ok(n));
-        let back = decode(&buf).unwrap();
+        let (version, back) = decode(&buf).unwrap();
+        assert_eq!(version, FORMAT_VERSION);
         assert_eq!(back.len(), 4);
         assert!(back[..3] == words[..3] && back[3].is_nan());
 

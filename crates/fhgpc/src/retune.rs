@@ -187,7 +187,7 @@ mod tests {
     fn reloaded_with(c: &Controller, cfg: &Config) -> Controller {
         let mut buf = vec![0u8; c.save_len()];
         c.save_into(&mut buf).unwrap();
-        let mut w = decode(&buf).unwrap();
+        let (_, mut w) = decode(&buf).unwrap();
         let old = c.config();
         // The words of persist's layout this test rewrites, checked first.
         let slots = [

@@ -477,6 +477,59 @@ fn a_restart_from_saved_state_continues_the_run() {
     assert_eq!(rig.c.diagnostics(), other.c.diagnostics());
 }
 
+/// A save right after a held sample: the restored controller carries the
+/// outlier episode (format 6) and continues bit for bit. `fault` is what
+/// the held sample shows: a one-sample spike of +0.5 (it stays replaced)
+/// or a load step of +0.1 that lasts (it goes back at the next sample,
+/// which a restored controller could only do if it knew the held value;
+/// format 5 kept the stand-in and the two runs parted).
+fn restart_right_after_a_held_sample(spike: f64, load_step: f64, what: &str) {
+    let mut rig = Rig::settled();
+    rig.p.offset += load_step;
+    let input = StepInput {
+        setpoint: 0.5,
+        y: rig.p.measure() + spike,
+        ..StepInput::default()
+    };
+    let out = rig.sample(input, None).expect("a finite value is valid");
+    assert_ne!(out.flags & flags::OUTLIER, 0, "{what}: the sample is held");
+    let mut buf = vec![0u8; rig.c.save_len()];
+    let n = rig.c.save_into(&mut buf).unwrap();
+    let mut other = Rig {
+        c: Controller::load(&buf[..n]).unwrap(),
+        p: rig.p.clone(),
+        cfg: rig.cfg,
+        u: rig.u,
+    };
+    let mut worst = 0.0f64;
+    for k in 0..600 {
+        let r = if k < 300 { 0.5 } else { 0.65 };
+        let (a, b) = (rig.auto(r), other.auto(r));
+        worst = worst.max((a.u - b.u).abs());
+        assert_eq!(a.flags, b.flags, "{what}: flags at sample {k} after");
+        assert_eq!(
+            rig.c.diagnostics(),
+            other.c.diagnostics(),
+            "{what}: diagnostics at sample {k} after"
+        );
+    }
+    eprintln!("{what}: restart after a held sample, largest |u difference| {worst:e}");
+    assert!(
+        worst <= 1e-12,
+        "{what}: the restarted run departs by {worst:e}"
+    );
+}
+
+#[test]
+fn a_restart_right_after_a_held_spike_continues_the_run() {
+    restart_right_after_a_held_sample(0.5, 0.0, "spike of 0.5");
+}
+
+#[test]
+fn a_restart_right_after_a_held_load_step_continues_the_run() {
+    restart_right_after_a_held_sample(0.0, 0.1, "load step of 0.1");
+}
+
 #[test]
 fn twenty_thousand_constant_samples_then_a_step() {
     let mut rig = Rig::settled();

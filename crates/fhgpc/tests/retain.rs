@@ -1,6 +1,7 @@
 //! Retain memory: the state size is known from the configuration before
 //! the first sample, saving into the caller's buffer allocates nothing, and
-//! a state written by an earlier version (a committed file) still loads.
+//! states written by this and the earlier format version (committed
+//! files) still load.
 
 use fhgpc::{Config, Controller, LoadError, Tuning};
 
@@ -49,6 +50,8 @@ fn run(c: &mut Controller, n: usize) {
 
 #[test]
 fn the_state_size_is_known_before_the_first_sample() {
+    let default = Controller::state_size(Config::default(), Tuning::default()).unwrap();
+    eprintln!("state size of the default configuration: {default} bytes");
     for cfg in configs() {
         let size = Controller::state_size(cfg, Tuning::default()).unwrap();
         let mut c = Controller::new(cfg).unwrap();
@@ -86,30 +89,100 @@ fn saving_into_the_callers_buffer_allocates_nothing() {
     }
 }
 
+/// The loop of [`run`] carried on from a state (its plant restarted at
+/// rest: what matters is that both controllers see the same samples), with
+/// `b` fed what `a` is fed; asserts that `b` gives the same `u` (to 1e-12),
+/// flags and diagnostics at every one of `n` samples.
+fn continue_identically(a: &mut Controller, b: &mut Controller, n: usize, what: &str) {
+    let (mut y, mut line) = (0.0f64, [0.0f64; 3]);
+    for k in 0..n {
+        let r = if (k / 60) % 2 == 0 { 0.6 } else { 0.3 };
+        let (oa, ob) = (a.step(r, y).unwrap(), b.step(r, y).unwrap());
+        assert!((oa.u - ob.u).abs() <= 1e-12, "{what}: u at sample {k}");
+        assert_eq!(oa.flags, ob.flags, "{what}: flags at sample {k}");
+        assert_eq!(a.diagnostics(), b.diagnostics(), "{what}: sample {k}");
+        y = 0.9 * y + 0.1 * line[2];
+        line = [oa.u, line[0], line[1]];
+    }
+}
+
+/// Saves `c` into a fresh buffer of exactly its size.
+fn saved(c: &Controller) -> Vec<u8> {
+    let mut buf = vec![0u8; c.save_len()];
+    assert_eq!(c.save_into(&mut buf), Ok(buf.len()));
+    buf
+}
+
+/// The format version field of a saved state.
+fn version_of(bytes: &[u8]) -> u32 {
+    u32::from_le_bytes(bytes[8..12].try_into().unwrap())
+}
+
 /// `tests/data/state-v5.bin` was written by format version 5 (the fourth
-/// configuration of [`configs`] after 300 samples of [`run`]); it loads, and
-/// saving it again gives the same bytes: the format is unchanged. A future
-/// format must keep loading it, or this test must assert the documented
-/// `LoadError::UnsupportedVersion(5)` (INVALID_INPUT through the C ABI), as
-/// the next test does for version 4.
+/// configuration of [`configs`] after 300 samples of [`run`]). Version 6
+/// keeps loading it: its words are version 6's without the outlier
+/// episode, which loads as "nothing held". Saved again it is a version-6
+/// state (two words longer), which loads and continues exactly as the
+/// controller loaded from version 5.
 #[test]
 fn a_state_written_by_format_version_5_loads() {
     let bytes = include_bytes!("data/state-v5.bin");
-    let c = Controller::load(bytes).expect("a version-5 state loads");
+    assert_eq!(version_of(bytes), 5);
+    let mut c = Controller::load(bytes).expect("a version-5 state loads");
     assert_eq!(*c.config(), configs()[3]);
     assert_eq!(c.diagnostics().steps, 300);
-    let mut again = vec![0u8; c.save_len()];
-    assert_eq!(c.save_into(&mut again), Ok(bytes.len()));
-    assert_eq!(&again[..], &bytes[..]);
+    let again = saved(&c);
+    assert_eq!(version_of(&again), 6);
+    assert_eq!(
+        again.len(),
+        bytes.len() + 16,
+        "the outlier episode's two words"
+    );
+    let mut resaved = Controller::load(&again).expect("its re-save loads");
+    assert_eq!(saved(&resaved), again, "and re-saves to the same bytes");
+    continue_identically(&mut c, &mut resaved, 600, "v5 and its v6 re-save");
+}
+
+/// Writes `tests/data/state-v6.bin`: the fourth configuration of
+/// [`configs`] after 300 samples of [`run`] and one sample with a spike of
+/// +0.5, held as an outlier, so the file carries a pending episode. Run by
+/// hand (`cargo test -p fhgpc --test retain -- --ignored`) only when a new
+/// format version is committed.
+#[test]
+#[ignore = "writes the committed state file"]
+fn write_the_version_6_state() {
+    let mut c = Controller::new(configs()[3]).unwrap();
+    run(&mut c, 300);
+    let out = c.step(0.3, c.diagnostics().y_pred + 0.5).unwrap();
+    assert_ne!(out.flags & fhgpc::flags::OUTLIER, 0, "the spike is held");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/state-v6.bin");
+    std::fs::write(path, saved(&c)).unwrap();
+}
+
+/// `tests/data/state-v6.bin` was written by format version 6 right after a
+/// held spike ([`write_the_version_6_state`]): it loads, the held sample is
+/// in it, and saving it again gives the same bytes: the format is
+/// unchanged. A future format must keep loading it, or this test must
+/// assert the documented `LoadError::UnsupportedVersion(6)` (INVALID_INPUT
+/// through the C ABI), as the test below does for version 4.
+#[test]
+fn a_state_written_by_format_version_6_loads() {
+    let bytes = include_bytes!("data/state-v6.bin");
+    assert_eq!(version_of(bytes), 6);
+    let c = Controller::load(bytes).expect("a version-6 state loads");
+    assert_eq!(*c.config(), configs()[3]);
+    assert_eq!(c.diagnostics().steps, 301);
+    assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
+    assert_eq!(saved(&c), bytes, "re-saved to the same bytes");
     let mut c = c;
-    let out = c.step(0.6, 0.5).unwrap();
+    let out = c.step(0.3, 0.5).unwrap();
     assert!((0.0..=1.0).contains(&out.u));
 
     let mut other = bytes.to_vec();
-    other[8] = 6; // another format version (the CRC is checked after it)
+    other[8] = 7; // another format version (the CRC is checked after it)
     assert_eq!(
         Controller::load(&other).unwrap_err(),
-        LoadError::UnsupportedVersion(6)
+        LoadError::UnsupportedVersion(7)
     );
 }
 

@@ -393,6 +393,7 @@ impl Supervisor {
         w.extend(self.change.words().iter().copied());
         w.extend([self.freeze_left as f64]);
         w.extend([if self.direction_confirmed { 1.0 } else { 0.0 }]);
+        self.outlier.save(w);
     }
 
     pub(crate) fn load(&mut self, r: &mut Words<'_>, max_freeze: usize) -> Result<(), LoadError> {
@@ -404,6 +405,11 @@ impl Supervisor {
         self.change = ChangeDetector::from_words([r.finite()?, r.finite()?, r.finite()?]);
         self.freeze_left = r.size(max_freeze)?;
         self.direction_confirmed = r.flag()?;
+        // Format 5 had no outlier episode: nothing held, as that version
+        // restored it.
+        if r.version() >= 6 {
+            self.outlier.load(r)?;
+        }
         Ok(())
     }
 }

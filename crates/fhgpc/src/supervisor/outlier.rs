@@ -42,6 +42,7 @@
 //! `(1 − a₁)` times the step, so it would look like a spike.
 
 use super::statistics::WindowedSse;
+use crate::persist::{LoadError, Words};
 
 /// `k` of the test: the two-sided normal tail `P(|e| > k σ) = 10⁻⁶` for a
 /// known scale (`erfc(k / √2) = 10⁻⁶`). The window's median scatters, so
@@ -64,11 +65,11 @@ enum Episode {
     Persisting,
 }
 
-/// The test's state: the sample held, if any, and the scratch for the
-/// median (allocated once). Not saved: a controller restored between a
-/// held sample and the next keeps the stand-in and treats that next sample
-/// afresh, which delays the response to a load step by one sample and
-/// changes nothing for a spike.
+/// The test's state: the episode (the sample held, if any) and the scratch
+/// for the median (allocated once). The episode is saved (format 6): a
+/// controller restored between a held sample and the next judges that
+/// sample as the saved one would have (without it, a load step would be
+/// answered one sample later and the two runs would part).
 #[derive(Debug, Clone)]
 pub(crate) struct OutlierTest {
     abs_errors: Vec<f64>,
@@ -128,6 +129,35 @@ impl OutlierTest {
     /// held value keeps its stand-in.
     pub(crate) fn interrupt(&mut self) {
         self.episode = Episode::Clear;
+    }
+
+    /// Two words: the episode's code and the held value (0 unless held).
+    /// The scratch is not state: every screen overwrites it.
+    pub(crate) fn save(&self, w: &mut impl Extend<f64>) {
+        let (code, y) = match self.episode {
+            Episode::Clear => (0.0, 0.0),
+            Episode::Held(y) => (1.0, y),
+            Episode::Restored => (2.0, 0.0),
+            Episode::Persisting => (3.0, 0.0),
+        };
+        w.extend([code, y]);
+    }
+
+    /// The words [`OutlierTest::save`] wrote; a held value was a good
+    /// measurement, so it is finite.
+    pub(crate) fn load(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {
+        let code = r.size(3)?;
+        let y = r.finite()?;
+        self.episode = match code {
+            0 => Episode::Clear,
+            1 => Episode::Held(y),
+            2 => Episode::Restored,
+            _ => Episode::Persisting,
+        };
+        if code != 1 && y != 0.0 {
+            return Err(LoadError::Corrupt("saved outlier episode is invalid"));
+        }
+        Ok(())
     }
 }
 
@@ -229,6 +259,33 @@ mod tests {
             .filter(|&i| feed(&mut t, &mut w, sigma * (n.next() + i as f64 / 3.0), sigma))
             .count();
         assert_eq!(held, 0);
+    }
+
+    #[test]
+    fn every_episode_round_trips_and_bad_words_are_refused() {
+        // the episode decides the next sample (judge, Held or Persisting):
+        // each one saved must load as itself
+        for episode in [
+            Episode::Clear,
+            Episode::Held(0.734),
+            Episode::Restored,
+            Episode::Persisting,
+        ] {
+            let t = OutlierTest {
+                abs_errors: vec![0.0; 4],
+                episode,
+            };
+            let mut w = Vec::new();
+            t.save(&mut w);
+            assert_eq!(w.len(), 2);
+            let mut back = OutlierTest::new(4);
+            back.load(&mut Words::new(&w)).unwrap();
+            assert_eq!(back.episode, episode);
+        }
+        for bad in [[4.0, 0.0], [1.0, f64::NAN], [0.5, 0.0], [2.0, 0.1]] {
+            let mut back = OutlierTest::new(4);
+            assert!(back.load(&mut Words::new(&bad)).is_err(), "{bad:?}");
+        }
     }
 
     #[test]
