@@ -43,12 +43,22 @@
 //!    worse) fixes the sign; from then on rule 2 rejects every candidate of
 //!    the other sign.
 //!
+//! Before the rules, **the outlier test** ([`outlier`]): a good measurement
+//! whose one-step error under the model in use is beyond
+//! `4.9 · max(1.4826 · median|e|, σₙ √(1 + Σ aᵢ²))` over the window (the
+//! normal tail of 1e-6 on a robust scale one spike cannot inflate), and
+//! jumps from the last error by √2 times that, is held:
+//! the model's prediction takes its place in the histories and it is not
+//! learned; it goes back when the next sample is predicted at least as well
+//! with it as without it (a load step, a changed plant; a spike is not).
+//!
 //! [`Supervisor`] holds the rules' state; one sample calls
-//! [`Supervisor::observe`] (rules 1 and 4), then, when the identifier
+//! [`Supervisor::screen`] (the outlier test), [`Supervisor::observe`] (rules 1 and 4), then, when the identifier
 //! learned, [`Supervisor::accepts`] (rules 2 and 3) and, for an accepted
 //! model, [`Supervisor::direction_shown`] (rule 5's confirmation).
 
 mod acceptance_window;
+pub(crate) mod outlier;
 pub(crate) mod plausibility;
 pub(crate) mod probe;
 mod statistics;
@@ -57,6 +67,7 @@ use hammerstein_rls::FhIdentifier;
 use ts_fuzzy::{MonotoneWorkspace, Partition};
 
 use self::acceptance_window::{AcceptanceWindow, SimulationStart};
+use self::outlier::OutlierTest;
 use self::plausibility::{is_schur_stable, nearly_monotone, taps_nearly_cancel};
 use self::statistics::{range, ChangeDetector, NoiseEstimate, WindowedSse};
 use crate::config::refused;
@@ -112,6 +123,7 @@ pub(crate) struct Supervisor {
     sse_active: WindowedSse,
     sse_candidate: WindowedSse,
     change: ChangeDetector,
+    outlier: OutlierTest,
     /// Samples left during which learning stays frozen (after a rejected
     /// measurement, whose synthetic history must leave the regressor).
     freeze_left: usize,
@@ -144,6 +156,7 @@ impl Supervisor {
             sse_active: WindowedSse::new(window)?,
             sse_candidate: WindowedSse::new(window)?,
             change: ChangeDetector::new(),
+            outlier: OutlierTest::new(window)?,
             freeze_left: 0,
             excited: false,
             moving: false,
@@ -156,9 +169,37 @@ impl Supervisor {
         })
     }
 
-    /// Learning stays frozen for the next `samples` samples.
+    /// Learning stays frozen for the next `samples` samples (or longer,
+    /// when an earlier freeze has more left).
     pub(crate) fn freeze(&mut self, samples: usize) {
-        self.freeze_left = samples;
+        self.freeze_left = self.freeze_left.max(samples);
+    }
+
+    /// The outlier test ([`outlier`]) on a good measurement `y` whose
+    /// one-step error under the model in use, with output taps `a`, is `e`:
+    /// true when `y` is to be held. Its noise floor is `σₙ √(1 + Σ aᵢ²)`,
+    /// what measurement noise of the level of [`Supervisor::noise_level`]
+    /// alone gives.
+    pub(crate) fn screen(&mut self, y: f64, e: f64, a: &[f64]) -> bool {
+        let gain_sq = 1.0 + a.iter().map(|x| x * x).sum::<f64>();
+        let floor = self.noise_level() * gain_sq.sqrt();
+        self.outlier.screen(y, e, &self.sse_active, floor)
+    }
+
+    /// The measured value of the last sample, if the outlier test held it.
+    pub(crate) fn held_sample(&self) -> Option<f64> {
+        self.outlier.held()
+    }
+
+    /// This sample's errors with the held value in the history and with
+    /// its stand-in: true when the held value was real and goes back.
+    pub(crate) fn judge_held(&mut self, e_with: f64, e_without: f64) -> bool {
+        self.outlier.judge(e_with, e_without)
+    }
+
+    /// A sample without a usable measurement: any outlier episode ends.
+    pub(crate) fn screen_interrupted(&mut self) {
+        self.outlier.interrupt();
     }
 
     /// Rules 1 and 4 on one sample: whether to learn from it, and whether
@@ -354,6 +395,7 @@ impl Supervisor {
         w.extend(self.change.words().iter().copied());
         w.extend([self.freeze_left as f64]);
         w.extend([if self.direction_confirmed { 1.0 } else { 0.0 }]);
+        self.outlier.save(w);
     }
 
     pub(crate) fn load(&mut self, r: &mut Words<'_>, max_freeze: usize) -> Result<(), LoadError> {
@@ -365,6 +407,11 @@ impl Supervisor {
         self.change = ChangeDetector::from_words([r.finite()?, r.finite()?, r.finite()?]);
         self.freeze_left = r.size(max_freeze)?;
         self.direction_confirmed = r.flag()?;
+        // Format 5 had no outlier episode: nothing held, as that version
+        // restored it.
+        if r.version() >= 6 {
+            self.outlier.load(r)?;
+        }
         Ok(())
     }
 }
