@@ -1,9 +1,8 @@
 // NaN bursts of 1, 20 and 200 samples with BAD and UNCERTAIN quality, as
 // docs/ABI.md has it: with BAD or UNCERTAIN quality y is not inspected, the
 // call returns OK with the output held and MEASUREMENT_REJECT set, and the
-// sample count advances; the loop settles afterwards. Pending the
-// quality-first fix of issue 17 (today a NaN y is rejected before its
-// quality is looked at), CMakeLists.txt registers this test DISABLED.
+// sample count advances; the loop settles afterwards (issue 17: before the
+// quality-first fix a NaN y was rejected before its quality was read).
 #include <cstdio>
 
 #include "check.hpp"
