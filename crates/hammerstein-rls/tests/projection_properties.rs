@@ -64,20 +64,22 @@ fn identify(p: &Partition, s: Structure, u: &[f64], y: &[f64]) -> FhIdentifier {
     id
 }
 
-/// The constrained least-squares fit of the data, independent of the RLS
-/// and of the projection: minimise `Σ (y − φᵀθ(a, b, d))² + |θ|²/p0` (the
-/// RLS prior) over the FH parameters by alternating least squares over
-/// `(a, b)` with `d` fixed and `(a, d)` with `b` fixed. The data enter
-/// through `G = ΦᵀΦ + I/p0` and `h = Φᵀy`, summed directly over the record.
-/// Returns `θ(a, b, d)`.
-fn als_fit(p: &Partition, s: Structure, u: &[f64], y: &[f64], start_d: &[f64]) -> Vec<f64> {
+/// The RLS's normal equations for `P(0) = p0·I`, `λ = 1`: `G = ΦᵀΦ + I/p0`
+/// and `h = Φᵀy` over the identifier's regressions (the first at sample
+/// `k = max(na + 1, nd + nb)`), summed directly over the record.
+fn normal_equations(
+    p: &Partition,
+    s: Structure,
+    u: &[f64],
+    y: &[f64],
+    p0: f64,
+) -> (nalgebra::DMatrix<f64>, nalgebra::DVector<f64>) {
     use nalgebra::{DMatrix, DVector};
     let Structure { na, nb, nd } = s;
     let ns = p.len();
     let n = na + nb * ns;
-    // The identifier's first regression: sample k = max(na + 1, nd + nb).
     let k0 = (na + 1).max(nd + nb);
-    let mut g = DMatrix::<f64>::identity(n, n) / P0;
+    let mut g = DMatrix::<f64>::identity(n, n) / p0;
     let mut h = DVector::<f64>::zeros(n);
     let mut phi = DVector::<f64>::zeros(n);
     for k in k0..y.len() {
@@ -93,6 +95,28 @@ fn als_fit(p: &Partition, s: Structure, u: &[f64], y: &[f64], start_d: &[f64]) -
         g += &phi * phi.transpose();
         h += &phi * y[k];
     }
+    (g, h)
+}
+
+/// The constrained least-squares fit of the data, independent of the RLS
+/// and of the projection: minimise `Σ (y − φᵀθ(a, b, d))² + |θ|²/p0` (the
+/// RLS prior) over the FH parameters by alternating least squares over
+/// `(a, b)` with `d` fixed and `(a, d)` with `b` fixed. The data enter
+/// through `G = ΦᵀΦ + I/p0` and `h = Φᵀy`, summed directly over the record.
+/// Returns `θ(a, b, d)`.
+fn als_fit(
+    p: &Partition,
+    s: Structure,
+    u: &[f64],
+    y: &[f64],
+    start_d: &[f64],
+    p0: f64,
+) -> Vec<f64> {
+    use nalgebra::{DMatrix, DVector};
+    let Structure { na, nb, nd: _ } = s;
+    let ns = p.len();
+    let n = na + nb * ns;
+    let (g, h) = normal_equations(p, s, u, y, p0);
     let solve = |t: &DMatrix<f64>| -> DVector<f64> {
         let lhs = t.transpose() * &g * t;
         let rhs = t.transpose() * &h;
@@ -203,7 +227,7 @@ proptest! {
         }
         // Independent constrained LS of the same data, started away from
         // the projection's answer (d = 1).
-        let als = als_fit(&p, s, &u, &y, &vec![1.0; ns]);
+        let als = als_fit(&p, s, &u, &y, &vec![1.0; ns], P0);
         for (i, (x, z)) in theta.iter().zip(&als).enumerate() {
             prop_assert!((x - z).abs() <= 1e-6, "θ[{i}]: projection {x} vs ALS {z}");
         }
@@ -216,62 +240,211 @@ proptest! {
         nb in 1usize..=3,
         nd in 0usize..=6,
     ) {
-        let mut rng = Rng(seed ^ 0xABCD);
-        let ns = 6;
-        let p = Partition::uniform(0.0, 1.0, ns).unwrap();
-        // Random monotone d, stable random a (poles inside 0.5..0.95), b > 0
-        // at unity gain.
-        let mut d = vec![rng.uniform() - 0.5];
-        for _ in 1..ns {
-            let last = *d.last().unwrap();
-            d.push(last + 0.05 + rng.uniform());
-        }
-        let a: Vec<f64> = if na == 1 {
-            vec![0.5 + 0.45 * rng.uniform()]
-        } else {
-            let (p1, p2) = (0.5 + 0.45 * rng.uniform(), 0.2 + 0.5 * rng.uniform());
-            vec![p1 + p2, -p1 * p2]
-        };
-        let raw: Vec<f64> = (0..nb).map(|_| 0.2 + rng.uniform()).collect();
-        let gain = 1.0 - a.iter().sum::<f64>();
-        let sr: f64 = raw.iter().sum();
-        let b: Vec<f64> = raw.iter().map(|v| v * gain / sr).collect();
-        let f = |x: f64| {
-            let m = p.membership(x);
-            m.weights[0] * d[m.index] + m.weights[1] * d[m.index + 1]
-        };
-        let u = multilevel(2000, &mut rng);
+        let c = exact_case(seed, na, nb, nd);
         // The truth is identifiable only where the input goes: a set no
         // level comes within half a segment of keeps its prior θ = 0 (a
         // fresh seed found 30 levels, the highest 0.7994, below the last
         // segment [0.8, 1]: d₆ stayed 0).
-        let mut reach = [0.0f64; 6];
-        for &x in &u {
-            let m = p.membership(x);
-            reach[m.index] = reach[m.index].max(m.weights[0]);
-            reach[m.index + 1] = reach[m.index + 1].max(m.weights[1]);
-        }
-        prop_assume!(reach.iter().all(|&w| w >= 0.5), "sets not excited: {:?}", reach);
-        let y = simulate_fh(&a, &b, nd, f, &u, 0.0, &mut rng);
-        let s = Structure { na, nb, nd };
-        let settings = IdentifierSettings {
-            rls: RlsSettings {
-                lambda: 1.0,
-                p0: 1e8,
-                covariance_bound: CovarianceBound::Diagonal { p_max: 1e8 },
-                variable_forgetting: None,
-            },
-            ..IdentifierSettings::default()
-        };
-        let mut id = FhIdentifier::new(p.clone(), s, settings).unwrap();
-        for k in 1..y.len() {
-            id.update(u[k - 1], y[k]).unwrap();
-        }
-        let err = |x: &[f64], z: &[f64]| x.iter().zip(z).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
-        prop_assert!(err(id.a(), &a) < 1e-6, "a {:?} vs {:?}", id.a(), a);
-        prop_assert!(err(id.b(), &b) < 1e-6, "b {:?} vs {:?}", id.b(), b);
-        prop_assert!(err(id.d(), &d) < 1e-5, "d {:?} vs {:?}", id.d(), d);
+        prop_assume!(c.reach.iter().all(|&w| w >= 0.5), "sets not excited: {:?}", c.reach);
+        check_exact_case(&c).map_err(TestCaseError::fail)?;
     }
+}
+
+/// One case of `exact_fh_data_converges_to_the_truth`: a random FH plant,
+/// its noise-free record and the identifier run on it.
+struct ExactCase {
+    p: Partition,
+    s: Structure,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    d: Vec<f64>,
+    u: Vec<f64>,
+    y: Vec<f64>,
+    /// The largest membership each set reaches over the record.
+    reach: [f64; 6],
+}
+
+const EXACT_P0: f64 = 1e8;
+
+fn exact_case(seed: u64, na: usize, nb: usize, nd: usize) -> ExactCase {
+    let mut rng = Rng(seed ^ 0xABCD);
+    let ns = 6;
+    let p = Partition::uniform(0.0, 1.0, ns).unwrap();
+    // Random monotone d, stable random a (poles inside 0.5..0.95), b > 0
+    // at unity gain.
+    let mut d = vec![rng.uniform() - 0.5];
+    for _ in 1..ns {
+        let last = *d.last().unwrap();
+        d.push(last + 0.05 + rng.uniform());
+    }
+    let a: Vec<f64> = if na == 1 {
+        vec![0.5 + 0.45 * rng.uniform()]
+    } else {
+        let (p1, p2) = (0.5 + 0.45 * rng.uniform(), 0.2 + 0.5 * rng.uniform());
+        vec![p1 + p2, -p1 * p2]
+    };
+    let raw: Vec<f64> = (0..nb).map(|_| 0.2 + rng.uniform()).collect();
+    let gain = 1.0 - a.iter().sum::<f64>();
+    let sr: f64 = raw.iter().sum();
+    let b: Vec<f64> = raw.iter().map(|v| v * gain / sr).collect();
+    let u = multilevel(2000, &mut rng);
+    let mut reach = [0.0f64; 6];
+    for &x in &u {
+        let m = p.membership(x);
+        reach[m.index] = reach[m.index].max(m.weights[0]);
+        reach[m.index + 1] = reach[m.index + 1].max(m.weights[1]);
+    }
+    let f = |x: f64| {
+        let m = p.membership(x);
+        m.weights[0] * d[m.index] + m.weights[1] * d[m.index + 1]
+    };
+    let y = simulate_fh(&a, &b, nd, f, &u, 0.0, &mut rng);
+    let s = Structure { na, nb, nd };
+    ExactCase {
+        p,
+        s,
+        a,
+        b,
+        d,
+        u,
+        y,
+        reach,
+    }
+}
+
+fn identify_exact(c: &ExactCase) -> FhIdentifier {
+    let settings = IdentifierSettings {
+        rls: RlsSettings {
+            lambda: 1.0,
+            p0: EXACT_P0,
+            covariance_bound: CovarianceBound::Diagonal { p_max: EXACT_P0 },
+            variable_forgetting: None,
+        },
+        ..IdentifierSettings::default()
+    };
+    let mut id = FhIdentifier::new(c.p.clone(), c.s, settings).unwrap();
+    for k in 1..c.y.len() {
+        id.update(c.u[k - 1], c.y[k]).unwrap();
+    }
+    id
+}
+
+/// The first-order bias of the prior on exact data, in closed form. With
+/// `λ = 1` and `P(0) = p0·I` the RLS holds `θ̂ = G⁻¹Φᵀy` and `W = P⁻¹ = G`,
+/// `G = ΦᵀΦ + I/p0`, so the projection minimises
+/// `|θ − θ̂|²_G = |y − Φθ|² + |θ|²/p0 + const` over the FH parameters
+/// `q = (a, b, d)`: the constrained least squares with a ridge prior. On
+/// exact data (`y = Φθ*`) its stationarity condition `Jᵀ(G θ(q) − Φᵀy) = 0`,
+/// `J = ∂θ/∂q` at the truth, linearised at `q*` gives
+/// `(JᵀGJ) δq = −Jᵀθ*/p0`, with an error `O(|δq|²)`. `b₁` is held at the
+/// truth (the scale `b → cb, d → d/c` leaves θ unchanged and is fixed by the
+/// unity gain afterwards). Returns the truth moved by `δq` and put at unity
+/// gain like the identifier's extraction, and the smallest eigenvalue of
+/// `JᵀGJ` (the excitation of the FH parameters).
+fn prior_bias(c: &ExactCase, p0: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, f64) {
+    use nalgebra::{DMatrix, DVector};
+    let Structure { na, nb, .. } = c.s;
+    let ns = c.p.len();
+    let n = na + nb * ns;
+    let m = na + (nb - 1) + ns;
+    let (g, _) = normal_equations(&c.p, c.s, &c.u, &c.y, p0);
+    let mut theta = DVector::<f64>::zeros(n);
+    let mut jac = DMatrix::<f64>::zeros(n, m);
+    for i in 0..na {
+        theta[i] = c.a[i];
+        jac[(i, i)] = 1.0;
+    }
+    for j in 0..nb {
+        for q in 0..ns {
+            let r = na + j * ns + q;
+            theta[r] = c.b[j] * c.d[q];
+            if j > 0 {
+                jac[(r, na + j - 1)] = c.d[q];
+            }
+            jac[(r, na + nb - 1 + q)] = c.b[j];
+        }
+    }
+    let jgj = jac.transpose() * &g * &jac;
+    let lambda_min = jgj.clone().symmetric_eigen().eigenvalues.min();
+    let dq = jgj
+        .cholesky()
+        .unwrap()
+        .solve(&(-(jac.transpose() * &theta) / p0));
+    let a: Vec<f64> = (0..na).map(|i| c.a[i] + dq[i]).collect();
+    let mut b = c.b.clone();
+    for j in 1..nb {
+        b[j] += dq[na + j - 1];
+    }
+    let mut d: Vec<f64> = (0..ns).map(|q| c.d[q] + dq[na + nb - 1 + q]).collect();
+    let t = (1.0 - a.iter().sum::<f64>()) / b.iter().sum::<f64>();
+    b.iter_mut().for_each(|v| *v *= t);
+    d.iter_mut().for_each(|v| *v /= t);
+    (a, b, d, lambda_min)
+}
+
+/// The identifier on an exact case against the truth moved by the prior's
+/// closed-form bias ([`prior_bias`]), to 1e-6 on `a` and `b` and 1e-5 on
+/// `d`: what is left is the linearisation's `O(|δq|²)`, the projection's
+/// stopping tolerance and rounding. (Against the bare truth these hold only
+/// where the bias, of order `|θ*|/(p0·λ_min(JᵀGJ))`, is below them.)
+fn check_exact_case(c: &ExactCase) -> Result<(), String> {
+    let id = identify_exact(c);
+    let err = |x: &[f64], z: &[f64]| {
+        x.iter()
+            .zip(z)
+            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()))
+    };
+    let (a, b, d, lmin) = prior_bias(c, EXACT_P0);
+    let note = format!(
+        "(λ_min(JᵀGJ) {lmin:e}, truth a {:?} b {:?} d {:?}, prior bias a {:e} b {:e} d {:e})",
+        c.a,
+        c.b,
+        c.d,
+        err(&a, &c.a),
+        err(&b, &c.b),
+        err(&d, &c.d)
+    );
+    if err(id.a(), &a) >= 1e-6 {
+        return Err(format!("a {:?} vs {a:?} {note}", id.a()));
+    }
+    if err(id.b(), &b) >= 1e-6 {
+        return Err(format!("b {:?} vs {b:?} {note}", id.b()));
+    }
+    if err(id.d(), &d) >= 1e-5 {
+        return Err(format!("d {:?} vs {d:?} {note}", id.d()));
+    }
+    Ok(())
+}
+
+/// The case `PROPTEST_RNG_SEED=5505426820684135998` (×10) and
+/// `7770163732985599682` (×4) shrank to: every set excited (reach ≥ 0.84),
+/// yet `a₁` is 1.35e-6 from the truth. Not a defect: the identifier is the
+/// ridge-constrained least squares the prior makes it (ALS with the same
+/// prior agrees to 4e-10). The record excites the FH parameters poorly,
+/// `λ_min(JᵀGJ) = 3.7e-3` (`G`: two eigenvalues at 1/p0 = 1e-8, the
+/// directions `c⊗1`, `Σc = 0`, that `Σ_s μ_s = 1` leaves unseen, then
+/// 5.3e-3 … 2.2e3), and the closed-form bias −(JᵀGJ)⁻¹Jᵀθ*/p0 predicts
+/// 1.3538e-6 on `a`, observed 1.3540e-6.
+#[test]
+fn exact_case_586_carries_the_prior_bias() {
+    let c = exact_case(586, 2, 3, 0);
+    assert!(c.reach.iter().all(|&w| w >= 0.5));
+    let id = identify_exact(&c);
+    let (a, _, _, lmin) = prior_bias(&c, EXACT_P0);
+    let (truth, predicted) = ((id.a()[0] - c.a[0]).abs(), (a[0] - c.a[0]).abs());
+    assert!(
+        truth > 1e-6 && (truth - predicted).abs() < 1e-9,
+        "{truth:e} vs {predicted:e}"
+    );
+    assert!((lmin - 3.697e-3).abs() < 1e-6, "{lmin:e}");
+    let als = als_fit(&c.p, c.s, &c.u, &c.y, &[1.0; 6], EXACT_P0);
+    assert!(
+        (als[0] - id.a()[0]).abs() < 1e-8,
+        "ALS {} vs {}",
+        als[0],
+        id.a()[0]
+    );
+    check_exact_case(&c).unwrap();
 }
 
 /// Batch least squares (QR) and the online RLS with λ = 1 and the same
