@@ -1069,6 +1069,22 @@ impl QpSolver {
                     if dp < -st.null_tol * scale && self.last_r2.sqrt() <= st.null_tol * p1 {
                         return Some(self.finish_infeasible(k));
                     }
+                    // `singular_tol` bounds the squared distance ‖r‖² of the
+                    // new row from the span, the certificate the distance ‖r‖
+                    // itself at `null_tol · ‖p‖₁`: a row between the two
+                    // (fewer than n rows, so not dependent by dimension) is
+                    // nearly but not really dependent. Refactoring finds the
+                    // same row again (seed 18161112328527609253 of
+                    // miqp_enumeration: ‖r‖ = 4.0e-6 against 4.2e-9, three
+                    // restarts, IterationLimit on a problem Clarabel proves
+                    // infeasible), so take it as independent with its
+                    // measured pivot ‖r‖², as `push_checked` does above
+                    // `singular_tol`, and go on with the ordinary dual step.
+                    if k <= self.n && self.last_r2 > 0.0 {
+                        self.ldl.set_last_pivot(self.last_r2);
+                        singular = false;
+                        continue;
+                    }
                     return None;
                 }
                 for t in 0..k {

@@ -236,3 +236,37 @@ fn bad_input_is_an_error() {
         MiqpError::TooManyBinaries { got: 65 }
     ));
 }
+
+/// A fresh-seed finding (PROPTEST_RNG_SEED=5505426820684135998, multiplier
+/// 10): five fixings of this case ended in IterationLimit after 23-27
+/// iterations, all three refactor restarts spent on a row 4.0e-6 from the
+/// span of the 13 working rows (dependent by `singular_tol` on ‖r‖², not by
+/// the certificate's ‖r‖ <= `null_tol`·‖p‖₁). Clarabel proves each of them
+/// infeasible; so must the dual method, and the whole case must then pass.
+#[test]
+fn nearly_dependent_row_case_18161112328527609253() {
+    let d = random_miqp(18161112328527609253, 11, 3, 6, false);
+    let mut qp = QpSolver::new(d.n, 6, QpSettings::default()).unwrap();
+    let mut cla = ClarabelQp::new(ClarabelSettings::default());
+    for mask in [0x23fu32, 0x26f, 0x34f, 0x55b, 0x75b] {
+        let (mut lb, mut ub) = (d.lb.clone(), d.ub.clone());
+        for (t, &i) in d.binaries.iter().enumerate() {
+            let v = (mask >> t & 1) as f64;
+            lb[i] = v;
+            ub[i] = v;
+        }
+        let p = QpProblem::new(&d.h, &d.f)
+            .with_inequalities(&d.a, &d.b)
+            .with_bounds(&lb, &ub);
+        assert_eq!(
+            cla.solve(&p, WarmStart::Cold).unwrap(),
+            QpStatus::PrimalInfeasible
+        );
+        assert_eq!(
+            qp.solve(&p, WarmStart::Cold).unwrap(),
+            QpStatus::PrimalInfeasible,
+            "mask {mask:#x}"
+        );
+    }
+    check(18161112328527609253, 11, 3, 6, false).unwrap();
+}

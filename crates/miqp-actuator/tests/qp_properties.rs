@@ -300,13 +300,21 @@ fn check(seed: u64, n: usize, m: usize, kind: u32) -> Result<(), TestCaseError> 
             // the rows allow, priced at our multipliers; nothing else.
             let allowance =
                 duality_allowance(&d, cla.solution().unwrap(), das.multipliers().unwrap());
+            // And ours may lie below Clarabel's by what our own misses allow
+            // (weak duality again: J(x) + yᵀg(x) >= J*). Our rows hold to
+            // `primal_tol · ‖R⁻ᵀa‖`, not exactly: seed 18002321245988238697
+            // (n 8, m 72) has an active row missed by 1.06e-11 with
+            // multipliers up to 1.43e3, which prices at 2.10e-8 and puts our
+            // objective 1.66e-8 below Clarabel's (whose rows hold to 5.8e-14).
+            let own = duality_allowance(&d, das.solution().unwrap(), das.multipliers().unwrap());
             prop_assert!(
                 o1 - o2 <= 1e-8 * o2.abs().max(1.0) + allowance
-                    && o2 - o1 <= 1e-8 * o2.abs().max(1.0),
-                "objective {} vs Clarabel {} (allowance {:e})",
+                    && o2 - o1 <= 1e-8 * o2.abs().max(1.0) + own,
+                "objective {} vs Clarabel {} (allowance {:e}, own {:e})",
                 o1,
                 o2,
-                allowance
+                allowance,
+                own
             );
             let x = das.solution().unwrap().to_vec();
             let kkt = kkt_residual(&d, &x, das.multipliers().unwrap());
@@ -523,4 +531,12 @@ fn iteration_limit_is_reported_not_a_point() {
     let st = s.solve(&d.problem(), WarmStart::Cold).unwrap();
     assert_eq!(st, QpStatus::IterationLimit);
     assert!(s.solution().is_none() && s.multipliers().is_none());
+}
+
+/// A fresh-seed finding: our objective 1.66e-8 below Clarabel's, within what
+/// our point's 1.06e-11 miss of an active row allows at multipliers of 1.43e3
+/// (see `check`); failed before the own-miss allowance.
+#[test]
+fn own_row_miss_priced_case_18002321245988238697() {
+    check(18002321245988238697, 8, 72, 0).unwrap();
 }
