@@ -340,7 +340,7 @@ impl FhIdentifier {
     pub(crate) fn prepare(&mut self, u: f64, y: f64) -> Result<Option<Prepared>, Error> {
         check_sample(u, y)?;
         let Structure { na, nb, nd } = self.structure;
-        if !(self.filled >= na as u64 && self.filled + 1 >= (nd + nb) as u64) {
+        if !(self.filled >= na as u64 && self.filled.saturating_add(1) >= (nd + nb) as u64) {
             return Ok(None);
         }
         let ns = self.partition.len();
@@ -591,7 +591,9 @@ impl FhIdentifier {
             v.copy_from_slice(head);
             rest = tail;
         }
-        if rest[0] < 0.0 {
+        // the saver caps the count at 2^52 (exact in an f64); anything else
+        // is not a count it wrote
+        if !(0.0..=(1u64 << 52) as f64).contains(&rest[0]) || rest[0].fract() != 0.0 {
             return Err(Error::InvalidSetting {
                 name: "saved identifier (sample count)",
             });

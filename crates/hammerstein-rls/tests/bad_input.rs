@@ -343,3 +343,31 @@ fn dead_time_bank_update_is_all_or_nothing() {
     id.save_state(&mut w1);
     assert_eq!(w0, w1);
 }
+
+// Fuzz finding (target `load`, issue 17): a saved sample count beyond the
+// saver's cap (2^52) was cast to u64::MAX and the next update overflowed
+// `filled + 1` (a panic with overflow checks). Such a count is corrupt.
+#[test]
+fn a_saved_sample_count_beyond_its_cap_is_refused() {
+    let mut id = FhIdentifier::new(part(), S, IdentifierSettings::default()).unwrap();
+    for k in 0..20 {
+        let u = 0.1 * f64::from(k % 7);
+        id.update(u, 0.5 * u).unwrap();
+    }
+    let mut words = Vec::new();
+    id.save_state(&mut words);
+    let count = words.len() - 2;
+    assert_eq!(words[count], 20.0, "the sample count's word");
+    for bad in [1e300, 2f64.powi(52) + 2.0, 0.5] {
+        let mut w = words.clone();
+        w[count] = bad;
+        let mut fresh = FhIdentifier::new(part(), S, IdentifierSettings::default()).unwrap();
+        assert!(
+            fresh.load_state(&mut w.iter().copied()).is_err(),
+            "count {bad} accepted"
+        );
+    }
+    let mut fresh = FhIdentifier::new(part(), S, IdentifierSettings::default()).unwrap();
+    fresh.load_state(&mut words.iter().copied()).unwrap();
+    fresh.update(0.3, 0.15).unwrap();
+}
