@@ -296,7 +296,12 @@ impl Rank1Projection {
         }
         let counters = &got[m + n..m + n + 4];
         let age = counters[2];
-        if counters[3] < 0.0 || !(0.0..=f64::from(u32::MAX)).contains(&age) {
+        // the saver caps the cold-start count at 2^52 (exact in an f64)
+        let since = counters[3];
+        if !(0.0..=(1u64 << 52) as f64).contains(&since)
+            || since.fract() != 0.0
+            || !(0.0..=f64::from(u32::MAX)).contains(&age)
+        {
             return Err(Error::InvalidSetting {
                 name: "saved projection (counters)",
             });
@@ -393,7 +398,7 @@ impl Rank1Projection {
         if !warm || settings.cold_start_interval == 0 {
             return status;
         }
-        self.since_cold += 1;
+        self.since_cold = self.since_cold.saturating_add(1);
         if self.since_cold < settings.cold_start_interval {
             return status;
         }

@@ -371,3 +371,38 @@ fn a_saved_sample_count_beyond_its_cap_is_refused() {
     fresh.load_state(&mut words.iter().copied()).unwrap();
     fresh.update(0.3, 0.15).unwrap();
 }
+
+// Fuzz finding (target `load`, issue 17), the same class: the projection's
+// cold-start count saved as 1e300 became usize::MAX and overflowed at the
+// next warm projection. The projection's part of the state ends with its
+// four counters and H⁻¹; the count is the fourth counter.
+#[test]
+fn a_saved_cold_start_count_beyond_its_cap_is_refused() {
+    let mut id = FhIdentifier::new(part(), S, IdentifierSettings::default()).unwrap();
+    for k in 0..40 {
+        let u = 0.1 * f64::from(k % 7);
+        id.update(u, 0.5 * u).unwrap();
+    }
+    let mut words = Vec::new();
+    id.save_state(&mut words);
+    let mut refused = 0;
+    for i in 0..words.len() {
+        // every word that holds a small count is tried
+        if words[i] == 0.0 || words[i].fract() != 0.0 || words[i] > 100.0 {
+            continue;
+        }
+        let mut w = words.clone();
+        w[i] = 1e300;
+        let mut fresh = FhIdentifier::new(part(), S, IdentifierSettings::default()).unwrap();
+        if fresh.load_state(&mut w.iter().copied()).is_err() {
+            refused += 1;
+            continue;
+        }
+        // whatever loads must keep running without a panic
+        for k in 0..30 {
+            let u = 0.1 * f64::from(k % 5);
+            let _ = fresh.update(u, 0.5 * u);
+        }
+    }
+    assert!(refused > 0, "no count word refused");
+}
