@@ -18,8 +18,8 @@ use std::time::Instant;
 use fhgpc::{BacklashCompensation, Tuning};
 use fhgpc_sim::plot::{colour, figure, Panel, RGBColor, Series, Stroke};
 use fhgpc_sim::{
-    chapter5, config_for, reference_controllers, run, ControllerEntry, FhgpcLoop, Metrics,
-    Scenario, Trace,
+    chapter5, config_for, reference_controllers, run, ControllerEntry, FhgpcLoop, Linear,
+    LinearSettings, Metrics, Oracle, Scenario, Trace,
 };
 
 /// The controllers of the comparison, in table order. The fuzzy Hammerstein
@@ -96,6 +96,7 @@ fn main_job() -> Result<(), Box<dyn std::error::Error>> {
         &limited_results,
     );
     print_side_by_side(&results, &limited_results);
+    print_horizon_check(&limited)?;
     print_backlash_comparison(&results)?;
     print_identification(&results);
     print_settling(&results);
@@ -183,6 +184,51 @@ fn print_side_by_side(seed: &[Results], limited: &[Results]) {
     }
 }
 
+/// Where FHGPC misses issue 16's targets with the limits on the actuator,
+/// whether the model or the horizon is the cause: FHGPC, the ORACLE (the
+/// exact model) and LINEAR at the seed's horizons and at longer ones, same
+/// λ and limits; iae_late and the realised cost J_u.
+fn print_horizon_check(limited: &[Scenario]) -> Result<(), Box<dyn std::error::Error>> {
+    println!(
+        "\nHorizons (actuator-limited, same lambda and limits for all): iae_late (J_u late); \
+         ratios to LINEAR"
+    );
+    println!(
+        "{:<34} {:>17} {:>17} {:>17} {:>7} {:>7}",
+        "scenario", "FHGPC", "ORACLE", "LINEAR", "FH/LIN", "OR/LIN"
+    );
+    let names = [
+        "system_b_u",
+        "system_c_u",
+        "system_c_noise_u",
+        "system_c_deadtime_u",
+    ];
+    for base in limited.iter().filter(|s| names.contains(&s.name.as_str())) {
+        let seed = (base.control.tuning.hp, base.control.tuning.hc);
+        for (hp, hc) in [seed, (15, 1), (15, 3), (30, 3)] {
+            let s = base.with_horizons(hp, hc);
+            let metrics =
+                |c: &mut dyn fhgpc_sim::LoopController| -> Result<Metrics, fhgpc_sim::SimError> {
+                    Ok(Metrics::of(&run(&s, c)?, &s))
+                };
+            let f = metrics(&mut FhgpcLoop::new(&s)?)?;
+            let o = metrics(&mut Oracle::new(&s)?)?;
+            let l = metrics(&mut Linear::new(&s, LinearSettings::default())?)?;
+            let cell = |m: &Metrics| format!("{:.2} ({:.3})", m.iae_late, m.cost_u_late);
+            println!(
+                "{:<34} {:>17} {:>17} {:>17} {:>7.3} {:>7.3}",
+                s.name,
+                cell(&f),
+                cell(&o),
+                cell(&l),
+                f.iae_late / l.iae_late,
+                o.iae_late / l.iae_late
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Tuning::backlash_compensation as a command: on every scenario with a
 /// backlash and a command rate limit, FHGPC with the compensation off, the
 /// exact inverse and the MIQP plan (the default, the main table's FHGPC),
@@ -261,15 +307,17 @@ fn print_performance(title: &str, results: &[Results]) {
     println!(
         "\n{title}\nPerformance (iae_late over the second half; ratio to ORACLE's). |dv|: the \
          controller's own v (ctrl) and the plant's true v = f(u_a) (plant, whole run and \
-         second half); dv>c / dv>p count samples above dv_max on either side"
+         second half); dv>c / dv>p count samples above dv_max on either side; J_u: \
+         sum of e^2 + lambda du^2 over the second half (the actuator-limited variants' cost)"
     );
     println!(
-        "{:<28} {:<10} {:>9} {:>9} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>5} {:>5} {:>6}",
+        "{:<28} {:<10} {:>9} {:>9} {:>7} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>5} {:>5} {:>6}",
         "scenario",
         "controller",
         "iae",
         "iae_late",
         "/ORACLE",
+        "J_u late",
         "dv ctrl",
         "dv plnt",
         "late",
@@ -288,12 +336,13 @@ fn print_performance(title: &str, results: &[Results]) {
         for o in outcomes {
             let m = &o.metrics;
             println!(
-                "{:<28} {:<10} {:>9.2} {:>9.2} {:>7.3} {:>7} {:>7.4} {:>7.4} {:>7.4} {:>7.4} {:>7} {:>5} {:>5} {:>6.2}",
+                "{:<28} {:<10} {:>9.2} {:>9.2} {:>7.3} {:>8.3} {:>7} {:>7.4} {:>7.4} {:>7.4} {:>7.4} {:>7} {:>5} {:>5} {:>6.2}",
                 scenario.name,
                 o.controller,
                 m.iae,
                 m.iae_late,
                 m.iae_late / oracle,
+                m.cost_u_late,
                 fmt_or_dash(m.max_abs_dv, 4),
                 m.max_abs_dv_plant,
                 m.max_abs_dv_plant_late,

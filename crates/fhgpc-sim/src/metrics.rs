@@ -60,6 +60,7 @@ pub struct SettledLevels {
 /// dv_violations = #{k : |Δv(k)| > dv_max + 1e-12}
 /// dv_violations_plant = #{k : |Δv_p(k)| > dv_max + 1e-12}
 /// d_error     = max_j |d_j − f(c_j)| at the end, f the final true nonlinearity
+/// cost_u_late = Σ_{k ≥ N/2} e(k)² + λ (u(k) − u(k−1))²
 /// ```
 ///
 /// ```
@@ -96,6 +97,11 @@ pub struct Metrics {
     pub dv_violations_plant: usize,
     /// Consequent error at the end (NaN without a fuzzy model).
     pub d_error: f64,
+    /// The GPC cost with the move penalty on the actuator, `Σ e² + λ Σ Δu²`
+    /// over the second half, evaluated on the closed-loop run (`λ` the
+    /// scenario's): what every controller of an actuator-limited variant is
+    /// asked to keep small, so a lower iae bought by larger moves shows here.
+    pub cost_u_late: f64,
     /// Per set-point level, the error at its end.
     pub levels: Vec<LevelError>,
 }
@@ -163,6 +169,9 @@ impl Metrics {
             (f.eval(trace.u_a[k]) - f.eval(previous(&trace.u_a, k))).abs()
         };
         let max_abs_du = max_finite((0..n).map(du));
+        let cost_u_late = (n / 2..n)
+            .map(|k| abs_e(k).powi(2) + c.tuning.lambda * du(k).powi(2))
+            .sum::<f64>();
         let max_abs_du_late = max_finite((n / 2..n).map(du));
         let max_abs_dv_plant = max_finite((0..n).map(dv_plant));
         let max_abs_dv_plant_late = max_finite((n / 2..n).map(dv_plant));
@@ -219,6 +228,7 @@ impl Metrics {
             dv_violations,
             dv_violations_plant,
             d_error,
+            cost_u_late,
             levels,
         }
     }

@@ -282,6 +282,24 @@ impl Scenario {
         s.control.penalise_actuator = true;
         s
     }
+
+    /// The same scenario with the horizons `hp`, `hc` in place of the
+    /// seed's, for every controller (issue 16: whether a miss is the model's
+    /// or the horizon's). Named `<name> hp<hp> hc<hc>`.
+    ///
+    /// ```
+    /// let set = fhgpc_sim::chapter5().unwrap();
+    /// let s = set.get("system_c").unwrap().with_horizons(15, 3);
+    /// assert_eq!((s.control.tuning.hp, s.control.tuning.hc), (15, 3));
+    /// assert_eq!(s.control.tuning.lambda, 0.1);
+    /// ```
+    pub fn with_horizons(&self, hp: usize, hc: usize) -> Scenario {
+        let mut s = self.clone();
+        s.name = format!("{} hp{hp} hc{hc}", self.name);
+        s.control.tuning.hp = hp;
+        s.control.tuning.hc = hc;
+        s
+    }
 }
 
 /// The scenarios of one file, in file order.

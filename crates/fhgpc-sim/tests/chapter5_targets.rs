@@ -158,7 +158,7 @@ fn rate_limited_backlash_plan_beats_the_references_and_the_inverse() {
 /// plants where it is (measured FHGPC / LINEAR: system_a 336.30 / 339.14,
 /// system_b 96.46 / 97.63, system_c 125.87 / 129.02, varying 256.14 /
 /// 266.84, system_a_backlash 448.14 / 451.08, system_a_backlash_rate
-/// 550.40 / 560.25). Not met, and not asserted here: system_c_noise 1.093
+/// 549.92 / 560.25). Not met, and not asserted here: system_c_noise 1.093
 /// and system_c_deadtime 1.033, where the same GPC with the exact model
 /// (the ORACLE) is 1.029 and 1.032 of LINEAR too (README, "Where FHGPC
 /// loses").
@@ -199,7 +199,11 @@ fn actuator_limited_fhgpc_at_or_below_linear() {
 /// system_b and 0.976 on system_c, and the same GPC with the exact plant
 /// model (the ORACLE) gets only 0.986 and 0.974: at equal cost (λ on du²)
 /// and equal limits the nonlinear model buys at most 1.4 % and 2.6 % here,
-/// so no identification can reach 3 %.
+/// so no identification can reach 3 %. Nor does a horizon: at hp/hc 15/1,
+/// 15/3 and 30/3 the ORACLE is 1.030 / 0.988 / 0.990 of LINEAR on system_b
+/// and 0.997 / 0.992 / 0.992 on system_c, FHGPC within 0.2 % of it, and
+/// LINEAR's realised cost `Σe² + λΣΔu²` is the lowest of the three at every
+/// horizon (`--example chapter5`, "Horizons").
 #[test]
 #[ignore = "target not met: the exact-model GPC itself is 0.986 / 0.974 of LINEAR (doc comment)"]
 fn actuator_limited_three_percent_below_linear_on_b_and_c() {
@@ -214,4 +218,27 @@ fn actuator_limited_three_percent_below_linear_on_b_and_c() {
             m.iae_late
         );
     }
+}
+
+/// Issue 16: system_c_deadtime with the limits on the actuator misses
+/// FHGPC <= LINEAR at the seed's hp 2 (1.033; the ORACLE, with the true
+/// dead time, 1.032), and the horizon is the cause, not the model: LINEAR
+/// answers the untold dead time with a numerator over nd … nd_max and so
+/// predicts past it, while hp 2 after the assumed dead time ends before the
+/// plant's. With a horizon past the dead time FHGPC is below LINEAR
+/// (measured 0.962 at hp 15 hc 1, 0.979 at 15/3, 0.976 at 30/3).
+#[test]
+fn untold_dead_time_at_or_below_linear_with_a_horizon_past_it() {
+    let set = chapter5().unwrap();
+    let base = set.get("system_c_deadtime").unwrap().actuator_limited(0.1);
+    let mut report = String::new();
+    let mut failed = false;
+    for (hp, hc) in [(15, 1), (15, 3), (30, 3)] {
+        let s = base.with_horizons(hp, hc);
+        let (m, _) = fhgpc_metrics(&s);
+        let lin = linear_late(&s);
+        report += &format!("{}: {:.2} vs LINEAR {lin:.2}\n", s.name, m.iae_late);
+        failed |= m.iae_late > lin;
+    }
+    assert!(!failed, "{report}");
 }

@@ -98,6 +98,12 @@ fn metrics_of_a_hand_computed_run() {
     assert_eq!(m.max_abs_dv_plant, 1.5);
     assert_eq!(m.max_abs_dv_plant_late, 1.0);
     assert_eq!(m.dv_violations_plant, 4);
+    // Second half: e² = 0.875², 1.4375², 1.71875², λ Δu² = 0.1 (0, 0.25, 2.25).
+    assert!(
+        (m.cost_u_late - 6.0361328125).abs() < 1e-12,
+        "{}",
+        m.cost_u_late
+    );
     // d − f(c) = 0.1, 0, 0.
     assert!((m.d_error - 0.1).abs() < 1e-15);
     assert_eq!(m.levels.len(), 2);
