@@ -7,6 +7,7 @@
 //! - [`run`] drives any [`LoopController`] against a scenario and records a
 //!   [`Trace`]; [`Metrics`] are the figures of merit chapter5.toml defines.
 //! - [`plot`]: SVG line charts for the main job.
+//! - [`soak`]: a long noisy run with its checks (issue 17).
 //! - Reference controllers for honest comparison: [`Oracle`] (the same GPC
 //!   with the true plant), [`Linear`] (adaptive linear GPC on `u`) and
 //!   [`Pi`] (SIMC-tuned).
@@ -26,6 +27,7 @@ mod plant;
 pub mod plot;
 mod runner;
 pub mod scenario;
+mod soak;
 
 pub use actuator::Actuator;
 pub use error::SimError;
@@ -50,3 +52,4 @@ pub use scenario::{
     chapter5, Change, ControlSpec, PlantSpec, Reference, Scenario, ScenarioSet, SeedIdentified,
     Tuning, CHAPTER5_TOML,
 };
+pub use soak::{soak, SoakReport, SOAK_SIGMA};
