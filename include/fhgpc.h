@@ -972,7 +972,8 @@ FhgpcStatus fhgpc_controller_load(const uint8_t *buf, size_t len, struct FhgpcCo
  * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out`, `cores` or
  * `consequents` NULL); `INVALID_CONFIG` (`n_sets < 2`, a value NaN,
  * infinite or beyond `1e12`, cores not increasing by at least `1e-12`: the
- * last-error message names the index); `INTERNAL`.
+ * last-error message names the index); `OUT_OF_MEMORY` (a
+ * copy or a buffer could not be allocated: nothing created); `INTERNAL`.
  *
  * Not real-time safe: allocates.
  */
@@ -1072,7 +1073,8 @@ FhgpcStatus fhgpc_fuzzy_consequents(const struct FhgpcFuzzy *fuzzy, double *d, s
  * `hp` not in `1..=1000`, `hc` not in `1..=min(hp, 100)`, `lambda` negative
  * or not a number within `1e12`, a coefficient NaN, infinite or beyond
  * `1e12`, or a model whose response exceeds `1e50` over the horizon: the
- * last-error message says which); `INTERNAL`.
+ * last-error message says which); `OUT_OF_MEMORY` (a
+ * copy or a buffer could not be allocated: nothing created); `INTERNAL`.
  *
  * Not real-time safe: allocates every workspace.
  */
@@ -1265,7 +1267,8 @@ FhgpcStatus fhgpc_gpc_free_response(const struct FhgpcGpc *gpc, double *f, size_
  * `INVALID_CONFIG` (`na` or `nb` not in `1..=8`, `nd > 255`, `n_sets` not
  * in `2..=64`, cores not numbers within `1e12` increasing by at least
  * `1e-12`, `forgetting` not in `[0.9, 1]`, `p0` not in `[1e-12, 1e12]`: the
- * last-error message says which); `INTERNAL`.
+ * last-error message says which); `OUT_OF_MEMORY` (a
+ * copy or a buffer could not be allocated: nothing created); `INTERNAL`.
  *
  * Not real-time safe: allocates every workspace.
  */
@@ -1355,7 +1358,8 @@ FhgpcStatus fhgpc_identifier_predict(const struct FhgpcIdentifier *id,
  * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out`, `cores` or
  * `consequents`); `INVALID_CONFIG` (`n_sets` not in `2..=64`, a value NaN,
  * infinite or beyond `1e12`, cores not increasing by at least `1e-12`,
- * `xi` not in `[0, 2)`: the last-error message says which); `INTERNAL`.
+ * `xi` not in `[0, 2)`: the last-error message says which); `OUT_OF_MEMORY` (a
+ * copy or a buffer could not be allocated: nothing created); `INTERNAL`.
  *
  * Not real-time safe: allocates.
  */

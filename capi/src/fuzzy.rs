@@ -11,8 +11,9 @@ use ts_fuzzy::{Partition, SingletonModel};
 use crate::ffi::{checked, copy_out, first_unbounded, is_nan_bits, slice, slice_mut};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
-    fail, invalid_config, try_status, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
-    FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_OK,
+    constructor_error, fail, invalid_config, try_copy, try_status, FhgpcStatus,
+    FHGPC_STATUS_BUFFER_TOO_SMALL, FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER,
+    FHGPC_STATUS_OK,
 };
 
 /// A singleton fuzzy model (opaque).
@@ -61,7 +62,7 @@ pub(crate) unsafe fn partition_from_c(
     // SAFETY: the caller's contract.
     let c = unsafe { core::slice::from_raw_parts(cores, n_sets) };
     check_cores(c).map_err(|m| invalid_config(what, m))?;
-    Partition::new(c.to_vec()).map_err(|e| invalid_config(what, e))
+    Partition::new(try_copy(c)?).map_err(|e| constructor_error(what, e))
 }
 
 /// The caller's `n` consequents, each a number within `±1e12`; otherwise
@@ -126,7 +127,8 @@ pub(crate) fn onto_cores(p: &Partition, u: f64) -> f64 {
 /// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out`, `cores` or
 /// `consequents` NULL); `INVALID_CONFIG` (`n_sets < 2`, a value NaN,
 /// infinite or beyond `1e12`, cores not increasing by at least `1e-12`: the
-/// last-error message names the index); `INTERNAL`.
+/// last-error message names the index); `OUT_OF_MEMORY` (a
+/// copy or a buffer could not be allocated: nothing created); `INTERNAL`.
 ///
 /// Not real-time safe: allocates.
 #[no_mangle]
@@ -148,7 +150,8 @@ pub unsafe extern "C" fn fhgpc_fuzzy_new(
             // SAFETY: non-NULL caller arrays of n_sets values.
             let partition = partition_from_c(cores, n_sets, "fuzzy_new")?;
             let d = consequents_from_c(consequents, n_sets, "fuzzy_new")?;
-            SingletonModel::new(partition, d.to_vec()).map_err(|e| invalid_config("fuzzy_new", e))
+            SingletonModel::new(partition, try_copy(d)?)
+                .map_err(|e| constructor_error("fuzzy_new", e))
         })
     }
 }

@@ -23,7 +23,7 @@ use crate::ffi::{
 };
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
-    fail, invalid_config, try_status, FhgpcStatus, FHGPC_STATUS_INFEASIBLE,
+    constructor_error, fail, invalid_config, try_status, FhgpcStatus, FHGPC_STATUS_INFEASIBLE,
     FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK,
 };
 
@@ -141,7 +141,8 @@ fn horizon_of(gpc: &Gpc) -> usize {
 /// `hp` not in `1..=1000`, `hc` not in `1..=min(hp, 100)`, `lambda` negative
 /// or not a number within `1e12`, a coefficient NaN, infinite or beyond
 /// `1e12`, or a model whose response exceeds `1e50` over the horizon: the
-/// last-error message says which); `INTERNAL`.
+/// last-error message says which); `OUT_OF_MEMORY` (a
+/// copy or a buffer could not be allocated: nothing created); `INTERNAL`.
 ///
 /// Not real-time safe: allocates every workspace.
 #[no_mangle]
@@ -180,7 +181,7 @@ pub unsafe extern "C" fn fhgpc_gpc_new(
                 ..GpcSettings::default()
             };
             let mut gpc = Gpc::new(dims, Horizons::after_dead_time(hp, hc), settings)
-                .map_err(|e| invalid_config(WHAT, e))?;
+                .map_err(|e| constructor_error(WHAT, e))?;
             gpc.update_model_and_dead_time(a, b, nd)
                 .map_err(|e| invalid_config(WHAT, e))?;
             Ok(GpcBlock {

@@ -16,8 +16,8 @@ use crate::ffi::{checked, copy_out, is_bounded};
 use crate::fuzzy::{onto_cores, partition_from_c};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
-    fail, invalid_config, FhgpcStatus, FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER,
-    FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK,
+    constructor_error, fail, invalid_config, FhgpcStatus, FHGPC_STATUS_INVALID_INPUT,
+    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK,
 };
 
 /// An online fuzzy Hammerstein identifier (opaque).
@@ -41,7 +41,8 @@ impl Opaque for FhgpcIdentifier {
 /// `INVALID_CONFIG` (`na` or `nb` not in `1..=8`, `nd > 255`, `n_sets` not
 /// in `2..=64`, cores not numbers within `1e12` increasing by at least
 /// `1e-12`, `forgetting` not in `[0.9, 1]`, `p0` not in `[1e-12, 1e12]`: the
-/// last-error message says which); `INTERNAL`.
+/// last-error message says which); `OUT_OF_MEMORY` (a
+/// copy or a buffer could not be allocated: nothing created); `INTERNAL`.
 ///
 /// Not real-time safe: allocates every workspace.
 #[no_mangle]
@@ -92,7 +93,7 @@ pub unsafe extern "C" fn fhgpc_identifier_new(
                 ..IdentifierSettings::default()
             };
             FhIdentifier::new(partition, Structure { na, nb, nd }, settings)
-                .map_err(|e| invalid_config(WHAT, e))
+                .map_err(|e| constructor_error(WHAT, e))
         })
     }
 }

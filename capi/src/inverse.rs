@@ -18,7 +18,7 @@ use crate::ffi::{checked, copy_out, is_bounded};
 use crate::fuzzy::{consequents_from_c, new_consequents, partition_from_c};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
-    fail, invalid_config, try_status, FhgpcStatus, FHGPC_STATUS_INVALID_INPUT,
+    constructor_error, fail, invalid_config, try_status, FhgpcStatus, FHGPC_STATUS_INVALID_INPUT,
     FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_OK,
 };
 
@@ -39,7 +39,8 @@ impl Opaque for FhgpcInverse {
 /// Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`out`, `cores` or
 /// `consequents`); `INVALID_CONFIG` (`n_sets` not in `2..=64`, a value NaN,
 /// infinite or beyond `1e12`, cores not increasing by at least `1e-12`,
-/// `xi` not in `[0, 2)`: the last-error message says which); `INTERNAL`.
+/// `xi` not in `[0, 2)`: the last-error message says which); `OUT_OF_MEMORY` (a
+/// copy or a buffer could not be allocated: nothing created); `INTERNAL`.
 ///
 /// Not real-time safe: allocates.
 #[no_mangle]
@@ -72,7 +73,7 @@ pub unsafe extern "C" fn fhgpc_inverse_new(
                 xi,
                 ..AdaptiveSettings::default()
             };
-            AdaptiveInverse::new(partition, d, settings).map_err(|e| invalid_config(WHAT, e))
+            AdaptiveInverse::new(partition, d, settings).map_err(|e| constructor_error(WHAT, e))
         })
     }
 }

@@ -7,6 +7,8 @@
 //! generated from this crate by cbindgen.
 #![allow(clippy::missing_safety_doc)] // the safety contract is in each function's C doc
 
+#[cfg(test)]
+mod alloc_failure;
 mod config;
 mod controller;
 mod ffi;
@@ -21,6 +23,11 @@ mod retune;
 mod status;
 mod status_message;
 mod step;
+
+// The constructors' allocation-failure test refuses allocations one by one.
+#[cfg(test)]
+#[global_allocator]
+static GLOBAL: alloc_count::Counting = alloc_count::Counting;
 
 pub use config::*;
 pub use controller::*;

@@ -29,9 +29,9 @@ use miqp_actuator::{
 use crate::ffi::{all_admissible, check_struct, copy_out, slice, slice_mut, to_u32, Infinity};
 use crate::panic::{construct, free, with_mut, with_ref, Opaque};
 use crate::status::{
-    fail, invalid_config, out_of_memory, try_status, FhgpcStatus, FHGPC_STATUS_BUFFER_TOO_SMALL,
-    FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INVALID_INPUT, FHGPC_STATUS_NULL_POINTER,
-    FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK, FHGPC_STATUS_TIME_LIMIT,
+    constructor_error, fail, invalid_config, try_filled, try_status, AllocFailure, FhgpcStatus,
+    FHGPC_STATUS_BUFFER_TOO_SMALL, FHGPC_STATUS_INFEASIBLE, FHGPC_STATUS_INVALID_INPUT,
+    FHGPC_STATUS_NULL_POINTER, FHGPC_STATUS_NUMERICAL, FHGPC_STATUS_OK, FHGPC_STATUS_TIME_LIMIT,
 };
 
 /// The largest workspace a handle may be created for: `n_max` variables and
@@ -98,16 +98,17 @@ struct Capacity {
 }
 
 impl<S> Workspace<S> {
-    fn new(solver: S, n_max: usize, m_max: usize) -> Self {
-        Workspace {
+    /// Fallible (`OUT_OF_MEMORY`), like the solver it wraps.
+    fn new(solver: S, n_max: usize, m_max: usize) -> Result<Self, FhgpcStatus> {
+        Ok(Workspace {
             solver,
             capacity: Capacity {
                 n_max,
                 m_max,
-                minus_inf: vec![f64::NEG_INFINITY; n_max],
-                plus_inf: vec![f64::INFINITY; n_max],
+                minus_inf: try_filled(n_max, f64::NEG_INFINITY)?,
+                plus_inf: try_filled(n_max, f64::INFINITY)?,
             },
-        }
+        })
     }
 }
 
@@ -237,24 +238,6 @@ fn qp_error_message(e: &QpError) -> &'static str {
     }
 }
 
-/// Whether a constructor failed for want of memory (then `OUT_OF_MEMORY`,
-/// not `INVALID_CONFIG`: the sizes were within the caps).
-trait AllocFailure {
-    fn out_of_memory(&self) -> bool;
-}
-
-impl AllocFailure for QpError {
-    fn out_of_memory(&self) -> bool {
-        *self == QpError::OutOfMemory
-    }
-}
-
-impl AllocFailure for MiqpError {
-    fn out_of_memory(&self) -> bool {
-        *self == MiqpError::Qp(QpError::OutOfMemory)
-    }
-}
-
 /// The body of `fhgpc_qp_new` and `fhgpc_miqp_new`: checks the sizes and
 /// wraps the solver `make` builds in a workspace handle.
 ///
@@ -282,11 +265,8 @@ where
                     ),
                 ));
             }
-            match make() {
-                Ok(s) => Ok(Workspace::new(s, n_max, m_max)),
-                Err(e) if e.out_of_memory() => Err(out_of_memory()),
-                Err(e) => Err(invalid_config(what, e)),
-            }
+            let solver = make().map_err(|e| constructor_error(what, e))?;
+            Workspace::new(solver, n_max, m_max)
         })
     }
 }

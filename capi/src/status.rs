@@ -117,6 +117,55 @@ pub(crate) fn out_of_memory() -> FhgpcStatus {
     )
 }
 
+/// Whether a constructor's error is a failed allocation (then
+/// `OUT_OF_MEMORY`, not `INVALID_CONFIG`: the sizes were within the caps).
+pub(crate) trait AllocFailure {
+    fn out_of_memory(&self) -> bool;
+}
+
+macro_rules! alloc_failure_is {
+    ($($error:ty => $oom:pat),* $(,)?) => {$(
+        impl AllocFailure for $error {
+            fn out_of_memory(&self) -> bool {
+                matches!(self, $oom)
+            }
+        }
+    )*};
+}
+
+alloc_failure_is!(
+    ts_fuzzy::Error => ts_fuzzy::Error::OutOfMemory,
+    fuzzy_inverse::Error => fuzzy_inverse::Error::OutOfMemory,
+    hammerstein_rls::Error => hammerstein_rls::Error::OutOfMemory,
+    gpc_toeplitz::Error => gpc_toeplitz::Error::OutOfMemory,
+    miqp_actuator::QpError => miqp_actuator::QpError::OutOfMemory,
+    miqp_actuator::MiqpError => miqp_actuator::MiqpError::Qp(miqp_actuator::QpError::OutOfMemory),
+);
+
+/// A building block's constructor error: `OUT_OF_MEMORY` (static message,
+/// no allocation) for a failed allocation, else `INVALID_CONFIG` with
+/// `"{what}: {e}"`.
+pub(crate) fn constructor_error<E: core::fmt::Display + AllocFailure>(
+    what: &str,
+    e: E,
+) -> FhgpcStatus {
+    if e.out_of_memory() {
+        out_of_memory()
+    } else {
+        invalid_config(what, e)
+    }
+}
+
+/// A copy of the caller's `values`, allocated fallibly (`OUT_OF_MEMORY`).
+pub(crate) fn try_copy(values: &[f64]) -> Result<Vec<f64>, FhgpcStatus> {
+    dense_kernels::try_copy(values).map_err(|_| out_of_memory())
+}
+
+/// `n` copies of `value`, allocated fallibly (`OUT_OF_MEMORY`).
+pub(crate) fn try_filled(n: usize, value: f64) -> Result<Vec<f64>, FhgpcStatus> {
+    dense_kernels::try_filled(n, value).map_err(|_| out_of_memory())
+}
+
 /// The value of a `Result<T, FhgpcStatus>`, or returns its failure status
 /// (whose message is already recorded) from the enclosing function, as
 /// rustls-ffi's `try_*` macros do.

@@ -34,7 +34,7 @@ impl SingletonModel {
     pub fn new(partition: Partition, consequents: Vec<f64>) -> Result<Self, Error> {
         check_consequents(&partition, &consequents)?;
         let mut m = SingletonModel {
-            slopes: vec![0.0; consequents.len() - 1],
+            slopes: dense_kernels::try_filled(consequents.len() - 1, 0.0)?,
             partition,
             consequents,
         };

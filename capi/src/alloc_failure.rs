@@ -1,0 +1,83 @@
+//! Every building block's constructor under a refused allocation: for each
+//! n, the n-th allocation of the call is refused (`alloc_count::failing_at`,
+//! this test binary's global allocator is the counting one). Code that
+//! allocated infallibly would abort the test process; here every call must
+//! return `OUT_OF_MEMORY` with `*out` NULL, or `OK` once n is past the
+//! call's last allocation.
+
+use crate::fuzzy::{fhgpc_fuzzy_free, fhgpc_fuzzy_new};
+use crate::gpc::{fhgpc_gpc_free, fhgpc_gpc_new};
+use crate::identifier::{fhgpc_identifier_free, fhgpc_identifier_new};
+use crate::inverse::{fhgpc_inverse_free, fhgpc_inverse_new};
+use crate::qp::{fhgpc_miqp_free, fhgpc_miqp_new, fhgpc_qp_free, fhgpc_qp_new};
+use crate::status::{FhgpcStatus, FHGPC_STATUS_OK, FHGPC_STATUS_OUT_OF_MEMORY};
+
+/// Refuses the n-th allocation of `new` for n = 1, 2, … until it succeeds;
+/// returns how many allocations it needed. Each failure must be
+/// OUT_OF_MEMORY with no handle; the handle of the success is freed.
+fn refuse_each<T>(
+    what: &str,
+    new: impl Fn(*mut *mut T) -> FhgpcStatus,
+    free: impl Fn(*mut T),
+) -> usize {
+    for n in 1..10_000 {
+        let mut out: *mut T = core::ptr::null_mut();
+        let status = alloc_count::failing_at(n, || new(&mut out));
+        if status == FHGPC_STATUS_OK {
+            assert!(!out.is_null(), "{what}: OK without a handle");
+            free(out);
+            return n - 1;
+        }
+        assert_eq!(
+            status, FHGPC_STATUS_OUT_OF_MEMORY,
+            "{what}: allocation {n} refused"
+        );
+        assert!(out.is_null(), "{what}: a handle after a failure");
+    }
+    panic!("{what}: still failing after 10 000 refusals");
+}
+
+const CORES: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
+const D: [f64; 5] = [0.0, 0.2, 0.45, 0.7, 1.0];
+
+#[test]
+fn building_block_constructors_report_out_of_memory() {
+    // SAFETY (every closure): valid arrays of the stated lengths, `out` writable.
+    let counts = [
+        refuse_each(
+            "fuzzy_new",
+            |out| unsafe { fhgpc_fuzzy_new(CORES.as_ptr(), D.as_ptr(), 5, out) },
+            |h| unsafe { fhgpc_fuzzy_free(h) },
+        ),
+        refuse_each(
+            "inverse_new",
+            |out| unsafe { fhgpc_inverse_new(CORES.as_ptr(), D.as_ptr(), 5, 0.5, out) },
+            |h| unsafe { fhgpc_inverse_free(h) },
+        ),
+        refuse_each(
+            "identifier_new",
+            |out| unsafe { fhgpc_identifier_new(2, 2, 1, CORES.as_ptr(), 5, 0.99, 1e4, out) },
+            |h| unsafe { fhgpc_identifier_free(h) },
+        ),
+        refuse_each(
+            "gpc_new",
+            |out| unsafe {
+                let (a, b) = ([-1.5, 0.56], [0.1, 0.05]);
+                fhgpc_gpc_new(a.as_ptr(), 2, b.as_ptr(), 2, 1, 10, 2, 0.1, out)
+            },
+            |h| unsafe { fhgpc_gpc_free(h) },
+        ),
+        refuse_each(
+            "qp_new",
+            |out| unsafe { fhgpc_qp_new(8, 16, 0, out) },
+            |h| unsafe { fhgpc_qp_free(h) },
+        ),
+        refuse_each(
+            "miqp_new",
+            |out| unsafe { fhgpc_miqp_new(8, 16, 0, 0, out) },
+            |h| unsafe { fhgpc_miqp_free(h) },
+        ),
+    ];
+    // each constructor allocates (the handle at least), so each was tested
+    assert!(counts.iter().all(|&n| n >= 1), "{counts:?}");
+}
