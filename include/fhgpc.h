@@ -31,7 +31,10 @@
  * - Threads: a handle must not be used by two threads at once, reads
  *   (diagnostics, model, save) included: the library takes no lock, so a
  *   reader on another thread (HMI, OPC, a save task) needs the caller's own
- *   exclusion. Different handles may be used from different threads
+ *   exclusion, or a FhgpcSnapshot: the stepping thread publishes into it
+ *   after each sample (fhgpc_snapshot_publish), any number of threads read
+ *   it at once without a lock (fhgpc_snapshot_read), the only handle that
+ *   may be shared. Different handles may be used from different threads
  *   concurrently. Handles share no mutable state (the only global is the
  *   panic hook, installed once on the first call).
  * - Memory: constructors allocate fallibly and return
@@ -676,6 +679,15 @@ typedef struct FhgpcQpProblem {
 } FhgpcQpProblem;
 
 /**
+ * Opaque handle of a diagnostics snapshot (`fhgpc_snapshot_new`/`_free`).
+ * Unlike every other handle it may be used by several threads at once: one
+ * publishing, any number reading.
+ */
+typedef struct FhgpcSnapshot {
+  uint8_t _private[0];
+} FhgpcSnapshot;
+
+/**
  * Success.
  */
 #define FHGPC_STATUS_OK 0
@@ -729,6 +741,12 @@ typedef struct FhgpcQpProblem {
  * `*out` is NULL (the host keeps running: allocations are fallible).
  */
 #define FHGPC_STATUS_OUT_OF_MEMORY 9
+
+/**
+ * A lock-free read found a publication in progress at every attempt;
+ * nothing was written, the call may be repeated.
+ */
+#define FHGPC_STATUS_BUSY 10
 
 #ifdef __cplusplus
 extern "C" {
@@ -1626,6 +1644,56 @@ FhgpcStatus fhgpc_miqp_solve(struct FhgpcMiqp *miqp,
 FhgpcStatus fhgpc_controller_retune(struct FhgpcController *ctrl,
                                     const struct FhgpcConfig *cfg,
                                     const struct FhgpcTuning *tuning);
+
+/**
+ * Creates a snapshot; every field reads 0 until the first publication. On
+ * success `*out` is a new handle (free it with `fhgpc_snapshot_free` once
+ * no thread uses it), on failure NULL.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER`; `OUT_OF_MEMORY`; `INTERNAL`.
+ *
+ * Not real-time safe: allocates.
+ */
+FhgpcStatus fhgpc_snapshot_new(struct FhgpcSnapshot **out);
+
+/**
+ * Frees a snapshot; NULL is a no-op. No thread may use it during or after
+ * the call.
+ *
+ * Not real-time safe: frees memory.
+ */
+void fhgpc_snapshot_free(struct FhgpcSnapshot *snap);
+
+/**
+ * Publishes the diagnostics of `ctrl`'s last sample (what
+ * `fhgpc_controller_diagnostics` returns) into `snap`. Called by the
+ * thread that steps `ctrl`, after its step; one publishing thread per
+ * snapshot. Never waits for a reader.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`snap` or `ctrl`); `INTERNAL`.
+ *
+ * Real-time safe: no allocation, constant time (ten atomic stores).
+ */
+FhgpcStatus fhgpc_snapshot_publish(const struct FhgpcSnapshot *snap,
+                                   const struct FhgpcController *ctrl);
+
+/**
+ * Reads the last publication of `snap` into `*out` (`out->struct_size`
+ * must be `sizeof(FhgpcDiagnostics)`) and, if `publications` is not NULL,
+ * the number of publications so far into `*publications` (0: nothing
+ * published yet, every field of `*out` 0). Any thread, any number at once,
+ * while another thread publishes: the copy is always one whole publication.
+ *
+ * Returns `FHGPC_STATUS_OK`; `NULL_POINTER` (`snap` or `out`);
+ * `INVALID_INPUT` (unknown struct size); `BUSY` (every one of 32768
+ * attempts overlapped a publication, about 1 ms: nothing written, try
+ * again); `INTERNAL`.
+ *
+ * Real-time safe: no allocation; bounded time, it never waits for a lock.
+ */
+FhgpcStatus fhgpc_snapshot_read(const struct FhgpcSnapshot *snap,
+                                struct FhgpcDiagnostics *out,
+                                uint64_t *publications);
 
 /**
  * A static, NUL-terminated description of `status`, never NULL, for every

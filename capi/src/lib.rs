@@ -20,6 +20,7 @@ mod layout;
 mod panic;
 mod qp;
 mod retune;
+mod snapshot;
 mod status;
 mod status_message;
 mod step;

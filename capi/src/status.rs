@@ -35,8 +35,11 @@ pub const FHGPC_STATUS_INTERNAL: FhgpcStatus = 8;
 /// A constructor could not allocate its memory; nothing was created and
 /// `*out` is NULL (the host keeps running: allocations are fallible).
 pub const FHGPC_STATUS_OUT_OF_MEMORY: FhgpcStatus = 9;
+/// A lock-free read found a publication in progress at every attempt;
+/// nothing was written, the call may be repeated.
+pub const FHGPC_STATUS_BUSY: FhgpcStatus = 10;
 
-static STATUS_STR: [&[u8]; 10] = [
+static STATUS_STR: [&[u8]; 11] = [
     b"FHGPC_STATUS_OK: success\0",
     b"FHGPC_STATUS_NULL_POINTER: a required pointer was NULL\0",
     b"FHGPC_STATUS_INVALID_CONFIG: a configuration value is out of range or inconsistent\0",
@@ -47,6 +50,7 @@ static STATUS_STR: [&[u8]; 10] = [
     b"FHGPC_STATUS_TIME_LIMIT: the optimiser hit its iteration or node limit\0",
     b"FHGPC_STATUS_INTERNAL: internal error; the object must be freed\0",
     b"FHGPC_STATUS_OUT_OF_MEMORY: a constructor could not allocate its memory\0",
+    b"FHGPC_STATUS_BUSY: a publication overlapped every read attempt; nothing was written\0",
 ];
 static UNKNOWN_STATUS: &[u8] = b"FHGPC_STATUS_UNKNOWN: not a status of this library\0";
 
