@@ -30,11 +30,11 @@ const SCENARIOS: [&str; 3] = ["system_a", "system_c_deadtime", "system_a_backlas
 const DISTRIBUTION_SAMPLES: usize = 100_000;
 
 fn distribution(scenario: &Scenario) {
-    let mut lp = ClosedLoop::new(scenario);
+    let mut lp = ClosedLoop::try_new(scenario).expect("valid scenario");
     let mut t: Vec<f64> = (0..scenario.samples.max(DISTRIBUTION_SAMPLES))
         .map(|_| {
             let start = Instant::now();
-            black_box(lp.sample());
+            black_box(lp.step().u);
             start.elapsed().as_secs_f64()
         })
         .collect();
@@ -57,9 +57,9 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
         if clock == "wall" {
             distribution(scenario);
         }
-        let mut lp = ClosedLoop::new(scenario);
+        let mut lp = ClosedLoop::try_new(scenario).expect("valid scenario");
         c.bench_function(&format!("{clock}/step/{name}"), |b| {
-            b.iter(|| black_box(lp.sample()))
+            b.iter(|| black_box(lp.step().u))
         });
     }
 }

@@ -22,10 +22,10 @@ fn main() {
         .next()
         .and_then(|n| n.parse().ok())
         .unwrap_or(scenario.samples);
-    let mut lp = ClosedLoop::new(scenario);
+    let mut lp = ClosedLoop::try_new(scenario).expect("valid scenario");
     let mut sum = 0.0;
     for _ in 0..samples {
-        sum += lp.sample();
+        sum += lp.step().u;
     }
     println!("{name}: {samples} samples (sum of u {sum:.6})");
 }

@@ -1,7 +1,8 @@
 //! One chapter 5 scenario in closed loop, one sample per call, for the step
-//! bench and the instruction-count example (`examples/profile_step.rs`).
+//! bench, the instruction-count example (`examples/profile_step.rs`) and the
+//! scaling laws (`examples/scaling.rs`).
 
-use fhgpc::Controller;
+use fhgpc::{ConfigError, Controller, StepOutput};
 use fhgpc_sim::{config_for, HammersteinPlant, Scenario};
 
 /// The plant and the controller of `scenario`; it keeps running past the
@@ -15,26 +16,29 @@ pub struct ClosedLoop<'a> {
 }
 
 impl<'a> ClosedLoop<'a> {
-    pub fn new(scenario: &'a Scenario) -> Self {
-        ClosedLoop {
+    /// The loop of `scenario`, or the controller's refusal of its
+    /// configuration.
+    pub fn try_new(scenario: &'a Scenario) -> Result<Self, ConfigError> {
+        Ok(ClosedLoop {
             scenario,
             plant: HammersteinPlant::new(&scenario.plant),
-            controller: Controller::new(config_for(scenario)).expect("valid scenario"),
+            controller: Controller::new(config_for(scenario))?,
             k: 0,
-        }
+        })
     }
 
     /// One sample: the controller's step on the plant's measurement, then
-    /// the plant's update with the command; returns the command.
-    pub fn sample(&mut self) -> f64 {
+    /// the plant's update with the command; returns the controller's output
+    /// (the held one when it rejected the measurement).
+    pub fn step(&mut self) -> StepOutput {
         let s = self.scenario;
         let r = s.reference.at(s.time(self.k % s.samples));
-        let u = match self.controller.step(r, self.plant.y()) {
-            Ok(out) => out.u,
-            Err(e) => e.held.u,
+        let out = match self.controller.step(r, self.plant.y()) {
+            Ok(out) => out,
+            Err(e) => e.held,
         };
-        self.plant.apply(u);
+        self.plant.apply(out.u);
         self.k += 1;
-        u
+        out
     }
 }
