@@ -288,8 +288,10 @@ fn fit_power(points: &[(f64, f64)]) -> (f64, f64) {
 
 /// A power law fitted over the upper part of a sweep.
 struct Fit {
-    /// The fit's range starts here (`√(x_min·x_max)`); it ends at `x_max`.
+    /// The fit takes the points from this threshold (`√(x_min·x_max)`) on;
+    /// `first` is the smallest of them, `to` the largest (`x_max`).
     from: f64,
+    first: f64,
     to: f64,
     points: usize,
     alpha: f64,
@@ -319,6 +321,7 @@ impl Fit {
         let [a, b] = [upper[upper.len() - 2], upper[upper.len() - 1]];
         Some(Fit {
             from,
+            first: upper[0].0,
             to: hi,
             points: upper.len(),
             alpha,
@@ -337,7 +340,7 @@ impl Fit {
         format!(
             "∝ {symbol}^{:.2} over {symbol} {:.0}..{:.0} ({} points; residual rms {:.1} %, max {:.1} %; slope between the two largest {:.2})",
             self.alpha,
-            self.from.ceil(),
+            self.first,
             self.to,
             self.points,
             100.0 * self.rms,
@@ -348,7 +351,7 @@ impl Fit {
 
     /// The fitted line's ends, in log10 for the plot.
     fn line(&self) -> (Vec<f64>, Vec<f64>) {
-        let ends = [self.from, self.to];
+        let ends = [self.first, self.to];
         (
             ends.iter().map(|x| x.log10()).collect(),
             ends.iter()
