@@ -24,9 +24,9 @@
 //! every one of `samples` steps with the thread's CPU clock
 //! (`CLOCK_THREAD_CPUTIME_ID`, which a loaded machine's waits do not
 //! advance), less the median of an empty clock pair (a system call here,
-//! ~1 µs, printed). The runs go round-robin over every point `repeats` times, so a change of
-//! the machine's load falls on all points alike; a point's figure is the
-//! median of its runs.
+//! ~1 µs, printed). The runs go round-robin over every point `repeats`
+//! times, so a change of the machine's load falls on all points alike; a
+//! point's figure is the smallest of its runs (see [`Point`]).
 //!
 //! Three figures per point: the median of every timed step, the median of
 //! the steps that updated the identifier (no `ADAPTATION_FROZEN`: between
@@ -450,13 +450,15 @@ impl Growth {
     }
 }
 
-/// One measured point of a sweep, µs per step; each figure the median of
-/// the point's runs.
+/// One measured point of a sweep, µs per step. The runs of a point repeat
+/// the same deterministic loop (the plant's noise is seeded), so they differ
+/// only by what the machine adds (other jobs' cache and core contention
+/// slow a run, nothing speeds it): each time is the smallest over the runs.
 struct Point {
     x: f64,
     figures: [f64; 3],
     p99: f64,
-    /// (largest − smallest run median) / median.
+    /// (largest − smallest run median) / smallest.
     spread: f64,
     frozen: f64,
     fallbacks: f64,
@@ -465,19 +467,16 @@ struct Point {
 
 impl Point {
     fn of(x: f64, runs: &[Run]) -> Point {
-        let mid = |f: &dyn Fn(&Run) -> f64| {
-            let mut v: Vec<f64> = runs.iter().map(f).collect();
-            v.sort_by(f64::total_cmp);
-            (v[v.len() / 2], v[v.len() - 1] - v[0])
-        };
-        let (median, range) = mid(&|r| r.figures[0]);
+        let least = |f: &dyn Fn(&Run) -> f64| runs.iter().map(f).fold(f64::INFINITY, f64::min);
+        let most = runs.iter().map(|r| r.figures[0]).fold(0.0, f64::max);
+        let median = least(&|r| r.figures[0]);
         Point {
             x,
-            figures: [0, 1, 2].map(|k| mid(&|r| r.figures[k]).0 * 1e-3),
-            p99: mid(&|r| r.p99).0 * 1e-3,
-            spread: range / median.max(1.0),
-            frozen: mid(&|r| r.frozen).0,
-            fallbacks: mid(&|r| r.fallbacks).0,
+            figures: [0, 1, 2].map(|k| least(&|r| r.figures[k]) * 1e-3),
+            p99: least(&|r| r.p99) * 1e-3,
+            spread: (most - median) / median.max(1.0),
+            frozen: runs[0].frozen,
+            fallbacks: runs[0].fallbacks,
             flags: runs.iter().fold(0, |f, r| f | r.flags),
         }
     }
@@ -566,7 +565,7 @@ fn scaling() -> Result<(), Box<dyn Error>> {
             println!("  {:<15} t {grows}", "");
         }
         println!(
-            "| {} | median µs | residual | learning median µs | residual | mean µs | residual | p99 µs | spread of run medians | frozen share | fallback share | flags seen |",
+            "| {} | median µs | residual | learning median µs | residual | mean µs | residual | p99 µs | spread of run medians (max/min − 1) | frozen share | fallback share | flags seen |",
             sweep.symbol
         );
         println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
