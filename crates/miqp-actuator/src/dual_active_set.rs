@@ -1149,11 +1149,8 @@ impl QpSolver {
                 }
             }
             if jmin == usize::MAX {
-                // verify the active rows too: they hold only as well as the factor
-                for &w in &self.work[..k] {
-                    if slack[w].abs() > st.primal_tol {
-                        return None;
-                    }
+                if self.factor_drifted(k) {
+                    return None;
                 }
                 self.finish_optimal(k);
                 // the metric of `d` meets a row only to `primal_tol ·
@@ -1239,6 +1236,31 @@ impl QpSolver {
         }
     }
 
+    /// Whether the slack of some working row exceeds `primal_tol` beyond
+    /// the rounding of the multipliers it comes from (the factor no longer
+    /// describes the working set: refactor). The working rows hold only as
+    /// well as the factor: their slacks `s_W = d_W + G_W λ` are the residual
+    /// of the dual stationarity (4.79), `G_W λ = −d_W`. For rows of unit
+    /// norm (`|G_ij| <= 1`) a backward-stable `L D Lᵀ` solve leaves that
+    /// residual at up to `γ_{3k+1} ‖λ‖₁` (Higham, *Accuracy and Stability
+    /// of Numerical Algorithms*, Thm 10.4, with `|L||D||Lᵀ| = |Rᵀ||R| <= 1`
+    /// entrywise by Cauchy–Schwarz), the Gram entries (dot products of
+    /// length `n`) differ between the factor's and the slacks' evaluation by
+    /// `γ_n`, and forming `s_w` rounds by `γ_{k+1} (|d_w| + ‖λ‖₁)`: a slack
+    /// below `primal_tol + (n + 4k + 2) ε (|d_w| + ‖λ‖₁)` is zero to
+    /// working accuracy. With a fixed `primal_tol` alone, multipliers of
+    /// ~1e7 (the five rate bounds of a GPC with poles near 1, hp 25, hc 5,
+    /// all binding against a soft output limit) left slacks of 1.8e-9 at
+    /// 0.4 ε (|d_w| + Σ|λ_t G_wt|), which every refactorisation reproduced:
+    /// an IterationLimit on a problem with a clear solution.
+    fn factor_drifted(&self, k: usize) -> bool {
+        let lam_1: f64 = self.lam[..k].iter().map(|v| v.abs()).sum();
+        let units = (self.n + 4 * k + 2) as f64 * f64::EPSILON;
+        self.work[..k].iter().any(|&w| {
+            self.slack[w].abs() > self.settings.primal_tol + units * (self.d[w].abs() + lam_1)
+        })
+    }
+
     /// `z = −M_Wᵀλ` (4.80).
     fn primal_z(&mut self, k: usize) {
         let n = self.n;
@@ -1303,20 +1325,40 @@ impl QpSolver {
     /// its scale ([`QpSolver::feasible`]). The iteration judges feasibility
     /// in the least-distance metric, where a row is met to `primal_tol ·
     /// ‖R⁻ᵀa‖` in its own units and `x = −H⁻¹f − Pᵀλ` cancels terms as
-    /// large as `|H⁻¹f|`; when that loses the row, one refinement step on
-    /// the active rows ([`QpSolver::refine_primal`]) recovers it, else the
-    /// status is [`QpStatus::NumericalFailure`], never a wrong Optimal.
+    /// large as `|H⁻¹f|` and `‖λ‖₁ max|P|`; when that loses a working row
+    /// beyond the iteration's tolerance ([`QpSolver::working_rows_met`]) or
+    /// any row beyond the check's, one refinement step on the active rows
+    /// ([`QpSolver::refine_primal`]) recovers it, else the status is
+    /// [`QpStatus::NumericalFailure`], never a wrong Optimal. (A GPC with
+    /// multipliers of ~1e7 had `x` on a rate bound off by 1.2e-9, met to
+    /// 1e-16 after the step: tests/explore_regressions.rs.)
     fn verified(&mut self, p: &QpVectors<'_>) -> QpStatus {
+        let refined = !self.working_rows_met(p);
+        if refined {
+            self.refine_primal(p);
+        }
         if self.feasible(p) {
             return QpStatus::Optimal;
         }
-        self.refine_primal(p);
-        if self.feasible(p) {
-            return QpStatus::Optimal;
+        if !refined {
+            self.refine_primal(p);
+            if self.feasible(p) {
+                return QpStatus::Optimal;
+            }
         }
         self.n_active = 0;
         self.factor_current = false;
         QpStatus::NumericalFailure
+    }
+
+    /// Whether `x` meets every working row to the iteration's own
+    /// tolerance, `|b_w − a_wᵀx| <= primal_tol · ‖R⁻ᵀa_w‖` (`primal_tol` in
+    /// the least-distance metric, mapped to the row's units).
+    fn working_rows_met(&self, p: &QpVectors<'_>) -> bool {
+        let x = &self.x[..self.n];
+        self.work[..self.ldl.len()]
+            .iter()
+            .all(|&w| self.residual(p, w, x).0.abs() * self.inv_norm[w] <= self.settings.primal_tol)
     }
 
     /// `a_jᵀx` and `Σ_i |a_ji x_i|` of general or equality row `j` (in
