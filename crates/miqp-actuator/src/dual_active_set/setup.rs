@@ -1,0 +1,349 @@
+//! Problem setup of the dual active-set solver: the validation of a
+//! problem and the cache of its matrices (`H = RᵀR`, `R⁻¹`, `H⁻¹`, the
+//! normalised rows `M`, their primal directions `P = M R⁻ᵀ` and the Gram
+//! columns `M Mᵀ`), refreshed only when the matrices change, and per solve
+//! the right-hand sides `d` of the least-distance problem. The iteration
+//! that works on them is in `iteration.rs`.
+
+use super::QpSolver;
+use crate::qp::{capacity, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
+use dense_kernels::{axpy, cholesky_in_place, dot_serial_tail};
+
+impl QpSolver {
+    /// Validates `problem` and refreshes the cache; nothing changes on `Err`.
+    pub(super) fn prepare(
+        &mut self,
+        p: &QpProblem<'_>,
+        warm: WarmStart<'_>,
+    ) -> Result<(), QpError> {
+        let n = p.n();
+        capacity("n", self.n_max, n)?;
+        capacity("m", self.m_max, p.m() + p.m_eq())?;
+        p.validate_vectors()?;
+        let same_dims = n == self.n && p.m() == self.m && p.m_eq() == self.m_eq;
+        let h_same = same_dims && self.h_ok && bits_eq(&self.h_key[..n * n], p.h);
+        let (me, m) = (p.m_eq() * n, p.m() * n);
+        let rows_same = h_same
+            && self.rows_ok
+            && bits_eq(&self.a_key[..me], p.a_eq)
+            && bits_eq(&self.a_key[me..me + m], p.a);
+        if !h_same {
+            p.validate_hessian(self.settings.sym_tol)?;
+            p.validate_hessian_range()?;
+        }
+        if !rows_same {
+            p.validate_matrices()?;
+        }
+        check_warm_start(warm, p.index().total())?;
+        // From here on nothing can fail.
+        self.d_rows_current = false;
+        self.half_fhf_current = false;
+        if !rows_same {
+            self.factor_current = false;
+        }
+        if !same_dims {
+            self.n = n;
+            self.m = p.m();
+            self.m_eq = p.m_eq();
+            self.n_active = 0;
+        }
+        if !h_same {
+            self.h_key[..n * n].copy_from_slice(p.h);
+            self.h_ok = true;
+            self.convex = self.factor_hessian();
+        }
+        if !rows_same {
+            self.a_key[..me].copy_from_slice(p.a_eq);
+            self.a_key[me..me + m].copy_from_slice(p.a);
+            self.rows_ok = true;
+            if self.convex {
+                self.build_rows();
+            }
+        }
+        Ok(())
+    }
+
+    /// `H = RᵀR`, then `R⁻¹`; `false` when a pivot is not positive enough.
+    pub(super) fn factor_hessian(&mut self) -> bool {
+        let n = self.n;
+        let r = &mut self.r;
+        if !cholesky_upper_to(&self.h_key[..n * n], n, self.settings.pd_tol, r) {
+            return false;
+        }
+        // R⁻¹ by back substitution, column by column.
+        let ri = &mut self.rinv;
+        for c in 0..n {
+            for i in (0..n).rev() {
+                if i > c {
+                    ri[i * n + c] = 0.0;
+                    continue;
+                }
+                let mut s = if i == c { 1.0 } else { 0.0 };
+                for k in i + 1..=c {
+                    s -= r[i * n + k] * ri[k * n + c];
+                }
+                ri[i * n + c] = s / r[i * n + i];
+            }
+        }
+        // H⁻¹ = R⁻¹R⁻ᵀ: (H⁻¹)_ij = Σ_{c ≥ max(i,j)} (R⁻¹)_ic (R⁻¹)_jc
+        for j in 0..n {
+            for i in 0..n {
+                let c0 = i.max(j);
+                self.hinv[i + j * n] =
+                    dot_serial_tail(&ri[i * n + c0..(i + 1) * n], &ri[j * n + c0..(j + 1) * n]);
+            }
+        }
+        true
+    }
+
+    /// Normalised rows `m_j = R⁻ᵀ a_j / ‖R⁻ᵀ a_j‖` of every constraint.
+    pub(super) fn build_rows(&mut self) {
+        let n = self.n;
+        let (me, m) = (self.m_eq, self.m);
+        let ri = &self.rinv;
+        for j in 0..me + m {
+            // a_eq rows first, then a rows, both column-major in a_key
+            let (base, stride, r) = if j < me {
+                (0, me, j)
+            } else {
+                (me * n, m, j - me)
+            };
+            let row = &mut self.mrow[j * n..(j + 1) * n];
+            row.iter_mut().for_each(|v| *v = 0.0);
+            // (R⁻ᵀa)_k = Σ_{i<=k} (R⁻¹)_ik a_i, accumulated over the rows of
+            // R⁻¹ in the order of i; the zeros of sparse rows cost nothing
+            for i in 0..n {
+                let ai = self.a_key[base + r + i * stride];
+                if ai != 0.0 {
+                    axpy(ai, &ri[i * n + i..(i + 1) * n], &mut row[i..]);
+                }
+            }
+            let nrm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if nrm > 0.0 {
+                let inv = 1.0 / nrm;
+                row.iter_mut().for_each(|v| *v *= inv);
+                self.inv_norm[j] = inv;
+            } else {
+                self.inv_norm[j] = 0.0;
+            }
+        }
+        for i in 0..n {
+            let src = &ri[i * n..(i + 1) * n];
+            let nrm = src.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let inv = 1.0 / nrm;
+            let lo = me + m + i;
+            let up = me + m + n + i;
+            for k in 0..n {
+                self.mrow[lo * n + k] = -src[k] * inv;
+                self.mrow[up * n + k] = src[k] * inv;
+            }
+            self.inv_norm[lo] = inv;
+            self.inv_norm[up] = inv;
+        }
+        self.zero_rows = self.inv_norm[..me + m].contains(&0.0);
+        // P_j = R⁻¹ m_j = H⁻¹ a_j / ‖R⁻ᵀa_j‖: d = b/‖·‖ + P f, x = −H⁻¹f − Pᵀλ;
+        // R⁻¹ m_j = Σ_k m_jk (column k of R⁻¹, entries 0..=k), the columns
+        // first copied out of the row-major R⁻¹ (into `r`, no longer needed)
+        let nc = self.nc();
+        for k in 0..n {
+            for i in 0..=k {
+                self.r[k * n + i] = self.rinv[i * n + k];
+            }
+        }
+        for j in 0..nc {
+            let pj = &mut self.prow[j * n..(j + 1) * n];
+            pj.iter_mut().for_each(|v| *v = 0.0);
+            for (k, &mjk) in self.mrow[j * n..(j + 1) * n].iter().enumerate() {
+                if mjk != 0.0 {
+                    axpy(mjk, &self.r[k * n..k * n + k + 1], &mut pj[..=k]);
+                }
+            }
+            for (i, &pji) in pj.iter().enumerate() {
+                self.pcol[j + i * nc] = pji;
+            }
+        }
+        self.gram_ok.iter_mut().for_each(|v| *v = false);
+    }
+
+    pub(super) fn gram_cached(&self) -> bool {
+        !self.gram.is_empty()
+    }
+
+    /// Column `j` of the Gram matrix `M Mᵀ` (all constraints), computed on
+    /// first use after the rows changed; entries of columns already formed
+    /// are taken from them (symmetry), and those of the bound rows
+    /// `m = ∓R⁻ᵀe_i/‖R⁻ᵀe_i‖` from `P_j = R⁻¹m_j`: `mᵀm_j = ∓P_ji/‖R⁻ᵀe_i‖`.
+    pub(super) fn gram_column(&mut self, j: usize) -> &[f64] {
+        let (n, nc) = (self.n, self.nc());
+        let lo = self.m_eq + self.m;
+        let s = self.gs;
+        if !self.gram_ok[j] {
+            for i in 0..nc {
+                self.gram[i + j * s] = if self.gram_ok[i] {
+                    self.gram[j + i * s]
+                } else if i < lo {
+                    self.dot_row(i, &self.mrow[j * n..(j + 1) * n])
+                } else if i < lo + n {
+                    -self.inv_norm[i] * self.prow[j * n + i - lo]
+                } else {
+                    self.inv_norm[i] * self.prow[j * n + i - lo - n]
+                };
+            }
+            self.gram_ok[j] = true;
+        }
+        &self.gram[j * s..j * s + nc]
+    }
+
+    pub(super) fn dot_row(&self, j: usize, y: &[f64]) -> f64 {
+        let n = self.n;
+        dot_serial_tail(&self.mrow[j * n..(j + 1) * n], y)
+    }
+
+    /// The right-hand sides of the least-distance problem,
+    /// `d = b/‖R⁻ᵀa‖ + M R⁻ᵀ f = b/‖R⁻ᵀa‖ + P f`: the slacks at the
+    /// unconstrained minimiser `x_u = −H⁻¹f`, scaled by the rows' norms,
+    /// `d_j = (b_j − a_jᵀx_u)/‖R⁻ᵀa_j‖`. Returns a status only when a zero row
+    /// is infeasible on its own.
+    /// `keep`: the `P f` part of the bound rows is kept for
+    /// [`RhsChange::BoundsOnly`](super::RhsChange::BoundsOnly) solves.
+    pub(super) fn scaled_slacks(&mut self, p: &QpVectors<'_>, keep: bool) -> Option<QpStatus> {
+        let n = self.n;
+        let (me, m) = (self.m_eq, self.m);
+        let nc = self.nc();
+        let (lo, up) = (me + m, me + m + n);
+        self.d_rows_current = false;
+        self.half_fhf_current = false;
+        let d = &mut self.d[..nc];
+        let inv = &self.inv_norm[..nc];
+        let mut cols = self.pcol[..n * nc].chunks_exact(nc).zip(p.f);
+        if let Some((col, &f0)) = cols.next() {
+            d.iter_mut().zip(col).for_each(|(dj, pj)| *dj = f0 * pj);
+        }
+        for (col, &fc) in cols {
+            axpy(fc, col, d);
+        }
+        if keep {
+            self.pf_bounds[..2 * n].copy_from_slice(&d[lo..]);
+        }
+        // b = +∞ (an absent row) gives d = +∞
+        for ((dj, ij), bj) in d[..me].iter_mut().zip(&inv[..me]).zip(p.b_eq) {
+            *dj += bj * ij;
+        }
+        for ((dj, ij), bj) in d[me..lo].iter_mut().zip(&inv[me..lo]).zip(p.b) {
+            *dj += bj * ij;
+        }
+        match p.lb {
+            Some(lb) => {
+                for ((dj, ij), l) in d[lo..up].iter_mut().zip(&inv[lo..up]).zip(lb) {
+                    *dj -= l * ij;
+                }
+            }
+            None => d[lo..up].iter_mut().for_each(|v| *v = f64::INFINITY),
+        }
+        match p.ub {
+            Some(ub) => {
+                for ((dj, ij), u) in d[up..].iter_mut().zip(&inv[up..]).zip(ub) {
+                    *dj += u * ij;
+                }
+            }
+            None => d[up..].iter_mut().for_each(|v| *v = f64::INFINITY),
+        }
+        if self.zero_rows {
+            for j in 0..lo {
+                if self.inv_norm[j] != 0.0 {
+                    continue;
+                }
+                // zero row: 0 <= rhs (or 0 = rhs) holds or is infeasible alone
+                let rhs = if j < me { p.b_eq[j] } else { p.b[j - me] };
+                let bad = if j < me {
+                    rhs.abs() > self.settings.primal_tol
+                } else {
+                    rhs < -self.settings.primal_tol
+                };
+                if bad {
+                    self.cert[..nc].iter_mut().for_each(|c| *c = 0.0);
+                    self.cert[j] = -1.0 / rhs;
+                    self.n_active = 0;
+                    return Some(QpStatus::PrimalInfeasible);
+                }
+                self.d[j] = f64::INFINITY;
+            }
+        }
+        self.d_rows_current = keep;
+        None
+    }
+
+    /// The bound rows of `d` (`lo..` of [`QpSolver::scaled_slacks`]) from
+    /// their stored `P f` part and the bounds of `p`, for a solve that
+    /// changes only bounds.
+    // out of line: only branch-and-bound takes this path
+    #[inline(never)]
+    pub(super) fn bound_slacks(&mut self, p: &QpVectors<'_>) {
+        let n = self.n;
+        let lo = self.m_eq + self.m;
+        let (dl, du) = self.d[lo..lo + 2 * n].split_at_mut(n);
+        let (pl, pu) = self.pf_bounds[..2 * n].split_at(n);
+        let inv = &self.inv_norm[lo..lo + n];
+        match p.lb {
+            Some(lb) => {
+                let lb = &lb[..n];
+                for i in 0..n {
+                    dl[i] = pl[i] - lb[i] * inv[i];
+                }
+            }
+            None => dl.iter_mut().for_each(|v| *v = f64::INFINITY),
+        }
+        // the lower and upper rows of a variable have the same norm
+        match p.ub {
+            Some(ub) => {
+                let ub = &ub[..n];
+                for i in 0..n {
+                    du[i] = pu[i] + ub[i] * inv[i];
+                }
+            }
+            None => du.iter_mut().for_each(|v| *v = f64::INFINITY),
+        }
+    }
+}
+
+/// `Err` when a warm-start index is outside `0..total`.
+pub(super) fn check_warm_start(warm: WarmStart<'_>, total: usize) -> Result<(), QpError> {
+    if let WarmStart::ActiveSet(ws) = warm {
+        if let Some(&index) = ws.iter().find(|&&j| j >= total) {
+            return Err(QpError::WarmStartIndex { index, total });
+        }
+    }
+    Ok(())
+}
+
+/// Bitwise equality (the cache key: `−0.0 ≠ 0.0` here, which only costs a
+/// refactorisation), without early exit so that it vectorises.
+fn bits_eq(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .fold(0u64, |acc, (x, y)| acc | (x.to_bits() ^ y.to_bits()))
+            == 0
+}
+
+/// Cholesky factor `H = RᵀR` of the column-major `n×n` `h` into `r`
+/// (row-major upper, stride `n`); `false` when a pivot falls below
+/// `pd_tol · max_i H_ii`, i.e. `H` is not positive definite beyond the tolerance.
+pub(crate) fn cholesky_upper_to(h: &[f64], n: usize, pd_tol: f64, r: &mut [f64]) -> bool {
+    let dmax = (0..n).fold(0.0f64, |s, i| s.max(h[i + i * n]));
+    if dmax.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return false;
+    }
+    // Row-major upper R is, in memory, the column-major lower factor of Hᵀ:
+    // H's upper triangle (h[j + i n], i ≥ j) goes into that layout and the
+    // shared kernel factors it, the same sums in the same order.
+    for j in 0..n {
+        for i in j..n {
+            r[j * n + i] = h[j + i * n];
+        }
+    }
+    let tol = pd_tol * dmax;
+    // Refuses exactly the pivots `s <= tol` (a NaN one passes, as it always
+    // has; a validated H is finite).
+    cholesky_in_place(r, n, |d| d > tol || d.is_nan())
+}
