@@ -15,10 +15,16 @@ use crate::{BacklashCompensation, Config, ConfigError, Controller, StepStatus, T
 const MAGIC: &[u8; 8] = b"FHGPCST\0";
 /// Bumped whenever the payload's order or meaning changes. Version 6 adds
 /// the outlier test's episode to the supervisor's part (a state saved right
-/// after a held sample continues exactly).
-pub(crate) const FORMAT_VERSION: u32 = 6;
-/// The oldest version still loaded: version 5 lacks only the outlier
-/// episode, which it loads as "nothing held" (what a v5 controller did).
+/// after a held sample continues exactly); version 7 the GPC's weight in
+/// use, the monitor's detuning and the GPC's plan, row blocks and warm
+/// start to the regulator's part (a state saved at any sample continues bit
+/// for bit).
+pub(crate) const FORMAT_VERSION: u32 = 7;
+/// The oldest version still loaded: version 5 lacks the outlier episode,
+/// which it loads as "nothing held" (what a v5 controller did), and
+/// versions 5 and 6 the regulator's weight, detuning and moves, which load
+/// as the configured weight, no detuning and a cold first QP (what those
+/// versions did after a load).
 /// Version 4 lacks tuning fields no default could stand in for honestly.
 pub(crate) const OLDEST_LOADABLE: u32 = 5;
 const HEADER: usize = 8 + 4 + 8;
@@ -186,6 +192,7 @@ pub(crate) fn decode(buf: &[u8]) -> Result<(u32, Vec<f64>), LoadError> {
 }
 
 /// Reads the words of a decoded state in order, checking each.
+#[derive(Clone)]
 pub(crate) struct Words<'a> {
     it: std::iter::Copied<std::slice::Iter<'a, f64>>,
     version: u32,
@@ -456,7 +463,7 @@ impl Controller {
             }
         }
         c.inverse.load_state(r.rest()).map_err(|_| CORRUPT)?;
-        c.regulator.load(&mut r)?;
+        let moves = c.regulator.load(&mut r)?;
         c.signals.load(&mut r)?;
         c.supervisor.load(&mut r, nd_max + cfg.na + cfg.nb + 1)?;
         let mut probe = [0.0; 7];
@@ -497,6 +504,9 @@ impl Controller {
             return Err(LoadError::Corrupt("saved input outside [u_min, u_max]"));
         }
         c.refresh_model();
+        if let Some(moves) = moves {
+            c.regulator.load_moves(moves)?;
+        }
         Ok(c)
     }
 }

@@ -218,16 +218,48 @@ impl Regulator {
         &self.gpc
     }
 
+    /// The filter, the settling count, the GPC's weight in use and the
+    /// monitor's detuning (both change while the model stays: the weight
+    /// follows the actuator's slope within a tolerance), and the GPC's
+    /// plan, row blocks and warm start (format 7), so that a restored
+    /// controller moves bit for bit as the saved one.
     pub(crate) fn save(&self, w: &mut impl Extend<f64>) {
         w.extend([self.filter.value()]);
         w.extend([self.settled_for as f64]);
+        w.extend([self.gpc.settings().lambda, self.detune]);
+        self.gpc.save_moves(w);
     }
 
-    pub(crate) fn load(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {
+    /// Restores what [`Regulator::save`] wrote, except the GPC's moves:
+    /// those need the model in use set first, so the reader positioned at
+    /// them is returned (`None` for a format before 7) for
+    /// [`Regulator::load_moves`] once it is.
+    pub(crate) fn load<'a>(&mut self, r: &mut Words<'a>) -> Result<Option<Words<'a>>, LoadError> {
         let corrupt = |_| LoadError::Corrupt("saved learned state is invalid");
         self.filter.reset(r.finite()?).map_err(corrupt)?;
         self.settled_for = r.count(1 << 53)?;
-        Ok(())
+        if r.version() < 7 {
+            return Ok(None);
+        }
+        let (lambda, detune) = (r.finite()?, r.finite()?);
+        if detune <= 0.0 {
+            return Err(LoadError::Corrupt("saved detuning is not positive"));
+        }
+        self.gpc.set_lambda(lambda).map_err(corrupt)?;
+        self.detune = detune;
+        let moves = r.clone();
+        for _ in 0..self.gpc.saved_moves_len() {
+            r.any()?;
+        }
+        Ok(Some(moves))
+    }
+
+    /// The GPC's plan, row blocks and warm start from the reader
+    /// [`Regulator::load`] returned, after the model in use is set.
+    pub(crate) fn load_moves(&mut self, mut moves: Words<'_>) -> Result<(), LoadError> {
+        self.gpc
+            .load_moves(moves.rest())
+            .map_err(|_| LoadError::Corrupt("saved GPC moves are invalid"))
     }
 }
 

@@ -294,6 +294,39 @@ impl Rows {
         }
     }
 
+    /// The blocks present as one word of a saved state: 0 when the rows are
+    /// not built (`valid` false), else 16 plus a bit per block.
+    pub(crate) fn blocks_code(&self, valid: bool) -> f64 {
+        let bits = (0..4)
+            .filter(|&b| self.blocks.0[b])
+            .map(|b| 1 << b)
+            .sum::<usize>();
+        if valid {
+            (16 + bits) as f64
+        } else {
+            0.0
+        }
+    }
+
+    /// The blocks [`Rows::blocks_code`] wrote (`Some(None)`: not built), or
+    /// `None` for a word it cannot have written.
+    pub(crate) fn blocks_of_code(code: f64) -> Option<Option<Blocks>> {
+        if code == 0.0 {
+            return Some(None);
+        }
+        if !(16.0..32.0).contains(&code) || code.fract() != 0.0 {
+            return None;
+        }
+        let bits = code as usize - 16;
+        Some(Some(Blocks(std::array::from_fn(|b| bits & (1 << b) != 0))))
+    }
+
+    /// The slot whose [`Slot::code`] is `code`, if it is one of these rows'
+    /// horizons.
+    pub(crate) fn slot_of_code(&self, code: f64) -> Option<Slot> {
+        Slot::from_code(code, self.hc, self.hp)
+    }
+
     /// The active set `active` (QP numbering) moved one sample on, as the
     /// next sample's warm start ([`Rows::shift_slots`]).
     pub(crate) fn shift_active_set(&self, active: &[usize], out: &mut [Slot]) -> usize {
@@ -357,6 +390,39 @@ fn keep(room: f64, reach: f64) -> f64 {
 }
 
 /// `slot` moved to position `pos` of its block (or variable `pos`).
+impl Slot {
+    /// The slot as one word of a saved state, an integer below 2⁵³:
+    /// `3·(block + 4·pos)` for a row, `3i + 1` for a lower bound, `3i + 2`
+    /// for an upper bound.
+    pub(crate) fn code(self) -> f64 {
+        let code = match self {
+            Slot::Row { block, pos } => 3 * (block + 4 * pos),
+            Slot::Lower(i) => 3 * i + 1,
+            Slot::Upper(i) => 3 * i + 2,
+        };
+        code as f64
+    }
+
+    /// The slot [`Slot::code`] wrote, if `code` is one of a GPC with
+    /// horizons `hc`, `hp` (a row within its block, a variable up to the
+    /// slack's index `hc`); `None` for any other value.
+    fn from_code(code: f64, hc: usize, hp: usize) -> Option<Slot> {
+        if !(0.0..=(1u64 << 53) as f64).contains(&code) || code.fract() != 0.0 {
+            return None;
+        }
+        let code = code as usize;
+        let (kind, rest) = (code % 3, code / 3);
+        match kind {
+            0 => {
+                let (block, pos) = (rest % 4, rest / 4);
+                (pos < Blocks::len(block, hc, hp)).then_some(Slot::Row { block, pos })
+            }
+            1 => (rest <= hc).then_some(Slot::Lower(rest)),
+            _ => (rest <= hc).then_some(Slot::Upper(rest)),
+        }
+    }
+}
+
 fn shifted(slot: Slot, pos: usize) -> Slot {
     match slot {
         Slot::Row { block, .. } => Slot::Row { block, pos },

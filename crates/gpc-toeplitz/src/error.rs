@@ -64,6 +64,11 @@ pub enum Error {
     ZeroLeadingCoefficient,
     /// A constructor could not allocate its buffers.
     OutOfMemory,
+    /// Saved words that this object cannot have written (a corrupt state).
+    InvalidState {
+        /// The part of the state at fault.
+        what: &'static str,
+    },
 }
 
 impl From<dense_kernels::AllocError> for Error {
@@ -94,6 +99,7 @@ impl fmt::Display for Error {
                 )
             }
             Error::OutOfMemory => write!(f, "a buffer could not be allocated"),
+            Error::InvalidState { what } => write!(f, "{what}: not a state this object wrote"),
         }
     }
 }

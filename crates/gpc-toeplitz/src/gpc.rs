@@ -103,6 +103,8 @@ pub struct Gpc {
     /// in `solver`, only while `rows_valid`.
     rows: Rows,
     rows_valid: bool,
+    /// Rows restored by [`Gpc::load_moves`] are not yet set up in `solver`.
+    setup_pending: bool,
     f_qp: Vec<f64>,
     b_qp: Vec<f64>,
     lb: Vec<f64>,
@@ -195,6 +197,7 @@ impl Gpc {
             s_inv: dense_kernels::try_filled(dense_kernels::try_size(hc, hc)?, 0.0)?,
             rows: Rows::new(hc, hp)?,
             rows_valid: false,
+            setup_pending: false,
             f_qp: dense_kernels::try_filled(hc + 1, 0.0)?,
             b_qp: dense_kernels::try_filled(m_max, 0.0)?,
             lb: dense_kernels::try_filled(hc + 1, 0.0)?,
@@ -453,7 +456,7 @@ impl Gpc {
         // can only refuse numbers that overflowed on the way (an explosive
         // model driven by extreme signals): an error, and the rows are set
         // up again on the next move.
-        let solved = if new_rows.is_some() {
+        let solved = if new_rows.is_some() || std::mem::take(&mut self.setup_pending) {
             self.solver.setup(&problem)
         } else {
             Ok(())
@@ -610,6 +613,93 @@ impl Gpc {
         }
         self.plan.copy_from_slice(x);
         Some(k > 0)
+    }
+
+    /// Number of words [`Gpc::save_moves`] writes: `hc` planned moves, the
+    /// QP's row blocks, the warm start's slot count and `2(hc + 2)` slot
+    /// codes.
+    pub fn saved_moves_len(&self) -> usize {
+        self.plan.len() + 2 + self.warm.len()
+    }
+
+    /// Appends what the next constrained move starts from besides its
+    /// arguments and the model: the plan (shifted after a failed QP), which
+    /// row blocks the QP holds (they accumulate while the model stays), and
+    /// the warm start (the last optimal move's active set, shifted, in its
+    /// order), so that a GPC given the same model and then these words by
+    /// [`Gpc::load_moves`] takes its next move bit for bit as this one
+    /// would. Unused slots are written as 0.
+    pub fn save_moves(&self, out: &mut impl Extend<f64>) {
+        out.extend(self.plan.iter().copied());
+        out.extend([self.rows.blocks_code(self.rows_valid)]);
+        out.extend([self.n_warm as f64]);
+        out.extend(self.warm.iter().enumerate().map(
+            |(i, s)| {
+                if i < self.n_warm {
+                    s.code()
+                } else {
+                    0.0
+                }
+            },
+        ));
+    }
+
+    /// Restores what [`Gpc::save_moves`] wrote (its
+    /// [`Gpc::saved_moves_len`] words), after the model is set: a model set
+    /// later starts the rows afresh, as it would have in the saved GPC.
+    /// Planned moves must be finite, blocks and slots ones of this GPC's
+    /// horizons; otherwise [`Error::InvalidState`] (or
+    /// [`Error::DimensionMismatch`] for too few words) and nothing changes.
+    pub fn load_moves(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
+        let hc = self.plan.len();
+        let want = self.saved_moves_len();
+        let short = |got| Error::DimensionMismatch {
+            what: "saved GPC moves",
+            expected: want,
+            got,
+        };
+        let invalid = Error::InvalidState {
+            what: "saved GPC moves",
+        };
+        // Read into the per-move scratch (`err`, hp >= hc long, and
+        // `warm_next`), which every move writes before it reads, so that a
+        // refused state changes nothing.
+        for (i, x) in self.err[..hc].iter_mut().enumerate() {
+            *x = words.next().ok_or(short(i))?;
+            if !x.is_finite() {
+                return Err(invalid);
+            }
+        }
+        let blocks = words
+            .next()
+            .ok_or(short(hc))
+            .map(Rows::blocks_of_code)?
+            .ok_or(invalid)?;
+        let count = words.next().ok_or(short(hc + 1))?;
+        let cap = self.warm.len();
+        if !(0.0..=cap as f64).contains(&count) || count.fract() != 0.0 {
+            return Err(invalid);
+        }
+        let count = count as usize;
+        for i in 0..cap {
+            let code = words.next().ok_or(short(hc + 2 + i))?;
+            if i < count {
+                self.warm_next[i] = self.rows.slot_of_code(code).ok_or(invalid)?;
+            } else if code != 0.0 {
+                return Err(invalid);
+            }
+        }
+        self.plan.copy_from_slice(&self.err[..hc]);
+        self.warm[..count].copy_from_slice(&self.warm_next[..count]);
+        self.n_warm = count;
+        if let Some(blocks) = blocks {
+            self.rows.build(blocks, self.pred.h());
+            self.rows_valid = true;
+            self.setup_pending = true;
+        } else {
+            self.rows_valid = false;
+        }
+        Ok(())
     }
 
     /// The planned moves `Δv(k) … Δv(k+hc−1)` of the last constrained move
@@ -813,6 +903,109 @@ mod tests {
         assert!(
             held >= 1000 && held_rows >= 200 && free >= 200 && qps >= 150,
             "{held} bounds held, {held_rows} with amplitude rows, {free} unconstrained, {qps} QPs"
+        );
+    }
+
+    /// A GPC built afresh and given the saved moves of another
+    /// ([`Gpc::save_moves`], [`Gpc::load_moves`]) takes every next move
+    /// bit for bit as that one does, along closed loops that ramp at the
+    /// rate limit and rest at the amplitude and output limits; without the
+    /// saved moves it does not always (the warm start and the shifted plan
+    /// are the state). Corrupt words are refused and change nothing.
+    #[test]
+    fn a_gpc_given_the_saved_moves_continues_exactly() {
+        let mut rng = Lcg(41);
+        let (mut compared, mut differ_without) = (0, 0);
+        for case in 0..30 {
+            let (hc, nd) = (1 + case % 4, case % 3);
+            let hp = hc + rng.next(0.0, 15.0) as usize;
+            let dims = ModelDims {
+                na: 1,
+                nb: 1,
+                nd_max: nd,
+            };
+            let settings = GpcSettings {
+                lambda: rng.next(0.01, 1.0),
+                ..GpcSettings::default()
+            };
+            let (a, b) = (rng.next(0.5, 0.98), rng.next(0.05, 0.5));
+            let fresh = || {
+                let mut g = Gpc::new(dims, Horizons::after_dead_time(hp, hc), settings).unwrap();
+                g.update_model_and_dead_time(&[a], &[b], nd).unwrap();
+                g
+            };
+            let mut g = fresh();
+            let gain = b / (1.0 - a);
+            let limits = Limits {
+                v_min: -rng.next(0.5, 2.0) / gain,
+                v_max: rng.next(0.5, 2.0) / gain,
+                dv_max: rng.next(0.01, 0.1) / gain,
+                y_min: -rng.next(0.6, 1.2),
+                y_max: rng.next(0.6, 1.2),
+            };
+            let n = 60;
+            let (mut v, mut y) = (vec![0.0; n], vec![0.0; n]);
+            for k in nd + 2..n {
+                y[k] = a * y[k - 1] + b * v[k - 1 - nd];
+                let dv: Vec<f64> = (0..nd).map(|p| v[k - 1 - p] - v[k - 2 - p]).collect();
+                let yp = [y[k], y[k - 1]];
+                let past = Past {
+                    dv: &dv,
+                    y: &yp,
+                    v: v[k - 1],
+                };
+                let w = Reference::Constant(if k < n / 2 { 0.9 } else { -0.9 });
+                let mut words = Vec::new();
+                g.save_moves(&mut words);
+                assert_eq!(words.len(), g.saved_moves_len());
+                let mut restored = fresh();
+                restored.load_moves(&mut words.iter().copied()).unwrap();
+                let mut cold = fresh();
+                let want = g.constrained_move(&past, w, &limits).unwrap();
+                let got = restored.constrained_move(&past, w, &limits).unwrap();
+                let without = cold.constrained_move(&past, w, &limits).unwrap();
+                let bits = |o: &MoveOutcome, p: &[f64]| {
+                    let mut b: Vec<u64> = p.iter().map(|x| x.to_bits()).collect();
+                    b.extend([o.dv.to_bits(), o.slack.to_bits(), o.iterations as u64]);
+                    b
+                };
+                assert_eq!(
+                    bits(&got, restored.plan()),
+                    bits(&want, g.plan()),
+                    "case {case} k {k}"
+                );
+                compared += 1;
+                differ_without += usize::from(bits(&without, cold.plan()) != bits(&want, g.plan()));
+                v[k] = want.v;
+
+                // Corrupt words: refused, the GPC unchanged.
+                let before = (restored.plan().to_vec(), restored.n_warm);
+                let len = words.len();
+                for (i, bad) in [
+                    (0, f64::NAN),
+                    (hc, 0.5),
+                    (hc, (2 * (hc + 2) + 1) as f64),
+                    (len - 1, 7.0),
+                    (hc + 1, 3.0 * (hc as f64 + 1.0) + 1.0),
+                ] {
+                    let mut w2 = words.clone();
+                    w2[hc] = w2[hc].max(1.0);
+                    w2[i] = bad;
+                    let r = restored.load_moves(&mut w2.iter().copied());
+                    assert!(
+                        matches!(r, Err(Error::InvalidState { .. })),
+                        "case {case} k {k} word {i} = {bad}: {r:?}"
+                    );
+                    assert_eq!((restored.plan().to_vec(), restored.n_warm), before);
+                }
+                let r = restored.load_moves(&mut words[..len - 1].iter().copied());
+                assert!(matches!(r, Err(Error::DimensionMismatch { .. })));
+                assert_eq!((restored.plan().to_vec(), restored.n_warm), before);
+            }
+        }
+        assert!(
+            compared > 1000 && differ_without > 0,
+            "{compared} compared, {differ_without} differ without the saved moves"
         );
     }
 }

@@ -159,14 +159,11 @@ impl QpSolver {
         self.cut_off = false;
         // a restored λ holds while the rows of its set keep their d
         let mut given = std::mem::take(&mut self.lam_given);
-        // a warm start from the last optimal active set keeps its factor
-        let active = &self.active[..self.n_active];
-        let mut keep = self.factor_current
-            && match warm {
-                WarmStart::Cold => false,
-                WarmStart::Previous => true,
-                WarmStart::ActiveSet(ws) => ws == active,
-            };
+        // A warm start from the last optimal active set keeps its factor;
+        // one given as a set is factored afresh, so that its solve does not
+        // depend on the solves before (a factor updated through them differs
+        // in its rounding from one built from the set).
+        let mut keep = self.factor_current && matches!(warm, WarmStart::Previous);
         self.factor_current = false;
         if !self.convex {
             self.n_active = 0;

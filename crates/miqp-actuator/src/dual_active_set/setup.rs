@@ -171,27 +171,43 @@ impl QpSolver {
 
     /// Column `j` of the Gram matrix `M Mᵀ` (all constraints), computed on
     /// first use after the rows changed; entries of columns already formed
-    /// are taken from them (symmetry), and those of the bound rows
-    /// `m = ∓R⁻ᵀe_i/‖R⁻ᵀe_i‖` from `P_j = R⁻¹m_j`: `mᵀm_j = ∓P_ji/‖R⁻ᵀe_i‖`.
+    /// are taken from them (symmetry). Each entry has one formula whichever
+    /// of its two columns is formed first ([`QpSolver::gram_entry`]), so the
+    /// matrix, and every solve, is the same bit for bit whatever the order
+    /// in which rows entered earlier working sets: a solver restored with
+    /// the same matrices and warm start (a controller loaded from its saved
+    /// state) solves exactly as the one that ran all along.
     pub(super) fn gram_column(&mut self, j: usize) -> &[f64] {
-        let (n, nc) = (self.n, self.nc());
-        let lo = self.m_eq + self.m;
+        let nc = self.nc();
         let s = self.gs;
         if !self.gram_ok[j] {
             for i in 0..nc {
                 self.gram[i + j * s] = if self.gram_ok[i] {
                     self.gram[j + i * s]
-                } else if i < lo {
-                    self.dot_row(i, &self.mrow[j * n..(j + 1) * n])
-                } else if i < lo + n {
-                    -self.inv_norm[i] * self.prow[j * n + i - lo]
                 } else {
-                    self.inv_norm[i] * self.prow[j * n + i - lo - n]
+                    self.gram_entry(i, j)
                 };
             }
             self.gram_ok[j] = true;
         }
         &self.gram[j * s..j * s + nc]
+    }
+
+    /// `m_iᵀm_j`, symmetric in `i`, `j` bit for bit: of two general rows the
+    /// dot product (its terms commute exactly); with a bound row
+    /// `m_b = ∓R⁻ᵀe_v/‖R⁻ᵀe_v‖` (the one of larger index if both are) from the
+    /// other row's `P = R⁻¹m`: `m_bᵀm_o = ∓P_ov/‖R⁻ᵀe_v‖`.
+    fn gram_entry(&self, i: usize, j: usize) -> f64 {
+        let n = self.n;
+        let lo = self.m_eq + self.m;
+        let (b, o) = if i >= j { (i, j) } else { (j, i) };
+        if b < lo {
+            self.dot_row(o, &self.mrow[b * n..(b + 1) * n])
+        } else if b < lo + n {
+            -self.inv_norm[b] * self.prow[o * n + b - lo]
+        } else {
+            self.inv_norm[b] * self.prow[o * n + b - lo - n]
+        }
     }
 
     pub(super) fn dot_row(&self, j: usize, y: &[f64]) -> f64 {
