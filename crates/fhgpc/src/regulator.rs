@@ -224,10 +224,24 @@ impl Regulator {
     /// plan, row blocks and warm start (format 7), so that a restored
     /// controller moves bit for bit as the saved one.
     pub(crate) fn save(&self, w: &mut impl Extend<f64>) {
-        w.extend([self.filter.value()]);
-        w.extend([self.settled_for as f64]);
+        self.save_reference(w);
         w.extend([self.gpc.settings().lambda, self.detune]);
         self.gpc.save_moves(w);
+    }
+
+    /// The reference filter and the settling count: what a retune carries
+    /// over (its new settings give the weight, the moves start afresh).
+    pub(crate) fn save_reference(&self, w: &mut impl Extend<f64>) {
+        w.extend([self.filter.value()]);
+        w.extend([self.settled_for as f64]);
+    }
+
+    /// Restores what [`Regulator::save_reference`] wrote.
+    pub(crate) fn load_reference(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {
+        let corrupt = |_| LoadError::Corrupt("saved learned state is invalid");
+        self.filter.reset(r.finite()?).map_err(corrupt)?;
+        self.settled_for = r.count(1 << 53)?;
+        Ok(())
     }
 
     /// Restores what [`Regulator::save`] wrote, except the GPC's moves:
@@ -236,8 +250,7 @@ impl Regulator {
     /// [`Regulator::load_moves`] once it is.
     pub(crate) fn load<'a>(&mut self, r: &mut Words<'a>) -> Result<Option<Words<'a>>, LoadError> {
         let corrupt = |_| LoadError::Corrupt("saved learned state is invalid");
-        self.filter.reset(r.finite()?).map_err(corrupt)?;
-        self.settled_for = r.count(1 << 53)?;
+        self.load_reference(r)?;
         if r.version() < 7 {
             return Ok(None);
         }

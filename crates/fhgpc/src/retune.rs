@@ -75,14 +75,14 @@ impl Controller {
         // everything fallible happens before `self` changes.
         let mut next = Controller::with_tuning(config, tuning)?;
         let mut words = Vec::new();
-        self.regulator.save(&mut words);
+        self.regulator.save_reference(&mut words);
         if config.hc == self.cfg.hc {
             // The plan of the last verified move; with another control
             // horizon there is none to shift, and a failure holds.
             self.fallback.save(&mut words);
         }
         let mut r = Words::new(&words);
-        let carried = next.regulator.load(&mut r).is_ok()
+        let carried = next.regulator.load_reference(&mut r).is_ok()
             && (config.hc != self.cfg.hc || next.fallback.load(&mut r).is_ok())
             && r.end().is_ok();
         // A running probe keeps running, within the new plan's bounds.
