@@ -294,17 +294,33 @@ fn clarabel_plan(case: &Case, g: &Gpc, l: &Limits) -> Option<Independent> {
     let m = rows.len();
     let a = DMatrix::from_fn(m, n, |i, j| rows[i].0[j]);
     let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
-    let p = QpProblem::new(hess.as_slice(), lin.as_slice()).with_inequalities(a.as_slice(), &b);
+    // Clarabel can stall on the slack's scale (weight 1e4 against a
+    // Hessian of order 1: MaxIterations at 200 and 1000 iterations on
+    // proptest-explore's case 7e43e32a…): the same QP in s = σ·s' (a change
+    // of variable, the rows' multipliers unchanged) is tried for a few σ
+    // before giving up.
     let mut solver = ClarabelQp::new(ClarabelSettings::default());
-    if solver.solve(&p, WarmStart::Cold).unwrap() != QpStatus::Optimal {
-        return None;
+    let mut solved = None;
+    for sigma in [1.0, 1e-2, 10.0, 1e-4, 100.0] {
+        let scale = |j: usize| if j == hc { sigma } else { 1.0 };
+        let hess_s = DMatrix::from_fn(n, n, |i, j| hess[(i, j)] * scale(i) * scale(j));
+        let lin_s = DVector::from_fn(n, |i, _| lin[i] * scale(i));
+        let a_s = DMatrix::from_fn(m, n, |i, j| a[(i, j)] * scale(j));
+        let p = QpProblem::new(hess_s.as_slice(), lin_s.as_slice())
+            .with_inequalities(a_s.as_slice(), &b);
+        if solver.solve(&p, WarmStart::Cold).unwrap() == QpStatus::Optimal {
+            solved = Some((sigma, p.index()));
+            break;
+        }
     }
+    let (sigma, index) = solved?;
     let mut x = solver.solution().unwrap().to_vec();
+    x[hc] *= sigma;
     // s ≥ 0 holds in Clarabel's answer only to its tolerance, and ρ_l = 1e4
     // turns an s of −1e-11 into −1e-7 of cost: compare at the feasible s.
     x[hc] = x[hc].max(0.0);
     let multipliers: Vec<f64> = (0..m)
-        .map(|i| solver.multipliers().unwrap()[p.index().row(i)])
+        .map(|i| solver.multipliers().unwrap()[index.row(i)])
         .collect();
     let eig = hess.clone().symmetric_eigen().eigenvalues;
     let (mu, top) = (eig.min(), eig.max());
