@@ -47,27 +47,41 @@
 //! attains the minimum gives it, a deterministic choice. With a cost of
 //! [`crate::BacklashMld::cost_to`] (`ρ > 0`) every leaf is strictly convex and
 //! its minimiser unique. With `3 <= hc <= MAX_MODE_MOVES` a leaf whose
-//! unconstrained minimiser (by Cholesky) is infeasible goes to the crate's
-//! [`QpSolver`], which needs the leaf positive definite.
+//! unconstrained minimiser (by Cholesky) is infeasible gets a second bound
+//! from the box its rows imply (`box_bound`: the tightest bounds of each
+//! command by shortest paths, a point of the box, and the convexity bound
+//! `J(z) >= J(z̄) + ∇J(z̄)ᵀ(z − z̄)` minimised over the box), and goes to the
+//! crate's [`QpSolver`] (which needs the leaf positive definite) only when
+//! neither bound reaches the best value found.
 //!
 //! # Search
 //!
 //! The incumbent sequence (the previous sample's, shifted) is solved first.
-//! Then every other leaf gets its bounds (an empty one is dropped), its
-//! reduced QP (`TᵀHT` depends only on which moves are not "stay", so it is
-//! formed once per such pattern) and its unconstrained minimiser: a solution
-//! when feasible, else a lower bound. The leaves left are solved best bound
-//! first until the bound reaches the best value found. The result is proven
-//! optimal: every leaf is solved, empty, or bounded below by the result.
+//! Then the sequences are walked depth first over their prefixes: every
+//! constraint of move `i` involves only commands up to `i`, so a prefix
+//! whose bounds and difference rows have no common point (a negative cycle
+//! of the difference system, by Bellman–Ford) drops all `3^(hc−i−1)` leaves
+//! below it. Each leaf reached gets its reduced QP (`TᵀHT` depends only on
+//! which moves are not "stay", so it is formed once per such pattern) and
+//! its unconstrained minimiser: a solution when feasible, else a lower
+//! bound. The leaves left are solved best bound first until the bound
+//! reaches the best value found. The result is proven optimal: every leaf
+//! is solved, empty, or bounded below by the result.
+//!
+//! On the chapter 5 plan of 6 moves (`system_a_backlash_rate`, `w = 0.04`,
+//! `du_max = 0.01`) about 75 of the 729 leaves are feasible per sample, and
+//! the box bound leaves 3 of them for the QP on average (60 with the
+//! unconstrained bound alone).
 
 use std::fmt;
 use std::time::Instant;
 
 use crate::{QpBackend, QpError, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart};
 
-/// Most moves [`BacklashModes`] accepts (`3⁴ = 81` leaves); longer horizons
-/// belong to the generic [`crate::MiqpSolver`].
-pub const MAX_MODE_MOVES: usize = 4;
+/// Most moves [`BacklashModes`] accepts (`3⁸ = 6561` leaves, most of them
+/// dropped with their infeasible prefixes); longer horizons belong to the
+/// generic [`crate::MiqpSolver`].
+pub const MAX_MODE_MOVES: usize = 8;
 
 const K: usize = MAX_MODE_MOVES;
 const N: usize = 4 * K;
@@ -125,8 +139,8 @@ impl Mode {
 /// ```
 /// use miqp_actuator::{BacklashModes, ModesError};
 /// assert_eq!(
-///     BacklashModes::new(5, 0.0, 1.0, 0.04, 0.05).unwrap_err(),
-///     ModesError::Horizon { hc: 5 }
+///     BacklashModes::new(9, 0.0, 1.0, 0.04, 0.05).unwrap_err(),
+///     ModesError::Horizon { hc: 9 }
 /// );
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -351,6 +365,52 @@ impl Leaf {
         v
     }
 
+    /// Whether the bounds and difference rows of commands `0..d` have a
+    /// common point: a system of difference constraints has one iff its
+    /// graph (an edge `j → i` of weight `u` for `z_i − z_j <= u`, the bounds
+    /// against an origin) has no negative cycle. Bellman–Ford from `dist`
+    /// (the prefix's distances, valid upper bounds here too; the origin at
+    /// index `K`); when it has not settled after `d + 1` passes, a negative
+    /// cycle makes some edge still violated by at least its weight over its
+    /// length, so only a violation beyond `tol` counts: a nearly empty
+    /// prefix is kept (its QP decides), no feasible one dropped.
+    fn feasible_rows(&self, d: usize, dist: &mut [f64; K + 1], tol: f64) -> bool {
+        let o = K;
+        // one pass over every edge, relaxing them or not; the largest
+        // violation seen
+        let pass = |dist: &mut [f64; K + 1], relax: bool| {
+            let mut worst = 0.0f64;
+            let mut edge = |dist: &mut [f64; K + 1], a: usize, b: usize, w: f64| {
+                let v = dist[b] - (dist[a] + w);
+                if v > 0.0 {
+                    worst = worst.max(v);
+                    if relax {
+                        dist[b] = dist[a] + w;
+                    }
+                }
+            };
+            for i in 0..d {
+                edge(dist, o, i, self.hi[i]);
+                edge(dist, i, o, -self.lo[i]);
+                for j in 0..i {
+                    if self.du[i][j] < f64::INFINITY {
+                        edge(dist, j, i, self.du[i][j]);
+                    }
+                    if self.dl[i][j] > f64::NEG_INFINITY {
+                        edge(dist, i, j, -self.dl[i][j]);
+                    }
+                }
+            }
+            worst
+        };
+        for _ in 0..=d {
+            if pass(dist, true) == 0.0 {
+                return true;
+            }
+        }
+        pass(dist, false) <= tol
+    }
+
     fn feasible(&self, k: usize, z: &[f64; K]) -> bool {
         for i in 0..k {
             if !(z[i] >= self.lo[i] && z[i] <= self.hi[i]) {
@@ -423,13 +483,12 @@ pub struct BacklashModes {
     qp_b: Vec<f64>,
     qp_lb: Vec<f64>,
     qp_ub: Vec<f64>,
-    /// The leaves waiting for their edges or QP, and (bound, index) in them.
-    pending: Vec<Leaf>,
+    /// The leaves waiting for their edges or QP: (bound, sequence).
     order: Vec<(f64, usize)>,
     /// `TᵀHT` depends only on which moves are not "stay" (bit `i` of the
-    /// index); the ones formed in this solve (bits of `g_have`).
-    g_cache: [[[f64; K]; K]; 1 << K],
-    g_have: u32,
+    /// index); the ones formed in this solve (`g_have`).
+    g_cache: Vec<[[f64; K]; K]>,
+    g_have: Vec<bool>,
     x: [f64; N],
     modes: [Mode; K],
     objective: f64,
@@ -484,10 +543,9 @@ impl BacklashModes {
             qp_b: dense_kernels::try_filled(m, 0.0)?,
             qp_lb: dense_kernels::try_filled(hc, 0.0)?,
             qp_ub: dense_kernels::try_filled(hc, 0.0)?,
-            pending: dense_kernels::try_filled(3usize.pow(hc as u32), Leaf::EMPTY)?,
             order: dense_kernels::try_with_capacity(3usize.pow(hc as u32))?,
-            g_cache: [[[0.0; K]; K]; 1 << K],
-            g_have: 0,
+            g_cache: dense_kernels::try_filled(1 << hc, [[0.0; K]; K])?,
+            g_have: dense_kernels::try_filled(1 << hc, false)?,
             x: [0.0; N],
             modes: [Mode::Stay; K],
             objective: f64::NAN,
@@ -543,85 +601,137 @@ impl BacklashModes {
                 3 * code + Mode::ALL.iter().position(|a| a == m).unwrap_or(0)
             })
         });
-        // the leaves are formed in place (taking the Vec out allocates nothing)
-        let mut pending = std::mem::take(&mut self.pending);
         // the leaf loops unrolled for each horizon
-        let status = match self.hc {
-            1 => self.search::<1>(p, first, &mut pending),
-            2 => self.search::<2>(p, first, &mut pending),
-            3 => self.search::<3>(p, first, &mut pending),
-            _ => self.search::<4>(p, first, &mut pending),
-        };
-        self.pending = pending;
-        status
+        match self.hc {
+            1 => self.search::<1>(p, first),
+            2 => self.search::<2>(p, first),
+            3 => self.search::<3>(p, first),
+            4 => self.search::<4>(p, first),
+            5 => self.search::<5>(p, first),
+            6 => self.search::<6>(p, first),
+            7 => self.search::<7>(p, first),
+            _ => self.search::<8>(p, first),
+        }
     }
 
-    /// [`BacklashModes::solve`] after validation, with the leaf storage.
+    /// [`BacklashModes::solve`] after validation: the incumbent, then the
+    /// depth-first walk over the prefixes, then the pending leaves best
+    /// bound first.
     fn search<const HC: usize>(
         &mut self,
         p: &ModeProblem<'_>,
         first: Option<usize>,
-        pending: &mut [Leaf],
     ) -> Result<ModeStatus, ModesError> {
-        let count = pending.len();
         let (mut best, mut best_code, mut best_z) = (f64::INFINITY, 0, [0.0; K]);
-        let mut late = false;
+        let mut leaf = Leaf::EMPTY;
         self.order.clear();
-        self.g_have = 0;
-        // every leaf's bound (and the solution where its unconstrained
-        // minimiser is feasible); the incumbent first and solved at once
-        for step in 0..=count {
-            let code = match (step, first) {
-                (0, Some(c)) => c,
-                (0, None) => continue,
-                (s, Some(c)) if s - 1 == c => continue,
-                (s, _) => s - 1,
+        self.g_have.fill(false);
+        // the incumbent first and solved at once, so that at any deadline its
+        // sequence is the answer
+        if let Some(code) = first {
+            let mut outcome = if self.constraints_to::<HC>(p, code, &mut leaf) {
+                self.bound_stage::<HC>(p, best, &mut leaf)
+            } else {
+                LeafOutcome::Skipped
             };
+            if let LeafOutcome::Pending(_) = outcome {
+                outcome = self.solve_stage::<HC>(&leaf, best);
+            }
+            match outcome {
+                LeafOutcome::Solved(z, v) => {
+                    self.leaves += 1;
+                    (best, best_code, best_z) = (v, code, z);
+                }
+                LeafOutcome::Pending(_) | LeafOutcome::Skipped => self.pruned += 1,
+                LeafOutcome::Status(s) => return Ok(s),
+            }
+        }
+        let mut digit = [0usize; K];
+        let first_digit = |i: usize| first.map(|c| c / 3usize.pow(i as u32) % 3);
+        // potentials of the prefixes' difference rows (Bellman–Ford's
+        // distances, `dist[d]` for moves 0..=d, the origin at index K)
+        let mut dist = [[0.0; K + 1]; K];
+        let tol = 1e-9 * (self.u_max - self.u_min);
+        let (mut d, mut step, mut late) = (0, 0, false);
+        loop {
+            if digit[d] == 3 {
+                if d == 0 {
+                    break;
+                }
+                // (`digit[d]` is the next mode to try at depth d)
+                d -= 1;
+                continue;
+            }
+            step += 1;
             if self.late(step) {
                 late = true;
                 break;
             }
-            let slot = self.order.len();
-            let leaf = &mut pending[slot];
-            let mut outcome = self.bound_stage::<HC>(p, code, best, leaf);
-            if step == 0 {
-                if let LeafOutcome::Pending(_) = outcome {
-                    outcome = self.solve_stage::<HC>(leaf, best);
-                }
+            let mode = Mode::ALL[digit[d]];
+            digit[d] += 1;
+            if d > 0 {
+                dist[d] = dist[d - 1];
+            } else {
+                dist[0] = [0.0; K + 1];
             }
-            match outcome {
+            if !(self.constrain_move(p, d, mode, &mut leaf)
+                && leaf.feasible_rows(d + 1, &mut dist[d], tol))
+            {
+                // every leaf below; the incumbent's was counted already
+                let below = 3usize.pow((HC - 1 - d) as u32);
+                let has_incumbent = (0..=d).all(|i| first_digit(i) == Some(digit[i] - 1));
+                self.pruned += below - usize::from(has_incumbent);
+                continue;
+            }
+            if d + 1 < HC {
+                d += 1;
+                digit[d] = 0;
+                continue;
+            }
+            let code = digit[..HC].iter().rev().fold(0, |c, &m| 3 * c + m - 1);
+            if Some(code) == first {
+                continue;
+            }
+            leaf.code = code;
+            match self.bound_stage::<HC>(p, best, &mut leaf) {
                 LeafOutcome::Solved(z, v) => {
                     self.leaves += 1;
                     if v < best {
                         (best, best_code, best_z) = (v, code, z);
                     }
                 }
-                LeafOutcome::Pending(bound) => self.order.push((bound, slot)),
+                LeafOutcome::Pending(bound) => self.order.push((bound, code)),
                 LeafOutcome::Skipped => self.pruned += 1,
                 LeafOutcome::Status(s) => return Ok(s),
             }
         }
-        // then the others best bound first, until the bound reaches the best
+        // then the pending leaves best bound first, until the bound reaches
+        // the best (each formed again: storing them costs more memory than
+        // forming them costs time, next to their QP)
         self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        for t in 0..self.order.len() {
+        let pending = self.order.len();
+        for t in 0..pending {
             if late {
+                self.pruned += pending - t;
                 break;
             }
-            let (bound, at) = self.order[t];
+            let (bound, code) = self.order[t];
+            if bound >= best {
+                self.pruned += pending - t;
+                break;
+            }
             if self.late(t) {
                 late = true;
+                self.pruned += pending - t;
                 break;
             }
-            if bound >= best {
-                self.pruned += self.order.len() - t;
-                break;
-            }
-            let leaf = &pending[at];
-            match self.solve_stage::<HC>(leaf, best) {
+            self.constraints_to::<HC>(p, code, &mut leaf);
+            self.reduce::<HC>(p, &mut leaf);
+            match self.solve_stage::<HC>(&leaf, best) {
                 LeafOutcome::Solved(z, v) => {
                     self.leaves += 1;
                     if v < best {
-                        (best, best_code, best_z) = (v, leaf.code, z);
+                        (best, best_code, best_z) = (v, code, z);
                     }
                 }
                 LeafOutcome::Pending(_) | LeafOutcome::Skipped => self.pruned += 1,
@@ -683,21 +793,17 @@ impl BacklashModes {
         self.pruned
     }
 
-    /// The leaf of sequence `code` (base 3, move 0 least significant, digits
-    /// in [`Mode::ALL`] order): its constraints and reduced QP into `leaf`,
-    /// then pruned against `best`, solved at its unconstrained minimiser, or
-    /// pending with its bound.
+    /// A leaf whose constraints are in `leaf` (sequence `leaf.code`, base 3,
+    /// move 0 least significant, digits in [`Mode::ALL`] order): its
+    /// reduced QP into `leaf`, then pruned against `best`, solved at its
+    /// unconstrained minimiser, or pending with its bound.
     fn bound_stage<const HC: usize>(
         &mut self,
         p: &ModeProblem<'_>,
-        code: usize,
         best: f64,
         leaf: &mut Leaf,
     ) -> LeafOutcome {
-        if !self.constraints_to::<HC>(p, code, leaf) {
-            return LeafOutcome::Skipped;
-        }
-        self.reduce::<HC>(p, code, leaf);
+        self.reduce::<HC>(p, leaf);
         if !leaf.c0.is_finite()
             || !leaf.g_f[..HC].iter().all(|v| v.is_finite())
             || !leaf.g_h[..HC]
@@ -723,78 +829,82 @@ impl BacklashModes {
     }
 
     /// The bounds of leaf `code` into `leaf`; `false` when they are empty
-    /// on their face (a bound interval, or a "stay" from an output outside
-    /// the limits).
+    /// on their face (see [`BacklashModes::constrain_move`]).
     fn constraints_to<const HC: usize>(
         &self,
         p: &ModeProblem<'_>,
         code: usize,
         leaf: &mut Leaf,
     ) -> bool {
-        let (h, r) = (0.5 * self.w, self.u_max - self.u_min);
-        let du_a = p.du_a_max;
         leaf.code = code;
-        for i in 0..HC {
-            leaf.dl[i][..i].fill(f64::NEG_INFINITY);
-            leaf.du[i][..i].fill(f64::INFINITY);
-        }
         let mut c = code;
         for i in 0..HC {
-            let mode = Mode::ALL[c % 3];
-            c /= 3;
-            leaf.lo[i] = self.u_min;
-            leaf.hi[i] = self.u_max;
-            if i == 0 {
-                leaf.bound(0, p.u_c_prev - self.du_max, p.u_c_prev + self.du_max);
-            } else {
-                leaf.pair(i, i - 1, -self.du_max, self.du_max);
-            }
-            let prev = if i == 0 {
-                (NONE, p.u_a_prev)
-            } else {
-                (leaf.src[i - 1], leaf.off[i - 1])
-            };
-            match mode {
-                Mode::Stay => {
-                    leaf.relative(i, prev, -h, h);
-                    (leaf.src[i], leaf.off[i]) = prev;
-                    if prev.0 == NONE && !(prev.1 >= self.u_min && prev.1 <= self.u_max) {
-                        return false;
-                    }
-                }
-                Mode::Up | Mode::Down => {
-                    let s = if mode == Mode::Up { 1.0 } else { -1.0 };
-                    // u_a(i) = z_i − s·h in the limits, moved by 0 … du_a
-                    leaf.bound(i, self.u_min + s * h, self.u_max + s * h);
-                    if s > 0.0 {
-                        leaf.relative(i, prev, h, h + du_a);
-                    } else {
-                        leaf.relative(i, prev, -h - du_a, -h);
-                    }
-                    if prev.0 == NONE {
-                        // the MLD's big-M rows |u_c − u_a(i−1)|, |Δu_a| <= R
-                        let ua = prev.1;
-                        leaf.bound(i, ua - r, ua + r);
-                        leaf.bound(i, ua - r + s * h, ua + r + s * h);
-                    }
-                    (leaf.src[i], leaf.off[i]) = (i, -s * h);
-                }
-            }
-            if leaf.lo[i] > leaf.hi[i] {
+            if !self.constrain_move(p, i, Mode::ALL[c % 3], leaf) {
                 return false;
             }
+            c /= 3;
         }
         true
+    }
+
+    /// The rows of move `i` in `mode` into row `i` of `leaf` (they involve
+    /// only commands up to `i`, so rows `0..i` stay those of the prefix);
+    /// `false` when they are empty on their face (a bound interval, or a
+    /// "stay" from an output outside the limits).
+    fn constrain_move(&self, p: &ModeProblem<'_>, i: usize, mode: Mode, leaf: &mut Leaf) -> bool {
+        let (h, r) = (0.5 * self.w, self.u_max - self.u_min);
+        let du_a = p.du_a_max;
+        leaf.dl[i][..i].fill(f64::NEG_INFINITY);
+        leaf.du[i][..i].fill(f64::INFINITY);
+        leaf.lo[i] = self.u_min;
+        leaf.hi[i] = self.u_max;
+        if i == 0 {
+            leaf.bound(0, p.u_c_prev - self.du_max, p.u_c_prev + self.du_max);
+        } else {
+            leaf.pair(i, i - 1, -self.du_max, self.du_max);
+        }
+        let prev = if i == 0 {
+            (NONE, p.u_a_prev)
+        } else {
+            (leaf.src[i - 1], leaf.off[i - 1])
+        };
+        match mode {
+            Mode::Stay => {
+                leaf.relative(i, prev, -h, h);
+                (leaf.src[i], leaf.off[i]) = prev;
+                if prev.0 == NONE && !(prev.1 >= self.u_min && prev.1 <= self.u_max) {
+                    return false;
+                }
+            }
+            Mode::Up | Mode::Down => {
+                let s = if mode == Mode::Up { 1.0 } else { -1.0 };
+                // u_a(i) = z_i − s·h in the limits, moved by 0 … du_a
+                leaf.bound(i, self.u_min + s * h, self.u_max + s * h);
+                if s > 0.0 {
+                    leaf.relative(i, prev, h, h + du_a);
+                } else {
+                    leaf.relative(i, prev, -h - du_a, -h);
+                }
+                if prev.0 == NONE {
+                    // the MLD's big-M rows |u_c − u_a(i−1)|, |Δu_a| <= R
+                    let ua = prev.1;
+                    leaf.bound(i, ua - r, ua + r);
+                    leaf.bound(i, ua - r + s * h, ua + r + s * h);
+                }
+                (leaf.src[i], leaf.off[i]) = (i, -s * h);
+            }
+        }
+        leaf.lo[i] <= leaf.hi[i]
     }
 
     /// `x = T z + t` of leaf `code` and its QP `G = TᵀHT`, `g = Tᵀ(f + Ht)`,
     /// `c0 = ½tᵀHt + fᵀt`, over the entries of `x` driven by a command (the
     /// rows of `T` that are not zero) and the nonzero entries of `t`.
-    fn reduce<const HC: usize>(&mut self, p: &ModeProblem<'_>, code: usize, leaf: &mut Leaf) {
+    fn reduce<const HC: usize>(&mut self, p: &ModeProblem<'_>, leaf: &mut Leaf) {
         let n = 4 * HC;
         // t: the outputs' offsets and the binaries (u_c's entries are 0)
         let mut t = [0.0; N];
-        let (mut c, mut moving) = (code, 0);
+        let (mut c, mut moving) = (leaf.code, 0);
         for i in 0..HC {
             t[HC + i] = leaf.off[i];
             (t[2 * HC + i], t[3 * HC + i]) = Mode::ALL[c % 3].binaries();
@@ -820,7 +930,7 @@ impl BacklashModes {
                 leaf.g_f[leaf.src[i]] += p.f[HC + i] + ht[HC + i];
             }
         }
-        if self.g_have & 1 << moving == 0 {
+        if !self.g_have[moving] {
             let mut driven = [(0, 0); 2 * K];
             let mut nd = 0;
             for i in 0..HC {
@@ -838,7 +948,7 @@ impl BacklashModes {
                     g_h[pk][q] += h[k + l * n];
                 }
             }
-            self.g_have |= 1 << moving;
+            self.g_have[moving] = true;
         }
         leaf.g_h = self.g_cache[moving];
     }
@@ -1001,12 +1111,86 @@ fn general_bound(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
     }
     let v = leaf.value(k, &z);
     if v >= best {
-        LeafOutcome::Skipped
-    } else if leaf.feasible(k, &z) {
-        LeafOutcome::Solved(z, v)
-    } else {
-        LeafOutcome::Pending(v)
+        return LeafOutcome::Skipped;
     }
+    if leaf.feasible(k, &z) {
+        return LeafOutcome::Solved(z, v);
+    }
+    let b = box_bound(k, leaf, z).max(v);
+    if b >= best {
+        LeafOutcome::Skipped
+    } else {
+        LeafOutcome::Pending(b)
+    }
+}
+
+/// Coordinate-descent passes of [`box_bound`].
+const BOX_PASSES: usize = 3;
+
+/// A lower bound on a leaf over the box its rows imply: the tightest
+/// bounds `lo_i <= z_i <= hi_i` of the difference system (shortest paths
+/// to and from the origin, by Floyd–Warshall), a point `z̄` of the box
+/// (the unconstrained minimiser clamped, then a few passes of exact
+/// coordinate descent on the box), and convexity:
+///
+/// ```text
+/// J(z) >= J(z̄) + ∇J(z̄)ᵀ(z − z̄) >= J(z̄) + Σᵢ min(∇ᵢ (lo_i − z̄ᵢ), ∇ᵢ (hi_i − z̄ᵢ))
+/// ```
+///
+/// `+∞` when the box is empty (the leaf is).
+fn box_bound(k: usize, leaf: &Leaf, z_free: [f64; K]) -> f64 {
+    let o = k;
+    let mut dist = [[f64::INFINITY; K + 1]; K + 1];
+    for i in 0..k {
+        dist[i][i] = 0.0;
+        dist[o][i] = leaf.hi[i];
+        dist[i][o] = -leaf.lo[i];
+        for j in 0..i {
+            dist[j][i] = leaf.du[i][j];
+            dist[i][j] = -leaf.dl[i][j];
+        }
+    }
+    dist[o][o] = 0.0;
+    for t in 0..=k {
+        for a in 0..=k {
+            let at = dist[a][t];
+            if at == f64::INFINITY {
+                continue;
+            }
+            for b in 0..=k {
+                let via = at + dist[t][b];
+                if via < dist[a][b] {
+                    dist[a][b] = via;
+                }
+            }
+        }
+    }
+    let (mut lo, mut hi) = ([0.0; K], [0.0; K]);
+    for i in 0..k {
+        (lo[i], hi[i]) = (-dist[i][o], dist[o][i]);
+        if lo[i] > hi[i] {
+            return f64::INFINITY;
+        }
+    }
+    let g = &leaf.g_h;
+    let mut z = z_free;
+    for i in 0..k {
+        z[i] = z[i].clamp(lo[i], hi[i]);
+    }
+    let grad = |z: &[f64; K], i: usize| leaf.g_f[i] + (0..k).map(|q| g[i][q] * z[q]).sum::<f64>();
+    for _ in 0..BOX_PASSES {
+        for i in 0..k {
+            if g[i][i] > 0.0 {
+                z[i] = (z[i] - grad(&z, i) / g[i][i]).clamp(lo[i], hi[i]);
+            }
+        }
+    }
+    let mut bound = leaf.value(k, &z);
+    for i in 0..k {
+        let d = grad(&z, i);
+        bound += (d * (lo[i] - z[i])).min(d * (hi[i] - z[i]));
+    }
+    bound
 }
 
 /// A leaf with `hc <= 2` (module doc): one command in closed form; two by
@@ -1038,7 +1222,7 @@ fn planar_bound(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
         } else {
             lo[0]
         };
-        return v_of([z0, 0.0, 0.0, 0.0]);
+        return v_of(commands([z0, 0.0]));
     }
     let (dl, du) = (leaf.dl[1][0], leaf.du[1][0]);
     if !(dl <= du && dl <= hi[1] - lo[0] && lo[1] - hi[0] <= du) {
@@ -1059,6 +1243,13 @@ fn planar_bound(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
     }
 }
 
+/// The commands `z` of a leaf with `hc <= 2`.
+fn commands(z: [f64; 2]) -> [f64; K] {
+    let mut out = [0.0; K];
+    out[..2].copy_from_slice(&z);
+    out
+}
+
 /// `z = −G⁻¹g` of a two-command leaf, `None` unless `G` is positive
 /// definite.
 fn newton(leaf: &Leaf) -> Option<[f64; K]> {
@@ -1066,7 +1257,7 @@ fn newton(leaf: &Leaf) -> Option<[f64; K]> {
     let (a, b, c) = (g[0][0], g[0][1], g[1][1]);
     let det = a * c - b * b;
     let (g0, g1) = (leaf.g_f[0], leaf.g_f[1]);
-    (a > 0.0 && det > 0.0).then(|| [(b * g1 - c * g0) / det, (b * g0 - a * g1) / det, 0.0, 0.0])
+    (a > 0.0 && det > 0.0).then(|| commands([(b * g1 - c * g0) / det, (b * g0 - a * g1) / det]))
 }
 
 /// A pending two-command leaf: the best minimiser along the edges of its
@@ -1175,6 +1366,6 @@ fn edge(leaf: &Leaf, p0: [f64; 2], dir: [f64; 2], tl: f64, tu: f64) -> ([f64; K]
     } else {
         tl
     };
-    let z = [p0[0] + s * dir[0], p0[1] + s * dir[1], 0.0, 0.0];
+    let z = commands([p0[0] + s * dir[0], p0[1] + s * dir[1]]);
     (z, leaf.value(2, &z))
 }

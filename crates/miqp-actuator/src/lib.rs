@@ -48,9 +48,11 @@
 //! also has an exact solver of its own, [`BacklashModes`]: a fixed mode
 //! sequence (up, down or stay per move) makes the actuator output affine in
 //! the commands, so each of the `3^hc` leaves is a small QP in the commands
-//! alone, solved in closed form for `hc <= 2` and visited best bound first.
-//! Same optimum as [`MiqpSolver`] on the MLD rows, 18 times faster at
-//! `hc = 2` on the instances of `benches/backlash_modes.rs`.
+//! alone, solved in closed form for `hc <= 2`, reached depth first over
+//! the sequences' prefixes (an infeasible prefix drops its subtree) and
+//! solved best bound first. Same optimum as [`MiqpSolver`] on the MLD rows,
+//! 18 times faster at `hc = 2` on the instances of
+//! `benches/backlash_modes.rs`.
 //!
 //! # Actuators
 //!

@@ -10,7 +10,7 @@
 
 use miqp_actuator::{
     BacklashMld, BacklashModes, MiqpSettings, MiqpSolver, MiqpStatus, Mode, ModeProblem,
-    ModeStatus, ModesError, QpBackend, QpProblem, QpSettings, QpSolver,
+    ModeStatus, ModesError, QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart,
 };
 use proptest::prelude::*;
 
@@ -243,6 +243,69 @@ proptest! {
     fn arbitrary_states_agree_including_infeasible(seed in any::<u64>(), hc in 1usize..=3) {
         let d = instance(seed, hc, false, Some(1e-2));
         agree(&d, &random_sequence(seed, hc));
+    }
+}
+
+/// The minimum over the `3^hc` mode sequences, each the MLD's QP over all
+/// `4hc` variables with the sequence's binaries fixed, by the dense QP: the
+/// brute force that [`BacklashModes`]' depth-first search (feasibility of
+/// the prefixes, reduced leaves) must reproduce.
+fn enumerate_sequences(d: &Instance) -> Option<f64> {
+    let (n, m, hc) = (d.mld.n(), d.mld.m(), d.hc);
+    let mut qp = QpSolver::new(n, m, QpSettings::default()).unwrap();
+    let mut best: Option<f64> = None;
+    for code in 0..3usize.pow(hc as u32) {
+        let (mut lb, mut ub) = (d.lb.clone(), d.ub.clone());
+        let mut c = code;
+        for i in 0..hc {
+            let (up, down) = Mode::ALL[c % 3].binaries();
+            c /= 3;
+            (lb[d.mld.up(i)], ub[d.mld.up(i)]) = (up, up);
+            (lb[d.mld.down(i)], ub[d.mld.down(i)]) = (down, down);
+        }
+        let q = QpProblem::new(&d.h, &d.f)
+            .with_inequalities(&d.a, &d.b)
+            .with_bounds(&lb, &ub);
+        if qp.solve(&q, WarmStart::Cold).unwrap() == QpStatus::Optimal {
+            let o = qp.objective().unwrap();
+            best = Some(best.map_or(o, |b: f64| b.min(o)));
+        }
+    }
+    best
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(proptest_cases::cases(24)))]
+
+    /// Plans of 5 to 7 moves (the chapter 5 plan has 6): the optimum of the
+    /// depth-first mode search equals the brute force over all `3^hc`
+    /// sequences (to 1e-7 of the cost's scale: the dense QP meets the
+    /// big-M rows to its primal tolerance, see `agree`), consistent states
+    /// and arbitrary ones (some infeasible), with and without an incumbent.
+    #[test]
+    fn long_plans_agree_with_the_enumeration_of_every_sequence(
+        seed in any::<u64>(),
+        hc in 5usize..=7,
+        consistent in any::<bool>(),
+        lr in -3.0f64..-1.0,
+    ) {
+        let d = instance(seed, hc, consistent, Some(10f64.powf(lr)));
+        let brute = enumerate_sequences(&d);
+        let mut modes = d.modes();
+        let incumbent = random_sequence(seed, hc);
+        for inc in [None, Some(&incumbent[..])] {
+            let status = modes.solve(&d.mode_problem(), inc).unwrap();
+            match brute {
+                None => prop_assert_eq!(status, ModeStatus::Infeasible),
+                Some(b) => {
+                    prop_assert_eq!(status, ModeStatus::Optimal);
+                    check_point(&d, &modes);
+                    let o = modes.objective().unwrap();
+                    prop_assert!((o - b).abs() <= 1e-7 * (1.0 + d.scale()), "modes {} enumeration {}", o, b);
+                    prop_assert_eq!(modes.leaves() + modes.pruned(), 3usize.pow(hc as u32));
+                }
+            }
+        }
     }
 }
 
@@ -483,8 +546,8 @@ fn bad_input_is_an_error_before_any_work() {
         Horizon { hc: 0 }
     );
     assert_eq!(
-        BacklashModes::new(5, 0.0, 1.0, 0.1, 0.1).unwrap_err(),
-        Horizon { hc: 5 }
+        BacklashModes::new(9, 0.0, 1.0, 0.1, 0.1).unwrap_err(),
+        Horizon { hc: 9 }
     );
     assert_eq!(
         BacklashModes::new(2, 1.0, 1.0, 0.1, 0.1).unwrap_err(),

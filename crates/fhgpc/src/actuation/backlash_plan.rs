@@ -60,10 +60,10 @@
 //!
 //! # Search
 //!
-//! Plans of at most [`miqp_actuator::MAX_MODE_MOVES`] moves:
-//! [`miqp_actuator::BacklashModes`], exact over the mode sequences (each a
-//! QP in the commands alone), on the MLD rows themselves (which, at binary
-//! points, the cuts below only restate). Longer plans, or a mode search
+//! Plans of at most [`miqp_actuator::MAX_MODE_MOVES`] moves (8; the chapter
+//! 5 plan has 6): [`miqp_actuator::BacklashModes`], exact over the mode
+//! sequences (each a QP in the commands alone), on the MLD rows themselves
+//! (which, at binary points, the cuts below only restate). Longer plans, or a mode search
 //! that does not end optimal:
 //! [`miqp_actuator::MiqpSolver`] (branch-and-bound over the dual active-set
 //! QP, node limit `Tuning::mip_max_nodes`, everything preallocated). The
@@ -116,7 +116,12 @@ const KEPT_MLD_ROWS: [usize; 3] = [0, 11, 12];
 /// 589.5, 4.3, 26; 1e-2 / 4096 -> 589.1; 1e-4 / 4096 -> 552.2, 26.7, 0;
 /// 1e-6 / 64 -> 566.3, 11.7, 978; 1e-6 / 512 -> 546.9, 29.3, 22; 1e-6 /
 /// 4096 -> 546.9, 29.6, 0 (ORACLE 547.9). Hence 1e-6 and
-/// `Tuning::mip_max_nodes` 512.
+/// `Tuning::mip_max_nodes` 512. Since issue 18 that plan goes to the exact
+/// mode search (iae_late 554.2, ORACLE 547.9, LINEAR 560.3): its optimum is
+/// below the branch-and-bound's on 375 of 7900 samples, by at most 1.05e-6
+/// (the absolute gap), and never above it by more than 3e-10; the
+/// closed-loop figure moves with such ties either way. The gaps remain for
+/// the branch-and-bound (longer plans, and the fallback).
 const RHO: f64 = 1e-6;
 const EPS: f64 = 1e-8;
 const GAP_ABS: f64 = 1e-6;
@@ -640,15 +645,34 @@ mod tests {
         }
     }
 
+    /// The last plan's `x`, from the solver that made it.
+    fn plan_x(plan: &BacklashPlan) -> Vec<f64> {
+        match plan.modes_solver.as_ref() {
+            Some(modes) => modes.x().unwrap().to_vec(),
+            None => plan.solver.solution().unwrap().to_vec(),
+        }
+    }
+
+    /// By the mode search (6 moves) and by the branch-and-bound.
     #[test]
     fn a_reversal_crosses_the_band_at_the_rate_limit() {
+        for exact in [true, false] {
+            let mut plan = BacklashPlan::new(&config(), &Tuning::default())
+                .unwrap()
+                .unwrap();
+            assert_eq!(plan.modes_solver.is_some(), plan.moves <= MAX_MODE_MOVES);
+            if !exact {
+                plan.modes_solver = None;
+            }
+            reversal_and_rest(&mut plan);
+        }
+    }
+
+    fn reversal_and_rest(plan: &mut BacklashPlan) {
         // at rest after moving up (command at the band's top edge), the set
         // point far below: the plan starts down at once although the output
         // cannot move for ⌈w/du_max⌉ = 4 samples
         let gpc = gpc_at(0.5, 0.2);
-        let mut plan = BacklashPlan::new(&config(), &Tuning::default())
-            .unwrap()
-            .unwrap();
         let (u_a, u_c) = (0.5, 0.52);
         match plan.solve(&gpc, 0.2, 1.0, u_c, u_a, 0.0) {
             PlanOutcome::Planned {
@@ -660,7 +684,7 @@ mod tests {
             other => panic!("{other:?}"),
         }
         // and the sequence of the exact inverse held: nothing to gain by waiting
-        let x = plan.solver.solution().unwrap();
+        let x = plan_x(plan);
         for i in 0..4 {
             assert!((x[plan.mld.output(i)] - u_a).abs() < 1e-7);
         }
@@ -678,27 +702,31 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        let x = plan.solver.solution().unwrap();
+        let x = plan_x(plan);
         for i in 0..plan.moves {
             assert!((x[plan.mld.output(i)] - u_a).abs() < 1e-6, "move {i}");
         }
     }
 
-    /// A plan of at most `MAX_MODE_MOVES` moves goes to the exact mode
-    /// search, and never costs more than the branch-and-bound's plan (which
-    /// may stop within its 1 % gap); both start the same way where the
+    /// A plan of at most `MAX_MODE_MOVES` moves (4 and 6 here) goes to the
+    /// exact mode search, and never costs more than the branch-and-bound's
+    /// plan (which may stop within its gap); both start the same way where the
     /// optimum is clear, and keep the limits.
     #[test]
     fn a_short_plan_is_solved_exactly_by_the_mode_search() {
-        // w = 0.04 at du_max = 0.02: N = hc + 2 = 4 moves.
-        let cfg = Config {
-            du_max: 0.02,
-            ..config()
-        };
+        // w = 0.04 at du_max = 0.02 / 0.01: N = hc + 2 = 4, hc + 4 = 6 moves
+        for (du_max, moves) in [(0.02, 4), (0.01, 6)] {
+            let compared = compare_plans(du_max, moves);
+            assert_eq!(compared, 20);
+        }
+    }
+
+    fn compare_plans(du_max: f64, moves: usize) -> usize {
+        let cfg = Config { du_max, ..config() };
         let mut exact = BacklashPlan::new(&cfg, &Tuning::default())
             .unwrap()
             .unwrap();
-        assert_eq!(exact.moves, 4);
+        assert_eq!(exact.moves, moves);
         assert!(exact.modes_solver.is_some());
         let mut generic = BacklashPlan::new(&cfg, &Tuning::default())
             .unwrap()
@@ -749,6 +777,6 @@ mod tests {
                 compared += 1;
             }
         }
-        assert_eq!(compared, 20);
+        compared
     }
 }
