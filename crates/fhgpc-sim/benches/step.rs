@@ -7,7 +7,7 @@
 //! First prints, per scenario, the distribution of single-sample times over
 //! at least [`DISTRIBUTION_SAMPLES`] closed-loop samples (the scenario
 //! repeated; median, p99, max; wall clock, so a loaded machine shows in the
-//! tail); then criterion's median under `wall/` and `cpu/` (this
+//! tail, and this thread's CPU time, which leaves the preemptions out); then criterion's median under `wall/` and `cpu/` (this
 //! thread's CPU time, `cpu_clock::ThreadCpuTime`). Instruction counts of
 //! the same loop: `examples/profile_step.rs`.
 
@@ -31,23 +31,28 @@ const DISTRIBUTION_SAMPLES: usize = 100_000;
 
 fn distribution(scenario: &Scenario) {
     let mut lp = ClosedLoop::new(scenario);
-    let mut t: Vec<f64> = (0..scenario.samples.max(DISTRIBUTION_SAMPLES))
-        .map(|_| {
-            let start = Instant::now();
-            black_box(lp.sample());
-            start.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    let at = |q: f64| t[((t.len() - 1) as f64 * q) as usize] * 1e6;
-    println!(
-        "{}: {} samples, single-sample wall time median {:.2} us, p99 {:.2} us, max {:.2} us",
-        scenario.name,
-        t.len(),
-        at(0.5),
-        at(0.99),
-        at(1.0)
-    );
+    let n = scenario.samples.max(DISTRIBUTION_SAMPLES);
+    let (mut wall, mut cpu) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for _ in 0..n {
+        let (start, cpu_start) = (Instant::now(), cpu_clock::thread_cpu_ns());
+        black_box(lp.sample());
+        cpu.push((cpu_clock::thread_cpu_ns() - cpu_start) as f64 * 1e-9);
+        wall.push(start.elapsed().as_secs_f64());
+    }
+    // this thread's CPU time leaves out the time the thread was preempted,
+    // which on a loaded machine is most of the wall-clock tail
+    for (clock, t) in [("wall", &mut wall), ("CPU", &mut cpu)] {
+        t.sort_by(f64::total_cmp);
+        let at = |q: f64| t[((t.len() - 1) as f64 * q) as usize] * 1e6;
+        println!(
+            "{}: {} samples, single-sample {clock} time median {:.2} us, p99 {:.2} us, max {:.2} us",
+            scenario.name,
+            t.len(),
+            at(0.5),
+            at(0.99),
+            at(1.0)
+        );
+    }
 }
 
 fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, clock: &str) {
