@@ -70,8 +70,9 @@
 //!
 //! On the chapter 5 plan of 6 moves (`system_a_backlash_rate`, `w = 0.04`,
 //! `du_max = 0.01`) about 75 of the 729 leaves are feasible per sample, and
-//! the box bound leaves 3 of them for the QP on average (60 with the
-//! unconstrained bound alone).
+//! the box bound leaves 1.7 of them for the QP on average, 26 at the 99th
+//! percentile, 59 at most (60 on average with the unconstrained bound
+//! alone).
 
 use std::fmt;
 use std::time::Instant;
@@ -819,10 +820,19 @@ impl BacklashModes {
         }
     }
 
-    /// A pending leaf: its edges (`hc = 2`) or its QP (`hc >= 3`).
+    /// A pending leaf: its edges (`hc = 2`), or (`hc >= 3`) its box bound
+    /// once more with more passes (from the box's centre) and, unless that
+    /// reaches `best`, its QP.
     fn solve_stage<const HC: usize>(&mut self, leaf: &Leaf, best: f64) -> LeafOutcome {
         if HC <= 2 {
-            planar_edges(leaf, best)
+            return planar_edges(leaf, best);
+        }
+        let mut centre = [0.0; K];
+        for i in 0..HC {
+            centre[i] = 0.5 * (leaf.lo[i] + leaf.hi[i]);
+        }
+        if box_bound(HC, leaf, centre, BOX_PASSES_PENDING) >= best {
+            LeafOutcome::Skipped
         } else {
             self.general_qp(leaf)
         }
@@ -1116,7 +1126,7 @@ fn general_bound(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
     if leaf.feasible(k, &z) {
         return LeafOutcome::Solved(z, v);
     }
-    let b = box_bound(k, leaf, z).max(v);
+    let b = box_bound(k, leaf, z, BOX_PASSES).max(v);
     if b >= best {
         LeafOutcome::Skipped
     } else {
@@ -1124,8 +1134,13 @@ fn general_bound(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
     }
 }
 
-/// Coordinate-descent passes of [`box_bound`].
+/// Coordinate-descent passes of [`box_bound`] for every leaf, and before the
+/// QP of a pending leaf. On `system_a_backlash_rate` (6 moves, 7900
+/// plans), 3 / 30: leaf QPs per plan mean 1.7, p99 26, max 59 (3 / 3: 3.0,
+/// 38, 60; 30 / 30: 1.2, 26, 57 at 0.3M more instructions per sample, the
+/// passes running on the ~75 feasible leaves instead of the few pending).
 const BOX_PASSES: usize = 3;
+const BOX_PASSES_PENDING: usize = 30;
 
 /// A lower bound on a leaf over the box its rows imply: the tightest
 /// bounds `lo_i <= z_i <= hi_i` of the difference system (shortest paths
@@ -1138,7 +1153,7 @@ const BOX_PASSES: usize = 3;
 /// ```
 ///
 /// `+∞` when the box is empty (the leaf is).
-fn box_bound(k: usize, leaf: &Leaf, z_free: [f64; K]) -> f64 {
+fn box_bound(k: usize, leaf: &Leaf, z_free: [f64; K], passes: usize) -> f64 {
     let o = k;
     let mut dist = [[f64::INFINITY; K + 1]; K + 1];
     for i in 0..k {
@@ -1178,7 +1193,7 @@ fn box_bound(k: usize, leaf: &Leaf, z_free: [f64; K]) -> f64 {
         z[i] = z[i].clamp(lo[i], hi[i]);
     }
     let grad = |z: &[f64; K], i: usize| leaf.g_f[i] + (0..k).map(|q| g[i][q] * z[q]).sum::<f64>();
-    for _ in 0..BOX_PASSES {
+    for _ in 0..passes {
         for i in 0..k {
             if g[i][i] > 0.0 {
                 z[i] = (z[i] - grad(&z, i) / g[i][i]).clamp(lo[i], hi[i]);
