@@ -499,8 +499,8 @@ pub struct BacklashModes {
     deadline: Option<Instant>,
 }
 
-/// The deadline is read every this many leaves (a clock read costs about a
-/// leaf's bound).
+/// The deadline is read every this many steps of the depth-first walk (a
+/// clock read costs about a prefix's feasibility check).
 const DEADLINE_STRIDE: usize = 8;
 
 impl BacklashModes {
@@ -570,14 +570,15 @@ impl BacklashModes {
     /// Makes the next solves stop with [`ModeStatus::TimeLimit`] once the
     /// monotonic clock ([`Instant`], `CLOCK_MONOTONIC` on Linux) has passed
     /// `deadline` (`None`: never). The clock is read every
-    /// `DEADLINE_STRIDE` leaves, after the incumbent's (solved first, so a
+    /// `DEADLINE_STRIDE` steps of the depth-first walk and before every
+    /// pending leaf's QP, after the incumbent's (solved first, so a
     /// feasible incumbent is the answer at any deadline).
     pub fn set_deadline(&mut self, deadline: Option<Instant>) {
         self.deadline = deadline;
     }
 
-    /// Whether the deadline has passed at leaf `step` (read every
-    /// `DEADLINE_STRIDE` leaves only).
+    /// Whether the deadline has passed at step `step` of the walk (read
+    /// every `DEADLINE_STRIDE` steps only).
     fn late(&self, step: usize) -> bool {
         step % DEADLINE_STRIDE == DEADLINE_STRIDE - 1
             && self.deadline.is_some_and(|d| Instant::now() >= d)
@@ -721,7 +722,8 @@ impl BacklashModes {
                 self.pruned += pending - t;
                 break;
             }
-            if self.late(t) {
+            // every leaf here: its QP costs far more than the clock read
+            if self.deadline.is_some_and(|d| Instant::now() >= d) {
                 late = true;
                 self.pruned += pending - t;
                 break;
