@@ -3,9 +3,9 @@
 //! memory"; issue 17: "the continued run equals the uninterrupted one").
 //! A closed loop with set-point steps on a Hammerstein plant, restarted at
 //! samples spread over learning, settling and the limits, in configurations
-//! with output limits, a rate limit, the dead-time bank, the actuator move
-//! penalty and the loop monitor: every later output, flag and diagnostic
-//! must be equal. Before format 7 the GPC's warm start, row blocks, weight
+//! with a rate-limited backlash (plans of 6 and 4 moves), output limits, a
+//! rate limit, the dead-time bank and the actuator move penalty: every
+//! later output, flag and diagnostic must be equal. Before format 7 the GPC's warm start, row blocks, weight
 //! in use and the QP's factor history were not part of the state and the
 //! runs parted by up to 0.3 in u (a 1e-15 difference in the first QP after
 //! the load flipped a rate-limit decision a few samples later).
@@ -41,7 +41,33 @@ fn setpoint(k: usize) -> f64 {
 
 #[test]
 fn a_restart_at_any_sample_continues_bit_for_bit() {
-    let cases: [(Config, Tuning); 4] = [
+    let cases: [(Config, Tuning); 6] = [
+        (
+            Config {
+                nd: 2,
+                hp: 12,
+                hc: 2,
+                lambda: 0.2,
+                backlash: 0.04,
+                du_max: 0.01,
+                dv_max: 0.1,
+                ..Config::default()
+            },
+            Tuning::default(),
+        ),
+        (
+            Config {
+                nd: 2,
+                hp: 12,
+                hc: 2,
+                lambda: 0.2,
+                backlash: 0.04,
+                du_max: 0.02,
+                dv_max: 0.1,
+                ..Config::default()
+            },
+            Tuning::default(),
+        ),
         (
             Config {
                 nd: 1,
