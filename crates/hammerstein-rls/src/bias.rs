@@ -46,15 +46,19 @@ pub enum BiasCompensation {
 pub enum BiasStatus {
     /// Compensation is switched off.
     Off,
-    /// Too few samples (weighted count below `4 n`) to estimate σ²; θ_LS used.
+    /// Too few samples (weighted count below `4 n` to estimate σ², or
+    /// samples below `50 n` to start the instrumental variables); θ_LS used.
     Waiting,
     /// Compensated; `noise_variance` is the σ² used.
     Compensated {
         /// σ².
         noise_variance: f64,
     },
-    /// The fixed point did not converge (σ² N P_aa not contracting); θ_LS used.
+    /// The fixed point did not converge (σ² N P_aa not contracting), or the
+    /// instrumental-variable step was singular and restarted from θ_LS; θ_LS used.
     Fallback,
+    /// The instrumental-variable estimate θ_IV used ([`crate::Estimator`]).
+    Instrumental,
 }
 
 const MAX_ITERATIONS: usize = 100;

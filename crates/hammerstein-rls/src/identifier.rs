@@ -13,10 +13,16 @@
 use ts_fuzzy::Partition;
 
 use crate::bias::{compensate, BiasCompensation, BiasStatus};
+use crate::iv::{Estimator, Instruments};
 use crate::projection::{ProjectionSettings, ProjectionStatus, Rank1Projection};
 use crate::rls::{Prepared, Rls, RlsSettings};
 use crate::Error;
 use dense_kernels::dot;
+
+/// Samples per gFH parameter before the instrumental variables start from
+/// the LS state: their auxiliary model and prefilter need a model near the
+/// plant, or the instruments correlate too weakly with φ to recover.
+const IV_START: u64 = 50;
 
 /// Model orders and dead time.
 ///
@@ -67,6 +73,9 @@ pub struct IdentifierSettings {
     pub projection: ProjectionSettings,
     /// Compensation of output-noise bias. Default `Off`.
     pub bias_compensation: BiasCompensation,
+    /// The estimate projected onto the FH structure: least squares or
+    /// instrumental variables ([`Estimator`]). Default `LeastSquares`.
+    pub estimator: Estimator,
     /// Unity gain (3.15) is imposed only when `|1 − Σa|` and `|Σb|` (relative to
     /// `Σ|b|`) exceed this; otherwise the previous `a, b, d` are kept. Default 1e-6.
     pub gain_tolerance: f64,
@@ -78,6 +87,7 @@ impl Default for IdentifierSettings {
             rls: RlsSettings::default(),
             projection: ProjectionSettings::default(),
             bias_compensation: BiasCompensation::Off,
+            estimator: Estimator::LeastSquares,
             gain_tolerance: 1e-6,
         }
     }
@@ -94,6 +104,13 @@ impl IdentifierSettings {
                     name: "bias_compensation.std",
                 });
             }
+        }
+        if self.estimator == Estimator::InstrumentalVariables
+            && self.bias_compensation != BiasCompensation::Off
+        {
+            return Err(Error::InvalidSetting {
+                name: "bias_compensation (excluded by instrumental variables)",
+            });
         }
         if !(self.gain_tolerance > 0.0 && self.gain_tolerance.is_finite()) {
             return Err(Error::InvalidSetting {
@@ -197,6 +214,8 @@ pub struct FhIdentifier {
     theta_bc: Vec<f64>,
     pa: Vec<f64>,
     a_bc: Vec<f64>,
+    /// The instrumental-variable estimator, with [`Estimator::InstrumentalVariables`].
+    iv: Option<Instruments>,
     /// `y(k−1) … y(k−na)` before the update, `y(k) …` after.
     y_hist: Vec<f64>,
     /// `u(k−1) … u(k−nd−nb)` after the update.
@@ -231,6 +250,10 @@ impl FhIdentifier {
             theta_bc: dense_kernels::try_filled(n, 0.0)?,
             pa: dense_kernels::try_filled(dense_kernels::try_size(n, na)?, 0.0)?,
             a_bc: dense_kernels::try_filled(na, 0.0)?,
+            iv: match settings.estimator {
+                Estimator::LeastSquares => None,
+                Estimator::InstrumentalVariables => Some(Instruments::new(na, nb, nd, ns)?),
+            },
             y_hist: dense_kernels::try_filled(na, 0.0)?,
             u_hist: dense_kernels::try_filled(nd + nb, 0.0)?,
             filled: 0,
@@ -303,6 +326,9 @@ impl FhIdentifier {
     /// use does not change until the next update).
     pub fn reset_covariance(&mut self, p: f64) -> Result<(), Error> {
         self.rls.reset_covariance(p)?;
+        if let Some(iv) = self.iv.as_mut() {
+            iv.reset_covariance(p);
+        }
         // The projection's kept Newton matrix belongs to the old metric.
         self.projection.drop_matrix();
         Ok(())
@@ -374,11 +400,20 @@ impl FhIdentifier {
             lambda: self.rls.lambda(),
             ..UpdateReport::WAITING
         };
+        self.push_instruments(u, y);
         if let Some(step) = step {
             report.prior_error = self
                 .projected
                 .then(|| y - dot(&self.phi, self.projection.theta()));
             let rls = self.rls.commit(&self.phi, step);
+            if let Some(iv) = self.iv.as_mut() {
+                if iv.is_active() {
+                    let bound = self.settings.rls.covariance_bound;
+                    iv.step(rls.lambda, bound, &self.rls);
+                } else if self.filled >= IV_START * self.phi.len() as u64 {
+                    iv.start(&self.rls);
+                }
+            }
             report.regressed = true;
             report.lambda = rls.lambda;
             if model {
@@ -399,14 +434,28 @@ impl FhIdentifier {
     /// compensation, the projection onto the FH structure (3.24–3.29) and
     /// the extraction of `a`, `b` at unity gain and `d` (3.15, 3.27).
     pub(crate) fn fit_model(&mut self, report: &mut UpdateReport) {
-        report.bias = compensate(
-            self.settings.bias_compensation,
-            &self.rls,
-            self.structure.na,
-            &mut self.pa,
-            &mut self.a_bc,
-            &mut self.theta_bc,
-        );
+        report.bias = match &self.iv {
+            Some(iv) if iv.is_active() => {
+                self.theta_bc.copy_from_slice(iv.theta());
+                if iv.fell_back() {
+                    BiasStatus::Fallback
+                } else {
+                    BiasStatus::Instrumental
+                }
+            }
+            Some(_) => {
+                self.theta_bc.copy_from_slice(self.rls.theta());
+                BiasStatus::Waiting
+            }
+            None => compensate(
+                self.settings.bias_compensation,
+                &self.rls,
+                self.structure.na,
+                &mut self.pa,
+                &mut self.a_bc,
+                &mut self.theta_bc,
+            ),
+        };
         report.projection = Some(self.project());
         report.gain = self.extract();
     }
@@ -428,6 +477,14 @@ impl FhIdentifier {
             self.settings.gain_tolerance,
             (&mut self.a, &mut self.b, &mut self.d),
         )
+    }
+
+    /// The instrumental variables' filtered and simulated histories (sample
+    /// `k`: `u = u(k−1)`, `y = y(k)`), driven by the model identified up to `k − 1`.
+    fn push_instruments(&mut self, u: f64, y: f64) {
+        if let Some(iv) = self.iv.as_mut() {
+            iv.push(u, y, (&self.a, &self.b, &self.d), &self.partition);
+        }
     }
 
     fn push_history(&mut self, u: f64, y: f64) {
@@ -523,6 +580,7 @@ impl FhIdentifier {
             p[i * n + i] = self.settings.rls.p0;
         }
         self.rls.set_state(&theta, &p)?;
+        self.restart_instruments();
         self.theta_bc.copy_from_slice(&theta);
         self.projection.reset();
         self.project();
@@ -538,6 +596,7 @@ impl FhIdentifier {
     /// Allocates nothing.
     pub fn observe(&mut self, u: f64, y: f64) -> Result<(), Error> {
         check_sample(u, y)?;
+        self.push_instruments(u, y);
         self.push_history(u, y);
         Ok(())
     }
@@ -555,6 +614,9 @@ impl FhIdentifier {
         out.extend(self.d.iter().copied());
         out.extend([self.filled.min(1 << 52) as f64]);
         out.extend([if self.projected { 1.0 } else { 0.0 }]);
+        if let Some(iv) = &self.iv {
+            iv.save_state(out);
+        }
     }
 
     /// Restores what [`FhIdentifier::save_state`] wrote. On error the
@@ -600,8 +662,19 @@ impl FhIdentifier {
         }
         next.filled = rest[0] as u64;
         next.projected = rest[1] != 0.0;
+        if let Some(iv) = next.iv.as_mut() {
+            iv.load_state(words)?;
+        }
         *self = next;
         Ok(())
+    }
+
+    /// A new LS state replaces the IV recursion too: it restarts from it
+    /// (at the next regression, once enough samples were seen).
+    fn restart_instruments(&mut self) {
+        if let Some(iv) = self.iv.as_mut() {
+            iv.stop();
+        }
     }
 
     /// Starts warm from a batch fit of the same structure and fuzzy sets: θ,
@@ -617,6 +690,7 @@ impl FhIdentifier {
         }
         self.rls.set_state(&fit.theta, &fit.covariance)?;
         self.rls.set_loss(fit.loss, fit.samples as f64);
+        self.restart_instruments();
         self.theta_bc.copy_from_slice(&fit.theta);
         self.projection.reset();
         self.project();

@@ -12,6 +12,9 @@
 //!   RLS step, optional bias compensation ([`BiasCompensation`]), the
 //!   projection onto the FH structure (3.24–3.29, [`Rank1Projection`]),
 //!   extraction of `a`, `b`, `d` (3.15, 3.27) and prediction.
+//! - [`Estimator`]: least squares or recursive instrumental variables
+//!   (consistent under output noise in closed loop), the estimate the
+//!   projection starts from.
 //! - [`DeadTimeBank`]: dead-time estimation by a bank of identifiers.
 //! - [`Identifier`]: what the two have in common, the interface the
 //!   controller learns through.
@@ -26,6 +29,7 @@ mod bias;
 mod deadtime;
 mod error;
 mod identifier;
+mod iv;
 mod online;
 mod projection;
 mod rls;
@@ -35,6 +39,7 @@ pub use bias::{BiasCompensation, BiasStatus};
 pub use deadtime::{BankReport, DeadTimeBank, DeadTimeSettings};
 pub use error::Error;
 pub use identifier::{FhIdentifier, IdentifierSettings, Structure, UnityGain, UpdateReport};
+pub use iv::Estimator;
 pub use online::Identifier;
 pub use projection::{ProjectionSettings, ProjectionStatus, Rank1Projection};
 pub use rls::{CovarianceBound, Rls, RlsSettings, RlsStep, VariableForgetting};

@@ -4,7 +4,7 @@
 mod support;
 
 use hammerstein_rls::{
-    BiasCompensation, DeadTimeBank, DeadTimeSettings, FhIdentifier, IdentifierSettings,
+    BiasCompensation, DeadTimeBank, DeadTimeSettings, Estimator, FhIdentifier, IdentifierSettings,
     RlsSettings, Structure, VariableForgetting,
 };
 use support::{multilevel, simulate, Nonlinearity, Rng};
@@ -47,6 +47,21 @@ fn updates_and_predictions_do_not_allocate() {
         ..Default::default()
     };
     let mut bank = DeadTimeBank::new(p, 1, 2, settings, dt).unwrap();
+    let iv_settings = IdentifierSettings {
+        bias_compensation: BiasCompensation::Off,
+        estimator: Estimator::InstrumentalVariables,
+        ..settings
+    };
+    let mut iv = FhIdentifier::new(
+        Partition::uniform(0.0, 1.0, 6).unwrap(),
+        Structure {
+            na: 2,
+            nb: 2,
+            nd: 1,
+        },
+        iv_settings,
+    )
+    .unwrap();
     let future = vec![0.4; 30];
     let mut out = vec![0.0; 30];
 
@@ -57,11 +72,21 @@ fn updates_and_predictions_do_not_allocate() {
             let r = id.update(u[k - 1], y[k]).unwrap();
             sum += r.prior_error.unwrap_or(0.0);
             bank.update(u[k - 1], y[k]).unwrap();
+            // Past the start of the instrumental variables (50 n = 700 samples).
+            iv.update(u[k - 1], y[k]).unwrap();
+            if k % 97 == 0 {
+                iv.observe(u[k - 1], y[k]).unwrap();
+                iv.reset_covariance(100.0).unwrap();
+            }
             id.predict_into(&future, &mut out).unwrap();
             sum += out[29] + id.predict_next(0.3).unwrap();
             assert!(id.update(f64::NAN, y[k]).is_err());
         }
     });
     assert!(sum.is_finite());
+    assert_eq!(
+        iv.update(u[1], y[1]).unwrap().bias,
+        hammerstein_rls::BiasStatus::Instrumental
+    );
     assert_eq!(allocations, 0, "allocations in the per-sample path");
 }

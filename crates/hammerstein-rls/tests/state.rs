@@ -3,7 +3,8 @@
 //! `observe` keeps the regressor aligned while learning is frozen.
 
 use hammerstein_rls::{
-    DeadTimeBank, DeadTimeSettings, FhIdentifier, IdentifierSettings, Structure,
+    BiasStatus, DeadTimeBank, DeadTimeSettings, Estimator, FhIdentifier, IdentifierSettings,
+    Structure,
 };
 use ts_fuzzy::Partition;
 
@@ -67,6 +68,61 @@ fn restored_identifier_continues_bit_for_bit() {
     bad[3] = f64::NAN;
     assert!(restored.load_state(&mut bad.iter().copied()).is_err());
     assert_eq!(before, (restored.a().to_vec(), restored.d().to_vec()));
+}
+
+#[test]
+fn instrumental_variables_state_round_trips() {
+    let (u, y) = data(1200);
+    let make = || {
+        let p = Partition::uniform(0.0, 1.0, 5).unwrap();
+        let s = Structure {
+            na: 1,
+            nb: 2,
+            nd: 2,
+        };
+        let settings = IdentifierSettings {
+            estimator: Estimator::InstrumentalVariables,
+            ..IdentifierSettings::default()
+        };
+        FhIdentifier::new(p, s, settings).unwrap()
+    };
+    let mut id = make();
+    // Past the start of the IV recursion (50 n = 550 samples).
+    for k in 1..700 {
+        id.update(u[k - 1], y[k]).unwrap();
+    }
+    let mut words = Vec::new();
+    id.save_state(&mut words);
+    let mut restored = make();
+    restored.load_state(&mut words.iter().copied()).unwrap();
+    for k in 700..1200 {
+        let (a, b) = (
+            id.update(u[k - 1], y[k]).unwrap(),
+            restored.update(u[k - 1], y[k]).unwrap(),
+        );
+        assert_eq!(a, b);
+        assert_eq!(a.bias, BiasStatus::Instrumental);
+    }
+    assert_eq!(id.theta_compensated(), restored.theta_compensated());
+    // A least-squares state lacks the IV words; a bad flag is refused.
+    let mut ls = Vec::new();
+    identifier_nb2().save_state(&mut ls);
+    assert!(make().load_state(&mut ls.iter().copied()).is_err());
+    let flag = words.len() - (1 + 11 + 121 + 1 + 4 + 3 * 2 + 4 * 5);
+    let mut bad = words.clone();
+    bad[flag] = 0.5;
+    assert!(make().load_state(&mut bad.iter().copied()).is_err());
+    assert!((id.a()[0] - 0.9).abs() < 0.01, "a = {:?}", id.a());
+}
+
+fn identifier_nb2() -> FhIdentifier {
+    let p = Partition::uniform(0.0, 1.0, 5).unwrap();
+    let s = Structure {
+        na: 1,
+        nb: 2,
+        nd: 2,
+    };
+    FhIdentifier::new(p, s, IdentifierSettings::default()).unwrap()
 }
 
 #[test]
