@@ -20,8 +20,10 @@ use crate::Error;
 use dense_kernels::dot;
 
 /// Samples per gFH parameter before the instrumental variables start from
-/// the LS state: their auxiliary model and prefilter need a model near the
-/// plant, or the instruments correlate too weakly with φ to recover.
+/// the LS state, which their auxiliary model and prefilter follow at first.
+/// Both 4 and 50 pass the closed-loop test (`tests/iv_closed_loop.rs`); in
+/// the controller (an option, not its default) 50 did better on the
+/// robustness family's tuning half (198 of 600 levels settled against 178).
 const IV_START: u64 = 50;
 
 /// Model orders and dead time.

@@ -7,41 +7,42 @@
 //! `A(q) e`, a moving average over `e(k−na) … e(k)`: least squares is biased
 //! because `y(k−i)` in φ contains `e(k−i)`, and in closed loop, where `u(t)`
 //! depends on `y(t)`, so does every input with `t ≥ k − na`. Filtering the
-//! whole equation by `1/Â(q)`, the current estimate of `1/A`, leaves the
-//! white `e(k)` as its error (exactly so once `Â = A`):
+//! regression by `1/Â(q)`, the current estimate of `1/A`, leaves the white
+//! `e(k)` as its error once `Â = A`:
 //!
-//! `y_f(k) = Σ a_i y_f(k−i) + Σ_j Σ_s θ_{j,s} μ_{f,s}(k−nd−j) + e(k)`,
-//! `y_f = y / Â(q)`, `μ_{f,s} = μ_s(u) / Â(q)`.
+//! `y_f(k) = φ_f(k)ᵀ θ + e(k)`, `y_f = y / Â(q)`, `φ_f = φ / Â(q)`,
 //!
-//! The instruments `z(k) = [x̂_f(k−1) … x̂_f(k−na), μ_f(k−nd−1) … μ_f(k−nd−nb)]`
-//! hold only inputs up to `k − 1` (also in `x̂`, the noise-free output of the
-//! identified FH model simulated on `u`, Young's auxiliary model
+//! each entry of the regressor φ (3.19) filtered as its own channel, so
+//! that the filtered residual is exactly the raw residual filtered, also
+//! while `Â` changes (filtering one membership history and reading it at
+//! several lags would not commute with a changing filter: on the slow
+//! chapter 5 plants, `a ≈ 0.99`, that broke the estimate). The instruments
+//! `z_f = z / Â(q)`, `z(k) = [x̂(k−1) … x̂(k−na), μ(u(k−nd−1)) … μ(u(k−nd−nb))]`,
+//! hold only data up to `k − 1` (`x̂`, the noise-free output of the identified
+//! FH model simulated on `u`, Young's auxiliary model
 //! `x̂(k) = Σ a_i x̂(k−i) + Σ b_j f(u(k−nd−j))`), so they are uncorrelated with
 //! `e(k)` whatever the controller does with the measurements, and correlated
-//! with the filtered regressor `φ_f` through the plant. The recursive IV
-//! estimate (Söderström & Stoica, *System Identification*, 1989, §8; Ljung,
-//! *System Identification*, 2nd ed., (11.40)) solves
-//! `Σ λ^{k−t} z(t) (y_f(t) − φ_f(t)ᵀ θ) = 0`:
+//! with φ_f through the plant. The recursive IV estimate (Söderström & Stoica,
+//! *System Identification*, 1989, §8; Ljung, *System Identification*, 2nd
+//! ed., (11.40)) solves `Σ λ^{k−t} z_f(t) (y_f(t) − φ_f(t)ᵀ θ) = 0`:
 //!
-//! `θ ← θ + P z (y_f − φ_fᵀθ) / (λ + φ_fᵀ P z)`,
-//! `P ← (P − P z φ_fᵀ P / (λ + φ_fᵀ P z)) / λ`,
+//! `θ ← θ + P z_f (y_f − φ_fᵀθ) / (λ + φ_fᵀ P z_f)`,
+//! `P ← (P − P z_f φ_fᵀ P / (λ + φ_fᵀ P z_f)) / λ`,
 //!
-//! `P` the (non-symmetric) inverse of `Σ λ^{k−t} z φ_fᵀ`. The memberships of
+//! `P` the (non-symmetric) inverse of `Σ λ^{k−t} z_f φ_fᵀ`. The memberships of
 //! each lag sum to one (Ruspini), so adding `c` to block 1 of θ and
-//! subtracting it from block `j ≥ 2` leaves the unfiltered predictions
-//! unchanged; filtered by a time-varying `Â` that direction is excited only
-//! by the filter's changes, and the recursion would wander along it. The
-//! gauge is fixed instead: `θ_{j,N} = 0` for `j ≥ 2` (those entries of φ_f
-//! and z, and the rows and columns of `P`, are zero); the projection, in
-//! the metric `W` that cannot see the direction either, picks the rank-one
-//! point of the class. `Â` follows the
+//! subtracting it from block `j ≥ 2` leaves the predictions unchanged; the
+//! gauge is fixed, `θ_{j,N} = 0` for `j ≥ 2` (those entries of φ and z, and
+//! the rows and columns of `P`, are zero), so the recursion cannot wander
+//! along that direction; the projection, in the metric `W` that cannot see
+//! it either, picks the rank-one point of the class. `Â` follows the
 //! identified `a` whenever that is stable (Schur–Cohn); the auxiliary model
-//! needs a model near the plant to simulate, so the recursion starts from
-//! the least-squares state once `50 n` samples were seen (from the first
-//! `4 n` on, the closed-loop test's IV stayed in a poor model for 32k
-//! samples in two seeds of four), a start whose weight decays as `50 n / N`. θ_IV is handed to the same projection onto the FH structure (in
-//! the RLS metric `W`) and unity-gain extraction as θ_LS: a consistent θ on
-//! the FH set projects onto itself.
+//! needs a model to simulate, so the recursion starts from the least-squares
+//! state after a number of samples per parameter (`IV_START` in the
+//! identifier), a start whose weight decays with the samples. θ_IV is
+//! handed to the same projection onto the FH structure (in the RLS metric
+//! `W`) and unity-gain extraction as θ_LS: a consistent θ on the FH set
+//! projects onto itself.
 
 use ts_fuzzy::Partition;
 
@@ -98,22 +99,22 @@ pub(crate) struct Instruments {
     af: Vec<f64>,
     /// Schur–Cohn workspace (`2 na`).
     schur: Vec<f64>,
-    /// `u(k−1) … u(k−nd−nb)` after the push of sample `k`.
+    /// `u(k−1) … u(k−nd−nb)`, `y(k) … y(k−na+1)` and `x̂(k) … x̂(k−na)`
+    /// after the push of sample `k`.
     u_hist: Vec<f64>,
-    /// `x̂(k) … x̂(k−na)`, `x̂_f(…)` and `y_f(…)` after the push of sample `k`.
+    y_hist: Vec<f64>,
     x_hist: Vec<f64>,
-    xf_hist: Vec<f64>,
+    /// Rows `φ_f(k) … φ_f(k−na)` and `z(k) …` of `n` filtered channels,
+    /// and `y_f(k) … y_f(k−na)`, after the push of sample `k`.
+    phif_hist: Vec<f64>,
+    zf_hist: Vec<f64>,
     yf_hist: Vec<f64>,
-    /// Rows `μ_f(k−1) … μ_f(k−L)` of `ns` filtered memberships after the
-    /// push of sample `k`, `L = max(nd + nb, na + 1)` (the regressor's lags and
-    /// the filter's).
-    mf_hist: Vec<f64>,
 }
 
 impl Instruments {
     pub(crate) fn new(na: usize, nb: usize, nd: usize, ns: usize) -> Result<Self, Error> {
         let n = na + nb * ns;
-        let rows = (nd + nb).max(na + 1);
+        let rows = dense_kernels::try_size(na + 1, n)?;
         let filled = |len| dense_kernels::try_filled(len, 0.0);
         Ok(Instruments {
             na,
@@ -131,10 +132,11 @@ impl Instruments {
             af: filled(na)?,
             schur: filled(2 * na)?,
             u_hist: filled(nd + nb)?,
+            y_hist: filled(na)?,
             x_hist: filled(na + 1)?,
-            xf_hist: filled(na + 1)?,
+            phif_hist: filled(rows)?,
+            zf_hist: filled(rows)?,
             yf_hist: filled(na + 1)?,
-            mf_hist: filled(dense_kernels::try_size(rows, ns)?)?,
         })
     }
 
@@ -157,8 +159,9 @@ impl Instruments {
 
     /// Sample `k`: `u = u(k−1)`, `y = y(k)`, and the model `(a, b, d)`
     /// identified up to `k − 1`, which the prefilter (when stable) and the
-    /// auxiliary model follow. Shifts in `u`, `μ_f(k−1)`, `x̂(k)`, `x̂_f(k)`
-    /// and `y_f(k)`.
+    /// auxiliary model follow. Builds the raw regressor φ(k) (3.19) and
+    /// instruments `z(k)`, filters them channel by channel, and shifts in
+    /// `x̂(k)` and the filtered rows.
     pub(crate) fn push(
         &mut self,
         u: f64,
@@ -169,20 +172,23 @@ impl Instruments {
         if is_stable(a, &mut self.schur) {
             self.af.copy_from_slice(a);
         }
-        let (na, ns) = (self.na, self.ns);
+        let (na, ns, n) = (self.na, self.ns, self.theta.len());
         shift_in(&mut self.u_hist, u);
-        // μ_f(k−1) = μ(u(k−1)) + Σ â_i μ_f(k−1−i), rows 1..=na after the shift.
-        let len = self.mf_hist.len();
-        self.mf_hist.copy_within(0..len - ns, ns);
-        let (row, older) = self.mf_hist.split_at_mut(ns);
-        row.fill(0.0);
-        let m = partition.membership(u);
-        row[m.index] = m.weights[0];
-        row[m.index + 1] = m.weights[1];
-        for (ai, prev) in self.af.iter().zip(older.chunks_exact(ns)) {
-            for (r, p) in row.iter_mut().zip(prev) {
-                *r += ai * p;
+        self.phi.fill(0.0);
+        self.z.fill(0.0);
+        self.phi[..na].copy_from_slice(&self.y_hist);
+        self.z[..na].copy_from_slice(&self.x_hist[..na]);
+        for j in 1..=self.nb {
+            let m = partition.membership(self.u_hist[self.nd + j - 1]);
+            let base = na + (j - 1) * ns + m.index;
+            for v in [&mut self.phi, &mut self.z] {
+                v[base] = m.weights[0];
+                v[base + 1] = m.weights[1];
             }
+        }
+        for i in gauge(na, self.nb, ns) {
+            self.phi[i] = 0.0;
+            self.z[i] = 0.0;
         }
         let f = |v: f64| {
             let m = partition.membership(v);
@@ -200,34 +206,24 @@ impl Instruments {
             x = y;
         }
         shift_in(&mut self.x_hist, x);
-        let xf = x + dense_kernels::dot(&self.af, &self.xf_hist[..na]);
+        // Each channel is filtered as its own signal, so that the filtered
+        // residual is the raw residual filtered, also while Â changes (a
+        // filtered history shifted would not commute with a changing filter).
+        for (hist, raw) in [
+            (&mut self.phif_hist, &self.phi),
+            (&mut self.zf_hist, &self.z),
+        ] {
+            let len = hist.len();
+            hist.copy_within(0..len - n, n);
+            let (row, older) = hist.split_at_mut(n);
+            row.copy_from_slice(raw);
+            for (ai, prev) in self.af.iter().zip(older.chunks_exact(n)) {
+                dense_kernels::axpy(*ai, prev, row);
+            }
+        }
         let yf = y + dense_kernels::dot(&self.af, &self.yf_hist[..na]);
-        shift_in(&mut self.xf_hist, xf);
         shift_in(&mut self.yf_hist, yf);
-    }
-
-    /// `φ_f(k)` and `z(k)` after the push of sample `k`.
-    fn build(&mut self) {
-        let (na, ns) = (self.na, self.ns);
-        self.phi[..na].copy_from_slice(&self.yf_hist[1..]);
-        self.z[..na].copy_from_slice(&self.xf_hist[1..]);
-        for j in 1..=self.nb {
-            // μ_f(k−nd−j) is row nd + j − 1.
-            let row = &self.mf_hist[(self.nd + j - 1) * ns..][..ns];
-            let block = na + (j - 1) * ns..na + j * ns;
-            self.phi[block.clone()].copy_from_slice(row);
-            self.z[block].copy_from_slice(row);
-        }
-        for i in self.gauge() {
-            self.phi[i] = 0.0;
-            self.z[i] = 0.0;
-        }
-    }
-
-    /// The entries `θ_{j,N}`, `j ≥ 2`, held at zero (see the module documentation).
-    fn gauge(&self) -> impl Iterator<Item = usize> {
-        let (na, ns) = (self.na, self.ns);
-        (2..=self.nb).map(move |j| na + j * ns - 1)
+        shift_in(&mut self.y_hist, y);
     }
 
     /// Starts the recursion from the least-squares state of `rls`.
@@ -239,7 +235,7 @@ impl Instruments {
         // Cannot fail: the sizes are fixed at construction.
         self.active = rls.covariance_into(&mut self.p).is_ok();
         let (na, ns, n) = (self.na, self.ns, self.theta.len());
-        for i in self.gauge() {
+        for i in gauge(self.na, self.nb, self.ns) {
             let c = self.theta[i];
             self.theta[i + 1 - ns..=i].iter_mut().for_each(|t| *t -= c);
             self.theta[na..na + ns].iter_mut().for_each(|t| *t += c);
@@ -256,7 +252,7 @@ impl Instruments {
         for (i, x) in self.p.iter_mut().enumerate() {
             *x = if i % (n + 1) == 0 { p } else { 0.0 };
         }
-        for i in self.gauge() {
+        for i in gauge(self.na, self.nb, self.ns) {
             self.p[i * n + i] = 0.0;
         }
     }
@@ -265,9 +261,10 @@ impl Instruments {
     /// the LS state of `rls` (already updated with the sample) when the step
     /// is singular or overflows.
     pub(crate) fn step(&mut self, lambda: f64, bound: CovarianceBound, rls: &Rls) {
-        self.build();
-        self.fell_back = true;
         let n = self.theta.len();
+        self.phi.copy_from_slice(&self.phif_hist[..n]);
+        self.z.copy_from_slice(&self.zf_hist[..n]);
+        self.fell_back = true;
         let (p, z) = (&self.p, &self.z);
         for (o, row) in self.pz.iter_mut().zip(p.chunks_exact(n)) {
             *o = dense_kernels::dot(row, z);
@@ -329,16 +326,17 @@ impl Instruments {
         }
     }
 
-    fn words_mut(&mut self) -> [&mut Vec<f64>; 8] {
+    fn words_mut(&mut self) -> [&mut Vec<f64>; 9] {
         [
             &mut self.theta,
             &mut self.p,
             &mut self.af,
             &mut self.u_hist,
+            &mut self.y_hist,
             &mut self.x_hist,
-            &mut self.xf_hist,
+            &mut self.phif_hist,
+            &mut self.zf_hist,
             &mut self.yf_hist,
-            &mut self.mf_hist,
         ]
     }
 
@@ -350,10 +348,11 @@ impl Instruments {
             &self.p,
             &self.af,
             &self.u_hist,
+            &self.y_hist,
             &self.x_hist,
-            &self.xf_hist,
+            &self.phif_hist,
+            &self.zf_hist,
             &self.yf_hist,
-            &self.mf_hist,
         ] {
             out.extend(v.iter().copied());
         }
@@ -391,6 +390,11 @@ impl Instruments {
         }
         Ok(())
     }
+}
+
+/// The entries `θ_{j,N}`, `j ≥ 2`, held at zero (see the module documentation).
+fn gauge(na: usize, nb: usize, ns: usize) -> impl Iterator<Item = usize> {
+    (2..=nb).map(move |j| na + j * ns - 1)
 }
 
 /// Shifts `v` by one and puts `x` first.

@@ -1,12 +1,13 @@
 //! Identification of the chapter 5 plants (issue 4, "How it is checked"):
 //! multi-level random excitation, dead-time bank over nd ∈ [0, 30], and the
-//! noisy case with and without bias compensation. The figures are printed
+//! noisy case with and without bias compensation, and with instrumental
+//! variables. The figures are printed
 //! (`cargo test -- --nocapture`) for the report.
 
 mod support;
 
 use hammerstein_rls::{
-    BiasCompensation, DeadTimeBank, DeadTimeSettings, FhIdentifier, IdentifierSettings,
+    BiasCompensation, DeadTimeBank, DeadTimeSettings, Estimator, FhIdentifier, IdentifierSettings,
     RlsSettings, Structure,
 };
 use support::{best_fit, multilevel, simulate, Rng, Scenario, DELAY, SAMPLE_TIME, SCENARIOS};
@@ -20,6 +21,13 @@ fn settings(bias: BiasCompensation) -> IdentifierSettings {
         },
         bias_compensation: bias,
         ..IdentifierSettings::default()
+    }
+}
+
+fn iv_settings() -> IdentifierSettings {
+    IdentifierSettings {
+        estimator: Estimator::InstrumentalVariables,
+        ..settings(BiasCompensation::Off)
     }
 }
 
@@ -129,27 +137,35 @@ fn noisy_output_bias_compensation_meets_targets() {
         let u = multilevel(6000, &mut rng);
         let y = simulate(sc.nonlinearity, sc.tau, &u, 0.005, &mut rng);
         let best = best_fit(sc.nonlinearity, &u, 6);
-        let run = |bias| {
+        let run = |settings| {
             let p = Partition::uniform(0.0, 1.0, 6).unwrap();
-            let mut id = FhIdentifier::new(p, structure, settings(bias)).unwrap();
+            let mut id = FhIdentifier::new(p, structure, settings).unwrap();
             for (up, yk) in pairs(&u, &y) {
                 id.update(up, yk).unwrap();
             }
             id
         };
-        let plain = run(BiasCompensation::Off);
-        let bc = run(BiasCompensation::EstimatedNoise);
+        let plain = run(settings(BiasCompensation::Off));
+        let bc = run(settings(BiasCompensation::EstimatedNoise));
+        let iv = run(iv_settings());
         print_model("noise 0.005, plain RLS", &plain, sc, &best);
         print_model("noise 0.005, bias-compensated", &bc, sc, &best);
-        let tau = -SAMPLE_TIME / bc.a()[0].ln();
-        assert!(
-            (tau - sc.tau).abs() <= 0.10 * sc.tau,
-            "{}: tau {tau}",
-            sc.name
-        );
-        let err = max_abs_diff(bc.d(), &best);
-        assert!(err <= 0.06, "{}: d off the best fit by {err}", sc.name);
-        let sb: f64 = bc.b().iter().sum();
-        assert!((sb - (1.0 - bc.a()[0])).abs() <= 1e-9);
+        print_model("noise 0.005, instrumental variables", &iv, sc, &best);
+        for (what, id) in [("bias-compensated", &bc), ("IV", &iv)] {
+            let tau = -SAMPLE_TIME / id.a()[0].ln();
+            assert!(
+                (tau - sc.tau).abs() <= 0.10 * sc.tau,
+                "{} {what}: tau {tau}",
+                sc.name
+            );
+            let err = max_abs_diff(id.d(), &best);
+            assert!(
+                err <= 0.06,
+                "{} {what}: d off the best fit by {err}",
+                sc.name
+            );
+            let sb: f64 = id.b().iter().sum();
+            assert!((sb - (1.0 - id.a()[0])).abs() <= 1e-9);
+        }
     }
 }

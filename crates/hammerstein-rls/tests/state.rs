@@ -108,7 +108,8 @@ fn instrumental_variables_state_round_trips() {
     let mut ls = Vec::new();
     identifier_nb2().save_state(&mut ls);
     assert!(make().load_state(&mut ls.iter().copied()).is_err());
-    let flag = words.len() - (1 + 11 + 121 + 1 + 4 + 3 * 2 + 4 * 5);
+    // The IV words follow the least-squares layout, their flag first.
+    let flag = ls.len();
     let mut bad = words.clone();
     bad[flag] = 0.5;
     assert!(make().load_state(&mut bad.iter().copied()).is_err());
