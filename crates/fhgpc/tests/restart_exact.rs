@@ -1,0 +1,52 @@
+//! A restored controller continues exactly as the saved one would have
+//! (docs/ABI.md, "State and retain memory"), also right after the first
+//! samples: findings of the `capi_step` fuzz target (RELIABILITY.md,
+//! "Fuzzing").
+
+use fhgpc::{Config, Controller};
+
+fn restored(c: &Controller) -> Controller {
+    let mut buf = vec![0u8; c.save_len()];
+    let n = c.save_into(&mut buf).expect("save_len bytes suffice");
+    Controller::load(&buf[..n]).expect("a saved state loads")
+}
+
+/// The fuzzer's input (`capi_step`, 10 bytes): dead time estimated in
+/// [1, 4], soft output limits; one sample, a save and load, then both
+/// controllers fed the same samples must agree bit for bit, diagnostics
+/// included.
+///
+/// They do not: the first sample's QP ended with the rate bound active,
+/// and the GPC keeps that active set, shifted, as the next sample's warm
+/// start (`gpc-toeplitz`'s `Gpc`, `warm`/`n_warm`), which is not part of
+/// the saved state. The saved controller takes the next move from the warm
+/// start without iterating (`qp_iterations` 0, `dv` = 0.2 exactly); the
+/// restored one solves cold (4 iterations, `dv` = 0.1999999999999993) and
+/// its `u` differs by 13 ulps (0.3999999999999993 vs 0.3999999999999986),
+/// a difference the learning then carries on. With the warm start
+/// disabled in both (an experiment, not committed) the two agree bit for
+/// bit over these 20 samples.
+#[test]
+#[ignore = "open defect: the GPC's warm start is not saved (saving it needs state format 7); RELIABILITY.md, Fuzzing"]
+fn a_restart_after_the_first_sample_with_dead_time_estimation_continues_exactly() {
+    let cfg = Config {
+        nd: 1,
+        nd_max: 4,
+        hp: 10,
+        hc: 2,
+        lambda: 0.1,
+        dv_max: 0.2,
+        y_min: 0.0,
+        y_max: 0.8,
+        ..Config::default()
+    };
+    let mut a = Controller::new(cfg).unwrap();
+    a.step(0.6, 0.0).unwrap();
+    let mut b = restored(&a);
+    for k in 0..20 {
+        let (oa, ob) = (a.step(0.6, 0.0).unwrap(), b.step(0.6, 0.0).unwrap());
+        assert_eq!(oa.u.to_bits(), ob.u.to_bits(), "sample {k}: {oa:?} vs {ob:?}");
+        assert_eq!(oa, ob, "sample {k}");
+        assert_eq!(a.diagnostics(), b.diagnostics(), "sample {k}");
+    }
+}
