@@ -364,9 +364,11 @@ fn both<R: std::fmt::Debug>(
 }
 
 /// A restored controller's sample against the saved one's: the same
-/// status, level and flags, and `u` to 1e-9 of the input range, not bit
-/// for bit: the GPC's warm start is not saved, so the restored one may
-/// solve its first QP from cold and land some ulps away (an open defect,
+/// status and level, `u` to 1e-9 of the input range and the flags but
+/// SATURATED and RATE_LIMITED (which compare `u` and its move with the
+/// limits exactly), not bit for bit: the GPC's warm start is not saved, so
+/// the restored one may solve its first QP from cold and land some ulps
+/// away, on the limit or just off it (an open defect,
 /// `a_restart_after_the_first_sample_with_dead_time_estimation_continues_exactly`
 /// in crates/fhgpc/tests/restart_exact.rs).
 fn same_step(
@@ -374,8 +376,10 @@ fn same_step(
     (st, ot): &(FhgpcStatus, FhgpcStepOutput),
     cfg: &FhgpcConfig,
 ) -> bool {
+    let exact = !(FHGPC_FLAG_SATURATED | FHGPC_FLAG_RATE_LIMITED);
     s == st
-        && (o.fallback_level, o.flags) == (ot.fallback_level, ot.flags)
+        && o.fallback_level == ot.fallback_level
+        && o.flags & exact == ot.flags & exact
         && (o.u - ot.u).abs() <= 1e-9 * (cfg.u_max - cfg.u_min)
 }
 
