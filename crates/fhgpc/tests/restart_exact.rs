@@ -45,7 +45,11 @@ fn a_restart_after_the_first_sample_with_dead_time_estimation_continues_exactly(
     let mut b = restored(&a);
     for k in 0..20 {
         let (oa, ob) = (a.step(0.6, 0.0).unwrap(), b.step(0.6, 0.0).unwrap());
-        assert_eq!(oa.u.to_bits(), ob.u.to_bits(), "sample {k}: {oa:?} vs {ob:?}");
+        assert_eq!(
+            oa.u.to_bits(),
+            ob.u.to_bits(),
+            "sample {k}: {oa:?} vs {ob:?}"
+        );
         assert_eq!(oa, ob, "sample {k}");
         assert_eq!(a.diagnostics(), b.diagnostics(), "sample {k}");
     }
