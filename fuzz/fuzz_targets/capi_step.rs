@@ -174,6 +174,19 @@ fn too_slow(c: &FhgpcConfig, t: Option<&FhgpcTuning>) -> bool {
         || t.is_some_and(|t| t.qp_max_iter > 1000 || t.mip_max_nodes > 256)
 }
 
+/// Calls per input. A backlash crossed in more than 4 rate-limited moves
+/// makes every sample a branch and bound over `hc + ceil(w / du_max)`
+/// moves (60 ms of CPU a sample under the sanitizer for 7 moves, so 5 s
+/// for one input of 90 samples, and the smoke run replays every corpus
+/// input): such inputs get 40 calls, the others 300.
+fn max_calls(c: &FhgpcConfig) -> usize {
+    if c.backlash > 4.0 * c.du_max {
+        40
+    } else {
+        300
+    }
+}
+
 /// A handle, freed on drop (also when an assertion aborts the run, which
 /// ends the process anyway).
 struct Handle(*mut FhgpcController);
@@ -426,7 +439,7 @@ fuzz_target!(|data: &[u8]| {
     assert_eq!(d0.u, cfg.u_init, "diagnostics before the first sample");
 
     let mut k = 0;
-    while !b.is_empty() && k < 300 {
+    while !b.is_empty() && k < max_calls(&cfg) {
         k += 1;
         let op = b.u8();
         match op % 16 {
