@@ -340,14 +340,12 @@ impl Loop {
     }
 }
 
-/// A second handle loaded from the same bytes as the one in use, stepped
-/// beside it for this many more calls. Not the saved handle itself: the
-/// GPC's warm start is not saved, so a restored controller may solve its
-/// first QP from cold and land some ulps off the saved one's, with flags,
-/// statuses and plans that follow from that (an open defect:
+/// The handle that was saved, stepped beside the one restored from its
+/// bytes for this many more calls: a restored controller continues bit for
+/// bit as the saved one (state format 7; before it, the GPC's warm start
+/// was not saved and a restore could land some ulps off, the finding of
 /// `a_restart_after_the_first_sample_with_dead_time_estimation_continues_exactly`
-/// in crates/fhgpc/tests/restart_exact.rs). Once the warm start is saved,
-/// the saved handle becomes the twin.
+/// in crates/fhgpc/tests/restart_exact.rs).
 struct Twin {
     handle: Handle,
     calls: u32,
@@ -372,7 +370,7 @@ fn both<R: std::fmt::Debug>(
         // a time budget makes both runs depend on the clock
         assert!(
             timed || a == b,
-            "two restores of one state diverged: {a} vs {b}"
+            "the restored controller diverged from the saved one: {b} vs {a}"
         );
         t.calls -= 1;
         if t.calls == 0 {
@@ -657,18 +655,15 @@ fuzz_target!(|data: &[u8]| {
                 }
                 expect("controller_load", s, &[FHGPC_STATUS_OK]);
                 let restored = Handle(raw);
-                let mut raw = null_mut();
-                // SAFETY: as above.
-                let s = unsafe { fhgpc_controller_load(buf.as_ptr(), len, &mut raw) };
-                expect("controller_load (again)", s, &[FHGPC_STATUS_OK]);
                 assert_eq!(
                     format!("{:?}", diagnostics(&restored)),
                     format!("{:?}", diagnostics(&h)),
                     "the restored diagnostics differ"
                 );
-                h = restored;
+                // The restored handle goes on; the saved one is its twin.
+                let saved = std::mem::replace(&mut h, restored);
                 twin = Some(Twin {
-                    handle: Handle(raw),
+                    handle: saved,
                     calls: TWIN_CALLS,
                 });
             }

@@ -16,18 +16,17 @@ fn restored(c: &Controller) -> Controller {
 /// controllers fed the same samples must agree bit for bit, diagnostics
 /// included.
 ///
-/// They do not: the first sample's QP ended with the rate bound active,
-/// and the GPC keeps that active set, shifted, as the next sample's warm
-/// start (`gpc-toeplitz`'s `Gpc`, `warm`/`n_warm`), which is not part of
-/// the saved state. The saved controller takes the next move from the warm
-/// start without iterating (`qp_iterations` 0, `dv` = 0.2 exactly); the
-/// restored one solves cold (4 iterations, `dv` = 0.1999999999999993) and
-/// its `u` differs by 13 ulps (0.3999999999999993 vs 0.3999999999999986),
-/// a difference the learning then carries on. With the warm start
-/// disabled in both (an experiment, not committed) the two agree bit for
-/// bit over these 20 samples.
+/// Before state format 7 they did not: the first sample's QP ended with
+/// the rate bound active, and the GPC keeps that active set, shifted, as
+/// the next sample's warm start (`gpc-toeplitz`'s `Gpc`, `warm`/`n_warm`),
+/// which was not part of the saved state. The saved controller took the
+/// next move from the warm start without iterating (`qp_iterations` 0,
+/// `dv` = 0.2 exactly); the restored one solved cold (4 iterations, `dv` =
+/// 0.1999999999999993) and its `u` differed by 13 ulps
+/// (0.3999999999999993 vs 0.3999999999999986), a difference the learning
+/// then carried on. Format 7 saves the warm start (and the rest of the
+/// GPC's next-move state; `restart_anywhere.rs`).
 #[test]
-#[ignore = "open defect: the GPC's warm start is not saved (saving it needs state format 7); RELIABILITY.md, Fuzzing"]
 fn a_restart_after_the_first_sample_with_dead_time_estimation_continues_exactly() {
     let cfg = Config {
         nd: 1,
