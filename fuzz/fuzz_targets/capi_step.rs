@@ -342,10 +342,10 @@ impl Loop {
 
 /// The handle that was saved, stepped beside the one restored from its
 /// bytes for this many more calls: a restored controller continues bit for
-/// bit as the saved one (state format 7; before it, the GPC's warm start
-/// was not saved and a restore could land some ulps off, the finding of
-/// `a_restart_after_the_first_sample_with_dead_time_estimation_continues_exactly`
-/// in crates/fhgpc/tests/restart_exact.rs).
+/// bit as the saved one (state format 8; before format 7 the GPC's warm
+/// start was not saved, before 8 the shape of its stale QP rows, and a
+/// restore could land some ulps off: the findings of crates/fhgpc/tests/
+/// restart_exact.rs).
 struct Twin {
     handle: Handle,
     calls: u32,

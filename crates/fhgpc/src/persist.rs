@@ -18,8 +18,11 @@ const MAGIC: &[u8; 8] = b"FHGPCST\0";
 /// after a held sample continues exactly); version 7 the GPC's weight in
 /// use, the monitor's detuning and the GPC's plan, row blocks and warm
 /// start to the regulator's part (a state saved at any sample continues bit
-/// for bit).
-pub(crate) const FORMAT_VERSION: u32 = 7;
+/// for bit). Version 8 also records the GPC's row blocks after the model
+/// changed (version 7 wrote 0 and lost their shape, which bounds the next
+/// warm start: a restored controller could keep one warm slot fewer and
+/// part by ulps two samples on); same length.
+pub(crate) const FORMAT_VERSION: u32 = 8;
 /// The oldest version still loaded: version 5 lacks the outlier episode,
 /// which it loads as "nothing held" (what a v5 controller did), and
 /// versions 5 and 6 the regulator's weight, detuning and moves, which load

@@ -126,13 +126,13 @@ fn v7_words(cfg: &Config) -> usize {
 }
 
 /// `tests/data/state-v5.bin` was written by format version 5 (the fourth
-/// configuration of [`configs`] after 300 samples of [`run`]). Version 7
+/// configuration of [`configs`] after 300 samples of [`run`]). Version 8
 /// keeps loading it: its words are version 7's without the outlier
 /// episode, which loads as "nothing held", and without the regulator's
 /// weight, detuning and moves, which load as the configured weight, no
-/// detuning and a cold first QP. Saved again it is a version-7 state,
-/// which loads and continues exactly as the controller loaded from
-/// version 5.
+/// detuning and a cold first QP. Saved again it is a version-8 state
+/// (format 7's words; version 8 changes only their meaning), which loads
+/// and continues exactly as the controller loaded from version 5.
 #[test]
 fn a_state_written_by_format_version_5_loads() {
     let bytes = include_bytes!("data/state-v5.bin");
@@ -141,7 +141,7 @@ fn a_state_written_by_format_version_5_loads() {
     assert_eq!(*c.config(), configs()[3]);
     assert_eq!(c.diagnostics().steps, 300);
     let again = saved(&c);
-    assert_eq!(version_of(&again), 7);
+    assert_eq!(version_of(&again), 8);
     assert_eq!(
         again.len(),
         bytes.len() + 8 * (2 + v7_words(&configs()[3])),
@@ -149,28 +149,28 @@ fn a_state_written_by_format_version_5_loads() {
     );
     let mut resaved = Controller::load(&again).expect("its re-save loads");
     assert_eq!(saved(&resaved), again, "and re-saves to the same bytes");
-    continue_identically(&mut c, &mut resaved, 600, "v5 and its v7 re-save");
+    continue_identically(&mut c, &mut resaved, 600, "v5 and its v8 re-save");
 }
 
-/// Writes `tests/data/state-v7.bin`: the fourth configuration of
+/// Writes `tests/data/state-v8.bin`: the fourth configuration of
 /// [`configs`] after 300 samples of [`run`] and one sample with a spike of
 /// +0.5, held as an outlier, so the file carries a pending episode. Run by
 /// hand (`cargo test -p fhgpc --test retain -- --ignored`) only when a new
 /// format version is committed.
 #[test]
 #[ignore = "writes the committed state file"]
-fn write_the_version_7_state() {
+fn write_the_version_8_state() {
     let mut c = Controller::new(configs()[3]).unwrap();
     run(&mut c, 300);
     let out = c.step(0.3, c.diagnostics().y_pred + 0.5).unwrap();
     assert_ne!(out.flags & fhgpc::flags::OUTLIER, 0, "the spike is held");
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/state-v7.bin");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/state-v8.bin");
     std::fs::write(path, saved(&c)).unwrap();
 }
 
 /// `tests/data/state-v6.bin` was written by format version 6 right after a
 /// held spike: it loads with the held sample in it; saved again it is a
-/// version-7 state (the regulator's words longer) that loads and continues
+/// version-8 state (the regulator's words longer) that loads and continues
 /// exactly as the controller loaded from version 6.
 #[test]
 fn a_state_written_by_format_version_6_loads() {
@@ -181,24 +181,44 @@ fn a_state_written_by_format_version_6_loads() {
     assert_eq!(c.diagnostics().steps, 301);
     assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
     let again = saved(&c);
-    assert_eq!(version_of(&again), 7);
+    assert_eq!(version_of(&again), 8);
     assert_eq!(again.len(), bytes.len() + 8 * v7_words(&configs()[3]));
     let mut resaved = Controller::load(&again).expect("its re-save loads");
     assert_eq!(saved(&resaved), again, "and re-saves to the same bytes");
-    continue_identically(&mut c, &mut resaved, 600, "v6 and its v7 re-save");
+    continue_identically(&mut c, &mut resaved, 600, "v6 and its v8 re-save");
 }
 
 /// `tests/data/state-v7.bin` was written by format version 7 right after a
-/// held spike ([`write_the_version_7_state`]): it loads, the held sample is
-/// in it, and saving it again gives the same bytes: the format is
-/// unchanged. A future format must keep loading it, or this test must
-/// assert the documented `LoadError::UnsupportedVersion(7)` (INVALID_INPUT
-/// through the C ABI), as the test below does for version 4.
+/// held spike: it loads with the held sample in it; saved again it is a
+/// version-8 state of the same length that loads, re-saves to the same
+/// bytes and continues exactly as the controller loaded from version 7.
 #[test]
 fn a_state_written_by_format_version_7_loads() {
     let bytes = include_bytes!("data/state-v7.bin");
     assert_eq!(version_of(bytes), 7);
-    let c = Controller::load(bytes).expect("a version-7 state loads");
+    let mut c = Controller::load(bytes).expect("a version-7 state loads");
+    assert_eq!(*c.config(), configs()[3]);
+    assert_eq!(c.diagnostics().steps, 301);
+    assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
+    let again = saved(&c);
+    assert_eq!(version_of(&again), 8);
+    assert_eq!(again.len(), bytes.len());
+    let mut resaved = Controller::load(&again).expect("its re-save loads");
+    assert_eq!(saved(&resaved), again, "and re-saves to the same bytes");
+    continue_identically(&mut c, &mut resaved, 600, "v7 and its v8 re-save");
+}
+
+/// `tests/data/state-v8.bin` was written by format version 8 right after a
+/// held spike ([`write_the_version_8_state`]): it loads, the held sample is
+/// in it, and saving it again gives the same bytes: the format is
+/// unchanged. A future format must keep loading it, or this test must
+/// assert the documented `LoadError::UnsupportedVersion(8)` (INVALID_INPUT
+/// through the C ABI), as the test below does for version 4.
+#[test]
+fn a_state_written_by_format_version_8_loads() {
+    let bytes = include_bytes!("data/state-v8.bin");
+    assert_eq!(version_of(bytes), 8);
+    let c = Controller::load(bytes).expect("a version-8 state loads");
     assert_eq!(*c.config(), configs()[3]);
     assert_eq!(c.diagnostics().steps, 301);
     assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
@@ -208,10 +228,10 @@ fn a_state_written_by_format_version_7_loads() {
     assert!((0.0..=1.0).contains(&out.u));
 
     let mut other = bytes.to_vec();
-    other[8] = 8; // another format version (the CRC is checked after it)
+    other[8] = 9; // another format version (the CRC is checked after it)
     assert_eq!(
         Controller::load(&other).unwrap_err(),
-        LoadError::UnsupportedVersion(8)
+        LoadError::UnsupportedVersion(9)
     );
 }
 

@@ -294,31 +294,36 @@ impl Rows {
         }
     }
 
-    /// The blocks present as one word of a saved state: 0 when the rows are
-    /// not built (`valid` false), else 16 plus a bit per block.
+    /// The blocks present as one word of a saved state: 16 plus a bit per
+    /// block when the rows are built for the current model (`valid`), 32
+    /// plus the bits when the model has changed since. Stale blocks still
+    /// count: they bound the next warm start's length ([`Rows::shift_slots`]
+    /// reads `n`, which a slack block makes `hc + 1`) until a QP builds the
+    /// rows anew. State format 7 wrote 0 for stale rows, and a restored
+    /// controller kept one warm slot fewer than the saved one (the
+    /// `capi_step` fuzz target, `restart_exact.rs`).
     pub(crate) fn blocks_code(&self, valid: bool) -> f64 {
         let bits = (0..4)
             .filter(|&b| self.blocks.0[b])
             .map(|b| 1 << b)
             .sum::<usize>();
-        if valid {
-            (16 + bits) as f64
-        } else {
-            0.0
-        }
+        let base = if valid { 16 } else { 32 };
+        (base + bits) as f64
     }
 
-    /// The blocks [`Rows::blocks_code`] wrote (`Some(None)`: not built), or
-    /// `None` for a word it cannot have written.
-    pub(crate) fn blocks_of_code(code: f64) -> Option<Option<Blocks>> {
+    /// The blocks [`Rows::blocks_code`] wrote and whether they were built
+    /// for the model (`Some(None)`: the word 0 of format 7, stale blocks
+    /// not recorded), or `None` for a word it cannot have written.
+    pub(crate) fn blocks_of_code(code: f64) -> Option<Option<(Blocks, bool)>> {
         if code == 0.0 {
             return Some(None);
         }
-        if !(16.0..32.0).contains(&code) || code.fract() != 0.0 {
+        if !(16.0..48.0).contains(&code) || code.fract() != 0.0 {
             return None;
         }
-        let bits = code as usize - 16;
-        Some(Some(Blocks(std::array::from_fn(|b| bits & (1 << b) != 0))))
+        let (valid, bits) = ((code as usize) < 32, code as usize % 16);
+        let blocks = Blocks(std::array::from_fn(|b| bits & (1 << b) != 0));
+        Some(Some((blocks, valid)))
     }
 
     /// The slot whose [`Slot::code`] is `code`, if it is one of these rows'

@@ -456,7 +456,9 @@ impl Gpc {
         // can only refuse numbers that overflowed on the way (an explosive
         // model driven by extreme signals): an error, and the rows are set
         // up again on the next move.
-        let solved = if new_rows.is_some() || std::mem::take(&mut self.setup_pending) {
+        // consumed also when new rows set the solver up anyway
+        let pending = std::mem::take(&mut self.setup_pending);
+        let solved = if new_rows.is_some() || pending {
             self.solver.setup(&problem)
         } else {
             Ok(())
@@ -624,7 +626,8 @@ impl Gpc {
 
     /// Appends what the next constrained move starts from besides its
     /// arguments and the model: the plan (shifted after a failed QP), which
-    /// row blocks the QP holds (they accumulate while the model stays), and
+    /// row blocks the QP holds (they accumulate while the model stays, and
+    /// are kept, marked stale, when it changes), and
     /// the warm start (the last optimal move's active set, shifted, in its
     /// order), so that a GPC given the same model and then these words by
     /// [`Gpc::load_moves`] takes its next move bit for bit as this one
@@ -692,10 +695,12 @@ impl Gpc {
         self.plan.copy_from_slice(&self.err[..hc]);
         self.warm[..count].copy_from_slice(&self.warm_next[..count]);
         self.n_warm = count;
-        if let Some(blocks) = blocks {
+        // Stale blocks are built too (for the current model): until a QP
+        // builds them anew only their shape is read, as in the saved GPC.
+        if let Some((blocks, valid)) = blocks {
             self.rows.build(blocks, self.pred.h());
-            self.rows_valid = true;
-            self.setup_pending = true;
+            self.rows_valid = valid;
+            self.setup_pending = valid;
         } else {
             self.rows_valid = false;
         }
