@@ -1,10 +1,12 @@
-//! Every building block's constructor under a refused allocation: for each
+//! Every constructor under a refused allocation, the building blocks',
+//! the controller's and the controller's load from a saved state: for each
 //! n, the n-th allocation of the call is refused (`alloc_count::failing_at`,
 //! this test binary's global allocator is the counting one). Code that
 //! allocated infallibly would abort the test process; here every call must
 //! return `OUT_OF_MEMORY` with `*out` NULL, or `OK` once n is past the
 //! call's last allocation.
 
+use crate::controller::{fhgpc_controller_free, fhgpc_controller_load, FhgpcController};
 use crate::fuzzy::{fhgpc_fuzzy_free, fhgpc_fuzzy_new};
 use crate::gpc::{fhgpc_gpc_free, fhgpc_gpc_new};
 use crate::identifier::{fhgpc_identifier_free, fhgpc_identifier_new};
@@ -80,4 +82,40 @@ fn building_block_constructors_report_out_of_memory() {
     ];
     // each constructor allocates (the handle at least), so each was tested
     assert!(counts.iter().all(|&n| n >= 1), "{counts:?}");
+}
+
+/// A state saved mid-run, past a set-point step (something learned), with a
+/// dead-time bank and the backlash plan (the most the load rebuilds): the
+/// load must give `OUT_OF_MEMORY` for each of its allocations refused.
+#[test]
+fn controller_load_reports_out_of_memory() {
+    let cfg = fhgpc::Config {
+        nd: 2,
+        nd_max: 4,
+        hp: 12,
+        hc: 2,
+        dv_max: 0.1,
+        du_max: 0.02,
+        backlash: 0.04,
+        lambda: 0.2,
+        ..fhgpc::Config::default()
+    };
+    let mut c = fhgpc::Controller::new(cfg).unwrap();
+    // y(k+1) = 0.9 y(k) + 0.1 f(u(k − 2)), f(u) = u² + 0.5u
+    let (mut y, mut line) = (0.0, [0.0; 3]);
+    for k in 0..150 {
+        let u = c.step(if k < 100 { 0.3 } else { 0.6 }, y).unwrap().u;
+        y = 0.9 * y + 0.1 * (line[1] * line[1] + 0.5 * line[1]);
+        line = [u, line[0], line[1]];
+    }
+    let mut buf = vec![0u8; c.save_len()];
+    let len = c.save_into(&mut buf).unwrap();
+    let allocations = refuse_each(
+        "controller_load",
+        // SAFETY: `buf` holds `len` bytes, `out` is writable.
+        |out: *mut *mut FhgpcController| unsafe { fhgpc_controller_load(buf.as_ptr(), len, out) },
+        |h| unsafe { fhgpc_controller_free(h) },
+    );
+    // the controller's buffers and the decoded words at least
+    assert!(allocations > 10, "{allocations}");
 }

@@ -52,6 +52,22 @@ pub fn try_copy<T: Clone>(x: &[T]) -> Result<Vec<T>, AllocError> {
     Ok(v)
 }
 
+/// The next `n` items of `items`, fewer if it ends first, in a vector
+/// reserved fallibly for `n` (the fallible `items.take(n).collect()`): how a
+/// `load_state` stages the words it checks before it changes anything.
+///
+/// ```
+/// let mut words = [1.0, 2.0, 3.0].into_iter();
+/// assert_eq!(dense_kernels::try_take(&mut words, 2).unwrap(), vec![1.0, 2.0]);
+/// assert_eq!(dense_kernels::try_take(&mut words, 2).unwrap(), vec![3.0]);
+/// ```
+pub fn try_take<T>(items: impl Iterator<Item = T>, n: usize) -> Result<Vec<T>, AllocError> {
+    let mut v = try_with_capacity(n)?;
+    // at most `n` items: the reserved room, so `extend` never reallocates
+    v.extend(items.take(n));
+    Ok(v)
+}
+
 /// `a · b`, the element count of a buffer; [`AllocError`] on overflow.
 ///
 /// ```

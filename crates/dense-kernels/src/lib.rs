@@ -18,7 +18,7 @@
 
 mod alloc;
 pub use alloc::{
-    try_copy, try_copy_matrix, try_filled, try_size, try_with_capacity, try_zeros,
+    try_copy, try_copy_matrix, try_filled, try_size, try_take, try_with_capacity, try_zeros,
     try_zeros_vector, AllocError,
 };
 

@@ -192,7 +192,7 @@ pub enum BlockError {
 
 impl BlockError {
     /// Whether the block refused for want of memory, not for the value.
-    fn is_out_of_memory(&self) -> bool {
+    pub(crate) fn is_out_of_memory(&self) -> bool {
         matches!(
             self,
             BlockError::OutOfMemory

@@ -10,7 +10,7 @@ use ts_fuzzy::Partition;
 
 use crate::config::refused;
 use crate::model::Prior;
-use crate::persist::Words;
+use crate::persist::{refused_state, Words};
 use crate::{Config, ConfigError, LoadError, Tuning};
 
 /// One identifier: a fixed dead time, or a bank over `nd ..= nd_max`;
@@ -181,7 +181,7 @@ impl Identification {
         self.id
             .get_mut()
             .load_state(r.rest())
-            .map_err(|_| LoadError::Corrupt("saved learned state is invalid"))
+            .map_err(refused_state("saved learned state is invalid"))
     }
 }
 

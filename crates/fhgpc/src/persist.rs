@@ -9,6 +9,7 @@
 
 use core::fmt;
 
+use crate::config::BlockError;
 use crate::supervisor::probe::DirectionProbe;
 use crate::{BacklashCompensation, Config, ConfigError, Controller, StepStatus, Tuning};
 
@@ -44,7 +45,8 @@ pub enum LoadError {
     Checksum,
     /// Well formed but inconsistent (wrong sizes, values out of range).
     Corrupt(&'static str),
-    /// The controller the state describes could not be allocated.
+    /// The controller the state describes, or a buffer its words are
+    /// checked in, could not be allocated.
     OutOfMemory,
 }
 
@@ -62,6 +64,21 @@ impl fmt::Display for LoadError {
 }
 
 impl std::error::Error for LoadError {}
+
+/// The `map_err` of a building block's `load_state`: its refusal means the
+/// state is corrupt (`what`), except a refused allocation, which is
+/// [`LoadError::OutOfMemory`] whatever the words.
+pub(crate) fn refused_state<E: Into<BlockError>>(
+    what: &'static str,
+) -> impl FnOnce(E) -> LoadError {
+    move |e| {
+        if e.into().is_out_of_memory() {
+            LoadError::OutOfMemory
+        } else {
+            LoadError::Corrupt(what)
+        }
+    }
+}
 
 /// CRC-32 (IEEE 802.3, reflected, as zlib), bitwise: the state is small and
 /// saved rarely, so a table buys nothing.
@@ -88,9 +105,10 @@ fn zero_if_nan(x: f64) -> f64 {
     }
 }
 
-/// Counts the words a state has, writing nothing.
+/// Counts the words a state (or a part of one) has, writing nothing: how a
+/// buffer for them is sized before it is allocated.
 #[derive(Default)]
-struct WordCount(usize);
+pub(crate) struct WordCount(pub(crate) usize);
 
 impl Extend<f64> for WordCount {
     fn extend<I: IntoIterator<Item = f64>>(&mut self, words: I) {
@@ -398,6 +416,9 @@ impl Controller {
 
     /// Rebuilds a controller from [`Controller::save_into`]'s bytes. A
     /// truncated, altered or foreign buffer is an error, never a panic.
+    /// Every allocation it makes is fallible: a refused one is
+    /// [`LoadError::OutOfMemory`], never an abort, and nothing is created
+    /// (the controller is built afresh and returned only when complete).
     pub fn load(buf: &[u8]) -> Result<Controller, LoadError> {
         let (version, words) = decode(buf)?;
         let mut r = Words::of_version(&words, version);
@@ -450,7 +471,6 @@ impl Controller {
             time_budget_us: r.count(u64::from(u32::MAX))? as u32,
         };
         let mut c = Controller::with_tuning(cfg, tuning).map_err(bad)?;
-        const CORRUPT: LoadError = LoadError::Corrupt("saved learned state is invalid");
         c.identification.load(&mut r)?;
         let nd_max = cfg.nd_max.max(cfg.nd);
         for m in [&mut c.models.active, &mut c.models.previous] {
@@ -462,7 +482,9 @@ impl Controller {
                 return Err(LoadError::Corrupt("saved dead time below the minimum"));
             }
         }
-        c.inverse.load_state(r.rest()).map_err(|_| CORRUPT)?;
+        c.inverse
+            .load_state(r.rest())
+            .map_err(refused_state("saved learned state is invalid"))?;
         let moves = c.regulator.load(&mut r)?;
         c.signals.load(&mut r)?;
         c.supervisor.load(&mut r, nd_max + cfg.na + cfg.nb + 1)?;

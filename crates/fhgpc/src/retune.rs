@@ -1,7 +1,7 @@
 //! Online retune: the limits and the tuning of the regulator change on a
 //! running controller, what was learned stays.
 
-use crate::persist::Words;
+use crate::persist::{WordCount, Words};
 use crate::supervisor::probe::DirectionProbe;
 use crate::{Config, ConfigError, Controller, Tuning};
 
@@ -57,7 +57,8 @@ impl Controller {
     /// `u_min`, `u_max`, `na`, `nb`, `nd`, `nd_max`, `sample_time`, …)
     /// fixes what was learned; changing it is a [`ConfigError`] naming the
     /// field. Atomic: on any error nothing changes. Allocates (it is not a
-    /// per-sample call).
+    /// per-sample call), fallibly: a refused allocation is
+    /// [`ConfigError::out_of_memory`], nothing changed.
     pub fn retune(&mut self, config: Config, tuning: Tuning) -> Result<(), ConfigError> {
         config.validate()?;
         tuning.validate()?;
@@ -74,13 +75,11 @@ impl Controller {
         // Built afresh for the new settings, then given the old state:
         // everything fallible happens before `self` changes.
         let mut next = Controller::with_tuning(config, tuning)?;
-        let mut words = Vec::new();
-        self.regulator.save_reference(&mut words);
-        if config.hc == self.cfg.hc {
-            // The plan of the last verified move; with another control
-            // horizon there is none to shift, and a failure holds.
-            self.fallback.save(&mut words);
-        }
+        // Counted first, so that the buffer too is allocated fallibly.
+        let mut count = WordCount::default();
+        self.carried_words(config.hc, &mut count);
+        let mut words = dense_kernels::try_with_capacity(count.0)?;
+        self.carried_words(config.hc, &mut words);
         let mut r = Words::new(&words);
         let carried = next.regulator.load_reference(&mut r).is_ok()
             && (config.hc != self.cfg.hc || next.fallback.load(&mut r).is_ok())
@@ -116,6 +115,18 @@ impl Controller {
         next.refresh_model();
         *self = next;
         Ok(())
+    }
+
+    /// What a retune to the control horizon `hc` carries over into the new
+    /// controller, in the order it is read back: the reference filter and
+    /// the settling count, and with the same horizon the fallback's plan.
+    fn carried_words(&self, hc: usize, w: &mut impl Extend<f64>) {
+        self.regulator.save_reference(w);
+        if hc == self.cfg.hc {
+            // The plan of the last verified move; with another control
+            // horizon there is none to shift, and a failure holds.
+            self.fallback.save(w);
+        }
     }
 }
 

@@ -279,11 +279,14 @@ impl AdaptiveInverse {
     /// `2n + n² + 1` words from `words`. Everything is checked (count,
     /// finite, `P` symmetric with a positive diagonal) before anything
     /// changes. The antecedents are not part of the state: set the forward
-    /// model again after loading (it re-anchors as it would have live).
+    /// model again after loading (it re-anchors as it would have live). Its
+    /// one allocation, the staging buffer, is fallible ([`Error::OutOfMemory`],
+    /// nothing changed).
     pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
         let n = self.theta.len();
         let want = 2 * n + n * n + 1;
-        let got: Vec<f64> = words.take(want).collect();
+        // staged fallibly (Error::OutOfMemory), as a constructor allocates
+        let got = dense_kernels::try_take(words, want)?;
         if got.len() != want {
             return Err(Error::LengthMismatch {
                 expected: want,

@@ -279,14 +279,15 @@ impl DeadTimeBank {
         (t + lead).min(self.cost.len() - 1)
     }
 
-    /// [`FhIdentifier::set_prior`] for every candidate. A failure changes
-    /// nothing, except [`Error::OutOfMemory`] past the first candidate.
+    /// [`FhIdentifier::set_prior`] for every candidate, all or nothing: on
+    /// any error (also [`Error::OutOfMemory`]) no candidate has changed.
     pub fn set_prior(&mut self, a: &[f64], b: &[f64], d: &[f64]) -> Result<(), Error> {
-        // The candidates differ only in the dead time, which no check of
-        // set_prior reads: once the first (which changes nothing when it
-        // fails) has taken the prior, the others can fail only to allocate.
+        // The candidates differ only in the dead time, which the prior does
+        // not read: prepared (checked, factored, allocated) once on the
+        // first, it is installed in each without anything left to fail.
+        let prior = self.ids[0].prepare_prior(a, b, d)?;
         for id in &mut self.ids {
-            id.set_prior(a, b, d)?;
+            id.apply_prior(&prior);
         }
         Ok(())
     }
@@ -326,33 +327,37 @@ impl DeadTimeBank {
     }
 
     /// Restores what [`DeadTimeBank::save_state`] wrote. On error the bank is
-    /// unchanged.
+    /// unchanged: every candidate's part and the choice are read and
+    /// checked before anything is installed, and the staging buffers, its
+    /// only allocations, are fallible ([`Error::OutOfMemory`]).
     pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
-        let mut next = self.clone();
-        for id in &mut next.ids {
-            id.load_state(words)?;
+        let mut saved = dense_kernels::try_with_capacity(self.ids.len())?;
+        for id in &self.ids {
+            saved.push(id.read_state(words)?);
         }
-        let want = next.sums.len() + next.cost.len() + 5;
-        let got: Vec<f64> = words.take(want).collect();
+        let want = self.sums.len() + self.cost.len() + 5;
+        let got = dense_kernels::try_take(words, want)?;
         if got.len() != want || got.iter().any(|x| !x.is_finite() || *x < 0.0) {
             return Err(Error::InvalidSetting {
                 name: "saved dead-time bank",
             });
         }
-        let (sums, rest) = got.split_at(next.sums.len());
-        let (cost, rest) = rest.split_at(next.cost.len());
-        next.sums.copy_from_slice(sums);
-        next.cost.copy_from_slice(cost);
-        if rest[1] as usize >= next.ids.len() || rest[2] as usize >= next.ids.len() {
+        let (sums, rest) = got.split_at(self.sums.len());
+        let (cost, rest) = rest.split_at(self.cost.len());
+        if rest[1] as usize >= self.ids.len() || rest[2] as usize >= self.ids.len() {
             return Err(Error::InvalidSetting {
                 name: "saved dead-time bank (choice)",
             });
         }
-        next.weight = rest[0];
-        next.chosen = rest[1] as usize;
-        next.pending = (rest[2] as usize, rest[3] as usize);
-        next.scored = rest[4] as usize;
-        *self = next;
+        for (id, s) in self.ids.iter_mut().zip(&saved) {
+            id.apply_state(s);
+        }
+        self.sums.copy_from_slice(sums);
+        self.cost.copy_from_slice(cost);
+        self.weight = rest[0];
+        self.chosen = rest[1] as usize;
+        self.pending = (rest[2] as usize, rest[3] as usize);
+        self.scored = rest[4] as usize;
         Ok(())
     }
 

@@ -231,6 +231,30 @@ pub struct FhIdentifier {
     projected: bool,
 }
 
+/// A prior checked and factored by [`FhIdentifier::prepare_prior`], to be
+/// installed by [`FhIdentifier::apply_prior`].
+#[derive(Debug)]
+pub(crate) struct Prior<'a> {
+    rls: crate::rls::Factored,
+    a: &'a [f64],
+    b: &'a [f64],
+    d: &'a [f64],
+}
+
+/// A saved identifier's words, read and checked by
+/// [`FhIdentifier::read_state`], to be installed by
+/// [`FhIdentifier::apply_state`]: each component's part as its own
+/// `read_state` returned it.
+#[derive(Debug)]
+pub(crate) struct SavedIdentifier {
+    rls: Vec<f64>,
+    projection: Vec<f64>,
+    /// The histories, `a`, `b`, `d`, the sample count and the projected flag.
+    tail: Vec<f64>,
+    /// With [`Estimator::InstrumentalVariables`].
+    iv: Option<Vec<f64>>,
+}
+
 impl FhIdentifier {
     /// Builds the identifier for the fuzzy sets of `partition`.
     pub fn new(
@@ -557,8 +581,25 @@ impl FhIdentifier {
     /// with `P = p0 · I`, and the prior's `a`, `b`, `d` in use until the
     /// first regression. The controller's documented start-up prior comes in
     /// here. Fails on wrong lengths or non-finite values, changing nothing;
-    /// allocates its two temporaries fallibly ([`Error::OutOfMemory`]).
+    /// allocates its temporaries fallibly ([`Error::OutOfMemory`], also
+    /// changing nothing).
     pub fn set_prior(&mut self, a: &[f64], b: &[f64], d: &[f64]) -> Result<(), Error> {
+        let prior = self.prepare_prior(a, b, d)?;
+        self.apply_prior(&prior);
+        Ok(())
+    }
+
+    /// The fallible half of [`FhIdentifier::set_prior`]: every check and
+    /// allocation, nothing changed. It reads the orders `na`, `nb`, the
+    /// number of fuzzy sets and `p0`, not the dead time, so the result
+    /// fits every identifier that shares those (a dead-time bank's
+    /// candidates).
+    pub(crate) fn prepare_prior<'a>(
+        &self,
+        a: &'a [f64],
+        b: &'a [f64],
+        d: &'a [f64],
+    ) -> Result<Prior<'a>, Error> {
         let Structure { na, nb, .. } = self.structure;
         let ns = self.partition.len();
         crate::rls::check_len("a", a, na)?;
@@ -581,15 +622,25 @@ impl FhIdentifier {
         for i in 0..n {
             p[i * n + i] = self.settings.rls.p0;
         }
-        self.rls.set_state(&theta, &p)?;
+        Ok(Prior {
+            rls: self.rls.factor_state(&theta, &p)?,
+            a,
+            b,
+            d,
+        })
+    }
+
+    /// The infallible half of [`FhIdentifier::set_prior`]: installs what
+    /// [`FhIdentifier::prepare_prior`] returned.
+    pub(crate) fn apply_prior(&mut self, prior: &Prior<'_>) {
+        self.rls.install_state(&prior.rls);
         self.restart_instruments();
-        self.theta_bc.copy_from_slice(&theta);
+        self.theta_bc.copy_from_slice(prior.rls.theta());
         self.projection.reset();
         self.project();
-        self.a.copy_from_slice(a);
-        self.b.copy_from_slice(b);
-        self.d.copy_from_slice(d);
-        Ok(())
+        self.a.copy_from_slice(prior.a);
+        self.b.copy_from_slice(prior.b);
+        self.d.copy_from_slice(prior.d);
     }
 
     /// Advances the regressor history by one sample without learning from it:
@@ -622,53 +673,68 @@ impl FhIdentifier {
     }
 
     /// Restores what [`FhIdentifier::save_state`] wrote. On error the
-    /// identifier is unchanged.
+    /// identifier is unchanged: everything is read and checked before
+    /// anything is installed, and the staging buffers, its only
+    /// allocations, are fallible ([`Error::OutOfMemory`]).
     pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
-        let mut next = self.clone();
-        next.rls.load_state(words)?;
-        next.projection.load_state(words)?;
+        let saved = self.read_state(words)?;
+        self.apply_state(&saved);
+        Ok(())
+    }
+
+    /// The fallible half of [`FhIdentifier::load_state`]: this identifier's
+    /// saved words, taken from `words` and checked, nothing changed.
+    pub(crate) fn read_state(
+        &self,
+        words: &mut dyn Iterator<Item = f64>,
+    ) -> Result<SavedIdentifier, Error> {
+        let rls = self.rls.read_state(words)?;
+        let projection = self.projection.read_state(words)?;
         let tail =
-            next.y_hist.len() + next.u_hist.len() + next.a.len() + next.b.len() + next.d.len() + 2;
-        let got: Vec<f64> = words.take(tail).collect();
-        if got.len() != tail {
-            return Err(Error::LengthMismatch {
-                name: "saved identifier",
-                expected: tail,
-                found: got.len(),
+            self.y_hist.len() + self.u_hist.len() + self.a.len() + self.b.len() + self.d.len() + 2;
+        let tail = crate::rls::take_words("saved identifier", words, tail)?;
+        // the saver caps the count at 2^52 (exact in an f64); anything else
+        // is not a count it wrote
+        let filled = tail[tail.len() - 2];
+        if !(0.0..=(1u64 << 52) as f64).contains(&filled) || filled.fract() != 0.0 {
+            return Err(Error::InvalidSetting {
+                name: "saved identifier (sample count)",
             });
         }
-        if let Some(index) = got.iter().position(|x| !x.is_finite()) {
-            return Err(Error::NonFinite {
-                name: "saved identifier",
-                index,
-            });
-        }
-        let mut rest = &got[..];
+        let iv = match &self.iv {
+            Some(iv) => Some(iv.read_state(words)?),
+            None => None,
+        };
+        Ok(SavedIdentifier {
+            rls,
+            projection,
+            tail,
+            iv,
+        })
+    }
+
+    /// The infallible half: installs what [`FhIdentifier::read_state`]
+    /// returned (for this identifier or one of the same structure).
+    pub(crate) fn apply_state(&mut self, saved: &SavedIdentifier) {
+        self.rls.apply_state(&saved.rls);
+        self.projection.apply_state(&saved.projection);
+        let mut rest = &saved.tail[..];
         for v in [
-            &mut next.y_hist,
-            &mut next.u_hist,
-            &mut next.a,
-            &mut next.b,
-            &mut next.d,
+            &mut self.y_hist,
+            &mut self.u_hist,
+            &mut self.a,
+            &mut self.b,
+            &mut self.d,
         ] {
             let (head, tail) = rest.split_at(v.len());
             v.copy_from_slice(head);
             rest = tail;
         }
-        // the saver caps the count at 2^52 (exact in an f64); anything else
-        // is not a count it wrote
-        if !(0.0..=(1u64 << 52) as f64).contains(&rest[0]) || rest[0].fract() != 0.0 {
-            return Err(Error::InvalidSetting {
-                name: "saved identifier (sample count)",
-            });
+        self.filled = rest[0] as u64;
+        self.projected = rest[1] != 0.0;
+        if let (Some(iv), Some(words)) = (self.iv.as_mut(), &saved.iv) {
+            iv.apply_state(words);
         }
-        next.filled = rest[0] as u64;
-        next.projected = rest[1] != 0.0;
-        if let Some(iv) = next.iv.as_mut() {
-            iv.load_state(words)?;
-        }
-        *self = next;
-        Ok(())
     }
 
     /// A new LS state replaces the IV recursion too: it restarts from it

@@ -340,10 +340,9 @@ impl Instruments {
         ]
     }
 
-    /// Words: the active flag, θ, `P`, the prefilter and the histories.
-    pub(crate) fn save_state(&self, out: &mut impl Extend<f64>) {
-        out.extend([if self.active { 1.0 } else { 0.0 }]);
-        for v in [
+    /// The saved vectors, in the order of [`Instruments::words_mut`].
+    fn words(&self) -> [&[f64]; 9] {
+        [
             &self.theta,
             &self.p,
             &self.af,
@@ -353,42 +352,43 @@ impl Instruments {
             &self.phif_hist,
             &self.zf_hist,
             &self.yf_hist,
-        ] {
+        ]
+    }
+
+    /// Words: the active flag, θ, `P`, the prefilter and the histories.
+    pub(crate) fn save_state(&self, out: &mut impl Extend<f64>) {
+        out.extend([if self.active { 1.0 } else { 0.0 }]);
+        for v in self.words() {
             out.extend(v.iter().copied());
         }
     }
 
-    /// Restores what [`Instruments::save_state`] wrote; checks everything
-    /// before changing anything.
-    pub(crate) fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
-        let want = 1 + self.words_mut().iter().map(|v| v.len()).sum::<usize>();
-        let got: Vec<f64> = words.take(want).collect();
-        if got.len() != want {
-            return Err(Error::LengthMismatch {
-                name: "saved instrumental variables",
-                expected: want,
-                found: got.len(),
-            });
-        }
-        if let Some(index) = got.iter().position(|x| !x.is_finite()) {
-            return Err(Error::NonFinite {
-                name: "saved instrumental variables",
-                index,
-            });
-        }
+    /// The first half of restoring what [`Instruments::save_state`] wrote:
+    /// the saved words, taken from `words` (staged fallibly,
+    /// [`Error::OutOfMemory`]) and checked, nothing changed.
+    pub(crate) fn read_state(
+        &self,
+        words: &mut dyn Iterator<Item = f64>,
+    ) -> Result<Vec<f64>, Error> {
+        let want = 1 + self.words().iter().map(|v| v.len()).sum::<usize>();
+        let got = crate::rls::take_words("saved instrumental variables", words, want)?;
         if got[0] != 0.0 && got[0] != 1.0 {
             return Err(Error::InvalidSetting {
                 name: "saved instrumental variables (flag)",
             });
         }
-        self.active = got[0] == 1.0;
-        let mut rest = &got[1..];
+        Ok(got)
+    }
+
+    /// The infallible half: installs words [`Instruments::read_state`] returned.
+    pub(crate) fn apply_state(&mut self, saved: &[f64]) {
+        self.active = saved[0] == 1.0;
+        let mut rest = &saved[1..];
         for v in self.words_mut() {
             let (head, tail) = rest.split_at(v.len());
             v.copy_from_slice(head);
             rest = tail;
         }
-        Ok(())
     }
 }
 

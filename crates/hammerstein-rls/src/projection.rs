@@ -276,24 +276,24 @@ impl Rank1Projection {
         out.extend(self.h_inv.iter().copied());
     }
 
-    /// Restores what [`Rank1Projection::save_state`] wrote; checked first.
+    /// Restores what [`Rank1Projection::save_state`] wrote; checked first,
+    /// so that a refused state changes nothing. Its one allocation, the
+    /// staging buffer, is fallible ([`Error::OutOfMemory`]).
     pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
+        let saved = self.read_state(words)?;
+        self.apply_state(&saved);
+        Ok(())
+    }
+
+    /// The fallible half of [`Rank1Projection::load_state`]: this
+    /// projection's saved words, taken from `words` and checked, nothing
+    /// changed.
+    pub(crate) fn read_state(
+        &self,
+        words: &mut dyn Iterator<Item = f64>,
+    ) -> Result<Vec<f64>, Error> {
         let (m, n) = (self.m(), self.n());
-        let want = m + n + 4 + m * m;
-        let got: Vec<f64> = words.take(want).collect();
-        if got.len() != want {
-            return Err(Error::LengthMismatch {
-                name: "saved projection",
-                expected: want,
-                found: got.len(),
-            });
-        }
-        if let Some(index) = got.iter().position(|x| !x.is_finite()) {
-            return Err(Error::NonFinite {
-                name: "saved projection",
-                index,
-            });
-        }
+        let got = crate::rls::take_words("saved projection", words, m + n + 4 + m * m)?;
         let counters = &got[m + n..m + n + 4];
         let age = counters[2];
         // the saver caps the cold-start count at 2^52 (exact in an f64)
@@ -306,14 +306,21 @@ impl Rank1Projection {
                 name: "saved projection (counters)",
             });
         }
-        self.x.copy_from_slice(&got[..m]);
-        self.theta.copy_from_slice(&got[m..m + n]);
+        Ok(got)
+    }
+
+    /// The infallible half: installs words [`Rank1Projection::read_state`]
+    /// returned.
+    pub(crate) fn apply_state(&mut self, saved: &[f64]) {
+        let (m, n) = (self.m(), self.n());
+        let counters = &saved[m + n..m + n + 4];
+        self.x.copy_from_slice(&saved[..m]);
+        self.theta.copy_from_slice(&saved[m..m + n]);
         self.warm = counters[0] != 0.0;
         self.factor_ready = counters[1] != 0.0;
-        self.factor_age = age as u32;
+        self.factor_age = counters[2] as u32;
         self.since_cold = counters[3] as usize;
-        self.h_inv.copy_from_slice(&got[m + n + 4..]);
-        Ok(())
+        self.h_inv.copy_from_slice(&saved[m + n + 4..]);
     }
 
     /// Follows the RLS step's update of the metric, `W ← T (λ W + φφᵀ) T`

@@ -197,9 +197,9 @@ pub struct Rls {
     w: Vec<f64>,
     /// Indices of the non-zero entries of φ (the gFH regressor is sparse),
     /// the first `nz_len` of a buffer of length `n`: a full-length buffer,
-    /// not a cleared one refilled by `push`, because a clone (the estimator
-    /// is cloned when a state is loaded) keeps lengths, not capacities, and
-    /// its refill would allocate on the per-sample path.
+    /// not a cleared one refilled by `push`, because a clone (of the
+    /// estimator, or of a controller holding it) keeps lengths, not
+    /// capacities, and its refill would allocate on the per-sample path.
     nz: Vec<usize>,
     nz_len: usize,
     /// `1 / s_i` of the covariance bound's scaling.
@@ -314,34 +314,40 @@ impl Rls {
     }
 
     /// Restores what [`Rls::save_state`] wrote. Checks everything (count,
-    /// finite, `D > 0`, λ in range) before changing anything.
+    /// finite, `D > 0`, λ in range) before changing anything; its one
+    /// allocation, the staging buffer, is fallible ([`Error::OutOfMemory`]).
     pub fn load_state(&mut self, words: &mut dyn Iterator<Item = f64>) -> Result<(), Error> {
+        let saved = self.read_state(words)?;
+        self.apply_state(&saved);
+        Ok(())
+    }
+
+    /// The fallible half of [`Rls::load_state`]: this estimator's saved
+    /// words, taken from `words` and checked, nothing changed.
+    pub(crate) fn read_state(
+        &self,
+        words: &mut dyn Iterator<Item = f64>,
+    ) -> Result<Vec<f64>, Error> {
         let n = self.n;
-        let want = 2 * n + 2 * n * n + 4;
-        let got: Vec<f64> = words.take(want).collect();
-        if got.len() != want {
-            return Err(Error::LengthMismatch {
-                name: "saved state",
-                expected: want,
-                found: got.len(),
-            });
-        }
-        if let Some(index) = got.iter().position(|x| !x.is_finite()) {
-            return Err(Error::NonFinite {
-                name: "saved state",
-                index,
-            });
-        }
-        let (theta, rest) = got.split_at(n);
-        let (u, rest) = rest.split_at(n * n);
-        let (d, rest) = rest.split_at(n);
-        let (w, rest) = rest.split_at(n * n);
+        let got = take_words("saved state", words, 2 * n + 2 * n * n + 4)?;
+        let d = &got[n + n * n..2 * n + n * n];
+        let rest = &got[2 * n + 2 * n * n..];
         if d.iter().any(|&x| x <= 0.0) || rest[0] < 0.0 || rest[1] < 0.0 || rest[2] < 0.0 {
             return Err(Error::InvalidSetting {
                 name: "saved state (covariance not positive)",
             });
         }
         check_lambda(rest[3])?;
+        Ok(got)
+    }
+
+    /// The infallible half: installs words [`Rls::read_state`] returned.
+    pub(crate) fn apply_state(&mut self, saved: &[f64]) {
+        let n = self.n;
+        let (theta, rest) = saved.split_at(n);
+        let (u, rest) = rest.split_at(n * n);
+        let (d, rest) = rest.split_at(n);
+        let (w, rest) = rest.split_at(n * n);
         self.theta.copy_from_slice(theta);
         for (rc, v) in u.iter().enumerate() {
             self.u[(rc % n) * n + rc / n] = *v;
@@ -352,7 +358,6 @@ impl Rls {
         self.loss = rest[1];
         self.n_eff = rest[2];
         self.lambda = rest[3];
-        Ok(())
     }
 
     /// Covariance resetting (Goodwin & Sin, *Adaptive Filtering, Prediction
@@ -635,28 +640,7 @@ impl Rls {
         let n = self.n;
         check_len("out", out, n * n)?;
         check_len("scratch", scratch, n * n)?;
-        let v = scratch;
-        // V = U⁻¹ by back substitution, column by column (unit upper triangular).
-        for j in 0..n {
-            v[j * n + j] = 1.0;
-            for i in (0..j).rev() {
-                let mut s = self.u[j * n + i];
-                for k in i + 1..j {
-                    s += self.u[k * n + i] * v[k * n + j];
-                }
-                v[i * n + j] = -s;
-            }
-        }
-        for k in 0..n {
-            for l in k..n {
-                let mut s = 0.0;
-                for i in 0..=k {
-                    s += v[i * n + k] * v[i * n + l] / self.d[i];
-                }
-                out[k * n + l] = s;
-                out[l * n + k] = s;
-            }
-        }
+        information(n, (&self.u, &self.d), out, scratch);
         Ok(())
     }
 
@@ -664,6 +648,16 @@ impl Rls {
     /// start warm from a batch fit. On error (also [`Error::OutOfMemory`]
     /// for its workspace) the estimator is unchanged.
     pub fn set_state(&mut self, theta: &[f64], p: &[f64]) -> Result<(), Error> {
+        let state = self.factor_state(theta, p)?;
+        self.install_state(&state);
+        Ok(())
+    }
+
+    /// The fallible half of [`Rls::set_state`]: checks θ and `P` and
+    /// factors them, allocating fallibly, with the estimator unchanged. The
+    /// result fits every estimator of this one's length, each of which
+    /// [`Rls::install_state`] can then take it infallibly.
+    pub(crate) fn factor_state(&self, theta: &[f64], p: &[f64]) -> Result<Factored, Error> {
         let n = self.n;
         check_len("theta", theta, n)?;
         check_len("p", p, n * n)?;
@@ -698,14 +692,24 @@ impl Rls {
                 u[j * n + i] = t / s;
             }
         }
-        self.u = u;
-        self.d = d;
         let mut w = dense_kernels::try_filled(n * n, 0.0)?;
         let mut scratch = dense_kernels::try_filled(n * n, 0.0)?;
-        self.information_into(&mut w, &mut scratch)?;
-        self.w = w;
-        self.theta.copy_from_slice(theta);
-        Ok(())
+        information(n, (&u, &d), &mut w, &mut scratch);
+        Ok(Factored {
+            theta: dense_kernels::try_copy(theta)?,
+            u,
+            d,
+            w,
+        })
+    }
+
+    /// The infallible half of [`Rls::set_state`]: installs what
+    /// [`Rls::factor_state`] computed (for an estimator of this length).
+    pub(crate) fn install_state(&mut self, state: &Factored) {
+        self.u.copy_from_slice(&state.u);
+        self.d.copy_from_slice(&state.d);
+        self.w.copy_from_slice(&state.w);
+        self.theta.copy_from_slice(&state.theta);
     }
 
     /// Sets the weighted loss and sample count (warm start from a batch fit).
@@ -713,6 +717,66 @@ impl Rls {
         self.loss = loss;
         self.n_eff = n_eff;
     }
+}
+
+/// θ and `P` checked and factored by [`Rls::factor_state`], not yet installed.
+#[derive(Debug)]
+pub(crate) struct Factored {
+    theta: Vec<f64>,
+    u: Vec<f64>,
+    d: Vec<f64>,
+    w: Vec<f64>,
+}
+
+impl Factored {
+    /// The checked θ.
+    pub(crate) fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+}
+
+/// `W = P⁻¹ = U⁻ᵀ D⁻¹ U⁻¹` from the UD factors `(u, d)` of length `n² , n`
+/// into `out` (`n²`), `scratch` (`n²`) holding `U⁻¹`: [`Rls::information_into`]
+/// without its length checks, shared with [`Rls::factor_state`].
+fn information(n: usize, (u, d): (&[f64], &[f64]), out: &mut [f64], scratch: &mut [f64]) {
+    let v = scratch;
+    // V = U⁻¹ by back substitution, column by column (unit upper triangular).
+    for j in 0..n {
+        v[j * n + j] = 1.0;
+        for i in (0..j).rev() {
+            let mut s = u[j * n + i];
+            for k in i + 1..j {
+                s += u[k * n + i] * v[k * n + j];
+            }
+            v[i * n + j] = -s;
+        }
+    }
+    for k in 0..n {
+        for l in k..n {
+            let mut s = 0.0;
+            for i in 0..=k {
+                s += v[i * n + k] * v[i * n + l] / d[i];
+            }
+            out[k * n + l] = s;
+            out[l * n + k] = s;
+        }
+    }
+}
+
+/// The next `want` words of a saved state, staged in a fallibly allocated
+/// buffer ([`Error::OutOfMemory`]); fewer words ([`Error::LengthMismatch`])
+/// or a non-finite one ([`Error::NonFinite`]) are refused, both named `name`.
+pub(crate) fn take_words(
+    name: &'static str,
+    words: &mut dyn Iterator<Item = f64>,
+    want: usize,
+) -> Result<Vec<f64>, Error> {
+    let got = dense_kernels::try_take(words, want)?;
+    check_len(name, &got, want)?;
+    if let Some(index) = got.iter().position(|x| !x.is_finite()) {
+        return Err(Error::NonFinite { name, index });
+    }
+    Ok(got)
 }
 
 pub(crate) fn check_len(name: &'static str, s: &[f64], expected: usize) -> Result<(), Error> {
