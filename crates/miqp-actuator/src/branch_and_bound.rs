@@ -804,7 +804,7 @@ impl MiqpSolver {
         for &i in binaries {
             self.x_try[i] = self.lb[i];
         }
-        if self.qp.meets(&p.vectors(), &self.x_try[..n], &[]) {
+        if self.qp.meets(&p.vectors(), &self.x_try[..n]) {
             self.x_best[..n].copy_from_slice(&self.x_try[..n]);
             self.obj_best = obj;
             self.have_best = true;

@@ -151,6 +151,9 @@ pub struct QpSolver {
     null: Vec<f64>,
     tmpk: Vec<f64>,
     resid: Vec<f64>,
+    // a_jᵀx of the equality and general rows at the point under the
+    // a-posteriori check
+    act: Vec<f64>,
     in_w: Vec<bool>,
     mult: Vec<f64>,
     cert: Vec<f64>,
@@ -230,6 +233,7 @@ impl QpSolver {
             null: try_filled(n1, 0.0)?,
             tmpk: try_filled(n1, 0.0)?,
             resid: try_filled(n_max, 0.0)?,
+            act: try_filled(m_max, 0.0)?,
             in_w: try_filled(nc, false)?,
             mult: try_filled(nc, 0.0)?,
             cert: try_filled(nc, 0.0)?,
@@ -612,6 +616,30 @@ mod tests {
         }
         // both outcomes occurred
         assert!(stopped > 20 && optimal > 100, "{stopped} {optimal}");
+    }
+
+    /// The a-posteriori tolerance `ACCEPT_TOL · (1 + |b| + Σ_i |a_i x_i|)`
+    /// of `meets`, with the sum formed only for rows not met without it:
+    /// the row `1000 x0 − 1000 x1 <= 0` near `x = (1, 1)` has the scale
+    /// 2001; beyond `max|x_i| = 1e100` the objective is formed.
+    #[test]
+    fn the_check_scales_by_the_row_activity() {
+        let h = [1.0, 0.0, 0.0, 1.0];
+        let f = [0.0, 0.0];
+        let (a, b) = ([1e3, -1e3], [0.0]);
+        let p = QpProblem::new(&h, &f).with_inequalities(&a, &b);
+        let mut s = QpSolver::new(2, 1, QpSettings::default()).unwrap();
+        assert_eq!(s.solve(&p, WarmStart::Cold).unwrap(), QpStatus::Optimal);
+        let v = p.vectors();
+        assert!(s.meets(&v, &[1.0, 1.0]));
+        // violated by 1e-3: beyond ACCEPT_TOL (1 + |b|), within the scale
+        assert!(s.meets(&v, &[1.0 + 1e-6, 1.0]));
+        // violated by 3e-3: beyond the scale
+        assert!(!s.meets(&v, &[1.0 + 3e-6, 1.0]));
+        assert!(!s.meets(&v, &[f64::NAN, 1.0]));
+        // met, with a finite and an overflowing objective
+        assert!(s.meets(&v, &[1e101, 1e101]));
+        assert!(!s.meets(&v, &[1e200, 1e200]));
     }
 
     #[test]

@@ -310,6 +310,9 @@ impl QpVectors<'_> {
         if let Some(ub) = self.ub {
             dim("ub", n, ub.len())?;
         }
+        if self.in_domain() {
+            return Ok(());
+        }
         if !self.f.iter().all(|v| v.is_finite()) {
             return Err(QpError::NonFinite { what: "f" });
         }
@@ -341,6 +344,24 @@ impl QpVectors<'_> {
             }
         }
         Ok(())
+    }
+
+    /// Whether every rule of [`QpVectors::validate`] holds, in one pass per
+    /// vector without early exit (it vectorises; the per-sample path): `f`
+    /// and `b_eq` within `±DATA_MAX`, `b` and `ub` within it or `+∞`, `lb`
+    /// within it or `−∞`. Only when one fails are the rules checked one by
+    /// one, for the error that names it.
+    fn in_domain(&self) -> bool {
+        let within = |v: &[f64], inf: f64| {
+            v.iter()
+                .fold(true, |ok, &e| ok & ((e.abs() <= DATA_MAX) | (e == inf)))
+        };
+        // (`NAN`: no infinity admitted, it equals nothing)
+        within(self.f, f64::NAN)
+            & within(self.b_eq, f64::NAN)
+            & within(self.b, f64::INFINITY)
+            & self.lb.map_or(true, |v| within(v, f64::NEG_INFINITY))
+            & self.ub.map_or(true, |v| within(v, f64::INFINITY))
     }
 }
 

@@ -195,7 +195,6 @@ impl QpSolver {
             }
             keep = false;
             match self.iterate(std::mem::take(&mut given), p) {
-                Some(QpStatus::Optimal) => return self.verified(p),
                 Some(status) => return status,
                 None => {
                     // The factor drifted: an active row is violated at the
@@ -439,8 +438,10 @@ impl QpSolver {
                 // the metric of `d` meets a row only to `primal_tol ·
                 // ‖R⁻ᵀa‖` in its own units: one violated beyond the
                 // a-posteriori tolerance there enters the working set
-                match self.violated_row(p) {
-                    None => return Some(QpStatus::Optimal),
+                self.own_activities();
+                let (meets, worst) = self.scan(p, &self.x[..self.n], true);
+                match worst {
+                    None => return Some(self.verified(p, meets)),
                     Some(j) => {
                         self.factor_current = false;
                         self.n_active = 0;
@@ -602,11 +603,12 @@ impl QpSolver {
 }
 
 impl QpSolver {
-    /// The a-posteriori check of a point the iteration accepted: Optimal
-    /// only when `x` and the objective are finite and `x` meets every
-    /// equality, row and bound of the original data to [`ACCEPT_TOL`] of
-    /// its scale ([`QpSolver::feasible`]). The iteration judges feasibility
-    /// in the least-distance metric, where a row is met to `primal_tol ·
+    /// The a-posteriori check of a point the iteration accepted (`meets`:
+    /// [`QpSolver::scan`]'s verdict on it): Optimal only when `x` and the
+    /// objective are finite and `x` meets every equality, row and bound of
+    /// the original data to [`ACCEPT_TOL`] of its scale, the working rows
+    /// with equality. The iteration judges feasibility in the
+    /// least-distance metric, where a row is met to `primal_tol ·
     /// ‖R⁻ᵀa‖` in its own units and `x = −H⁻¹f − Pᵀλ` cancels terms as
     /// large as `|H⁻¹f|` and `‖λ‖₁ max|P|`; when that loses a working row
     /// beyond the iteration's tolerance ([`QpSolver::working_rows_met`]) or
@@ -615,130 +617,189 @@ impl QpSolver {
     /// [`QpStatus::NumericalFailure`], never a wrong Optimal. (A GPC with
     /// multipliers of ~1e7 had `x` on a rate bound off by 1.2e-9, met to
     /// 1e-16 after the step: tests/explore_regressions.rs.)
-    fn verified(&mut self, p: &QpVectors<'_>) -> QpStatus {
+    fn verified(&mut self, p: &QpVectors<'_>, mut meets: bool) -> QpStatus {
         let refined = !self.working_rows_met(p);
         if refined {
-            self.refine_primal(p);
+            meets = self.refined_meets(p);
         }
-        if self.feasible(p) {
+        if meets || (!refined && self.refined_meets(p)) {
             return QpStatus::Optimal;
-        }
-        if !refined {
-            self.refine_primal(p);
-            if self.feasible(p) {
-                return QpStatus::Optimal;
-            }
         }
         self.n_active = 0;
         self.factor_current = false;
         QpStatus::NumericalFailure
     }
 
+    /// [`QpSolver::refine_primal`], then the check of the refined `x`.
+    fn refined_meets(&mut self, p: &QpVectors<'_>) -> bool {
+        self.refine_primal(p);
+        self.own_activities();
+        self.scan(p, &self.x[..self.n], true).0
+    }
+
     /// Whether `x` meets every working row to the iteration's own
     /// tolerance, `|b_w − a_wᵀx| <= primal_tol · ‖R⁻ᵀa_w‖` (`primal_tol` in
-    /// the least-distance metric, mapped to the row's units).
+    /// the least-distance metric, mapped to the row's units); the rows'
+    /// activities at `x` are in `act`.
     fn working_rows_met(&self, p: &QpVectors<'_>) -> bool {
         let x = &self.x[..self.n];
         self.work[..self.ldl.len()]
             .iter()
-            .all(|&w| self.residual(p, w, x).0.abs() * self.inv_norm[w] <= self.settings.primal_tol)
+            .all(|&w| self.residual(p, w, x).abs() * self.inv_norm[w] <= self.settings.primal_tol)
     }
 
-    /// `a_jᵀx` and `Σ_i |a_ji x_i|` of general or equality row `j` (in
-    /// [`ConstraintIndex`] numbering) from the rows as given.
-    fn row_activity(&self, j: usize, x: &[f64]) -> (f64, f64) {
+    /// `act` at the solver's own `x` ([`activities_to`]).
+    fn own_activities(&mut self) {
         let (n, me, m) = (self.n, self.m_eq, self.m);
-        let (base, stride, r) = if j < me {
-            (0, me, j)
-        } else {
-            (me * n, m, j - me)
-        };
-        (0..n).fold((0.0, 0.0), |(s, a), i| {
-            let t = self.a_key[base + r + i * stride] * x[i];
-            (s + t, a + t.abs())
-        })
+        let act = &mut self.act[..me + m];
+        activities_to(&self.a_key[..me * n], me, &self.x[..n], &mut act[..me]);
+        activities_to(
+            &self.a_key[me * n..(me + m) * n],
+            m,
+            &self.x[..n],
+            &mut act[me..],
+        );
     }
 
     /// `b_j − a_jᵀx` of constraint `j` (any kind, [`ConstraintIndex`]
-    /// numbering; a lower bound is the row `−x_i <= −lb_i`) at `x`, with its right-hand side (`+∞`: absent) and `Σ_i |a_ji x_i|`.
-    fn residual(&self, p: &QpVectors<'_>, j: usize, x: &[f64]) -> (f64, f64, f64) {
+    /// numbering; a lower bound is the row `−x_i <= −lb_i`) at `x`; `+∞`
+    /// for an absent one (never `∞ − ∞`). The activities of the equality
+    /// and general rows at `x` are those in `act`.
+    fn residual(&self, p: &QpVectors<'_>, j: usize, x: &[f64]) -> f64 {
         let (n, me, lo) = (self.n, self.m_eq, self.m_eq + self.m);
-        let (rhs, act, mag) = if j < lo {
+        let (rhs, act) = if j < lo {
             let rhs = if j < me { p.b_eq[j] } else { p.b[j - me] };
-            let (act, mag) = self.row_activity(j, x);
-            (rhs, act, mag)
+            (rhs, self.act[j])
         } else if j < lo + n {
             let i = j - lo;
-            (-p.lb.map_or(f64::NEG_INFINITY, |l| l[i]), -x[i], x[i].abs())
+            (-p.lb.map_or(f64::NEG_INFINITY, |l| l[i]), -x[i])
         } else {
             let i = j - lo - n;
-            (p.ub.map_or(f64::INFINITY, |u| u[i]), x[i], x[i].abs())
+            (p.ub.map_or(f64::INFINITY, |u| u[i]), x[i])
         };
-        // an absent constraint's residual is +∞ (never ∞ − ∞)
-        let resid = if rhs == f64::INFINITY { rhs } else { rhs - act };
-        (resid, rhs, mag)
+        if rhs == f64::INFINITY {
+            rhs
+        } else {
+            rhs - act
+        }
     }
 
     /// Whether `x` (finite, with a finite objective) meets each constraint
     /// `j` of the matrices held and the vectors `p` to `ACCEPT_TOL · (1 +
-    /// |b_j| + Σ_i |a_ji x_i|)`, and also with equality the constraints in
-    /// `tight`; a NaN or an overflowing scale fails. The a-posteriori check of the
-    /// dense QP, and of branch-and-bound's points once their binaries are
-    /// written exactly.
-    pub(crate) fn meets(&self, p: &QpVectors<'_>, x: &[f64], tight: &[usize]) -> bool {
-        let (n, me) = (self.n, self.m_eq);
-        if !x[..n].iter().all(|v| v.is_finite()) {
-            return false;
-        }
-        for j in 0..self.nc() {
-            let (resid, rhs, mag) = self.residual(p, j, x);
-            if rhs == f64::INFINITY {
-                continue;
+    /// |b_j| + Σ_i |a_ji x_i|)` (equalities with equality); a NaN or an
+    /// overflowing scale fails. Branch-and-bound's check of its points once
+    /// their binaries are written exactly.
+    pub(crate) fn meets(&mut self, p: &QpVectors<'_>, x: &[f64]) -> bool {
+        let (n, me, m) = (self.n, self.m_eq, self.m);
+        let act = &mut self.act[..me + m];
+        activities_to(&self.a_key[..me * n], me, &x[..n], &mut act[..me]);
+        activities_to(
+            &self.a_key[me * n..(me + m) * n],
+            m,
+            &x[..n],
+            &mut act[me..],
+        );
+        self.scan(p, x, false).0
+    }
+
+    /// One pass over the constraints at `x`, whose row activities are in
+    /// `act`: whether `x` meets them all as [`QpSolver::meets`] states
+    /// (with `working_tight`, also the working rows with equality:
+    /// complementarity, where cancellation in `x` shows first, issue 17:
+    /// `x = 0` inside the box `[−1, 1]` where the lower bound was active),
+    /// and the inequality or bound outside the working set that `x`
+    /// violates most relative to that tolerance, when one exceeds it
+    /// (equalities are all in the working set or dropped as redundant; zero
+    /// rows were decided alone). A backlash MIQP of chapter 5, `‖R⁻ᵀa‖ ≈
+    /// 2500`, had rows met to 2.2e-6 where the check asks 1.9e-6.
+    ///
+    /// The verdicts are those of the full tolerance at every row; its
+    /// `Σ_i |a_ji x_i|` is formed only for a row not already met without it
+    /// ([`Scan::row`]), so an accepted point costs one pass over `act`.
+    fn scan(&self, p: &QpVectors<'_>, x: &[f64], working_tight: bool) -> (bool, Option<usize>) {
+        let (n, me, m) = (self.n, self.m_eq, self.m);
+        let lo = me + m;
+        let x = &x[..n];
+        // Within 1e100, every Σ_i |a_ji x_i| (at most n·1e150 with the data
+        // in the domain, `DATA_MAX = 1e50`) and the tolerance are finite.
+        let bounded = x.iter().fold(true, |ok, v| ok & (v.abs() <= 1e100));
+        let in_w = &self.in_w[..lo + 2 * n];
+        let bounds = [(-1.0, p.lb, lo), (1.0, p.ub, lo + n)];
+        // The common case first, in one pass without branches: every row met
+        // without its `Σ_i |a_ji x_i|` ([`met_without_mag`]; an absent row,
+        // `b_j = +∞` outside the working set, counts as met).
+        if bounded {
+            let fold = |ok: bool, (rhs, act, tight)| ok & met_without_mag(rhs, act, tight);
+            let eq = p.b_eq.iter().zip(&self.act[..me]);
+            let general = p.b.iter().zip(&self.act[me..lo]).zip(&in_w[me..lo]);
+            let mut quiet = eq.map(|(&b, &a)| (b, a, true)).fold(true, fold)
+                & general
+                    .map(|((&b, &a), &w)| (b, a, working_tight && w))
+                    .fold(true, fold);
+            for (sign, bounds, first) in bounds {
+                if let Some(bounds) = bounds {
+                    let rows = bounds.iter().zip(x).zip(&in_w[first..first + n]);
+                    quiet &= rows
+                        .map(|((&b, &xi), &w)| (sign * b, sign * xi, working_tight && w))
+                        .fold(true, fold);
+                }
             }
-            let excess = if j < me || tight.contains(&j) {
-                resid.abs()
-            } else {
-                -resid
-            };
-            let tol = ACCEPT_TOL * (1.0 + rhs.abs() + mag);
-            if excess.is_nan() || !tol.is_finite() || excess > tol {
-                return false;
+            if quiet {
+                return (true, None);
             }
         }
+        let mut s = Scan {
+            bounded,
+            ok: bounded || x.iter().all(|v| v.is_finite()),
+            worst: 1.0,
+            row: None,
+        };
+        // Σ_i |a_ji x_i| of row `r` of the column-major `a` of `rows` rows
+        let mag = |a: &[f64], rows: usize, r: usize| {
+            (0..n).fold(0.0, |g, i| g + (a[r + i * rows] * x[i]).abs())
+        };
+        let (a_eq, a) = self.a_key[..lo * n].split_at(me * n);
+        for (j, (&rhs, &act)) in p.b_eq.iter().zip(&self.act[..me]).enumerate() {
+            if rhs != f64::INFINITY {
+                s.row(j, rhs, act, true, false, || mag(a_eq, me, j));
+            }
+        }
+        let general =
+            p.b.iter()
+                .zip(&self.act[me..lo])
+                .zip(&self.inv_norm[me..lo]);
+        for (r, ((&rhs, &act), &inv)) in general.enumerate() {
+            let j = me + r;
+            if rhs != f64::INFINITY {
+                let (tight, candidate) = (working_tight && in_w[j], !in_w[j] && inv != 0.0);
+                s.row(j, rhs, act, tight, candidate, || mag(a, m, r));
+            }
+        }
+        for (sign, bounds, first) in bounds {
+            let Some(bounds) = bounds else { continue };
+            for ((&bi, &xi), (i, &w)) in bounds
+                .iter()
+                .zip(x)
+                .zip(in_w[first..first + n].iter().enumerate())
+            {
+                let rhs = sign * bi;
+                if rhs != f64::INFINITY {
+                    s.row(first + i, rhs, sign * xi, working_tight && w, !w, || {
+                        xi.abs()
+                    });
+                }
+            }
+        }
+        (s.ok && (bounded || self.objective_finite(x)), s.row)
+    }
+
+    /// Whether `½xᵀHx + fᵀx` is finite at `x`. (Within `max|x_i| <= 1e100`
+    /// it always is, with `H` and `f` in the data domain: every term and
+    /// partial sum is below `n²·1e250`, far inside the `f64` range.)
+    fn objective_finite(&self, x: &[f64]) -> bool {
+        let n = self.n;
         let h = QpProblem::new(&self.h_key[..n * n], &self.f_copy[..n]);
         h.objective(&x[..n]).is_finite()
-    }
-
-    /// The inequality or bound outside the working set that `x` violates
-    /// most, relative to its a-posteriori tolerance (that of
-    /// [`QpSolver::meets`]), when one exceeds it (equalities are all in the
-    /// working set or dropped as redundant; zero rows were decided alone).
-    /// A backlash MIQP of chapter 5, `‖R⁻ᵀa‖ ≈ 2500`, had rows met to 2.2e-6
-    /// where the check asks 1.9e-6.
-    fn violated_row(&self, p: &QpVectors<'_>) -> Option<usize> {
-        let (n, lo) = (self.n, self.m_eq + self.m);
-        let mut worst = (1.0, None);
-        for j in self.m_eq..self.nc() {
-            if self.in_w[j] || (j < lo && self.inv_norm[j] == 0.0) {
-                continue;
-            }
-            let (resid, rhs, mag) = self.residual(p, j, &self.x[..n]);
-            if rhs == f64::INFINITY {
-                continue;
-            }
-            let ratio = -resid / (ACCEPT_TOL * (1.0 + rhs.abs() + mag));
-            if ratio > worst.0 {
-                worst = (ratio, Some(j));
-            }
-        }
-        worst.1
-    }
-
-    /// [`QpSolver::meets`] at the solver's `x` with the working rows tight:
-    /// complementarity, where cancellation in `x` shows first (issue 17:
-    /// `x = 0` inside the box `[−1, 1]` where the lower bound was active).
-    fn feasible(&self, p: &QpVectors<'_>) -> bool {
-        self.meets(p, &self.x[..self.n], &self.work[..self.ldl.len()])
     }
 
     /// One step of iterative refinement of `x` on the `k` working rows:
@@ -753,7 +814,7 @@ impl QpSolver {
         let k = self.ldl.len();
         for t in 0..k {
             let w = self.work[t];
-            self.g[t] = self.residual(p, w, &self.x[..n]).0 * self.inv_norm[w];
+            self.g[t] = self.residual(p, w, &self.x[..n]) * self.inv_norm[w];
         }
         self.ldl.solve_mut(&mut self.g[..k]);
         for t in 0..k {
@@ -761,6 +822,76 @@ impl QpSolver {
             let mu = self.g[t];
             axpy(mu, &self.prow[w * n..(w + 1) * n], &mut self.x[..n]);
             self.mult[w] -= mu * self.inv_norm[w];
+        }
+    }
+}
+
+/// The verdict of [`QpSolver::scan`] so far: whether every row was met,
+/// and the candidate row of largest violation ratio above 1.
+struct Scan {
+    bounded: bool,
+    ok: bool,
+    worst: f64,
+    row: Option<usize>,
+}
+
+impl Scan {
+    /// Row `j` with right-hand side `rhs` (finite) and activity `act`
+    /// (`mag`: its `Σ_i |a_ji x_i|`), `tight`: to be met with equality,
+    /// `candidate`: may enter the working set. At a bounded `x` a row whose
+    /// excess is within `ACCEPT_TOL · (1 + |b_j|)` needs no `mag`: the full
+    /// tolerance, rounded monotonically from a larger sum, is at least that,
+    /// so the row is met, and its violation ratio `−resid / tol <= excess /
+    /// tol <= 1` makes it no candidate.
+    #[inline(always)]
+    fn row(
+        &mut self,
+        j: usize,
+        rhs: f64,
+        act: f64,
+        tight: bool,
+        candidate: bool,
+        mag: impl FnOnce() -> f64,
+    ) {
+        if self.bounded && met_without_mag(rhs, act, tight) {
+            return;
+        }
+        let resid = rhs - act;
+        let excess = if tight { resid.abs() } else { -resid };
+        let tol = ACCEPT_TOL * (1.0 + rhs.abs() + mag());
+        self.ok &= !(excess.is_nan() || !tol.is_finite() || excess > tol);
+        if candidate {
+            let ratio = -resid / tol;
+            if ratio > self.worst {
+                self.worst = ratio;
+                self.row = Some(j);
+            }
+        }
+    }
+}
+
+/// Whether a row with right-hand side `rhs` and activity `act` is met
+/// (`tight`: with equality) within `ACCEPT_TOL · (1 + |b_j|)`, the part of
+/// [`QpSolver::meets`]'s tolerance without `Σ_i |a_ji x_i|`.
+#[inline(always)]
+fn met_without_mag(rhs: f64, act: f64, tight: bool) -> bool {
+    let resid = rhs - act;
+    let excess = if tight { resid.abs() } else { -resid };
+    excess <= ACCEPT_TOL * (1.0 + rhs.abs())
+}
+
+/// `a_jᵀx` of the `rows` rows of the column-major `a` into `act`, column
+/// by column: each row's terms are summed in the order of `i`, as a loop
+/// over the row would, while the loop runs down contiguous columns (it
+/// vectorises; the a-posteriori check's `O(m·n)`).
+fn activities_to(a: &[f64], rows: usize, x: &[f64], act: &mut [f64]) {
+    act.fill(0.0);
+    if rows == 0 {
+        return;
+    }
+    for (col, &xi) in a.chunks_exact(rows).zip(x) {
+        for (s, &aji) in act.iter_mut().zip(col) {
+            *s += aji * xi;
         }
     }
 }
