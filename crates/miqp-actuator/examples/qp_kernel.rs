@@ -2,7 +2,8 @@
 //! up once, `solve_vectors` per instance), `reps` times over all its
 //! instances, for instruction counts:
 //! `valgrind --tool=callgrind --toggle-collect='*kernel_sweep*' target/release/examples/qp_kernel 15 2 1`
-//! (per solve = `Ir / (reps · 1000)`).
+//! (per solve = `Ir / ((reps + 1) · 1000)`: the toggle collects the first
+//! sweep, which fills the Gram cache, too).
 
 #[path = "../benches/common/mod.rs"]
 mod common;
