@@ -233,6 +233,13 @@ typedef struct FhgpcMiqp FhgpcMiqp;
 typedef struct FhgpcQp FhgpcQp;
 
 /**
+ * Opaque handle of a diagnostics snapshot (`fhgpc_snapshot_new`/`_free`).
+ * Unlike every other handle it may be used by several threads at once: one
+ * publishing, any number reading.
+ */
+typedef struct FhgpcSnapshot FhgpcSnapshot;
+
+/**
  * The result of every fallible call (`int32_t`). See the `FHGPC_STATUS_*`
  * constants; `fhgpc_status_str` describes any value.
  */
@@ -677,15 +684,6 @@ typedef struct FhgpcQpProblem {
    */
   const double *ub;
 } FhgpcQpProblem;
-
-/**
- * Opaque handle of a diagnostics snapshot (`fhgpc_snapshot_new`/`_free`).
- * Unlike every other handle it may be used by several threads at once: one
- * publishing, any number reading.
- */
-typedef struct FhgpcSnapshot {
-  uint8_t _private[0];
-} FhgpcSnapshot;
 
 /**
  * Success.

@@ -27,7 +27,6 @@ use crate::step::FhgpcDiagnostics;
 /// Opaque handle of a diagnostics snapshot (`fhgpc_snapshot_new`/`_free`).
 /// Unlike every other handle it may be used by several threads at once: one
 /// publishing, any number reading.
-#[repr(C)]
 pub struct FhgpcSnapshot {
     _private: [u8; 0],
 }

@@ -18,18 +18,20 @@ int main() {
                          "FHGPC_STATUS_INVALID_CONFIG", "FHGPC_STATUS_INVALID_INPUT",
                          "FHGPC_STATUS_NUMERICAL",    "FHGPC_STATUS_INFEASIBLE",
                          "FHGPC_STATUS_BUFFER_TOO_SMALL", "FHGPC_STATUS_TIME_LIMIT",
-                         "FHGPC_STATUS_INTERNAL", "FHGPC_STATUS_OUT_OF_MEMORY"};
+                         "FHGPC_STATUS_INTERNAL", "FHGPC_STATUS_OUT_OF_MEMORY",
+                         "FHGPC_STATUS_BUSY"};
   const FhgpcStatus codes[] = {FHGPC_STATUS_OK,           FHGPC_STATUS_NULL_POINTER,
                                FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
                                FHGPC_STATUS_NUMERICAL,    FHGPC_STATUS_INFEASIBLE,
                                FHGPC_STATUS_BUFFER_TOO_SMALL, FHGPC_STATUS_TIME_LIMIT,
-                               FHGPC_STATUS_INTERNAL, FHGPC_STATUS_OUT_OF_MEMORY};
-  for (int i = 0; i < 10; ++i) {
+                               FHGPC_STATUS_INTERNAL, FHGPC_STATUS_OUT_OF_MEMORY,
+                               FHGPC_STATUS_BUSY};
+  for (int i = 0; i < 11; ++i) {
     CHECK(codes[i] == i);
     const char *s = fhgpc_status_str(codes[i]);
     CHECK(s != nullptr && std::strncmp(s, names[i], std::strlen(names[i])) == 0);
   }
-  const FhgpcStatus unknown[] = {-1, 10, 100, INT32_MIN, INT32_MAX};
+  const FhgpcStatus unknown[] = {-1, 11, 100, INT32_MIN, INT32_MAX};
   for (FhgpcStatus s : unknown) {
     const char *t = fhgpc_status_str(s);
     CHECK(t != nullptr && std::strstr(t, "UNKNOWN") != nullptr);

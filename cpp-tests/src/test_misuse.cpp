@@ -594,13 +594,13 @@ void controller_per_sample() {
 // last one alone (ABI.md: a failed call sets the thread's message; after a
 // TIME_LIMIT, NUMERICAL or INFEASIBLE sample the host must not read a stale
 // one). A backlash loop whose plan goes to the branch-and-bound (a command
-// rate of a fifth of the dead band: 7 moves; plans of up to 4 moves are
+// rate of a tenth of the dead band: 12 moves; plans of up to 8 moves are
 // solved by the exact mode search, which has no node limit) with a node
 // limit of 2 returns TIME_LIMIT on most samples.
 void controller_statuses_have_messages() {
   FhgpcConfig cfg = small_config();
   cfg.backlash = 0.05;
-  cfg.du_max = 0.01;
+  cfg.du_max = 0.005;
   FhgpcTuning t;
   t.struct_size = sizeof t;
   CHECK(fhgpc_tuning_default(&t) == FHGPC_STATUS_OK);

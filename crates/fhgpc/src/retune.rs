@@ -56,7 +56,9 @@ impl Controller {
     /// Any other field (the structure and the learning settings: `n_sets`,
     /// `u_min`, `u_max`, `na`, `nb`, `nd`, `nd_max`, `sample_time`, …)
     /// fixes what was learned; changing it is a [`ConfigError`] naming the
-    /// field. Atomic: on any error nothing changes. Allocates (it is not a
+    /// field. Atomic: on any error nothing changes; the running settings
+    /// again change nothing at all (the saved state stays the same bytes).
+    /// Allocates (it is not a
     /// per-sample call), fallibly: a refused allocation is
     /// [`ConfigError::out_of_memory`], nothing changed.
     pub fn retune(&mut self, config: Config, tuning: Tuning) -> Result<(), ConfigError> {
@@ -70,6 +72,12 @@ impl Controller {
             .find(|&(_, differs)| differs)
         {
             return Err(ConfigError::new(field, unchanged));
+        }
+        if config == self.cfg && tuning == self.tuning {
+            // The running settings again: nothing to rebuild. A rebuilt
+            // GPC would start its plan and warm start afresh, so the next
+            // move could differ from an untouched controller's by ulps.
+            return Ok(());
         }
 
         // Built afresh for the new settings, then given the old state:
@@ -251,6 +259,15 @@ mod tests {
         let (mut c, mut p) = learned();
         let (mut twin, mut p_twin) = (c.clone(), p);
         c.retune(*c.config(), *c.tuning()).unwrap();
+        // the saved state too (the GPC's plan and warm start are in it
+        // since format 7; before the retune of the same settings returned
+        // early, it rebuilt them, C++ test_retune)
+        let bytes = |c: &Controller| {
+            let mut b = vec![0u8; c.save_len()];
+            c.save_into(&mut b).unwrap();
+            b
+        };
+        assert!(bytes(&c) == bytes(&twin), "the saved state changed");
         let (u, _) = drive(&mut c, &mut p, 1500, 600);
         let (u_twin, _) = drive(&mut twin, &mut p_twin, 1500, 600);
         assert!(u
