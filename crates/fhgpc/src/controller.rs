@@ -100,10 +100,11 @@ impl Controller {
         // The simulation test of rule 3 reaches a window further back.
         let n_io = n_v + tuning.accept_window;
         let v0 = inverse.forward_model().forward(cfg.u_init).unwrap_or(0.0);
+        let signals = Signals::new(n_io, n_v, cfg.u_init, v0, &partition)?;
         let mut c = Controller {
             tuning,
             partition,
-            signals: Signals::new(n_io, n_v, cfg.u_init, v0)?,
+            signals,
             supervisor: Supervisor::new(&cfg, &tuning)?,
             identification,
             probe: DirectionProbe::new(&probe_plan),
@@ -289,14 +290,15 @@ impl Controller {
                 .forward(u_plant_prev)
                 .unwrap_or(self.signals.v.get(0))
         });
-        self.signals.record_input(u_plant_prev, v_of_u);
+        self.signals
+            .record_input(u_plant_prev, v_of_u, &self.partition);
 
         let first = good && self.signals.start_at(input.y);
         let mut out_flags = 0;
-        let mut y_pred_active =
-            self.models
-                .active
-                .predict(&self.partition, &self.signals.u, &self.signals.y);
+        let mut y_pred_active = self
+            .models
+            .active
+            .predict(&self.signals.mu, &self.signals.y);
         let held = if good {
             let (held, y_pred) = self.screen_measurement(input.y, y_pred_active);
             y_pred_active = y_pred;
@@ -334,8 +336,7 @@ impl Controller {
             cand.b(),
             cand.d(),
             cand.structure().nd,
-            &self.partition,
-            &self.signals.u,
+            &self.signals.mu,
             &self.signals.y,
         );
         let verdict = self.supervisor.observe(&Observation {
@@ -369,7 +370,7 @@ impl Controller {
         };
         self.y_pred_next = self.models.active.predict_ahead(
             &self.partition,
-            &self.signals.u,
+            &self.signals.mu,
             &self.signals.y,
             self.actuation.target(),
         );
@@ -393,10 +394,10 @@ impl Controller {
         if let Some(measured) = self.supervisor.held_sample() {
             let stand_in = self.signals.y.get(0);
             self.signals.y.set_newest(measured);
-            let with =
-                self.models
-                    .active
-                    .predict(&self.partition, &self.signals.u, &self.signals.y);
+            let with = self
+                .models
+                .active
+                .predict(&self.signals.mu, &self.signals.y);
             if self.supervisor.judge_held(y - with, y - y_pred) {
                 // The identifier's regressor took the stand-in: it learns
                 // again once that has left (y(k−1) … y(k−na)).
@@ -417,24 +418,27 @@ impl Controller {
         let cand = self.identification.current();
         if !self
             .supervisor
-            .accepts(cand, &self.models.active, &self.partition, &self.signals)
+            .accepts(cand, &self.models.active, &self.signals)
         {
             return;
         }
         self.models
             .replace(cand.a(), cand.b(), cand.d(), cand.structure().nd);
         self.supervisor.adopt_candidate();
-        self.refresh_model();
-        if self
-            .supervisor
-            .direction_shown(&self.models.active, &self.partition, &self.signals.u)
-        {
+        let adopted = self.refresh_model();
+        if self.supervisor.direction_shown(
+            &self.models.active,
+            adopted,
+            &self.partition,
+            &self.signals.u,
+        ) {
             self.probe.confirm();
         }
     }
 
-    /// Hands the active model to the inverse and the GPC.
-    pub(crate) fn refresh_model(&mut self) {
+    /// Hands the active model to the inverse and the GPC; false when they
+    /// refused it and the previous one is back in use.
+    pub(crate) fn refresh_model(&mut self) -> bool {
         if self.inverse.set_forward(&self.models.active.d).is_err()
             || self.regulator.set_model(&self.models.active).is_err()
         {
@@ -443,7 +447,9 @@ impl Controller {
             self.models.revert();
             let _ = self.inverse.set_forward(&self.models.active.d);
             let _ = self.regulator.set_model(&self.models.active);
+            return false;
         }
+        true
     }
 
     /// AUTO with a good measurement: reference, probe, constrained move,

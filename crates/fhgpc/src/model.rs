@@ -2,7 +2,7 @@
 //! start-up prior; one-step predictions from them (3.12, 3.13).
 
 use dense_kernels::AllocError;
-use ts_fuzzy::Partition;
+use ts_fuzzy::{Membership, Partition};
 
 use crate::ring::Ring;
 use crate::{Config, Tuning};
@@ -30,26 +30,29 @@ impl Model {
         self.nd = nd;
     }
 
-    /// `ŷ(k)` from `u_hist(0) = u(k−1)` and `y_hist(0) = y(k−1)`.
-    pub(crate) fn predict(&self, partition: &Partition, u_hist: &Ring, y_hist: &Ring) -> f64 {
-        predict(
-            &self.a, &self.b, &self.d, self.nd, partition, u_hist, y_hist,
-        )
+    /// `ŷ(k)` from the memberships `mu_hist(0) = μ(u(k−1))` and
+    /// `y_hist(0) = y(k−1)`.
+    pub(crate) fn predict(&self, mu_hist: &Ring<Membership>, y_hist: &Ring) -> f64 {
+        predict(&self.a, &self.b, &self.d, self.nd, mu_hist, y_hist)
     }
 
     /// `ŷ(k+1|k)` once `y(k)` is in `y_hist` and `u(k) = u_now` is decided
-    /// (but not yet in `u_hist`).
+    /// (but not yet in `mu_hist`).
     pub(crate) fn predict_ahead(
         &self,
         partition: &Partition,
-        u_hist: &Ring,
+        mu_hist: &Ring<Membership>,
         y_hist: &Ring,
         u_now: f64,
     ) -> f64 {
-        let u = |m: usize| if m == 0 { u_now } else { u_hist.get(m - 1) };
-        predict_with(&self.a, &self.b, &self.d, self.nd, partition, u, |i| {
-            y_hist.get(i)
-        })
+        let mu = |m: usize| {
+            if m == 0 {
+                partition.membership(u_now)
+            } else {
+                mu_hist.get(m - 1)
+            }
+        };
+        predict_with(&self.a, &self.b, &self.d, self.nd, mu, |i| y_hist.get(i))
     }
 
     /// The sign of the static gain, `+1` or `−1` (of `f(u_max) − f(u_min)`).
@@ -136,22 +139,20 @@ pub(crate) fn predict(
     b: &[f64],
     d: &[f64],
     nd: usize,
-    partition: &Partition,
-    u_hist: &Ring,
+    mu_hist: &Ring<Membership>,
     y_hist: &Ring,
 ) -> f64 {
-    predict_with(a, b, d, nd, partition, |m| u_hist.get(m), |i| y_hist.get(i))
+    predict_with(a, b, d, nd, |m| mu_hist.get(m), |i| y_hist.get(i))
 }
 
 /// `ŷ(t) = Σᵢ aᵢ y(t−i) + Σⱼ bⱼ f(u(t−nd−j))`, `f(u) = Σ d_s μ_s(u)` (3.12,
-/// 3.13), with `y_lag(i) = y(t−1−i)` and `u_lag(m) = u(t−1−m)`.
+/// 3.13), with `y_lag(i) = y(t−1−i)` and `mu_lag(m) = μ(u(t−1−m))`.
 fn predict_with(
     a: &[f64],
     b: &[f64],
     d: &[f64],
     nd: usize,
-    partition: &Partition,
-    u_lag: impl Fn(usize) -> f64,
+    mu_lag: impl Fn(usize) -> Membership,
     y_lag: impl Fn(usize) -> f64,
 ) -> f64 {
     let ar: f64 = a.iter().enumerate().map(|(i, a)| a * y_lag(i)).sum();
@@ -159,7 +160,7 @@ fn predict_with(
         .iter()
         .enumerate()
         .map(|(j, b)| {
-            let m = partition.membership(u_lag(nd + j));
+            let m = mu_lag(nd + j);
             b * (m.weights[0] * d[m.index] + m.weights[1] * d[m.index + 1])
         })
         .sum();

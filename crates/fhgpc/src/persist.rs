@@ -489,7 +489,7 @@ impl Controller {
             .load_state(r.rest())
             .map_err(refused_state("saved learned state is invalid"))?;
         let moves = c.regulator.load(&mut r)?;
-        c.signals.load(&mut r)?;
+        c.signals.load(&mut r, &c.partition)?;
         c.supervisor.load(&mut r, nd_max + cfg.na + cfg.nb + 1)?;
         let mut probe = [0.0; 7];
         for x in probe.iter_mut() {

@@ -66,7 +66,7 @@ mod statistics;
 use hammerstein_rls::FhIdentifier;
 use ts_fuzzy::{MonotoneWorkspace, Partition};
 
-use self::acceptance_window::{AcceptanceWindow, SimulationStart};
+use self::acceptance_window::{AcceptanceWindow, SimulationStart, IN_USE};
 use self::outlier::OutlierTest;
 use self::plausibility::{is_schur_stable, nearly_monotone, taps_nearly_cancel};
 use self::statistics::{range, ChangeDetector, NoiseEstimate, WindowedSse};
@@ -83,6 +83,9 @@ use crate::{Config, ConfigError, LoadError, Tuning};
 /// not enough (early, poorly determined candidates on noisy data were seen
 /// to flip a correct model and freeze the loop on the wrong branch).
 const SIGN_CHANGE_EVIDENCE: f64 = 4.0;
+
+/// The starts of rule 3's simulations, in the order they are tried.
+const STARTS: [SimulationStart; 2] = [SimulationStart::Measured, SimulationStart::Steady];
 
 /// What the supervisor sees of one sample.
 #[derive(Debug, Clone, Copy)]
@@ -137,8 +140,13 @@ pub(crate) struct Supervisor {
     direction_confirmed: bool,
     /// `y(k)` of the sample being judged.
     y: f64,
+    /// Samples observed (wrapping), the acceptance window's clock.
+    samples: u64,
     /// The acceptance window's data, for the output-error simulations.
     window: AcceptanceWindow,
+    /// The output errors of this sample's candidate from both starts, when
+    /// [`Supervisor::accepts`] simulated and accepted it.
+    candidate_sse: Option<[f64; 2]>,
     /// Workspace of the monotonicity test and of the mirrored map.
     mono_out: Vec<f64>,
     mono_work: MonotoneWorkspace,
@@ -162,7 +170,15 @@ impl Supervisor {
             moving: false,
             direction_confirmed: false,
             y: 0.0,
-            window: AcceptanceWindow::new(window, cfg.na, cfg.nb, cfg.nd_max.max(cfg.nd))?,
+            samples: 0,
+            window: AcceptanceWindow::new(
+                window,
+                cfg.na,
+                cfg.nb,
+                cfg.n_sets,
+                cfg.nd_max.max(cfg.nd),
+            )?,
+            candidate_sse: None,
             mono_out: dense_kernels::try_filled(cfg.n_sets, 0.0)?,
             mono_work: MonotoneWorkspace::new(cfg.n_sets)
                 .map_err(refused("n_sets", "small enough to allocate"))?,
@@ -206,6 +222,7 @@ impl Supervisor {
     /// the plant changed.
     pub(crate) fn observe(&mut self, o: &Observation) -> Verdict {
         self.y = o.y;
+        self.samples = self.samples.wrapping_add(1);
         let y = o.y;
         if o.first {
             self.y_window.restore(std::iter::repeat(y));
@@ -251,9 +268,9 @@ impl Supervisor {
         &mut self,
         cand: &FhIdentifier,
         active: &Model,
-        partition: &Partition,
         signals: &Signals,
     ) -> bool {
+        self.candidate_sse = None;
         if !cand.is_identified() {
             return false;
         }
@@ -289,7 +306,7 @@ impl Supervisor {
         if !self.sse_candidate.is_full() {
             return true;
         }
-        self.window.load(partition, &signals.u, &signals.y);
+        self.window.load(&signals.mu, &signals.y, self.samples);
         let needed = if flips {
             1.0 / SIGN_CHANGE_EVIDENCE
         } else {
@@ -297,14 +314,18 @@ impl Supervisor {
         };
         let (y, m, w) = (self.y, active, &mut self.window);
         w.prepare(0, b, d, cand.structure().nd, a.len());
-        w.prepare(1, &m.b, &m.d, m.nd, m.a.len());
+        w.prepare_in_use(&m.b, &m.d, m.nd, m.a.len());
         // From the measured start the candidate must follow the transients;
         // from rest its static map must agree with the data (a slow model
         // started from measured outputs barely moves within the window and
         // would pass on a static map that is far off).
-        [SimulationStart::Measured, SimulationStart::Steady]
-            .into_iter()
-            .all(|start| w.sse(0, a, y, start) <= needed * w.sse(1, &m.a, y, start))
+        let mut errors = [0.0; 2];
+        let accepted = STARTS.into_iter().enumerate().all(|(i, start)| {
+            errors[i] = w.sse(0, a, y, start);
+            errors[i] <= needed * w.sse(IN_USE, &m.a, y, start)
+        });
+        self.candidate_sse = accepted.then_some(errors);
+        accepted
     }
 
     /// The candidate was accepted: its errors become the model in use's.
@@ -313,7 +334,9 @@ impl Supervisor {
     }
 
     /// Rule 5's confirmation, after [`Supervisor::accepts`] accepted
-    /// `active` (which loaded the window with this sample's data): whether
+    /// `active` (which loaded the window with this sample's data; `adopted`:
+    /// the model in use is that candidate, not the one it went back to
+    /// when the inverse or the GPC refused it): whether
     /// it was accepted on a whole window of data that show a response (not
     /// by default, not from a bias at rest, which says nothing of the sign)
     /// and show its sign. Once true, no candidate of the other sign is
@@ -330,6 +353,7 @@ impl Supervisor {
     pub(crate) fn direction_shown(
         &mut self,
         active: &Model,
+        adopted: bool,
         partition: &Partition,
         u_hist: &Ring,
     ) -> bool {
@@ -346,12 +370,20 @@ impl Supervisor {
         }
         let (y, w) = (self.y, &mut self.window);
         w.prepare(0, &m.b, &self.mono_out, m.nd, m.a.len());
-        w.prepare(1, &m.b, &m.d, m.nd, m.a.len());
-        let shown = [SimulationStart::Measured, SimulationStart::Steady]
-            .into_iter()
-            .all(|start| {
-                w.sse(0, &m.a, y, start) >= SIGN_CHANGE_EVIDENCE * w.sse(1, &m.a, y, start)
-            });
+        // The model's own errors are the candidate's the acceptance test
+        // just found (the same numbers), unless the model in use is another.
+        let own = self.candidate_sse.filter(|_| adopted);
+        if own.is_none() {
+            w.prepare_in_use(&m.b, &m.d, m.nd, m.a.len());
+        }
+        let shown = STARTS.into_iter().enumerate().all(|(i, start)| {
+            let mirrored = w.sse(0, &m.a, y, start);
+            let own = match own {
+                Some(errors) => errors[i],
+                None => w.sse(IN_USE, &m.a, y, start),
+            };
+            mirrored >= SIGN_CHANGE_EVIDENCE * own
+        });
         if shown {
             self.direction_confirmed = true;
         }

@@ -113,10 +113,18 @@ impl OutlierTest {
     /// Without a full window the model has not shown how well it predicts:
     /// nothing is held.
     pub(crate) fn screen(&mut self, y: f64, e: f64, recent: &WindowedSse, floor: f64) -> bool {
-        let beyond = recent.abs_median(&mut self.abs_errors).is_some_and(|m| {
-            let limit = OUTLIER_DEVIATIONS * (MAD_TO_STD * m).max(floor);
-            e.abs() > limit && (e - recent.newest()).abs() > std::f64::consts::SQRT_2 * limit
-        });
+        let jump = (e - recent.newest()).abs();
+        // The limit is never below `k · floor` (rounding is monotone): a
+        // sample within that on either count is not beyond, whatever the
+        // median, which is then not selected (most samples; the selection
+        // is most of the test's work).
+        let least = OUTLIER_DEVIATIONS * floor;
+        let beyond = e.abs() > least
+            && jump > std::f64::consts::SQRT_2 * least
+            && recent.abs_median(&mut self.abs_errors).is_some_and(|m| {
+                let limit = OUTLIER_DEVIATIONS * (MAD_TO_STD * m).max(floor);
+                e.abs() > limit && jump > std::f64::consts::SQRT_2 * limit
+            });
         self.episode = match (self.episode, beyond) {
             (_, false) => Episode::Clear,
             (Episode::Restored | Episode::Persisting, true) => Episode::Persisting,

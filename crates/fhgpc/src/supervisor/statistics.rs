@@ -255,11 +255,13 @@ impl ChangeDetector {
     }
 }
 
-/// Range (max − min) of the values in a ring.
+/// Range (max − min) of the values in a ring (the extremes do not depend
+/// on the order they are met in).
 pub(crate) fn range(h: &Ring) -> f64 {
     let (lo, hi) = h
+        .unordered()
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
             (lo.min(x), hi.max(x))
         });
     hi - lo
