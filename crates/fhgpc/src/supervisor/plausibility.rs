@@ -66,6 +66,11 @@ pub(crate) fn nearly_monotone(
     out: &mut [f64],
     work: &mut MonotoneWorkspace,
 ) -> bool {
+    // A monotone map is its own projection (at distance 0): no projection
+    // needed to pass.
+    if d.windows(2).all(|p| p[0] <= p[1]) || d.windows(2).all(|p| p[0] >= p[1]) {
+        return true;
+    }
     [Direction::Increasing, Direction::Decreasing]
         .into_iter()
         .any(|dir| {
@@ -79,6 +84,25 @@ pub(crate) fn nearly_monotone(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A monotone map passes as it is, in either direction and with ties;
+    /// the projection decides the rest.
+    #[test]
+    fn monotone_maps_pass_and_the_projection_judges_the_rest() {
+        let mut out = [0.0; 5];
+        let mut work = MonotoneWorkspace::new(5).unwrap();
+        let mut near = |d: &[f64]| {
+            let range = d.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x))
+                - d.iter().fold(f64::INFINITY, |m, &x| m.min(x));
+            nearly_monotone(d, range, &mut out, &mut work)
+        };
+        assert!(near(&[0.0, 0.1, 0.1, 0.5, 1.0]));
+        assert!(near(&[1.0, 0.5, 0.5, 0.1, 0.0]));
+        // 0.05 of the range against the projection: within the tenth.
+        assert!(near(&[0.0, 0.3, 0.25, 0.6, 1.0]));
+        // 0.3 of it: not.
+        assert!(!near(&[0.0, 0.6, 0.0, 0.6, 1.0]));
+    }
 
     #[test]
     fn nearly_cancelling_taps_are_told_from_an_inverse_response() {
