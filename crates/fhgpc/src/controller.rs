@@ -424,7 +424,7 @@ impl Controller {
         }
         self.models
             .replace(cand.a(), cand.b(), cand.d(), cand.structure().nd);
-        self.supervisor.adopt_candidate();
+        self.supervisor.adopt_candidate(&self.models.active);
         let adopted = self.refresh_model();
         if self.supervisor.direction_shown(
             &self.models.active,

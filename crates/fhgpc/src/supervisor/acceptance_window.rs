@@ -175,12 +175,29 @@ impl AcceptanceWindow {
             self.prepare_rest(IN_USE, nd, na);
         } else {
             self.prepare(IN_USE, b, d, nd, na);
-            let kept = &mut self.in_use;
-            kept.b.copy_from_slice(b);
-            kept.d.copy_from_slice(d);
-            (kept.nd, kept.na) = (nd, na);
         }
-        self.in_use.sample = Some(self.sample);
+        self.keep(b, d, nd, na);
+    }
+
+    /// Slot 0's model, prepared with this sample's data, is now the model
+    /// in use (`b`, `d`, `nd`, `na` are that model): its preparation
+    /// becomes [`IN_USE`]'s (swapped, not copied), which the next sample
+    /// moves on instead of preparing the new model afresh.
+    pub(crate) fn adopt_trial(&mut self, b: &[f64], d: &[f64], nd: usize, na: usize) {
+        self.f.swap(0, IN_USE);
+        self.input_part.swap(0, IN_USE);
+        self.at_rest.swap(0, IN_USE);
+        self.keep(b, d, nd, na);
+    }
+
+    /// Records that [`IN_USE`] holds the model `b`, `d`, `nd`, `na` at this
+    /// sample's data.
+    fn keep(&mut self, b: &[f64], d: &[f64], nd: usize, na: usize) {
+        let kept = &mut self.in_use;
+        kept.b.copy_from_slice(b);
+        kept.d.copy_from_slice(d);
+        (kept.nd, kept.na) = (nd, na);
+        kept.sample = Some(self.sample);
     }
 
     /// The inputs a model with dead time `nd`, `b.len()` input and `na`
@@ -321,7 +338,8 @@ mod tests {
 
     /// The model in use prepared at consecutive samples, moved on by one,
     /// is bit for bit its full preparation; another model, or a sample
-    /// skipped, prepares it afresh.
+    /// skipped, prepares it afresh; an adopted trial model moves on from
+    /// its own preparation.
     #[test]
     fn prepare_in_use_moves_on_to_the_full_preparation() {
         let partition = Partition::uniform(0.0, 1.0, 6).unwrap();
@@ -336,17 +354,23 @@ mod tests {
             let t = sample as f64;
             mu_hist.push(partition.membership(((sample * 37) % 11) as f64 / 10.0));
             y_hist.push((0.1 * t).sin());
-            // sample 50 is not loaded; the map changes for samples 60..=61
+            // sample 50 is not loaded; the map changes for samples 30..=31;
+            // at 60 the trial map is adopted and stays
             if sample == 50 {
                 continue;
             }
-            let d_now = if (60..62).contains(&sample) {
+            let d_now = if (30..32).contains(&sample) || sample >= 60 {
                 &other_d
             } else {
                 &d
             };
             window.load(&mu_hist, &y_hist, sample);
-            window.prepare_in_use(&b, d_now, nd, a.len());
+            if sample == 60 {
+                window.prepare(0, &b, d_now, nd, a.len());
+                window.adopt_trial(&b, d_now, nd, a.len());
+            } else {
+                window.prepare_in_use(&b, d_now, nd, a.len());
+            }
             window.prepare(0, &b, d_now, nd, a.len());
             assert_eq!(
                 bits(&window.input_part[0]),

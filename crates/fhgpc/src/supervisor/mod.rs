@@ -328,9 +328,15 @@ impl Supervisor {
         accepted
     }
 
-    /// The candidate was accepted: its errors become the model in use's.
-    pub(crate) fn adopt_candidate(&mut self) {
+    /// The candidate was accepted and is now `adopted`, the model in use:
+    /// its errors become the model in use's, and its simulation's
+    /// preparation, when it was simulated, the window's model in use.
+    pub(crate) fn adopt_candidate(&mut self, adopted: &Model) {
         self.sse_active.copy_from(&self.sse_candidate);
+        if self.candidate_sse.is_some() {
+            let m = adopted;
+            self.window.adopt_trial(&m.b, &m.d, m.nd, m.a.len());
+        }
     }
 
     /// Rule 5's confirmation, after [`Supervisor::accepts`] accepted
