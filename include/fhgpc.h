@@ -133,9 +133,11 @@
  * level), within `20 (hp + nd_max)` samples. Latency: at most five periods
  * of the oscillation; held while it lasts. The controller first restarts
  * identification (covariance reset); if the loop still oscillates a window
- * later it detunes (move penalty x4, rate bound /2, up to three times), and
- * with every step spent sets `fallback_level = 3` (request attention) while
- * the flag is up. After four quiet windows a step is undone, once; if the
+ * later it detunes (move penalty x4, rate bound /2, at least three times and
+ * on until `lambda >= hp (hp + nd_max)`, where the detuned loop's gain is
+ * below 1 at every frequency the detector counts), and with every step
+ * spent sets `fallback_level = 3` (request attention) while the flag is up.
+ * A new model adopted after four quiet windows undoes a step; if the
  * oscillation returns, the detuning is held for good.
  */
 #define FHGPC_FLAG_OSCILLATION 1024u

@@ -113,7 +113,7 @@ impl Controller {
             regulator,
             fallback: Fallback::new(cfg.hc)?,
             actuation,
-            monitor: Monitor::new(tuning.oscillation_monitor, cfg.hp, nd_max),
+            monitor: Monitor::new(tuning.oscillation_monitor, cfg.hp, nd_max, cfg.lambda),
             last: StepOutput {
                 u: cfg.u_init,
                 fallback_level: 0,
@@ -424,6 +424,9 @@ impl Controller {
         self.models
             .replace(cand.a(), cand.b(), cand.d(), cand.structure().nd);
         self.supervisor.adopt_candidate();
+        if self.monitor.model_adopted() {
+            let _ = self.regulator.detune(self.monitor.lambda(1.0));
+        }
         self.refresh_model();
         if self
             .supervisor

@@ -145,14 +145,20 @@ impl OscillationDetector {
     }
 }
 
-/// Detuning steps before the monitor asks for attention: each multiplies
-/// the move penalty by [`DETUNE_LAMBDA`] and halves the rate bound, so
-/// three give λ × 64 and `dv_max / 8`, slower than any loop the defaults
-/// are meant for.
-const DETUNE_STEPS: u32 = 3;
+/// Each detuning step multiplies the move penalty by [`DETUNE_LAMBDA`] and
+/// halves the rate bound: a limit cycle of a rate-saturated loop scales
+/// with the bound, one of a loop whose gain is too high stops once the gain
+/// is low enough. The ladder takes at least three steps (λ × 64 and
+/// `dv_max / 8`, slower than any loop the defaults are meant for) and goes
+/// on to the small-gain bound of [`Monitor::new`].
+const DETUNE_STEPS_MIN: u32 = 3;
+/// The most steps: `4^s` stays finite.
+const DETUNE_STEPS_MAX: u32 = 511;
 const DETUNE_LAMBDA: f64 = 4.0;
 
-/// Windows of quiet after which a detuning step the model caused is undone.
+/// Windows of quiet after which a detuning step the model caused is undone,
+/// when a new model is adopted: the model that oscillated, retried at the
+/// faster tuning on the same plant, would only oscillate again.
 const RELAX_AFTER: u64 = 4;
 
 /// What the controller does this sample on the monitor's word.
@@ -161,7 +167,7 @@ pub(crate) struct MonitorAction {
     /// The loop oscillates (flag `OSCILLATION`).
     pub(crate) oscillating: bool,
     /// The detuning changed: the move penalty is multiplied by this (1:
-    /// unchanged; below 1 when a step is undone).
+    /// unchanged).
     pub(crate) lambda_factor: f64,
     /// Every detuning step is spent and the loop still oscillates: request
     /// attention (fallback level 3).
@@ -175,6 +181,8 @@ pub(crate) struct Monitor {
     enabled: bool,
     detector: OscillationDetector,
     steps: u32,
+    /// The steps of the ladder (from the configuration, not state).
+    max_steps: u32,
     /// Episodes detected so far (`Diagnostics::oscillations`): a detection
     /// after a sample without one, so each detuning step's judgement counts.
     detections: u32,
@@ -185,7 +193,7 @@ pub(crate) struct Monitor {
     /// the oscillation is the tuning's and the detuning is held for good.
     relaxed: bool,
     held: bool,
-    /// Samples without a detection since the last step.
+    /// Samples without a detection since the last step (or undo).
     quiet: u64,
     /// A restart of identification waits for the next sample that learns.
     reidentify: bool,
@@ -196,10 +204,33 @@ impl Monitor {
     /// sustain, whose half period is the dead time plus the prediction
     /// window (beyond it the GPC sees the whole response and damps it);
     /// 2·10·(nd_max + hp) samples.
-    pub(crate) fn new(enabled: bool, hp: usize, nd_max: usize) -> Self {
+    ///
+    /// The ladder ends where the detuned loop can no longer sustain an
+    /// oscillation the detector counts. With a move penalty `λ` well above
+    /// the error weight the GPC's move is an integrator,
+    /// `Δv ≈ (Σᵢ gᵢ / λ)(w − ŷ)`, of gain `K ≤ hp / λ` for a step response
+    /// `gᵢ` (unit static gain) within its final value; its frequency
+    /// response `K / (2 sin(ω/2))` stays below 1, so the loop through a
+    /// plant of gain at most 1 has a loop gain below 1 (small gain: no
+    /// sustained oscillation), at every `ω ≥ π/P` once `K ≤ 2/P`
+    /// (`sin x ≥ 2x/π`). The detector counts half periods up to
+    /// `P = window / 10 = 2 (hp + nd_max)`, so the ladder climbs while
+    /// `λ0 · 4^steps < hp · P / 2`: an oscillation that outlasts it is not
+    /// the tuning's, and the monitor asks for attention.
+    pub(crate) fn new(enabled: bool, hp: usize, nd_max: usize, lambda0: f64) -> Self {
+        let half_period = 2 * (hp + nd_max);
+        let small_gain = (hp * half_period) as f64 / 2.0;
+        let needed = (small_gain / lambda0).log(DETUNE_LAMBDA).ceil();
+        let max_steps = if needed.is_finite() {
+            (needed.max(0.0) as u32).clamp(DETUNE_STEPS_MIN, DETUNE_STEPS_MAX)
+        } else {
+            // λ0 = 0: the factor cannot detune; the rate bound still halves.
+            DETUNE_STEPS_MIN
+        };
         Monitor {
             enabled,
-            detector: OscillationDetector::new(2 * OSCILLATION_LOBES * (hp + nd_max)),
+            detector: OscillationDetector::new(OSCILLATION_LOBES * half_period),
+            max_steps,
             steps: 0,
             detections: 0,
             oscillating: false,
@@ -230,7 +261,7 @@ impl Monitor {
     /// noise standard deviation and the reachable output range. The
     /// episode's first detection restarts identification; each further one
     /// (the loop still oscillates a window later) is a detuning step; with
-    /// every step spent, attention. A load is a lobe of mean `|e|` above `max(3σ, 0.5 % range)`:
+    /// every step of the ladder ([`Monitor::new`]) spent, attention. A load is a lobe of mean `|e|` above `max(3σ, 0.5 % range)`:
     /// noise alone gives lobes of 3 samples above 3σ with a probability
     /// near 1e-4, and below half a percent of the range an oscillation
     /// does not matter.
@@ -251,16 +282,10 @@ impl Monitor {
             self.detections = self.detections.saturating_add(1);
         }
         self.quiet = if act.oscillating { 0 } else { self.quiet + 1 };
-        if self.episode && !self.held && self.quiet >= RELAX_AFTER * self.detector.window {
-            // Quiet for long: undo a detuning step, or close the episode.
+        if self.episode && self.steps == 0 && self.quiet >= RELAX_AFTER * self.detector.window {
+            // Quiet for long with the configured tuning: the episode is over.
             self.quiet = 0;
-            if self.steps > 0 {
-                self.steps -= 1;
-                self.relaxed = true;
-                act.lambda_factor = 1.0 / DETUNE_LAMBDA;
-            } else {
-                self.episode = false;
-            }
+            self.episode = false;
         }
         if act.oscillating {
             self.held |= self.relaxed;
@@ -271,7 +296,7 @@ impl Monitor {
                 self.episode = true;
                 self.reidentify = true;
                 self.detector.clear();
-            } else if self.steps < DETUNE_STEPS {
+            } else if self.steps < self.max_steps {
                 self.steps += 1;
                 act.lambda_factor = DETUNE_LAMBDA;
                 // The next window judges the detuned loop afresh.
@@ -281,6 +306,20 @@ impl Monitor {
             }
         }
         act
+    }
+
+    /// A new model was adopted: after four quiet windows it undoes a
+    /// detuning step (true when it did).
+    pub(crate) fn model_adopted(&mut self) -> bool {
+        if !(self.enabled && self.episode && !self.held && self.steps > 0)
+            || self.quiet < RELAX_AFTER * self.detector.window
+        {
+            return false;
+        }
+        self.quiet = 0;
+        self.steps -= 1;
+        self.relaxed = true;
+        true
     }
 
     /// The move penalty of the detuning reached, from the configured one.
@@ -302,7 +341,7 @@ impl Monitor {
 
     pub(crate) fn load(&mut self, r: &mut Words<'_>) -> Result<(), LoadError> {
         self.detector.load(r)?;
-        self.steps = r.size(DETUNE_STEPS as usize)? as u32;
+        self.steps = r.size(self.max_steps as usize)? as u32;
         self.detections = r.count(u64::from(u32::MAX))? as u32;
         self.oscillating = r.flag()?;
         self.episode = r.flag()?;
@@ -362,6 +401,43 @@ mod tests {
             let e = (-0.3 * 0.2 * t).exp() * (0.2 * t).cos();
             assert!(!d.push(e, 0.005));
         }
+    }
+
+    /// The ladder climbs until `λ ≥ hp (hp + nd_max)`, by at least three
+    /// steps: hp 22 without dead time from λ 0.1 needs λ × 4^7 ≥ 484.
+    #[test]
+    fn the_ladder_ends_at_the_small_gain_bound() {
+        assert_eq!(Monitor::new(true, 22, 0, 0.1).max_steps, 7);
+        assert_eq!(Monitor::new(true, 5, 0, 0.1).max_steps, 4);
+        assert_eq!(Monitor::new(true, 5, 0, 1e6).max_steps, DETUNE_STEPS_MIN);
+        assert_eq!(Monitor::new(true, 5, 0, 0.0).max_steps, DETUNE_STEPS_MIN);
+    }
+
+    /// A detuning step stays while the model that oscillated is in use; a
+    /// model adopted after four quiet windows undoes it.
+    #[test]
+    fn a_step_is_undone_only_by_a_new_model() {
+        let mut m = Monitor::new(true, 5, 0, 0.1);
+        let window = m.detector.window;
+        let mut k = 0u64;
+        // A sine of period 20 until the second detection: one step.
+        while m.steps == 0 {
+            let e = (2.0 * std::f64::consts::PI * k as f64 / 20.0).sin();
+            m.observe(e, 0.0, 1.0);
+            k += 1;
+        }
+        assert!(m.episode);
+        for _ in 0..RELAX_AFTER * window - 1 {
+            m.observe(0.0, 0.0, 1.0);
+        }
+        assert!(!m.model_adopted(), "adopted before four quiet windows");
+        for _ in 0..10 * RELAX_AFTER * window {
+            m.observe(0.0, 0.0, 1.0);
+        }
+        assert_eq!(m.steps, 1, "undone without a new model");
+        assert!(m.model_adopted());
+        assert_eq!(m.steps, 0);
+        assert!(m.relaxed);
     }
 
     #[test]

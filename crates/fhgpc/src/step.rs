@@ -120,10 +120,12 @@ pub mod flags {
     /// oscillation starts at the latest and held while it lasts. The
     /// controller first restarts identification (covariance reset); if the
     /// loop still oscillates a window later it detunes (move penalty × 4,
-    /// rate bound / 2, up to three times), and with every step spent
-    /// requests attention (fallback level 3) while the flag is up. After
-    /// four quiet windows a step is undone, once: if the oscillation comes
-    /// back, the detuning is held for good.
+    /// rate bound / 2, at least three times and on until
+    /// `λ ≥ hp (hp + nd_max)`, where the detuned loop's gain is below 1 at
+    /// every frequency the detector counts), and with every step spent
+    /// requests attention (fallback level 3) while the flag is up. A new
+    /// model adopted after four quiet windows undoes a step: if the
+    /// oscillation comes back, the detuning is held for good.
     pub const OSCILLATION: u32 = 1024;
     /// The measurement was held as an outlier: its one-step prediction
     /// error is beyond 4.9 robust deviations of the model's recent errors
