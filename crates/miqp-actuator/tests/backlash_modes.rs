@@ -173,15 +173,18 @@ fn tight_miqp(n: usize, m: usize) -> MiqpSolver {
 /// Agreement of the mode solver (with and without incumbent) with the
 /// enumeration by Clarabel (interior point, to its tolerance on every row),
 /// to 1e-9 of the cost's scale; with the generic branch-and-bound and the
-/// enumeration by the dense QP to 1e-7 only: their points meet the big-M rows
-/// to the QP's primal tolerance (violations up to ~1e-8 here), which moves
-/// their objective either way by up to a few 1e-8.
+/// enumeration by the dense QP to 1e-5 only: their points meet the big-M
+/// rows to the dense QP's a-posteriori tolerance, 1e-6 of each row's scale,
+/// which moves their objective either way. Violations of ~1e-8 were the
+/// rule (so this was 1e-7), but a case replayed from proptest-explore's
+/// seed 5839004361418692429 met a row to 9.4e-7 and moved the objective by
+/// 9.2e-6; the mode search matched Clarabel there to 1e-9.
 fn agree(d: &Instance, incumbent: &[Mode]) {
     let (n, m) = (d.mld.n(), d.mld.m());
     let mut modes = d.modes();
     let mut qp = QpSolver::new(n, m, QpSettings::default()).unwrap();
     let brute = enumerate(d, &mut qp);
-    let clarabel = enumerate_clarabel(d);
+    let clarabel = enumerate_clarabel(d, 0..1u32 << (2 * d.hc));
     let mut bins = vec![0; 2 * d.hc];
     d.mld.binaries_to(&mut bins);
     let mut bb = tight_miqp(n, m);
@@ -206,7 +209,7 @@ fn agree(d: &Instance, incumbent: &[Mode]) {
                 let g = bb.objective().unwrap();
                 for (what, r) in [("enumeration", best), ("generic", g)] {
                     assert!(
-                        (o - r).abs() <= 1e-7 * (1.0 + d.scale()),
+                        (o - r).abs() <= 1e-5 * (1.0 + d.scale()),
                         "modes {o} {what} {r}"
                     );
                 }
@@ -246,14 +249,17 @@ proptest! {
     }
 }
 
-/// The minimum over the `3^hc` mode sequences, each the MLD's QP over all
-/// `4hc` variables with the sequence's binaries fixed, by the dense QP: the
-/// brute force that [`BacklashModes`]' depth-first search (feasibility of
-/// the prefixes, reduced leaves) must reproduce.
-fn enumerate_sequences(d: &Instance) -> Option<f64> {
+/// Every mode sequence whose MLD QP (over all `4hc` variables, the
+/// sequence's binaries fixed) the dense QP solves, with its objective and
+/// the fixing as a mask over [`BacklashMld::binaries_to`]'s order: the brute
+/// force that [`BacklashModes`]' depth-first search (feasibility of the
+/// prefixes, reduced leaves) must reproduce.
+fn enumerate_sequences(d: &Instance) -> Vec<(f64, u32)> {
     let (n, m, hc) = (d.mld.n(), d.mld.m(), d.hc);
+    let mut bins = vec![0; 2 * hc];
+    d.mld.binaries_to(&mut bins);
     let mut qp = QpSolver::new(n, m, QpSettings::default()).unwrap();
-    let mut best: Option<f64> = None;
+    let mut solved = Vec::new();
     for code in 0..3usize.pow(hc as u32) {
         let (mut lb, mut ub) = (d.lb.clone(), d.ub.clone());
         let mut c = code;
@@ -267,11 +273,11 @@ fn enumerate_sequences(d: &Instance) -> Option<f64> {
             .with_inequalities(&d.a, &d.b)
             .with_bounds(&lb, &ub);
         if qp.solve(&q, WarmStart::Cold).unwrap() == QpStatus::Optimal {
-            let o = qp.objective().unwrap();
-            best = Some(best.map_or(o, |b: f64| b.min(o)));
+            let mask = (0..bins.len()).fold(0u32, |mk, t| mk | ((lb[bins[t]] as u32) << t));
+            solved.push((qp.objective().unwrap(), mask));
         }
     }
-    best
+    solved
 }
 
 proptest! {
@@ -279,9 +285,14 @@ proptest! {
 
     /// Plans of 5 to 7 moves (the chapter 5 plan has 6): the optimum of the
     /// depth-first mode search equals the brute force over all `3^hc`
-    /// sequences (to 1e-7 of the cost's scale: the dense QP meets the
-    /// big-M rows to its primal tolerance, see `agree`), consistent states
-    /// and arbitrary ones (some infeasible), with and without an incumbent.
+    /// sequences, consistent states and arbitrary ones (some infeasible),
+    /// with and without an incumbent: to 1e-9 of the cost's scale against
+    /// Clarabel (tight tolerances) on every sequence the dense QP puts
+    /// within 1e-5 of its best, as in `agree`. The dense QP alone is not
+    /// that exact: it meets the big-M rows to its a-posteriori tolerance,
+    /// and on `seed = 7247070660658431047, hc = 6` (proptest-explore's seed
+    /// 5839004361418692429) its best sequence, the mode search's, violated
+    /// one by 9.4e-7, which put its objective 3.7e-6 below the exact one.
     #[test]
     fn long_plans_agree_with_the_enumeration_of_every_sequence(
         seed in any::<u64>(),
@@ -290,7 +301,14 @@ proptest! {
         lr in -3.0f64..-1.0,
     ) {
         let d = instance(seed, hc, consistent, Some(10f64.powf(lr)));
-        let brute = enumerate_sequences(&d);
+        let solved = enumerate_sequences(&d);
+        let best = solved.iter().map(|s| s.0).fold(f64::INFINITY, f64::min);
+        let near = solved
+            .iter()
+            .filter(|s| s.0 <= best + 1e-5 * (1.0 + d.scale()))
+            .map(|s| s.1);
+        let brute = enumerate_clarabel(&d, near);
+        prop_assert_eq!(brute.is_some(), !solved.is_empty());
         let mut modes = d.modes();
         let incumbent = random_sequence(seed, hc);
         for inc in [None, Some(&incumbent[..])] {
@@ -301,7 +319,7 @@ proptest! {
                     prop_assert_eq!(status, ModeStatus::Optimal);
                     check_point(&d, &modes);
                     let o = modes.objective().unwrap();
-                    prop_assert!((o - b).abs() <= 1e-7 * (1.0 + d.scale()), "modes {} enumeration {}", o, b);
+                    prop_assert!((o - b).abs() <= 1e-9 * (1.0 + d.scale()), "modes {} Clarabel {}", o, b);
                     prop_assert_eq!(modes.leaves() + modes.pruned(), 3usize.pow(hc as u32));
                 }
             }
@@ -324,9 +342,11 @@ fn arbitrary_states_include_infeasible_ones() {
     assert!(seen.0 > 20 && seen.1 > 20, "{seen:?}");
 }
 
-/// The minimum over the `4^hc` fixings by Clarabel directly (the crate's
-/// Clarabel backend, like the dense QP, refuses a semidefinite `H`).
-fn enumerate_clarabel(d: &Instance) -> Option<f64> {
+/// The minimum over the fixings `masks` (bit `t` the value of the `t`-th
+/// binary of [`BacklashMld::binaries_to`]; all `4^hc` by default) by
+/// Clarabel directly (the crate's Clarabel backend, like the dense QP,
+/// refuses a semidefinite `H`).
+fn enumerate_clarabel(d: &Instance, masks: impl IntoIterator<Item = u32>) -> Option<f64> {
     use clarabel::algebra::CscMatrix;
     use clarabel::solver::{
         DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
@@ -346,7 +366,7 @@ fn enumerate_clarabel(d: &Instance) -> Option<f64> {
     }
     let pm = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
     let mut best: Option<f64> = None;
-    for mask in 0..1u32 << bins.len() {
+    for mask in masks {
         // rows: the fixed binaries (zero cone), then A x <= b and the bounds
         let (mut ti, mut tj, mut tv, mut rhs) = (vec![], vec![], vec![], vec![]);
         for (t, &i) in bins.iter().enumerate() {
@@ -404,7 +424,7 @@ fn semidefinite_cost_agrees_with_clarabel_enumeration() {
     // only semidefinite (and with K = 0 so is every leaf)
     for seed in 0..40 {
         let d = instance(seed, 2, true, None);
-        let best = enumerate_clarabel(&d).unwrap();
+        let best = enumerate_clarabel(&d, 0..1u32 << (2 * d.hc)).unwrap();
         let mut s = d.modes();
         assert_eq!(
             s.solve(&d.mode_problem(), None).unwrap(),
