@@ -220,13 +220,19 @@ impl Monitor {
     pub(crate) fn new(enabled: bool, hp: usize, nd_max: usize, lambda0: f64) -> Self {
         let half_period = 2 * (hp + nd_max);
         let small_gain = (hp * half_period) as f64 / 2.0;
-        let needed = (small_gain / lambda0).log(DETUNE_LAMBDA).ceil();
-        let max_steps = if needed.is_finite() {
-            (needed.max(0.0) as u32).clamp(DETUNE_STEPS_MIN, DETUNE_STEPS_MAX)
-        } else {
-            // λ0 = 0: the factor cannot detune; the rate bound still halves.
-            DETUNE_STEPS_MIN
-        };
+        // Counted by multiplying, never dividing by λ0: a host may trap the
+        // division by zero or the overflow of λ0 = 0 or a subnormal λ0
+        // (C++ test_fenv_config); ×4 of a subnormal is exact.
+        let mut max_steps = 0;
+        let mut lambda = lambda0;
+        if lambda0 > 0.0 {
+            while lambda < small_gain && max_steps < DETUNE_STEPS_MAX {
+                lambda *= DETUNE_LAMBDA;
+                max_steps += 1;
+            }
+        }
+        // (λ0 = 0: the factor cannot detune; the rate bound still halves.)
+        let max_steps = max_steps.max(DETUNE_STEPS_MIN);
         Monitor {
             enabled,
             detector: OscillationDetector::new(OSCILLATION_LOBES * half_period),
