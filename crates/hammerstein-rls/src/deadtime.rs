@@ -261,7 +261,7 @@ impl DeadTimeBank {
     /// Projects candidate `i` if this sample's update left its FH model behind.
     fn fit(&mut self, i: usize) {
         if !self.fitted[i] {
-            self.ids[i].fit_model(&mut self.reports[i]);
+            self.ids[i].fit_model_late(&mut self.reports[i]);
             self.fitted[i] = true;
         }
     }

@@ -413,8 +413,9 @@ impl FhIdentifier {
     /// The infallible half of [`FhIdentifier::update`]: the RLS step and the
     /// history, and with `model` the FH model of the step
     /// ([`FhIdentifier::fit_model`]). Without it the projection and `a, b, d`
-    /// stay those of an earlier step until `fit_model` is called (the dead-time
-    /// bank fits only the candidates it reads).
+    /// stay those of an earlier step, and the report has no
+    /// [`UpdateReport::prior_error`], until [`FhIdentifier::fit_model_late`]
+    /// is called (the dead-time bank fits only the candidates it reads).
     pub(crate) fn commit(
         &mut self,
         u: f64,
@@ -428,9 +429,9 @@ impl FhIdentifier {
         };
         self.push_instruments(u, y);
         if let Some(step) = step {
-            report.prior_error = self
-                .projected
-                .then(|| y - dot(&self.phi, self.projection.theta()));
+            if model {
+                report.prior_error = self.prior_error(y);
+            }
             let rls = self.rls.commit(&self.phi, step);
             if let Some(iv) = self.iv.as_mut() {
                 if iv.is_active() {
@@ -454,6 +455,25 @@ impl FhIdentifier {
         }
         self.push_history(u, y);
         report
+    }
+
+    /// The a-priori error `y(k) − φᵀ(k) θ^c` of the projected model in hand
+    /// (that of the last [`FhIdentifier::fit_model`]); `None` before the first.
+    fn prior_error(&self, y: f64) -> Option<f64> {
+        self.projected
+            .then(|| y - dot(&self.phi, self.projection.theta()))
+    }
+
+    /// [`FhIdentifier::fit_model`] after a [`FhIdentifier::commit`] without
+    /// the model, before the next sample: also the report's
+    /// [`UpdateReport::prior_error`], which that commit left out (the
+    /// regressor, the measurement `y(k) = y_hist[0]` and the model it reads
+    /// are still those of the commit).
+    pub(crate) fn fit_model_late(&mut self, report: &mut UpdateReport) {
+        if report.regressed {
+            report.prior_error = self.prior_error(self.y_hist[0]);
+        }
+        self.fit_model(report);
     }
 
     /// The FH model of the current RLS estimate into `report`: bias

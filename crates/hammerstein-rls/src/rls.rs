@@ -423,12 +423,11 @@ impl Rls {
             });
         }
         // The gFH regressor has na + 2 nb non-zeros out of na + nb N.
+        // Branch-free: every index is written, only the non-zeros' kept.
         self.nz_len = 0;
-        for (i, &p) in phi.iter().take(n).enumerate() {
-            if p != 0.0 {
-                self.nz[self.nz_len] = i;
-                self.nz_len += 1;
-            }
+        for (i, &p) in phi.iter().enumerate() {
+            self.nz[self.nz_len] = i;
+            self.nz_len += usize::from(p != 0.0);
         }
         let nz = &self.nz[..self.nz_len];
         let eps = y - nz.iter().map(|&i| phi[i] * self.theta[i]).sum::<f64>();
@@ -447,25 +446,25 @@ impl Rls {
             }
             None => (self.settings.lambda, self.err_ms),
         };
-        // f = Uᵀφ (f_j = φ_j + column j of U above the diagonal · φ), g = D f,
-        // α = λ + φᵀPφ = λ + fᵀg; the update divides by α and scales by ε / α.
-        // Only the non-zeros of φ (ascending) enter the products.
+        // f = Uᵀφ (f_j = φ_j + Σ_{i<j} U_ij φ_i), g = D f, α = λ + φᵀPφ =
+        // λ + fᵀg; the update divides by α and scales by ε / α. Only the
+        // non-zeros of φ enter the products: row i of U for each, added in
+        // ascending i (each f_j's sum in the order of a column's dot product).
         let nz = &self.nz[..self.nz_len];
+        self.f.copy_from_slice(phi);
+        for &i in nz {
+            let pi = phi[i];
+            // U_ij for j > i: row i of the column-major U.
+            let mut at = (i + 1) * n + i;
+            for fj in &mut self.f[i + 1..] {
+                *fj += self.u[at] * pi;
+                at += n;
+            }
+        }
         let mut fg = 0.0;
-        // The non-zeros above row j: the first `above` of nz.
-        let mut above = 0;
-        for (j, col) in self.u.chunks_exact(n).enumerate() {
-            if above < nz.len() && nz[above] < j {
-                above += 1;
-            }
-            let mut fj = phi[j];
-            for &i in &nz[..above] {
-                fj += col[i] * phi[i];
-            }
-            let gj = self.d[j] * fj;
-            self.f[j] = fj;
-            self.g[j] = gj;
-            fg += fj * gj;
+        for ((gj, fj), dj) in self.g.iter_mut().zip(&self.f).zip(&self.d) {
+            *gj = dj * fj;
+            fg += fj * *gj;
         }
         let alpha = lambda + fg;
         if !alpha.is_finite() || !(eps * eps).is_finite() {
