@@ -486,27 +486,14 @@ impl Rls {
         } = step;
         let n = self.n;
         self.err_ms = err_ms;
-        let mut alpha = lambda;
-        for (j, col) in self.u.chunks_exact_mut(n).enumerate() {
-            let (fj, gj) = (self.f[j], self.g[j]);
-            let alpha_prev = alpha;
-            alpha += fj * gj;
-            let dj = self.d[j] * (alpha_prev / (alpha * lambda));
-            self.d[j] = dj;
-            let p = -fj / alpha_prev;
-            // Column j of U above the diagonal, U_ij for i < j, is final
-            // after this sweep: it adds U_ij² D_j to P_ii (P_jj starts at D_j).
-            let (uj, kj, pj) = (&mut col[..j], &mut self.k[..j], &mut self.p_diag[..j]);
-            for i in 0..j {
-                let old = uj[i];
-                let new = old + p * kj[i];
-                uj[i] = new;
-                kj[i] += old * gj;
-                pj[i] += new * new * dj;
-            }
-            self.k[j] = gj;
-            self.p_diag[j] = dj;
-        }
+        let alpha = bierman_sweep(
+            lambda,
+            &mut self.u,
+            &mut self.d,
+            (&self.f, &self.g),
+            &mut self.k,
+            &mut self.p_diag,
+        );
         let scale = eps / alpha;
         for (t, k) in self.theta.iter_mut().zip(&self.k) {
             *t += k * scale;
@@ -776,6 +763,47 @@ pub(crate) fn take_words(
         return Err(Error::NonFinite { name, index });
     }
     Ok(got)
+}
+
+/// Bierman's sweep (3.22 on the factors) over the columns of `U`
+/// (column-major, `n × n`) and `D`, with `f = Uᵀφ` and `g = D f`; returns
+/// `α = λ + φᵀPφ`. Leaves the gain before its division by α, `P φ`, in `k`
+/// and the diagonal of the updated `U D Uᵀ` in `p_diag`, which the
+/// covariance bound reads. Not inlined, and its slices separate arguments:
+/// so the compiler knows they do not overlap, and the column loops run two
+/// lanes wide without checking that at run time (~30 instructions a column).
+#[inline(never)]
+fn bierman_sweep(
+    lambda: f64,
+    u: &mut [f64],
+    d: &mut [f64],
+    (f, g): (&[f64], &[f64]),
+    k: &mut [f64],
+    p_diag: &mut [f64],
+) -> f64 {
+    let n = d.len();
+    let mut alpha = lambda;
+    for (j, col) in u.chunks_exact_mut(n).enumerate() {
+        let (fj, gj) = (f[j], g[j]);
+        let alpha_prev = alpha;
+        alpha += fj * gj;
+        let dj = d[j] * (alpha_prev / (alpha * lambda));
+        d[j] = dj;
+        let p = -fj / alpha_prev;
+        // Column j of U above the diagonal, U_ij for i < j, is final
+        // after this sweep: it adds U_ij² D_j to P_ii (P_jj starts at D_j).
+        let (uj, kj, pj) = (&mut col[..j], &mut k[..j], &mut p_diag[..j]);
+        for i in 0..j {
+            let old = uj[i];
+            let new = old + p * kj[i];
+            uj[i] = new;
+            kj[i] += old * gj;
+            pj[i] += new * new * dj;
+        }
+        k[j] = gj;
+        p_diag[j] = dj;
+    }
+    alpha
 }
 
 pub(crate) fn check_len(name: &'static str, s: &[f64], expected: usize) -> Result<(), Error> {
