@@ -34,7 +34,7 @@
 //! run from the cold start and the better of the two is kept.
 
 use crate::Error;
-use dense_kernels::{axpy, dot, symv};
+use dense_kernels::{axpy, axpy_to, dot, symv};
 
 const MAX_HALVINGS: usize = 30;
 /// A reused factor's step must be at most this fraction of the previous step.
@@ -394,7 +394,7 @@ impl Rank1Projection {
     ) -> ProjectionStatus {
         assert_eq!(theta_hat.len(), self.n());
         assert_eq!(w.len(), self.n() * self.n());
-        let warm = self.warm && self.x.iter().all(|v| v.is_finite());
+        let warm = self.warm && all_finite(&self.x);
         if warm {
             self.factor_age = self.factor_age.saturating_add(1);
             self.factor_ready &= self.factor_age <= MAX_FACTOR_AGE;
@@ -441,7 +441,6 @@ impl Rank1Projection {
         w: &[f64],
         settings: &ProjectionSettings,
     ) -> ProjectionStatus {
-        let m = self.m();
         balance(&mut self.x, self.na, self.nb);
         self.theta_from_x();
         self.residual(theta_hat, w);
@@ -497,9 +496,7 @@ impl Rank1Projection {
             let mut t = 1.0;
             let mut accepted = false;
             for _ in 0..MAX_HALVINGS {
-                for i in 0..m {
-                    self.trial[i] = self.x[i] + t * self.delta[i];
-                }
+                axpy_to(t, &self.delta, &self.x, &mut self.trial);
                 if self.cost_change_of_trial(w) <= 0.0 {
                     // Not balanced between steps: the steps are orthogonal
                     // to the gauge, so |b| / |d| drifts only to second order.
@@ -564,9 +561,8 @@ impl Rank1Projection {
     fn finish(&mut self, short: bool, theta_hat: &[f64], w: &[f64]) {
         self.warm = true;
         if !short {
-            for i in 0..self.m() {
-                self.trial[i] = self.x[i] + self.delta[i];
-            }
+            // x + 1 · δ is x + δ to the bit.
+            axpy_to(1.0, &self.delta, &self.x, &mut self.trial);
             if self.cost_change_of_trial(w) <= 0.0 {
                 self.accept_trial(theta_hat);
             }
@@ -777,7 +773,7 @@ impl Rank1Projection {
     /// `δ = H⁻¹ g` with the inverse of the factor in hand; false if not finite.
     fn solve_with_factor(&mut self) -> bool {
         symv(&self.h_inv, &self.grad, &mut self.delta);
-        self.delta.iter().all(|v| v.is_finite())
+        all_finite(&self.delta)
     }
 }
 
@@ -805,6 +801,12 @@ fn jt(na: usize, b: &[f64], d: &[f64], ns: usize, v: &[f64], out: &mut [f64]) {
         *obj = dot(blk, d);
         axpy(*bj, blk, od);
     }
+}
+
+/// Whether every entry is finite, without a branch per entry: `v · 0` is
+/// 0 for a finite `v` and NaN for an infinite or NaN one.
+fn all_finite(v: &[f64]) -> bool {
+    !v.iter().fold(0.0, |s, x| s + x * 0.0).is_nan()
 }
 
 /// Rescales `b → t b`, `d → d / t` so that `|b| = |d|` (θ unchanged).
