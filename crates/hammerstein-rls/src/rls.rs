@@ -413,21 +413,27 @@ impl Rls {
                 found: phi.len(),
             });
         }
-        if let Some(index) = phi.iter().position(|x| !x.is_finite()) {
-            return Err(Error::NonFinite { name: "phi", index });
+        // One pass for the indices of φ's non-zeros (the gFH regressor has
+        // na + 2 nb of na + nb N) and its finiteness, without a branch per
+        // entry: every index is written, only the non-zeros' kept, and
+        // Σ φ_i · 0 is NaN exactly when some φ_i is not finite.
+        self.nz_len = 0;
+        let mut zero = 0.0;
+        for (i, &p) in phi.iter().enumerate() {
+            self.nz[self.nz_len] = i;
+            self.nz_len += usize::from(p != 0.0);
+            zero += p * 0.0;
+        }
+        if zero.is_nan() {
+            if let Some(index) = phi.iter().position(|x| !x.is_finite()) {
+                return Err(Error::NonFinite { name: "phi", index });
+            }
         }
         if !y.is_finite() {
             return Err(Error::NonFinite {
                 name: "y",
                 index: 0,
             });
-        }
-        // The gFH regressor has na + 2 nb non-zeros out of na + nb N.
-        // Branch-free: every index is written, only the non-zeros' kept.
-        self.nz_len = 0;
-        for (i, &p) in phi.iter().enumerate() {
-            self.nz[self.nz_len] = i;
-            self.nz_len += usize::from(p != 0.0);
         }
         let nz = &self.nz[..self.nz_len];
         let eps = y - nz.iter().map(|&i| phi[i] * self.theta[i]).sum::<f64>();
