@@ -831,3 +831,57 @@ pub(crate) fn check_sample(u: f64, y: f64) -> Result<(), Error> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A commit without the model followed by [`FhIdentifier::fit_model_late`]
+    /// reports the a-priori error a commit with the model reports (the
+    /// dead-time bank's path for a candidate it fits after its update), and
+    /// that error is `y − φᵀθ^c` of the model before the update.
+    #[test]
+    fn late_fit_reports_as_a_fit_in_the_update() {
+        let p = Partition::uniform(0.0, 1.0, 4).unwrap();
+        let s = Structure {
+            na: 1,
+            nb: 2,
+            nd: 1,
+        };
+        let mut id = FhIdentifier::new(p, s, IdentifierSettings::default()).unwrap();
+        let mut y = 0.0f64;
+        let u = |k: usize| ((k * 7919) % 13) as f64 / 12.0;
+        for k in 2..200 {
+            id.update(u(k - 1), y).unwrap();
+            y = 0.8 * y + 0.2 * u(k - 2) * u(k - 2);
+        }
+        let (uk, yk) = (u(199), y);
+        let theta_before = id.theta_constrained().to_vec();
+        let mut late = id.clone();
+        let step = id.prepare(uk, yk).unwrap();
+        let phi = id.phi.clone();
+        let eager = id.commit(uk, yk, step, true);
+        let step = late.prepare(uk, yk).unwrap();
+        let mut report = late.commit(uk, yk, step, false);
+        assert_eq!(report.prior_error, None);
+        late.fit_model_late(&mut report);
+        assert_eq!(report.prior_error, eager.prior_error);
+        assert_eq!(
+            (report.regressed, report.gain),
+            (eager.regressed, eager.gain)
+        );
+        // Without the model the kept Newton matrix was dropped, so the
+        // projection took other steps to the same point.
+        for (a, b) in late.theta_constrained().iter().zip(id.theta_constrained()) {
+            assert!((a - b).abs() <= 1e-9, "{a} against {b}");
+        }
+        let want = yk
+            - phi
+                .iter()
+                .zip(&theta_before)
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
+        let got = report.prior_error.unwrap();
+        assert!((got - want).abs() <= 1e-12, "{got} against {want}");
+    }
+}

@@ -67,3 +67,59 @@ fn chosen_model_equals_an_eagerly_projected_identifier() {
     assert!(compared > 1000, "nd = 3 chosen for {compared} samples only");
     assert!(worst <= 1e-7, "lazily fitted model off by {worst:e}");
 }
+
+/// The a-priori error in the bank's report is that of the chosen
+/// candidate's projected model of the previous update, `y(k) − φᵀ(k) θ^c`
+/// (the bank computes it only for the candidates it fits), checked against
+/// the regressor built here from the data and the memberships. The late
+/// computation for a candidate fitted after its update is checked in
+/// `identifier.rs` (`late_fit_reports_as_a_fit_in_the_update`).
+#[test]
+fn reported_prior_error_is_that_of_the_chosen_model() {
+    let (u, y) = data(2000);
+    let p = Partition::uniform(0.0, 1.0, 5).unwrap();
+    let dt = DeadTimeSettings {
+        nd_min: 0,
+        nd_max: 6,
+        ..DeadTimeSettings::default()
+    };
+    let (na, nb, ns) = (1, 2, p.len());
+    let mut bank = DeadTimeBank::new(p.clone(), na, nb, IdentifierSettings::default(), dt).unwrap();
+    let mut checked = 0;
+    for k in 1..u.len() {
+        let before: Vec<(bool, Vec<f64>)> = bank
+            .identifiers()
+            .iter()
+            .map(|id| (id.is_identified(), id.theta_constrained().to_vec()))
+            .collect();
+        let r = bank.update(u[k - 1], y[k]).unwrap();
+        let nd = r.nd;
+        let (identified, theta) = &before[nd - dt.nd_min];
+        if !r.chosen.regressed {
+            assert_eq!(r.chosen.prior_error, None);
+            continue;
+        }
+        if !identified {
+            assert_eq!(r.chosen.prior_error, None, "sample {k}");
+            continue;
+        }
+        // φ(k) = [y(k−1); μ(u(k−nd−1)); μ(u(k−nd−2))], u(k−1) = u[k−1].
+        let mut predicted = theta[0] * y[k - 1];
+        for j in 1..=nb {
+            let m = p.membership(u[k - nd - j]);
+            let base = na + (j - 1) * ns + m.index;
+            predicted += m.weights[0] * theta[base] + m.weights[1] * theta[base + 1];
+        }
+        let want = y[k] - predicted;
+        let got = r
+            .chosen
+            .prior_error
+            .expect("a regressed, identified candidate");
+        assert!(
+            (got - want).abs() <= 1e-12 * (1.0 + want.abs()),
+            "sample {k}: reported {got}, recomputed {want}"
+        );
+        checked += 1;
+    }
+    assert!(checked > 1500, "{checked} samples checked");
+}
