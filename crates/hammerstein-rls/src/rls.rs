@@ -413,22 +413,27 @@ impl Rls {
                 found: phi.len(),
             });
         }
-        if let Some(index) = phi.iter().position(|x| !x.is_finite()) {
-            return Err(Error::NonFinite { name: "phi", index });
+        // One pass for the indices of φ's non-zeros (the gFH regressor has
+        // na + 2 nb of na + nb N) and its finiteness, without a branch per
+        // entry: every index is written, only the non-zeros' kept, and
+        // Σ φ_i · 0 is NaN exactly when some φ_i is not finite.
+        self.nz_len = 0;
+        let mut zero = 0.0;
+        for (i, &p) in phi.iter().enumerate() {
+            self.nz[self.nz_len] = i;
+            self.nz_len += usize::from(p != 0.0);
+            zero += p * 0.0;
+        }
+        if zero.is_nan() {
+            if let Some(index) = phi.iter().position(|x| !x.is_finite()) {
+                return Err(Error::NonFinite { name: "phi", index });
+            }
         }
         if !y.is_finite() {
             return Err(Error::NonFinite {
                 name: "y",
                 index: 0,
             });
-        }
-        // The gFH regressor has na + 2 nb non-zeros out of na + nb N.
-        self.nz_len = 0;
-        for (i, &p) in phi.iter().take(n).enumerate() {
-            if p != 0.0 {
-                self.nz[self.nz_len] = i;
-                self.nz_len += 1;
-            }
         }
         let nz = &self.nz[..self.nz_len];
         let eps = y - nz.iter().map(|&i| phi[i] * self.theta[i]).sum::<f64>();
@@ -447,25 +452,25 @@ impl Rls {
             }
             None => (self.settings.lambda, self.err_ms),
         };
-        // f = Uᵀφ (f_j = φ_j + column j of U above the diagonal · φ), g = D f,
-        // α = λ + φᵀPφ = λ + fᵀg; the update divides by α and scales by ε / α.
-        // Only the non-zeros of φ (ascending) enter the products.
+        // f = Uᵀφ (f_j = φ_j + Σ_{i<j} U_ij φ_i), g = D f, α = λ + φᵀPφ =
+        // λ + fᵀg; the update divides by α and scales by ε / α. Only the
+        // non-zeros of φ enter the products: row i of U for each, added in
+        // ascending i (each f_j's sum in the order of a column's dot product).
         let nz = &self.nz[..self.nz_len];
+        self.f.copy_from_slice(phi);
+        for &i in nz {
+            let pi = phi[i];
+            // U_ij for j > i: row i of the column-major U.
+            let mut at = (i + 1) * n + i;
+            for fj in &mut self.f[i + 1..] {
+                *fj += self.u[at] * pi;
+                at += n;
+            }
+        }
         let mut fg = 0.0;
-        // The non-zeros above row j: the first `above` of nz.
-        let mut above = 0;
-        for (j, col) in self.u.chunks_exact(n).enumerate() {
-            if above < nz.len() && nz[above] < j {
-                above += 1;
-            }
-            let mut fj = phi[j];
-            for &i in &nz[..above] {
-                fj += col[i] * phi[i];
-            }
-            let gj = self.d[j] * fj;
-            self.f[j] = fj;
-            self.g[j] = gj;
-            fg += fj * gj;
+        for ((gj, fj), dj) in self.g.iter_mut().zip(&self.f).zip(&self.d) {
+            *gj = dj * fj;
+            fg += fj * *gj;
         }
         let alpha = lambda + fg;
         if !alpha.is_finite() || !(eps * eps).is_finite() {
@@ -487,27 +492,14 @@ impl Rls {
         } = step;
         let n = self.n;
         self.err_ms = err_ms;
-        let mut alpha = lambda;
-        for (j, col) in self.u.chunks_exact_mut(n).enumerate() {
-            let (fj, gj) = (self.f[j], self.g[j]);
-            let alpha_prev = alpha;
-            alpha += fj * gj;
-            let dj = self.d[j] * (alpha_prev / (alpha * lambda));
-            self.d[j] = dj;
-            let p = -fj / alpha_prev;
-            // Column j of U above the diagonal, U_ij for i < j, is final
-            // after this sweep: it adds U_ij² D_j to P_ii (P_jj starts at D_j).
-            let (uj, kj, pj) = (&mut col[..j], &mut self.k[..j], &mut self.p_diag[..j]);
-            for i in 0..j {
-                let old = uj[i];
-                let new = old + p * kj[i];
-                uj[i] = new;
-                kj[i] += old * gj;
-                pj[i] += new * new * dj;
-            }
-            self.k[j] = gj;
-            self.p_diag[j] = dj;
-        }
+        let alpha = bierman_sweep(
+            lambda,
+            &mut self.u,
+            &mut self.d,
+            (&self.f, &self.g),
+            &mut self.k,
+            &mut self.p_diag,
+        );
         let scale = eps / alpha;
         for (t, k) in self.theta.iter_mut().zip(&self.k) {
             *t += k * scale;
@@ -777,6 +769,47 @@ pub(crate) fn take_words(
         return Err(Error::NonFinite { name, index });
     }
     Ok(got)
+}
+
+/// Bierman's sweep (3.22 on the factors) over the columns of `U`
+/// (column-major, `n × n`) and `D`, with `f = Uᵀφ` and `g = D f`; returns
+/// `α = λ + φᵀPφ`. Leaves the gain before its division by α, `P φ`, in `k`
+/// and the diagonal of the updated `U D Uᵀ` in `p_diag`, which the
+/// covariance bound reads. Not inlined, and its slices separate arguments:
+/// so the compiler knows they do not overlap, and the column loops run two
+/// lanes wide without checking that at run time (~30 instructions a column).
+#[inline(never)]
+fn bierman_sweep(
+    lambda: f64,
+    u: &mut [f64],
+    d: &mut [f64],
+    (f, g): (&[f64], &[f64]),
+    k: &mut [f64],
+    p_diag: &mut [f64],
+) -> f64 {
+    let n = d.len();
+    let mut alpha = lambda;
+    for (j, col) in u.chunks_exact_mut(n).enumerate() {
+        let (fj, gj) = (f[j], g[j]);
+        let alpha_prev = alpha;
+        alpha += fj * gj;
+        let dj = d[j] * (alpha_prev / (alpha * lambda));
+        d[j] = dj;
+        let p = -fj / alpha_prev;
+        // Column j of U above the diagonal, U_ij for i < j, is final
+        // after this sweep: it adds U_ij² D_j to P_ii (P_jj starts at D_j).
+        let (uj, kj, pj) = (&mut col[..j], &mut k[..j], &mut p_diag[..j]);
+        for i in 0..j {
+            let old = uj[i];
+            let new = old + p * kj[i];
+            uj[i] = new;
+            kj[i] += old * gj;
+            pj[i] += new * new * dj;
+        }
+        k[j] = gj;
+        p_diag[j] = dj;
+    }
+    alpha
 }
 
 pub(crate) fn check_len(name: &'static str, s: &[f64], expected: usize) -> Result<(), Error> {
