@@ -114,6 +114,8 @@ impl Daqp {
 
     /// Cold solve: empty working set, then DAQP's update of `v = R⁻ᵀf` and
     /// `d` from the current data, then the solve. Returns DAQP's exit flag.
+    // out of line: its own callgrind entry
+    #[inline(never)]
     pub fn solve_cold(&mut self) -> i32 {
         // SAFETY: `shim` is a live handle (see `new`).
         unsafe {
@@ -128,6 +130,7 @@ impl Daqp {
 
     /// Warm solve: as [`Daqp::solve_cold`], but starting from the working
     /// set kept by [`Daqp::save_working_set`] (DAQP factorises it first).
+    #[inline(never)]
     pub fn solve_warm(&mut self) -> i32 {
         // SAFETY: `shim` is a live handle (see `new`).
         unsafe {

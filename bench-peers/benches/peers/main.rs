@@ -15,6 +15,8 @@
 //!
 //! - project: `QpSolver::setup` once per size, then per instance
 //!   `solve_vectors` with `WarmStart::Cold` (empty working set).
+//! - project warm: as project, with `WarmStart::ActiveSet` of the previous
+//!   instance's optimal active set (factorised afresh, as DAQP warm does).
 //! - DAQP cold: working set cleared, then `f` and the bounds updated.
 //! - DAQP warm: the previous instance's optimal working set is restored (and
 //!   factorised by DAQP) before each solve.
@@ -30,6 +32,10 @@
 //! median and p99 over the instances, the ratio of medians to DAQP cold and
 //! the largest `|x − x_DAQP|` (DAQP cold's `x`). Exits non-zero if the
 //! project's answers differ from DAQP's by more than 1e-8 or any solve fails.
+//!
+//! `--only HP/HC` runs one size (instruction counts per size under
+//! callgrind: the inclusive counts of `project_cold`, `project_warm`,
+//! `Daqp::solve_cold` and `Daqp::solve_warm`).
 
 // The shared reader and timers of the project's own QP benchmark.
 #[path = "../../../crates/miqp-actuator/benches/common/mod.rs"]
@@ -42,7 +48,9 @@ mod osqp_peer;
 use clarabel_peer::Clarabel;
 use common::{load, median_p99, time_per_call, Size};
 use daqp::{Daqp, EXIT_OPTIMAL};
-use miqp_actuator::{QpBackend, QpProblem, QpSettings, QpSolver, QpStatus, QpVectors, WarmStart};
+use miqp_actuator::{
+    QpBackend, QpError, QpProblem, QpSettings, QpSolver, QpStatus, QpVectors, WarmStart,
+};
 use osqp_peer::Osqp;
 use std::hint::black_box;
 
@@ -60,8 +68,9 @@ const PILOT: usize = 20;
 /// Tolerances of the second Clarabel (as `miqp_actuator::ClarabelSettings`).
 const CLARABEL_REF_TOL: f64 = 1e-10;
 
-const NAMES: [&str; 6] = [
+const NAMES: [&str; 7] = [
     "project",
+    "project warm",
     "DAQP cold",
     "DAQP warm",
     "OSQP",
@@ -69,11 +78,12 @@ const NAMES: [&str; 6] = [
     "Clarabel 1e-10",
 ];
 const PROJECT: usize = 0;
-const DAQP_COLD: usize = 1;
-const DAQP_WARM: usize = 2;
-const OSQP: usize = 3;
-const CLARABEL: usize = 4;
-const CLARABEL_REF: usize = 5;
+const PROJECT_WARM: usize = 1;
+const DAQP_COLD: usize = 2;
+const DAQP_WARM: usize = 3;
+const OSQP: usize = 4;
+const CLARABEL: usize = 5;
+const CLARABEL_REF: usize = 6;
 
 /// One solver's figures on one size.
 struct Series {
@@ -96,9 +106,25 @@ impl Series {
     }
 }
 
+/// The project's cold solve (out of line: its own callgrind entry).
+#[inline(never)]
+fn project_cold(qp: &mut QpSolver, v: &QpVectors<'_>) -> Result<QpStatus, QpError> {
+    qp.solve_vectors(black_box(v), WarmStart::Cold)
+}
+
+/// The project's solve warm-started from the active set `warm`.
+#[inline(never)]
+fn project_warm(
+    qp: &mut QpSolver,
+    v: &QpVectors<'_>,
+    warm: &[usize],
+) -> Result<QpStatus, QpError> {
+    qp.solve_vectors(black_box(v), WarmStart::ActiveSet(black_box(warm)))
+}
+
 /// Solves the first `count` instances of `s` with every solver, `reps[i]`
 /// repeated solves per timing for solver `i`.
-fn sweep(s: &Size, count: usize, reps: [usize; 6]) -> Vec<Series> {
+fn sweep(s: &Size, count: usize, reps: [usize; 7]) -> Vec<Series> {
     let n = s.hc;
     let mut project = QpSolver::new(n, 2 * n, QpSettings::default()).expect("QpSolver");
     let mut dq = Daqp::new(s, DAQP_PRIMAL_TOL);
@@ -112,6 +138,8 @@ fn sweep(s: &Size, count: usize, reps: [usize; 6]) -> Vec<Series> {
         .with_bounds(&s.lb, &s.ub);
     project.setup(&rows).expect("QpSolver::setup");
     let mut x_ref = vec![0.0; n];
+    // the previous instance's optimal active set (empty before the first)
+    let mut warm_set: Vec<usize> = Vec::with_capacity(n);
     let mut out: Vec<Series> = reps
         .iter()
         .map(|&k| Series {
@@ -141,12 +169,21 @@ fn sweep(s: &Size, count: usize, reps: [usize; 6]) -> Vec<Series> {
             ub: Some(&s.ub),
         };
         let mut status = Ok(QpStatus::IterationLimit);
+        let t = time_per_call(reps[PROJECT_WARM], || {
+            status = black_box(project_warm(&mut project, &v, &warm_set))
+        });
+        let ok = status == Ok(QpStatus::Optimal);
+        let x = if ok { project.solution().unwrap() } else { &[] };
+        out[PROJECT_WARM].record(t, ok, x, &x_ref);
+
         let t = time_per_call(reps[PROJECT], || {
-            status = black_box(project.solve_vectors(black_box(&v), WarmStart::Cold))
+            status = black_box(project_cold(&mut project, &v))
         });
         let ok = status == Ok(QpStatus::Optimal);
         let x = if ok { project.solution().unwrap() } else { &[] };
         out[PROJECT].record(t, ok, x, &x_ref);
+        warm_set.clear();
+        warm_set.extend_from_slice(project.active_set());
 
         os.set_instance(s, k);
         let mut ok = false;
@@ -191,8 +228,17 @@ fn verdict(ratio: f64, le: Option<f64>, ge: Option<f64>) -> String {
 }
 
 fn main() {
-    let quick = std::env::args().any(|a| a == "--quick");
-    let sizes = load();
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let only = args
+        .iter()
+        .position(|a| a == "--only")
+        .map(|i| args.get(i + 1).expect("--only HP/HC").clone());
+    let mut sizes = load();
+    if let Some(only) = only {
+        sizes.retain(|s| format!("{}/{}", s.hp, s.hc) == only);
+        assert!(!sizes.is_empty(), "--only {only}: no such size");
+    }
     let mut summary = Vec::new();
     let mut failed = false;
     println!("| Hp | Hc | solver | K | median | p99 | median / DAQP cold | max \\|x − x_DAQP\\| | failed |");
@@ -203,7 +249,7 @@ fn main() {
         } else {
             s.inst.len()
         };
-        let pilot = sweep(s, PILOT.min(count), [1; 6]);
+        let pilot = sweep(s, PILOT.min(count), [1; 7]);
         let reps = std::array::from_fn(|i| {
             let (med, _) = median_p99(&mut pilot[i].times.clone());
             ((TIMING_SPAN / med).ceil() as usize).clamp(1, 100_000)
@@ -229,12 +275,13 @@ fn main() {
             );
             failed |= r.failures > 0;
         }
-        failed |= series[PROJECT].max_dx > AGREE_TOL;
-        summary.push((s.hp, s.hc, medians, series[PROJECT].max_dx));
+        let dx = series[PROJECT].max_dx.max(series[PROJECT_WARM].max_dx);
+        failed |= dx > AGREE_TOL;
+        summary.push((s.hp, s.hc, medians, dx));
     }
     println!();
-    println!("| Hp | Hc | project / DAQP cold | OSQP / project | Clarabel / project | max \\|x − x_DAQP\\| (project) |");
-    println!("|---:|---:|---:|---:|---:|---:|");
+    println!("| Hp | Hc | project / DAQP cold | project / DAQP warm | project warm / DAQP warm | OSQP / project | Clarabel / project | max \\|x − x_DAQP\\| (project, both) |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (hp, hc, med, dx) in &summary {
         let p = med[PROJECT].0;
         let (le, ge20, ge100) = match hc {
@@ -243,8 +290,10 @@ fn main() {
             _ => (None, None, None),
         };
         println!(
-            "| {hp} | {hc} | {} | {} | {} | {dx:.1e} (≤ {AGREE_TOL:.0e}: {}) |",
+            "| {hp} | {hc} | {} | {:.2} | {:.2} | {} | {} | {dx:.1e} (≤ {AGREE_TOL:.0e}: {}) |",
             verdict(p / med[DAQP_COLD].0, le, None),
+            p / med[DAQP_WARM].0,
+            med[PROJECT_WARM].0 / med[DAQP_WARM].0,
             verdict(med[OSQP].0 / p, None, ge20),
             verdict(med[CLARABEL].0 / p, None, ge100),
             if *dx <= AGREE_TOL { "met" } else { "NOT met" }

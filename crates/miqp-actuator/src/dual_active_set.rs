@@ -38,13 +38,19 @@
 //! `P = M R⁻ᵀ` are recomputed only when `H`, `A` or `A_eq` differ (bitwise)
 //! from the previous solve, or when [`QpSolver::setup`] is given new ones; a
 //! GPC with a fixed model thus pays per sample only `O(n·(m+n))` for
-//! `d = b/‖·‖ + P f` plus the active-set iterations. The Gram matrix `M Mᵀ`
-//! of all constraints is cached column by column as rows first enter a
-//! working set, so an iteration costs `O((m+n)·k)` for the slacks of all
-//! rows (`k` working rows, no primal iterate until the end) plus `O(k²)` for
-//! the factor. A warm start from the last optimal active set
-//! ([`WarmStart::Previous`], or [`WarmStart::ActiveSet`] equal to
-//! [`QpSolver::active_set`]) keeps its factor instead of rebuilding it.
+//! `d = (b − A x_u)/‖·‖` at the unconstrained minimiser `x_u = −H⁻¹f` plus
+//! the active-set iterations. The Gram matrix `M Mᵀ` of all constraints is
+//! cached column by column as rows first enter a working set, so an
+//! iteration costs `O((m+n)·k)` for the slacks of all rows (`k` working
+//! rows, no primal iterate until the end) plus `O(k²)` for the factor,
+//! whose forward substitution of `−d_W` is kept between iterations (only
+//! the rows after the first changed one are formed again). A row that is
+//! the negation of another (each lower bound of an upper one; the second
+//! half `−L` of the two-sided rows `[L; −L]` of a GPC, detected when the
+//! rows are set up) takes its activity and slack from its partner's. A warm
+//! start from the last optimal active set ([`WarmStart::Previous`], or
+//! [`WarmStart::ActiveSet`] equal to [`QpSolver::active_set`]) keeps its
+//! factor instead of rebuilding it.
 //!
 //! # Layout
 //! As in Clarabel and OSQP, the problem setup is kept apart from the
@@ -123,16 +129,20 @@ pub struct QpSolver {
     a_key: Vec<f64>,
     // factorisation: R (then, in `build_rows`, the columns of R⁻¹ with
     // stride n), R⁻¹ row-major upper (stride n), H⁻¹ (n×n), normalised
-    // rows M (stride n), their primal directions P = M R⁻ᵀ by rows (stride n)
-    // and by columns (stride nc), whether some general row is zero
+    // rows M (stride n), their primal directions P = M R⁻ᵀ by rows (stride
+    // n), whether some general row is zero
     r: Vec<f64>,
     rinv: Vec<f64>,
     hinv: Vec<f64>,
     mrow: Vec<f64>,
     prow: Vec<f64>,
-    pcol: Vec<f64>,
     inv_norm: Vec<f64>,
     zero_rows: bool,
+    // the number of general rows that are the negations of those just
+    // before them (the two-sided rows `[L; −L]` of a GPC), or 0
+    mirrored: usize,
+    // Σ_t λ_t M m_{w_t} of the rows whose slacks are formed (`slacks`)
+    gsum: Vec<f64>,
     // Gram entries m_iᵀm_j (column j at j·gs), valid where gram_ok[j]
     gram: Vec<f64>,
     gram_ok: Vec<bool>,
@@ -151,9 +161,12 @@ pub struct QpSolver {
     null: Vec<f64>,
     tmpk: Vec<f64>,
     resid: Vec<f64>,
+    // the unconstrained minimiser x_u = −H⁻¹f of the solve's f
+    xu: Vec<f64>,
     // a_jᵀx of the equality and general rows at the point under the
-    // a-posteriori check
+    // a-posteriori check, or (while `act_at_xu`) at x_u
     act: Vec<f64>,
+    act_at_xu: bool,
     in_w: Vec<bool>,
     mult: Vec<f64>,
     cert: Vec<f64>,
@@ -162,10 +175,9 @@ pub struct QpSolver {
     // the factor `ldl` and `work`, `in_w` still describe `active` (the last
     // solve ended optimal and the matrices did not change since)
     factor_current: bool,
-    // `d` of the general rows and `pf_bounds` (the `P f` part of the bound
-    // rows) are those of the last solve's `f`, `b`, `b_eq`
+    // `d` of the general rows and `xu` are those of the last solve's `f`,
+    // `b`, `b_eq`
     d_rows_current: bool,
-    pf_bounds: Vec<f64>,
     // stop (as `IterationLimit`, with `cut_off` set) once the dual bound on
     // the optimum reaches `cutoff`; `½fᵀH⁻¹f` of the current `f`
     cutoff: f64,
@@ -214,9 +226,10 @@ impl QpSolver {
             hinv: try_filled(nn, 0.0)?,
             mrow: try_filled(nc_n, 0.0)?,
             prow: try_filled(nc_n, 0.0)?,
-            pcol: try_filled(nc_n, 0.0)?,
             inv_norm: try_filled(nc, 0.0)?,
             zero_rows: false,
+            mirrored: 0,
+            gsum: try_filled(nc, 0.0)?,
             gram: try_filled(gram_len, 0.0)?,
             gram_ok: try_filled(nc, false)?,
             gs: nc,
@@ -233,7 +246,9 @@ impl QpSolver {
             null: try_filled(n1, 0.0)?,
             tmpk: try_filled(n1, 0.0)?,
             resid: try_filled(n_max, 0.0)?,
+            xu: try_filled(n_max, 0.0)?,
             act: try_filled(m_max, 0.0)?,
+            act_at_xu: false,
             in_w: try_filled(nc, false)?,
             mult: try_filled(nc, 0.0)?,
             cert: try_filled(nc, 0.0)?,
@@ -241,7 +256,6 @@ impl QpSolver {
             n_active: 0,
             factor_current: false,
             d_rows_current: false,
-            pf_bounds: try_filled(2 * n_max, 0.0)?,
             cutoff: f64::INFINITY,
             cut_off: false,
             deadline: None,
@@ -500,6 +514,49 @@ impl QpSolver {
     }
 }
 
+/// `a_jᵀx` of the `me` equality and `m` general rows of `a_key` (both
+/// column-major, the equalities first) into `act`, column by column: each
+/// row's terms are summed in the order of `i`, as a loop over the row
+/// would, while the loop runs down contiguous columns (it vectorises; the
+/// right-hand sides' and the a-posteriori check's `O(m·n)`). The last
+/// `mirrored` general rows are the negations of the `mirrored` before them
+/// (the solver's `mirrored`): their sums are `0 − a_jᵀx` of those, which is
+/// what summing them would give bit for bit (every partial sum negates
+/// exactly, and a zero one is `+0` in both).
+fn row_activities(
+    a_key: &[f64],
+    (n, me, m): (usize, usize, usize),
+    mirrored: usize,
+    x: &[f64],
+    act: &mut [f64],
+) {
+    let (a_eq, a) = a_key[..(me + m) * n].split_at(me * n);
+    let (act_eq, act) = act[..me + m].split_at_mut(me);
+    let x = &x[..n];
+    block_activities(a_eq, me, me, x, act_eq);
+    block_activities(a, m, m - mirrored, x, act);
+    let (own, mirror) = act.split_at_mut(m - mirrored);
+    for (s, &o) in mirror.iter_mut().zip(&own[m - 2 * mirrored..]) {
+        *s = 0.0 - o;
+    }
+}
+
+/// `a_jᵀx` of the first `formed` of the `rows` rows of the column-major
+/// `a` into `act` ([`row_activities`]).
+#[inline(always)]
+fn block_activities(a: &[f64], rows: usize, formed: usize, x: &[f64], act: &mut [f64]) {
+    if formed == 0 {
+        return;
+    }
+    let act = &mut act[..formed];
+    act.fill(0.0);
+    for (col, &xi) in a.chunks_exact(rows).zip(x) {
+        for (s, &aji) in act.iter_mut().zip(&col[..formed]) {
+            *s += aji * xi;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -640,6 +697,121 @@ mod tests {
         // met, with a finite and an overflowing objective
         assert!(s.meets(&v, &[1e101, 1e101]));
         assert!(!s.meets(&v, &[1e200, 1e200]));
+    }
+
+    /// The second half of the rows is detected as the negation of the
+    /// first (zeros of either sign count as negations of each other), and
+    /// the activities taken from it are those the sums give bit for bit.
+    #[test]
+    fn mirrored_rows_give_the_activities_of_the_sums() {
+        let mut state = 5u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for trial in 0..200 {
+            let (n, h) = (1 + trial % 6, 1 + trial % 5);
+            let m = 2 * h;
+            // column-major m × n, a third of the entries zero (of both signs)
+            let mut a = vec![0.0; m * n];
+            for i in 0..n {
+                for r in 0..h {
+                    let v = if (r + i + trial) % 3 == 0 { 0.0 } else { rnd() };
+                    a[r + i * m] = v;
+                    a[h + r + i * m] = if v == 0.0 && trial % 2 == 0 { 0.0 } else { -v };
+                }
+            }
+            assert_eq!(setup::mirrored_rows(&a, m), h, "trial {trial}");
+            let x: Vec<f64> = (0..n)
+                .map(|i| if i % 4 == 1 { 0.0 } else { rnd() })
+                .collect();
+            let (mut full, mut mirrored) = (vec![0.0; m], vec![0.0; m]);
+            row_activities(&a, (n, 0, m), 0, &x, &mut full);
+            row_activities(&a, (n, 0, m), h, &x, &mut mirrored);
+            for (u, v) in full.iter().zip(&mirrored) {
+                assert_eq!(
+                    u.to_bits(),
+                    v.to_bits(),
+                    "trial {trial}: {full:?} {mirrored:?}"
+                );
+            }
+            // a row that differs from the negation is no mirror
+            let mut b = a.clone();
+            b[h + (trial % h) + (trial % n) * m] += 0.5;
+            assert_eq!(setup::mirrored_rows(&b, m), 0, "trial {trial}");
+        }
+        assert_eq!(setup::mirrored_rows(&[1.0, -1.0, 2.0], 3), 0);
+        assert_eq!(setup::mirrored_rows(&[], 0), 0);
+    }
+
+    /// The same two-sided rows written as halves `[L; −L]` (mirrored) and
+    /// interleaved (not): the same solutions, multipliers and active rows,
+    /// on random GPC-like QPs with amplitude rows and move bounds.
+    #[test]
+    fn mirrored_and_interleaved_two_sided_rows_solve_alike() {
+        let mut state = 23u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let mut constrained = 0;
+        for trial in 0..300 {
+            let n = 1 + trial % 8;
+            let g: Vec<f64> = (0..n * n).map(|_| rnd()).collect();
+            let mut h = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    h[i + j * n] = (0..n).map(|t| g[t + i * n] * g[t + j * n]).sum::<f64>()
+                        + if i == j { 0.1 } else { 0.0 };
+                }
+            }
+            let f: Vec<f64> = (0..n).map(|_| 4.0 * rnd()).collect();
+            let (up, lo) = (0.5 + rnd().abs(), 0.5 + rnd().abs());
+            // L (ones on and below the diagonal) and −L, as halves and interleaved
+            let m = 2 * n;
+            let (mut halves, mut inter) = (vec![0.0; m * n], vec![0.0; m * n]);
+            let (mut b_h, mut b_i) = (vec![0.0; m], vec![0.0; m]);
+            for r in 0..n {
+                for i in 0..=r {
+                    halves[r + i * m] = 1.0;
+                    halves[n + r + i * m] = -1.0;
+                    inter[2 * r + i * m] = 1.0;
+                    inter[2 * r + 1 + i * m] = -1.0;
+                }
+                (b_h[r], b_h[n + r]) = (up, lo);
+                (b_i[2 * r], b_i[2 * r + 1]) = (up, lo);
+            }
+            let (lb, ub) = (vec![-0.4; n], vec![0.3; n]);
+            let solve = |a: &[f64], b: &[f64]| {
+                let p = QpProblem::new(&h, &f)
+                    .with_inequalities(a, b)
+                    .with_bounds(&lb, &ub);
+                let mut s = QpSolver::new(n, m, QpSettings::default()).unwrap();
+                assert_eq!(s.solve(&p, WarmStart::Cold).unwrap(), QpStatus::Optimal);
+                (
+                    s.mirrored,
+                    s.solution().unwrap().to_vec(),
+                    s.multipliers().unwrap().to_vec(),
+                )
+            };
+            let (mh, xh, yh) = solve(&halves, &b_h);
+            let (mi, xi, yi) = solve(&inter, &b_i);
+            assert_eq!((mh, mi), (n, usize::from(n == 1)), "trial {trial}");
+            for (u, v) in xh.iter().zip(&xi) {
+                assert!((u - v).abs() <= 1e-9, "trial {trial}: {xh:?} {xi:?}");
+            }
+            // the multipliers of row r: position r (halves) and 2r (interleaved)
+            for r in 0..n {
+                assert!((yh[r] - yi[2 * r]).abs() <= 1e-7 * (1.0 + yh[r].abs()));
+                assert!((yh[n + r] - yi[2 * r + 1]).abs() <= 1e-7 * (1.0 + yh[n + r].abs()));
+            }
+            constrained += usize::from(yh.iter().any(|&v| v != 0.0));
+        }
+        assert!(constrained > 150, "{constrained}");
     }
 
     #[test]

@@ -3,6 +3,13 @@
 //!
 //! Storage is fixed at construction: `L` row-major with stride `cap`, unit
 //! diagonal implied.
+//!
+//! The forward substitution `y = L⁻¹ r` of the last [`GramLdl::solve_kept`]
+//! is kept: its entry `i` depends only on rows `..=i` of `L` and of `r`,
+//! which an append leaves alone and a deletion at `p` leaves alone before
+//! `p`, so the next solve with the same right-hand side entries forms only
+//! the entries after them (DAQP's reuse of its forward solve), bit for bit
+//! as a full solve would.
 
 use dense_kernels::{axpy, dot_serial_tail};
 
@@ -15,6 +22,9 @@ pub(crate) struct GramLdl {
     l: Vec<f64>,
     d: Vec<f64>,
     tmp: Vec<f64>,
+    // y = L⁻¹ r of the last `solve_kept`, valid in its first `fwd_ok` entries
+    fwd: Vec<f64>,
+    fwd_ok: usize,
 }
 
 impl GramLdl {
@@ -25,11 +35,19 @@ impl GramLdl {
             l: try_filled(size_product(cap, cap)?, 0.0)?,
             d: try_filled(cap, 0.0)?,
             tmp: try_filled(cap, 0.0)?,
+            fwd: try_filled(cap, 0.0)?,
+            fwd_ok: 0,
         })
     }
 
     pub(crate) fn clear(&mut self) {
         self.k = 0;
+        self.fwd_ok = 0;
+    }
+
+    /// Forgets the kept forward substitution (its right-hand side changes).
+    pub(crate) fn forget_forward(&mut self) {
+        self.fwd_ok = 0;
     }
 
     pub(crate) fn len(&self) -> usize {
@@ -63,6 +81,7 @@ impl GramLdl {
     /// Drops the last row (undo of a rejected [`GramLdl::push`]).
     pub(crate) fn pop(&mut self) {
         self.k -= 1;
+        self.fwd_ok = self.fwd_ok.min(self.k);
     }
 
     /// Deletes row and column `r`: the trailing block gets the rank-one
@@ -71,6 +90,7 @@ impl GramLdl {
     pub(crate) fn remove(&mut self, r: usize) {
         let k = self.k;
         let c = self.cap;
+        self.fwd_ok = self.fwd_ok.min(r);
         let mut alpha = self.d[r];
         for i in r + 1..k {
             self.tmp[i] = self.l[i * c + r];
@@ -127,6 +147,31 @@ impl GramLdl {
         }
     }
 
+    /// Solves `G y = r` into `y` (`k` long) with `r_t = rhs(t)`, where the
+    /// entries `r_t` before those changed since the last call (by the
+    /// factor's updates, or [`GramLdl::forget_forward`]) are as then; the
+    /// same operations as [`GramLdl::solve_mut`] on `r`.
+    pub(crate) fn solve_kept(&mut self, rhs: impl Fn(usize) -> f64, y: &mut [f64]) {
+        let (k, c) = (self.k, self.cap);
+        let fwd = &mut self.fwd[..k];
+        for i in self.fwd_ok.min(k)..k {
+            let (done, rest) = fwd.split_at_mut(i);
+            rest[0] = rhs(i);
+            if i > 0 {
+                rest[0] -= dot_serial_tail(&self.l[i * c..i * c + i], done);
+            }
+        }
+        self.fwd_ok = k;
+        let y = &mut y[..k];
+        for ((yi, fi), di) in y.iter_mut().zip(&*fwd).zip(&self.d[..k]) {
+            *yi = fi / di;
+        }
+        for j in (1..k).rev() {
+            let (head, tail) = y.split_at_mut(j);
+            axpy(-tail[0], &self.l[j * c..j * c + j], head);
+        }
+    }
+
     /// Replaces the last pivot by a more accurately computed value.
     pub(crate) fn set_last_pivot(&mut self, d: f64) {
         self.d[self.k - 1] = d;
@@ -160,6 +205,7 @@ impl GramLdl {
             at += i;
         }
         self.k = k;
+        self.fwd_ok = 0;
     }
 }
 
@@ -239,6 +285,53 @@ mod tests {
                 assert!((gy - rhs[i]).abs() < 1e-9);
             }
         }
+    }
+
+    /// `solve_kept` through a random sequence of appends and deletions, its
+    /// right-hand side entries following the rows (as `−d_W` follows the
+    /// working set): the same bits as a full `solve_mut` every time.
+    #[test]
+    fn kept_forward_substitution_equals_the_full_solve() {
+        let mut s = 3u64;
+        let n = 7;
+        let rows: Vec<Vec<f64>> = (0..2 * n)
+            .map(|_| (0..n).map(|_| lcg(&mut s)).collect())
+            .collect();
+        let rhs: Vec<f64> = (0..2 * n).map(|_| lcg(&mut s)).collect();
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let mut f = GramLdl::new(n + 1).unwrap();
+        let mut set: Vec<usize> = Vec::new();
+        let (mut kept, mut full) = (vec![0.0; n + 1], vec![0.0; n + 1]);
+        let mut removed = 0;
+        for step in 0..400 {
+            let free: Vec<usize> = (0..2 * n).filter(|j| !set.contains(j)).collect();
+            let push = set.len() < 2 || (set.len() < n && lcg(&mut s) > -0.3);
+            if push {
+                let j = free[(step * 5) % free.len()];
+                let g: Vec<f64> = set.iter().map(|&w| dot(&rows[w], &rows[j])).collect();
+                f.push(&g, dot(&rows[j], &rows[j]));
+                set.push(j);
+            } else {
+                let r = (step * 3) % set.len();
+                f.remove(r);
+                set.remove(r);
+                removed += 1;
+            }
+            if step % 7 == 3 {
+                // a new right-hand side forgets the kept substitution
+                f.forget_forward();
+            }
+            let k = set.len();
+            f.solve_kept(|t| rhs[set[t]], &mut kept[..k]);
+            for t in 0..k {
+                full[t] = rhs[set[t]];
+            }
+            f.solve_mut(&mut full[..k]);
+            for t in 0..k {
+                assert_eq!(kept[t].to_bits(), full[t].to_bits(), "step {step}");
+            }
+        }
+        assert!(removed > 50, "{removed}");
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! the dual steps from a cold or warm start to an optimal working set or a
 //! Farkas certificate, and the a-posteriori check of the point it accepts.
 
-use super::{QpSolver, RhsChange};
+use super::{row_activities, QpSolver, RhsChange};
 use crate::qp::{QpProblem, QpStatus, QpVectors, WarmStart};
 use dense_kernels::{axpy, axpy_to, dot_serial_tail};
 use std::time::Instant;
@@ -233,7 +233,7 @@ impl QpSolver {
     /// inconsistent: with the null vector `p` of the normalised rows, `y_j =
     /// p_j/‖R⁻ᵀa_j‖` combines the original rows to zero, and `b_eqᵀy` is
     /// the new row's inconsistency in units of `y_new = 1/‖R⁻ᵀa_new‖`. It
-    /// is judged on `b_eq` itself, not on `d = b/‖·‖ + P f`, whose entries
+    /// is judged on `b_eq` itself, not on `d = (b − A x_u)/‖·‖`, whose entries
     /// carry the unconstrained minimiser `|H⁻¹f|` that cancels in `dᵀp`
     /// (issue 17: `x = −1/32` and `−10¹²x = 0` with `f = −10¹²` passed as
     /// consistent, `dᵀp` lost in the rounding of `d ≈ 1.5e12`): the row is
@@ -301,6 +301,8 @@ impl QpSolver {
         let nc = self.nc();
         let st = self.settings;
         let k0 = self.ldl.len();
+        // d (a new solve's) or the loaded rows differ from the last solve's
+        self.ldl.forget_forward();
         if !given {
             self.lam[..k0].iter_mut().for_each(|l| *l = 0.0);
         }
@@ -379,10 +381,9 @@ impl QpSolver {
             }
             // a given λ is already λ* of the loaded set
             if !std::mem::take(&mut given) {
-                for t in 0..k {
-                    self.lam_star[t] = -self.d[self.work[t]];
-                }
-                self.ldl.solve_mut(&mut self.lam_star[..k]);
+                let (d, work) = (&self.d, &self.work);
+                self.ldl
+                    .solve_kept(|t| -d[work[t]], &mut self.lam_star[..k]);
                 if k >= 2 && self.ldl.min_pivot() < REFINE_BELOW {
                     self.refine_multipliers(k);
                 }
@@ -438,7 +439,10 @@ impl QpSolver {
                 // the metric of `d` meets a row only to `primal_tol ·
                 // ‖R⁻ᵀa‖` in its own units: one violated beyond the
                 // a-posteriori tolerance there enters the working set
-                self.own_activities();
+                // (at x = x_u, bit for bit, the activities are at hand)
+                if k > 0 || !self.act_at_xu {
+                    self.own_activities();
+                }
                 let (meets, worst) = self.scan(p, &self.x[..self.n], true);
                 match worst {
                     None => return Some(self.verified(p, meets)),
@@ -496,14 +500,20 @@ impl QpSolver {
 
     /// The slacks `s = d − M z` of every constraint at the primal point
     /// `z = −M_Wᵀλ` (4.80) of the working set: from the cached Gram columns
-    /// of the working rows, `s = d + Σ_t λ_t M m_{w_t}` (`O(nc·k)`, no `z`),
-    /// else from the rows (`O(nc·n)`).
+    /// of the working rows, `s = d + g`, `g = Σ_t λ_t M m_{w_t}` (no `z`),
+    /// with `g` formed only for the rows that are not the negation of
+    /// another (a mirrored general row, the solver's `mirrored`, and every
+    /// lower bound row `−m_{ub,i}` take `s = d − g` of their partner):
+    /// `O((m_eq + m − mirrored + n)·k)`, for `k < 3` columns `s = d + Σ_t
+    /// λ_t M m_{w_t}` directly; else from the rows (`O(nc·n)`).
     fn slacks(&mut self, k: usize) {
         let nc = self.nc();
         if k == 0 {
             return;
         }
-        if self.gram_cached() {
+        if self.gram_cached() && k < 3 {
+            // two columns or one: `g` and the pass that adds it to `d`
+            // would cost more than they save
             let s = self.gs;
             let slack = &mut self.slack[..nc];
             let (w0, l0) = (self.work[0], self.lam[0]);
@@ -511,6 +521,26 @@ impl QpSolver {
             for (&w, &l) in self.work[1..k].iter().zip(&self.lam[1..k]) {
                 axpy(l, &self.gram[w * s..w * s + nc], slack);
             }
+        } else if self.gram_cached() {
+            let (n, lo) = (self.n, self.m_eq + self.m);
+            let (own, up) = (lo - self.mirrored, lo + n);
+            let s = self.gs;
+            let (g_own, g_up) = self.gsum[..nc].split_at_mut(up);
+            let (g_own, g_up) = (&mut g_own[..own], &mut g_up[..n]);
+            let (work, lam) = (&self.work[..k], &self.lam[..k]);
+            combine_columns(&self.gram, s, work, lam, 0, g_own);
+            combine_columns(&self.gram, s, work, lam, up, g_up);
+            let (d, slack) = (&self.d[..nc], &mut self.slack[..nc]);
+            let (d_own, d_rest) = d.split_at(own);
+            let (d_mirror, d_bounds) = d_rest.split_at(lo - own);
+            let (d_lo, d_up) = d_bounds.split_at(n);
+            let (s_own, s_rest) = slack.split_at_mut(own);
+            let (s_mirror, s_bounds) = s_rest.split_at_mut(lo - own);
+            let (s_lo, s_up) = s_bounds.split_at_mut(n);
+            add_to(d_own, g_own, 1.0, s_own);
+            add_to(d_mirror, &g_own[own - self.mirrored..], -1.0, s_mirror);
+            add_to(d_lo, g_up, -1.0, s_lo);
+            add_to(d_up, g_up, 1.0, s_up);
         } else {
             let n = self.n;
             self.primal_z(k);
@@ -578,16 +608,13 @@ impl QpSolver {
         }
     }
 
-    /// `x = R⁻¹(z − R⁻ᵀf) = −H⁻¹f − Σ_t λ_t P_{w_t}` (4.80 mapped back) and
+    /// `x = R⁻¹(z − R⁻ᵀf) = x_u − Σ_t λ_t P_{w_t}` (4.80 mapped back) and
     /// the multipliers in [`ConstraintIndex`] numbering.
     fn finish_optimal(&mut self, k: usize) {
         let n = self.n;
         let nc = self.nc();
         let x = &mut self.x[..n];
-        x.iter_mut().for_each(|v| *v = 0.0);
-        for (col, &fc) in self.hinv[..n * n].chunks_exact(n).zip(&self.f_copy[..n]) {
-            axpy(-fc, col, x);
-        }
+        x.copy_from_slice(&self.xu[..n]);
         for (&w, &l) in self.work[..k].iter().zip(&self.lam[..k]) {
             axpy(-l, &self.prow[w * n..(w + 1) * n], x);
         }
@@ -648,17 +675,17 @@ impl QpSolver {
             .all(|&w| self.residual(p, w, x).abs() * self.inv_norm[w] <= self.settings.primal_tol)
     }
 
-    /// `act` at the solver's own `x` ([`activities_to`]).
+    /// `act` at the solver's own `x` ([`row_activities`]).
     fn own_activities(&mut self) {
         let (n, me, m) = (self.n, self.m_eq, self.m);
-        let act = &mut self.act[..me + m];
-        activities_to(&self.a_key[..me * n], me, &self.x[..n], &mut act[..me]);
-        activities_to(
-            &self.a_key[me * n..(me + m) * n],
-            m,
+        row_activities(
+            &self.a_key,
+            (n, me, m),
+            self.mirrored,
             &self.x[..n],
-            &mut act[me..],
+            &mut self.act,
         );
+        self.act_at_xu = false;
     }
 
     /// `b_j − a_jᵀx` of constraint `j` (any kind, [`ConstraintIndex`]
@@ -691,14 +718,14 @@ impl QpSolver {
     /// their binaries are written exactly.
     pub(crate) fn meets(&mut self, p: &QpVectors<'_>, x: &[f64]) -> bool {
         let (n, me, m) = (self.n, self.m_eq, self.m);
-        let act = &mut self.act[..me + m];
-        activities_to(&self.a_key[..me * n], me, &x[..n], &mut act[..me]);
-        activities_to(
-            &self.a_key[me * n..(me + m) * n],
-            m,
+        row_activities(
+            &self.a_key,
+            (n, me, m),
+            self.mirrored,
             &x[..n],
-            &mut act[me..],
+            &mut self.act,
         );
+        self.act_at_xu = false;
         self.scan(p, x, false).0
     }
 
@@ -880,18 +907,38 @@ fn met_without_mag(rhs: f64, act: f64, tight: bool) -> bool {
     excess <= ACCEPT_TOL * (1.0 + rhs.abs())
 }
 
-/// `a_jᵀx` of the `rows` rows of the column-major `a` into `act`, column
-/// by column: each row's terms are summed in the order of `i`, as a loop
-/// over the row would, while the loop runs down contiguous columns (it
-/// vectorises; the a-posteriori check's `O(m·n)`).
-fn activities_to(a: &[f64], rows: usize, x: &[f64], act: &mut [f64]) {
-    act.fill(0.0);
-    if rows == 0 {
-        return;
-    }
-    for (col, &xi) in a.chunks_exact(rows).zip(x) {
-        for (s, &aji) in act.iter_mut().zip(col) {
-            *s += aji * xi;
+/// `y = Σ_t λ_t G[from.., w_t]` over the length of `y`, the Gram columns
+/// `G[.., w]` at `w · gs` of `gram`: four columns per pass over `y` (a
+/// quarter of its loads and stores), `(λ₀c₀ + λ₁c₁) + (λ₂c₂ + λ₃c₃)` added
+/// per pass, the last `k mod 4` columns one by one.
+fn combine_columns(
+    gram: &[f64],
+    gs: usize,
+    work: &[usize],
+    lam: &[f64],
+    from: usize,
+    y: &mut [f64],
+) {
+    let len = y.len();
+    let col = |w: usize| &gram[w * gs + from..w * gs + from + len];
+    y.fill(0.0);
+    let (mut ws, mut ls) = (work.chunks_exact(4), lam.chunks_exact(4));
+    for (w, l) in (&mut ws).zip(&mut ls) {
+        let (c0, c1, c2, c3) = (col(w[0]), col(w[1]), col(w[2]), col(w[3]));
+        for ((((yi, a), b), c), d) in y.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+            *yi += (l[0] * a + l[1] * b) + (l[2] * c + l[3] * d);
         }
+    }
+    for (&w, &l) in ws.remainder().iter().zip(ls.remainder()) {
+        axpy(l, col(w), y);
+    }
+}
+
+/// `s = d + sign · g` over the length of `s` (`sign` ±1: an exact negation).
+#[inline(always)]
+fn add_to(d: &[f64], g: &[f64], sign: f64, s: &mut [f64]) {
+    let (d, g) = (&d[..s.len()], &g[..s.len()]);
+    for ((si, di), gi) in s.iter_mut().zip(d).zip(g) {
+        *si = di + sign * gi;
     }
 }

@@ -5,7 +5,7 @@
 //! the right-hand sides `d` of the least-distance problem. The iteration
 //! that works on them is in `iteration.rs`.
 
-use super::QpSolver;
+use super::{row_activities, QpSolver};
 use crate::qp::{capacity, QpError, QpProblem, QpStatus, QpVectors, WarmStart};
 use dense_kernels::{axpy, cholesky_in_place, dot_serial_tail};
 
@@ -141,25 +141,22 @@ impl QpSolver {
             self.inv_norm[up] = inv;
         }
         self.zero_rows = self.inv_norm[..me + m].contains(&0.0);
-        // P_j = R⁻¹ m_j = H⁻¹ a_j / ‖R⁻ᵀa_j‖: d = b/‖·‖ + P f, x = −H⁻¹f − Pᵀλ;
+        self.mirrored = mirrored_rows(&self.a_key[me * n..(me + m) * n], m);
+        // P_j = R⁻¹ m_j = H⁻¹ a_j / ‖R⁻ᵀa_j‖: x = −H⁻¹f − Pᵀλ;
         // R⁻¹ m_j = Σ_k m_jk (column k of R⁻¹, entries 0..=k), the columns
         // first copied out of the row-major R⁻¹ (into `r`, no longer needed)
-        let nc = self.nc();
         for k in 0..n {
             for i in 0..=k {
                 self.r[k * n + i] = self.rinv[i * n + k];
             }
         }
-        for j in 0..nc {
+        for j in 0..self.nc() {
             let pj = &mut self.prow[j * n..(j + 1) * n];
             pj.iter_mut().for_each(|v| *v = 0.0);
             for (k, &mjk) in self.mrow[j * n..(j + 1) * n].iter().enumerate() {
                 if mjk != 0.0 {
                     axpy(mjk, &self.r[k * n..k * n + k + 1], &mut pj[..=k]);
                 }
-            }
-            for (i, &pji) in pj.iter().enumerate() {
-                self.pcol[j + i * nc] = pji;
             }
         }
         self.gram_ok.iter_mut().for_each(|v| *v = false);
@@ -215,55 +212,44 @@ impl QpSolver {
         dot_serial_tail(&self.mrow[j * n..(j + 1) * n], y)
     }
 
-    /// The right-hand sides of the least-distance problem,
-    /// `d = b/‖R⁻ᵀa‖ + M R⁻ᵀ f = b/‖R⁻ᵀa‖ + P f`: the slacks at the
-    /// unconstrained minimiser `x_u = −H⁻¹f`, scaled by the rows' norms,
-    /// `d_j = (b_j − a_jᵀx_u)/‖R⁻ᵀa_j‖`. Returns a status only when a zero row
-    /// is infeasible on its own.
-    /// `keep`: the `P f` part of the bound rows is kept for
+    /// The right-hand sides of the least-distance problem, the slacks at
+    /// the unconstrained minimiser `x_u = −H⁻¹f` scaled by the rows' norms,
+    /// `d_j = (b_j − a_jᵀx_u)/‖R⁻ᵀa_j‖` (`= b_j/‖R⁻ᵀa_j‖ + P_j f`): `x_u`
+    /// (`O(n²)`, kept in `xu` for the primal point of the solve), the
+    /// activities `a_jᵀx_u` of the equality and general rows into `act`
+    /// (`O(m·n)`; the a-posteriori check of a solve that ends at `x_u` takes
+    /// them), and the bound rows from `x_u` alone (`O(n)`, where `P f` for all
+    /// rows cost `O((m+2n)·n)`). Returns a status only when a zero row is
+    /// infeasible on its own.
+    /// `keep`: `x_u` stays valid for
     /// [`RhsChange::BoundsOnly`](super::RhsChange::BoundsOnly) solves.
     pub(super) fn scaled_slacks(&mut self, p: &QpVectors<'_>, keep: bool) -> Option<QpStatus> {
         let n = self.n;
         let (me, m) = (self.m_eq, self.m);
-        let nc = self.nc();
-        let (lo, up) = (me + m, me + m + n);
+        let lo = me + m;
         self.d_rows_current = false;
         self.half_fhf_current = false;
-        let d = &mut self.d[..nc];
-        let inv = &self.inv_norm[..nc];
-        let mut cols = self.pcol[..n * nc].chunks_exact(nc).zip(p.f);
-        if let Some((col, &f0)) = cols.next() {
-            d.iter_mut().zip(col).for_each(|(dj, pj)| *dj = f0 * pj);
+        let xu = &mut self.xu[..n];
+        xu.fill(0.0);
+        for (col, &fc) in self.hinv[..n * n].chunks_exact(n).zip(p.f) {
+            axpy(-fc, col, xu);
         }
-        for (col, &fc) in cols {
-            axpy(fc, col, d);
-        }
-        if keep {
-            self.pf_bounds[..2 * n].copy_from_slice(&d[lo..]);
-        }
+        row_activities(
+            &self.a_key,
+            (n, me, m),
+            self.mirrored,
+            xu,
+            &mut self.act[..lo],
+        );
+        self.act_at_xu = true;
+        let d = &mut self.d[..lo];
+        let inv = &self.inv_norm[..lo];
+        let rhs = p.b_eq.iter().chain(p.b);
         // b = +∞ (an absent row) gives d = +∞
-        for ((dj, ij), bj) in d[..me].iter_mut().zip(&inv[..me]).zip(p.b_eq) {
-            *dj += bj * ij;
+        for (((dj, ij), bj), aj) in d.iter_mut().zip(inv).zip(rhs).zip(&self.act[..lo]) {
+            *dj = (bj - aj) * ij;
         }
-        for ((dj, ij), bj) in d[me..lo].iter_mut().zip(&inv[me..lo]).zip(p.b) {
-            *dj += bj * ij;
-        }
-        match p.lb {
-            Some(lb) => {
-                for ((dj, ij), l) in d[lo..up].iter_mut().zip(&inv[lo..up]).zip(lb) {
-                    *dj -= l * ij;
-                }
-            }
-            None => d[lo..up].iter_mut().for_each(|v| *v = f64::INFINITY),
-        }
-        match p.ub {
-            Some(ub) => {
-                for ((dj, ij), u) in d[up..].iter_mut().zip(&inv[up..]).zip(ub) {
-                    *dj += u * ij;
-                }
-            }
-            None => d[up..].iter_mut().for_each(|v| *v = f64::INFINITY),
-        }
+        self.bound_slacks(p);
         if self.zero_rows {
             for j in 0..lo {
                 if self.inv_norm[j] != 0.0 {
@@ -277,7 +263,8 @@ impl QpSolver {
                     rhs < -self.settings.primal_tol
                 };
                 if bad {
-                    self.cert[..nc].iter_mut().for_each(|c| *c = 0.0);
+                    let nc = self.nc();
+                    self.cert[..nc].fill(0.0);
                     self.cert[j] = -1.0 / rhs;
                     self.n_active = 0;
                     return Some(QpStatus::PrimalInfeasible);
@@ -290,35 +277,51 @@ impl QpSolver {
     }
 
     /// The bound rows of `d` (`lo..` of [`QpSolver::scaled_slacks`]) from
-    /// their stored `P f` part and the bounds of `p`, for a solve that
+    /// `x_u` and the bounds of `p`: `(x_u,i − lb_i)/‖R⁻ᵀe_i‖` and `(ub_i −
+    /// x_u,i)/‖R⁻ᵀe_i‖` (an absent bound gives `+∞`); alone, for a solve that
     /// changes only bounds.
-    // out of line: only branch-and-bound takes this path
-    #[inline(never)]
+    #[inline]
     pub(super) fn bound_slacks(&mut self, p: &QpVectors<'_>) {
         let n = self.n;
         let lo = self.m_eq + self.m;
         let (dl, du) = self.d[lo..lo + 2 * n].split_at_mut(n);
-        let (pl, pu) = self.pf_bounds[..2 * n].split_at(n);
+        let xu = &self.xu[..n];
+        // the lower and upper rows of a variable have the same norm
         let inv = &self.inv_norm[lo..lo + n];
         match p.lb {
             Some(lb) => {
-                let lb = &lb[..n];
-                for i in 0..n {
-                    dl[i] = pl[i] - lb[i] * inv[i];
+                for (((d, &x), &l), &i) in dl.iter_mut().zip(xu).zip(&lb[..n]).zip(inv) {
+                    *d = (x - l) * i;
                 }
             }
-            None => dl.iter_mut().for_each(|v| *v = f64::INFINITY),
+            None => dl.fill(f64::INFINITY),
         }
-        // the lower and upper rows of a variable have the same norm
         match p.ub {
             Some(ub) => {
-                let ub = &ub[..n];
-                for i in 0..n {
-                    du[i] = pu[i] + ub[i] * inv[i];
+                for (((d, &x), &u), &i) in du.iter_mut().zip(xu).zip(&ub[..n]).zip(inv) {
+                    *d = (u - x) * i;
                 }
             }
-            None => du.iter_mut().for_each(|v| *v = f64::INFINITY),
+            None => du.fill(f64::INFINITY),
         }
+    }
+}
+
+/// `m/2` when the second half of the `m` column-major rows `a` is the
+/// negation of the first (a two-sided row `l <= a_jᵀx <= u` written as
+/// two; a zero of either sign is its own negation: its products add nothing
+/// to a nonzero sum and leave a zero one `+0`), else 0: the activities and
+/// slacks of the second half are those of the first, negated.
+pub(super) fn mirrored_rows(a: &[f64], m: usize) -> usize {
+    let h = m / 2;
+    let mirror = h > 0
+        && m % 2 == 0
+        && a.chunks_exact(m)
+            .all(|col| col[..h].iter().zip(&col[h..]).all(|(x, y)| -x == *y));
+    if mirror {
+        h
+    } else {
+        0
     }
 }
 
