@@ -523,6 +523,7 @@ impl QpSolver {
 /// (the solver's `mirrored`): their sums are `0 − a_jᵀx` of those, which is
 /// what summing them would give bit for bit (every partial sum negates
 /// exactly, and a zero one is `+0` in both).
+#[inline(always)]
 fn row_activities(
     a_key: &[f64],
     (n, me, m): (usize, usize, usize),
@@ -549,8 +550,14 @@ fn block_activities(a: &[f64], rows: usize, formed: usize, x: &[f64], act: &mut 
         return;
     }
     let act = &mut act[..formed];
-    act.fill(0.0);
-    for (col, &xi) in a.chunks_exact(rows).zip(x) {
+    let mut cols = a.chunks_exact(rows).zip(x);
+    // `0 + a_j0 x_0` first: the sums from zero, without a pass to clear
+    if let Some((col, &x0)) = cols.next() {
+        for (s, &aj0) in act.iter_mut().zip(&col[..formed]) {
+            *s = 0.0 + aj0 * x0;
+        }
+    }
+    for (col, &xi) in cols {
         for (s, &aji) in act.iter_mut().zip(&col[..formed]) {
             *s += aji * xi;
         }

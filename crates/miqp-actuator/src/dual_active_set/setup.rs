@@ -230,8 +230,12 @@ impl QpSolver {
         self.d_rows_current = false;
         self.half_fhf_current = false;
         let xu = &mut self.xu[..n];
-        xu.fill(0.0);
-        for (col, &fc) in self.hinv[..n * n].chunks_exact(n).zip(p.f) {
+        let mut cols = self.hinv[..n * n].chunks_exact(n).zip(p.f);
+        // `0 − f_0 (H⁻¹)_{:,0}` first: the sums from zero, without a pass to clear
+        if let Some((col, &f0)) = cols.next() {
+            xu.iter_mut().zip(col).for_each(|(x, c)| *x = 0.0 + -f0 * c);
+        }
+        for (col, &fc) in cols {
             axpy(-fc, col, xu);
         }
         row_activities(
@@ -242,12 +246,14 @@ impl QpSolver {
             &mut self.act[..lo],
         );
         self.act_at_xu = true;
-        let d = &mut self.d[..lo];
-        let inv = &self.inv_norm[..lo];
-        let rhs = p.b_eq.iter().chain(p.b);
+        let (d_eq, d) = self.d[..lo].split_at_mut(me);
+        let (inv_eq, inv) = self.inv_norm[..lo].split_at(me);
+        let (act_eq, act) = self.act[..lo].split_at(me);
         // b = +∞ (an absent row) gives d = +∞
-        for (((dj, ij), bj), aj) in d.iter_mut().zip(inv).zip(rhs).zip(&self.act[..lo]) {
-            *dj = (bj - aj) * ij;
+        for (d, inv, b, act) in [(d_eq, inv_eq, p.b_eq, act_eq), (d, inv, p.b, act)] {
+            for (((dj, ij), bj), aj) in d.iter_mut().zip(inv).zip(b).zip(act) {
+                *dj = (bj - aj) * ij;
+            }
         }
         self.bound_slacks(p);
         if self.zero_rows {
