@@ -114,11 +114,7 @@ fn project_cold(qp: &mut QpSolver, v: &QpVectors<'_>) -> Result<QpStatus, QpErro
 
 /// The project's solve warm-started from the active set `warm`.
 #[inline(never)]
-fn project_warm(
-    qp: &mut QpSolver,
-    v: &QpVectors<'_>,
-    warm: &[usize],
-) -> Result<QpStatus, QpError> {
+fn project_warm(qp: &mut QpSolver, v: &QpVectors<'_>, warm: &[usize]) -> Result<QpStatus, QpError> {
     qp.solve_vectors(black_box(v), WarmStart::ActiveSet(black_box(warm)))
 }
 
