@@ -357,10 +357,10 @@ impl Leaf {
     }
 
     /// `½zᵀGz + gᵀz + c0`.
-    fn value(&self, k: usize, z: &[f64; K]) -> f64 {
+    fn value<const HC: usize>(&self, z: &[f64; K]) -> f64 {
         let mut v = self.c0;
-        for p in 0..k {
-            let gz: f64 = (0..k).map(|q| self.g_h[p][q] * z[q]).sum();
+        for p in 0..HC {
+            let gz: f64 = (0..HC).map(|q| self.g_h[p][q] * z[q]).sum();
             v += z[p] * (0.5 * gz + self.g_f[p]);
         }
         v
@@ -412,8 +412,8 @@ impl Leaf {
         pass(dist, false) <= tol
     }
 
-    fn feasible(&self, k: usize, z: &[f64; K]) -> bool {
-        for i in 0..k {
+    fn feasible<const HC: usize>(&self, z: &[f64; K]) -> bool {
+        for i in 0..HC {
             if !(z[i] >= self.lo[i] && z[i] <= self.hi[i]) {
                 return false;
             }
@@ -816,9 +816,9 @@ impl BacklashModes {
             return LeafOutcome::Status(ModeStatus::Numerical);
         }
         if HC <= 2 {
-            planar_bound(HC, leaf, best)
+            planar_bound::<HC>(leaf, best)
         } else {
-            general_bound(HC, leaf, best)
+            general_bound::<HC>(leaf, best)
         }
     }
 
@@ -833,10 +833,10 @@ impl BacklashModes {
         for i in 0..HC {
             centre[i] = 0.5 * (leaf.lo[i] + leaf.hi[i]);
         }
-        if box_bound(HC, leaf, centre, BOX_PASSES_PENDING) >= best {
+        if box_bound::<HC>(leaf, centre, BOX_PASSES_PENDING) >= best {
             LeafOutcome::Skipped
         } else {
-            self.general_qp(leaf)
+            self.general_qp::<HC>(leaf)
         }
     }
 
@@ -928,6 +928,11 @@ impl BacklashModes {
         let h = &p.h[..n * n];
         let mut ht = [0.0; N];
         for l in HC..n {
+            // (a zero term adds ±0 to a sum that is never −0: skipping it
+            // changes no bit)
+            if t[l] == 0.0 {
+                continue;
+            }
             let col = &h[l * n..(l + 1) * n];
             for k in 0..n {
                 ht[k] += col[k] * t[l];
@@ -1005,8 +1010,8 @@ impl BacklashModes {
 
     /// A pending leaf with `3 <= hc`: the QP over its bounds and difference
     /// rows.
-    fn general_qp(&mut self, leaf: &Leaf) -> LeafOutcome {
-        let k = self.hc;
+    fn general_qp<const HC: usize>(&mut self, leaf: &Leaf) -> LeafOutcome {
+        let k = HC;
         let mut m = 0;
         for i in 0..k {
             for j in 0..i {
@@ -1049,7 +1054,7 @@ impl BacklashModes {
                 Some(sol) => {
                     let mut z = [0.0; K];
                     z[..k].copy_from_slice(sol);
-                    let v = leaf.value(k, &z);
+                    let v = leaf.value::<HC>(&z);
                     LeafOutcome::Solved(z, v)
                 }
                 None => LeafOutcome::Status(ModeStatus::Numerical),
@@ -1097,7 +1102,8 @@ impl BacklashModes {
 
 /// A leaf with `3 <= hc`: its unconstrained minimiser by Cholesky (a
 /// solution when feasible, else a bound).
-fn general_bound(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
+fn general_bound<const HC: usize>(leaf: &Leaf, best: f64) -> LeafOutcome {
+    let k = HC;
     let mut l = [[0.0; K]; K];
     let tol = 1e-13 * (0..k).fold(0.0f64, |s, i| s.max(leaf.g_h[i][i].abs()));
     for j in 0..k {
@@ -1121,14 +1127,14 @@ fn general_bound(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
         let s = z[i] - (i + 1..k).map(|t| l[t][i] * z[t]).sum::<f64>();
         z[i] = s / l[i][i];
     }
-    let v = leaf.value(k, &z);
+    let v = leaf.value::<HC>(&z);
     if v >= best {
         return LeafOutcome::Skipped;
     }
-    if leaf.feasible(k, &z) {
+    if leaf.feasible::<HC>(&z) {
         return LeafOutcome::Solved(z, v);
     }
-    let b = box_bound(k, leaf, z, BOX_PASSES).max(v);
+    let b = box_bound::<HC>(leaf, z, BOX_PASSES).max(v);
     if b >= best {
         LeafOutcome::Skipped
     } else {
@@ -1155,7 +1161,8 @@ const BOX_PASSES_PENDING: usize = 30;
 /// ```
 ///
 /// `+∞` when the box is empty (the leaf is).
-fn box_bound(k: usize, leaf: &Leaf, z_free: [f64; K], passes: usize) -> f64 {
+fn box_bound<const HC: usize>(leaf: &Leaf, z_free: [f64; K], passes: usize) -> f64 {
+    let k = HC;
     let o = k;
     let mut dist = [[f64::INFINITY; K + 1]; K + 1];
     for i in 0..k {
@@ -1202,7 +1209,7 @@ fn box_bound(k: usize, leaf: &Leaf, z_free: [f64; K], passes: usize) -> f64 {
             }
         }
     }
-    let mut bound = leaf.value(k, &z);
+    let mut bound = leaf.value::<HC>(&z);
     for i in 0..k {
         let d = grad(&z, i);
         bound += (d * (lo[i] - z[i])).min(d * (hi[i] - z[i]));
@@ -1213,7 +1220,8 @@ fn box_bound(k: usize, leaf: &Leaf, z_free: [f64; K], passes: usize) -> f64 {
 /// A leaf with `hc <= 2` (module doc): one command in closed form; two by
 /// the unconstrained minimiser (a solution when feasible, else a bound;
 /// `−∞` for a semidefinite leaf).
-fn planar_bound(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
+fn planar_bound<const HC: usize>(leaf: &Leaf, best: f64) -> LeafOutcome {
+    let k = HC;
     let g = &leaf.g_h;
     let (a, b, c) = (g[0][0], g[0][1], g[1][1]);
     let scale = a.abs() + c.abs();
@@ -1222,7 +1230,7 @@ fn planar_bound(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
         return LeafOutcome::Status(ModeStatus::NotConvex);
     }
     let v_of = |z: [f64; K]| {
-        let v = leaf.value(k, &z);
+        let v = leaf.value::<HC>(&z);
         if v < best {
             LeafOutcome::Solved(z, v)
         } else {
@@ -1248,10 +1256,10 @@ fn planar_bound(k: usize, leaf: &Leaf, best: f64) -> LeafOutcome {
     match newton(leaf) {
         None => LeafOutcome::Pending(f64::NEG_INFINITY),
         Some(z) => {
-            let v = leaf.value(2, &z);
+            let v = leaf.value::<2>(&z);
             if v >= best {
                 LeafOutcome::Skipped
-            } else if leaf.feasible(2, &z) {
+            } else if leaf.feasible::<2>(&z) {
                 LeafOutcome::Solved(z, v)
             } else {
                 LeafOutcome::Pending(v)
@@ -1384,5 +1392,5 @@ fn edge(leaf: &Leaf, p0: [f64; 2], dir: [f64; 2], tl: f64, tu: f64) -> ([f64; K]
         tl
     };
     let z = commands([p0[0] + s * dir[0], p0[1] + s * dir[1]]);
-    (z, leaf.value(2, &z))
+    (z, leaf.value::<2>(&z))
 }

@@ -316,10 +316,6 @@ impl BacklashPlan {
                 &mut self.f,
             )
             .is_err()
-            || self
-                .mld
-                .rows_to(u_c_prev, u_a_prev, &mut self.a_mld, &mut self.b_mld)
-                .is_err()
         {
             self.have_modes = false;
             return failed;
@@ -330,6 +326,15 @@ impl BacklashPlan {
             .for_each(|v| *v /= scale);
         if let Some(planned) = self.solve_by_modes(k, u_c_prev, u_a_prev) {
             return planned;
+        }
+        // (the mode search needs no rows; the data are those cost_to checked)
+        if self
+            .mld
+            .rows_to(u_c_prev, u_a_prev, &mut self.a_mld, &mut self.b_mld)
+            .is_err()
+        {
+            self.have_modes = false;
+            return failed;
         }
         // Of the MLD rows, δ↑ + δ↓ <= 1 and the rate rows; then the MLD's
         // mode rows with their big-M tightened from ~(u_max − u_min) to w and
