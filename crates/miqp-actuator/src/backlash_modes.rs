@@ -50,9 +50,10 @@
 //! unconstrained minimiser (by Cholesky) is infeasible gets a second bound
 //! from the box its rows imply (`box_bound`: the tightest bounds of each
 //! command by shortest paths, a point of the box, and the convexity bound
-//! `J(z) >= J(z̄) + ∇J(z̄)ᵀ(z − z̄)` minimised over the box), and goes to the
-//! crate's [`QpSolver`] (which needs the leaf positive definite) only when
-//! neither bound reaches the best value found.
+//! `J(z) >= J(z̄) + ∇J(z̄)ᵀ(z − z̄)` minimised over the box; `z̄` itself when
+//! it minimises `J` over the box and meets the leaf's rows), and goes to
+//! the crate's [`QpSolver`] (which needs the leaf positive definite) only
+//! when neither bound reaches the best value found.
 //!
 //! # Search
 //!
@@ -65,14 +66,23 @@
 //! which moves are not "stay", so it is formed once per such pattern) and
 //! its unconstrained minimiser: a solution when feasible, else a lower
 //! bound. The leaves left are solved best bound first until the bound
-//! reaches the best value found. The result is proven optimal: every leaf
-//! is solved, empty, or bounded below by the result.
+//! reaches the best value found less the tie tolerance `τ = 1e-12 (|f|·R +
+//! |H|·R²)` (`R = u_max − u_min`). The result is proven optimal to `τ`:
+//! every leaf is solved, empty, or bounded below by the result less `τ`;
+//! among leaves within `τ` of each other the first found (the incumbent's
+//! first) is kept. `τ` lies far below the leaf QP's own accuracy; without
+//! it the ties of the plan (the many sequences that hold the output, or
+//! pin it at a limit, with the same commands: a "down" move that does not
+//! move the output is a "stay") are each bounded a few ulps below the best
+//! by their own rounding, and every one of them is solved.
 //!
 //! On the chapter 5 plan of 6 moves (`system_a_backlash_rate`, `w = 0.04`,
-//! `du_max = 0.01`) about 75 of the 729 leaves are feasible per sample, and
-//! the box bound leaves 1.7 of them for the QP on average, 26 at the 99th
-//! percentile, 59 at most (60 on average with the unconstrained bound
-//! alone).
+//! `du_max = 0.01`, 7900 plans) about 75 of the 729 leaves are feasible
+//! per sample (202 depth-first steps), and the bounds leave 0.55 of them
+//! for the QP on average, 2 at the 99th percentile, 51 at most (2.1, 27
+//! and 60 without `τ`, with 30 passes of coordinate descent instead of the
+//! Newton steps for a pending leaf; 60 on average with the unconstrained
+//! bound alone).
 
 use std::fmt;
 use std::time::Instant;
@@ -224,8 +234,9 @@ impl std::error::Error for ModesError {}
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum ModeStatus {
-    /// The minimum over all mode sequences, proven (every leaf solved, empty
-    /// or bounded below by the result).
+    /// The minimum over all mode sequences, proven to the tie tolerance of
+    /// the module doc (every leaf solved, empty or bounded below by the
+    /// result less it).
     Optimal,
     /// No mode sequence is feasible (proven).
     Infeasible,
@@ -628,16 +639,17 @@ impl BacklashModes {
         let mut leaf = Leaf::EMPTY;
         self.order.clear();
         self.g_have.fill(false);
+        let tie = tie_tolerance(p, self.u_max - self.u_min);
         // the incumbent first and solved at once, so that at any deadline its
         // sequence is the answer
         if let Some(code) = first {
             let mut outcome = if self.constraints_to::<HC>(p, code, &mut leaf) {
-                self.bound_stage::<HC>(p, best, &mut leaf)
+                self.bound_stage::<HC>(p, best - tie, &mut leaf)
             } else {
                 LeafOutcome::Skipped
             };
             if let LeafOutcome::Pending(_) = outcome {
-                outcome = self.solve_stage::<HC>(&leaf, best);
+                outcome = self.solve_stage::<HC>(&leaf, best - tie);
             }
             match outcome {
                 LeafOutcome::Solved(z, v) => {
@@ -695,7 +707,7 @@ impl BacklashModes {
                 continue;
             }
             leaf.code = code;
-            match self.bound_stage::<HC>(p, best, &mut leaf) {
+            match self.bound_stage::<HC>(p, best - tie, &mut leaf) {
                 LeafOutcome::Solved(z, v) => {
                     self.leaves += 1;
                     if v < best {
@@ -718,7 +730,7 @@ impl BacklashModes {
                 break;
             }
             let (bound, code) = self.order[t];
-            if bound >= best {
+            if bound >= best - tie {
                 self.pruned += pending - t;
                 break;
             }
@@ -730,7 +742,7 @@ impl BacklashModes {
             }
             self.constraints_to::<HC>(p, code, &mut leaf);
             self.reduce::<HC>(p, &mut leaf);
-            match self.solve_stage::<HC>(&leaf, best) {
+            match self.solve_stage::<HC>(&leaf, best - tie) {
                 LeafOutcome::Solved(z, v) => {
                     self.leaves += 1;
                     if v < best {
@@ -823,8 +835,8 @@ impl BacklashModes {
     }
 
     /// A pending leaf: its edges (`hc = 2`), or (`hc >= 3`) its box bound
-    /// once more with more passes (from the box's centre) and, unless that
-    /// reaches `best`, its QP.
+    /// once more by projected Newton steps (from the box's centre) and,
+    /// unless that reaches `best` or gives the leaf's minimiser, its QP.
     fn solve_stage<const HC: usize>(&mut self, leaf: &Leaf, best: f64) -> LeafOutcome {
         if HC <= 2 {
             return planar_edges(leaf, best);
@@ -833,10 +845,10 @@ impl BacklashModes {
         for i in 0..HC {
             centre[i] = 0.5 * (leaf.lo[i] + leaf.hi[i]);
         }
-        if box_bound::<HC>(leaf, centre, BOX_PASSES_PENDING) >= best {
-            LeafOutcome::Skipped
-        } else {
-            self.general_qp::<HC>(leaf)
+        match box_bound::<HC>(leaf, centre, 0, NEWTON_STEPS_PENDING) {
+            (b, _) if b >= best => LeafOutcome::Skipped,
+            (_, Some(z)) => LeafOutcome::Solved(z, leaf.value::<HC>(&z)),
+            (_, None) => self.general_qp::<HC>(leaf),
         }
     }
 
@@ -1100,33 +1112,24 @@ impl BacklashModes {
     }
 }
 
+/// How far below the best value a leaf's bound must lie for the leaf to be
+/// solved: `1e-12 (|f|·R + |H|·R²)` (`R = u_max − u_min`, the largest
+/// entries), far below the leaf QP's own accuracy. Without it, ties (the
+/// many sequences that hold the output, or pin it at a limit, with one
+/// and the same commands) are each bounded a few ulps below the best by
+/// their own rounding and all solved: up to 60 leaf QPs a plan on
+/// `system_a_backlash_rate`.
+fn tie_tolerance(p: &ModeProblem<'_>, r: f64) -> f64 {
+    let largest = |s: &[f64]| s.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    1e-12 * (largest(p.f) * r + largest(p.h) * r * r)
+}
+
 /// A leaf with `3 <= hc`: its unconstrained minimiser by Cholesky (a
 /// solution when feasible, else a bound).
 fn general_bound<const HC: usize>(leaf: &Leaf, best: f64) -> LeafOutcome {
-    let k = HC;
-    let mut l = [[0.0; K]; K];
-    let tol = 1e-13 * (0..k).fold(0.0f64, |s, i| s.max(leaf.g_h[i][i].abs()));
-    for j in 0..k {
-        let d = leaf.g_h[j][j] - (0..j).map(|t| l[j][t] * l[j][t]).sum::<f64>();
-        if d.is_nan() || d <= tol {
-            return LeafOutcome::Status(ModeStatus::NotConvex);
-        }
-        l[j][j] = d.sqrt();
-        for i in j + 1..k {
-            let s = leaf.g_h[i][j] - (0..j).map(|t| l[i][t] * l[j][t]).sum::<f64>();
-            l[i][j] = s / l[j][j];
-        }
-    }
-    // z = −G⁻¹g: L y = −g, Lᵀ z = y
-    let mut z = [0.0; K];
-    for i in 0..k {
-        let s = -leaf.g_f[i] - (0..i).map(|t| l[i][t] * z[t]).sum::<f64>();
-        z[i] = s / l[i][i];
-    }
-    for i in (0..k).rev() {
-        let s = z[i] - (i + 1..k).map(|t| l[t][i] * z[t]).sum::<f64>();
-        z[i] = s / l[i][i];
-    }
+    let Some(z) = newton_point(HC, &leaf.g_h, &leaf.g_f) else {
+        return LeafOutcome::Status(ModeStatus::NotConvex);
+    };
     let v = leaf.value::<HC>(&z);
     if v >= best {
         return LeafOutcome::Skipped;
@@ -1134,34 +1137,81 @@ fn general_bound<const HC: usize>(leaf: &Leaf, best: f64) -> LeafOutcome {
     if leaf.feasible::<HC>(&z) {
         return LeafOutcome::Solved(z, v);
     }
-    let b = box_bound::<HC>(leaf, z, BOX_PASSES).max(v);
-    if b >= best {
-        LeafOutcome::Skipped
-    } else {
-        LeafOutcome::Pending(b)
+    let (b, at) = box_bound::<HC>(leaf, z, BOX_PASSES, 0);
+    let b = b.max(v);
+    match at {
+        _ if b >= best => LeafOutcome::Skipped,
+        Some(z) => LeafOutcome::Solved(z, leaf.value::<HC>(&z)),
+        None => LeafOutcome::Pending(b),
     }
 }
 
-/// Coordinate-descent passes of [`box_bound`] for every leaf, and before the
-/// QP of a pending leaf. On `system_a_backlash_rate` (6 moves, 7900
-/// plans), 3 / 30: leaf QPs per plan mean 1.7, p99 26, max 59 (3 / 3: 3.0,
-/// 38, 60; 30 / 30: 1.2, 26, 57 at 0.3M more instructions per sample, the
-/// passes running on the ~75 feasible leaves instead of the few pending).
+/// `z = −A⁻¹b` over the leading `k` rows and columns by Cholesky, `None`
+/// unless `A` is positive definite there (a pivot above `1e-13 max|A_ii|`).
+fn newton_point(k: usize, a: &[[f64; K]; K], b: &[f64; K]) -> Option<[f64; K]> {
+    let mut l = [[0.0; K]; K];
+    let tol = 1e-13 * (0..k).fold(0.0f64, |s, i| s.max(a[i][i].abs()));
+    for j in 0..k {
+        let d = a[j][j] - (0..j).map(|t| l[j][t] * l[j][t]).sum::<f64>();
+        if d.is_nan() || d <= tol {
+            return None;
+        }
+        l[j][j] = d.sqrt();
+        for i in j + 1..k {
+            let s = a[i][j] - (0..j).map(|t| l[i][t] * l[j][t]).sum::<f64>();
+            l[i][j] = s / l[j][j];
+        }
+    }
+    // L y = −b, Lᵀ z = y
+    let mut z = [0.0; K];
+    for i in 0..k {
+        let s = -b[i] - (0..i).map(|t| l[i][t] * z[t]).sum::<f64>();
+        z[i] = s / l[i][i];
+    }
+    for i in (0..k).rev() {
+        let s = z[i] - (i + 1..k).map(|t| l[t][i] * z[t]).sum::<f64>();
+        z[i] = s / l[i][i];
+    }
+    Some(z)
+}
+
+/// Coordinate-descent passes of [`box_bound`] for every leaf, and its
+/// projected Newton steps before the QP of a pending leaf. Before the tie
+/// tolerance, on `system_a_backlash_rate` (6 moves, 7900 plans), 3 passes /
+/// 30 passes for a pending leaf gave leaf QPs per plan mean 1.7, p99 26,
+/// max 59 (3 / 3: 3.0, 38, 60; 30 / 30: 1.2, 26, 57 at 0.3M more
+/// instructions per sample, the passes running on the ~75 feasible leaves
+/// instead of the few pending); with it, 30 passes / 8 Newton steps for a
+/// pending leaf: 0.61 / 0.55 QPs a plan (p99 2, max 51 both).
 const BOX_PASSES: usize = 3;
-const BOX_PASSES_PENDING: usize = 30;
+const NEWTON_STEPS_PENDING: usize = 8;
 
 /// A lower bound on a leaf over the box its rows imply: the tightest
 /// bounds `lo_i <= z_i <= hi_i` of the difference system (shortest paths
 /// to and from the origin, by Floyd–Warshall), a point `z̄` of the box
-/// (the unconstrained minimiser clamped, then a few passes of exact
-/// coordinate descent on the box), and convexity:
+/// (the given point clamped, then `passes` of exact coordinate descent on
+/// the box, then up to `newton` projected Newton steps: the coordinates not
+/// held at a bound by their gradient take the Newton step of their block,
+/// clamped; the best bound of the points met is kept), and convexity:
 ///
 /// ```text
 /// J(z) >= J(z̄) + ∇J(z̄)ᵀ(z − z̄) >= J(z̄) + Σᵢ min(∇ᵢ (lo_i − z̄ᵢ), ∇ᵢ (hi_i − z̄ᵢ))
 /// ```
 ///
-/// `+∞` when the box is empty (the leaf is).
-fn box_bound<const HC: usize>(leaf: &Leaf, z_free: [f64; K], passes: usize) -> f64 {
+/// `+∞` when the box is empty (the leaf is). With every term of the sum
+/// zero, `z̄` minimises `J` over the box (`∇J(z̄)ᵀ(z − z̄) >= 0` on it);
+/// when `z̄` also meets the leaf's difference rows, whose points all lie in
+/// the box, it is the leaf's minimiser, returned beside the bound. That is
+/// the rule where a pinned box decides the leaf: at the limits every
+/// command is often forced (`u_c(i) = u_min` under "down" from an output at
+/// its floor), and the many sequences that stay or move down there are
+/// ties, each bounded a few ulps below the best by its own rounding.
+fn box_bound<const HC: usize>(
+    leaf: &Leaf,
+    z_free: [f64; K],
+    passes: usize,
+    newton: usize,
+) -> (f64, Option<[f64; K]>) {
     let k = HC;
     let o = k;
     let mut dist = [[f64::INFINITY; K + 1]; K + 1];
@@ -1193,7 +1243,7 @@ fn box_bound<const HC: usize>(leaf: &Leaf, z_free: [f64; K], passes: usize) -> f
     for i in 0..k {
         (lo[i], hi[i]) = (-dist[i][o], dist[o][i]);
         if lo[i] > hi[i] {
-            return f64::INFINITY;
+            return (f64::INFINITY, None);
         }
     }
     let g = &leaf.g_h;
@@ -1209,12 +1259,65 @@ fn box_bound<const HC: usize>(leaf: &Leaf, z_free: [f64; K], passes: usize) -> f
             }
         }
     }
-    let mut bound = leaf.value::<HC>(&z);
+    // the bound at z and whether it is J(z) (every term zero)
+    let bound_at = |z: &[f64; K], gr: &[f64; K]| {
+        let (mut bound, mut attained) = (leaf.value::<HC>(z), true);
+        for i in 0..k {
+            let term = (gr[i] * (lo[i] - z[i])).min(gr[i] * (hi[i] - z[i]));
+            attained &= term == 0.0;
+            bound += term;
+        }
+        (bound, attained)
+    };
+    let mut gr = [0.0; K];
     for i in 0..k {
-        let d = grad(&z, i);
-        bound += (d * (lo[i] - z[i])).min(d * (hi[i] - z[i]));
+        gr[i] = grad(&z, i);
     }
-    bound
+    let (mut bound, mut attained) = bound_at(&z, &gr);
+    let mut z_bound = z;
+    // projected Newton: the coordinates not held at a bound by their
+    // gradient take the Newton step of their block, clamped to the box
+    for _ in 0..newton {
+        let (mut idx, mut nf) = ([0; K], 0);
+        for i in 0..k {
+            let held = (z[i] <= lo[i] && gr[i] >= 0.0) || (z[i] >= hi[i] && gr[i] <= 0.0);
+            if !held {
+                idx[nf] = i;
+                nf += 1;
+            }
+        }
+        let (mut a, mut b) = ([[0.0; K]; K], [0.0; K]);
+        for p in 0..nf {
+            b[p] = gr[idx[p]];
+            for q in 0..nf {
+                a[p][q] = g[idx[p]][idx[q]];
+            }
+        }
+        let Some(step) = (nf > 0).then(|| newton_point(nf, &a, &b)).flatten() else {
+            break;
+        };
+        let mut moved = false;
+        for p in 0..nf {
+            let i = idx[p];
+            let zi = (z[i] + step[p]).clamp(lo[i], hi[i]);
+            moved |= zi != z[i];
+            z[i] = zi;
+        }
+        if !moved {
+            break;
+        }
+        for i in 0..k {
+            gr[i] = grad(&z, i);
+        }
+        let (b, at) = bound_at(&z, &gr);
+        if b > bound {
+            (bound, attained, z_bound) = (b, at, z);
+        }
+    }
+    (
+        bound,
+        (attained && leaf.feasible::<HC>(&z_bound)).then_some(z_bound),
+    )
 }
 
 /// A leaf with `hc <= 2` (module doc): one command in closed form; two by

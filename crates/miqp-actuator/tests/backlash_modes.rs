@@ -780,3 +780,84 @@ fn infeasible_instance_found_by_a_fresh_seed_is_proven_infeasible() {
     let d = instance(seed, hc, false, Some(1e-2));
     agree(&d, &random_sequence(seed, hc));
 }
+
+/// Plans of the chapter 5 loop where nearly every feasible leaf ties with
+/// the best (the output held, or moved down at the rate limit, by many
+/// sequences with the same commands; `tests/data/backlash_plans.txt`):
+/// at 53cccd7 the search solved 62 leaves on the first (and failed there),
+/// every tie it could not bound off by a few ulps. Now at most 4 on each
+/// (1 or 2), and the
+/// optimum is the brute force's over all 729 sequences (Clarabel on the
+/// near-best ones, as in the long plans above). The captured output rate
+/// limit is far above the command's (the output moves at most as far as
+/// the command), so the MLD rows without it are the same problem.
+#[test]
+fn captured_plans_with_ties_solve_few_leaves() {
+    let text = include_str!("data/backlash_plans.txt");
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let values = |l: &str, tag: &str| -> Vec<f64> {
+        let rest = l.strip_prefix(tag).unwrap();
+        rest.split_whitespace()
+            .map(|v| v.parse().unwrap())
+            .collect()
+    };
+    let mut plans = 0;
+    while let Some(head) = lines.next() {
+        let t: Vec<&str> = head.split_whitespace().collect();
+        assert_eq!(t[0], "plan");
+        let hc: usize = t[1].parse().unwrap();
+        let v: Vec<f64> = t[2..9].iter().map(|x| x.parse().unwrap()).collect();
+        let (u_min, u_max, w, du, u_c_prev, u_a_prev, du_a_max) =
+            (v[0], v[1], v[2], v[3], v[4], v[5], v[6]);
+        assert!(du_a_max > du);
+        let incumbent: Vec<Mode> = t[9]
+            .chars()
+            .map(|c| match c {
+                's' => Mode::Stay,
+                'u' => Mode::Up,
+                _ => Mode::Down,
+            })
+            .collect();
+        let h = values(lines.next().unwrap(), "H ");
+        let f = values(lines.next().unwrap(), "F ");
+        let mld = BacklashMld::new(hc, u_min, u_max, w, du).unwrap();
+        let (n, m) = (mld.n(), mld.m());
+        assert_eq!((h.len(), f.len()), (n * n, n));
+        let (mut a, mut b) = (vec![0.0; m * n], vec![0.0; m]);
+        mld.rows_to(u_c_prev, u_a_prev, &mut a, &mut b).unwrap();
+        let (mut lb, mut ub) = (vec![0.0; n], vec![0.0; n]);
+        mld.bounds_to(&mut lb, &mut ub).unwrap();
+        let d = Instance {
+            mld,
+            hc,
+            u: (u_min, u_max, w, du),
+            h,
+            f,
+            a,
+            b,
+            lb,
+            ub,
+            u_c_prev,
+            u_a_prev,
+        };
+        let solved = enumerate_sequences(&d);
+        let best = solved.iter().map(|s| s.0).fold(f64::INFINITY, f64::min);
+        let near = solved
+            .iter()
+            .filter(|s| s.0 <= best + 1e-5 * (1.0 + d.scale()))
+            .map(|s| s.1);
+        let brute = enumerate_clarabel(&d, near).unwrap();
+        let mut modes = d.modes();
+        let p = d.mode_problem().with_output_rate(du_a_max);
+        for inc in [Some(&incumbent[..]), None] {
+            assert_eq!(modes.solve(&p, inc).unwrap(), ModeStatus::Optimal);
+            check_point(&d, &modes);
+            let o = modes.objective().unwrap();
+            assert!((o - brute).abs() <= 1e-9 * (1.0 + d.scale()), "{o} {brute}");
+            assert!(modes.leaves() <= 4, "{} leaves solved", modes.leaves());
+            assert_eq!(modes.leaves() + modes.pruned(), 729);
+        }
+        plans += 1;
+    }
+    assert_eq!(plans, 3);
+}
