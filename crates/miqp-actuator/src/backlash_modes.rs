@@ -970,11 +970,28 @@ impl BacklashModes {
                     nd += 1;
                 }
             }
-            let g_h = &mut self.g_cache[moving];
-            *g_h = [[0.0; K]; K];
+            // G_pq = Σ H_kl over the entries l driven by q (outer, in the
+            // order of `driven`) and k driven by p: per p, u_c(p) first and
+            // then its outputs in order, as in `driven`, so the commands'
+            // block can go first (contiguous) and the outputs after, into
+            // Gᵀ's rows
+            let mut g_t = [[0.0; K]; K];
             for &(l, q) in &driven[..nd] {
-                for &(k, pk) in &driven[..nd] {
-                    g_h[pk][q] += h[k + l * n];
+                let col = &h[l * n..(l + 1) * n];
+                let row = &mut g_t[q];
+                for pk in 0..HC {
+                    row[pk] += col[pk];
+                }
+                for i in 0..HC {
+                    if leaf.src[i] != NONE {
+                        row[leaf.src[i]] += col[HC + i];
+                    }
+                }
+            }
+            let g_h = &mut self.g_cache[moving];
+            for q in 0..HC {
+                for pk in 0..HC {
+                    g_h[pk][q] = g_t[q][pk];
                 }
             }
             self.g_have[moving] = true;
