@@ -385,9 +385,42 @@ impl Leaf {
     /// index `K`); when it has not settled after `d + 1` passes, a negative
     /// cycle makes some edge still violated by at least its weight over its
     /// length, so only a violation beyond `tol` counts: a nearly empty
-    /// prefix is kept (its QP decides), no feasible one dropped.
-    fn feasible_rows(&self, d: usize, dist: &mut [f64; K + 1], tol: f64) -> bool {
+    /// prefix is kept (its QP decides), no feasible one dropped. When the
+    /// prefix of `0..d−1` had settled (`prefix_settled`: every edge met by
+    /// `dist`), only command `d−1`'s edges can be violated: its in-edges
+    /// relaxed once, and when its out-edges hold then, every edge does
+    /// without a pass. Returns (feasible, settled).
+    fn feasible_rows(
+        &self,
+        d: usize,
+        dist: &mut [f64; K + 1],
+        prefix_settled: bool,
+        tol: f64,
+    ) -> (bool, bool) {
         let o = K;
+        if prefix_settled {
+            let i = d - 1;
+            let lower = |dist: &mut [f64; K + 1], a: usize, w: f64| {
+                if dist[i] - (dist[a] + w) > 0.0 {
+                    dist[i] = dist[a] + w;
+                }
+            };
+            lower(dist, o, self.hi[i]);
+            for j in 0..i {
+                if self.du[i][j] < f64::INFINITY {
+                    lower(dist, j, self.du[i][j]);
+                }
+            }
+            let mut met = dist[o] - (dist[i] - self.lo[i]) <= 0.0;
+            for j in 0..i {
+                if self.dl[i][j] > f64::NEG_INFINITY {
+                    met &= dist[j] - (dist[i] - self.dl[i][j]) <= 0.0;
+                }
+            }
+            if met {
+                return (true, true);
+            }
+        }
         // one pass over every edge, relaxing them or not; the largest
         // violation seen
         let pass = |dist: &mut [f64; K + 1], relax: bool| {
@@ -417,10 +450,10 @@ impl Leaf {
         };
         for _ in 0..=d {
             if pass(dist, true) == 0.0 {
-                return true;
+                return (true, true);
             }
         }
-        pass(dist, false) <= tol
+        (pass(dist, false) <= tol, false)
     }
 
     fn feasible<const HC: usize>(&self, z: &[f64; K]) -> bool {
@@ -665,6 +698,7 @@ impl BacklashModes {
         // potentials of the prefixes' difference rows (Bellman–Ford's
         // distances, `dist[d]` for moves 0..=d, the origin at index K)
         let mut dist = [[0.0; K + 1]; K];
+        let mut settled = [false; K];
         let tol = 1e-9 * (self.u_max - self.u_min);
         let (mut d, mut step, mut late) = (0, 0, false);
         loop {
@@ -688,9 +722,13 @@ impl BacklashModes {
             } else {
                 dist[0] = [0.0; K + 1];
             }
-            if !(self.constrain_move(p, d, mode, &mut leaf)
-                && leaf.feasible_rows(d + 1, &mut dist[d], tol))
-            {
+            let prefix_settled = d == 0 || settled[d - 1];
+            let feasible = self.constrain_move(p, d, mode, &mut leaf) && {
+                let (feasible, now) = leaf.feasible_rows(d + 1, &mut dist[d], prefix_settled, tol);
+                settled[d] = now;
+                feasible
+            };
+            if !feasible {
                 // every leaf below; the incumbent's was counted already
                 let below = 3usize.pow((HC - 1 - d) as u32);
                 let has_incumbent = (0..=d).all(|i| first_digit(i) == Some(digit[i] - 1));
@@ -1243,16 +1281,16 @@ fn box_bound<const HC: usize>(
     }
     dist[o][o] = 0.0;
     for t in 0..=k {
+        let through = dist[t];
         for a in 0..=k {
             let at = dist[a][t];
             if at == f64::INFINITY {
                 continue;
             }
-            for b in 0..=k {
-                let via = at + dist[t][b];
-                if via < dist[a][b] {
-                    dist[a][b] = via;
-                }
+            // (a select, not a branch: the same minimum, vectorised)
+            for (d, &tb) in dist[a][..=k].iter_mut().zip(&through[..=k]) {
+                let via = at + tb;
+                *d = if via < *d { via } else { *d };
             }
         }
     }
