@@ -1256,11 +1256,9 @@ const NEWTON_STEPS_PENDING: usize = 8;
 /// `+∞` when the box is empty (the leaf is). With every term of the sum
 /// zero, `z̄` minimises `J` over the box (`∇J(z̄)ᵀ(z − z̄) >= 0` on it);
 /// when `z̄` also meets the leaf's difference rows, whose points all lie in
-/// the box, it is the leaf's minimiser, returned beside the bound. That is
-/// the rule where a pinned box decides the leaf: at the limits every
-/// command is often forced (`u_c(i) = u_min` under "down" from an output at
-/// its floor), and the many sequences that stay or move down there are
-/// ties, each bounded a few ulps below the best by its own rounding.
+/// the box, it is the leaf's minimiser, returned beside the bound, and the
+/// leaf needs no QP (on `system_a_backlash_rate`, before the tie
+/// tolerance: leaf QPs a plan mean 2.09 → 1.88).
 fn box_bound<const HC: usize>(
     leaf: &Leaf,
     z_free: [f64; K],
