@@ -36,7 +36,9 @@
 //! sample), `ROBUSTNESS_LIST=1` prints one line per plant,
 //! `ROBUSTNESS_MONITOR=off` switches the loop monitor off,
 //! `ROBUSTNESS_ND_BOUND=20` has the user state a bound on the dead time
-//! where it is not told (`nd = 0`, `nd_max = 20`: the dead-time bank).
+//! where it is not told (`nd = 0`, `nd_max = 20`: the dead-time bank), and
+//! `ROBUSTNESS_ND_BOUND=hp` the prediction horizon as that bound (a dead
+//! time beyond the horizon leaves no predicted output that a move reaches).
 
 use fhgpc::Tuning;
 use fhgpc_sim::{
@@ -54,9 +56,11 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok());
     let trace = std::env::var("ROBUSTNESS_TRACE").is_ok_and(|t| t == "1");
-    let nd_bound: Option<usize> = std::env::var("ROBUSTNESS_ND_BOUND")
-        .ok()
-        .and_then(|s| s.parse().ok());
+    let nd_bound = std::env::var("ROBUSTNESS_ND_BOUND").ok();
+    let nd_bound = |p: &FamilyPlant| match nd_bound.as_deref() {
+        Some("hp") => Some(p.horizon()),
+        other => other.and_then(|s| s.parse().ok()),
+    };
     let list = std::env::var("ROBUSTNESS_LIST").is_ok_and(|t| t == "1");
     let monitor = std::env::var("ROBUSTNESS_MONITOR").map_or(true, |m| m != "off");
     let start = std::time::Instant::now();
@@ -74,7 +78,7 @@ fn main() {
             oscillation_monitor: monitor,
             ..Tuning::default()
         };
-        let mut c = family_controller(&plant, tuning, nd_bound);
+        let mut c = family_controller(&plant, tuning, nd_bound(&plant));
         let traced = trace && one.is_some();
         let mine = run_family(&plant, &mut c, &mut |k, r, y, u| {
             if traced && k % 25 == 0 {
