@@ -145,12 +145,13 @@ impl OscillationDetector {
     }
 }
 
-/// Each detuning step multiplies the move penalty by [`DETUNE_LAMBDA`] and
-/// halves the rate bound: a limit cycle of a rate-saturated loop scales
-/// with the bound, one of a loop whose gain is too high stops once the gain
-/// is low enough. The ladder takes at least three steps (λ × 64 and
-/// `dv_max / 8`, slower than any loop the defaults are meant for) and goes
-/// on to the small-gain bound of [`Monitor::new`].
+/// Each rung of the detuning ladder multiplies the move penalty by
+/// [`DETUNE_LAMBDA`] and halves the rate bound: a limit cycle of a
+/// rate-saturated loop scales with the bound, one of a loop whose gain is
+/// too high stops once the gain is low enough. The ladder has at least
+/// three rungs (λ × 64 and `dv_max / 8`, slower than any loop the defaults
+/// are meant for) and goes on to the small-gain bound of [`Monitor::new`];
+/// above the first three rungs the monitor bisects it ([`Monitor::climb`]).
 const DETUNE_STEPS_MIN: u32 = 3;
 /// The most steps: `4^s` stays finite.
 const DETUNE_STEPS_MAX: u32 = 511;
@@ -248,6 +249,28 @@ impl Monitor {
         }
     }
 
+    /// The rungs one detection climbs. The first [`DETUNE_STEPS_MIN`]
+    /// rungs (λ × 64, `dv_max / 8`: the detuning a loop the defaults are
+    /// meant for may need) one at a time: there more detuning is not
+    /// always less oscillation (a rate bound cut too far starts a
+    /// rate-limited cycle of its own, and a loop detuned past the need
+    /// stops exciting the identifier: the `faults` test
+    /// `a_plant_gain_change_is_learned` keeps the old map when the first
+    /// detection jumps three rungs). Above them the top rung is the
+    /// small-gain bound, where no counted oscillation survives: the
+    /// detuning that stops the oscillation lies between the rung reached
+    /// and the top, and halving the rungs left (rounded up) reaches the
+    /// top in `⌈log₂(left + 1)⌉` judgements instead of `left`, each
+    /// costing ten lobes of an oscillation the loop keeps up meanwhile.
+    /// Undoing goes down one rung at a time ([`Monitor::model_adopted`]).
+    fn climb(&self) -> u32 {
+        if self.steps < DETUNE_STEPS_MIN {
+            1
+        } else {
+            (self.max_steps - self.steps).div_ceil(2)
+        }
+    }
+
     /// Whether identification is to restart now (once per request).
     pub(crate) fn take_reidentify(&mut self) -> bool {
         std::mem::take(&mut self.reidentify)
@@ -266,8 +289,8 @@ impl Monitor {
     /// One AUTO sample with a good measurement: the error `e = r − y`, the
     /// noise standard deviation and the reachable output range. The
     /// episode's first detection restarts identification; each further one
-    /// (the loop still oscillates a window later) is a detuning step; with
-    /// every step of the ladder ([`Monitor::new`]) spent, attention. A load is a lobe of mean `|e|` above `max(3σ, 0.5 % range)`:
+    /// (the loop still oscillates a window later) climbs the detuning
+    /// ladder ([`Monitor::climb`]); at its top ([`Monitor::new`]), attention. A load is a lobe of mean `|e|` above `max(3σ, 0.5 % range)`:
     /// noise alone gives lobes of 3 samples above 3σ with a probability
     /// near 1e-4, and below half a percent of the range an oscillation
     /// does not matter.
@@ -303,8 +326,9 @@ impl Monitor {
                 self.reidentify = true;
                 self.detector.clear();
             } else if self.steps < self.max_steps {
-                self.steps += 1;
-                act.lambda_factor = DETUNE_LAMBDA;
+                let climb = self.climb();
+                self.steps += climb;
+                act.lambda_factor = DETUNE_LAMBDA.powi(climb as i32);
                 // The next window judges the detuned loop afresh.
                 self.detector.clear();
             } else {
@@ -433,6 +457,7 @@ mod tests {
             k += 1;
         }
         assert!(m.episode);
+        let climbed = m.steps;
         for _ in 0..RELAX_AFTER * window - 1 {
             m.observe(0.0, 0.0, 1.0);
         }
@@ -440,10 +465,59 @@ mod tests {
         for _ in 0..10 * RELAX_AFTER * window {
             m.observe(0.0, 0.0, 1.0);
         }
-        assert_eq!(m.steps, 1, "undone without a new model");
+        assert_eq!(m.steps, climbed, "undone without a new model");
         assert!(m.model_adopted());
-        assert_eq!(m.steps, 0);
+        assert_eq!(m.steps, climbed - 1, "one rung undone");
         assert!(m.relaxed);
+    }
+
+    /// An oscillation that no detuning stops climbs the ladder's first
+    /// three rungs one at a time and the rest by bisection: hp 22 without
+    /// dead time (seven rungs) in 1, 1, 1, 2, 1, 1 rungs (six judgements,
+    /// seven rung by rung), hp 60 with dead time 20 (eight rungs from λ
+    /// 0.1: λ ≥ 4800) in 1, 1, 1, 3, 1, 1; the move penalty reaches the
+    /// small-gain bound, and a further detection requests attention.
+    #[test]
+    fn the_ladder_is_climbed_by_bisection() {
+        for (hp, nd, climbs_expected) in [
+            (22, 0, vec![1, 1, 1, 2, 1, 1]),
+            (60, 20, vec![1, 1, 1, 3, 1, 1]),
+            (5, 0, vec![1, 1, 1, 1]),
+        ] {
+            let lambda0 = 0.1;
+            let mut m = Monitor::new(true, hp, nd, lambda0);
+            assert_eq!(m.max_steps, climbs_expected.iter().sum::<u32>());
+            let mut climbs = Vec::new();
+            let mut k = 0u64;
+            while m.steps < m.max_steps {
+                let before = m.steps;
+                let e = (2.0 * std::f64::consts::PI * k as f64 / 20.0).sin();
+                let act = m.observe(e, 0.0, 1.0);
+                if m.steps != before {
+                    climbs.push(m.steps - before);
+                    let factor = DETUNE_LAMBDA.powi((m.steps - before) as i32);
+                    assert_eq!(act.lambda_factor, factor);
+                }
+                k += 1;
+                assert!(k < 100_000, "the ladder's top is reached");
+            }
+            assert_eq!(climbs, climbs_expected, "hp {hp}, nd {nd}");
+            assert!(
+                m.lambda(lambda0) >= (hp * (hp + nd)) as f64,
+                "the small-gain bound"
+            );
+            // At the top a further detection requests attention.
+            let mut attention = false;
+            for _ in 0..100_000 {
+                let e = (2.0 * std::f64::consts::PI * k as f64 / 20.0).sin();
+                k += 1;
+                if m.observe(e, 0.0, 1.0).attention {
+                    attention = true;
+                    break;
+                }
+            }
+            assert!(attention);
+        }
     }
 
     #[test]
