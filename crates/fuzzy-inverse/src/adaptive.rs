@@ -385,11 +385,15 @@ impl AdaptiveInverse {
     fn try_rls_step(&mut self, j: [usize; 2], w: [f64; 2], e: f64) -> bool {
         let n = self.theta.len();
         let lambda = self.settings.forgetting;
-        let p = &mut self.cov;
-        for i in 0..n {
-            self.p_phi[i] = w[0] * p[i * n + j[0]] + w[1] * p[i * n + j[1]];
+        // Rows of P and vectors of length n by slices, not `i * n + k`
+        // indices: the loops carry no bounds checks (same operations in the
+        // same order).
+        let p = &mut self.cov[..n * n];
+        let p_phi = &mut self.p_phi[..n];
+        for (x, row) in p_phi.iter_mut().zip(p.chunks_exact(n)) {
+            *x = w[0] * row[j[0]] + w[1] * row[j[1]];
         }
-        let s = lambda + w[0] * self.p_phi[j[0]] + w[1] * self.p_phi[j[1]];
+        let s = lambda + w[0] * p_phi[j[0]] + w[1] * p_phi[j[1]];
         if !(s >= lambda && s.is_finite()) {
             return false;
         }
@@ -400,46 +404,43 @@ impl AdaptiveInverse {
         let p_max = self.settings.p_max;
         // Whether no set reaches its bound: then S = I/√λ, one scalar.
         let mut free = true;
-        let (phi, diag) = (&self.p_phi[..n], &mut self.scale[..n]);
-        for i in 0..n {
-            let d = p[i * n + i] - phi[i] * phi[i] * inv_s;
+        let diag = &mut self.scale[..n];
+        for ((d_i, &phi), &p_ii) in diag.iter_mut().zip(&*p_phi).zip(p.iter().step_by(n + 1)) {
+            let d = p_ii - phi * phi * inv_s;
             if !(d > 0.0 && d.is_finite()) {
                 return false;
             }
             free &= d * forget <= p_max;
-            diag[i] = d;
+            *d_i = d;
         }
         // θ and its copy θ̄ in one pass, noting whether θ is ordered.
         let (theta, applied) = (&mut self.theta[..n], &mut self.applied[..n]);
         let mut ordered = true;
         let mut prev = f64::NEG_INFINITY;
-        for i in 0..n {
-            let t = theta[i] + self.p_phi[i] * inv_s * e;
-            theta[i] = t;
-            applied[i] = t;
+        for ((t_i, a_i), &phi) in theta.iter_mut().zip(applied.iter_mut()).zip(&*p_phi) {
+            let t = *t_i + phi * inv_s * e;
+            *t_i = t;
+            *a_i = t;
             ordered &= prev <= t;
             prev = t;
         }
         let root = inv_s.sqrt();
-        self.p_phi.iter_mut().for_each(|x| *x *= root);
+        p_phi.iter_mut().for_each(|x| *x *= root);
+        let p_phi = &*p_phi;
         // (x − a b)·(s_i s_k) is the same product for (i, k) and (k, i):
         // P stays bit-symmetric.
         if free {
-            for i in 0..n {
-                let a = self.p_phi[i];
-                let row = &mut p[i * n..(i + 1) * n];
-                for (x, &b) in row.iter_mut().zip(&self.p_phi) {
+            for (row, &a) in p.chunks_exact_mut(n).zip(p_phi) {
+                for (x, &b) in row.iter_mut().zip(p_phi) {
                     *x = (*x - a * b) * forget;
                 }
             }
         } else {
-            self.scale
-                .iter_mut()
+            diag.iter_mut()
                 .for_each(|s| *s = forget.min(p_max / *s).sqrt());
-            for i in 0..n {
-                let (a, si) = (self.p_phi[i], self.scale[i]);
-                let row = &mut p[i * n..(i + 1) * n];
-                for ((x, &b), &sk) in row.iter_mut().zip(&self.p_phi).zip(&self.scale) {
+            let scale = &*diag;
+            for ((row, &a), &si) in p.chunks_exact_mut(n).zip(p_phi).zip(scale) {
+                for ((x, &b), &sk) in row.iter_mut().zip(p_phi).zip(scale) {
                     *x = (*x - a * b) * (si * sk);
                 }
             }
