@@ -182,12 +182,18 @@ impl Regulator {
         w_gpc: f64,
         limits: &Limits,
     ) -> Result<MoveOutcome, GpcError> {
-        for (i, dv) in self.dv_past.iter_mut().enumerate() {
-            *dv = signals.v.get(i) - signals.v.get(i + 1);
+        // Δv(k−1−i) = v(k−1−i) − v(k−2−i): the newest values in two slice
+        // copies, then the differences in place (ascending, so v(i+1) is
+        // read before it is overwritten).
+        signals.v.newest_into(&mut self.dv_past);
+        let n = self.dv_past.len();
+        for i in 1..n {
+            self.dv_past[i - 1] -= self.dv_past[i];
         }
-        for (i, y) in self.y_past.iter_mut().enumerate() {
-            *y = signals.y.get(i);
+        if let Some(last) = self.dv_past.last_mut() {
+            *last -= signals.v.get(n);
         }
+        signals.y.newest_into(&mut self.y_past);
         let past = Past {
             dv: &self.dv_past,
             y: &self.y_past,
