@@ -405,8 +405,13 @@ impl AdaptiveInverse {
         // Whether no set reaches its bound: then S = I/√λ, one scalar.
         let mut free = true;
         let diag = &mut self.scale[..n];
-        for ((d_i, &phi), &p_ii) in diag.iter_mut().zip(&*p_phi).zip(p.iter().step_by(n + 1)) {
-            let d = p_ii - phi * phi * inv_s;
+        for (i, ((d_i, &phi), row)) in diag
+            .iter_mut()
+            .zip(&*p_phi)
+            .zip(p.chunks_exact(n))
+            .enumerate()
+        {
+            let d = row[i] - phi * phi * inv_s;
             if !(d > 0.0 && d.is_finite()) {
                 return false;
             }
