@@ -34,13 +34,18 @@
 //! `ROBUSTNESS_CASE` keeps the plants whose description contains it,
 //! `ROBUSTNESS_SEED` one plant (with `ROBUSTNESS_TRACE=1`, every 25th
 //! sample), `ROBUSTNESS_LIST=1` prints one line per plant,
-//! `ROBUSTNESS_MONITOR=off` switches the loop monitor off,
-//! `ROBUSTNESS_ND_BOUND=20` has the user state a bound on the dead time
-//! where it is not told (`nd = 0`, `nd_max = 20`: the dead-time bank), and
-//! `ROBUSTNESS_ND_BOUND=hp` the prediction horizon as that bound (a dead
-//! time beyond the horizon leaves no predicted output that a move reaches).
+//! `ROBUSTNESS_MONITOR=off` switches the loop monitor off.
+//!
+//! Where the dead time is not told, the user says so: `nd = 0`, `nd_max =`
+//! [`fhgpc::ND_UNKNOWN`], which the controller resolves to the prediction
+//! horizon (the dead-time bank over `0..=hp`; a dead time beyond the
+//! horizon leaves no predicted output that a move reaches;
+//! `ROBUSTNESS_ND_BOUND=hp` is the same). `ROBUSTNESS_ND_BOUND=20` has the
+//! user state a bound instead (`nd_max = 20`), `ROBUSTNESS_ND_BOUND=0` none
+//! (`nd_max = 0`: a dead time of zero, as a user who leaves the default
+//! tells it).
 
-use fhgpc::Tuning;
+use fhgpc::{Tuning, ND_UNKNOWN};
 use fhgpc_sim::{
     family_controller, run_family, Dynamics, FamilyActuator as Actuator, FamilyOutcome as Outcome,
     FamilyPlant,
@@ -57,10 +62,12 @@ fn main() {
         .and_then(|s| s.parse().ok());
     let trace = std::env::var("ROBUSTNESS_TRACE").is_ok_and(|t| t == "1");
     let nd_bound = std::env::var("ROBUSTNESS_ND_BOUND").ok();
-    let nd_bound = |p: &FamilyPlant| match nd_bound.as_deref() {
-        Some("hp") => Some(p.horizon()),
-        other => other.and_then(|s| s.parse().ok()),
-    };
+    let nd_bound = Some(match nd_bound.as_deref() {
+        None | Some("hp") => ND_UNKNOWN,
+        Some(n) => n
+            .parse()
+            .expect("ROBUSTNESS_ND_BOUND is a number of samples or hp"),
+    });
     let list = std::env::var("ROBUSTNESS_LIST").is_ok_and(|t| t == "1");
     let monitor = std::env::var("ROBUSTNESS_MONITOR").map_or(true, |m| m != "off");
     let start = std::time::Instant::now();
@@ -78,7 +85,7 @@ fn main() {
             oscillation_monitor: monitor,
             ..Tuning::default()
         };
-        let mut c = family_controller(&plant, tuning, nd_bound(&plant));
+        let mut c = family_controller(&plant, tuning, nd_bound);
         let traced = trace && one.is_some();
         let mine = run_family(&plant, &mut c, &mut |k, r, y, u| {
             if traced && k % 25 == 0 {

@@ -56,6 +56,22 @@
 #define FHGPC_ABI_VERSION 1u
 
 /**
+ * `FhgpcConfig::nd_max` for a dead time nobody knows: the controller
+ * estimates it in `[nd, max(nd, hp)]` with the dead-time bank (one RLS per
+ * candidate each sample, `max(nd, hp) - nd + 1` of them). A dead time at or
+ * past the prediction horizon leaves no predicted output the moves reach,
+ * so a bank past `hp` cannot help. Resolved once, by
+ * `fhgpc_controller_new`/`_new_ex`/`_state_size`, within the limits of a
+ * told `nd_max` (`max(nd, hp) <= 255` and the identifiers' size, else
+ * `INVALID_CONFIG` naming `nd_max`); the controller runs with and saves
+ * the number. `fhgpc_controller_retune` resolves it the same way, so with a
+ * new `hp` it changes the bound and is refused: pass the running number
+ * instead. `fhgpc_config_default` does not set it (its `nd_max` is 0: the
+ * dead time `nd`, told).
+ */
+#define FHGPC_ND_UNKNOWN 4294967295u
+
+/**
  * Most `a` or `b` coefficients of a GPC model (as for the controller).
  */
 #define FHGPC_GPC_MAX_ORDER 8
@@ -297,7 +313,8 @@ typedef struct FhgpcConfig {
    * `> nd`: estimate the dead time in `[nd, nd_max]` (one identifier per
    * candidate: `(nd_max - nd + 1) (na + nb n_sets)^2 <= 1048576`, the
    * cap that bounds the controller's memory); `<= nd`: fixed;
-   * `<= 255`. Default 0.
+   * `<= 255`; `FHGPC_ND_UNKNOWN`: not known, estimated in
+   * `[nd, max(nd, hp)]`. Default 0.
    */
   uint32_t nd_max;
   /**

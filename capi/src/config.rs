@@ -1,7 +1,7 @@
 //! `FhgpcConfig` and `FhgpcTuning`: the controller's settings as C sees them,
 //! and their conversion to `fhgpc::Config` and `fhgpc::Tuning`.
 
-use fhgpc::{BacklashCompensation, Config, ConfigError, Tuning};
+use fhgpc::{BacklashCompensation, Config, ConfigError, Tuning, ND_UNKNOWN};
 
 use crate::ffi::{
     fill_default, fill_prefix, is_nan_bits, prefix_layouts, size_u32, to_u32, to_usize,
@@ -10,6 +10,20 @@ use crate::status::{
     fail, set_last_error, FhgpcStatus, FHGPC_STATUS_INVALID_CONFIG, FHGPC_STATUS_INVALID_INPUT,
     FHGPC_STATUS_OUT_OF_MEMORY,
 };
+
+/// `FhgpcConfig::nd_max` for a dead time nobody knows: the controller
+/// estimates it in `[nd, max(nd, hp)]` with the dead-time bank (one RLS per
+/// candidate each sample, `max(nd, hp) - nd + 1` of them). A dead time at or
+/// past the prediction horizon leaves no predicted output the moves reach,
+/// so a bank past `hp` cannot help. Resolved once, by
+/// `fhgpc_controller_new`/`_new_ex`/`_state_size`, within the limits of a
+/// told `nd_max` (`max(nd, hp) <= 255` and the identifiers' size, else
+/// `INVALID_CONFIG` naming `nd_max`); the controller runs with and saves
+/// the number. `fhgpc_controller_retune` resolves it the same way, so with a
+/// new `hp` it changes the bound and is refused: pass the running number
+/// instead. `fhgpc_config_default` does not set it (its `nd_max` is 0: the
+/// dead time `nd`, told).
+pub const FHGPC_ND_UNKNOWN: u32 = 0xFFFF_FFFFu32;
 
 /// Configuration of the adaptive controller (docs/ABI.md, fixed within ABI
 /// version 1). Set `struct_size = sizeof(FhgpcConfig)` and call
@@ -42,7 +56,8 @@ pub struct FhgpcConfig {
     /// `> nd`: estimate the dead time in `[nd, nd_max]` (one identifier per
     /// candidate: `(nd_max - nd + 1) (na + nb n_sets)^2 <= 1048576`, the
     /// cap that bounds the controller's memory); `<= nd`: fixed;
-    /// `<= 255`. Default 0.
+    /// `<= 255`; `FHGPC_ND_UNKNOWN`: not known, estimated in
+    /// `[nd, max(nd, hp)]`. Default 0.
     pub nd_max: u32,
     /// RLS forgetting factor, in `[0.9, 1]`. Default 0.995.
     pub forgetting: f64,
@@ -288,7 +303,11 @@ impl FhgpcConfig {
             na: size_field("na", self.na)?,
             nb: size_field("nb", self.nb)?,
             nd: size_field("nd", self.nd)?,
-            nd_max: size_field("nd_max", self.nd_max)?,
+            nd_max: if self.nd_max == FHGPC_ND_UNKNOWN {
+                ND_UNKNOWN
+            } else {
+                size_field("nd_max", self.nd_max)?
+            },
             forgetting: self.forgetting,
             p0: self.p0,
             hp: size_field("hp", self.hp)?,
@@ -435,6 +454,64 @@ mod tests {
         c.lambda = f64::from_bits(0x7ff0_0000_0000_0001);
         let e = c.validated().unwrap_err();
         assert_eq!(e.field, "lambda");
+    }
+
+    /// The state size and the saved state of a fresh controller built from
+    /// `cfg`, through the C functions.
+    fn built(cfg: &FhgpcConfig) -> Result<(usize, Vec<u8>), FhgpcStatus> {
+        use crate::controller::{
+            fhgpc_controller_free, fhgpc_controller_new, fhgpc_controller_save,
+            fhgpc_controller_state_size,
+        };
+        let (mut size, mut ctrl) = (0usize, core::ptr::null_mut());
+        // SAFETY: a valid config, writable out-pointers.
+        let status = unsafe { fhgpc_controller_state_size(cfg, core::ptr::null(), &mut size) };
+        // SAFETY: as above.
+        let built = unsafe { fhgpc_controller_new(cfg, &mut ctrl) };
+        assert_eq!(status, built, "_state_size and _new disagree");
+        if status != crate::status::FHGPC_STATUS_OK {
+            assert!(ctrl.is_null());
+            return Err(status);
+        }
+        let mut state = vec![0u8; size];
+        let mut written = 0usize;
+        // SAFETY: a live handle and a buffer of `size` bytes.
+        let saved = unsafe { fhgpc_controller_save(ctrl, state.as_mut_ptr(), size, &mut written) };
+        // SAFETY: the handle `_new` returned, freed once.
+        unsafe { fhgpc_controller_free(ctrl) };
+        assert_eq!((saved, written), (crate::status::FHGPC_STATUS_OK, size));
+        Ok((size, state))
+    }
+
+    #[test]
+    fn the_unknown_dead_time_is_the_bank_over_the_horizon() {
+        let mut unknown = default_config();
+        (unknown.nd, unknown.hp, unknown.nd_max) = (2, 20, FHGPC_ND_UNKNOWN);
+        let resolved = FhgpcConfig {
+            nd_max: 20,
+            ..unknown
+        };
+        let told = FhgpcConfig {
+            nd_max: 2,
+            ..unknown
+        };
+        let (size, state) = built(&unknown).expect("the bank over 2..=20 fits");
+        // The same controller as the resolved number, saved byte for byte,
+        // and not the told dead time's.
+        assert_eq!((size, state), built(&resolved).unwrap());
+        assert!(built(&told).unwrap().0 < size);
+
+        // Past the bounds of a told nd_max: the typed error, naming it.
+        let mut long = unknown;
+        long.hp = 300;
+        assert_eq!(long.validated().unwrap_err().field, "nd_max");
+        assert_eq!(built(&long), Err(FHGPC_STATUS_INVALID_CONFIG));
+        // Any other number past 255 stays invalid.
+        let wrong = FhgpcConfig {
+            nd_max: FHGPC_ND_UNKNOWN - 1,
+            ..unknown
+        };
+        assert_eq!(wrong.validated().unwrap_err().field, "nd_max");
     }
 
     #[test]

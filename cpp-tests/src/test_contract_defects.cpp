@@ -171,6 +171,27 @@ void state_size_before_the_first_sample() {
   CHECK(fhgpc_controller_state_size(&cfg, nullptr, &size) == FHGPC_STATUS_INVALID_CONFIG);
 }
 
+// FHGPC_ND_UNKNOWN resolves at construction to nd_max = max(nd, hp): the
+// same state size as the number, a larger one than the told dead time's,
+// and INVALID_CONFIG where the resolved bank is past nd_max <= 255.
+void unknown_dead_time_is_the_bank_over_the_horizon() {
+  FhgpcConfig cfg = small_config();
+  size_t told = 0, unknown = 0, resolved = 0;
+  CHECK(fhgpc_controller_state_size(&cfg, nullptr, &told) == FHGPC_STATUS_OK);
+  cfg.nd_max = FHGPC_ND_UNKNOWN;
+  CHECK(fhgpc_controller_state_size(&cfg, nullptr, &unknown) == FHGPC_STATUS_OK);
+  FhgpcController *c = nullptr;
+  CHECK(fhgpc_controller_new(&cfg, &c) == FHGPC_STATUS_OK && c != nullptr);
+  fhgpc_controller_free(c);
+  cfg.nd_max = cfg.hp;
+  CHECK(fhgpc_controller_state_size(&cfg, nullptr, &resolved) == FHGPC_STATUS_OK);
+  CHECK(unknown == resolved && unknown > told);
+  cfg.nd_max = FHGPC_ND_UNKNOWN;
+  cfg.hp = 300;
+  c = nullptr;
+  CHECK(fhgpc_controller_new(&cfg, &c) == FHGPC_STATUS_INVALID_CONFIG && c == nullptr);
+}
+
 }  // namespace
 
 int main() {
@@ -180,5 +201,6 @@ int main() {
   diagnostics_are_finite_at_the_first_sample();
   older_tuning_is_accepted();
   state_size_before_the_first_sample();
+  unknown_dead_time_is_the_bank_over_the_horizon();
   return finish("test_contract_defects");
 }

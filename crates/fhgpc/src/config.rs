@@ -14,6 +14,15 @@ pub const MAX_IDENTIFICATION_SIZE: usize = 1 << 20;
 /// Largest magnitude any finite configuration value may have (docs/ABI.md).
 pub const MAX_MAGNITUDE: f64 = 1e12;
 
+/// [`Config::nd_max`] for a dead time nobody knows: the controller
+/// estimates it in `[nd, max(nd, hp)]` with the dead-time bank. A dead time
+/// at or past the prediction horizon leaves no predicted output
+/// `ŷ(k+nd+1) … ŷ(k+nd+hp)` that the moves reach, so a bank past `hp`
+/// cannot help. Resolved once, at construction ([`Config::resolved`]): the
+/// controller runs with, saves and reports the number. Outside the range of
+/// a told `nd_max` (`<= 255`), so no valid number changes meaning.
+pub const ND_UNKNOWN: usize = usize::MAX;
+
 /// Configuration of the adaptive controller, one field per `FhgpcConfig`
 /// field of the C ABI, with the same meaning and ranges.
 ///
@@ -42,7 +51,9 @@ pub struct Config {
     pub nb: usize,
     /// Known dead time in samples (the minimum when estimating), `<= 255`. Default 0.
     pub nd: usize,
-    /// `> nd`: estimate the dead time in `[nd, nd_max]`; `<= nd`: fixed. Default 0.
+    /// `> nd`: estimate the dead time in `[nd, nd_max]`; `<= nd`: fixed;
+    /// [`ND_UNKNOWN`]: not known, estimated in `[nd, max(nd, hp)]`. Default
+    /// 0 (a dead time of `nd`, told).
     pub nd_max: usize,
     /// RLS forgetting factor, in `[0.9, 1]`. Default 0.995.
     pub forgetting: f64,
@@ -322,8 +333,8 @@ impl Config {
         if self.nd > 255 {
             return err("nd", "<= 255");
         }
-        if self.nd_max > 255 {
-            return err("nd_max", "<= 255");
+        if self.nd_max > 255 && self.nd_max != ND_UNKNOWN {
+            return err("nd_max", "<= 255 or ND_UNKNOWN");
         }
         check_f64("forgetting", self.forgetting, None)?;
         if !(0.9..=1.0).contains(&self.forgetting) {
@@ -340,6 +351,9 @@ impl Config {
         }
         if self.hc < 1 || self.hc > self.hp || self.hc > 100 {
             return err("hc", "in 1..=min(hp, 100)");
+        }
+        if self.resolved().nd_max > 255 {
+            return err("nd_max", "ND_UNKNOWN only with max(nd, hp) <= 255");
         }
         check_f64("lambda", self.lambda, None)?;
         if self.lambda < 0.0 {
@@ -384,12 +398,23 @@ impl Config {
     /// controller's memory and construction time.
     pub fn identification_size(&self) -> usize {
         let p = self.na + self.nb * self.n_sets;
-        (self.nd_max.max(self.nd) - self.nd + 1) * p * p
+        (self.resolved().nd_max.max(self.nd) - self.nd + 1) * p * p
     }
 
-    /// Whether the dead time is estimated (`nd_max > nd`).
+    /// Whether the dead time is estimated (`nd_max > nd` once resolved).
     pub fn estimates_dead_time(&self) -> bool {
-        self.nd_max > self.nd
+        self.resolved().nd_max > self.nd
+    }
+
+    /// The configuration the controller runs with: [`ND_UNKNOWN`] becomes
+    /// `nd_max = max(nd, hp)`; any other configuration is returned as is.
+    pub fn resolved(&self) -> Config {
+        let nd_max = if self.nd_max == ND_UNKNOWN {
+            self.nd.max(self.hp)
+        } else {
+            self.nd_max
+        };
+        Config { nd_max, ..*self }
     }
 }
 

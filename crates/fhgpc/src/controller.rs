@@ -69,11 +69,14 @@ impl Controller {
         Self::with_tuning(config, Tuning::default())
     }
 
-    /// Validates everything once and allocates every buffer.
+    /// Validates everything once and allocates every buffer; an
+    /// [`ND_UNKNOWN`](crate::ND_UNKNOWN) bound is resolved here, once
+    /// ([`Config::resolved`]), and the controller runs with (and saves and
+    /// reports) the number.
     pub fn with_tuning(config: Config, tuning: Tuning) -> Result<Self, ConfigError> {
         config.validate()?;
         tuning.validate()?;
-        let cfg = config;
+        let cfg = config.resolved();
         let partition = Partition::uniform(cfg.u_min, cfg.u_max, cfg.n_sets)
             .map_err(refused("u_max", "far enough above u_min for n_sets cores"))?;
         let nd_max = cfg.nd_max.max(cfg.nd);
@@ -142,7 +145,7 @@ impl Controller {
         Ok(c)
     }
 
-    /// The configuration it was built with.
+    /// The configuration it was built with, resolved ([`Config::resolved`]).
     pub fn config(&self) -> &Config {
         &self.cfg
     }

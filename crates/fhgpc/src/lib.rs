@@ -116,7 +116,7 @@ mod supervisor;
 
 pub use config::{
     BacklashCompensation, BlockError, Config, ConfigError, Tuning, MAX_IDENTIFICATION_SIZE,
-    MAX_MAGNITUDE,
+    MAX_MAGNITUDE, ND_UNKNOWN,
 };
 pub use controller::Controller;
 pub use fallback::FALLBACK_MANUAL_AFTER;

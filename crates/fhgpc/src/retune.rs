@@ -56,7 +56,9 @@ impl Controller {
     /// Any other field (the structure and the learning settings: `n_sets`,
     /// `u_min`, `u_max`, `na`, `nb`, `nd`, `nd_max`, `sample_time`, …)
     /// fixes what was learned; changing it is a [`ConfigError`] naming the
-    /// field. Atomic: on any error nothing changes; the running settings
+    /// field. [`ND_UNKNOWN`](crate::ND_UNKNOWN) resolves as at construction,
+    /// to `max(nd, hp)` of the new `hp`: to change `hp` of a controller
+    /// built with it, pass the running bound (`config().nd_max`). Atomic: on any error nothing changes; the running settings
     /// again change nothing at all (the saved state stays the same bytes).
     /// Allocates (it is not a
     /// per-sample call), fallibly: a refused allocation is
@@ -64,6 +66,7 @@ impl Controller {
     pub fn retune(&mut self, config: Config, tuning: Tuning) -> Result<(), ConfigError> {
         config.validate()?;
         tuning.validate()?;
+        let config = config.resolved();
         let old = (&self.cfg, &self.tuning);
         let new = (&config, &tuning);
         let unchanged = "unchanged by retune (it needs a new model: build a new controller)";
