@@ -75,8 +75,6 @@ pub(crate) struct AcceptanceWindow {
     /// `Steady` start).
     input_part: [Vec<f64>; SLOTS],
     at_rest: [Vec<f64>; SLOTS],
-    /// The simulated output: `na` values before the window, then `ŷ(t)`.
-    y_sim: Vec<f64>,
 }
 
 impl AcceptanceWindow {
@@ -120,7 +118,6 @@ impl AcceptanceWindow {
                 dense_kernels::try_filled(na, 0.0)?,
                 dense_kernels::try_filled(na, 0.0)?,
             ],
-            y_sim: dense_kernels::try_filled(na + len, 0.0)?,
         })
     }
 
@@ -227,35 +224,61 @@ impl AcceptanceWindow {
         y_now: f64,
         start: SimulationStart,
     ) -> f64 {
-        let w = self.len;
-        // y_sim[na + s] = ŷ(t), t = k − w + 1 + s; before the window
-        // y_sim[na − 1 − q] = y(t₀ − 1 − q), measured or at rest.
-        let na = a.len();
-        let y_sim = &mut self.y_sim[..na + w];
-        for q in 0..na {
-            y_sim[na - 1 - q] = match start {
-                SimulationStart::Measured => self.y[w - 1 + q],
-                SimulationStart::Steady => self.at_rest[slot][q],
-            };
-        }
-        let input_part = &self.input_part[slot][..w];
-        let mut sse = 0.0;
-        // ŷ(t) into y_sim[na + s] from the `na` values before it, newest
-        // (ŷ(t − 1)) first, against the measured y(t) (y[w − 2 − s], and
-        // y_now for the last).
-        let mut step = |s: usize, y: f64| {
-            let past = y_sim[s..s + na].iter().rev();
-            let ar = a.iter().zip(past).fold(0.0, |ar, (ai, yi)| ar + ai * yi);
-            let y_hat = ar + input_part[s];
-            y_sim[na + s] = y_hat;
-            sse += (y - y_hat) * (y - y_hat);
+        let (w, na) = (self.len, a.len());
+        // ŷ(t₀ − 1 − q), q < na, measured or at rest (t₀ = k − w + 1).
+        let before = match start {
+            SimulationStart::Measured => &self.y[w - 1..w - 1 + na],
+            SimulationStart::Steady => &self.at_rest[slot][..na],
         };
-        for (s, &y) in self.y[..w - 1].iter().rev().enumerate() {
-            step(s, y);
+        let mut past = [0.0; MAX_NA];
+        past[..na].copy_from_slice(before);
+        // The measured y(t) of the window, oldest first: y[w − 2 − s], then
+        // y_now.
+        let (input_part, y) = (&self.input_part[slot][..w], &self.y[..w - 1]);
+        match na {
+            1 => output_error(&a[..1], past, input_part, y, y_now),
+            2 => output_error(&a[..2], past, input_part, y, y_now),
+            3 => output_error(&a[..3], past, input_part, y, y_now),
+            4 => output_error(&a[..4], past, input_part, y, y_now),
+            _ => output_error(a, past, input_part, y, y_now),
         }
-        step(w - 1, y_now);
-        sse
     }
+}
+
+/// The most output taps a model has (`Config::na`).
+const MAX_NA: usize = 8;
+
+/// `Σₛ (y(t) − ŷ(t))²` over the window, `ŷ(t) = Σᵢ aᵢ ŷ(t−i) +
+/// input_part[s]` (3.13), from `past[i] = ŷ(t₀ − 1 − i)`, against the
+/// measured `y(t)`: `y_back` newest first (`y(t)` is `y_back[w − 2 − s]`)
+/// and `y_now` for the last. Inlined into [`AcceptanceWindow::sse`]'s match
+/// on `a.len()`, so that the usual orders keep `past` in registers and
+/// their tap loop unrolled.
+#[inline(always)]
+fn output_error(
+    a: &[f64],
+    mut past: [f64; MAX_NA],
+    input_part: &[f64],
+    y_back: &[f64],
+    y_now: f64,
+) -> f64 {
+    let na = a.len();
+    let mut sse = 0.0;
+    let mut step = |part: f64, y: f64| {
+        let ar = a.iter().zip(&past).fold(0.0, |ar, (ai, yi)| ar + ai * yi);
+        let y_hat = ar + part;
+        past.copy_within(..na - 1, 1);
+        past[0] = y_hat;
+        sse += (y - y_hat) * (y - y_hat);
+    };
+    let (last, parts) = input_part
+        .split_last()
+        .map_or((0.0, input_part), |(l, p)| (*l, p));
+    for (&part, &y) in parts.iter().zip(y_back.iter().rev()) {
+        step(part, y);
+    }
+    step(last, y_now);
+    sse
 }
 
 /// `f(u) = Σ d_s μ_s(u)` (3.12) at the memberships `mu` of `u`.
@@ -294,7 +317,7 @@ mod tests {
                 + 0.1 * (u[t - 2] * u[t - 2])
                 + 0.01 * (t as f64).sin();
         }
-        let (a, b, nd) = ([0.7, 0.1], [0.15, 0.05], 1);
+        let (b, nd) = ([0.15, 0.05], 1);
         let (len, k) = (40, n - 1);
         let (mut mu_hist, mut y_hist) = (
             Ring::new(60, partition.membership(0.0)).unwrap(),
@@ -304,35 +327,40 @@ mod tests {
             mu_hist.push(partition.membership(u[t]));
             y_hist.push(y[t]);
         }
-        let mut window = AcceptanceWindow::new(len, a.len(), b.len(), d.len(), 3).unwrap();
-        window.load(&mu_hist, &y_hist, 0);
-        window.prepare(1, &b, &d, nd, a.len());
-        for start in [SimulationStart::Measured, SimulationStart::Steady] {
-            let got = window.sse(1, &a, y[k], start);
-            // Independent: ŷ(t) = a1 Y(t−1) + a2 Y(t−2) + b0 f(u(t−2)) +
-            // b1 f(u(t−3)), Y = simulated inside the window; before it the
-            // measurement, or the static output f(u(τ − nd − 1)).
-            let first = k + 1 - len;
-            let mut yy = y.clone();
-            if start == SimulationStart::Steady {
-                for tau in first - 2..first {
-                    yy[tau] = f(u[tau - nd - 1]);
+        // Orders with their own unrolled simulation (1, 2) and the general
+        // one (5).
+        let orders: [&[f64]; 3] = [&[0.8], &[0.7, 0.1], &[0.5, 0.2, 0.1, -0.05, 0.03]];
+        for a in orders {
+            let na = a.len();
+            let mut window = AcceptanceWindow::new(len, na, b.len(), d.len(), 3).unwrap();
+            window.load(&mu_hist, &y_hist, 0);
+            window.prepare(1, &b, &d, nd, na);
+            for start in [SimulationStart::Measured, SimulationStart::Steady] {
+                let got = window.sse(1, a, y[k], start);
+                // Independent: ŷ(t) = Σᵢ aᵢ Y(t−1−i) + b0 f(u(t−2)) +
+                // b1 f(u(t−3)), Y = simulated inside the window; before it
+                // the measurement, or the static output f(u(τ − nd − 1)).
+                let first = k + 1 - len;
+                let mut yy = y.clone();
+                if start == SimulationStart::Steady {
+                    for tau in first - na..first {
+                        yy[tau] = f(u[tau - nd - 1]);
+                    }
                 }
+                let mut want = 0.0;
+                for t in first..=k {
+                    let y_hat = (0..na).map(|i| a[i] * yy[t - 1 - i]).sum::<f64>()
+                        + b[0] * f(u[t - 1 - nd])
+                        + b[1] * f(u[t - 2 - nd]);
+                    want += (y[t] - y_hat).powi(2);
+                    yy[t] = y_hat;
+                }
+                assert!(
+                    (got - want).abs() <= 1e-12 * want.max(1.0),
+                    "na {na} {start:?}: {got} vs {want}"
+                );
+                assert!(want > 1e-3, "the check must not be trivially zero");
             }
-            let mut want = 0.0;
-            for t in first..=k {
-                let y_hat = a[0] * yy[t - 1]
-                    + a[1] * yy[t - 2]
-                    + b[0] * f(u[t - 1 - nd])
-                    + b[1] * f(u[t - 2 - nd]);
-                want += (y[t] - y_hat).powi(2);
-                yy[t] = y_hat;
-            }
-            assert!(
-                (got - want).abs() <= 1e-12 * want.max(1.0),
-                "{start:?}: {got} vs {want}"
-            );
-            assert!(want > 1e-3, "the check must not be trivially zero");
         }
     }
 
