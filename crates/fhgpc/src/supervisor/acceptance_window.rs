@@ -141,9 +141,17 @@ impl AcceptanceWindow {
         for (f, mu) in self.f[slot][..used].iter_mut().zip(&self.mu) {
             *f = static_value(mu, d);
         }
-        let (w, f) = (self.len, &self.f[slot][..used]);
-        for (s, part) in self.input_part[slot].iter_mut().enumerate() {
-            *part = input_part(b, f, w - 1 - s + nd);
+        // Window sample s reads f[w − 1 − s + nd ..][..nb]: the windows of
+        // f[nd ..], last first.
+        let (w, nb) = (self.len, b.len());
+        let f = &self.f[slot][nd..nd + w - 1 + nb];
+        let parts = &mut self.input_part[slot][..w];
+        match nb {
+            1 => input_parts(&b[..1], f, parts),
+            2 => input_parts(&b[..2], f, parts),
+            3 => input_parts(&b[..3], f, parts),
+            4 => input_parts(&b[..4], f, parts),
+            _ => input_parts(b, f, parts),
         }
         self.prepare_rest(slot, nd, na);
     }
@@ -287,6 +295,16 @@ fn static_value(mu: &Membership, d: &[f64]) -> f64 {
     mu.weights[0] * pair[0] + mu.weights[1] * pair[1]
 }
 
+/// [`input_part`] of each window of `b.len()` values of `f`, the last
+/// into `parts[0]`. Inlined into [`AcceptanceWindow::prepare`]'s match on
+/// `b.len()`, so that the usual orders get their tap loop unrolled.
+#[inline(always)]
+fn input_parts(b: &[f64], f: &[f64], parts: &mut [f64]) {
+    for (part, taps) in parts.iter_mut().zip(f.windows(b.len()).rev()) {
+        *part = input_part(b, taps, 0);
+    }
+}
+
 /// `Σⱼ bⱼ f[lag + j]`, from `j = 0` up.
 fn input_part(b: &[f64], f: &[f64], lag: usize) -> f64 {
     let taps = &f[lag..lag + b.len()];
@@ -317,7 +335,7 @@ mod tests {
                 + 0.1 * (u[t - 2] * u[t - 2])
                 + 0.01 * (t as f64).sin();
         }
-        let (b, nd) = ([0.15, 0.05], 1);
+        let nd = 1;
         let (len, k) = (40, n - 1);
         let (mut mu_hist, mut y_hist) = (
             Ring::new(60, partition.membership(0.0)).unwrap(),
@@ -327,19 +345,26 @@ mod tests {
             mu_hist.push(partition.membership(u[t]));
             y_hist.push(y[t]);
         }
-        // Orders with their own unrolled simulation (1, 2) and the general
-        // one (5).
-        let orders: [&[f64]; 3] = [&[0.8], &[0.7, 0.1], &[0.5, 0.2, 0.1, -0.05, 0.03]];
-        for a in orders {
+        // Orders with their own unrolled loops (1, 2) and the general ones
+        // (5).
+        let orders: [(&[f64], &[f64]); 3] = [
+            (&[0.8], &[0.15, 0.05]),
+            (&[0.7, 0.1], &[0.2]),
+            (
+                &[0.5, 0.2, 0.1, -0.05, 0.03],
+                &[0.1, 0.05, 0.03, -0.02, 0.01],
+            ),
+        ];
+        for (a, b) in orders {
             let na = a.len();
             let mut window = AcceptanceWindow::new(len, na, b.len(), d.len(), 3).unwrap();
             window.load(&mu_hist, &y_hist, 0);
-            window.prepare(1, &b, &d, nd, na);
+            window.prepare(1, b, &d, nd, na);
             for start in [SimulationStart::Measured, SimulationStart::Steady] {
                 let got = window.sse(1, a, y[k], start);
-                // Independent: ŷ(t) = Σᵢ aᵢ Y(t−1−i) + b0 f(u(t−2)) +
-                // b1 f(u(t−3)), Y = simulated inside the window; before it
-                // the measurement, or the static output f(u(τ − nd − 1)).
+                // Independent: ŷ(t) = Σᵢ aᵢ Y(t−1−i) + Σⱼ bⱼ f(u(t−1−nd−j)),
+                // Y = simulated inside the window; before it the
+                // measurement, or the static output f(u(τ − nd − 1)).
                 let first = k + 1 - len;
                 let mut yy = y.clone();
                 if start == SimulationStart::Steady {
@@ -350,8 +375,9 @@ mod tests {
                 let mut want = 0.0;
                 for t in first..=k {
                     let y_hat = (0..na).map(|i| a[i] * yy[t - 1 - i]).sum::<f64>()
-                        + b[0] * f(u[t - 1 - nd])
-                        + b[1] * f(u[t - 2 - nd]);
+                        + (0..b.len())
+                            .map(|j| b[j] * f(u[t - 1 - nd - j]))
+                            .sum::<f64>();
                     want += (y[t] - y_hat).powi(2);
                     yy[t] = y_hat;
                 }
