@@ -135,10 +135,12 @@ impl AcceptanceWindow {
     /// [`AcceptanceWindow::sse`] from either start: per window sample
     /// `t = k − len + 1 + s`, `Σⱼ bⱼ f(u(t−nd−j))` (3.13) with `f` the
     /// static map (3.12), and `f(u(t₀ − 2 − q − nd))`, `q < na`, before the
-    /// window (`t₀ = k − len + 1`).
+    /// window (`t₀ = k − len + 1`). The static values of the `nd` newest
+    /// inputs, which no output of the window depends on, are left out
+    /// ([`AcceptanceWindow::prepare_recent`]).
     pub(crate) fn prepare(&mut self, slot: usize, b: &[f64], d: &[f64], nd: usize, na: usize) {
         let used = self.used(b, nd, na);
-        for (f, mu) in self.f[slot][..used].iter_mut().zip(&self.mu) {
+        for (f, mu) in self.f[slot][nd..used].iter_mut().zip(&self.mu[nd..]) {
             *f = static_value(mu, d);
         }
         // Window sample s reads f[w − 1 − s + nd ..][..nb]: the windows of
@@ -180,6 +182,7 @@ impl AcceptanceWindow {
             self.prepare_rest(IN_USE, nd, na);
         } else {
             self.prepare(IN_USE, b, d, nd, na);
+            self.prepare_recent(IN_USE, d, nd);
         }
         self.keep(b, d, nd, na);
     }
@@ -189,6 +192,7 @@ impl AcceptanceWindow {
     /// becomes [`IN_USE`]'s (swapped, not copied), which the next sample
     /// moves on instead of preparing the new model afresh.
     pub(crate) fn adopt_trial(&mut self, b: &[f64], d: &[f64], nd: usize, na: usize) {
+        self.prepare_recent(0, d, nd);
         self.f.swap(0, IN_USE);
         self.input_part.swap(0, IN_USE);
         self.at_rest.swap(0, IN_USE);
@@ -210,6 +214,15 @@ impl AcceptanceWindow {
     /// at rest.
     fn used(&self, b: &[f64], nd: usize, na: usize) -> usize {
         (self.len + nd + b.len().max(na + 1)).min(self.mu.len())
+    }
+
+    /// The static values of the `nd` newest inputs with the map `d` into
+    /// `slot`: the model in use's moves them into the window over the next
+    /// samples ([`AcceptanceWindow::prepare_in_use`]).
+    fn prepare_recent(&mut self, slot: usize, d: &[f64], nd: usize) {
+        for (f, mu) in self.f[slot][..nd].iter_mut().zip(&self.mu) {
+            *f = static_value(mu, d);
+        }
     }
 
     /// The `Steady` start's static outputs from the slot's static values.
