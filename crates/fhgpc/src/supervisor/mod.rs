@@ -69,7 +69,7 @@ use ts_fuzzy::{MonotoneWorkspace, Partition};
 use self::acceptance_window::{AcceptanceWindow, SimulationStart, IN_USE};
 use self::outlier::OutlierTest;
 use self::plausibility::{is_schur_stable, nearly_monotone, taps_nearly_cancel};
-use self::statistics::{range, ChangeDetector, NoiseEstimate, WindowedSse};
+use self::statistics::{bounds, range, ChangeDetector, NoiseEstimate, WindowedSse};
 use crate::config::refused;
 use crate::model::Model;
 use crate::persist::Words;
@@ -451,47 +451,5 @@ impl Supervisor {
             self.outlier.load(r)?;
         }
         Ok(())
-    }
-}
-
-/// `(min, max)` of the consequents, NaNs ignored (as `f64::min` does). By
-/// comparisons, which compile to single instructions: they differ from
-/// `f64::min` only in which of `0.0` and `−0.0` they return, which no
-/// caller can tell (each reads the bounds through `hi − lo` or `|·|`,
-/// compared with a non-zero limit or `hi − lo` of another map).
-fn bounds(d: &[f64]) -> (f64, f64) {
-    d.iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
-            (if x < l { x } else { l }, if x > h { x } else { h })
-        })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::bounds;
-
-    /// The same bounds as `f64::min` and `f64::max` give, NaNs ignored.
-    #[test]
-    fn bounds_are_those_of_min_and_max() {
-        let maps: [&[f64]; 5] = [
-            &[0.3, -1.2, 2.5, 2.5, 0.0],
-            &[f64::NAN, 1.0, -2.0],
-            &[1.0, f64::NAN, f64::NEG_INFINITY],
-            &[f64::NAN],
-            &[],
-        ];
-        for d in maps {
-            let want = d
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
-                    (l.min(x), h.max(x))
-                });
-            let got = bounds(d);
-            assert_eq!(
-                (got.0.to_bits(), got.1.to_bits()),
-                (want.0.to_bits(), want.1.to_bits()),
-                "{d:?}"
-            );
-        }
     }
 }

@@ -255,21 +255,53 @@ impl ChangeDetector {
     }
 }
 
+/// `(min, max)` of `d`, NaNs ignored (as `f64::min` does). By
+/// comparisons, which compile to single instructions: they differ from
+/// `f64::min` only in which of `0.0` and `−0.0` they return, which no
+/// caller can tell (each reads the bounds through `hi − lo` or `|·|`,
+/// compared with a positive limit or `hi − lo` of another map).
+pub(crate) fn bounds(d: &[f64]) -> (f64, f64) {
+    d.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+            (if x < l { x } else { l }, if x > h { x } else { h })
+        })
+}
+
 /// Range (max − min) of the values in a ring (the extremes do not depend
 /// on the order they are met in).
 pub(crate) fn range(h: &Ring) -> f64 {
-    let (lo, hi) = h
-        .unordered()
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
-            (lo.min(x), hi.max(x))
-        });
+    let (lo, hi) = bounds(h.unordered());
     hi - lo
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The same bounds as `f64::min` and `f64::max` give, NaNs ignored.
+    #[test]
+    fn bounds_are_those_of_min_and_max() {
+        let maps: [&[f64]; 5] = [
+            &[0.3, -1.2, 2.5, 2.5, 0.0],
+            &[f64::NAN, 1.0, -2.0],
+            &[1.0, f64::NAN, f64::NEG_INFINITY],
+            &[f64::NAN],
+            &[],
+        ];
+        for d in maps {
+            let want = d
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+                    (l.min(x), h.max(x))
+                });
+            let got = bounds(d);
+            assert_eq!(
+                (got.0.to_bits(), got.1.to_bits()),
+                (want.0.to_bits(), want.1.to_bits()),
+                "{d:?}"
+            );
+        }
+    }
 
     #[test]
     fn change_detector_fires_once_on_a_persistent_error_not_on_an_outlier() {
