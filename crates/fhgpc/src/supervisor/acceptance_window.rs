@@ -286,7 +286,7 @@ fn output_error(
     let na = a.len();
     let mut sse = 0.0;
     let mut step = |part: f64, y: f64| {
-        let ar = a.iter().zip(&past).fold(0.0, |ar, (ai, yi)| ar + ai * yi);
+        let ar = dot(a, &past[..na]);
         let y_hat = ar + part;
         past.copy_within(..na - 1, 1);
         past[0] = y_hat;
@@ -320,8 +320,16 @@ fn input_parts(b: &[f64], f: &[f64], parts: &mut [f64]) {
 
 /// `Σⱼ bⱼ f[lag + j]`, from `j = 0` up.
 fn input_part(b: &[f64], f: &[f64], lag: usize) -> f64 {
-    let taps = &f[lag..lag + b.len()];
-    b.iter().zip(taps).fold(0.0, |br, (bj, fj)| br + bj * fj)
+    dot(b, &f[lag..lag + b.len()])
+}
+
+/// `Σᵢ xᵢ yᵢ` of two non-empty slices of one length, from `i = 0` up,
+/// started from the first product: the same number as the sum from `0.0`
+/// but for the sign of a zero (`0.0 + −0.0 = 0.0`), which changes no
+/// simulated output but a zero one, and no squared error.
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let rest = x[1..].iter().zip(&y[1..]);
+    rest.fold(x[0] * y[0], |sum, (xi, yi)| sum + xi * yi)
 }
 
 #[cfg(test)]
