@@ -180,11 +180,13 @@ impl AcceptanceWindow {
             part.copy_within(1.., 0);
             part[w - 1] = input_part(b, f, nd);
             self.prepare_rest(IN_USE, nd, na);
+            // The same model is kept already: only its sample moves on.
+            self.in_use.sample = Some(self.sample);
         } else {
             self.prepare(IN_USE, b, d, nd, na);
             self.prepare_recent(IN_USE, d, nd);
+            self.keep(b, d, nd, na);
         }
-        self.keep(b, d, nd, na);
     }
 
     /// Slot 0's model, prepared with this sample's data, is now the model
