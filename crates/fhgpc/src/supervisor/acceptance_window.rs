@@ -75,8 +75,6 @@ pub(crate) struct AcceptanceWindow {
     /// `Steady` start).
     input_part: [Vec<f64>; SLOTS],
     at_rest: [Vec<f64>; SLOTS],
-    /// The simulated output: `na` values before the window, then `ŷ(t)`.
-    y_sim: Vec<f64>,
 }
 
 impl AcceptanceWindow {
@@ -120,7 +118,6 @@ impl AcceptanceWindow {
                 dense_kernels::try_filled(na, 0.0)?,
                 dense_kernels::try_filled(na, 0.0)?,
             ],
-            y_sim: dense_kernels::try_filled(na + len, 0.0)?,
         })
     }
 
@@ -138,15 +135,25 @@ impl AcceptanceWindow {
     /// [`AcceptanceWindow::sse`] from either start: per window sample
     /// `t = k − len + 1 + s`, `Σⱼ bⱼ f(u(t−nd−j))` (3.13) with `f` the
     /// static map (3.12), and `f(u(t₀ − 2 − q − nd))`, `q < na`, before the
-    /// window (`t₀ = k − len + 1`).
+    /// window (`t₀ = k − len + 1`). The static values of the `nd` newest
+    /// inputs, which no output of the window depends on, are left out
+    /// ([`AcceptanceWindow::prepare_recent`]).
     pub(crate) fn prepare(&mut self, slot: usize, b: &[f64], d: &[f64], nd: usize, na: usize) {
         let used = self.used(b, nd, na);
-        for (f, mu) in self.f[slot][..used].iter_mut().zip(&self.mu) {
+        for (f, mu) in self.f[slot][nd..used].iter_mut().zip(&self.mu[nd..]) {
             *f = static_value(mu, d);
         }
-        let (w, f) = (self.len, &self.f[slot][..used]);
-        for (s, part) in self.input_part[slot].iter_mut().enumerate() {
-            *part = input_part(b, f, w - 1 - s + nd);
+        // Window sample s reads f[w − 1 − s + nd ..][..nb]: the windows of
+        // f[nd ..], last first.
+        let (w, nb) = (self.len, b.len());
+        let f = &self.f[slot][nd..nd + w - 1 + nb];
+        let parts = &mut self.input_part[slot][..w];
+        match nb {
+            1 => input_parts(&b[..1], f, parts),
+            2 => input_parts(&b[..2], f, parts),
+            3 => input_parts(&b[..3], f, parts),
+            4 => input_parts(&b[..4], f, parts),
+            _ => input_parts(b, f, parts),
         }
         self.prepare_rest(slot, nd, na);
     }
@@ -173,10 +180,13 @@ impl AcceptanceWindow {
             part.copy_within(1.., 0);
             part[w - 1] = input_part(b, f, nd);
             self.prepare_rest(IN_USE, nd, na);
+            // The same model is kept already: only its sample moves on.
+            self.in_use.sample = Some(self.sample);
         } else {
             self.prepare(IN_USE, b, d, nd, na);
+            self.prepare_recent(IN_USE, d, nd);
+            self.keep(b, d, nd, na);
         }
-        self.keep(b, d, nd, na);
     }
 
     /// Slot 0's model, prepared with this sample's data, is now the model
@@ -184,6 +194,7 @@ impl AcceptanceWindow {
     /// becomes [`IN_USE`]'s (swapped, not copied), which the next sample
     /// moves on instead of preparing the new model afresh.
     pub(crate) fn adopt_trial(&mut self, b: &[f64], d: &[f64], nd: usize, na: usize) {
+        self.prepare_recent(0, d, nd);
         self.f.swap(0, IN_USE);
         self.input_part.swap(0, IN_USE);
         self.at_rest.swap(0, IN_USE);
@@ -207,6 +218,15 @@ impl AcceptanceWindow {
         (self.len + nd + b.len().max(na + 1)).min(self.mu.len())
     }
 
+    /// The static values of the `nd` newest inputs with the map `d` into
+    /// `slot`: the model in use's moves them into the window over the next
+    /// samples ([`AcceptanceWindow::prepare_in_use`]).
+    fn prepare_recent(&mut self, slot: usize, d: &[f64], nd: usize) {
+        for (f, mu) in self.f[slot][..nd].iter_mut().zip(&self.mu) {
+            *f = static_value(mu, d);
+        }
+    }
+
     /// The `Steady` start's static outputs from the slot's static values.
     fn prepare_rest(&mut self, slot: usize, nd: usize, na: usize) {
         let (w, f) = (self.len, &self.f[slot]);
@@ -227,35 +247,61 @@ impl AcceptanceWindow {
         y_now: f64,
         start: SimulationStart,
     ) -> f64 {
-        let w = self.len;
-        // y_sim[na + s] = ŷ(t), t = k − w + 1 + s; before the window
-        // y_sim[na − 1 − q] = y(t₀ − 1 − q), measured or at rest.
-        let na = a.len();
-        let y_sim = &mut self.y_sim[..na + w];
-        for q in 0..na {
-            y_sim[na - 1 - q] = match start {
-                SimulationStart::Measured => self.y[w - 1 + q],
-                SimulationStart::Steady => self.at_rest[slot][q],
-            };
-        }
-        let input_part = &self.input_part[slot][..w];
-        let mut sse = 0.0;
-        // ŷ(t) into y_sim[na + s] from the `na` values before it, newest
-        // (ŷ(t − 1)) first, against the measured y(t) (y[w − 2 − s], and
-        // y_now for the last).
-        let mut step = |s: usize, y: f64| {
-            let past = y_sim[s..s + na].iter().rev();
-            let ar = a.iter().zip(past).fold(0.0, |ar, (ai, yi)| ar + ai * yi);
-            let y_hat = ar + input_part[s];
-            y_sim[na + s] = y_hat;
-            sse += (y - y_hat) * (y - y_hat);
+        let (w, na) = (self.len, a.len());
+        // ŷ(t₀ − 1 − q), q < na, measured or at rest (t₀ = k − w + 1).
+        let before = match start {
+            SimulationStart::Measured => &self.y[w - 1..w - 1 + na],
+            SimulationStart::Steady => &self.at_rest[slot][..na],
         };
-        for (s, &y) in self.y[..w - 1].iter().rev().enumerate() {
-            step(s, y);
+        let mut past = [0.0; MAX_NA];
+        past[..na].copy_from_slice(before);
+        // The measured y(t) of the window, oldest first: y[w − 2 − s], then
+        // y_now.
+        let (input_part, y) = (&self.input_part[slot][..w], &self.y[..w - 1]);
+        match na {
+            1 => output_error(&a[..1], past, input_part, y, y_now),
+            2 => output_error(&a[..2], past, input_part, y, y_now),
+            3 => output_error(&a[..3], past, input_part, y, y_now),
+            4 => output_error(&a[..4], past, input_part, y, y_now),
+            _ => output_error(a, past, input_part, y, y_now),
         }
-        step(w - 1, y_now);
-        sse
     }
+}
+
+/// The most output taps a model has (`Config::na`).
+const MAX_NA: usize = 8;
+
+/// `Σₛ (y(t) − ŷ(t))²` over the window, `ŷ(t) = Σᵢ aᵢ ŷ(t−i) +
+/// input_part[s]` (3.13), from `past[i] = ŷ(t₀ − 1 − i)`, against the
+/// measured `y(t)`: `y_back` newest first (`y(t)` is `y_back[w − 2 − s]`)
+/// and `y_now` for the last. Inlined into [`AcceptanceWindow::sse`]'s match
+/// on `a.len()`, so that the usual orders keep `past` in registers and
+/// their tap loop unrolled.
+#[inline(always)]
+fn output_error(
+    a: &[f64],
+    mut past: [f64; MAX_NA],
+    input_part: &[f64],
+    y_back: &[f64],
+    y_now: f64,
+) -> f64 {
+    let na = a.len();
+    let mut sse = 0.0;
+    let mut step = |part: f64, y: f64| {
+        let ar = dot(a, &past[..na]);
+        let y_hat = ar + part;
+        past.copy_within(..na - 1, 1);
+        past[0] = y_hat;
+        sse += (y - y_hat) * (y - y_hat);
+    };
+    let (last, parts) = input_part
+        .split_last()
+        .map_or((0.0, input_part), |(l, p)| (*l, p));
+    for (&part, &y) in parts.iter().zip(y_back.iter().rev()) {
+        step(part, y);
+    }
+    step(last, y_now);
+    sse
 }
 
 /// `f(u) = Σ d_s μ_s(u)` (3.12) at the memberships `mu` of `u`.
@@ -264,10 +310,28 @@ fn static_value(mu: &Membership, d: &[f64]) -> f64 {
     mu.weights[0] * pair[0] + mu.weights[1] * pair[1]
 }
 
+/// [`input_part`] of each window of `b.len()` values of `f`, the last
+/// into `parts[0]`. Inlined into [`AcceptanceWindow::prepare`]'s match on
+/// `b.len()`, so that the usual orders get their tap loop unrolled.
+#[inline(always)]
+fn input_parts(b: &[f64], f: &[f64], parts: &mut [f64]) {
+    for (part, taps) in parts.iter_mut().zip(f.windows(b.len()).rev()) {
+        *part = input_part(b, taps, 0);
+    }
+}
+
 /// `Σⱼ bⱼ f[lag + j]`, from `j = 0` up.
 fn input_part(b: &[f64], f: &[f64], lag: usize) -> f64 {
-    let taps = &f[lag..lag + b.len()];
-    b.iter().zip(taps).fold(0.0, |br, (bj, fj)| br + bj * fj)
+    dot(b, &f[lag..lag + b.len()])
+}
+
+/// `Σᵢ xᵢ yᵢ` of two non-empty slices of one length, from `i = 0` up,
+/// started from the first product: the same number as the sum from `0.0`
+/// but for the sign of a zero (`0.0 + −0.0 = 0.0`), which changes no
+/// simulated output but a zero one, and no squared error.
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let rest = x[1..].iter().zip(&y[1..]);
+    rest.fold(x[0] * y[0], |sum, (xi, yi)| sum + xi * yi)
 }
 
 #[cfg(test)]
@@ -294,7 +358,7 @@ mod tests {
                 + 0.1 * (u[t - 2] * u[t - 2])
                 + 0.01 * (t as f64).sin();
         }
-        let (a, b, nd) = ([0.7, 0.1], [0.15, 0.05], 1);
+        let nd = 1;
         let (len, k) = (40, n - 1);
         let (mut mu_hist, mut y_hist) = (
             Ring::new(60, partition.membership(0.0)).unwrap(),
@@ -304,35 +368,48 @@ mod tests {
             mu_hist.push(partition.membership(u[t]));
             y_hist.push(y[t]);
         }
-        let mut window = AcceptanceWindow::new(len, a.len(), b.len(), d.len(), 3).unwrap();
-        window.load(&mu_hist, &y_hist, 0);
-        window.prepare(1, &b, &d, nd, a.len());
-        for start in [SimulationStart::Measured, SimulationStart::Steady] {
-            let got = window.sse(1, &a, y[k], start);
-            // Independent: ŷ(t) = a1 Y(t−1) + a2 Y(t−2) + b0 f(u(t−2)) +
-            // b1 f(u(t−3)), Y = simulated inside the window; before it the
-            // measurement, or the static output f(u(τ − nd − 1)).
-            let first = k + 1 - len;
-            let mut yy = y.clone();
-            if start == SimulationStart::Steady {
-                for tau in first - 2..first {
-                    yy[tau] = f(u[tau - nd - 1]);
+        // Orders with their own unrolled loops (1, 2) and the general ones
+        // (5).
+        let orders: [(&[f64], &[f64]); 3] = [
+            (&[0.8], &[0.15, 0.05]),
+            (&[0.7, 0.1], &[0.2]),
+            (
+                &[0.5, 0.2, 0.1, -0.05, 0.03],
+                &[0.1, 0.05, 0.03, -0.02, 0.01],
+            ),
+        ];
+        for (a, b) in orders {
+            let na = a.len();
+            let mut window = AcceptanceWindow::new(len, na, b.len(), d.len(), 3).unwrap();
+            window.load(&mu_hist, &y_hist, 0);
+            window.prepare(1, b, &d, nd, na);
+            for start in [SimulationStart::Measured, SimulationStart::Steady] {
+                let got = window.sse(1, a, y[k], start);
+                // Independent: ŷ(t) = Σᵢ aᵢ Y(t−1−i) + Σⱼ bⱼ f(u(t−1−nd−j)),
+                // Y = simulated inside the window; before it the
+                // measurement, or the static output f(u(τ − nd − 1)).
+                let first = k + 1 - len;
+                let mut yy = y.clone();
+                if start == SimulationStart::Steady {
+                    for tau in first - na..first {
+                        yy[tau] = f(u[tau - nd - 1]);
+                    }
                 }
+                let mut want = 0.0;
+                for t in first..=k {
+                    let y_hat = (0..na).map(|i| a[i] * yy[t - 1 - i]).sum::<f64>()
+                        + (0..b.len())
+                            .map(|j| b[j] * f(u[t - 1 - nd - j]))
+                            .sum::<f64>();
+                    want += (y[t] - y_hat).powi(2);
+                    yy[t] = y_hat;
+                }
+                assert!(
+                    (got - want).abs() <= 1e-12 * want.max(1.0),
+                    "na {na} {start:?}: {got} vs {want}"
+                );
+                assert!(want > 1e-3, "the check must not be trivially zero");
             }
-            let mut want = 0.0;
-            for t in first..=k {
-                let y_hat = a[0] * yy[t - 1]
-                    + a[1] * yy[t - 2]
-                    + b[0] * f(u[t - 1 - nd])
-                    + b[1] * f(u[t - 2 - nd]);
-                want += (y[t] - y_hat).powi(2);
-                yy[t] = y_hat;
-            }
-            assert!(
-                (got - want).abs() <= 1e-12 * want.max(1.0),
-                "{start:?}: {got} vs {want}"
-            );
-            assert!(want > 1e-3, "the check must not be trivially zero");
         }
     }
 

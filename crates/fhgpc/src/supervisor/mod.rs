@@ -69,7 +69,7 @@ use ts_fuzzy::{MonotoneWorkspace, Partition};
 use self::acceptance_window::{AcceptanceWindow, SimulationStart, IN_USE};
 use self::outlier::OutlierTest;
 use self::plausibility::{is_schur_stable, nearly_monotone, taps_nearly_cancel};
-use self::statistics::{range, ChangeDetector, NoiseEstimate, WindowedSse};
+use self::statistics::{bounds, range, ChangeDetector, NoiseEstimate, WindowedSse};
 use crate::config::refused;
 use crate::model::Model;
 use crate::persist::Words;
@@ -452,12 +452,4 @@ impl Supervisor {
         }
         Ok(())
     }
-}
-
-/// `(min, max)` of the consequents.
-fn bounds(d: &[f64]) -> (f64, f64) {
-    d.iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
-            (l.min(x), h.max(x))
-        })
 }
