@@ -37,14 +37,19 @@ pub const FHGPC_FLAG_BACKLASH_UNPLANNED: u32 = 512u32;
 /// The loop performance monitor sees a sustained oscillation of the control
 /// error in AUTO (see `FhgpcTuning::oscillation_monitor`): ten half periods
 /// between zero crossings of `r - y`, each of mean `|r - y|` above
-/// `max(3 sigma, 0.5 % of the model's output range)` (sigma: the noise
-/// level), within `20 (hp + nd_max)` samples. Latency: at most five periods
-/// of the oscillation; held while it lasts. The controller first restarts
+/// `max(0.5 % of the model's output range, sigma (sqrt(2/pi) + (3 -
+/// sqrt(2/pi)) sqrt(3/h)))` for a half period of h samples (sigma: the noise
+/// level; 3 sigma at 3 samples, 2 sigma at 10, 1.5 sigma at 30: white noise
+/// alone passes it with probability below 7e-4 at any length), within
+/// `20 (hp + nd_max)` samples. Latency: at most five periods of the
+/// oscillation; held while it lasts. The controller first restarts
 /// identification (covariance reset); if the loop still oscillates a window
-/// later it detunes (move penalty x4, rate bound /2, at least three times and
-/// on until `lambda >= hp (hp + nd_max)`, where the detuned loop's gain is
-/// below 1 at every frequency the detector counts), and with every step
-/// spent sets `fallback_level = 3` (request attention) while the flag is up.
+/// later it detunes: each step multiplies the move penalty by 4 and halves
+/// the rate bound; the first three steps are taken one per detection, above
+/// them each detection takes half the steps left (rounded up) to the top,
+/// the first with `lambda >= hp (hp + nd_max)`, where the detuned loop's gain
+/// is below 1 at every frequency the detector counts. With every step spent
+/// it sets `fallback_level = 3` (request attention) while the flag is up.
 /// A new model adopted after four quiet windows undoes a step; if the
 /// oscillation returns, the detuning is held for good.
 pub const FHGPC_FLAG_OSCILLATION: u32 = 1024u32;

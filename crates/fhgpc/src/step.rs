@@ -115,14 +115,17 @@ pub mod flags {
     /// The loop performance monitor sees a sustained oscillation of the
     /// control error in AUTO: ten lobes (half periods between zero
     /// crossings of `r − y`) each of mean `|r − y|` above
-    /// `max(3σ, 0.5 % of the model's output range)` within
+    /// `max(0.5 % of the model's output range, σ(√(2/π) + (3 − √(2/π))√(3/h)))`
+    /// for a lobe of h samples (3σ at 3 samples, 1.5σ at 30; white noise
+    /// alone passes it with probability below 7·10⁻⁴ at any length) within
     /// `20 (hp + nd_max)` samples, so it is raised five periods after the
     /// oscillation starts at the latest and held while it lasts. The
     /// controller first restarts identification (covariance reset); if the
-    /// loop still oscillates a window later it detunes (move penalty × 4,
-    /// rate bound / 2, at least three times and on until
-    /// `λ ≥ hp (hp + nd_max)`, where the detuned loop's gain is below 1 at
-    /// every frequency the detector counts), and with every step spent
+    /// loop still oscillates a window later it detunes (each step: move
+    /// penalty × 4, rate bound / 2; three single steps, then half the steps
+    /// left per detection, up to the first with `λ ≥ hp (hp + nd_max)`,
+    /// where the detuned loop's gain is below 1 at every frequency the
+    /// detector counts), and with every step spent
     /// requests attention (fallback level 3) while the flag is up. A new
     /// model adopted after four quiet windows undoes a step: if the
     /// oscillation comes back, the detuning is held for good.
