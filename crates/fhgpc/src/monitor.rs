@@ -15,31 +15,6 @@ pub const OSCILLATION_LOBES: usize = 10;
 /// limit cycle through a sampled loop with any lag lasts longer.
 const MIN_LOBE: u64 = 3;
 
-/// The mean-`|e|` limit of a load lasting `h ≥ 3` samples in white noise
-/// of standard deviation `σ`, at least `floor` (with `σ ≤ 0`, `floor`):
-///
-/// ```text
-/// limit(h) = max(floor, σ (√(2/π) + (3 − √(2/π)) √(3 / h)))
-/// ```
-///
-/// Over a lobe of noise alone `|e|` is half-normal with mean `σ√(2/π)`,
-/// and the lobe's mean `|e|` is a `σ/√h`-Lipschitz function of the `h`
-/// Gaussian draws, so by Gaussian concentration (Tsirelson–Ibragimov–
-/// Sudakov) it exceeds `σ(√(2/π) + t)` with probability at most
-/// `exp(−h t² / 2)`. The limit is the 3σ of a three-sample lobe and keeps
-/// its bound, `exp(−3 (3 − √(2/π))² / 2) ≈ 7·10⁻⁴` per lobe, at every
-/// length: a long lobe of a cycle is a load well below 3σ (1.5σ at 30
-/// samples), where noise alone stays as unlikely to make one.
-fn lobe_limit(h: u64, sigma: f64, floor: f64) -> f64 {
-    if sigma > 0.0 {
-        let mean = std::f64::consts::FRAC_2_PI.sqrt();
-        let spread = (3.0 - mean) * (MIN_LOBE as f64 / h.max(MIN_LOBE) as f64).sqrt();
-        floor.max(sigma * (mean + spread))
-    } else {
-        floor
-    }
-}
-
 /// Hägglund's oscillation detector (Automatica 31, 1995), with the limit
 /// taken from the signal itself rather than an ultimate frequency:
 ///
@@ -99,15 +74,7 @@ impl OscillationDetector {
     /// One sample of the error `e` with the mean-|e| limit `a` of a load;
     /// true while the loop oscillates. A non-finite `e` or `a` is skipped.
     pub fn push(&mut self, e: f64, a: f64) -> bool {
-        self.push_in_noise(e, 0.0, a)
-    }
-
-    /// [`OscillationDetector::push`] with the limit of a lobe of `h`
-    /// samples taken from the noise standard deviation `σ` of white noise
-    /// on `e` ([`lobe_limit`]), and at least `floor`. A non-finite `e`, `σ`
-    /// or `floor` is skipped.
-    fn push_in_noise(&mut self, e: f64, sigma: f64, floor: f64) -> bool {
-        if e.is_finite() && sigma.is_finite() && floor.is_finite() {
+        if e.is_finite() && a.is_finite() {
             let s = if e > 0.0 {
                 1.0
             } else if e < 0.0 {
@@ -116,10 +83,7 @@ impl OscillationDetector {
                 self.sign
             };
             if s != self.sign {
-                if self.lobe_len >= MIN_LOBE
-                    && self.lobe_iae
-                        >= lobe_limit(self.lobe_len, sigma, floor) * self.lobe_len as f64
-                {
+                if self.lobe_len >= MIN_LOBE && self.lobe_iae >= a * self.lobe_len as f64 {
                     self.ends[self.head] = self.k;
                     self.head = (self.head + 1) % OSCILLATION_LOBES;
                     self.loads = (self.loads + 1).min(OSCILLATION_LOBES);
@@ -326,12 +290,10 @@ impl Monitor {
     /// noise standard deviation and the reachable output range. The
     /// episode's first detection restarts identification; each further one
     /// (the loop still oscillates a window later) climbs the detuning
-    /// ladder ([`Monitor::climb`]); at its top ([`Monitor::new`]),
-    /// attention. A load is a lobe of mean `|e|` above [`lobe_limit`] with
-    /// the floor `0.5 %` of the range (3σ for a lobe of 3 samples, falling
-    /// to `σ√(2/π)` for long ones): noise alone makes a load with a
-    /// probability below `7·10⁻⁴` per lobe at any length, and below half a
-    /// percent of the range an oscillation does not matter.
+    /// ladder ([`Monitor::climb`]); at its top ([`Monitor::new`]), attention. A load is a lobe of mean `|e|` above `max(3σ, 0.5 % range)`:
+    /// noise alone gives lobes of 3 samples above 3σ with a probability
+    /// near 1e-4, and below half a percent of the range an oscillation
+    /// does not matter.
     pub(crate) fn observe(&mut self, e: f64, noise_std: f64, range: f64) -> MonitorAction {
         let mut act = MonitorAction {
             oscillating: false,
@@ -341,7 +303,8 @@ impl Monitor {
         if !self.enabled {
             return act;
         }
-        act.oscillating = self.detector.push_in_noise(e, noise_std, 0.005 * range);
+        let a = (3.0 * noise_std).max(0.005 * range);
+        act.oscillating = self.detector.push(e, a);
         let onset = act.oscillating && !self.oscillating;
         self.oscillating = act.oscillating;
         if onset {
@@ -424,10 +387,13 @@ impl Monitor {
 mod tests {
     use super::*;
 
-    /// Standard normal draws: Box–Muller on xorshift.
-    fn gauss(seed: u64) -> impl FnMut() -> f64 {
-        let mut seed = seed;
-        move || {
+    /// White noise never makes an oscillation; a sine of 4σ amplitude in it
+    /// does, within five periods and a half.
+    #[test]
+    fn noise_is_not_an_oscillation_a_sine_is() {
+        let mut seed = 12345u64;
+        let mut gauss = || {
+            // Box–Muller on xorshift draws.
             let mut next = || {
                 seed ^= seed << 13;
                 seed ^= seed >> 7;
@@ -436,21 +402,11 @@ mod tests {
             };
             let (u1, u2) = (next(), next());
             (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-        }
-    }
-
-    /// White noise never makes an oscillation; a sine of 4σ amplitude in it
-    /// does, within five periods and a half.
-    #[test]
-    fn noise_is_not_an_oscillation_a_sine_is() {
-        let mut gauss = gauss(12345);
+        };
         let sigma = 0.01;
         let mut d = OscillationDetector::new(600);
-        let mut m = Monitor::new(true, 15, 0, 0.1);
         for _ in 0..100_000 {
-            let e = sigma * gauss();
-            assert!(!d.push(e, 3.0 * sigma));
-            assert!(!m.observe(e, sigma, 1.0).oscillating);
+            assert!(!d.push(sigma * gauss(), 3.0 * sigma));
         }
         let mut d = OscillationDetector::new(600);
         let mut first = None;
@@ -463,60 +419,6 @@ mod tests {
         }
         let k = first.expect("the sine is detected");
         assert!(k < 5 * 50 + 50, "detected at {k}");
-    }
-
-    /// The lobe limit is 3σ at three samples and bounds the chance that a
-    /// lobe of white noise is a load by the Gaussian concentration bound
-    /// `exp(−3 (3 − √(2/π))² / 2) ≈ 7·10⁻⁴` at every length, checked by
-    /// drawing lobes: a limit from the normal approximation instead
-    /// (`√(2/π) + 3.72 √(1 − 2/π) / √h`, meant for 10⁻⁴) makes 1.1·10⁻³ at
-    /// three samples.
-    #[test]
-    fn the_lobe_limit_bounds_the_noise() {
-        let mean = std::f64::consts::FRAC_2_PI.sqrt();
-        assert_eq!(lobe_limit(3, 1.0, 0.0), 3.0);
-        assert_eq!(lobe_limit(3, 0.01, 0.5), 0.5);
-        assert_eq!(lobe_limit(40, 0.0, 0.02), 0.02);
-        let bound = (-1.5 * (3.0 - mean) * (3.0 - mean)).exp();
-        assert!((bound - 7.0e-4).abs() < 0.3e-4, "{bound}");
-        let mut gauss = gauss(7);
-        for (h, lobes) in [(3u64, 400_000), (10, 100_000), (30, 40_000)] {
-            let limit = lobe_limit(h, 1.0, 0.0);
-            let loads = (0..lobes)
-                .filter(|_| (0..h).map(|_| gauss().abs()).sum::<f64>() >= limit * h as f64)
-                .count();
-            let p = loads as f64 / lobes as f64;
-            assert!(
-                p <= bound,
-                "h {h}: {loads}/{lobes} lobes of noise are loads"
-            );
-        }
-        // Above the noise's own mean |e| for long lobes, below 3σ.
-        assert!(lobe_limit(30, 1.0, 0.0) < 1.5 && lobe_limit(10_000, 1.0, 0.0) > mean);
-    }
-
-    /// A cycle of 3σ amplitude (mean |e| about 1.9σ a lobe) in white noise,
-    /// half period 40 (a window of 600 at hp 30): under a fixed 3σ limit it
-    /// is never a load; with the limit of its lobes' length (1.4σ) it is
-    /// detected within six periods.
-    #[test]
-    fn a_cycle_below_three_sigma_is_detected() {
-        let mut gauss = gauss(99);
-        let sigma = 0.01;
-        let mut m = Monitor::new(true, 30, 0, 0.1);
-        let mut fixed = OscillationDetector::new(m.detector.window as usize);
-        let (mut first, mut fixed_hit) = (None, false);
-        for k in 0..2000u64 {
-            let e = 3.0 * sigma * (2.0 * std::f64::consts::PI * k as f64 / 80.0).sin()
-                + sigma * gauss();
-            fixed_hit |= fixed.push(e, 3.0 * sigma);
-            if m.observe(e, sigma, 1.0).oscillating && first.is_none() {
-                first = Some(k);
-            }
-        }
-        assert!(!fixed_hit, "a fixed 3σ limit counts this cycle");
-        let k = first.expect("the cycle is detected");
-        assert!(k < 6 * 80, "detected at {k}");
     }
 
     /// A decaying response (damping 0.3) to a step crosses zero a few
