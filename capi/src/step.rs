@@ -37,11 +37,8 @@ pub const FHGPC_FLAG_BACKLASH_UNPLANNED: u32 = 512u32;
 /// The loop performance monitor sees a sustained oscillation of the control
 /// error in AUTO (see `FhgpcTuning::oscillation_monitor`): ten half periods
 /// between zero crossings of `r - y`, each of mean `|r - y|` above
-/// `max(0.5 % of the model's output range, sigma (sqrt(2/pi) + (3 -
-/// sqrt(2/pi)) sqrt(3/h)))` for a half period of h samples (sigma: the noise
-/// level; 3 sigma at 3 samples, 2 sigma at 10, 1.5 sigma at 30: white noise
-/// alone passes it with probability below 7e-4 at any length), within
-/// `20 (hp + nd_max)` samples. Latency: at most five periods of the
+/// `max(3 sigma, 0.5 % of the model's output range)` (sigma: the noise
+/// level), within `20 (hp + nd_max)` samples. Latency: at most five periods of the
 /// oscillation; held while it lasts. The controller first restarts
 /// identification (covariance reset); if the loop still oscillates a window
 /// later it detunes: each step multiplies the move penalty by 4 and halves

@@ -115,9 +115,7 @@ pub mod flags {
     /// The loop performance monitor sees a sustained oscillation of the
     /// control error in AUTO: ten lobes (half periods between zero
     /// crossings of `r − y`) each of mean `|r − y|` above
-    /// `max(0.5 % of the model's output range, σ(√(2/π) + (3 − √(2/π))√(3/h)))`
-    /// for a lobe of h samples (3σ at 3 samples, 1.5σ at 30; white noise
-    /// alone passes it with probability below 7·10⁻⁴ at any length) within
+    /// `max(3σ, 0.5 % of the model's output range)` within
     /// `20 (hp + nd_max)` samples, so it is raised five periods after the
     /// oscillation starts at the latest and held while it lasts. The
     /// controller first restarts identification (covariance reset); if the
