@@ -24,6 +24,36 @@
 //!   vector `p` of the Gram matrix; if no multiplier blocks, `p` is a Farkas
 //!   certificate `Aᵀy = 0, bᵀy < 0, y >= 0` and the problem is infeasible.
 //!
+//! # Degenerate vertices
+//! At a vertex where more than `n` rows meet, a row `m_j = Σ_t q_t m_{w_t}`
+//! dependent on a full working set (`n` rows) has the slack `dᵀp − qᵀs_W`
+//! (`p = [−q; 1]`), where `dᵀp` is its slack in exact arithmetic and `s_W`
+//! the working rows' residual of (4.79). With multipliers in the thousands
+//! `s_W` is some `ε ‖λ‖₁`, and a large `q` (an ill-conditioned vertex) makes
+//! `qᵀs_W` exceed `primal_tol`: the row looks violated although `dᵀp >= 0`.
+//! Entering it cannot help: no multiplier blocks the null direction, which
+//! moves neither `z` (`M_Wᵀp = 0`) nor the dual objective (`dᵀp ≈ 0`), and a
+//! refactorisation reproduces the same residual (seed 3576849788407879106
+//! of tests/qp_properties.rs returned `IterationLimit` after its refactor
+//! budget, adding the same row to the same 12 rows in `R¹²` after each of
+//! the three factorisations). A drifted factor looks the same, so the
+//! refactorisations are tried first. In the run on the last one, a
+//! dependent row whose rows cancel (as a certificate needs, `‖r‖ <=
+//! null_tol · ‖p‖₁`) and whose `dᵀp` proves no violation (`dᵀp >= −null_tol
+//! · Σ|p_t d_t|`) is judged by `dᵀp`, i.e. met, and set aside: it may not
+//! enter while the working set stays as it is. An accepted point with rows
+//! set aside is refined on its working rows (driving `s_W`, and with it the
+//! set-aside rows' residual `qᵀs_W`, to rounding) before the a-posteriori
+//! check, which still checks every row, set aside or not: a row the rule
+//! misjudged gives `NumericalFailure`, never a wrong Optimal.
+//!
+//! Termination: setting a row aside changes neither the working set nor
+//! `λ` and removes one candidate, so at most `m_eq + m + 2n` set-asides
+//! follow one another before the iteration accepts the point or a row
+//! enters or leaves for good (which clears the set-asides). The rule thus
+//! adds no new cycle to the method's ordinary steps, whose dual objective
+//! rises on every step of positive length, and `max_iter` bounds the rest.
+//!
 //! # Why this method
 //! GPC QPs are small and dense (`n = Hc`), `H` changes rarely, and most
 //! constraints are inactive: the dual method starts from the unconstrained
@@ -168,6 +198,11 @@ pub struct QpSolver {
     act: Vec<f64>,
     act_at_xu: bool,
     in_w: Vec<bool>,
+    // rows set aside at the current working set (met there to the accuracy
+    // of their null vector, iteration.rs), listed in `aside_rows[..n_aside]`
+    aside: Vec<bool>,
+    aside_rows: Vec<usize>,
+    n_aside: usize,
     mult: Vec<f64>,
     cert: Vec<f64>,
     active: Vec<usize>,
@@ -250,6 +285,9 @@ impl QpSolver {
             act: try_filled(m_max, 0.0)?,
             act_at_xu: false,
             in_w: try_filled(nc, false)?,
+            aside: try_filled(nc, false)?,
+            aside_rows: try_filled(nc, 0)?,
+            n_aside: 0,
             mult: try_filled(nc, 0.0)?,
             cert: try_filled(nc, 0.0)?,
             active: try_filled(n1, 0)?,

@@ -540,3 +540,11 @@ fn iteration_limit_is_reported_not_a_point() {
 fn own_row_miss_priced_case_18002321245988238697() {
     check(18002321245988238697, 8, 72, 0).unwrap();
 }
+
+/// A fresh-seed finding (`scripts/proptest-explore 10`, seed
+/// 6595378375827443593): degenerate vertices, IterationLimit where Clarabel
+/// solves it.
+#[test]
+fn degenerate_vertex_case_3576849788407879106() {
+    check(3576849788407879106, 12, 79, 2).unwrap();
+}

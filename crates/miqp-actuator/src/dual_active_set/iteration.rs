@@ -117,6 +117,7 @@ impl QpSolver {
     }
 
     fn remove_at(&mut self, pos: usize) {
+        self.clear_aside();
         let k = self.ldl.len();
         self.in_w[self.work[pos]] = false;
         self.ldl.remove(pos);
@@ -124,6 +125,21 @@ impl QpSolver {
             self.work[t] = self.work[t + 1];
             self.lam[t] = self.lam[t + 1];
         }
+    }
+
+    /// Sets aside row `j`: it does not enter while the working set stays.
+    fn set_aside(&mut self, j: usize) {
+        self.aside[j] = true;
+        self.aside_rows[self.n_aside] = j;
+        self.n_aside += 1;
+    }
+
+    /// The working set changed: every row may enter again.
+    fn clear_aside(&mut self) {
+        for &j in &self.aside_rows[..self.n_aside] {
+            self.aside[j] = false;
+        }
+        self.n_aside = 0;
     }
 
     /// Writes the Farkas certificate from the dual direction in `lam_star`
@@ -194,7 +210,7 @@ impl QpSolver {
                 }
             }
             keep = false;
-            match self.iterate(std::mem::take(&mut given), p) {
+            match self.iterate(std::mem::take(&mut given), p, restarts == MAX_REFACTOR) {
                 Some(status) => return status,
                 None => {
                     // The factor drifted: an active row is violated at the
@@ -295,8 +311,10 @@ impl QpSolver {
     /// when `given`, from the `λ` in `lam` (the stationary multipliers of
     /// the loaded set for the current `d`). `None` when the accepted point
     /// violates an active row or an infeasibility direction is not clear of
-    /// rounding (refactor).
-    fn iterate(&mut self, mut given: bool, p: &QpVectors<'_>) -> Option<QpStatus> {
+    /// rounding (refactor). `set_aside` (the last refactorisation's run):
+    /// a dependent row that proves no violation is set aside instead of
+    /// refactoring (module docs, *Degenerate vertices*).
+    fn iterate(&mut self, mut given: bool, p: &QpVectors<'_>, set_aside: bool) -> Option<QpStatus> {
         let me = self.m_eq;
         let nc = self.nc();
         let st = self.settings;
@@ -306,6 +324,7 @@ impl QpSolver {
         if !given {
             self.lam[..k0].iter_mut().for_each(|l| *l = 0.0);
         }
+        self.clear_aside();
         let mut singular = false;
         loop {
             if self.iterations >= st.max_iter {
@@ -350,8 +369,30 @@ impl QpSolver {
                     }
                     // and only when the rows really cancel: ‖Σ p_i m_i‖ = ‖r‖
                     let p1: f64 = self.lam_star[..k].iter().map(|v| v.abs()).sum();
-                    if dp < -st.null_tol * scale && self.last_r2.sqrt() <= st.null_tol * p1 {
+                    let cancel = self.last_r2.sqrt() <= st.null_tol * p1;
+                    if dp < -st.null_tol * scale && cancel {
                         return Some(self.finish_infeasible(k));
+                    }
+                    // The new row is `m_j = Σ q_t m_{w_t}`, so its slack is
+                    // `dᵀp − qᵀs_W`: with the working rows met (`s_W` at
+                    // rounding level), `dᵀp` not below the noise says the row
+                    // is met, and its computed violation is `qᵀs_W`, the
+                    // working rows' residual carried through `q` (seed
+                    // 3576849788407879106 of qp_properties, a degenerate
+                    // vertex of 13 rows in R¹²: `dᵀp = +8.1e-13`, `‖q‖₁ =
+                    // 8.6e3`, slack −4.8e-9 against `primal_tol` 1e-9). The
+                    // step along `p` would move neither `z` nor the dual
+                    // objective (`G p = 0`, `dᵀp ≈ 0`). A drifted factor
+                    // shows the same way, so refactoring comes first; when
+                    // the last refactored factor finds the same row again,
+                    // set it aside at this working set (see the module docs).
+                    if set_aside && cancel && k > self.n {
+                        self.ldl.pop();
+                        let j = self.work[k - 1];
+                        self.in_w[j] = false;
+                        self.set_aside(j);
+                        singular = false;
+                        continue;
                     }
                     // `singular_tol` bounds the squared distance ‖r‖² of the
                     // new row from the span, the certificate the distance ‖r‖
@@ -366,6 +407,7 @@ impl QpSolver {
                     // `singular_tol`, and go on with the ordinary dual step.
                     if k <= self.n && self.last_r2 > 0.0 {
                         self.ldl.set_last_pivot(self.last_r2);
+                        self.clear_aside();
                         singular = false;
                         continue;
                     }
@@ -426,7 +468,7 @@ impl QpSolver {
             let mut smin = -st.primal_tol;
             for (j, &s) in slack.iter().enumerate().skip(me) {
                 // working rows and absent rows (+∞) never qualify
-                if s < smin && !self.in_w[j] {
+                if s < smin && !self.in_w[j] && !self.aside[j] {
                     smin = s;
                     jmin = j;
                 }
@@ -455,6 +497,9 @@ impl QpSolver {
             }
             singular = self.push_checked(jmin);
             self.in_w[jmin] = true;
+            if !singular {
+                self.clear_aside();
+            }
         }
     }
 
@@ -645,7 +690,7 @@ impl QpSolver {
     /// multipliers of ~1e7 had `x` on a rate bound off by 1.2e-9, met to
     /// 1e-16 after the step: tests/explore_regressions.rs.)
     fn verified(&mut self, p: &QpVectors<'_>, mut meets: bool) -> QpStatus {
-        let refined = !self.working_rows_met(p);
+        let refined = self.n_aside > 0 || !self.working_rows_met(p);
         if refined {
             meets = self.refined_meets(p);
         }
@@ -798,7 +843,8 @@ impl QpSolver {
         for (r, ((&rhs, &act), &inv)) in general.enumerate() {
             let j = me + r;
             if rhs != f64::INFINITY {
-                let (tight, candidate) = (working_tight && in_w[j], !in_w[j] && inv != 0.0);
+                let candidate = !in_w[j] && !self.aside[j] && inv != 0.0;
+                let tight = working_tight && in_w[j];
                 s.row(j, rhs, act, tight, candidate, || mag(a, m, r));
             }
         }
@@ -811,9 +857,15 @@ impl QpSolver {
             {
                 let rhs = sign * bi;
                 if rhs != f64::INFINITY {
-                    s.row(first + i, rhs, sign * xi, working_tight && w, !w, || {
-                        xi.abs()
-                    });
+                    let candidate = !w && !self.aside[first + i];
+                    s.row(
+                        first + i,
+                        rhs,
+                        sign * xi,
+                        working_tight && w,
+                        candidate,
+                        || xi.abs(),
+                    );
                 }
             }
         }
