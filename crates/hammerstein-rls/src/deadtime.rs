@@ -14,7 +14,12 @@
 //! chosen one, the pending target and the largest acceptable candidate of
 //! the previous scores, plus any other candidate the choice reads in this
 //! sample (the projection is about two thirds of an identifier update's
-//! instructions). The scores compare the candidates on
+//! instructions). Their information matrices `W = P⁻¹`, the projection's
+//! metric, are likewise propagated only while they are read; a candidate
+//! read again has its `W` rebuilt from the U-D factors
+//! (`W = U⁻ᵀ D⁻¹ U⁻¹`), which agrees with the propagated one to rounding
+//! (the propagation was ~0.5k instructions of each candidate's update).
+//! The scores compare the candidates on
 //! equal terms: the gFH model of every candidate holds its FH model
 //! (`θ_{j,s} = b_j d_s`, 3.17), so for the true dead time (and, with
 //! `nb ≥ 2`, for `nd − 1` with `b_1 = 0`) its estimate converges to the same
@@ -372,8 +377,9 @@ impl DeadTimeBank {
     }
 
     /// All candidates, in order of `nd` from `nd_min`. The RLS estimate of
-    /// each is current; the FH model (projection, `a`, `b`, `d`) only for the
-    /// candidates the choice read (see the module documentation).
+    /// each is current; the FH model (projection, `a`, `b`, `d`) and the
+    /// information matrix ([`Rls::information`](crate::Rls::information))
+    /// only for the candidates the choice read (see the module documentation).
     pub fn identifiers(&self) -> &[FhIdentifier] {
         &self.ids
     }

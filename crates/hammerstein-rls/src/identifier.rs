@@ -432,7 +432,7 @@ impl FhIdentifier {
             if model {
                 report.prior_error = self.prior_error(y);
             }
-            let rls = self.rls.commit(&self.phi, step);
+            let rls = self.rls.commit(&self.phi, step, model);
             if let Some(iv) = self.iv.as_mut() {
                 if iv.is_active() {
                     let bound = self.settings.rls.covariance_bound;
@@ -509,7 +509,7 @@ impl FhIdentifier {
     fn project(&mut self) -> ProjectionStatus {
         let status = self.projection.project(
             &self.theta_bc,
-            self.rls.information(),
+            self.rls.refresh_information(),
             &self.settings.projection,
         );
         self.projected = true;

@@ -193,8 +193,17 @@ pub struct Rls {
     /// Workspace: the diagonal of `P = U D Uᵀ`, accumulated by Bierman's
     /// sweep for the covariance bound (the sweep touches every `U_ij` anyway).
     p_diag: Vec<f64>,
-    /// The information matrix `W = P⁻¹`, row-major, propagated alongside.
+    /// The information matrix `W = P⁻¹`, row-major, propagated alongside
+    /// while `w_kept`.
     w: Vec<f64>,
+    /// Whether `w` is the information matrix of the current factors. A step
+    /// whose `W` is not read before the next ([`Rls::commit`] without
+    /// `information`: a dead-time bank's candidate the choice does not read)
+    /// leaves it behind, and [`Rls::refresh_information`] rebuilds it from
+    /// `U`, `D` when it is read again.
+    w_kept: bool,
+    /// Workspace of that rebuild: `U⁻¹`.
+    u_inv: Vec<f64>,
     /// Indices of the non-zero entries of φ (the gFH regressor is sparse),
     /// the first `nz_len` of a buffer of length `n`: a full-length buffer,
     /// not a cleared one refilled by `push`, because a clone (of the
@@ -239,6 +248,8 @@ impl Rls {
                     .for_each(|x| *x = 1.0 / settings.p0);
                 w
             },
+            w_kept: true,
+            u_inv: dense_kernels::try_filled(dense_kernels::try_size(n, n)?, 0.0)?,
             nz: dense_kernels::try_filled(n, 0)?,
             nz_len: 0,
             inv_scale: dense_kernels::try_filled(n, 1.0)?,
@@ -303,13 +314,18 @@ impl Rls {
 
     /// Appends the whole estimator state (θ, the U-D factors, the information
     /// matrix, the error and loss averages, λ) to `out`, for persistence.
+    /// An information matrix not kept is written as zeros (no information
+    /// matrix is zero: `λ^k P(0)⁻¹` and every regressor's `φφᵀ` add to it),
+    /// so that a restored estimator rebuilds it from `U`, `D` when the
+    /// original would, and continues bit for bit.
     pub fn save_state(&self, out: &mut impl Extend<f64>) {
         out.extend(self.theta.iter().copied());
         // U row-major, the layout of states saved before U was kept by columns.
         let n = self.n;
         out.extend((0..n * n).map(|rc| self.u[(rc % n) * n + rc / n]));
         out.extend(self.d.iter().copied());
-        out.extend(self.w.iter().copied());
+        let kept = if self.w_kept { 1.0 } else { 0.0 };
+        out.extend(self.w.iter().map(|w| w * kept));
         out.extend([self.err_ms, self.loss, self.n_eff, self.lambda]);
     }
 
@@ -354,6 +370,7 @@ impl Rls {
         }
         self.d.copy_from_slice(d);
         self.w.copy_from_slice(w);
+        self.w_kept = w.iter().any(|&x| x != 0.0);
         self.err_ms = rest[0];
         self.loss = rest[1];
         self.n_eff = rest[2];
@@ -377,6 +394,7 @@ impl Rls {
         for (i, x) in self.w.iter_mut().enumerate() {
             *x = if i % (n + 1) == 0 { 1.0 / p } else { 0.0 };
         }
+        self.w_kept = true;
         if self.apply_bound() {
             let t = &self.inv_scale;
             for (row, ti) in self.w.chunks_exact_mut(n).zip(t) {
@@ -397,7 +415,7 @@ impl Rls {
     /// before the state is touched.
     pub fn update(&mut self, phi: &[f64], y: f64) -> Result<RlsStep, Error> {
         let step = self.prepare(phi, y)?;
-        Ok(self.commit(phi, step))
+        Ok(self.commit(phi, step, true))
     }
 
     /// The fallible half of [`Rls::update`]: checks the sample and computes
@@ -483,14 +501,16 @@ impl Rls {
         })
     }
 
-    /// The infallible half of [`Rls::update`], after [`Rls::prepare`] with the same `φ`.
-    pub(crate) fn commit(&mut self, phi: &[f64], step: Prepared) -> RlsStep {
+    /// The infallible half of [`Rls::update`], after [`Rls::prepare`] with the
+    /// same `φ`. With `information` the information matrix, if kept, is
+    /// propagated; without it (nobody reads it before the next step) it is
+    /// left to [`Rls::refresh_information`].
+    pub(crate) fn commit(&mut self, phi: &[f64], step: Prepared, information: bool) -> RlsStep {
         let Prepared {
             eps,
             lambda,
             err_ms,
         } = step;
-        let n = self.n;
         self.err_ms = err_ms;
         let alpha = bierman_sweep(
             lambda,
@@ -508,9 +528,19 @@ impl Rls {
         self.n_eff = lambda * self.n_eff + 1.0;
         self.lambda = lambda;
         let capped = self.apply_bound();
+        let step = RlsStep {
+            prior_error: eps,
+            lambda,
+            capped,
+        };
+        self.w_kept &= information;
+        if !self.w_kept {
+            return step;
+        }
         // W ← S⁻¹ (λ W + φφᵀ) S⁻¹: the information form of (3.22) and the
         // congruence of the bound. With S = I (nothing capped) the rank-one
         // term touches only the non-zeros of φ.
+        let n = self.n;
         if capped {
             let t = &self.inv_scale;
             for ((row, pi), ti) in self.w.chunks_exact_mut(n).zip(phi).zip(t) {
@@ -528,11 +558,7 @@ impl Rls {
                 }
             }
         }
-        RlsStep {
-            prior_error: eps,
-            lambda,
-            capped,
-        }
+        step
     }
 
     /// The covariance bound on the U-D factors: `P ← S P S` is
@@ -620,8 +646,24 @@ impl Rls {
     /// The information matrix `W = P⁻¹` (row-major), propagated by
     /// `W ← λ W + φφᵀ` and the congruence of the covariance bound rather than
     /// by inverting `P` (O(n²) per update instead of O(n³)); agrees with
-    /// [`Rls::information_into`] to rounding.
+    /// [`Rls::information_into`] to rounding. Current after every
+    /// [`Rls::update`] and for every [`FhIdentifier`](crate::FhIdentifier)
+    /// used on its own; for the candidates of a
+    /// [`DeadTimeBank`](crate::DeadTimeBank) only for those whose FH model
+    /// is current ([`DeadTimeBank::identifiers`](crate::DeadTimeBank::identifiers)).
     pub fn information(&self) -> &[f64] {
+        &self.w
+    }
+
+    /// The information matrix, first rebuilt from `U`, `D`
+    /// (`W = U⁻ᵀ D⁻¹ U⁻¹`, as [`Rls::information_into`]) if steps that
+    /// nobody read left it behind; it is then propagated from the rebuilt
+    /// one. Allocates nothing.
+    pub(crate) fn refresh_information(&mut self) -> &[f64] {
+        if !self.w_kept {
+            information(self.n, (&self.u, &self.d), &mut self.w, &mut self.u_inv);
+            self.w_kept = true;
+        }
         &self.w
     }
 
@@ -701,6 +743,7 @@ impl Rls {
         self.u.copy_from_slice(&state.u);
         self.d.copy_from_slice(&state.d);
         self.w.copy_from_slice(&state.w);
+        self.w_kept = true;
         self.theta.copy_from_slice(&state.theta);
     }
 
@@ -887,6 +930,60 @@ mod tests {
         for r in 0..n {
             assert!((col[r] - pud[r * n + 3]).abs() < 1e-12 * (1.0 + col[r].abs()));
         }
+    }
+
+    /// Steps whose information matrix nobody reads leave it behind; it is
+    /// rebuilt from `U`, `D` when read, agrees with the one propagated
+    /// throughout to rounding, and a restore in between (the saved matrix
+    /// marked as not kept) continues bit for bit, also when the restored
+    /// estimator's next step reads it.
+    #[test]
+    fn information_left_behind_is_rebuilt_and_restored_exactly() {
+        let n = 5;
+        let settings = RlsSettings {
+            lambda: 0.95,
+            ..RlsSettings::default()
+        };
+        let mut eager = Rls::new(n, settings).unwrap();
+        let mut lazy = eager.clone();
+        let mut rng = Lcg(5);
+        let mut sample =
+            || -> (Vec<f64>, f64) { ((0..n).map(|_| rng.next()).collect(), rng.next()) };
+        for k in 0..60 {
+            let (phi, y) = sample();
+            eager.update(&phi, y).unwrap();
+            let step = lazy.prepare(&phi, y).unwrap();
+            lazy.commit(&phi, step, k % 20 == 19);
+        }
+        // Left behind by the 60th step (19 unread before it).
+        let mut saved = Vec::new();
+        lazy.save_state(&mut saved);
+        let mut restored = Rls::new(n, settings).unwrap();
+        restored.load_state(&mut saved.iter().copied()).unwrap();
+        let (phi, y) = sample();
+        eager.update(&phi, y).unwrap();
+        for rls in [&mut lazy, &mut restored] {
+            let step = rls.prepare(&phi, y).unwrap();
+            rls.commit(&phi, step, true);
+        }
+        let scale = eager
+            .information()
+            .iter()
+            .fold(0.0f64, |m, x| m.max(x.abs()));
+        for ((l, r), e) in lazy
+            .refresh_information()
+            .iter()
+            .zip(restored.refresh_information())
+            .zip(eager.information())
+        {
+            assert_eq!(l.to_bits(), r.to_bits());
+            assert!((l - e).abs() <= 1e-12 * scale, "{l} vs {e}");
+        }
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        lazy.save_state(&mut a);
+        restored.save_state(&mut b);
+        assert_eq!(a, b);
+        assert_eq!(lazy.ud(), eager.ud());
     }
 
     #[test]

@@ -1,6 +1,7 @@
-//! The dead-time bank projects only the candidates its choice reads; the
-//! model it hands out must still be the one an identifier that projects on
-//! every sample computes.
+//! The dead-time bank projects only the candidates its choice reads, and
+//! keeps their information matrices only while it reads them; the model it
+//! hands out must still be the one an identifier that projects and
+//! propagates on every sample computes.
 
 use hammerstein_rls::{
     DeadTimeBank, DeadTimeSettings, FhIdentifier, IdentifierSettings, Structure,
@@ -46,7 +47,7 @@ fn chosen_model_equals_an_eagerly_projected_identifier() {
         nd: 3,
     };
     let mut eager = FhIdentifier::new(p, structure, settings).unwrap();
-    let (mut worst, mut compared, mut switched_to_3) = (0.0f64, 0, false);
+    let (mut worst, mut worst_w, mut compared, mut switched_to_3) = (0.0f64, 0.0f64, 0, false);
     for k in 1..u.len() {
         let r = bank.update(u[k - 1], y[k]).unwrap();
         eager.update(u[k - 1], y[k]).unwrap();
@@ -58,14 +59,27 @@ fn chosen_model_equals_an_eagerly_projected_identifier() {
                 .max(max_diff(c.d(), eager.d()));
             worst = worst.max(diff);
             compared += 1;
+            // The RLS step is the same for every candidate, read or not.
+            assert_eq!(c.rls().ud(), eager.rls().ud(), "sample {k}");
+            assert_eq!(c.theta_gfh(), eager.theta_gfh(), "sample {k}");
+            // The metric of the projection: rebuilt from U, D when the
+            // candidate was chosen, propagated since; the eager one
+            // propagated from the start.
+            let (w, w_eager) = (c.rls().information(), eager.rls().information());
+            let scale = w_eager.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            worst_w = worst_w.max(max_diff(w, w_eager) / scale);
         }
     }
-    println!("max |bank − eager| over {compared} samples: {worst:e}");
+    println!("max |bank − eager| over {compared} samples: {worst:e}, W {worst_w:e} of max |W|");
     // The switch happens after the warm-up, so the chosen candidate had gone
     // unprojected for hundreds of samples when it was chosen.
     assert!(switched_to_3, "the bank never chose nd = 3");
     assert!(compared > 1000, "nd = 3 chosen for {compared} samples only");
     assert!(worst <= 1e-7, "lazily fitted model off by {worst:e}");
+    assert!(
+        worst_w <= 1e-9,
+        "rebuilt information matrix off by {worst_w:e}"
+    );
 }
 
 /// The a-priori error in the bank's report is that of the chosen

@@ -152,6 +152,52 @@ fn bank_state_round_trips() {
     assert_eq!(bank.nd(), 2);
 }
 
+/// A bank saved at any sample continues bit for bit: the candidates the
+/// choice did not read have their information matrix rebuilt from `U`, `D`
+/// when it is next read, in the restored bank at the same sample as in the
+/// saved one (the saved words mark it as not kept). Saved at every sample,
+/// so that some saves fall just before a candidate is read again.
+#[test]
+fn bank_restored_at_any_sample_continues_bit_for_bit() {
+    let (u, y) = data(700);
+    let p = Partition::uniform(0.0, 1.0, 5).unwrap();
+    let dt = DeadTimeSettings {
+        nd_min: 0,
+        nd_max: 4,
+        warmup: 50,
+        confirm: 10,
+        ..DeadTimeSettings::default()
+    };
+    // nb = 2: the target can be a candidate past the largest acceptable one
+    // (its negligible leading b_j), read next sample without having been fitted.
+    let new_bank =
+        || DeadTimeBank::new(p.clone(), 1, 2, IdentifierSettings::default(), dt).unwrap();
+    let words = |bank: &DeadTimeBank| {
+        let mut w = Vec::new();
+        bank.save_state(&mut w);
+        w.iter().map(|x| x.to_bits()).collect::<Vec<u64>>()
+    };
+    let mut bank = new_bank();
+    let mut switches = 0;
+    for k in 1..600 {
+        switches += usize::from(bank.update(u[k - 1], y[k]).unwrap().switched);
+        let mut original = bank.clone();
+        let mut restored = new_bank();
+        let mut saved = Vec::new();
+        bank.save_state(&mut saved);
+        restored.load_state(&mut saved.iter().copied()).unwrap();
+        for j in k + 1..k + 20 {
+            let (a, b) = (
+                original.update(u[j - 1], y[j]).unwrap(),
+                restored.update(u[j - 1], y[j]).unwrap(),
+            );
+            assert_eq!(a, b, "saved at {k}, sample {j}");
+        }
+        assert_eq!(words(&original), words(&restored), "saved at {k}");
+    }
+    assert!(switches >= 2, "{switches} switches of the choice");
+}
+
 #[test]
 fn prior_is_used_until_data_replace_it() {
     let mut id = identifier();
