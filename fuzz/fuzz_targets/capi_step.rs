@@ -342,7 +342,7 @@ impl Loop {
 
 /// The handle that was saved, stepped beside the one restored from its
 /// bytes for this many more calls: a restored controller continues bit for
-/// bit as the saved one (state format 8; before format 7 the GPC's warm
+/// bit as the saved one (state format 9; before format 7 the GPC's warm
 /// start was not saved, before 8 the shape of its stale QP rows, and a
 /// restore could land some ulps off: the findings of crates/fhgpc/tests/
 /// restart_exact.rs).

@@ -22,8 +22,13 @@ const MAGIC: &[u8; 8] = b"FHGPCST\0";
 /// for bit). Version 8 also records the GPC's row blocks after the model
 /// changed (version 7 wrote 0 and lost their shape, which bounds the next
 /// warm start: a restored controller could keep one warm slot fewer and
-/// part by ulps two samples on); same length.
-pub(crate) const FORMAT_VERSION: u32 = 8;
+/// part by ulps two samples on); same length. Version 9 has version 8's
+/// words; a dead-time bank's candidate whose information matrix the choice
+/// did not read writes that matrix as zeros (it is rebuilt from the U-D
+/// factors when read), so a version-8 library, which would take the zeros
+/// for a metric, refuses it instead of loading it. A version-8 state has
+/// no zero matrix and loads as every matrix kept.
+pub(crate) const FORMAT_VERSION: u32 = 9;
 /// The oldest version still loaded: version 5 lacks the outlier episode,
 /// which it loads as "nothing held" (what a v5 controller did), and
 /// versions 5 and 6 the regulator's weight, detuning and moves, which load

@@ -118,6 +118,21 @@ fn version_of(bytes: &[u8]) -> u32 {
     u32::from_le_bytes(bytes[8..12].try_into().unwrap())
 }
 
+/// The longest run of zero words in a saved state's payload.
+fn longest_zero_run(bytes: &[u8]) -> usize {
+    let payload = &bytes[8 + 4 + 8..bytes.len() - 4];
+    let (mut longest, mut run) = (0, 0);
+    for w in payload.chunks_exact(8) {
+        run = if f64::from_le_bytes(w.try_into().unwrap()) == 0.0 {
+            run + 1
+        } else {
+            0
+        };
+        longest = longest.max(run);
+    }
+    longest
+}
+
 /// Words format 7 adds to a state of configuration `cfg`: the GPC's weight
 /// in use and the monitor's detuning, and the GPC's moves (`hc` planned
 /// moves, its row blocks, the warm start's count and `2(hc + 2)` slots).
@@ -126,12 +141,12 @@ fn v7_words(cfg: &Config) -> usize {
 }
 
 /// `tests/data/state-v5.bin` was written by format version 5 (the fourth
-/// configuration of [`configs`] after 300 samples of [`run`]). Version 8
+/// configuration of [`configs`] after 300 samples of [`run`]). Version 9
 /// keeps loading it: its words are version 7's without the outlier
 /// episode, which loads as "nothing held", and without the regulator's
 /// weight, detuning and moves, which load as the configured weight, no
-/// detuning and a cold first QP. Saved again it is a version-8 state
-/// (format 7's words; version 8 changes only their meaning), which loads
+/// detuning and a cold first QP. Saved again it is a version-9 state
+/// (format 7's words; versions 8 and 9 change only their meaning), which loads
 /// and continues exactly as the controller loaded from version 5.
 #[test]
 fn a_state_written_by_format_version_5_loads() {
@@ -141,7 +156,7 @@ fn a_state_written_by_format_version_5_loads() {
     assert_eq!(*c.config(), configs()[3]);
     assert_eq!(c.diagnostics().steps, 300);
     let again = saved(&c);
-    assert_eq!(version_of(&again), 8);
+    assert_eq!(version_of(&again), 9);
     assert_eq!(
         again.len(),
         bytes.len() + 8 * (2 + v7_words(&configs()[3])),
@@ -149,28 +164,28 @@ fn a_state_written_by_format_version_5_loads() {
     );
     let mut resaved = Controller::load(&again).expect("its re-save loads");
     assert_eq!(saved(&resaved), again, "and re-saves to the same bytes");
-    continue_identically(&mut c, &mut resaved, 600, "v5 and its v8 re-save");
+    continue_identically(&mut c, &mut resaved, 600, "v5 and its v9 re-save");
 }
 
-/// Writes `tests/data/state-v8.bin`: the fourth configuration of
+/// Writes `tests/data/state-v9.bin`: the fourth configuration of
 /// [`configs`] after 300 samples of [`run`] and one sample with a spike of
 /// +0.5, held as an outlier, so the file carries a pending episode. Run by
 /// hand (`cargo test -p fhgpc --test retain -- --ignored`) only when a new
 /// format version is committed.
 #[test]
 #[ignore = "writes the committed state file"]
-fn write_the_version_8_state() {
+fn write_the_version_9_state() {
     let mut c = Controller::new(configs()[3]).unwrap();
     run(&mut c, 300);
     let out = c.step(0.3, c.diagnostics().y_pred + 0.5).unwrap();
     assert_ne!(out.flags & fhgpc::flags::OUTLIER, 0, "the spike is held");
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/state-v8.bin");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/state-v9.bin");
     std::fs::write(path, saved(&c)).unwrap();
 }
 
 /// `tests/data/state-v6.bin` was written by format version 6 right after a
 /// held spike: it loads with the held sample in it; saved again it is a
-/// version-8 state (the regulator's words longer) that loads and continues
+/// version-9 state (the regulator's words longer) that loads and continues
 /// exactly as the controller loaded from version 6.
 #[test]
 fn a_state_written_by_format_version_6_loads() {
@@ -181,16 +196,16 @@ fn a_state_written_by_format_version_6_loads() {
     assert_eq!(c.diagnostics().steps, 301);
     assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
     let again = saved(&c);
-    assert_eq!(version_of(&again), 8);
+    assert_eq!(version_of(&again), 9);
     assert_eq!(again.len(), bytes.len() + 8 * v7_words(&configs()[3]));
     let mut resaved = Controller::load(&again).expect("its re-save loads");
     assert_eq!(saved(&resaved), again, "and re-saves to the same bytes");
-    continue_identically(&mut c, &mut resaved, 600, "v6 and its v8 re-save");
+    continue_identically(&mut c, &mut resaved, 600, "v6 and its v9 re-save");
 }
 
 /// `tests/data/state-v7.bin` was written by format version 7 right after a
 /// held spike: it loads with the held sample in it; saved again it is a
-/// version-8 state of the same length that loads, re-saves to the same
+/// version-9 state of the same length that loads, re-saves to the same
 /// bytes and continues exactly as the controller loaded from version 7.
 #[test]
 fn a_state_written_by_format_version_7_loads() {
@@ -201,37 +216,76 @@ fn a_state_written_by_format_version_7_loads() {
     assert_eq!(c.diagnostics().steps, 301);
     assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
     let again = saved(&c);
-    assert_eq!(version_of(&again), 8);
+    assert_eq!(version_of(&again), 9);
     assert_eq!(again.len(), bytes.len());
     let mut resaved = Controller::load(&again).expect("its re-save loads");
     assert_eq!(saved(&resaved), again, "and re-saves to the same bytes");
-    continue_identically(&mut c, &mut resaved, 600, "v7 and its v8 re-save");
+    continue_identically(&mut c, &mut resaved, 600, "v7 and its v9 re-save");
 }
 
 /// `tests/data/state-v8.bin` was written by format version 8 right after a
-/// held spike ([`write_the_version_8_state`]): it loads, the held sample is
-/// in it, and saving it again gives the same bytes: the format is
-/// unchanged. A future format must keep loading it, or this test must
-/// assert the documented `LoadError::UnsupportedVersion(8)` (INVALID_INPUT
-/// through the C ABI), as the test below does for version 4.
+/// held spike: it loads with the held sample in it, every information
+/// matrix of its dead-time bank kept (version 8 propagated all of them);
+/// saved again it is a version-9 state with the same words, which loads
+/// and continues exactly as the controller loaded from version 8.
 #[test]
 fn a_state_written_by_format_version_8_loads() {
     let bytes = include_bytes!("data/state-v8.bin");
     assert_eq!(version_of(bytes), 8);
-    let c = Controller::load(bytes).expect("a version-8 state loads");
+    let mut c = Controller::load(bytes).expect("a version-8 state loads");
+    assert_eq!(*c.config(), configs()[3]);
+    assert_eq!(c.diagnostics().steps, 301);
+    assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
+    let again = saved(&c);
+    assert_eq!(version_of(&again), 9);
+    assert_eq!(again.len(), bytes.len());
+    let payload = 8 + 4 + 8..bytes.len() - 4;
+    assert_eq!(again[payload.clone()], bytes[payload], "the same words");
+    let mut resaved = Controller::load(&again).expect("its re-save loads");
+    continue_identically(&mut c, &mut resaved, 600, "v8 and its v9 re-save");
+}
+
+/// `tests/data/state-v9.bin` was written by format version 9 right after a
+/// held spike ([`write_the_version_9_state`]): it loads, the held sample is
+/// in it, and saving it again gives the same bytes: the format is
+/// unchanged. Its bank holds candidates whose information matrix was left
+/// behind (written as zeros), which the restored controller rebuilds when
+/// read, continuing as the saved one would. A future format must keep
+/// loading it, or this test must assert the documented
+/// `LoadError::UnsupportedVersion(9)` (INVALID_INPUT through the C ABI), as
+/// the test below does for version 4.
+#[test]
+fn a_state_written_by_format_version_9_loads() {
+    let bytes = include_bytes!("data/state-v9.bin");
+    assert_eq!(version_of(bytes), 9);
+    let c = Controller::load(bytes).expect("a version-9 state loads");
     assert_eq!(*c.config(), configs()[3]);
     assert_eq!(c.diagnostics().steps, 301);
     assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
     assert_eq!(saved(&c), bytes, "re-saved to the same bytes");
+    // Matrices left behind: runs of zero words longer than any in a
+    // version-8 state, where every matrix is kept (the longest zero run
+    // there is a ring's or a gauge-fixed block's).
+    assert!(
+        longest_zero_run(bytes) > longest_zero_run(include_bytes!("data/state-v8.bin")),
+        "the bank left an information matrix behind"
+    );
+    // The file was written by the writer below: the same run here
+    // continues as the loaded one, matrices left behind included.
+    let mut original = Controller::new(configs()[3]).unwrap();
+    run(&mut original, 300);
+    original
+        .step(0.3, original.diagnostics().y_pred + 0.5)
+        .unwrap();
+    assert_eq!(saved(&original), bytes, "the writer's run");
     let mut c = c;
-    let out = c.step(0.3, 0.5).unwrap();
-    assert!((0.0..=1.0).contains(&out.u));
+    continue_identically(&mut original, &mut c, 600, "v9 and the run that wrote it");
 
     let mut other = bytes.to_vec();
-    other[8] = 9; // another format version (the CRC is checked after it)
+    other[8] = 10; // another format version (the CRC is checked after it)
     assert_eq!(
         Controller::load(&other).unwrap_err(),
-        LoadError::UnsupportedVersion(9)
+        LoadError::UnsupportedVersion(10)
     );
 }
 
