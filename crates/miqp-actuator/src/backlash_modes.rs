@@ -1203,6 +1203,10 @@ fn general_bound<const HC: usize>(leaf: &Leaf, best: f64) -> LeafOutcome {
 
 /// `z = −A⁻¹b` over the leading `k` rows and columns by Cholesky, `None`
 /// unless `A` is positive definite there (a pivot above `1e-13 max|A_ii|`).
+// (inlined: at the bound stage's call `k = HC` is a constant, which the
+// compiler propagated there only while this function had no other callers
+// with a variable `k`)
+#[inline(always)]
 fn newton_point(k: usize, a: &[[f64; K]; K], b: &[f64; K]) -> Option<[f64; K]> {
     let mut l = [[0.0; K]; K];
     let tol = 1e-13 * (0..k).fold(0.0f64, |s, i| s.max(a[i][i].abs()));
