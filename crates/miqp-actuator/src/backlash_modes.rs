@@ -51,9 +51,14 @@
 //! from the box its rows imply (`box_bound`: the tightest bounds of each
 //! command by shortest paths, a point of the box, and the convexity bound
 //! `J(z) >= J(z̄) + ∇J(z̄)ᵀ(z − z̄)` minimised over the box; `z̄` itself when
-//! it minimises `J` over the box and meets the leaf's rows), and goes to
-//! the crate's [`QpSolver`] (which needs the leaf positive definite) only
-//! when neither bound reaches the best value found.
+//! it minimises `J` over the box and meets the leaf's rows), and is solved
+//! only when neither bound reaches the best value found: by the primal
+//! active-set method of `difference_qp.rs`, which works on the rows as
+//! bounds on differences (a working set is a forest on the commands and
+//! the origin), from the best leaf's minimiser when it meets the leaf's
+//! rows, else from a corner of the box; the crate's [`QpSolver`] (which
+//! needs the leaf positive definite) decides where that method stops at its
+//! iteration limit.
 //!
 //! # Search
 //!
@@ -78,14 +83,18 @@
 //!
 //! On the chapter 5 plan of 6 moves (`system_a_backlash_rate`, `w = 0.04`,
 //! `du_max = 0.01`, 7900 plans) about 75 of the 729 leaves are feasible
-//! per sample (202 depth-first steps), and the bounds leave 0.55 of them
-//! for the QP on average, 2 at the 99th percentile, 51 at most (2.1, 27
-//! and 60 without `τ`, with 30 passes of coordinate descent instead of the
-//! Newton steps for a pending leaf; 60 on average with the unconstrained
-//! bound alone).
+//! per sample (202 depth-first steps), and the bounds leave 0.75 of them
+//! for the QP on average, 9 at the 99th percentile, 52 at most (0.55, 2
+//! and 51 with 8 projected Newton steps on a pending leaf's box bound
+//! first, which cost as much as the difference QP and prune few of the
+//! ties that make the worst plans; 2.1, 27 and 60 without `τ`; 60 on
+//! average with the unconstrained bound alone). No leaf there needs the
+//! dense QP.
 
 use std::fmt;
 use std::time::Instant;
+
+mod difference_qp;
 
 use crate::{QpBackend, QpError, QpProblem, QpSettings, QpSolver, QpStatus, WarmStart};
 
@@ -457,13 +466,18 @@ impl Leaf {
     }
 
     fn feasible<const HC: usize>(&self, z: &[f64; K]) -> bool {
+        self.feasible_to::<HC>(z, 0.0)
+    }
+
+    /// Whether `z` meets every row to `tol`.
+    fn feasible_to<const HC: usize>(&self, z: &[f64; K], tol: f64) -> bool {
         for i in 0..HC {
-            if !(z[i] >= self.lo[i] && z[i] <= self.hi[i]) {
+            if !(z[i] >= self.lo[i] - tol && z[i] <= self.hi[i] + tol) {
                 return false;
             }
             for j in 0..i {
                 let d = z[i] - z[j];
-                if !(d >= self.dl[i][j] && d <= self.du[i][j]) {
+                if !(d >= self.dl[i][j] - tol && d <= self.du[i][j] + tol) {
                     return false;
                 }
             }
@@ -682,7 +696,7 @@ impl BacklashModes {
                 LeafOutcome::Skipped
             };
             if let LeafOutcome::Pending(_) = outcome {
-                outcome = self.solve_stage::<HC>(&leaf, best - tie);
+                outcome = self.solve_stage::<HC>(&leaf, best - tie, tie, None);
             }
             match outcome {
                 LeafOutcome::Solved(z, v) => {
@@ -780,7 +794,12 @@ impl BacklashModes {
             }
             self.constraints_to::<HC>(p, code, &mut leaf);
             self.reduce::<HC>(p, &mut leaf);
-            match self.solve_stage::<HC>(&leaf, best - tie) {
+            match self.solve_stage::<HC>(
+                &leaf,
+                best - tie,
+                tie,
+                (best < f64::INFINITY).then_some(&best_z),
+            ) {
                 LeafOutcome::Solved(z, v) => {
                     self.leaves += 1;
                     if v < best {
@@ -872,21 +891,45 @@ impl BacklashModes {
         }
     }
 
-    /// A pending leaf: its edges (`hc = 2`), or (`hc >= 3`) its box bound
-    /// once more by projected Newton steps (from the box's centre) and,
-    /// unless that reaches `best` or gives the leaf's minimiser, its QP.
-    fn solve_stage<const HC: usize>(&mut self, leaf: &Leaf, best: f64) -> LeafOutcome {
+    /// A pending leaf: its edges (`hc = 2`), or (`hc >= 3`) its QP by the
+    /// difference QP (module doc), from `from` (the best leaf's minimiser)
+    /// when it meets the leaf's rows to `1e-12 R`, else from the lower of
+    /// the implied box's corners; the dense [`QpSolver`] where that stops
+    /// at its iteration limit or ends outside the rows by more than `1e-9 R`
+    /// (the prefix check's tolerance).
+    fn solve_stage<const HC: usize>(
+        &mut self,
+        leaf: &Leaf,
+        best: f64,
+        tie: f64,
+        from: Option<&[f64; K]>,
+    ) -> LeafOutcome {
         if HC <= 2 {
             return planar_edges(leaf, best);
         }
-        let mut centre = [0.0; K];
-        for i in 0..HC {
-            centre[i] = 0.5 * (leaf.lo[i] + leaf.hi[i]);
-        }
-        match box_bound::<HC>(leaf, centre, 0, NEWTON_STEPS_PENDING) {
-            (b, _) if b >= best => LeafOutcome::Skipped,
-            (_, Some(z)) => LeafOutcome::Solved(z, leaf.value::<HC>(&z)),
-            (_, None) => self.general_qp::<HC>(leaf),
+        // from the best leaf's minimiser when it meets this leaf's rows (a
+        // tie's minimiser, whose working set is then found at once), else
+        // from the lower of the box's corners (each a point of the leaf)
+        let r = self.u_max - self.u_min;
+        let near = 1e-12 * r;
+        let start = match from.filter(|z| leaf.feasible_to::<HC>(z, near)) {
+            Some(z) => *z,
+            None => {
+                let Some((lo, hi)) = implied_box::<HC>(leaf) else {
+                    return LeafOutcome::Skipped;
+                };
+                if leaf.value::<HC>(&lo) < leaf.value::<HC>(&hi) {
+                    lo
+                } else {
+                    hi
+                }
+            }
+        };
+        match difference_qp::solve::<HC>(leaf, start, tie / r, near) {
+            Some(z) if leaf.feasible_to::<HC>(&z, 1e-9 * r) => {
+                LeafOutcome::Solved(z, leaf.value::<HC>(&z))
+            }
+            _ => self.general_qp::<HC>(leaf),
         }
     }
 
@@ -1192,7 +1235,7 @@ fn general_bound<const HC: usize>(leaf: &Leaf, best: f64) -> LeafOutcome {
     if leaf.feasible::<HC>(&z) {
         return LeafOutcome::Solved(z, v);
     }
-    let (b, at) = box_bound::<HC>(leaf, z, BOX_PASSES, 0);
+    let (b, at) = box_bound::<HC>(leaf, z, BOX_PASSES);
     let b = b.max(v);
     match at {
         _ if b >= best => LeafOutcome::Skipped,
@@ -1234,41 +1277,20 @@ fn newton_point(k: usize, a: &[[f64; K]; K], b: &[f64; K]) -> Option<[f64; K]> {
     Some(z)
 }
 
-/// Coordinate-descent passes of [`box_bound`] for every leaf, and its
-/// projected Newton steps before the QP of a pending leaf. Before the tie
-/// tolerance, on `system_a_backlash_rate` (6 moves, 7900 plans), 3 passes /
-/// 30 passes for a pending leaf gave leaf QPs per plan mean 1.7, p99 26,
-/// max 59 (3 / 3: 3.0, 38, 60; 30 / 30: 1.2, 26, 57 at 0.3M more
+/// Coordinate-descent passes of [`box_bound`] for every leaf. Before the
+/// tie tolerance, on `system_a_backlash_rate` (6 moves, 7900 plans), 3
+/// passes / 30 passes for a pending leaf gave leaf QPs per plan mean 1.7,
+/// p99 26, max 59 (3 / 3: 3.0, 38, 60; 30 / 30: 1.2, 26, 57 at 0.3M more
 /// instructions per sample, the passes running on the ~75 feasible leaves
-/// instead of the few pending); with it, 30 passes / 8 Newton steps for a
-/// pending leaf: 0.61 / 0.55 QPs a plan (p99 2, max 51 both).
+/// instead of the few pending).
 const BOX_PASSES: usize = 3;
-const NEWTON_STEPS_PENDING: usize = 8;
 
-/// A lower bound on a leaf over the box its rows imply: the tightest
-/// bounds `lo_i <= z_i <= hi_i` of the difference system (shortest paths
-/// to and from the origin, by Floyd–Warshall), a point `z̄` of the box
-/// (the given point clamped, then `passes` of exact coordinate descent on
-/// the box, then up to `newton` projected Newton steps: the coordinates not
-/// held at a bound by their gradient take the Newton step of their block,
-/// clamped; the best bound of the points met is kept), and convexity:
-///
-/// ```text
-/// J(z) >= J(z̄) + ∇J(z̄)ᵀ(z − z̄) >= J(z̄) + Σᵢ min(∇ᵢ (lo_i − z̄ᵢ), ∇ᵢ (hi_i − z̄ᵢ))
-/// ```
-///
-/// `+∞` when the box is empty (the leaf is). With every term of the sum
-/// zero, `z̄` minimises `J` over the box (`∇J(z̄)ᵀ(z − z̄) >= 0` on it);
-/// when `z̄` also meets the leaf's difference rows, whose points all lie in
-/// the box, it is the leaf's minimiser, returned beside the bound, and the
-/// leaf needs no QP (on `system_a_backlash_rate`, before the tie
-/// tolerance: leaf QPs a plan mean 2.09 → 1.88).
-fn box_bound<const HC: usize>(
-    leaf: &Leaf,
-    z_free: [f64; K],
-    passes: usize,
-    newton: usize,
-) -> (f64, Option<[f64; K]>) {
+/// The tightest bounds `lo_i <= z_i <= hi_i` that a leaf's difference
+/// system implies: shortest paths to and from the origin (Floyd–Warshall);
+/// `None` when they cross (the leaf is empty). `hi` (the distances from the
+/// origin) is itself a point of the leaf: shortest paths meet every edge,
+/// `d(o, i) <= d(o, j) + w(j → i)`.
+fn implied_box<const HC: usize>(leaf: &Leaf) -> Option<([f64; K], [f64; K])> {
     let k = HC;
     let o = k;
     let mut dist = [[f64::INFINITY; K + 1]; K + 1];
@@ -1300,9 +1322,35 @@ fn box_bound<const HC: usize>(
     for i in 0..k {
         (lo[i], hi[i]) = (-dist[i][o], dist[o][i]);
         if lo[i] > hi[i] {
-            return (f64::INFINITY, None);
+            return None;
         }
     }
+    Some((lo, hi))
+}
+
+/// A lower bound on a leaf over the box its rows imply ([`implied_box`]):
+/// a point `z̄` of the box (the given point clamped, then `passes` of exact
+/// coordinate descent on the box) and convexity:
+///
+/// ```text
+/// J(z) >= J(z̄) + ∇J(z̄)ᵀ(z − z̄) >= J(z̄) + Σᵢ min(∇ᵢ (lo_i − z̄ᵢ), ∇ᵢ (hi_i − z̄ᵢ))
+/// ```
+///
+/// `+∞` when the box is empty (the leaf is). With every term of the sum
+/// zero, `z̄` minimises `J` over the box (`∇J(z̄)ᵀ(z − z̄) >= 0` on it);
+/// when `z̄` also meets the leaf's difference rows, whose points all lie in
+/// the box, it is the leaf's minimiser, returned beside the bound, and the
+/// leaf needs no QP (on `system_a_backlash_rate`, before the tie
+/// tolerance: leaf QPs a plan mean 2.09 → 1.88).
+fn box_bound<const HC: usize>(
+    leaf: &Leaf,
+    z_free: [f64; K],
+    passes: usize,
+) -> (f64, Option<[f64; K]>) {
+    let k = HC;
+    let Some((lo, hi)) = implied_box::<HC>(leaf) else {
+        return (f64::INFINITY, None);
+    };
     let g = &leaf.g_h;
     let mut z = z_free;
     for i in 0..k {
@@ -1317,64 +1365,14 @@ fn box_bound<const HC: usize>(
         }
     }
     // the bound at z and whether it is J(z) (every term zero)
-    let bound_at = |z: &[f64; K], gr: &[f64; K]| {
-        let (mut bound, mut attained) = (leaf.value::<HC>(z), true);
-        for i in 0..k {
-            let term = (gr[i] * (lo[i] - z[i])).min(gr[i] * (hi[i] - z[i]));
-            attained &= term == 0.0;
-            bound += term;
-        }
-        (bound, attained)
-    };
-    let mut gr = [0.0; K];
+    let (mut bound, mut attained) = (leaf.value::<HC>(&z), true);
     for i in 0..k {
-        gr[i] = grad(&z, i);
+        let gr = grad(&z, i);
+        let term = (gr * (lo[i] - z[i])).min(gr * (hi[i] - z[i]));
+        attained &= term == 0.0;
+        bound += term;
     }
-    let (mut bound, mut attained) = bound_at(&z, &gr);
-    let mut z_bound = z;
-    // projected Newton: the coordinates not held at a bound by their
-    // gradient take the Newton step of their block, clamped to the box
-    for _ in 0..newton {
-        let (mut idx, mut nf) = ([0; K], 0);
-        for i in 0..k {
-            let held = (z[i] <= lo[i] && gr[i] >= 0.0) || (z[i] >= hi[i] && gr[i] <= 0.0);
-            if !held {
-                idx[nf] = i;
-                nf += 1;
-            }
-        }
-        let (mut a, mut b) = ([[0.0; K]; K], [0.0; K]);
-        for p in 0..nf {
-            b[p] = gr[idx[p]];
-            for q in 0..nf {
-                a[p][q] = g[idx[p]][idx[q]];
-            }
-        }
-        let Some(step) = (nf > 0).then(|| newton_point(nf, &a, &b)).flatten() else {
-            break;
-        };
-        let mut moved = false;
-        for p in 0..nf {
-            let i = idx[p];
-            let zi = (z[i] + step[p]).clamp(lo[i], hi[i]);
-            moved |= zi != z[i];
-            z[i] = zi;
-        }
-        if !moved {
-            break;
-        }
-        for i in 0..k {
-            gr[i] = grad(&z, i);
-        }
-        let (b, at) = bound_at(&z, &gr);
-        if b > bound {
-            (bound, attained, z_bound) = (b, at, z);
-        }
-    }
-    (
-        bound,
-        (attained && leaf.feasible::<HC>(&z_bound)).then_some(z_bound),
-    )
+    (bound, (attained && leaf.feasible::<HC>(&z)).then_some(z))
 }
 
 /// A leaf with `hc <= 2` (module doc): one command in closed form; two by

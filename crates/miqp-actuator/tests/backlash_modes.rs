@@ -793,7 +793,22 @@ fn infeasible_instance_found_by_a_fresh_seed_is_proven_infeasible() {
 /// the command), so the MLD rows without it are the same problem.
 #[test]
 fn captured_plans_with_ties_solve_few_leaves() {
-    let text = include_str!("data/backlash_plans.txt");
+    captured_plans_agree(include_str!("data/backlash_plans.txt"), 3, 4);
+}
+
+/// The plans of the chapter 5 loop with the most leaf QPs (40 to 52 ties
+/// of the best each; `tests/data/backlash_worst_plans.txt`), where nearly
+/// all the work is the difference QP of `backlash_modes/difference_qp.rs`:
+/// the optimum is the brute force's over all 729 sequences.
+#[test]
+fn captured_worst_plans_agree_with_the_brute_force() {
+    captured_plans_agree(include_str!("data/backlash_worst_plans.txt"), 6, 729);
+}
+
+/// Each plan of `text` (the format of `tests/data/backlash_plans.txt`),
+/// solved with and without its incumbent: optimal, the brute force's
+/// optimum, every leaf solved or pruned and at most `max_leaves` solved.
+fn captured_plans_agree(text: &str, count: usize, max_leaves: usize) {
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let values = |l: &str, tag: &str| -> Vec<f64> {
         let rest = l.strip_prefix(tag).unwrap();
@@ -854,10 +869,14 @@ fn captured_plans_with_ties_solve_few_leaves() {
             check_point(&d, &modes);
             let o = modes.objective().unwrap();
             assert!((o - brute).abs() <= 1e-9 * (1.0 + d.scale()), "{o} {brute}");
-            assert!(modes.leaves() <= 4, "{} leaves solved", modes.leaves());
+            assert!(
+                modes.leaves() <= max_leaves,
+                "{} leaves solved",
+                modes.leaves()
+            );
             assert_eq!(modes.leaves() + modes.pruned(), 729);
         }
         plans += 1;
     }
-    assert_eq!(plans, 3);
+    assert_eq!(plans, count);
 }
