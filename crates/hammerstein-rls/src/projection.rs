@@ -416,6 +416,9 @@ impl Rank1Projection {
         self.x_warm.copy_from_slice(&self.x);
         self.theta_warm.copy_from_slice(&self.theta);
         self.initialise(theta_hat);
+        // The warm factor belongs to a point far from the cold start: its
+        // steps there only backtrack.
+        self.factor_ready = false;
         let cold = self.iterate(theta_hat, w, settings);
         if cold != ProjectionStatus::Degenerate && self.cost() < warm_cost * (1.0 - 1e-9) {
             return cold;
@@ -457,9 +460,9 @@ impl Rank1Projection {
                 // Below the tolerance, g ≈ 0 and the iterate is converged.
                 self.gradient();
                 if self.solve_with_factor() {
-                    let (converged, short, full) = self.converged(settings);
+                    let (converged, full) = self.converged(settings);
                     if converged {
-                        self.finish(short, theta_hat, w);
+                        self.finish();
                         return ProjectionStatus::Converged { iterations: it };
                     }
                     step = full;
@@ -484,9 +487,9 @@ impl Rank1Projection {
                 }
                 self.factor_ready = true;
                 self.factor_age = 0;
-                let (converged, short, full) = self.converged(settings);
+                let (converged, full) = self.converged(settings);
                 if converged {
-                    self.finish(short, theta_hat, w);
+                    self.finish();
                     return ProjectionStatus::Converged { iterations: it };
                 }
                 step = full;
@@ -527,9 +530,9 @@ impl Rank1Projection {
     /// Whether the step in `delta` is below the tolerance, or the cost
     /// decrease it predicts (the Newton decrement gᵀδ) is below the
     /// resolution of the cost itself: in poorly excited directions (W small)
-    /// a step can be long yet change nothing. Returns whether converged,
-    /// whether by the step's length, and `|δ|∞`.
-    fn converged(&self, settings: &ProjectionSettings) -> (bool, bool, f64) {
+    /// a step can be long yet change nothing. Returns whether converged and
+    /// `|δ|∞`.
+    fn converged(&self, settings: &ProjectionSettings) -> (bool, f64) {
         // One pass over x, δ and g (all finite here: x is checked on entry,
         // δ by the solve).
         let (mut xmax, mut full, mut decrement) = (0.0f64, 0.0f64, 0.0);
@@ -544,7 +547,7 @@ impl Rank1Projection {
             decrement += g * d;
         }
         if full <= settings.tolerance * (1.0 + xmax) {
-            return (true, true, full);
+            return (true, full);
         }
         let resolution: f64 = self
             .r
@@ -552,22 +555,24 @@ impl Rank1Projection {
             .zip(&self.wr)
             .map(|(r, w)| (r * w).abs())
             .sum();
-        (decrement <= COST_RESOLUTION * resolution, false, full)
+        (decrement <= COST_RESOLUTION * resolution, full)
     }
 
-    /// Takes the final step of a converged iteration if it is not below the
-    /// tolerance (convergence by the decrement: long, but changing nothing)
-    /// and does not increase the cost; a step below the tolerance is left out.
-    fn finish(&mut self, short: bool, theta_hat: &[f64], w: &[f64]) {
+    /// Ends a converged iteration with its last step, taken without a
+    /// trial: it is below the tolerance, or the cost decrease it predicts
+    /// (`gᵀδ`) is below the cost's resolution, and so is what it can change
+    /// of the cost (`δᵀHδ ≈ gᵀδ` to second order) — a trial's product with
+    /// `W`, a third of a typical projection's work, could not tell whether
+    /// it helps. Where the steps are long yet change nothing (poorly excited
+    /// directions), it still moves the iterate to the model's minimum there,
+    /// whatever path led to it. `r` and `W r` stay those before the step.
+    fn finish(&mut self) {
         self.warm = true;
-        if !short {
-            // x + 1 · δ is x + δ to the bit.
-            axpy_to(1.0, &self.delta, &self.x, &mut self.trial);
-            if self.cost_change_of_trial(w) <= 0.0 {
-                self.accept_trial(theta_hat);
-            }
+        for (x, d) in self.x.iter_mut().zip(&self.delta) {
+            *x += d;
         }
-        // Balancing leaves θ, r and W r unchanged.
+        self.theta_from_x();
+        // Balancing leaves θ unchanged.
         balance(&mut self.x, self.na, self.nb);
     }
 
@@ -792,14 +797,31 @@ fn lift(na: usize, nb: usize, ns: usize, x: &[f64], theta: &mut [f64]) {
 
 /// `out = Jᵀ v` for the sparse Jacobian of `θ(a, b, d)`: `∂a = I`,
 /// `∂θ_{j,s}/∂b_j = d_s`, `∂θ_{j,s}/∂d_s = b_j`.
+///
+/// One pass over each block `v_{j,·}` for both of its uses (the blocks are
+/// a few entries long, too short for the lanes of a `dot`): the first block
+/// initialises `out_d`, each adds `b_j v_{j,s}`; `out_{b_j} = Σ_s v_{j,s} d_s`
+/// in the order of `s`.
 fn jt(na: usize, b: &[f64], d: &[f64], ns: usize, v: &[f64], out: &mut [f64]) {
     let (oa, rest) = out.split_at_mut(na);
     let (ob, od) = rest.split_at_mut(b.len());
     oa.copy_from_slice(&v[..na]);
-    od.fill(0.0);
-    for ((blk, obj), bj) in v[na..].chunks_exact(ns).zip(ob.iter_mut()).zip(b) {
-        *obj = dot(blk, d);
-        axpy(*bj, blk, od);
+    let mut blocks = v[na..].chunks_exact(ns).zip(ob.iter_mut()).zip(b);
+    if let Some(((blk, obj), bj)) = blocks.next() {
+        let mut sum = 0.0;
+        for ((o, vs), ds) in od.iter_mut().zip(blk).zip(d) {
+            sum += vs * ds;
+            *o = bj * vs;
+        }
+        *obj = sum;
+    }
+    for ((blk, obj), bj) in blocks {
+        let mut sum = 0.0;
+        for ((o, vs), ds) in od.iter_mut().zip(blk).zip(d) {
+            sum += vs * ds;
+            *o += bj * vs;
+        }
+        *obj = sum;
     }
 }
 
@@ -825,6 +847,75 @@ fn balance(x: &mut [f64], na: usize, nb: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Against an independent computation: along a drifting sequence of
+    /// estimates in a poorly conditioned metric (eigenvalues 1e-2 … 1e4),
+    /// each warm-started projection with the default settings (chord steps,
+    /// the kept matrix following nothing but the iterate) agrees with a
+    /// fresh projection from the cold start run to a tolerance of 1e-14.
+    #[test]
+    fn warm_projections_agree_with_tight_cold_ones() {
+        let (na, nb, ns) = (1, 2, 4);
+        let n = na + nb * ns;
+        let mut p = Rank1Projection::new(na, nb, ns).unwrap();
+        let tight = ProjectionSettings {
+            max_iterations: 500,
+            tolerance: 1e-14,
+            cold_start_interval: 0,
+        };
+        let mut worst = 0.0f64;
+        for k in 0..300 {
+            let t = k as f64 * 0.01;
+            let b = [0.05 + 0.002 * t.sin(), 0.03];
+            let d = [0.2, 0.5 + 0.01 * t, 0.9, 1.3 - 0.02 * (0.7 * t).cos()];
+            let mut theta_hat = vec![0.9 - 0.001 * t];
+            for bj in &b {
+                theta_hat.extend(d.iter().map(|ds| bj * ds));
+            }
+            // A small part off the rank-one set.
+            for (i, th) in theta_hat.iter_mut().enumerate().skip(na) {
+                *th += 1e-3 * ((i * 7 + 3) as f64 + 0.3 * t).sin();
+            }
+            // W = Q diag(10^(4 − 6 i / (n − 1))) Qᵀ, Q a slowly turning
+            // product of plane rotations.
+            let mut q = vec![0.0; n * n];
+            for i in 0..n {
+                q[i * n + i] = 1.0;
+            }
+            for i in 0..n - 1 {
+                let (c, s) = (
+                    (0.4 + 0.1 * i as f64 + 0.05 * t).cos(),
+                    (0.4 + 0.1 * i as f64 + 0.05 * t).sin(),
+                );
+                for r in 0..n {
+                    let (x, y) = (q[r * n + i], q[r * n + i + 1]);
+                    q[r * n + i] = c * x - s * y;
+                    q[r * n + i + 1] = s * x + c * y;
+                }
+            }
+            let mut w = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    w[i * n + j] = (0..n)
+                        .map(|l| {
+                            q[i * n + l]
+                                * q[j * n + l]
+                                * 10f64.powf(4.0 - 6.0 * l as f64 / (n - 1) as f64)
+                        })
+                        .sum();
+                }
+            }
+            let st = p.project(&theta_hat, &w, &ProjectionSettings::default());
+            assert!(st.is_converged(), "{k}: {st:?}");
+            let mut reference = Rank1Projection::new(na, nb, ns).unwrap();
+            let st = reference.project(&theta_hat, &w, &tight);
+            assert!(st.is_converged(), "{k}: reference {st:?}");
+            for (x, y) in p.theta().iter().zip(reference.theta()) {
+                worst = worst.max((x - y).abs());
+            }
+        }
+        assert!(worst <= 1e-9, "{worst:e}");
+    }
 
     /// Against a brute-force check: at the solution the gradient of the
     /// cost along every tangent direction vanishes, and small random
