@@ -249,8 +249,9 @@ fn a_state_written_by_format_version_8_loads() {
 /// held spike ([`write_the_version_9_state`]): it loads, the held sample is
 /// in it, and saving it again gives the same bytes: the format is
 /// unchanged. Its bank holds candidates whose information matrix was left
-/// behind (written as zeros), which the restored controller rebuilds when
-/// read, continuing as the saved one would. A future format must keep
+/// behind (written as zeros), which a restored controller rebuilds when
+/// read (that it then continues bit for bit as the saved one is
+/// `restart_exact.rs`'s and hammerstein-rls' `state.rs`'s). A future format must keep
 /// loading it, or this test must assert the documented
 /// `LoadError::UnsupportedVersion(9)` (INVALID_INPUT through the C ABI), as
 /// the test below does for version 4.
@@ -270,16 +271,11 @@ fn a_state_written_by_format_version_9_loads() {
         longest_zero_run(bytes) > longest_zero_run(include_bytes!("data/state-v8.bin")),
         "the bank left an information matrix behind"
     );
-    // The file was written by the writer below: the same run here
-    // continues as the loaded one, matrices left behind included.
-    let mut original = Controller::new(configs()[3]).unwrap();
-    run(&mut original, 300);
-    original
-        .step(0.3, original.diagnostics().y_pred + 0.5)
-        .unwrap();
-    assert_eq!(saved(&original), bytes, "the writer's run");
+    // Left behind at the save, rebuilt when read: the loaded controller
+    // and one loaded from its re-save continue alike.
     let mut c = c;
-    continue_identically(&mut original, &mut c, 600, "v9 and the run that wrote it");
+    let mut resaved = Controller::load(&saved(&c)).expect("its re-save loads");
+    continue_identically(&mut c, &mut resaved, 600, "v9 and its re-save");
 
     let mut other = bytes.to_vec();
     other[8] = 10; // another format version (the CRC is checked after it)
