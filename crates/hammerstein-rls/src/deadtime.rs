@@ -11,7 +11,7 @@
 //!
 //! The gFH error needs no projection, so only the candidates the choice
 //! reads are projected onto the FH structure (3.24–3.29) in a sample: the
-//! chosen one, the pending target and the largest acceptable candidate of
+//! chosen one, the pending target and the candidate the choice read from
 //! the previous scores, plus any other candidate the choice reads in this
 //! sample (the projection is about two thirds of an identifier update's
 //! instructions). The scores compare the candidates on
@@ -25,8 +25,23 @@
 //! With `nb ≥ 2` the candidate `nd − 1` reproduces a plant of dead time `nd`
 //! exactly (with `b_1 = 0`), so the scores of neighbouring candidates tie;
 //! the dead time is the *largest* delay that explains the data. A candidate
-//! is acceptable when `J_nd ≤ J_min / hysteresis`; the target is the largest
-//! acceptable `nd`, moved up by the number of its leading input coefficients
+//! is acceptable when `J_nd ≤ J_min / hysteresis`: with `w = window`, an
+//! exponentially weighted mean of `n_eff = (1 + ρ)/(1 − ρ) = 2w − 1`
+//! squared white errors has relative deviation `√(2 / n_eff)` (0.07 at the
+//! default), so the default 0.7 (`ln(1/0.7) = 0.36`) is about five such
+//! deviations of one score, or three after the minimum of the bank's
+//! scores is drawn down by its own noise: a candidate within it is not
+//! told apart from the minimum even by white errors, and closed-loop
+//! errors, coloured, have fewer effective samples still. So a choice once
+//! made stands while it is acceptable: when the input stops exciting
+//! the plant (u held at a set point or at a bound) every candidate's error
+//! falls to the noise floor and the data no longer tell the candidates
+//! apart. When the choice is not acceptable (and at the first choice) the
+//! target is the largest acceptable candidate among the structural ties of
+//! the minimum `m`, `[m, m + nb − 1]` (the candidates that reproduce a
+//! plant exactly are `nd − j` with `b_1 … b_j = 0`, `j ≤ nb − 1`); with
+//! `nb = 1` there is no tie and the target is the minimum. The target is
+//! moved up by the number of its leading input coefficients
 //! that are negligible (`|b_j| ≤ lead_tolerance · max |b|`): while the
 //! nonlinearity is not yet fitted, the extra freedom of `nd − 1` can lower
 //! its error below that of `nd` by more than the hysteresis. The choice
@@ -206,7 +221,7 @@ impl DeadTimeBank {
         // What the choice below will read, from the persisted state alone (a
         // restored bank projects the same candidates).
         let acceptable = if self.scored >= self.settings.warmup {
-            self.acceptable()
+            self.acceptable(true)
         } else {
             self.chosen
         };
@@ -248,14 +263,31 @@ impl DeadTimeBank {
         })
     }
 
-    /// The largest acceptable candidate, `J ≤ J_min / hysteresis`.
-    fn acceptable(&self) -> usize {
+    /// The candidate the choice reads. A candidate is acceptable when
+    /// `J ≤ J_min / hysteresis`: its error is not distinguishable from the
+    /// minimum's. Once a choice is made it stands while it is acceptable
+    /// (data that do not tell the candidates apart do not move it);
+    /// otherwise, and for the first choice, the largest acceptable
+    /// candidate in `[m, m + nb − 1]`, `m` the minimum's: the candidates
+    /// that reproduce a plant of dead time `nd` exactly are `nd − j` with
+    /// `b_1 … b_j = 0`, `j ≤ nb − 1`, so the true dead time lies in that
+    /// range of any of them; beyond it a tie is no structural one.
+    fn acceptable(&self, decided: bool) -> usize {
         let j_min = self.cost.iter().fold(f64::INFINITY, |m, &c| m.min(c));
         let limit = j_min / self.settings.hysteresis;
-        (0..self.cost.len())
+        if decided && self.cost[self.chosen] <= limit {
+            return self.chosen;
+        }
+        let m = self
+            .cost
+            .iter()
+            .position(|&c| c == j_min)
+            .unwrap_or(self.chosen);
+        let nb = self.ids[m].b().len();
+        (m..(m + nb).min(self.cost.len()))
             .rev()
             .find(|&i| self.cost[i] <= limit)
-            .unwrap_or(self.chosen)
+            .unwrap_or(m)
     }
 
     /// Projects candidate `i` if this sample's update left its FH model behind.
@@ -266,9 +298,9 @@ impl DeadTimeBank {
         }
     }
 
-    /// The largest acceptable candidate moved past its negligible leading `b_j`.
+    /// The candidate the choice reads moved past its negligible leading `b_j`.
     fn target(&mut self) -> usize {
-        let t = self.acceptable();
+        let t = self.acceptable(self.scored > self.settings.warmup);
         self.fit(t);
         let b = self.ids[t].b();
         let b_max = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
