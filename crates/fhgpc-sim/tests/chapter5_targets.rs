@@ -156,9 +156,10 @@ fn rate_limited_backlash_plan_beats_the_references_and_the_inverse() {
 /// Issue 16: with the limits on the actuator for every controller
 /// (`|du| <= 0.1`, no dv bound, λ on du²), FHGPC at or below LINEAR on the
 /// plants where it is (measured FHGPC / LINEAR: system_a 336.30 / 339.14,
-/// system_b 96.46 / 97.63, system_c 125.87 / 129.02, varying 261.57 /
-/// 266.84 (256.14 before issue 18's QP kernel changed its rounding), system_a_backlash 448.14 / 451.08, system_a_backlash_rate
-/// 549.92 / 560.25). Not met, and not asserted here: system_c_noise 1.093
+/// system_b 96.46 / 97.63, system_c 125.87 / 129.02, varying 255.88 /
+/// 266.84 (256.14, then 261.57 after issue 18's QP kernel changed its
+/// rounding, 255.88 after the projection's), system_a_backlash 448.14 / 451.08, system_a_backlash_rate
+/// 554.48 / 560.25). Not met, and not asserted here: system_c_noise 1.093
 /// and system_c_deadtime 1.033, where the same GPC with the exact model
 /// (the ORACLE) is 1.029 and 1.032 of LINEAR too (README, "Where FHGPC
 /// loses").
