@@ -818,9 +818,19 @@ pub(crate) fn take_words(
 /// (column-major, `n × n`) and `D`, with `f = Uᵀφ` and `g = D f`; returns
 /// `α = λ + φᵀPφ`. Leaves the gain before its division by α, `P φ`, in `k`
 /// and the diagonal of the updated `U D Uᵀ` in `p_diag`, which the
-/// covariance bound reads. Not inlined, and its slices separate arguments:
-/// so the compiler knows they do not overlap, and the column loops run two
-/// lanes wide without checking that at run time (~30 instructions a column).
+/// covariance bound reads.
+///
+/// Column `j` of the sweep takes `α_j = α_{j-1} + f_j g_j`,
+/// `D_j ← D_j α_{j-1} / (α_j λ)` and `p_j = −f_j / α_{j-1}`, then for each
+/// row `i < j`: `U_ij ← U_ij + p_j k_i`, `k_i ← k_i + U_ij g_j` (the old
+/// `U_ij`), `P_ii ← P_ii + U_ij² D_j` (the new one), from `k_i = g_i` and
+/// `P_ii = D_i`. Row `i` reads only its own running `k_i` and `P_ii` and the
+/// column scalars, so the sweep runs in two passes: the scalar chain, then
+/// the rows in blocks of [`SWEEP_ROWS`] whose running values stay in
+/// registers across the columns. Every entry sees the same operations in
+/// the same order as in the column-by-column sweep: the result is
+/// bit-identical to it. Not inlined, and its slices separate arguments: so
+/// the compiler knows they do not overlap.
 #[inline(never)]
 fn bierman_sweep(
     lambda: f64,
@@ -831,28 +841,86 @@ fn bierman_sweep(
     p_diag: &mut [f64],
 ) -> f64 {
     let n = d.len();
+    // The scalar chain; p_j is staged in p_diag[j] until row j's P_jj
+    // replaces it (rows run in ascending order, and row i reads p_j for
+    // j > i only).
     let mut alpha = lambda;
-    for (j, col) in u.chunks_exact_mut(n).enumerate() {
-        let (fj, gj) = (f[j], g[j]);
+    for (((dj, &fj), &gj), pj) in d.iter_mut().zip(f).zip(g).zip(p_diag.iter_mut()) {
         let alpha_prev = alpha;
         alpha += fj * gj;
-        let dj = d[j] * (alpha_prev / (alpha * lambda));
-        d[j] = dj;
-        let p = -fj / alpha_prev;
-        // Column j of U above the diagonal, U_ij for i < j, is final
-        // after this sweep: it adds U_ij² D_j to P_ii (P_jj starts at D_j).
-        let (uj, kj, pj) = (&mut col[..j], &mut k[..j], &mut p_diag[..j]);
-        for i in 0..j {
-            let old = uj[i];
-            let new = old + p * kj[i];
-            uj[i] = new;
-            kj[i] += old * gj;
-            pj[i] += new * new * dj;
-        }
-        k[j] = gj;
-        p_diag[j] = dj;
+        *dj *= alpha_prev / (alpha * lambda);
+        *pj = -fj / alpha_prev;
+    }
+    let d = &*d;
+    let mut i0 = 0;
+    while i0 + SWEEP_ROWS <= n {
+        sweep_rows::<SWEEP_ROWS>(i0, u, d, g, k, p_diag);
+        i0 += SWEEP_ROWS;
+    }
+    while i0 + 2 <= n {
+        sweep_rows::<2>(i0, u, d, g, k, p_diag);
+        i0 += 2;
+    }
+    if i0 < n {
+        sweep_rows::<1>(i0, u, d, g, k, p_diag);
     }
     alpha
+}
+
+/// Rows of `U` swept together by [`bierman_sweep`]: their twelve running
+/// `k_i` and `P_ii` take six of the sixteen SSE registers, leaving room for
+/// the column scalars. Of 2, 4, 6 and 8 rows, 6 costs the fewest
+/// instructions at the dead-time bank's `n = 13` (callgrind, `profile_step`).
+const SWEEP_ROWS: usize = 6;
+
+/// Rows `i0..i0 + W` of [`bierman_sweep`], after its scalar chain (`d`
+/// updated, `p_j` staged in `p_diag[j]` for `j ≥ i0`); writes their `k_i`
+/// and `P_ii`.
+#[inline(always)]
+fn sweep_rows<const W: usize>(
+    i0: usize,
+    u: &mut [f64],
+    d: &[f64],
+    g: &[f64],
+    k: &mut [f64],
+    p_diag: &mut [f64],
+) {
+    let n = d.len();
+    let (g, p_diag) = (&g[..n], &mut p_diag[..n]);
+    let mut kr = [0.0; W];
+    kr.copy_from_slice(&g[i0..i0 + W]);
+    let mut pr = [0.0; W];
+    pr.copy_from_slice(&d[i0..i0 + W]);
+    // Columns i0 + 1..i0 + W hold the block's upper triangle: column j has
+    // rows i0..j above its diagonal; the later columns have all W.
+    for c in 1..W {
+        let j = i0 + c;
+        let col = (p_diag[j], g[j], d[j]);
+        let rows = &mut u[j * n + i0..j * n + j];
+        for r in 0..c {
+            sweep_entry(&mut rows[r], &mut kr[r], &mut pr[r], col);
+        }
+    }
+    for j in i0 + W..n {
+        let col = (p_diag[j], g[j], d[j]);
+        let rows = &mut u[j * n + i0..j * n + i0 + W];
+        for r in 0..W {
+            sweep_entry(&mut rows[r], &mut kr[r], &mut pr[r], col);
+        }
+    }
+    k[i0..i0 + W].copy_from_slice(&kr);
+    p_diag[i0..i0 + W].copy_from_slice(&pr);
+}
+
+/// One entry `U_ij` of [`bierman_sweep`] with the column scalars
+/// `(p_j, g_j, D_j)`.
+#[inline(always)]
+fn sweep_entry(uij: &mut f64, ki: &mut f64, pii: &mut f64, (pj, gj, dj): (f64, f64, f64)) {
+    let old = *uij;
+    let new = old + pj * *ki;
+    *uij = new;
+    *ki += old * gj;
+    *pii += new * new * dj;
 }
 
 pub(crate) fn check_len(name: &'static str, s: &[f64], expected: usize) -> Result<(), Error> {
@@ -883,10 +951,18 @@ mod tests {
         }
     }
 
-    /// The UD update against the printed recursion (3.21–3.22) in dense form.
+    /// The UD update against the printed recursion (3.21–3.22) in dense form,
+    /// for every split of the rows into the sweep's blocks (full blocks, a
+    /// pair, a single row); the diagonal the sweep leaves for the covariance
+    /// bound is that of `P`.
     #[test]
     fn ud_matches_dense_recursion() {
-        let n = 5;
+        for n in 1..=2 * SWEEP_ROWS + 3 {
+            ud_matches_dense_recursion_at(n);
+        }
+    }
+
+    fn ud_matches_dense_recursion_at(n: usize) {
         let lambda = 0.95;
         let settings = RlsSettings {
             lambda,
@@ -920,15 +996,24 @@ mod tests {
         let mut pud = vec![0.0; n * n];
         rls.covariance_into(&mut pud).unwrap();
         for i in 0..n * n {
-            assert!((pud[i] - p[i]).abs() < 1e-9 * (1.0 + p[i].abs()), "P[{i}]");
+            assert!(
+                (pud[i] - p[i]).abs() < 1e-9 * (1.0 + p[i].abs()),
+                "n {n}: P[{i}]"
+            );
         }
         for i in 0..n {
-            assert!((rls.theta()[i] - theta[i]).abs() < 1e-9);
+            assert!((rls.theta()[i] - theta[i]).abs() < 1e-9, "n {n}: θ[{i}]");
+            let pii = p[i * n + i];
+            assert!(
+                (rls.p_diag[i] - pii).abs() < 1e-9 * (1.0 + pii),
+                "n {n}: P_ii[{i}]"
+            );
         }
+        let c = 3.min(n - 1);
         let mut col = vec![0.0; n];
-        rls.covariance_column_into(3, &mut col).unwrap();
+        rls.covariance_column_into(c, &mut col).unwrap();
         for r in 0..n {
-            assert!((col[r] - pud[r * n + 3]).abs() < 1e-12 * (1.0 + col[r].abs()));
+            assert!((col[r] - pud[r * n + c]).abs() < 1e-12 * (1.0 + col[r].abs()));
         }
     }
 
