@@ -548,6 +548,11 @@ pub struct BacklashModes {
     /// index); the ones formed in this solve (`g_have`).
     g_cache: Vec<[[f64; K]; K]>,
     g_have: Vec<bool>,
+    /// Column `l` of this solve's `H` is zero outside rows
+    /// `h_rows[l].0 .. h_rows[l].1` (the MLD's `H` is block diagonal, its
+    /// binaries' block diagonal): `reduce` forms `H t` and `TᵀHT` over
+    /// those rows alone.
+    h_rows: [(usize, usize); N],
     x: [f64; N],
     modes: [Mode; K],
     objective: f64,
@@ -605,6 +610,7 @@ impl BacklashModes {
             order: dense_kernels::try_with_capacity(3usize.pow(hc as u32))?,
             g_cache: dense_kernels::try_filled(1 << hc, [[0.0; K]; K])?,
             g_have: dense_kernels::try_filled(1 << hc, false)?,
+            h_rows: [(0, 0); N],
             x: [0.0; N],
             modes: [Mode::Stay; K],
             objective: f64::NAN,
@@ -686,6 +692,13 @@ impl BacklashModes {
         let mut leaf = Leaf::EMPTY;
         self.order.clear();
         self.g_have.fill(false);
+        let n = 4 * HC;
+        for (l, rows) in self.h_rows[..n].iter_mut().enumerate() {
+            let col = &p.h[l * n..(l + 1) * n];
+            let first = col.iter().position(|&v| v != 0.0).unwrap_or(n);
+            let last = col.iter().rposition(|&v| v != 0.0).map_or(first, |k| k + 1);
+            *rows = (first, last);
+        }
         let tie = tie_tolerance(p, self.u_max - self.u_min);
         // the incumbent first and solved at once, so that at any deadline its
         // sequence is the answer
@@ -1021,13 +1034,14 @@ impl BacklashModes {
         let h = &p.h[..n * n];
         let mut ht = [0.0; N];
         for l in HC..n {
-            // (a zero term adds ±0 to a sum that is never −0: skipping it
-            // changes no bit)
+            // (a zero term adds ±0 to a sum that is never −0: skipping it,
+            // or a zero entry of H, changes no bit)
             if t[l] == 0.0 {
                 continue;
             }
+            let (first, last) = self.h_rows[l];
             let col = &h[l * n..(l + 1) * n];
-            for k in 0..n {
+            for k in first..last {
                 ht[k] += col[k] * t[l];
             }
         }
@@ -1058,12 +1072,13 @@ impl BacklashModes {
             // Gᵀ's rows
             let mut g_t = [[0.0; K]; K];
             for &(l, q) in &driven[..nd] {
+                let (first, last) = self.h_rows[l];
                 let col = &h[l * n..(l + 1) * n];
                 let row = &mut g_t[q];
-                for pk in 0..HC {
+                for pk in first.min(HC)..last.min(HC) {
                     row[pk] += col[pk];
                 }
-                for i in 0..HC {
+                for i in first.clamp(HC, 2 * HC) - HC..last.clamp(HC, 2 * HC) - HC {
                     if leaf.src[i] != NONE {
                         row[leaf.src[i]] += col[HC + i];
                     }
