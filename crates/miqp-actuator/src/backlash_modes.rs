@@ -49,7 +49,8 @@
 //! its minimiser unique. With `3 <= hc <= MAX_MODE_MOVES` a leaf whose
 //! unconstrained minimiser (by Cholesky) is infeasible gets a second bound
 //! from the box its rows imply (`box_bound`: the tightest bounds of each
-//! command by shortest paths, a point of the box, and the convexity bound
+//! command by shortest paths, Floyd–Warshall built one command at a time
+//! along the depth-first path (`Paths`), a point of the box, and the convexity bound
 //! `J(z) >= J(z̄) + ∇J(z̄)ᵀ(z − z̄)` minimised over the box; `z̄` itself when
 //! it minimises `J` over the box and meets the leaf's rows), and is solved
 //! only when neither bound reaches the best value found: by the primal
@@ -690,6 +691,7 @@ impl BacklashModes {
     ) -> Result<ModeStatus, ModesError> {
         let (mut best, mut best_code, mut best_z) = (f64::INFINITY, 0, [0.0; K]);
         let mut leaf = Leaf::EMPTY;
+        let mut paths = Paths::EMPTY;
         self.order.clear();
         self.g_have.fill(false);
         let n = 4 * HC;
@@ -704,7 +706,7 @@ impl BacklashModes {
         // sequence is the answer
         if let Some(code) = first {
             let mut outcome = if self.constraints_to::<HC>(p, code, &mut leaf) {
-                self.bound_stage::<HC>(p, best - tie, &mut leaf)
+                self.bound_stage::<HC>(p, best - tie, &mut leaf, &mut paths)
             } else {
                 LeafOutcome::Skipped
             };
@@ -744,6 +746,8 @@ impl BacklashModes {
             }
             let mode = Mode::ALL[digit[d]];
             digit[d] += 1;
+            // (after the incumbent, too: its leaf is not this path's)
+            paths.changed(d);
             if d > 0 {
                 dist[d] = dist[d - 1];
             } else {
@@ -772,7 +776,7 @@ impl BacklashModes {
                 continue;
             }
             leaf.code = code;
-            match self.bound_stage::<HC>(p, best - tie, &mut leaf) {
+            match self.bound_stage::<HC>(p, best - tie, &mut leaf, &mut paths) {
                 LeafOutcome::Solved(z, v) => {
                     self.leaves += 1;
                     if v < best {
@@ -887,6 +891,7 @@ impl BacklashModes {
         p: &ModeProblem<'_>,
         best: f64,
         leaf: &mut Leaf,
+        paths: &mut Paths,
     ) -> LeafOutcome {
         self.reduce::<HC>(p, leaf);
         if !leaf.c0.is_finite()
@@ -900,7 +905,7 @@ impl BacklashModes {
         if HC <= 2 {
             planar_bound::<HC>(leaf, best)
         } else {
-            general_bound::<HC>(leaf, best)
+            general_bound::<HC>(leaf, best, paths)
         }
     }
 
@@ -1239,7 +1244,7 @@ fn tie_tolerance(p: &ModeProblem<'_>, r: f64) -> f64 {
 
 /// A leaf with `3 <= hc`: its unconstrained minimiser by Cholesky (a
 /// solution when feasible, else a bound).
-fn general_bound<const HC: usize>(leaf: &Leaf, best: f64) -> LeafOutcome {
+fn general_bound<const HC: usize>(leaf: &Leaf, best: f64, paths: &mut Paths) -> LeafOutcome {
     let Some(z) = newton_point(HC, &leaf.g_h, &leaf.g_f) else {
         return LeafOutcome::Status(ModeStatus::NotConvex);
     };
@@ -1250,7 +1255,7 @@ fn general_bound<const HC: usize>(leaf: &Leaf, best: f64) -> LeafOutcome {
     if leaf.feasible::<HC>(&z) {
         return LeafOutcome::Solved(z, v);
     }
-    let (b, at) = box_bound::<HC>(leaf, z, BOX_PASSES);
+    let (b, at) = box_bound::<HC>(leaf, z, BOX_PASSES, paths);
     let b = b.max(v);
     match at {
         _ if b >= best => LeafOutcome::Skipped,
@@ -1306,41 +1311,113 @@ const BOX_PASSES: usize = 3;
 /// origin) is itself a point of the leaf: shortest paths meet every edge,
 /// `d(o, i) <= d(o, j) + w(j → i)`.
 fn implied_box<const HC: usize>(leaf: &Leaf) -> Option<([f64; K], [f64; K])> {
-    let k = HC;
-    let o = k;
-    let mut dist = [[f64::INFINITY; K + 1]; K + 1];
-    for i in 0..k {
-        dist[i][i] = 0.0;
-        dist[o][i] = leaf.hi[i];
-        dist[i][o] = -leaf.lo[i];
-        for j in 0..i {
-            dist[j][i] = leaf.du[i][j];
-            dist[i][j] = -leaf.dl[i][j];
-        }
+    let mut paths = Paths::EMPTY;
+    paths.implied_box::<HC>(leaf)
+}
+
+/// Floyd–Warshall on a leaf's difference graph (an edge `j → i` of weight
+/// `u` for `z_i − z_j <= u`; the commands `0..hc` as intermediates in turn,
+/// the origin `o` last), built one command at a time: the rows of command
+/// `v` involve only commands up to `v`, so every distance after phases
+/// `0..=d` between the commands `0..=d` and `o` is one of the prefix's, and
+/// a depth-first walk extends its parent's in `O(d²)` instead of the
+/// leaf's `O(hc³)`. The bounds need only the origin's row and column, and
+/// adding command `v` needs only each earlier phase's pivot row and column
+/// (`D⁽ᵗ⁻¹⁾[t][·]`, `D⁽ᵗ⁻¹⁾[·][t]`, fixed once `t` is added). Every entry
+/// is the full algorithm's `D⁽ᵗ⁾[a][b] = min(D⁽ᵗ⁻¹⁾[a][b], D⁽ᵗ⁻¹⁾[a][t] +
+/// D⁽ᵗ⁻¹⁾[t][b])` on the same operands, so the box is the same to the bit.
+#[derive(Clone, Copy, Debug)]
+struct Paths {
+    /// `pivot_row[t][b] = D⁽ᵗ⁻¹⁾[t][b]`, `pivot_col[t][a] = D⁽ᵗ⁻¹⁾[a][t]`
+    /// (the origin at index `K`).
+    pivot_row: [[f64; K + 1]; K],
+    pivot_col: [[f64; K + 1]; K],
+    /// `from_o[d][b] = D⁽ᵈ⁾[o][b]`, `to_o[d][a] = D⁽ᵈ⁾[a][o]`.
+    from_o: [[f64; K + 1]; K],
+    to_o: [[f64; K + 1]; K],
+    /// Commands `0..added` are those of the current leaf.
+    added: usize,
+}
+
+impl Paths {
+    const EMPTY: Paths = Paths {
+        pivot_row: [[f64::INFINITY; K + 1]; K],
+        pivot_col: [[f64::INFINITY; K + 1]; K],
+        from_o: [[f64::INFINITY; K + 1]; K],
+        to_o: [[f64::INFINITY; K + 1]; K],
+        added: 0,
+    };
+
+    /// Move `d`'s rows changed: commands from `d` on are to be added again.
+    fn changed(&mut self, d: usize) {
+        self.added = self.added.min(d);
     }
-    dist[o][o] = 0.0;
-    for t in 0..=k {
-        let through = dist[t];
-        for a in 0..=k {
-            let at = dist[a][t];
-            if at == f64::INFINITY {
-                continue;
+
+    /// [`implied_box`] of `leaf`, whose commands `0..self.added` are
+    /// those added before.
+    fn implied_box<const HC: usize>(&mut self, leaf: &Leaf) -> Option<([f64; K], [f64; K])> {
+        for v in self.added..HC {
+            self.add(leaf, v);
+        }
+        self.added = HC;
+        // (the origin's own phase would change a distance only through
+        // `D[o][o] < 0`, a cycle `o → i → o` of negative weight, where
+        // `hi_i − lo_i < 0` already)
+        let (from, to) = (&self.from_o[HC - 1], &self.to_o[HC - 1]);
+        let (mut lo, mut hi) = ([0.0; K], [0.0; K]);
+        for i in 0..HC {
+            (lo[i], hi[i]) = (-to[i], from[i]);
+            if lo[i] > hi[i] {
+                return None;
             }
-            // (a select, not a branch: the same minimum, vectorised)
-            for (d, &tb) in dist[a][..=k].iter_mut().zip(&through[..=k]) {
-                let via = at + tb;
-                *d = if via < *d { via } else { *d };
+        }
+        Some((lo, hi))
+    }
+
+    /// Command `v` (its row `r` and column `c`) through the phases `0..v`,
+    /// then phase `v` on the origin's row and column. (Every loop runs over
+    /// all `K + 1` entries, a fixed length the compiler vectorises: the
+    /// entries of commands after `v` are not yet this leaf's, and each is
+    /// written when its command is added, before it is read.)
+    fn add(&mut self, leaf: &Leaf, v: usize) {
+        let o = K;
+        let (mut r, mut c) = ([f64::INFINITY; K + 1], [f64::INFINITY; K + 1]);
+        for b in 0..K {
+            (r[b], c[b]) = (-leaf.dl[v][b], leaf.du[v][b]);
+        }
+        (r[v], c[v]) = (0.0, 0.0);
+        (r[o], c[o]) = (-leaf.lo[v], leaf.hi[v]);
+        for s in 0..v {
+            let (rs, cs) = (r[s], c[s]);
+            self.pivot_col[s][v] = rs;
+            self.pivot_row[s][v] = cs;
+            let (pr, pc) = (&self.pivot_row[s], &self.pivot_col[s]);
+            for (rb, &p) in r.iter_mut().zip(pr) {
+                *rb = smaller(rs + p, *rb);
+            }
+            for (cb, &p) in c.iter_mut().zip(pc) {
+                *cb = smaller(p + cs, *cb);
             }
         }
-    }
-    let (mut lo, mut hi) = ([0.0; K], [0.0; K]);
-    for i in 0..k {
-        (lo[i], hi[i]) = (-dist[i][o], dist[o][i]);
-        if lo[i] > hi[i] {
-            return None;
+        (self.pivot_row[v], self.pivot_col[v]) = (r, c);
+        let (mut from, mut to) = if v == 0 {
+            let mut zero = [f64::INFINITY; K + 1];
+            zero[o] = 0.0;
+            (zero, zero)
+        } else {
+            (self.from_o[v - 1], self.to_o[v - 1])
+        };
+        let (ov, vo) = (c[o], r[o]);
+        (from[v], to[v]) = (ov, vo);
+        // (`D[o][o]` is the last entry of both)
+        for (fb, &rb) in from.iter_mut().zip(&r) {
+            *fb = smaller(ov + rb, *fb);
         }
+        for (tb, &cb) in to.iter_mut().zip(&c) {
+            *tb = smaller(cb + vo, *tb);
+        }
+        (self.from_o[v], self.to_o[v]) = (from, to);
     }
-    Some((lo, hi))
 }
 
 /// A lower bound on a leaf over the box its rows imply ([`implied_box`]):
@@ -1361,9 +1438,10 @@ fn box_bound<const HC: usize>(
     leaf: &Leaf,
     z_free: [f64; K],
     passes: usize,
+    paths: &mut Paths,
 ) -> (f64, Option<[f64; K]>) {
     let k = HC;
-    let Some((lo, hi)) = implied_box::<HC>(leaf) else {
+    let Some((lo, hi)) = paths.implied_box::<HC>(leaf) else {
         return (f64::INFINITY, None);
     };
     let g = &leaf.g_h;
@@ -1566,4 +1644,109 @@ fn edge(leaf: &Leaf, p0: [f64; 2], dir: [f64; 2], tl: f64, tu: f64) -> ([f64; K]
     };
     let z = commands([p0[0] + s * dir[0], p0[1] + s * dir[1]]);
     (z, leaf.value::<2>(&z))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A uniform number in `[0, 1)` of a splitmix64 stream.
+    pub(super) fn r01(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// The whole leaf's Floyd–Warshall, all pairs, phase by phase.
+    fn floyd_warshall_box<const HC: usize>(leaf: &Leaf) -> Option<([f64; K], [f64; K])> {
+        let o = HC;
+        let mut dist = [[f64::INFINITY; K + 1]; K + 1];
+        for i in 0..HC {
+            dist[i][i] = 0.0;
+            dist[o][i] = leaf.hi[i];
+            dist[i][o] = -leaf.lo[i];
+            for j in 0..i {
+                dist[j][i] = leaf.du[i][j];
+                dist[i][j] = -leaf.dl[i][j];
+            }
+        }
+        dist[o][o] = 0.0;
+        for t in 0..=HC {
+            let through = dist[t];
+            for row in dist[..=HC].iter_mut() {
+                let at = row[t];
+                for (d, &tb) in row[..=HC].iter_mut().zip(&through[..=HC]) {
+                    if at + tb < *d {
+                        *d = at + tb;
+                    }
+                }
+            }
+        }
+        let (mut lo, mut hi) = ([0.0; K], [0.0; K]);
+        for i in 0..HC {
+            (lo[i], hi[i]) = (-dist[i][o], dist[o][i]);
+            if lo[i] > hi[i] {
+                return None;
+            }
+        }
+        Some((lo, hi))
+    }
+
+    /// The rows of move `i` of a random leaf around a point `z*` (tenths:
+    /// sums of them round), gaps of 0 to 0.3, some pairs without rows, and
+    /// one row in 30 moved by 0.35 (empty leaves, negative cycles).
+    fn random_move(leaf: &mut Leaf, z_star: &mut [f64; K], i: usize, s: &mut u64) {
+        let tenth = |s: &mut u64, n: f64| (r01(s) * n).floor() * 0.1;
+        let gap = |s: &mut u64| tenth(s, 4.0) + if r01(s) < 1.0 / 30.0 { -0.35 } else { 0.0 };
+        z_star[i] = tenth(s, 20.0) - 1.0;
+        (leaf.lo[i], leaf.hi[i]) = (z_star[i] - gap(s), z_star[i] + gap(s));
+        for j in 0..i {
+            (leaf.dl[i][j], leaf.du[i][j]) = if r01(s) < 0.4 {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            } else {
+                let d = z_star[i] - z_star[j];
+                (d - gap(s), d + gap(s))
+            };
+        }
+    }
+
+    /// The box built command by command along random depth-first changes
+    /// (move `d` and those after it drawn again, as the walk does) is the
+    /// whole leaf's Floyd–Warshall box to the bit, empty or not.
+    #[test]
+    fn paths_along_the_walk_are_the_leaf_floyd_warshall() {
+        const HC: usize = 6;
+        let mut s = 11u64;
+        let (mut leaf, mut paths, mut z_star) = (Leaf::EMPTY, Paths::EMPTY, [0.0; K]);
+        for i in 0..HC {
+            random_move(&mut leaf, &mut z_star, i, &mut s);
+        }
+        let (mut empty, mut inexact) = (0, 0);
+        for _ in 0..20_000 {
+            let d = (r01(&mut s) * HC as f64) as usize;
+            for i in d..HC {
+                random_move(&mut leaf, &mut z_star, i, &mut s);
+            }
+            paths.changed(d);
+            let bits = |b: Option<([f64; K], [f64; K])>| {
+                b.map(|(lo, hi)| (lo.map(f64::to_bits), hi.map(f64::to_bits)))
+            };
+            let reference = floyd_warshall_box::<HC>(&leaf);
+            assert_eq!(bits(paths.implied_box::<HC>(&leaf)), bits(reference));
+            match reference {
+                None => empty += 1,
+                // a distance that is no multiple of a tenth: rounded sums
+                Some((lo, hi)) => {
+                    let off = |v: f64| (v * 10.0 - (v * 10.0).round()).abs() > 0.0;
+                    inexact += usize::from(lo[..HC].iter().chain(&hi[..HC]).any(|&v| off(v)));
+                }
+            }
+        }
+        // both kinds of leaf, and distances whose rounding the order of
+        // the sums decides
+        assert!(empty > 1000 && 20_000 - empty > 1000, "{empty} empty");
+        assert!(inexact > 1000, "{inexact} inexact");
+    }
 }

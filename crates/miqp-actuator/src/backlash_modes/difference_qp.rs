@@ -265,17 +265,9 @@ fn multipliers<const HC: usize>(rows: &[Row], w: &[usize], grad: &[f64; K + 1]) 
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::r01;
     use super::super::{implied_box, BacklashModes, LeafOutcome};
     use super::*;
-
-    /// A uniform number in `[0, 1)` of a splitmix64 stream.
-    fn r01(state: &mut u64) -> f64 {
-        *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = *state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
 
     /// Random 6-command leaves around a point `z*` that meets every row,
     /// a third of the rows tight at `z*` (degenerate vertices) and some
