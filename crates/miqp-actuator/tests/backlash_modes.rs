@@ -14,6 +14,7 @@ use miqp_actuator::{
 };
 use proptest::prelude::*;
 
+mod captured;
 #[path = "../benches/common/fixings.rs"]
 mod fixings;
 mod support;
@@ -809,32 +810,18 @@ fn captured_worst_plans_agree_with_the_brute_force() {
 /// solved with and without its incumbent: optimal, the brute force's
 /// optimum, every leaf solved or pruned and at most `max_leaves` solved.
 fn captured_plans_agree(text: &str, count: usize, max_leaves: usize) {
-    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
-    let values = |l: &str, tag: &str| -> Vec<f64> {
-        let rest = l.strip_prefix(tag).unwrap();
-        rest.split_whitespace()
-            .map(|v| v.parse().unwrap())
-            .collect()
-    };
-    let mut plans = 0;
-    while let Some(head) = lines.next() {
-        let t: Vec<&str> = head.split_whitespace().collect();
-        assert_eq!(t[0], "plan");
-        let hc: usize = t[1].parse().unwrap();
-        let v: Vec<f64> = t[2..9].iter().map(|x| x.parse().unwrap()).collect();
-        let (u_min, u_max, w, du, u_c_prev, u_a_prev, du_a_max) =
-            (v[0], v[1], v[2], v[3], v[4], v[5], v[6]);
+    let plans = captured::plans(text);
+    assert_eq!(plans.len(), count);
+    for captured::CapturedPlan {
+        hc,
+        v,
+        incumbent,
+        h,
+        f,
+    } in plans
+    {
+        let [u_min, u_max, w, du, u_c_prev, u_a_prev, du_a_max] = v;
         assert!(du_a_max > du);
-        let incumbent: Vec<Mode> = t[9]
-            .chars()
-            .map(|c| match c {
-                's' => Mode::Stay,
-                'u' => Mode::Up,
-                _ => Mode::Down,
-            })
-            .collect();
-        let h = values(lines.next().unwrap(), "H ");
-        let f = values(lines.next().unwrap(), "F ");
         let mld = BacklashMld::new(hc, u_min, u_max, w, du).unwrap();
         let (n, m) = (mld.n(), mld.m());
         assert_eq!((h.len(), f.len()), (n * n, n));
@@ -876,7 +863,5 @@ fn captured_plans_agree(text: &str, count: usize, max_leaves: usize) {
             );
             assert_eq!(modes.leaves() + modes.pruned(), 729);
         }
-        plans += 1;
     }
-    assert_eq!(plans, count);
 }
