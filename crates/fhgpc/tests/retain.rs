@@ -118,6 +118,18 @@ fn version_of(bytes: &[u8]) -> u32 {
     u32::from_le_bytes(bytes[8..12].try_into().unwrap())
 }
 
+/// Loads a committed state of format `version` written right after a
+/// held spike (the fourth configuration of [`configs`], 301 samples): the
+/// held sample is in it.
+fn load_held_spike(bytes: &[u8], version: u32) -> Controller {
+    assert_eq!(version_of(bytes), version);
+    let c = Controller::load(bytes).expect("the state loads");
+    assert_eq!(*c.config(), configs()[3]);
+    assert_eq!(c.diagnostics().steps, 301);
+    assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
+    c
+}
+
 /// The longest run of zero words in a saved state's payload.
 fn longest_zero_run(bytes: &[u8]) -> usize {
     let payload = &bytes[8 + 4 + 8..bytes.len() - 4];
@@ -190,11 +202,7 @@ fn write_the_version_9_state() {
 #[test]
 fn a_state_written_by_format_version_6_loads() {
     let bytes = include_bytes!("data/state-v6.bin");
-    assert_eq!(version_of(bytes), 6);
-    let mut c = Controller::load(bytes).expect("a version-6 state loads");
-    assert_eq!(*c.config(), configs()[3]);
-    assert_eq!(c.diagnostics().steps, 301);
-    assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
+    let mut c = load_held_spike(bytes, 6);
     let again = saved(&c);
     assert_eq!(version_of(&again), 9);
     assert_eq!(again.len(), bytes.len() + 8 * v7_words(&configs()[3]));
@@ -210,11 +218,7 @@ fn a_state_written_by_format_version_6_loads() {
 #[test]
 fn a_state_written_by_format_version_7_loads() {
     let bytes = include_bytes!("data/state-v7.bin");
-    assert_eq!(version_of(bytes), 7);
-    let mut c = Controller::load(bytes).expect("a version-7 state loads");
-    assert_eq!(*c.config(), configs()[3]);
-    assert_eq!(c.diagnostics().steps, 301);
-    assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
+    let mut c = load_held_spike(bytes, 7);
     let again = saved(&c);
     assert_eq!(version_of(&again), 9);
     assert_eq!(again.len(), bytes.len());
@@ -231,11 +235,7 @@ fn a_state_written_by_format_version_7_loads() {
 #[test]
 fn a_state_written_by_format_version_8_loads() {
     let bytes = include_bytes!("data/state-v8.bin");
-    assert_eq!(version_of(bytes), 8);
-    let mut c = Controller::load(bytes).expect("a version-8 state loads");
-    assert_eq!(*c.config(), configs()[3]);
-    assert_eq!(c.diagnostics().steps, 301);
-    assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
+    let mut c = load_held_spike(bytes, 8);
     let again = saved(&c);
     assert_eq!(version_of(&again), 9);
     assert_eq!(again.len(), bytes.len());
@@ -258,11 +258,7 @@ fn a_state_written_by_format_version_8_loads() {
 #[test]
 fn a_state_written_by_format_version_9_loads() {
     let bytes = include_bytes!("data/state-v9.bin");
-    assert_eq!(version_of(bytes), 9);
-    let c = Controller::load(bytes).expect("a version-9 state loads");
-    assert_eq!(*c.config(), configs()[3]);
-    assert_eq!(c.diagnostics().steps, 301);
-    assert_ne!(c.diagnostics().flags & fhgpc::flags::OUTLIER, 0);
+    let c = load_held_spike(bytes, 9);
     assert_eq!(saved(&c), bytes, "re-saved to the same bytes");
     // Matrices left behind: runs of zero words longer than any in a
     // version-8 state, where every matrix is kept (the longest zero run
